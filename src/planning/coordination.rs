@@ -1,0 +1,1 @@
+//! Arrival-time coordination (being written).

@@ -1,0 +1,1 @@
+//! Terrain file formats (being written).
