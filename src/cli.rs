@@ -1,1 +1,113 @@
-//! The command line (being written).
+//! The command line: `plan` and `coordinate` call the core directly.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+
+use crate::planning::coordination::{CoordinationRequest, coordinate};
+use crate::planning::formats::{ReadLimits, read_terrain};
+use crate::planning::synthetic::{generate, paper_preset};
+use crate::planning::{Grid, Mission, PlanOptions, RunControl, plan_mission};
+
+/// Plans threat-avoiding 3D tracks for UAV teams and coordinates their arrival.
+#[derive(Debug, Parser)]
+#[command(name = "uav-planner", version, about)]
+pub struct Cli {
+    /// What to do; without a subcommand the HTTP service starts (`serve`).
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Plan a mission over a terrain and print the result JSON on stdout.
+    Plan(PlanArgs),
+    /// Coordinate arrival times for given track lengths and print the result JSON.
+    Coordinate {
+        /// A coordination request JSON file (`-` for stdin).
+        request: PathBuf,
+    },
+}
+
+/// Arguments of `plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// A DEM file (ESRI ASCII, Surfer DSAA/DSBB/DSRB, GeoTIFF) or `paper` for the
+    /// method's synthetic 420 x 420 preset.
+    #[arg(long)]
+    pub terrain: String,
+    /// The mission JSON file (`-` for stdin).
+    #[arg(long)]
+    pub mission: PathBuf,
+    /// Worker threads for the ABC runs and UAVs (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Add wall-clock timings per stage to the result (they differ run to run).
+    #[arg(long)]
+    pub timings: bool,
+    /// Pretty-print the JSON.
+    #[arg(long)]
+    pub pretty: bool,
+    /// Largest terrain accepted, in cells.
+    #[arg(long, default_value_t = 25_000_000)]
+    pub max_cells: u64,
+}
+
+fn read_input(path: &Path) -> Result<Vec<u8>> {
+    if path == Path::new("-") {
+        let mut buf = Vec::new();
+        std::io::Read::read_to_end(&mut std::io::stdin(), &mut buf)?;
+        return Ok(buf);
+    }
+    std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))
+}
+
+/// Loads a terrain argument: `paper` or a DEM file.
+///
+/// # Errors
+/// When the file cannot be read or parsed.
+pub fn load_terrain(arg: &str, max_cells: u64) -> Result<Grid> {
+    if arg == "paper" {
+        return Ok(generate(&paper_preset(), max_cells)?);
+    }
+    let bytes = read_input(Path::new(arg))?;
+    let (grid, _) = read_terrain(&bytes, &ReadLimits { max_cells }).with_context(|| format!("terrain {arg}"))?;
+    Ok(grid)
+}
+
+fn to_json<T: serde::Serialize>(value: &T, pretty: bool) -> Result<String> {
+    Ok(if pretty { serde_json::to_string_pretty(value)? } else { serde_json::to_string(value)? })
+}
+
+/// Runs `plan`.
+///
+/// # Errors
+/// Bad input files, an invalid mission, an unreachable target.
+pub fn run_plan(args: &PlanArgs) -> Result<()> {
+    let grid = load_terrain(&args.terrain, args.max_cells)?;
+    let mission: Mission = serde_json::from_slice(&read_input(&args.mission)?)
+        .with_context(|| format!("mission {}", args.mission.display()))?;
+    let options = PlanOptions { record_timings: args.timings };
+    let plan = || plan_mission(&grid, &mission, &options, &RunControl::unattended());
+    let result = match args.threads {
+        Some(0) => bail!("--threads must be at least 1"),
+        Some(n) => rayon::ThreadPoolBuilder::new().num_threads(n).build()?.install(plan),
+        None => plan(),
+    }?;
+    println!("{}", to_json(&result, args.pretty)?);
+    Ok(())
+}
+
+/// Runs `coordinate`.
+///
+/// # Errors
+/// A bad request file.
+pub fn run_coordinate(path: &Path) -> Result<()> {
+    let request: CoordinationRequest =
+        serde_json::from_slice(&read_input(path)?).with_context(|| format!("request {}", path.display()))?;
+    let result = coordinate(&request)?;
+    println!("{}", to_json(&result, true)?);
+    Ok(())
+}

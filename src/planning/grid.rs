@@ -119,10 +119,8 @@ impl Grid {
         if !(origin.x.is_finite() && origin.y.is_finite()) {
             return Err(GridError::BadOrigin { x: origin.x, y: origin.y });
         }
-        let expected = cols.checked_mul(rows).ok_or(GridError::TooManyCells {
-            cells: u64::MAX,
-            limit: usize::MAX as u64,
-        })?;
+        let expected =
+            cols.checked_mul(rows).ok_or(GridError::TooManyCells { cells: u64::MAX, limit: usize::MAX as u64 })?;
         if heights.len() != expected {
             return Err(GridError::WrongLength { expected, got: heights.len() });
         }
@@ -223,10 +221,7 @@ impl Grid {
     /// Centre of a cell.
     #[inline]
     pub fn cell_center(&self, col: usize, row: usize) -> Point2 {
-        Point2::new(
-            self.origin.x + (col as f64 + 0.5) * self.dx,
-            self.origin.y + (row as f64 + 0.5) * self.dy,
-        )
+        Point2::new(self.origin.x + (col as f64 + 0.5) * self.dx, self.origin.y + (row as f64 + 0.5) * self.dy)
     }
     /// Whether a point lies on the grid (inside the outer corners).
     pub fn contains(&self, p: Point2) -> bool {
@@ -264,15 +259,7 @@ impl Grid {
 /// Bilinear interpolation over a row-major lattice of cell-centre values (see
 /// [`Grid::sample`]); shared by the grid and by the surface, which has no no-data.
 #[inline]
-pub fn bilinear(
-    values: &[f64],
-    cols: usize,
-    rows: usize,
-    dx: f64,
-    dy: f64,
-    origin: Point2,
-    p: Point2,
-) -> Option<f64> {
+pub fn bilinear(values: &[f64], cols: usize, rows: usize, dx: f64, dy: f64, origin: Point2, p: Point2) -> Option<f64> {
     let u = ((p.x - origin.x) / dx - 0.5).clamp(0.0, (cols - 1) as f64);
     let v = ((p.y - origin.y) / dy - 0.5).clamp(0.0, (rows - 1) as f64);
     if u.is_nan() || v.is_nan() {
@@ -346,10 +333,7 @@ mod tests {
         assert!(matches!(Grid::new(1, 1, 0.0, 1.0, o, vec![1.0]), Err(GridError::BadCellSize { .. })));
         assert!(matches!(Grid::new(1, 2, 1.0, 1.0, o, vec![1.0]), Err(GridError::WrongLength { .. })));
         assert!(matches!(Grid::new(1, 1, 1.0, 1.0, o, vec![f64::NAN]), Err(GridError::AllNoData)));
-        assert!(matches!(
-            Grid::new(1, 1, 1.0, 1.0, o, vec![f64::INFINITY]),
-            Err(GridError::InfiniteHeight { .. })
-        ));
+        assert!(matches!(Grid::new(1, 1, 1.0, 1.0, o, vec![f64::INFINITY]), Err(GridError::InfiniteHeight { .. })));
         assert!(matches!(Grid::check_size(100_000, 100_000, 1_000_000), Err(GridError::TooManyCells { .. })));
     }
 }

@@ -1,10 +1,31 @@
-//! The pure planning core (see `SPEC.md` in the project notes and the README).
+//! The pure planning core (SPEC sections 1-7; see the README for the choices made).
 //!
 //! Nothing here names the service, tokio, axum, a database or the file system:
-//! readers take bytes, planners take a seed, a cancel flag and a progress callback.
+//! readers take bytes, planners take a seed, a cancel flag and a progress callback,
+//! and everything returns plain owned data. [`plan::plan_mission`] is the one entry
+//! point the service and the command line call.
 
+pub mod abc;
+pub mod constraints;
+pub mod control;
 pub mod coordination;
 pub mod formats;
 pub mod grid;
+pub mod hybrid;
+pub mod mission;
+pub mod plan;
+pub mod planners;
+pub mod result;
+pub mod search;
+pub mod space;
+pub mod surface;
+pub mod synthetic;
+pub mod threat;
+pub mod validate;
 
+pub use control::{Canceled, Phase, Progress, RunControl};
 pub use grid::{GeodeticOrigin, Georef, Grid, GridError, Point2, Projection};
+pub use mission::{Algorithm, Mission};
+pub use plan::{PlanError, PlanOptions, build_space, plan_mission};
+pub use result::PlanResult;
+pub use space::{PlanningSpace, TrackCost};

@@ -1,0 +1,171 @@
+//! The flight-constraint report of a final 3D track (SPEC 6).
+//!
+//! Measured quantities: ground clearance along every segment (the straight 3D chord
+//! between track points, sampled at most one cell apart, against the fused terrain),
+//! climb and dive angle per segment, heading change (turn angle) at interior points,
+//! and turn radius there: the largest fillet tangent to both legs that uses at most
+//! half of each, `r = min(a, b) / 2 / tan(theta / 2)`. A limit holds when the measured
+//! value is within it up to `1e-6` (rounding).
+
+use serde::Serialize;
+
+use super::grid::{Grid, Point2};
+
+/// Rounding allowance when comparing a measured value with its limit.
+pub const TOLERANCE: f64 = 1e-6;
+
+/// The limits a track is checked against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Minimum ground clearance, metres.
+    pub clearance_m: f64,
+    /// Maximum climb and dive angle, degrees.
+    pub max_climb_deg: f64,
+    /// Maximum heading change at a point, degrees.
+    pub max_turn_deg: f64,
+    /// Minimum turn radius, metres (unchecked when `None`).
+    pub min_turn_radius_m: Option<f64>,
+}
+
+/// One checked quantity.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Check {
+    /// `clearance`, `climb`, `dive`, `turn` or `turn_radius`.
+    pub constraint: &'static str,
+    /// The worst measured value.
+    pub value: Option<f64>,
+    /// The limit (`None`: reported, not enforced).
+    pub limit: Option<f64>,
+    /// Whether the limit holds.
+    pub holds: bool,
+}
+
+/// A broken limit: how often, how badly, and where it is worst.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Violation {
+    /// Which constraint.
+    pub constraint: &'static str,
+    /// The limit.
+    pub limit: f64,
+    /// The worst value.
+    pub worst: f64,
+    /// Index of the track point where it is worst (segment start for per-segment ones).
+    pub at_point: usize,
+    /// How many points or segments break it.
+    pub count: usize,
+}
+
+/// The report returned with every track.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ConstraintReport {
+    /// Lowest clearance above the fused terrain along the track, metres.
+    pub min_clearance_m: f64,
+    /// Steepest climb, degrees (0 when never climbing).
+    pub max_climb_deg: f64,
+    /// Steepest dive, degrees, as a positive angle.
+    pub max_dive_deg: f64,
+    /// Largest heading change, degrees.
+    pub max_turn_deg: f64,
+    /// Tightest turn radius, metres (`None` when the track never turns).
+    pub min_turn_radius_m: Option<f64>,
+    /// Every check, with its limit.
+    pub checks: Vec<Check>,
+    /// Whether every limit holds.
+    pub ok: bool,
+    /// The limits that do not.
+    pub violations: Vec<Violation>,
+}
+
+#[derive(Default)]
+struct Worst {
+    value: Option<f64>,
+    at: usize,
+    count: usize,
+}
+
+impl Worst {
+    /// Tracks the extreme (`larger_is_worse`) and counts values beyond `limit`.
+    fn see(&mut self, v: f64, at: usize, limit: Option<f64>, larger_is_worse: bool) {
+        let worse = |a: f64, b: f64| if larger_is_worse { a > b } else { a < b };
+        if self.value.is_none_or(|w| worse(v, w)) {
+            self.value = Some(v);
+            self.at = at;
+        }
+        if let Some(l) = limit
+            && beyond(v, l, larger_is_worse)
+        {
+            self.count += 1;
+        }
+    }
+}
+
+fn beyond(v: f64, limit: f64, larger_is_worse: bool) -> bool {
+    let slack = TOLERANCE * limit.abs().max(1.0);
+    if larger_is_worse { v > limit + slack } else { v < limit - slack }
+}
+
+/// Checks a 3D track (`(x, y)` plus altitude `z` per point) over the fused terrain.
+///
+/// Complexity: O(length / cell + points).
+pub fn check_track(points: &[Point2], z: &[f64], ground: &Grid, limits: &Limits) -> ConstraintReport {
+    let step = ground.dx().min(ground.dy());
+    let (mut clearance, mut climb, mut dive) = (Worst::default(), Worst::default(), Worst::default());
+    if let (&[p], &[h]) = (points, z)
+        && let Some(zg) = ground.sample(p)
+    {
+        clearance.see(h - zg, 0, Some(limits.clearance_m), false);
+    }
+    for i in 0..points.len().saturating_sub(1) {
+        let (a, b) = (points[i], points[i + 1]);
+        let run = (b - a).norm();
+        let samples = ((run / step).ceil() as usize).max(1);
+        for k in 0..=samples {
+            let t = k as f64 / samples as f64;
+            if let Some(zg) = ground.sample(a + (b - a) * t) {
+                clearance.see(z[i] + (z[i + 1] - z[i]) * t - zg, i, Some(limits.clearance_m), false);
+            }
+        }
+        let angle = (z[i + 1] - z[i]).atan2(run).to_degrees();
+        climb.see(angle.max(0.0), i, Some(limits.max_climb_deg), true);
+        dive.see((-angle).max(0.0), i, Some(limits.max_climb_deg), true);
+    }
+    let (mut turn, mut radius) = (Worst::default(), Worst::default());
+    for i in 1..points.len().saturating_sub(1) {
+        let (u, v) = (points[i] - points[i - 1], points[i + 1] - points[i]);
+        let (a, b) = (u.norm(), v.norm());
+        if a == 0.0 || b == 0.0 {
+            continue;
+        }
+        let theta = (u.perp(&v)).atan2(u.dot(&v)).abs();
+        turn.see(theta.to_degrees(), i, Some(limits.max_turn_deg), true);
+        if theta > 1e-9 {
+            radius.see(a.min(b) / 2.0 / (theta / 2.0).tan(), i, limits.min_turn_radius_m, false);
+        }
+    }
+    let entries = [
+        ("clearance", clearance, Some(limits.clearance_m)),
+        ("climb", climb, Some(limits.max_climb_deg)),
+        ("dive", dive, Some(limits.max_climb_deg)),
+        ("turn", turn, Some(limits.max_turn_deg)),
+        ("turn_radius", radius, limits.min_turn_radius_m),
+    ];
+    let mut checks = Vec::new();
+    let mut violations = Vec::new();
+    for (name, w, limit) in &entries {
+        let holds = w.count == 0;
+        checks.push(Check { constraint: name, value: w.value, limit: *limit, holds });
+        if let (false, Some(l), Some(v)) = (holds, limit, w.value) {
+            violations.push(Violation { constraint: name, limit: *l, worst: v, at_point: w.at, count: w.count });
+        }
+    }
+    ConstraintReport {
+        min_clearance_m: entries[0].1.value.unwrap_or(f64::INFINITY),
+        max_climb_deg: entries[1].1.value.unwrap_or(0.0),
+        max_dive_deg: entries[2].1.value.unwrap_or(0.0),
+        max_turn_deg: entries[3].1.value.unwrap_or(0.0),
+        min_turn_radius_m: entries[4].1.value,
+        ok: violations.is_empty(),
+        checks,
+        violations,
+    }
+}

@@ -1,0 +1,96 @@
+//! Cancellation and progress: how a caller steers a long plan.
+//!
+//! The planners poll [`RunControl::checkpoint`] at least once per ABC iteration and
+//! every few thousand A* expansions; a set flag ends them with [`Canceled`].
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use serde::Serialize;
+
+/// The planner stopped because the caller's cancel flag was set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("canceled")]
+pub struct Canceled;
+
+/// The phases of a plan, in order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// Fusing threat mountains and building the minimum threat surface.
+    Surface,
+    /// ABC runs (hybrid) or grid searches (astar, optimal).
+    Planning,
+    /// A* refinement between ABC waypoints.
+    Refining,
+    /// Constraint reports and arrival coordination.
+    Coordinating,
+}
+
+impl Phase {
+    /// The snake_case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Surface => "surface",
+            Phase::Planning => "planning",
+            Phase::Refining => "refining",
+            Phase::Coordinating => "coordinating",
+        }
+    }
+}
+
+/// A progress report: the phase and the fraction of the whole plan done, in [0, 1].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Progress {
+    /// What is running.
+    pub phase: Phase,
+    /// Fraction of the whole plan done, non-decreasing within a phase.
+    pub fraction: f64,
+}
+
+/// A cancel flag and a progress callback, borrowed for one plan.
+#[derive(Clone, Copy)]
+pub struct RunControl<'a> {
+    cancel: &'a AtomicBool,
+    progress: &'a (dyn Fn(Progress) + Sync),
+}
+
+impl std::fmt::Debug for RunControl<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RunControl").field("canceled", &self.is_canceled()).finish()
+    }
+}
+
+static NEVER: AtomicBool = AtomicBool::new(false);
+
+fn ignore(_: Progress) {}
+
+impl<'a> RunControl<'a> {
+    /// Steers a plan with this flag and callback.
+    pub fn new(cancel: &'a AtomicBool, progress: &'a (dyn Fn(Progress) + Sync)) -> RunControl<'a> {
+        RunControl { cancel, progress }
+    }
+
+    /// Never canceled, reports nowhere (tests, benches, the command line).
+    pub fn unattended() -> RunControl<'static> {
+        RunControl { cancel: &NEVER, progress: &ignore }
+    }
+
+    /// Whether the flag is set.
+    pub fn is_canceled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
+    /// `Err(Canceled)` once the flag is set.
+    ///
+    /// # Errors
+    /// [`Canceled`] when the caller asked to stop.
+    #[inline]
+    pub fn checkpoint(&self) -> Result<(), Canceled> {
+        if self.is_canceled() { Err(Canceled) } else { Ok(()) }
+    }
+
+    /// Reports progress.
+    pub fn report(&self, phase: Phase, fraction: f64) {
+        (self.progress)(Progress { phase, fraction: fraction.clamp(0.0, 1.0) });
+    }
+}

@@ -1,1 +1,0 @@
-//! Arrival-time coordination (being written).

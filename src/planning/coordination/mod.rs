@@ -1,0 +1,187 @@
+//! Multi-UAV arrival-time coordination (SPEC section 7).
+//!
+//! Each UAV `i` flies a track of length `L_i` at a constant speed chosen from
+//! `[vmin_i, vmax_i]`, so it can arrive at any time in its *arrival window*
+//! `[E_i, T_i] = [L_i / vmax_i, L_i / vmin_i]`. [`coordinate`] picks the arrival
+//! times:
+//!
+//! - **simultaneous** when all windows intersect: everyone arrives at the earliest
+//!   common time `t* = max_i E_i`, flying at `L_i / t*`.
+//! - **sequential** otherwise, when some interval `dt` in `interval_s` works: UAVs
+//!   are ranked by earliest arrival (ties keep input order); an *anchor* at rank `j`
+//!   arrives at its earliest time `E_j` and the UAV at rank `k` at
+//!   `E_j + (k - j) dt`, which must lie in its window. Each such constraint is
+//!   linear in `dt`, so every anchor gives an exact `dt` interval (intersected with
+//!   `interval_s`); the result is the smallest lower end over all anchors (ties: the
+//!   lowest anchor rank). `dt` is never stepped.
+//! - **infeasible** when neither works; [`Coordination::conflicts`] then says why.
+//!
+//! # Documented choices
+//! - [`Arrival::rank`] is **1-based** and is the position in the earliest-arrival
+//!   order (ties: input order) in every state; for sequential arrival it is the
+//!   order in which the UAVs arrive.
+//! - [`Coordination::interval_s`] is `Some(dt)` only for
+//!   [`CoordinationState::Sequential`]; it is `None` for simultaneous arrival (no
+//!   interval applies, even if `interval_s.min > 0`) and when infeasible.
+//! - Conflicts (only when infeasible) are [`Conflict`] `{uav_ids, kind, detail}`:
+//!   one [`ConflictKind::DisjointWindows`] entry per pair of disjoint windows, then
+//!   one [`ConflictKind::SequentialAnchor`] entry per anchor, in rank order, naming
+//!   the two bounds on `dt` that cannot both be met.
+//! - Rounding: window comparisons accept a violation up to `1e-12` times the
+//!   problem's time scale (`max(max_i T_i, interval_s.min)`), so windows that touch
+//!   exactly are treated as touching. Sequential arrival times are clamped into
+//!   their windows, the returned `dt` into `interval_s`, and speeds into
+//!   `[vmin_i, vmax_i]`, so those bounds hold exactly in the output.
+//!
+//! Pure and deterministic: no I/O, no randomness, no global state.
+
+mod error;
+mod solve;
+
+use serde::{Deserialize, Serialize};
+
+pub use error::CoordinationError;
+
+/// A closed range `[min, max]` (seconds or m/s, depending on the field).
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Interval {
+    /// Lower end (inclusive).
+    pub min: f64,
+    /// Upper end (inclusive).
+    pub max: f64,
+}
+
+/// The default speed range of a UAV: `[100, 150]` m/s.
+///
+/// Returns the range used when [`CoordinationUav::speed_mps`] is omitted.
+pub fn default_speed_range() -> Interval {
+    Interval { min: 100.0, max: 150.0 }
+}
+
+/// The default range of the sequential arrival interval: `[0, 600]` s.
+///
+/// Returns the range used when [`CoordinationRequest::interval_s`] is omitted.
+pub fn default_interval() -> Interval {
+    Interval { min: 0.0, max: 600.0 }
+}
+
+/// What to coordinate: the UAVs and the allowed sequential interval.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CoordinationRequest {
+    /// The UAVs, at least one, with unique non-empty ids.
+    pub uavs: Vec<CoordinationUav>,
+    /// Allowed interval `dt` between consecutive sequential arrivals, seconds
+    /// (default [`default_interval`]: `[0, 600]`).
+    #[serde(default = "default_interval")]
+    pub interval_s: Interval,
+}
+
+/// One UAV: its planned track length and the speeds it can hold.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CoordinationUav {
+    /// Caller's identifier, echoed in [`Arrival::uav_id`] and [`Conflict::uav_ids`].
+    pub id: String,
+    /// Length of the planned track, metres (finite, > 0).
+    pub track_length_m: f64,
+    /// Allowed constant speed, m/s (default [`default_speed_range`]: `[100, 150]`).
+    #[serde(default = "default_speed_range")]
+    pub speed_mps: Interval,
+}
+
+/// How the UAVs arrive.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum CoordinationState {
+    /// All arrive together at the earliest common time.
+    Simultaneous,
+    /// They arrive one after another, `dt` apart, in rank order.
+    Sequential,
+    /// Neither is possible; see [`Coordination::conflicts`].
+    Infeasible,
+}
+
+/// The planned arrival of one UAV.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct Arrival {
+    /// The UAV's id.
+    pub uav_id: String,
+    /// 1-based position in the earliest-arrival order (ties: input order).
+    pub rank: usize,
+    /// Planned arrival time, seconds after the common start; `None` when infeasible.
+    pub arrival_time_s: Option<f64>,
+    /// Speed to fly, `track_length_m / arrival_time_s` (within `speed_mps`);
+    /// `None` when infeasible.
+    pub speed_mps: Option<f64>,
+    /// The arrival window `[L / vmax, L / vmin]`, seconds.
+    pub window_s: Interval,
+}
+
+/// What kind of obstacle a [`Conflict`] describes.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum ConflictKind {
+    /// Two windows do not overlap, so there is no common arrival time.
+    /// `uav_ids` is `[a, b]` where `a`'s window ends before `b`'s begins.
+    DisjointWindows,
+    /// With this anchor no `dt` works: the largest lower bound on `dt` exceeds
+    /// the smallest upper bound. `uav_ids` starts with the anchor, followed by the
+    /// UAVs whose window bounds set those two bounds (a bound may instead be
+    /// `interval_s.min` / `interval_s.max`, named in `detail`).
+    SequentialAnchor,
+}
+
+/// Why coordination failed, structured so the caller can re-plan the named UAVs.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct Conflict {
+    /// The UAVs involved (see [`ConflictKind`] for their order).
+    pub uav_ids: Vec<String>,
+    /// The kind of conflict.
+    pub kind: ConflictKind,
+    /// A human-readable explanation with the numbers involved.
+    pub detail: String,
+}
+
+/// The result of [`coordinate`].
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct Coordination {
+    /// How the UAVs arrive.
+    pub state: CoordinationState,
+    /// The sequential interval `dt`, seconds: `Some` only when `state` is
+    /// `sequential`, `None` for simultaneous and infeasible.
+    pub interval_s: Option<f64>,
+    /// One entry per UAV, in input order.
+    pub arrivals: Vec<Arrival>,
+    /// Why it is infeasible; empty unless `state` is `infeasible`.
+    pub conflicts: Vec<Conflict>,
+}
+
+/// Coordinates the arrival times of the UAVs in `request` (SPEC section 7).
+///
+/// # Arguments
+/// - `request`: the UAVs (track length and speed range) and the allowed
+///   sequential interval range.
+///
+/// # Returns
+/// The state (simultaneous, else sequential with the smallest feasible `dt`, else
+/// infeasible with conflicts) and every UAV's rank, arrival time, speed and window,
+/// in input order. See the module doc for the documented choices.
+///
+/// # Errors
+/// [`CoordinationError`] naming the field path when the input is invalid: no UAVs;
+/// an empty or duplicate id; a track length that is not finite and > 0; a speed
+/// range with `min` not in `(0, max]` or a non-finite bound; an interval range
+/// with `min` not in `[0, max]` or a non-finite bound; a window that overflows.
+///
+/// # Complexity
+/// O(n^2) time for n UAVs (n anchors, O(n) constraints each; O(n^2) window pairs
+/// when infeasible), O(n) memory plus the conflicts.
+pub fn coordinate(request: &CoordinationRequest) -> Result<Coordination, CoordinationError> {
+    error::validate(request)?;
+    Ok(solve::solve(request))
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,244 @@
+//! The mission: what the caller asks for, as JSON (the service uses the same schema).
+//!
+//! Everything but `target` and `uavs` has a default, documented on its field and in
+//! the README. Unknown fields are rejected by name (`deny_unknown_fields`).
+
+use serde::{Deserialize, Serialize};
+
+use super::coordination::{Interval, default_interval, default_speed_range};
+use super::grid::Point2;
+
+/// A planar position in the terrain's frame, metres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Xy {
+    /// East, metres.
+    pub x: f64,
+    /// North, metres.
+    pub y: f64,
+}
+
+impl Xy {
+    /// As a vector.
+    pub fn point(self) -> Point2 {
+        Point2::new(self.x, self.y)
+    }
+}
+
+impl From<Point2> for Xy {
+    fn from(p: Point2) -> Xy {
+        Xy { x: p.x, y: p.y }
+    }
+}
+
+/// One UAV of the team.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UavSpec {
+    /// Unique, non-empty name.
+    pub id: String,
+    /// Where it takes off (on the surface above this point).
+    pub start: Xy,
+    /// Airspeed range, m/s; default `[100, 150]`.
+    #[serde(default = "default_speed_range")]
+    pub speed_mps: Interval,
+}
+
+/// A threat mountain: a Gaussian peak fused into the terrain (SPEC 2).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PeakSpec {
+    /// Peak height, metres, on the DEM's own datum (the fused terrain is the larger of the two).
+    pub height_m: f64,
+    /// Spreads `sx`, `sy`, metres.
+    pub spread_m: Xy,
+}
+
+/// A threat: a circular range with an inverse-fourth-power cost, optionally a peak.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThreatSpec {
+    /// Name; default `T1`, `T2`, ... by position.
+    #[serde(default)]
+    pub id: Option<String>,
+    /// Centre of the threat.
+    pub center: Xy,
+    /// Range radius `R`, metres; default `max(sx, sy)` for a threat mountain, required otherwise.
+    #[serde(default)]
+    pub radius_m: Option<f64>,
+    /// Weight `w`; default 1.
+    #[serde(default = "one")]
+    pub weight: f64,
+    /// Makes the threat a threat mountain.
+    #[serde(default)]
+    pub peak: Option<PeakSpec>,
+}
+
+/// A circular no-fly zone: every cell whose centre lies inside is impassable.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoFlyZone {
+    /// Name; default `Z1`, `Z2`, ... by position.
+    #[serde(default)]
+    pub id: Option<String>,
+    /// Centre.
+    pub center: Xy,
+    /// Radius, metres.
+    pub radius_m: f64,
+}
+
+/// Which planner to run (SPEC 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Algorithm {
+    /// Grid A* on fuel + height only (the method's baseline; ignores threats).
+    Astar,
+    /// ABC waypoints + A* refinement on the full cost (the method).
+    Hybrid,
+    /// Grid A* on the full cost: the exact grid optimum of `J`.
+    Optimal,
+}
+
+impl Algorithm {
+    /// The snake_case name used in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Astar => "astar",
+            Algorithm::Hybrid => "hybrid",
+            Algorithm::Optimal => "optimal",
+        }
+    }
+}
+
+/// Planner settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerParams {
+    /// Default `hybrid`.
+    pub algorithm: Algorithm,
+    /// ABC colony size (employed + onlookers); food sources = population / 2. Default 50.
+    pub population: usize,
+    /// ABC iterations per run. Default 60.
+    pub iterations: usize,
+    /// Waypoints ABC places between start and target. Default 5.
+    pub waypoints: usize,
+    /// Independent ABC runs; the lowest-cost run is kept. Default 10.
+    pub runs: usize,
+    /// Seed of every stochastic step. Default 1.
+    pub seed: u64,
+    /// Failed trials before a scout replaces a food source; default
+    /// `food sources * waypoints` (Karaboga's rule `SN * D`).
+    pub abc_limit: Option<usize>,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        PlannerParams {
+            algorithm: Algorithm::Hybrid,
+            population: 50,
+            iterations: 60,
+            waypoints: 5,
+            runs: 10,
+            seed: 1,
+            abc_limit: None,
+        }
+    }
+}
+
+/// Cost weights (SPEC 4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CostParams {
+    /// `beta` in `J = (1 - beta)(J_fuel + J_height / 2) + beta J_threat`, in [0, 1]. Default 0.5.
+    pub threat_weight: f64,
+}
+
+impl Default for CostParams {
+    fn default() -> Self {
+        CostParams { threat_weight: 0.5 }
+    }
+}
+
+/// Flight constraints and the surface they shape (SPEC 3 and 6).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ConstraintParams {
+    /// Height of the minimum threat surface above the (smoothed) terrain, metres. Default 50.
+    pub clearance_m: f64,
+    /// Climb and dive limit, degrees in (0, 90). Default 60 (the method's).
+    pub max_climb_deg: f64,
+    /// Largest heading change at a track point, degrees. Default 60.
+    pub max_turn_deg: f64,
+    /// Cells whose surface lies above this altitude are impassable. Default none.
+    pub max_altitude_m: Option<f64>,
+    /// Smallest turn radius the airframe flies, metres; checked when given. Default none.
+    pub min_turn_radius_m: Option<f64>,
+    /// Half-width in cells of the box filter that smooths the terrain under the
+    /// surface (0 = none). Default 1 (a 3 x 3 mean).
+    pub smoothing_cells: usize,
+}
+
+impl Default for ConstraintParams {
+    fn default() -> Self {
+        ConstraintParams {
+            clearance_m: 50.0,
+            max_climb_deg: 60.0,
+            max_turn_deg: 60.0,
+            max_altitude_m: None,
+            min_turn_radius_m: None,
+            smoothing_cells: 1,
+        }
+    }
+}
+
+/// Arrival coordination settings (SPEC 7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CoordinationParams {
+    /// Range of the interval between sequential arrivals, seconds. Default `[0, 600]`.
+    pub interval_s: Interval,
+}
+
+impl Default for CoordinationParams {
+    fn default() -> Self {
+        CoordinationParams { interval_s: default_interval() }
+    }
+}
+
+/// A whole mission (see the module doc).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mission {
+    /// The terrain to plan over; used by the service, ignored by the command line.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub terrain_id: Option<String>,
+    /// Wall-clock budget for the job, seconds; used by the service (capped by its own).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_budget_s: Option<f64>,
+    /// The common target.
+    pub target: Xy,
+    /// The team, at least one.
+    pub uavs: Vec<UavSpec>,
+    /// Threats and threat mountains.
+    #[serde(default)]
+    pub threats: Vec<ThreatSpec>,
+    /// Circular no-fly zones.
+    #[serde(default)]
+    pub no_fly_zones: Vec<NoFlyZone>,
+    /// Planner settings.
+    #[serde(default)]
+    pub planner: PlannerParams,
+    /// Cost weights.
+    #[serde(default)]
+    pub cost: CostParams,
+    /// Flight constraints.
+    #[serde(default)]
+    pub constraints: ConstraintParams,
+    /// Arrival coordination.
+    #[serde(default)]
+    pub coordination: CoordinationParams,
+}
+
+fn one() -> f64 {
+    1.0
+}

@@ -1,0 +1,251 @@
+//! The one entry point the service and the command line call: mission in, tracks
+//! and coordination out.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::constraints::{Limits, check_track};
+use super::control::{Phase, RunControl};
+use super::coordination::{CoordinationRequest, CoordinationUav, coordinate};
+use super::grid::{Grid, GridError, Point2};
+use super::mission::{Algorithm, Mission, Xy};
+use super::planners::{PlannerFailure, UavPlan, plan_uav};
+use super::result::{PlanResult, SurfaceSummary, Track, TrackPoint};
+use super::space::PlanningSpace;
+use super::surface::{Surface, SurfaceParams};
+use super::threat::{Threat, ThreatField, fuse_peaks};
+use super::validate::{FieldError, validate_mission};
+
+/// Why a mission has no result.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    /// A field of the mission is wrong (also: a start outside the terrain or on
+    /// impassable cells).
+    #[error("invalid mission: {0}")]
+    Invalid(FieldError),
+    /// A UAV's target cannot be reached over passable terrain.
+    #[error("unreachable: {0}")]
+    Unreachable(FieldError),
+    /// The caller's cancel flag was set.
+    #[error("canceled")]
+    Canceled,
+    /// The terrain could not be fused (never for a checked grid).
+    #[error("terrain: {0}")]
+    Terrain(#[from] GridError),
+}
+
+/// Options that do not change the plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PlanOptions {
+    /// Put wall-clock timings into the result (then two identical runs differ there).
+    pub record_timings: bool,
+}
+
+/// Fuses the mission's threat mountains into the terrain and builds the minimum
+/// threat surface, the threat field and the cost model (SPEC 2-4).
+///
+/// # Errors
+/// [`PlanError::Terrain`] (never for a checked grid).
+///
+/// Complexity: O(cells * (threats + passes)).
+pub fn build_space(terrain: &Grid, mission: &Mission) -> Result<PlanningSpace, PlanError> {
+    let threats: Vec<Threat> = mission.threats.iter().enumerate().map(|(i, t)| Threat::from_spec(i, t)).collect();
+    let fused = fuse_peaks(terrain, &threats)?;
+    let c = &mission.constraints;
+    let params = SurfaceParams {
+        clearance: c.clearance_m,
+        max_climb: c.max_climb_deg.to_radians(),
+        smoothing_cells: c.smoothing_cells,
+        max_altitude: c.max_altitude_m,
+    };
+    let field = ThreatField::new(&threats, fused.dx().min(fused.dy()));
+    let surface = Surface::build(fused, &params, &mission.no_fly_zones);
+    Ok(PlanningSpace::new(surface, field, mission.cost.threat_weight))
+}
+
+fn locate(space: &PlanningSpace, p: Xy, field: String) -> Result<(usize, Point2), PlanError> {
+    let g = &space.surface.fused;
+    let point = p.point();
+    if !g.contains(point) {
+        let (lo, hi) = (g.origin(), g.far_corner());
+        return Err(PlanError::Invalid(FieldError::new(
+            field,
+            format!("({}, {}) lies outside the terrain (x {} to {}, y {} to {})", p.x, p.y, lo.x, hi.x, lo.y, hi.y),
+        )));
+    }
+    let (c, r) = g.cell_of(point);
+    let index = g.index(c, r);
+    if !space.surface.is_passable(index) {
+        return Err(PlanError::Invalid(FieldError::new(
+            field,
+            format!(
+                "({}, {}) lies on impassable terrain (no-data, a no-fly zone, or a surface above max_altitude_m)",
+                p.x, p.y
+            ),
+        )));
+    }
+    Ok((index, point))
+}
+
+/// Plans every UAV of a mission over a terrain and coordinates their arrival.
+///
+/// Deterministic: the same terrain, mission and seed give the same result, whatever
+/// the number of threads (UAVs and ABC runs run in parallel on rayon; each draws
+/// from its own seeded stream). Progress is reported through `ctl` per ABC
+/// iteration; the cancel flag is polled there and inside every search.
+///
+/// # Errors
+/// [`PlanError`]: an invalid field, an unreachable target, or cancellation.
+pub fn plan_mission(
+    terrain: &Grid,
+    mission: &Mission,
+    options: &PlanOptions,
+    ctl: &RunControl,
+) -> Result<PlanResult, PlanError> {
+    let t0 = Instant::now();
+    validate_mission(mission).map_err(PlanError::Invalid)?;
+    ctl.report(Phase::Surface, 0.0);
+    let space = build_space(terrain, mission)?;
+    let surface_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let goal = locate(&space, mission.target, "target".into())?;
+    let starts = mission
+        .uavs
+        .iter()
+        .enumerate()
+        .map(|(i, u)| locate(&space, u.start, format!("uavs[{i}].start")))
+        .collect::<Result<Vec<_>, _>>()?;
+    ctl.checkpoint().map_err(|_| PlanError::Canceled)?;
+    let p = &mission.planner;
+    let units_per_uav = if p.algorithm == Algorithm::Hybrid { p.runs * p.iterations } else { 1 };
+    let total_units = (units_per_uav * mission.uavs.len()).max(1) as f64;
+    let done = AtomicUsize::new(0);
+    let tick = || {
+        let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+        ctl.report(Phase::Planning, 0.05 + 0.85 * d as f64 / total_units);
+    };
+    ctl.report(Phase::Planning, 0.05);
+    let plans: Vec<UavPlan> = starts
+        .par_iter()
+        .enumerate()
+        .map(|(i, &start)| {
+            let plan = plan_uav(&space, start, goal, p, i as u64, ctl, &tick);
+            if p.algorithm != Algorithm::Hybrid {
+                tick();
+            }
+            plan.map_err(|e| match e {
+                PlannerFailure::Canceled => PlanError::Canceled,
+                PlannerFailure::Unreachable => PlanError::Unreachable(FieldError::new(
+                    "target",
+                    format!("cannot be reached from uavs[{i}].start over passable terrain"),
+                )),
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    ctl.report(Phase::Coordinating, 0.9);
+    let tracks: Vec<Track> = plans
+        .into_iter()
+        .zip(&mission.uavs)
+        .zip(&starts)
+        .map(|((plan, uav), start)| build_track(&space, mission, &uav.id, plan, start.1, goal.1, options))
+        .collect();
+    let coordination = coordinate_tracks(mission, &tracks)?;
+    let mut timings_ms = BTreeMap::new();
+    if options.record_timings {
+        timings_ms.insert("surface", surface_ms);
+        timings_ms.insert("total", t0.elapsed().as_secs_f64() * 1e3);
+    }
+    ctl.report(Phase::Coordinating, 1.0);
+    Ok(PlanResult { tracks, coordination, surface: summarize(&space), seed: p.seed, timings_ms })
+}
+
+/// The polyline of a cell path: the exact start, the cell centres between, and the
+/// exact target (so a start off a cell centre is flown from where it is).
+pub fn polyline(space: &PlanningSpace, cells: &[usize], start: Point2, goal: Point2) -> Vec<Point2> {
+    let mut pts: Vec<Point2> = cells.iter().map(|&c| space.surface.center(c)).collect();
+    if pts.len() < 2 {
+        pts = vec![start, goal];
+    } else {
+        pts[0] = start;
+        let last = pts.len() - 1;
+        pts[last] = goal;
+    }
+    pts.dedup();
+    pts
+}
+
+fn build_track(
+    space: &PlanningSpace,
+    mission: &Mission,
+    uav_id: &str,
+    plan: UavPlan,
+    start: Point2,
+    goal: Point2,
+    options: &PlanOptions,
+) -> Track {
+    let t0 = Instant::now();
+    let pts = polyline(space, &plan.cells, start, goal);
+    let cost = space.track_cost(&pts);
+    let fused = &space.surface.fused;
+    let z: Vec<f64> = pts.iter().map(|p| space.surface.height_at(*p)).collect();
+    let points: Vec<TrackPoint> = pts
+        .iter()
+        .zip(&z)
+        .map(|(p, &z)| TrackPoint { x: p.x, y: p.y, z, agl_m: z - fused.sample(*p).unwrap_or(z) })
+        .collect();
+    let length_m = points
+        .windows(2)
+        .map(|w| ((w[1].x - w[0].x).powi(2) + (w[1].y - w[0].y).powi(2) + (w[1].z - w[0].z).powi(2)).sqrt())
+        .sum();
+    let c = &mission.constraints;
+    let limits = Limits {
+        clearance_m: c.clearance_m,
+        max_climb_deg: c.max_climb_deg,
+        max_turn_deg: c.max_turn_deg,
+        min_turn_radius_m: c.min_turn_radius_m,
+    };
+    let constraints = check_track(&pts, &z, fused, &limits);
+    let mut timings_ms = BTreeMap::new();
+    if options.record_timings {
+        timings_ms = plan.timings_ms;
+        timings_ms.insert("report", t0.elapsed().as_secs_f64() * 1e3);
+    }
+    Track {
+        uav_id: uav_id.to_string(),
+        algorithm: mission.planner.algorithm,
+        points,
+        waypoints: plan.waypoints.into_iter().map(Xy::from).collect(),
+        length_m,
+        cost,
+        constraints,
+        convergence: plan.convergence,
+        stats: plan.stats,
+        expanded_nodes: plan.expanded,
+        timings_ms,
+    }
+}
+
+fn coordinate_tracks(mission: &Mission, tracks: &[Track]) -> Result<super::coordination::Coordination, PlanError> {
+    let request = CoordinationRequest {
+        uavs: tracks
+            .iter()
+            .zip(&mission.uavs)
+            .map(|(t, u)| CoordinationUav { id: u.id.clone(), track_length_m: t.length_m, speed_mps: u.speed_mps })
+            .collect(),
+        interval_s: mission.coordination.interval_s,
+    };
+    coordinate(&request).map_err(|e| PlanError::Invalid(FieldError::new(e.field.clone(), e.to_string())))
+}
+
+fn summarize(space: &PlanningSpace) -> SurfaceSummary {
+    let v = space.surface.values();
+    let (min_m, max_m) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    SurfaceSummary {
+        min_m,
+        max_m,
+        impassable_cells: space.surface.passable().iter().filter(|p| !**p).count(),
+        slope_limit: space.surface.slope_limit(),
+    }
+}

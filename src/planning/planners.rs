@@ -1,0 +1,128 @@
+//! One UAV, one planner: start and goal in, a cell path (and its ABC story) out.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use super::control::{Canceled, RunControl};
+use super::grid::Point2;
+use super::hybrid::{HybridParams, RunStats, WaypointFrame, abc_waypoints, optimal_search, refine};
+use super::mission::{Algorithm, PlannerParams};
+use super::search::astar_grid;
+use super::space::PlanningSpace;
+
+/// What a planner found for one UAV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UavPlan {
+    /// Cell path, start cell first.
+    pub cells: Vec<usize>,
+    /// ABC waypoints (hybrid).
+    pub waypoints: Vec<Point2>,
+    /// Convergence of the kept ABC run (hybrid).
+    pub convergence: Vec<f64>,
+    /// Spread over runs (hybrid).
+    pub stats: Option<RunStats>,
+    /// Grid nodes expanded (single searches; 0 when not counted).
+    pub expanded: usize,
+    /// Stage timings, ms.
+    pub timings_ms: BTreeMap<&'static str, f64>,
+}
+
+/// Why a UAV has no track.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum PlannerFailure {
+    /// No passable path joins start and goal.
+    #[error("the target cannot be reached from the start over passable terrain")]
+    Unreachable,
+    /// The caller canceled.
+    #[error("canceled")]
+    Canceled,
+}
+
+impl From<Canceled> for PlannerFailure {
+    fn from(_: Canceled) -> Self {
+        PlannerFailure::Canceled
+    }
+}
+
+fn ms(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1e3
+}
+
+/// Plans one UAV from cell `start` (exact point `start_p`) to cell `goal`
+/// (`goal_p`) with the mission's planner. `stream` is the UAV's position, so that
+/// every UAV draws its own random numbers from the job's seed; `tick` is called
+/// once per ABC iteration (hybrid) for progress.
+///
+/// # Errors
+/// [`PlannerFailure`].
+#[allow(clippy::too_many_arguments)]
+pub fn plan_uav(
+    space: &PlanningSpace,
+    (start, start_p): (usize, Point2),
+    (goal, goal_p): (usize, Point2),
+    params: &PlannerParams,
+    stream: u64,
+    ctl: &RunControl,
+    tick: &(dyn Fn() + Sync),
+) -> Result<UavPlan, PlannerFailure> {
+    let t0 = Instant::now();
+    let mut plan = UavPlan {
+        cells: Vec::new(),
+        waypoints: Vec::new(),
+        convergence: Vec::new(),
+        stats: None,
+        expanded: 0,
+        timings_ms: BTreeMap::new(),
+    };
+    match params.algorithm {
+        Algorithm::Astar => {
+            let goal_c = space.surface.center(goal);
+            let found = astar_grid(
+                &space.surface,
+                start,
+                goal,
+                |a, d, b| space.edge_distance_cost(a, d, b),
+                |c| (space.surface.center(c) - goal_c).norm(),
+                ctl,
+            )?
+            .ok_or(PlannerFailure::Unreachable)?;
+            plan.expanded = found.expanded;
+            plan.cells = found.cells;
+            plan.timings_ms.insert("search", ms(t0));
+        }
+        Algorithm::Optimal => {
+            plan.cells = optimal_search(space, start, goal, ctl)?.ok_or(PlannerFailure::Unreachable)?;
+            plan.timings_ms.insert("search", ms(t0));
+        }
+        Algorithm::Hybrid => {
+            let g = &space.surface.fused;
+            let lo = g.cell_center(0, 0);
+            let hi = g.cell_center(g.cols() - 1, g.rows() - 1);
+            let frame = WaypointFrame::new(start_p, goal_p, params.waypoints, lo, hi);
+            let hp = HybridParams {
+                population: params.population,
+                iterations: params.iterations,
+                waypoints: params.waypoints,
+                runs: params.runs,
+                limit: params.abc_limit,
+                seed: params.seed,
+                stream,
+            };
+            let (run, stats) = abc_waypoints(space, &frame, &hp, ctl, tick)?;
+            plan.timings_ms.insert("abc", ms(t0));
+            let t1 = Instant::now();
+            plan.waypoints = frame.waypoints(&run.best);
+            let mut anchors = vec![start];
+            anchors.extend(plan.waypoints.iter().map(|w| {
+                let (c, r) = g.cell_of(*w);
+                g.index(c, r)
+            }));
+            anchors.push(goal);
+            plan.cells = refine(space, &anchors, ctl)?.ok_or(PlannerFailure::Unreachable)?;
+            plan.timings_ms.insert("refine", ms(t1));
+            plan.convergence = run.convergence;
+            plan.stats = Some(stats);
+        }
+    }
+    Ok(plan)
+}

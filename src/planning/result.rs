@@ -1,0 +1,84 @@
+//! What a plan returns (the result JSON of the API).
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use super::constraints::ConstraintReport;
+use super::coordination::Coordination;
+use super::hybrid::RunStats;
+use super::mission::{Algorithm, Xy};
+use super::space::TrackCost;
+
+/// A 3D track point: on the minimum threat surface, with its height above the
+/// fused terrain.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TrackPoint {
+    /// East, metres.
+    pub x: f64,
+    /// North, metres.
+    pub y: f64,
+    /// Altitude, metres (the surface `S(x, y)`, same datum as the terrain).
+    pub z: f64,
+    /// Above the fused terrain, metres.
+    pub agl_m: f64,
+}
+
+/// One UAV's planned track.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Track {
+    /// Which UAV.
+    pub uav_id: String,
+    /// Which planner made it.
+    pub algorithm: Algorithm,
+    /// The 3D polyline: exact start, grid cell centres, exact target.
+    pub points: Vec<TrackPoint>,
+    /// The ABC waypoints (hybrid only; empty otherwise).
+    pub waypoints: Vec<Xy>,
+    /// 3D length along the points, metres (the arrival coordination uses it).
+    pub length_m: f64,
+    /// SPEC 4 cost of the final polyline.
+    pub cost: TrackCost,
+    /// SPEC 6 report.
+    pub constraints: ConstraintReport,
+    /// Best-so-far straight-track `J` per ABC iteration of the kept run (hybrid only).
+    pub convergence: Vec<f64>,
+    /// Spread of the ABC objective over runs (hybrid only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stats: Option<RunStats>,
+    /// Grid nodes the searches expanded.
+    pub expanded_nodes: usize,
+    /// Wall-clock time per stage, milliseconds (only when asked for: it is the one
+    /// part of a result that differs between identical runs).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub timings_ms: BTreeMap<&'static str, f64>,
+}
+
+/// Facts about the surface the tracks were planned on.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SurfaceSummary {
+    /// Lowest surface height, metres.
+    pub min_m: f64,
+    /// Highest surface height, metres.
+    pub max_m: f64,
+    /// Cells no track may cross (no-data, no-fly, above the altitude limit).
+    pub impassable_cells: usize,
+    /// `tan(max_climb)` used for the slope limit.
+    pub slope_limit: f64,
+}
+
+/// The whole answer to a mission.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanResult {
+    /// One track per UAV, in mission order.
+    pub tracks: Vec<Track>,
+    /// Arrival coordination over the tracks' lengths.
+    pub coordination: Coordination,
+    /// The surface.
+    pub surface: SurfaceSummary,
+    /// The seed every stochastic step drew from.
+    pub seed: u64,
+    /// Wall-clock time per stage of the whole plan, milliseconds (when asked for).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub timings_ms: BTreeMap<&'static str, f64>,
+}

@@ -1,0 +1,282 @@
+//! The minimum threat surface (SPEC 3) and the 8-neighbour lattice planners search.
+
+use super::grid::{Grid, Point2, bilinear};
+use super::mission::NoFlyZone;
+
+/// The eight moves, counter-clockwise from east: `(dcol, drow)`. Move `d + 4` is the
+/// reverse of move `d`.
+pub const MOVES: [(isize, isize); 8] = [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)];
+
+/// What shapes the surface.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceParams {
+    /// Height above the smoothed terrain, metres.
+    pub clearance: f64,
+    /// Climb/dive limit, radians.
+    pub max_climb: f64,
+    /// Box-filter half-width in cells (0 = no smoothing).
+    pub smoothing_cells: usize,
+    /// Cells above this altitude are impassable.
+    pub max_altitude: Option<f64>,
+}
+
+/// The lowest surface a UAV may fly on, over the fused terrain, with its
+/// impassable mask. Values are at cell centres (same lattice as the terrain) and
+/// finite everywhere, also under no-data cells.
+#[derive(Debug, Clone)]
+pub struct Surface {
+    /// The fused terrain (DEM with threat mountains).
+    pub fused: Grid,
+    values: Vec<f64>,
+    passable: Vec<bool>,
+    slope: f64,
+}
+
+impl Surface {
+    /// Builds the surface (SPEC 3): `S0 = max(smooth(z), z) + clearance`, then the
+    /// smallest `S >= S0` whose slope between any two 8-neighbours is at most
+    /// `tan(max_climb)`, by forward/backward relaxation passes repeated until nothing
+    /// changes (each pass O(cells); two or three passes on real terrain).
+    /// Impassable: no-data, above `max_altitude`, centre inside a no-fly zone.
+    ///
+    /// Complexity: O(cells * passes + cells * zones).
+    pub fn build(fused: Grid, params: &SurfaceParams, no_fly: &[NoFlyZone]) -> Surface {
+        let smooth = box_mean(&fused, params.smoothing_cells);
+        let mut values: Vec<f64> = fused
+            .heights()
+            .iter()
+            .zip(&smooth)
+            .map(|(&z, &s)| if z.is_nan() { f64::NEG_INFINITY } else { z.max(s) + params.clearance })
+            .collect();
+        let slope = params.max_climb.tan();
+        limit_slope(&mut values, fused.cols(), fused.rows(), fused.dx(), fused.dy(), slope);
+        let mut passable: Vec<bool> = fused.heights().iter().map(|z| !z.is_nan()).collect();
+        if let Some(top) = params.max_altitude {
+            for (p, v) in passable.iter_mut().zip(&values) {
+                *p &= *v <= top;
+            }
+        }
+        for zone in no_fly {
+            mark_zone(&fused, zone, &mut passable);
+        }
+        Surface { fused, values, passable, slope }
+    }
+
+    /// Surface height at every cell centre, row-major (row 0 south).
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+    /// Whether a cell may be flown over.
+    #[inline]
+    pub fn is_passable(&self, index: usize) -> bool {
+        self.passable[index]
+    }
+    /// Passable mask, row-major.
+    pub fn passable(&self) -> &[bool] {
+        &self.passable
+    }
+    /// `tan(max_climb)`.
+    pub fn slope_limit(&self) -> f64 {
+        self.slope
+    }
+    /// Columns.
+    pub fn cols(&self) -> usize {
+        self.fused.cols()
+    }
+    /// Rows.
+    pub fn rows(&self) -> usize {
+        self.fused.rows()
+    }
+    /// Surface height at a point (bilinear). O(1).
+    #[inline]
+    pub fn height_at(&self, p: Point2) -> f64 {
+        let g = &self.fused;
+        bilinear(&self.values, g.cols(), g.rows(), g.dx(), g.dy(), g.origin(), p).unwrap_or(f64::NAN)
+    }
+    /// Climb plus descent of the surface along the straight segment `a -> b`,
+    /// sampled at `steps + 1` evenly spaced points with `steps` the segment's length in
+    /// cells along its longer axis (rounded up, at least 1), so samples are at most
+    /// one cell apart and a grid edge is read at its ends only; also the number of
+    /// samples on impassable cells. The hot loop of every ABC evaluation.
+    ///
+    /// Complexity: O(steps).
+    pub fn profile(&self, a: Point2, b: Point2) -> (f64, usize) {
+        let g = &self.fused;
+        let (cols, rows) = (g.cols(), g.rows());
+        let (dx, dy, o) = (g.dx(), g.dy(), g.origin());
+        let d = b - a;
+        let steps = ((d.x.abs() / dx).max(d.y.abs() / dy) - 1e-9).ceil().max(1.0) as usize;
+        let (u0, v0) = ((a.x - o.x) / dx - 0.5, (a.y - o.y) / dy - 0.5);
+        let (du, dv) = (d.x / dx / steps as f64, d.y / dy / steps as f64);
+        let (umax, vmax) = ((cols - 1) as f64, (rows - 1) as f64);
+        let sample = |k: usize| {
+            let u = (u0 + du * k as f64).clamp(0.0, umax);
+            let v = (v0 + dv * k as f64).clamp(0.0, vmax);
+            let (i0, j0) = ((u as usize).min(cols.saturating_sub(2)), (v as usize).min(rows.saturating_sub(2)));
+            let (i1, j1) = ((i0 + 1).min(cols - 1), (j0 + 1).min(rows - 1));
+            let (fu, fv) = (u - i0 as f64, v - j0 as f64);
+            let s = &self.values;
+            let lower = s[j0 * cols + i0] * (1.0 - fu) + s[j0 * cols + i1] * fu;
+            let upper = s[j1 * cols + i0] * (1.0 - fu) + s[j1 * cols + i1] * fu;
+            let (ci, cj) = ((u + 0.5) as usize, (v + 0.5) as usize);
+            (lower * (1.0 - fv) + upper * fv, !self.passable[cj.min(rows - 1) * cols + ci.min(cols - 1)])
+        };
+        let (mut prev, b0) = sample(0);
+        let (mut climb, mut blocked) = (0.0, usize::from(b0));
+        for k in 1..=steps {
+            let (z, bk) = sample(k);
+            climb += (z - prev).abs();
+            blocked += usize::from(bk);
+            prev = z;
+        }
+        (climb, blocked)
+    }
+
+    /// Whether the cell under a point is passable.
+    #[inline]
+    pub fn passable_at(&self, p: Point2) -> bool {
+        let (c, r) = self.fused.cell_of(p);
+        self.passable[self.fused.index(c, r)]
+    }
+    /// Centre of a cell by linear index.
+    #[inline]
+    pub fn center(&self, index: usize) -> Point2 {
+        let (c, r) = self.fused.col_row(index);
+        self.fused.cell_center(c, r)
+    }
+    /// Horizontal length of move `d`.
+    #[inline]
+    pub fn move_length(&self, d: usize) -> f64 {
+        let (dc, dr) = MOVES[d];
+        let (dx, dy) = (self.fused.dx() * dc as f64, self.fused.dy() * dr as f64);
+        (dx * dx + dy * dy).sqrt()
+    }
+    /// The cell reached from `index` by move `d`, if it is on the grid and passable,
+    /// and (for a diagonal move) neither orthogonal cell it cuts past is impassable.
+    #[inline]
+    pub fn step(&self, index: usize, d: usize) -> Option<usize> {
+        let cols = self.cols() as isize;
+        let rows = self.rows() as isize;
+        let (c, r) = ((index as isize) % cols, (index as isize) / cols);
+        let (dc, dr) = MOVES[d];
+        let (nc, nr) = (c + dc, r + dr);
+        if nc < 0 || nr < 0 || nc >= cols || nr >= rows {
+            return None;
+        }
+        let n = (nr * cols + nc) as usize;
+        if !self.passable[n] {
+            return None;
+        }
+        if dc != 0 && dr != 0 {
+            let a = (r * cols + nc) as usize;
+            let b = (nr * cols + c) as usize;
+            if !self.passable[a] || !self.passable[b] {
+                return None;
+            }
+        }
+        Some(n)
+    }
+}
+
+/// Mean of the valid heights in the `(2k+1)^2` window around each cell (clipped at
+/// the edges), by a summed-area table. O(cells).
+fn box_mean(g: &Grid, k: usize) -> Vec<f64> {
+    let (cols, rows) = (g.cols(), g.rows());
+    if k == 0 {
+        return g.heights().to_vec();
+    }
+    let w = cols + 1;
+    let mut sum = vec![0.0f64; w * (rows + 1)];
+    let mut cnt = vec![0u32; w * (rows + 1)];
+    for r in 0..rows {
+        for c in 0..cols {
+            let z = g.heights()[r * cols + c];
+            let (zs, zc) = if z.is_nan() { (0.0, 0) } else { (z, 1) };
+            let i = (r + 1) * w + c + 1;
+            sum[i] = zs + sum[i - 1] + sum[i - w] - sum[i - w - 1];
+            cnt[i] = zc + cnt[i - 1] + cnt[i - w] - cnt[i - w - 1];
+        }
+    }
+    let mut out = vec![f64::NAN; cols * rows];
+    for r in 0..rows {
+        let (r0, r1) = (r.saturating_sub(k), (r + k + 1).min(rows));
+        for c in 0..cols {
+            let (c0, c1) = (c.saturating_sub(k), (c + k + 1).min(cols));
+            let s = sum[r1 * w + c1] - sum[r0 * w + c1] - sum[r1 * w + c0] + sum[r0 * w + c0];
+            let n = cnt[r1 * w + c1] - cnt[r0 * w + c1] - cnt[r1 * w + c0] + cnt[r0 * w + c0];
+            if n > 0 {
+                out[r * cols + c] = s / n as f64;
+            }
+        }
+    }
+    out
+}
+
+/// Raises `values` to the smallest surface whose slope between 8-neighbours is at
+/// most `slope`: `v(p) = max(v(p), v(q) - slope * |pq|)`, forward then backward
+/// raster passes until a pass pair changes nothing.
+pub fn limit_slope(values: &mut [f64], cols: usize, rows: usize, dx: f64, dy: f64, slope: f64) {
+    let drop = [slope * dx, slope * (dx * dx + dy * dy).sqrt(), slope * dy];
+    // (dcol, drow, index into drop) for the half-masks already visited in each pass.
+    const FORWARD: [(isize, isize, usize); 4] = [(-1, 0, 0), (-1, -1, 1), (0, -1, 2), (1, -1, 1)];
+    const BACKWARD: [(isize, isize, usize); 4] = [(1, 0, 0), (1, 1, 1), (0, 1, 2), (-1, 1, 1)];
+    loop {
+        let mut changed = false;
+        for r in 0..rows {
+            for c in 0..cols {
+                changed |= relax(values, cols, rows, c, r, &FORWARD, &drop);
+            }
+        }
+        for r in (0..rows).rev() {
+            for c in (0..cols).rev() {
+                changed |= relax(values, cols, rows, c, r, &BACKWARD, &drop);
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+}
+
+#[inline]
+fn relax(
+    values: &mut [f64],
+    cols: usize,
+    rows: usize,
+    c: usize,
+    r: usize,
+    mask: &[(isize, isize, usize); 4],
+    drop: &[f64; 3],
+) -> bool {
+    let i = r * cols + c;
+    let mut best = values[i];
+    for &(dc, dr, k) in mask {
+        let (nc, nr) = (c as isize + dc, r as isize + dr);
+        if nc >= 0 && nr >= 0 && (nc as usize) < cols && (nr as usize) < rows {
+            let v = values[nr as usize * cols + nc as usize] - drop[k];
+            if v > best {
+                best = v;
+            }
+        }
+    }
+    if best > values[i] {
+        values[i] = best;
+        true
+    } else {
+        false
+    }
+}
+
+fn mark_zone(g: &Grid, zone: &NoFlyZone, passable: &mut [bool]) {
+    let c = zone.center.point();
+    let r2 = zone.radius_m * zone.radius_m;
+    let (c0, r0) = g.cell_of(c - Point2::new(zone.radius_m, zone.radius_m));
+    let (c1, r1) = g.cell_of(c + Point2::new(zone.radius_m, zone.radius_m));
+    for row in r0..=r1 {
+        for col in c0..=c1 {
+            if (g.cell_center(col, row) - c).norm_squared() <= r2 {
+                passable[g.index(col, row)] = false;
+            }
+        }
+    }
+}

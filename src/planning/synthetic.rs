@@ -1,0 +1,174 @@
+//! Synthetic terrain from a seed: a flat or fractal base plus Gaussian peaks, and
+//! the `paper` preset of the method's evaluation.
+
+use serde::{Deserialize, Serialize};
+
+use super::grid::{Grid, GridError, Point2};
+use super::mission::Xy;
+
+/// The base relief.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Base {
+    /// Constant height.
+    Flat {
+        /// Height, metres.
+        height_m: f64,
+    },
+    /// Seeded fractal (value-noise fBm): heights in `[height_m, height_m + relief_m]`.
+    Fractal {
+        /// Lowest height, metres.
+        height_m: f64,
+        /// Difference between the highest and lowest point, metres.
+        relief_m: f64,
+        /// Wavelength of the coarsest octave, metres.
+        wavelength_m: f64,
+        /// Number of octaves (each half the wavelength, `persistence` the amplitude).
+        octaves: u32,
+        /// Amplitude ratio between octaves, in (0, 1).
+        persistence: f64,
+        /// Seed of the noise lattice.
+        seed: u64,
+    },
+}
+
+/// A peak fused into a synthetic terrain by `max`, as a threat mountain is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SyntheticPeak {
+    /// Centre.
+    pub center: Xy,
+    /// Peak height, metres.
+    pub height_m: f64,
+    /// Spreads, metres.
+    pub spread_m: Xy,
+}
+
+/// A synthetic terrain description.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SyntheticSpec {
+    /// Columns.
+    pub cols: usize,
+    /// Rows.
+    pub rows: usize,
+    /// Square cell size, metres.
+    pub cell_m: f64,
+    /// Lower-left corner; default (0, 0).
+    #[serde(default = "zero")]
+    pub origin: Xy,
+    /// The base relief.
+    pub base: Base,
+    /// Extra peaks.
+    #[serde(default)]
+    pub peaks: Vec<SyntheticPeak>,
+}
+
+fn zero() -> Xy {
+    Xy { x: 0.0, y: 0.0 }
+}
+
+/// The method's evaluation setting: 420 x 420 cells of 30 m (12.6 km square), origin
+/// (0, 0), a seeded fractal base of 0-120 m relief. The threat mountains come with
+/// the mission (`examples/paper-mission.json`), not with the terrain.
+pub fn paper_preset() -> SyntheticSpec {
+    SyntheticSpec {
+        cols: 420,
+        rows: 420,
+        cell_m: 30.0,
+        origin: zero(),
+        base: Base::Fractal {
+            height_m: 0.0,
+            relief_m: 120.0,
+            wavelength_m: 4000.0,
+            octaves: 5,
+            persistence: 0.5,
+            seed: 2026,
+        },
+        peaks: Vec::new(),
+    }
+}
+
+/// Builds the grid of a synthetic spec, refusing more than `max_cells` cells before
+/// allocating.
+///
+/// # Errors
+/// [`GridError`] for a bad size, cell size or origin, or non-finite parameters.
+///
+/// Complexity: O(cells * (octaves + peaks)).
+pub fn generate(spec: &SyntheticSpec, max_cells: u64) -> Result<Grid, GridError> {
+    Grid::check_size(spec.cols as u64, spec.rows as u64, max_cells)?;
+    let origin = spec.origin.point();
+    let mut heights = vec![0.0; spec.cols * spec.rows];
+    for r in 0..spec.rows {
+        for c in 0..spec.cols {
+            let p = origin + Point2::new((c as f64 + 0.5) * spec.cell_m, (r as f64 + 0.5) * spec.cell_m);
+            heights[r * spec.cols + c] = base_height(&spec.base, p);
+        }
+    }
+    if let Base::Fractal { height_m, relief_m, .. } = spec.base {
+        normalise(&mut heights, height_m, relief_m);
+    }
+    let mut grid = Grid::new(spec.cols, spec.rows, spec.cell_m, spec.cell_m, origin, heights)?;
+    if !spec.peaks.is_empty() {
+        let threats: Vec<_> = spec
+            .peaks
+            .iter()
+            .map(|p| super::threat::Threat {
+                id: String::new(),
+                center: p.center.point(),
+                radius: 0.0,
+                weight: 0.0,
+                peak: Some(super::threat::Peak { height: p.height_m, sx: p.spread_m.x, sy: p.spread_m.y }),
+            })
+            .collect();
+        grid = super::threat::fuse_peaks(&grid, &threats)?;
+    }
+    Ok(grid)
+}
+
+fn base_height(base: &Base, p: Point2) -> f64 {
+    match *base {
+        Base::Flat { height_m } => height_m,
+        Base::Fractal { wavelength_m, octaves, persistence, seed, .. } => {
+            let mut amplitude = 1.0;
+            let mut frequency = 1.0 / wavelength_m.max(1e-9);
+            let mut z = 0.0;
+            for o in 0..octaves {
+                z += amplitude * value_noise(p.x * frequency, p.y * frequency, seed.wrapping_add(o as u64));
+                amplitude *= persistence;
+                frequency *= 2.0;
+            }
+            z
+        }
+    }
+}
+
+fn normalise(h: &mut [f64], low: f64, relief: f64) {
+    let (lo, hi) = h.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let span = hi - lo;
+    for v in h.iter_mut() {
+        *v = if span > 0.0 { low + (*v - lo) / span * relief } else { low };
+    }
+}
+
+/// Smoothly interpolated lattice noise in [0, 1): a hash per integer lattice point,
+/// blended with the smoothstep of the fractional position.
+fn value_noise(x: f64, y: f64, seed: u64) -> f64 {
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let (sx, sy) = (fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy));
+    let (ix, iy) = (x0 as i64, y0 as i64);
+    let h = |i: i64, j: i64| lattice(i, j, seed);
+    let top = h(ix, iy) * (1.0 - sx) + h(ix + 1, iy) * sx;
+    let bottom = h(ix, iy + 1) * (1.0 - sx) + h(ix + 1, iy + 1) * sx;
+    top * (1.0 - sy) + bottom * sy
+}
+
+fn lattice(i: i64, j: i64, seed: u64) -> f64 {
+    let mut z = seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (j as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
+}

@@ -1,0 +1,186 @@
+//! Threats, the fused terrain and the threat cost (SPEC 2).
+
+use super::grid::{Grid, GridError, Point2};
+use super::mission::ThreatSpec;
+
+/// A threat mountain's peak: `h * exp(-((x-x0)/sx)^2 - ((y-y0)/sy)^2)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Peak {
+    /// Peak height, metres (same datum as the DEM).
+    pub height: f64,
+    /// Spread east, metres.
+    pub sx: f64,
+    /// Spread north, metres.
+    pub sy: f64,
+}
+
+/// A resolved threat: every default applied.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Threat {
+    /// Name.
+    pub id: String,
+    /// Centre.
+    pub center: Point2,
+    /// Range radius `R`, metres.
+    pub radius: f64,
+    /// Weight `w`.
+    pub weight: f64,
+    /// Set for a threat mountain.
+    pub peak: Option<Peak>,
+}
+
+impl Threat {
+    /// Resolves a mission threat; a threat mountain without a radius gets
+    /// `R = max(sx, sy)`. Call after validation (a plain threat has a radius).
+    pub fn from_spec(index: usize, spec: &ThreatSpec) -> Threat {
+        let peak = spec.peak.map(|p| Peak { height: p.height_m, sx: p.spread_m.x, sy: p.spread_m.y });
+        let radius = spec.radius_m.or(peak.map(|p| p.sx.max(p.sy))).unwrap_or(0.0);
+        Threat {
+            id: spec.id.clone().unwrap_or_else(|| format!("T{}", index + 1)),
+            center: spec.center.point(),
+            radius,
+            weight: spec.weight,
+            peak,
+        }
+    }
+}
+
+/// `z(x,y) = max(z_dem(x,y), sum_i peak_i(x,y))` at every cell centre (SPEC 2);
+/// no-data cells stay no-data.
+///
+/// Complexity: O(cells * peaks).
+///
+/// # Errors
+/// Only if the DEM itself was invalid (never for a checked grid).
+pub fn fuse_peaks(dem: &Grid, threats: &[Threat]) -> Result<Grid, GridError> {
+    let peaks: Vec<(Point2, Peak)> = threats.iter().filter_map(|t| t.peak.map(|p| (t.center, p))).collect();
+    if peaks.is_empty() {
+        return Ok(dem.clone());
+    }
+    let mut values = dem.heights().to_vec();
+    for row in 0..dem.rows() {
+        for col in 0..dem.cols() {
+            let i = dem.index(col, row);
+            if values[i].is_nan() {
+                continue;
+            }
+            let c = dem.cell_center(col, row);
+            let z_peaks: f64 = peaks
+                .iter()
+                .map(|(p0, pk)| {
+                    let u = (c.x - p0.x) / pk.sx;
+                    let v = (c.y - p0.y) / pk.sy;
+                    pk.height * (-(u * u) - v * v).exp()
+                })
+                .sum();
+            values[i] = values[i].max(z_peaks);
+        }
+    }
+    dem.with_values(values)
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Term {
+    cx: f64,
+    cy: f64,
+    r2: f64,
+    weight: f64,
+}
+
+/// The point and segment threat cost of a set of threats (SPEC 2).
+///
+/// `f(p) = sum over threats with d <= R of w (R / max(d, d_min))^4`, `d_min` one
+/// cell size (the smaller of `dx`, `dy`), so `f = w` at the range boundary.
+#[derive(Debug, Clone)]
+pub struct ThreatField {
+    terms: Vec<Term>,
+    d_min2: f64,
+}
+
+impl ThreatField {
+    /// Builds the field; `d_min` is the singularity guard (one cell size).
+    pub fn new(threats: &[Threat], d_min: f64) -> ThreatField {
+        let terms = threats
+            .iter()
+            .filter(|t| t.radius > 0.0 && t.weight > 0.0)
+            .map(|t| Term { cx: t.center.x, cy: t.center.y, r2: t.radius * t.radius, weight: t.weight })
+            .collect();
+        ThreatField { terms, d_min2: d_min * d_min }
+    }
+
+    /// Whether there is no threat at all (every cost is 0).
+    pub fn is_empty(&self) -> bool {
+        self.terms.is_empty()
+    }
+
+    /// Point threat cost `f(p)` (dimensionless). O(threats).
+    #[inline]
+    pub fn point_cost(&self, p: Point2) -> f64 {
+        let mut f = 0.0;
+        for t in &self.terms {
+            let ex = p.x - t.cx;
+            let ey = p.y - t.cy;
+            let d2 = ex * ex + ey * ey;
+            if d2 <= t.r2 {
+                let q = t.r2 / d2.max(self.d_min2);
+                f += t.weight * q * q;
+            }
+        }
+        f
+    }
+
+    /// Segment threat cost: `(L / 5) * sum of f` at 1/10, 3/10, ..., 9/10 of the
+    /// segment (the method's 5-sample rule). The same for `(a, b)` and `(b, a)` up to
+    /// rounding. O(threats).
+    #[inline]
+    pub fn segment_cost(&self, a: Point2, b: Point2) -> f64 {
+        if self.terms.is_empty() {
+            return 0.0;
+        }
+        let d = b - a;
+        let sum: f64 = [0.1, 0.3, 0.5, 0.7, 0.9].iter().map(|&t| self.point_cost(a + d * t)).sum();
+        d.norm() / 5.0 * sum
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn threat(x: f64, y: f64, r: f64, w: f64) -> Threat {
+        Threat { id: "t".into(), center: Point2::new(x, y), radius: r, weight: w, peak: None }
+    }
+
+    #[test]
+    fn point_cost_is_w_at_the_boundary_and_zero_outside() {
+        let f = ThreatField::new(&[threat(0.0, 0.0, 100.0, 2.0)], 10.0);
+        assert!((f.point_cost(Point2::new(100.0, 0.0)) - 2.0).abs() < 1e-12);
+        assert!((f.point_cost(Point2::new(50.0, 0.0)) - 32.0).abs() < 1e-9);
+        assert_eq!(f.point_cost(Point2::new(100.1, 0.0)), 0.0);
+        // capped at d_min
+        assert!((f.point_cost(Point2::new(0.0, 0.0)) - 2.0 * 1e4).abs() < 1e-6);
+    }
+
+    #[test]
+    fn segment_cost_uses_the_five_samples() {
+        let f = ThreatField::new(&[threat(0.0, 0.0, 100.0, 1.0)], 1.0);
+        let a = Point2::new(-200.0, 50.0);
+        let b = Point2::new(200.0, 50.0);
+        let expect: f64 =
+            [0.1, 0.3, 0.5, 0.7, 0.9].iter().map(|t| f.point_cost(a + (b - a) * *t)).sum::<f64>() * 400.0 / 5.0;
+        assert!((f.segment_cost(a, b) - expect).abs() < 1e-9);
+        assert!((f.segment_cost(a, b) - f.segment_cost(b, a)).abs() < 1e-9);
+        assert_eq!(f.segment_cost(Point2::new(500.0, 0.0), Point2::new(600.0, 0.0)), 0.0);
+    }
+
+    #[test]
+    fn peaks_raise_the_terrain_but_never_lower_it() {
+        let dem = Grid::new(3, 3, 10.0, 10.0, Point2::new(-15.0, -15.0), vec![50.0; 9]).unwrap();
+        let mut t = threat(0.0, 0.0, 0.0, 1.0);
+        t.peak = Some(Peak { height: 100.0, sx: 10.0, sy: 10.0 });
+        let fused = fuse_peaks(&dem, &[t]).unwrap();
+        assert_eq!(fused.get(1, 1), Some(100.0));
+        let corner = 100.0 * (-2.0f64).exp();
+        assert_eq!(fused.get(0, 0), Some(50.0f64.max(corner)));
+    }
+}
