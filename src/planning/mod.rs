@@ -5,6 +5,9 @@
 
 pub mod coordination;
 pub mod formats;
+pub mod geo;
 pub mod grid;
 
+pub use formats::{FormatError, ReadLimits, TerrainFormat, detect_format, read_terrain};
+pub use geo::{EquirectangularFrame, vincenty_distance_m};
 pub use grid::{GeodeticOrigin, Georef, Grid, GridError, Point2, Projection};

@@ -1,1 +1,276 @@
-//! Terrain file formats (being written).
+//! Terrain file formats: detection, readers and writers.
+//!
+//! Readers take the file's bytes (the core does no I/O) and return a checked
+//! [`Grid`] in the crate's convention (row 0 south, origin the lower-left corner of
+//! the lower-left cell, `NaN` no-data). Supported:
+//!
+//! | format | reader | writer |
+//! |---|---|---|
+//! | ESRI ASCII grid (`.asc`) | [`read_terrain`] | [`write_esri_ascii`] |
+//! | Surfer 6 text (DSAA) | [`read_terrain`] | [`write_dsaa`] |
+//! | Surfer 6 binary (DSBB) | [`read_terrain`] | [`write_dsbb`] |
+//! | Surfer 7 binary (DSRB) | [`read_terrain`] | [`write_dsrb`] |
+//! | single-band GeoTIFF | [`read_terrain`] | [`write_geotiff_f32`] |
+//!
+//! Every reader refuses a declared size above [`ReadLimits::max_cells`] before it
+//! allocates, never panics, and reports what is wrong and where in a
+//! [`FormatError`] whose message can be shown to an end user as is.
+//! A geographic GeoTIFF (degrees) is projected to metres on load (see
+//! [`crate::planning::geo`]).
+
+mod bytes;
+mod dsaa;
+mod dsbb;
+mod dsrb;
+mod esri;
+mod geotiff;
+mod geotiff_write;
+mod text;
+
+use std::fmt;
+
+use serde::Serialize;
+
+use super::grid::{Grid, GridError};
+
+pub use dsaa::write_dsaa;
+pub use dsbb::write_dsbb;
+pub use dsrb::write_dsrb;
+pub use esri::write_esri_ascii;
+pub use geotiff_write::write_geotiff_f32;
+
+/// A terrain file format.
+///
+/// Serialises as `"esri_ascii"`, `"surfer_dsaa"`, `"surfer_dsbb"`, `"surfer_dsrb"`,
+/// `"geotiff"` (see [`TerrainFormat::name`]); displays as a human-readable name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TerrainFormat {
+    /// ESRI ASCII grid (`.asc`, GDAL "AAIGrid").
+    EsriAscii,
+    /// Surfer 6 text grid, `DSAA` (GDAL "GSAG").
+    SurferDsaa,
+    /// Surfer 6 binary grid, `DSBB` (GDAL "GSBG").
+    SurferDsbb,
+    /// Surfer 7 binary grid, `DSRB` (GDAL "GS7BG").
+    SurferDsrb,
+    /// Single-band GeoTIFF.
+    #[serde(rename = "geotiff")]
+    GeoTiff,
+}
+
+impl TerrainFormat {
+    /// Every format, in a fixed order.
+    pub const ALL: [TerrainFormat; 5] = [
+        TerrainFormat::EsriAscii,
+        TerrainFormat::SurferDsaa,
+        TerrainFormat::SurferDsbb,
+        TerrainFormat::SurferDsrb,
+        TerrainFormat::GeoTiff,
+    ];
+
+    /// The format's stable identifier, as serialised: e.g. `"surfer_dsaa"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            TerrainFormat::EsriAscii => "esri_ascii",
+            TerrainFormat::SurferDsaa => "surfer_dsaa",
+            TerrainFormat::SurferDsbb => "surfer_dsbb",
+            TerrainFormat::SurferDsrb => "surfer_dsrb",
+            TerrainFormat::GeoTiff => "geotiff",
+        }
+    }
+
+    /// A name for people, used in error messages: e.g. `"Surfer 6 text grid (DSAA)"`.
+    pub fn label(&self) -> &'static str {
+        match self {
+            TerrainFormat::EsriAscii => "ESRI ASCII grid",
+            TerrainFormat::SurferDsaa => "Surfer 6 text grid (DSAA)",
+            TerrainFormat::SurferDsbb => "Surfer 6 binary grid (DSBB)",
+            TerrainFormat::SurferDsrb => "Surfer 7 binary grid (DSRB)",
+            TerrainFormat::GeoTiff => "GeoTIFF",
+        }
+    }
+}
+
+impl fmt::Display for TerrainFormat {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.label())
+    }
+}
+
+/// Limits a reader enforces on untrusted input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReadLimits {
+    /// The largest number of cells (`cols * rows`) accepted; a file declaring more
+    /// is refused before anything is allocated. Default 25 000 000.
+    pub max_cells: u64,
+}
+
+impl Default for ReadLimits {
+    fn default() -> ReadLimits {
+        ReadLimits {
+            max_cells: 25_000_000,
+        }
+    }
+}
+
+/// Why a terrain file could not be read (or written). Messages say what and where
+/// and are meant to be shown to an end user verbatim.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FormatError {
+    /// The bytes are none of the supported formats.
+    #[error(
+        "unrecognised terrain file: expected an ESRI ASCII grid, a Surfer grid (DSAA, DSBB or DSRB) \
+         or a GeoTIFF"
+    )]
+    UnknownFormat,
+    /// A text format has a malformed token or line.
+    #[error("{format}, line {line}: {message}")]
+    Syntax {
+        /// The format being read.
+        format: TerrainFormat,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A header field is missing, duplicated or has an impossible value.
+    #[error("{format}: header field `{field}`: {message}")]
+    BadHeader {
+        /// The format being read.
+        format: TerrainFormat,
+        /// The field's name as the format spells it.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A binary file ends before a structure it declares.
+    #[error(
+        "{format}: the file is truncated: {what} at byte {offset} needs {needed} bytes, \
+         but only {available} remain"
+    )]
+    Truncated {
+        /// The format being read.
+        format: TerrainFormat,
+        /// Byte offset where the structure starts.
+        offset: u64,
+        /// Bytes the structure needs.
+        needed: u64,
+        /// Bytes left in the file from `offset`.
+        available: u64,
+        /// What was being read, e.g. `"the heights"`.
+        what: &'static str,
+    },
+    /// A text format holds fewer or more heights than its header declares.
+    #[error("{format}: the header declares {expected} heights but the file holds {found}")]
+    ValueCount {
+        /// The format being read.
+        format: TerrainFormat,
+        /// `cols * rows`.
+        expected: u64,
+        /// Heights present (when more, counting stops at the first extra one).
+        found: u64,
+    },
+    /// The file is valid but uses a feature this reader does not support.
+    #[error("{format}: unsupported: {message}")]
+    Unsupported {
+        /// The format being read.
+        format: TerrainFormat,
+        /// What is not supported.
+        message: String,
+    },
+    /// The file's structure is damaged (reported by a decoder).
+    #[error("{format}: the file is damaged or invalid: {message}")]
+    Malformed {
+        /// The format being read.
+        format: TerrainFormat,
+        /// The decoder's explanation.
+        message: String,
+    },
+    /// The data do not make a valid grid (too many cells, no cells, all no-data...).
+    #[error("invalid terrain grid: {0}")]
+    Grid(#[from] GridError),
+}
+
+/// Identifies a terrain format from the file's leading bytes (never its name).
+///
+/// # Arguments
+/// * `bytes` - the file's contents (only the first few hundred bytes are looked at).
+///
+/// # Returns
+/// The format, or `None` when the bytes match none.
+pub fn detect_format(bytes: &[u8]) -> Option<TerrainFormat> {
+    match bytes.get(..4) {
+        Some(b"II*\0" | b"MM\0*" | b"II+\0" | b"MM\0+") => return Some(TerrainFormat::GeoTiff),
+        Some(b"DSBB") => return Some(TerrainFormat::SurferDsbb),
+        Some(b"DSRB") => return Some(TerrainFormat::SurferDsrb),
+        _ => {}
+    }
+    let text = text::strip_bom(bytes);
+    let head = &text[..text.len().min(256)];
+    let first = head
+        .split(|b| b.is_ascii_whitespace())
+        .find(|t| !t.is_empty())
+        .unwrap_or_default();
+    if first == b"DSAA" {
+        return Some(TerrainFormat::SurferDsaa);
+    }
+    let lower = first.to_ascii_lowercase();
+    esri::HEADER_KEYS
+        .iter()
+        .any(|k| k.as_bytes() == lower.as_slice())
+        .then_some(TerrainFormat::EsriAscii)
+}
+
+/// Reads a terrain file in any supported format.
+///
+/// # Arguments
+/// * `bytes` - the file's contents.
+/// * `limits` - the limits to enforce (see [`ReadLimits`]).
+///
+/// # Returns
+/// The checked grid (in metres; a geographic GeoTIFF is projected, see
+/// [`crate::planning::geo`]) and the detected format.
+///
+/// # Errors
+/// [`FormatError::UnknownFormat`] when [`detect_format`] finds nothing; otherwise the
+/// format's reader's error: syntax, header, truncation, unsupported feature, or
+/// [`FormatError::Grid`] (e.g. [`GridError::TooManyCells`], [`GridError::AllNoData`],
+/// [`GridError::InfiniteHeight`]).
+pub fn read_terrain(
+    bytes: &[u8],
+    limits: &ReadLimits,
+) -> Result<(Grid, TerrainFormat), FormatError> {
+    let format = detect_format(bytes).ok_or(FormatError::UnknownFormat)?;
+    let grid = match format {
+        TerrainFormat::EsriAscii => esri::read(bytes, limits)?,
+        TerrainFormat::SurferDsaa => dsaa::read(bytes, limits)?,
+        TerrainFormat::SurferDsbb => dsbb::read(bytes, limits)?,
+        TerrainFormat::SurferDsrb => dsrb::read(bytes, limits)?,
+        TerrainFormat::GeoTiff => geotiff::read(bytes, limits)?,
+    };
+    Ok((grid, format))
+}
+
+/// The value at or above which Surfer treats a height as blank (no-data).
+pub const SURFER_BLANK_MIN: f64 = 1.7e38;
+/// The blank value the Surfer writers use.
+pub const SURFER_BLANK: f64 = 1.701_41e38;
+
+/// Whether a Surfer height is blank: `NaN`, or finite and at least
+/// [`SURFER_BLANK_MIN`]. Infinities are not blank (the grid refuses them).
+fn surfer_blank(v: f64) -> bool {
+    v.is_nan() || (v.is_finite() && v >= SURFER_BLANK_MIN)
+}
+
+/// Rows in a file stored north first, flipped to the crate's south-first order.
+fn flip_rows(values: Vec<f64>, cols: usize) -> Vec<f64> {
+    if cols == 0 {
+        return values;
+    }
+    let mut out = Vec::with_capacity(values.len());
+    for row in values.chunks(cols).rev() {
+        out.extend_from_slice(row);
+    }
+    out
+}

@@ -1,0 +1,352 @@
+//! Single-band GeoTIFF, decoded with the `tiff` crate.
+//!
+//! Samples may be `f32`, `f64`, `i8`..`i64` or `u8`..`u64` (`f16` too), stripped or
+//! tiled, in any compression the crate decodes. The georeference comes from
+//! `ModelPixelScale` (33550) + `ModelTiepoint` (33922), or from an unrotated
+//! `ModelTransformation` (34264). Pixel-is-area: the tiepoint is the upper-left corner
+//! of the upper-left pixel (pixel-is-point, `GTRasterTypeGeoKey = 2`, is shifted by
+//! half a cell, as GDAL does). TIFF row 0 is north and is flipped. `GDAL_NODATA`
+//! (42113) marks no-data. A geographic raster (`GTModelTypeGeoKey = 2`) is projected
+//! to metres (see [`crate::planning::geo`]).
+
+use std::io::Cursor;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use tiff::decoder::{Decoder, DecodingResult, Limits};
+use tiff::tags::Tag;
+use tiff::{ColorType, TiffError};
+
+use super::{FormatError, ReadLimits, TerrainFormat, flip_rows};
+use crate::planning::geo::project_geographic;
+use crate::planning::grid::{Georef, Grid, Point2};
+
+const FORMAT: TerrainFormat = TerrainFormat::GeoTiff;
+
+/// The decoded raster and the tags that georeference it.
+struct Raw {
+    width: usize,
+    height: usize,
+    values: Vec<f64>,
+    float32: bool,
+    pixel_scale: Option<Vec<f64>>,
+    tiepoint: Option<Vec<f64>>,
+    transform: Option<Vec<f64>>,
+    geokeys: Vec<u16>,
+    nodata: Option<String>,
+}
+
+fn unsupported(message: String) -> FormatError {
+    FormatError::Unsupported {
+        format: FORMAT,
+        message,
+    }
+}
+
+fn bad(field: &str, message: String) -> FormatError {
+    FormatError::BadHeader {
+        format: FORMAT,
+        field: field.to_string(),
+        message,
+    }
+}
+
+/// Maps a decoder error to a [`FormatError`].
+fn tiff_error(e: TiffError) -> FormatError {
+    match e {
+        TiffError::UnsupportedError(u) => unsupported(u.to_string()),
+        TiffError::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            FormatError::Malformed {
+                format: FORMAT,
+                message: "the file ends before the data its directory points to (truncated?)"
+                    .into(),
+            }
+        }
+        TiffError::LimitsExceeded => FormatError::Malformed {
+            format: FORMAT,
+            message: "a structure in the file exceeds the decoder's limits".into(),
+        },
+        other => FormatError::Malformed {
+            format: FORMAT,
+            message: other.to_string(),
+        },
+    }
+}
+
+/// `ImageWidth` and `ImageLength` of the first directory, read without the decoder
+/// so the size is checked before anything is decoded. `None` when they cannot be
+/// found this way (the decoder will then report the problem).
+fn prescan_dimensions(b: &[u8]) -> Option<(u64, u64)> {
+    let le = match b.get(..2)? {
+        b"II" => true,
+        b"MM" => false,
+        _ => return None,
+    };
+    let uint = |at: usize, n: usize| -> Option<u64> {
+        let s = b.get(at..at.checked_add(n)?)?;
+        let it = s.iter().map(|&x| u64::from(x));
+        Some(if le {
+            it.rev().fold(0, |a, x| (a << 8) | x)
+        } else {
+            it.fold(0, |a, x| (a << 8) | x)
+        })
+    };
+    let big = uint(2, 2)? == 43;
+    let (ifd, count_len, entry_len, value_at) = if big {
+        (uint(8, 8)?, 8, 20, 12)
+    } else {
+        (uint(4, 4)?, 2, 12, 8)
+    };
+    let ifd = usize::try_from(ifd).ok()?;
+    let count = uint(ifd, count_len)?.min(4096) as usize;
+    let (mut w, mut h) = (None, None);
+    for i in 0..count {
+        let e = ifd
+            .checked_add(count_len)?
+            .checked_add(i.checked_mul(entry_len)?)?;
+        let (tag, ty) = (uint(e, 2)?, uint(e + 2, 2)?);
+        let v = match ty {
+            3 => uint(e + value_at, 2)?,
+            4 => uint(e + value_at, 4)?,
+            16 => uint(e + value_at, 8)?,
+            _ => continue,
+        };
+        match tag {
+            256 => w = Some(v),
+            257 => h = Some(v),
+            _ => {}
+        }
+    }
+    Some((w?, h?))
+}
+
+/// Converts any decoded sample type to `f64`.
+fn to_f64(r: DecodingResult) -> Vec<f64> {
+    match r {
+        DecodingResult::U8(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::U16(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::U32(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::U64(v) => v.into_iter().map(|x| x as f64).collect(),
+        DecodingResult::I8(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::I16(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::I32(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::I64(v) => v.into_iter().map(|x| x as f64).collect(),
+        DecodingResult::F16(v) => v.into_iter().map(|x| x.to_f64()).collect(),
+        DecodingResult::F32(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::F64(v) => v,
+    }
+}
+
+/// A tag's value as `f64`s, if present.
+fn f64_tag(d: &mut Decoder<Cursor<&[u8]>>, tag: Tag) -> Result<Option<Vec<f64>>, FormatError> {
+    d.find_tag(tag)
+        .map_err(tiff_error)?
+        .map(|v| v.into_f64_vec().map_err(tiff_error))
+        .transpose()
+}
+
+/// Decodes the image and reads the GeoTIFF tags (the part that runs the crate).
+fn decode(bytes: &[u8], limits: &ReadLimits) -> Result<Raw, FormatError> {
+    let mut lim = Limits::default();
+    let budget = usize::try_from(limits.max_cells.saturating_mul(8)).unwrap_or(usize::MAX);
+    lim.decoding_buffer_size = budget.max(1 << 16);
+    lim.intermediate_buffer_size = budget.max(1 << 16);
+    let mut d = Decoder::new(Cursor::new(bytes))
+        .map_err(tiff_error)?
+        .with_limits(lim);
+    let (w, h) = d.dimensions().map_err(tiff_error)?;
+    Grid::check_size(u64::from(w), u64::from(h), limits.max_cells)?;
+    match d.colortype().map_err(tiff_error)? {
+        ColorType::Gray(_) | ColorType::Multiband { num_samples: 1, .. } => {}
+        ColorType::Multiband { num_samples, .. } => {
+            return Err(unsupported(format!(
+                "the image has {num_samples} bands; a height raster has exactly one"
+            )));
+        }
+        other => {
+            return Err(unsupported(format!(
+                "the image is {other:?}; a height raster is a single grey band"
+            )));
+        }
+    }
+    let pixel_scale = f64_tag(&mut d, Tag::ModelPixelScaleTag)?;
+    let tiepoint = f64_tag(&mut d, Tag::ModelTiepointTag)?;
+    let transform = f64_tag(&mut d, Tag::ModelTransformationTag)?;
+    let geokeys = match d.find_tag(Tag::GeoKeyDirectoryTag).map_err(tiff_error)? {
+        Some(v) => v.into_u16_vec().map_err(tiff_error)?,
+        None => Vec::new(),
+    };
+    let nodata = match d.find_tag(Tag::GdalNodata).map_err(tiff_error)? {
+        Some(v) => Some(v.into_string().map_err(tiff_error)?),
+        None => None,
+    };
+    let image = d.read_image().map_err(tiff_error)?;
+    let float32 = matches!(image, DecodingResult::F32(_));
+    let values = to_f64(image);
+    let (width, height) = (w as usize, h as usize);
+    if values.len() != width.saturating_mul(height) {
+        return Err(FormatError::Malformed {
+            format: FORMAT,
+            message: format!(
+                "decoded {} samples for a {width} x {height} image",
+                values.len()
+            ),
+        });
+    }
+    Ok(Raw {
+        width,
+        height,
+        values,
+        float32,
+        pixel_scale,
+        tiepoint,
+        transform,
+        geokeys,
+        nodata,
+    })
+}
+
+/// A short GeoKey's value (keys stored in other tags are not needed here).
+fn geokey(keys: &[u16], id: u16) -> Option<u16> {
+    let n = usize::from(*keys.get(3)?);
+    keys.get(4..)?
+        .chunks_exact(4)
+        .take(n)
+        .find(|k| k[0] == id && k[1] == 0)
+        .map(|k| k[3])
+}
+
+/// Cell size and upper-left corner `(sx, sy, ulx, uly)` from the georeference tags.
+fn placement(raw: &Raw) -> Result<(f64, f64, f64, f64), FormatError> {
+    if let Some(t) = &raw.transform {
+        let t = t.get(..8).ok_or_else(|| {
+            bad(
+                "ModelTransformation",
+                format!("has {} values, 16 expected", t.len()),
+            )
+        })?;
+        let (a, b, d, e, f, h) = (t[0], t[1], t[3], t[4], t[5], t[7]);
+        if b != 0.0 || e != 0.0 {
+            return Err(unsupported("the raster is rotated or sheared (ModelTransformation); only north-up rasters are supported".into()));
+        }
+        if !(a > 0.0 && f < 0.0) {
+            return Err(unsupported(
+                "the raster is not north-up (ModelTransformation is flipped)".into(),
+            ));
+        }
+        return Ok((a, -f, d, h));
+    }
+    let (Some(ps), Some(tp)) = (&raw.pixel_scale, &raw.tiepoint) else {
+        return Err(bad(
+            "ModelPixelScale / ModelTiepoint",
+            "the TIFF carries no georeference (ModelPixelScale and ModelTiepoint, or ModelTransformation)".into(),
+        ));
+    };
+    let (Some(&sx), Some(&sy)) = (ps.first(), ps.get(1)) else {
+        return Err(bad(
+            "ModelPixelScale",
+            format!("has {} values, 3 expected", ps.len()),
+        ));
+    };
+    let tp6 = tp.get(..6).ok_or_else(|| {
+        bad(
+            "ModelTiepoint",
+            format!("has {} values, 6 expected", tp.len()),
+        )
+    })?;
+    if !(sx.is_finite() && sy.is_finite() && sx > 0.0 && sy > 0.0) {
+        return Err(bad(
+            "ModelPixelScale",
+            format!("the scale ({sx}, {sy}) must be finite and positive (north-up)"),
+        ));
+    }
+    let (i, j, x, y) = (tp6[0], tp6[1], tp6[3], tp6[4]);
+    let (mut ulx, mut uly) = (x - i * sx, y + j * sy);
+    if geokey(&raw.geokeys, 1025) == Some(2) {
+        // pixel-is-point: the tiepoint is the pixel's centre
+        ulx -= sx / 2.0;
+        uly += sy / 2.0;
+    }
+    Ok((sx, sy, ulx, uly))
+}
+
+/// The CRS named by the GeoKeys, e.g. `"EPSG:32616"`.
+fn crs_name(keys: &[u16]) -> Option<String> {
+    let code = geokey(keys, 3072).or_else(|| geokey(keys, 2048))?;
+    (1..32767).contains(&code).then(|| format!("EPSG:{code}"))
+}
+
+/// Applies `GDAL_NODATA` and turns the raw samples into south-first heights.
+fn heights(raw: Raw) -> Result<Vec<f64>, FormatError> {
+    let nodata = match raw
+        .nodata
+        .as_deref()
+        .map(|s| s.trim_matches(|c: char| c == '\0' || c.is_whitespace()))
+    {
+        None | Some("") => None,
+        Some(s) => Some(
+            s.parse::<f64>()
+                .map_err(|_| bad("GDAL_NODATA", format!("`{s}` is not a number")))?,
+        ),
+    };
+    let nodata = nodata.map(|v| if raw.float32 { f64::from(v as f32) } else { v });
+    let mut values = raw.values;
+    if let Some(nd) = nodata {
+        values
+            .iter_mut()
+            .filter(|v| **v == nd)
+            .for_each(|v| *v = f64::NAN);
+    }
+    Ok(flip_rows(values, raw.width))
+}
+
+/// Reads a single-band GeoTIFF.
+///
+/// # Errors
+/// [`FormatError::Grid`] (e.g. too many cells, checked before decoding),
+/// [`FormatError::Unsupported`] (several bands, rotation, an unknown compression),
+/// [`FormatError::BadHeader`] (no or bad georeference), [`FormatError::Malformed`]
+/// (damaged file; a panic inside the decoder is also reported this way).
+pub(super) fn read(bytes: &[u8], limits: &ReadLimits) -> Result<Grid, FormatError> {
+    if let Some((w, h)) = prescan_dimensions(bytes) {
+        Grid::check_size(w, h, limits.max_cells)?;
+    }
+    let raw = catch_unwind(AssertUnwindSafe(|| decode(bytes, limits))).map_err(|_| {
+        FormatError::Malformed {
+            format: FORMAT,
+            message: "the TIFF decoder could not make sense of the file".into(),
+        }
+    })??;
+    let (sx, sy, ulx, uly) = placement(&raw)?;
+    let (cols, rows) = (raw.width, raw.height);
+    let crs = crs_name(&raw.geokeys);
+    let geographic = geokey(&raw.geokeys, 1024) == Some(2);
+    let lower_left = (ulx, uly - rows as f64 * sy);
+    let values = heights(raw)?;
+    if !geographic {
+        let mut grid = Grid::new(
+            cols,
+            rows,
+            sx,
+            sy,
+            Point2::new(lower_left.0, lower_left.1),
+            values,
+        )?;
+        grid.georef = Georef {
+            crs,
+            ..Georef::default()
+        };
+        return Ok(grid);
+    }
+    let p = project_geographic(cols, rows, (sx, sy), lower_left, crs).ok_or_else(|| {
+        bad(
+            "ModelTiepoint",
+            format!(
+                "the geographic extent from ({}, {}) is not valid longitudes and latitudes",
+                lower_left.0, lower_left.1
+            ),
+        )
+    })?;
+    let mut grid = Grid::new(cols, rows, p.dx, p.dy, p.origin, values)?;
+    grid.georef = p.georef;
+    Ok(grid)
+}
