@@ -194,7 +194,7 @@ pub(super) fn fmt_num(out: &mut String, v: f64) {
 
 /// A no-data marker no valid height uses: `-9999` unless taken.
 fn pick_nodata(grid: &Grid) -> f64 {
-    let used = |c: f64| grid.heights().iter().any(|&h| h == c);
+    let used = |c: f64| grid.heights().contains(&c);
     let mut c = -9999.0;
     while used(c) && c > -1e300 {
         c = c * 10.0 - 9.0;
