@@ -29,7 +29,7 @@ mod text;
 
 use std::fmt;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::grid::{Grid, GridError};
 
@@ -41,9 +41,9 @@ pub use geotiff_write::write_geotiff_f32;
 
 /// A terrain file format.
 ///
-/// Serialises as `"esri_ascii"`, `"surfer_dsaa"`, `"surfer_dsbb"`, `"surfer_dsrb"`,
+/// Serialises (and deserialises) as `"esri_ascii"`, `"surfer_dsaa"`, `"surfer_dsbb"`, `"surfer_dsrb"`,
 /// `"geotiff"` (see [`TerrainFormat::name`]); displays as a human-readable name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TerrainFormat {
     /// ESRI ASCII grid (`.asc`, GDAL "AAIGrid").
@@ -237,6 +237,17 @@ pub fn detect_format(bytes: &[u8]) -> Option<TerrainFormat> {
 /// format's reader's error: syntax, header, truncation, unsupported feature, or
 /// [`FormatError::Grid`] (e.g. [`GridError::TooManyCells`], [`GridError::AllNoData`],
 /// [`GridError::InfiniteHeight`]).
+///
+/// # Example
+/// ```
+/// use uav_planner::planning::formats::{ReadLimits, TerrainFormat, read_terrain};
+/// let asc = b"ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 10\nNODATA_value -9999\n\
+///             3 4\n1 -9999\n";
+/// let (grid, format) = read_terrain(asc, &ReadLimits::default()).unwrap();
+/// assert_eq!(format, TerrainFormat::EsriAscii);
+/// assert_eq!(grid.get(0, 0), Some(1.0)); // row 0 is south: the last line of the file
+/// assert_eq!(grid.get(1, 0), None);
+/// ```
 pub fn read_terrain(
     bytes: &[u8],
     limits: &ReadLimits,
@@ -273,4 +284,41 @@ fn flip_rows(values: Vec<f64>, cols: usize) -> Vec<f64> {
         out.extend_from_slice(row);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats_serialise_as_snake_case_names() {
+        for f in TerrainFormat::ALL {
+            let json = serde_json::to_string(&f).unwrap();
+            assert_eq!(json, format!("\"{}\"", f.name()));
+            assert_eq!(serde_json::from_str::<TerrainFormat>(&json).unwrap(), f);
+        }
+        assert_eq!(TerrainFormat::GeoTiff.name(), "geotiff");
+        assert_eq!(
+            TerrainFormat::SurferDsrb.to_string(),
+            "Surfer 7 binary grid (DSRB)"
+        );
+    }
+
+    #[test]
+    fn detection_looks_at_bytes_only() {
+        assert_eq!(
+            detect_format(b"\xEF\xBB\xBF\r\n  NCOLS 3"),
+            Some(TerrainFormat::EsriAscii)
+        );
+        assert_eq!(
+            detect_format(b"DSAA\r\n2 2"),
+            Some(TerrainFormat::SurferDsaa)
+        );
+        assert_eq!(
+            detect_format(b"MM\0*\0\0\0\x08"),
+            Some(TerrainFormat::GeoTiff)
+        );
+        assert_eq!(detect_format(b"DSA"), None);
+        assert_eq!(detect_format(b"ncolsx 3"), None);
+    }
 }
