@@ -10,6 +10,7 @@ pub mod constraints;
 pub mod control;
 pub mod coordination;
 pub mod formats;
+pub mod geo;
 pub mod grid;
 pub mod hybrid;
 pub mod mission;
@@ -24,6 +25,8 @@ pub mod threat;
 pub mod validate;
 
 pub use control::{Canceled, Phase, Progress, RunControl};
+pub use formats::{FormatError, ReadLimits, TerrainFormat, detect_format, read_terrain};
+pub use geo::{EquirectangularFrame, vincenty_distance_m};
 pub use grid::{GeodeticOrigin, Georef, Grid, GridError, Point2, Projection};
 pub use mission::{Algorithm, Mission};
 pub use plan::{PlanError, PlanOptions, build_space, plan_mission};
