@@ -41,13 +41,7 @@ impl Surface {
     ///
     /// Complexity: O(cells * passes + cells * zones).
     pub fn build(fused: Grid, params: &SurfaceParams, no_fly: &[NoFlyZone]) -> Surface {
-        let smooth = box_mean(&fused, params.smoothing_cells);
-        let mut values: Vec<f64> = fused
-            .heights()
-            .iter()
-            .zip(&smooth)
-            .map(|(&z, &s)| if z.is_nan() { f64::NEG_INFINITY } else { z.max(s) + params.clearance })
-            .collect();
+        let mut values = base_surface(&fused, params);
         let slope = params.max_climb.tan();
         limit_slope(&mut values, fused.cols(), fused.rows(), fused.dx(), fused.dy(), slope);
         let mut passable: Vec<bool> = fused.heights().iter().map(|z| !z.is_nan()).collect();
@@ -178,6 +172,55 @@ impl Surface {
     }
 }
 
+/// `S0 = max(smooth(z), z) + clearance` at every cell, `-inf` under no-data (SPEC 3
+/// step 1; see [`smooth_terrain`] for the smoothing operator).
+///
+/// Complexity: O(cells).
+pub fn base_surface(fused: &Grid, params: &SurfaceParams) -> Vec<f64> {
+    let smooth = smooth_terrain(fused, params.smoothing_cells);
+    fused
+        .heights()
+        .iter()
+        .zip(&smooth)
+        .map(|(&z, &s)| if z.is_nan() { f64::NEG_INFINITY } else { z.max(s) + params.clearance })
+        .collect()
+}
+
+/// The smoothing operator of `S0 = max(smooth(z), z) + clearance`: the larger of
+/// the box mean (see [`box_mean`]) and the *diagonal chord guard* — for each of the
+/// four diagonal moves out of a cell, the mean height of the two orthogonal cells
+/// it passes between. With the guard, the straight chord between two diagonal
+/// neighbours on the surface clears the bilinear terrain by `clearance` (the chord
+/// minus the terrain along the diagonal is
+/// `(A - z_a)(1-t)^2 + (D - z_d)t^2 + (A + D - z_b - z_c)t(1-t)`, each term >= 0).
+pub fn smooth_terrain(g: &Grid, k: usize) -> Vec<f64> {
+    let mut out = box_mean(g, k);
+    let (cols, rows) = (g.cols(), g.rows());
+    let z = g.heights();
+    // Orthogonal pairs beside the diagonals NE, NW, SW, SE.
+    const PAIRS: [((isize, isize), (isize, isize)); 4] =
+        [((1, 0), (0, 1)), ((0, 1), (-1, 0)), ((-1, 0), (0, -1)), ((0, -1), (1, 0))];
+    let at = |c: usize, r: usize, (dc, dr): (isize, isize)| {
+        let (nc, nr) = (c as isize + dc, r as isize + dr);
+        if nc < 0 || nr < 0 || nc as usize >= cols || nr as usize >= rows {
+            return f64::NAN;
+        }
+        z[nr as usize * cols + nc as usize]
+    };
+    for r in 0..rows {
+        for c in 0..cols {
+            let i = r * cols + c;
+            for &(p, q) in &PAIRS {
+                let guard = (at(c, r, p) + at(c, r, q)) / 2.0;
+                if guard > out[i] || out[i].is_nan() && !guard.is_nan() {
+                    out[i] = guard;
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Mean of the valid heights in the `(2k+1)^2` window around each cell (clipped at
 /// the edges), by a summed-area table. O(cells).
 fn box_mean(g: &Grid, k: usize) -> Vec<f64> {
@@ -203,7 +246,7 @@ fn box_mean(g: &Grid, k: usize) -> Vec<f64> {
         for c in 0..cols {
             let (c0, c1) = (c.saturating_sub(k), (c + k + 1).min(cols));
             let s = sum[r1 * w + c1] - sum[r0 * w + c1] - sum[r1 * w + c0] + sum[r0 * w + c0];
-            let n = cnt[r1 * w + c1] - cnt[r0 * w + c1] - cnt[r1 * w + c0] + cnt[r0 * w + c0];
+            let n = cnt[r1 * w + c1] + cnt[r0 * w + c0] - cnt[r0 * w + c1] - cnt[r1 * w + c0];
             if n > 0 {
                 out[r * cols + c] = s / n as f64;
             }

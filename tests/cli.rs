@@ -1,0 +1,60 @@
+//! The `uav-planner` command line: `plan` and `coordinate` print JSON on stdout,
+//! errors go to stderr with a non-zero exit code.
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_uav-planner"))
+}
+
+fn root(path: &str) -> String {
+    format!("{}/{path}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn plan_prints_a_result_for_a_dem_file() {
+    let mission = r#"{"target":{"x":405800,"y":4064300},"uavs":[{"id":"a","start":{"x":400200,"y":4060200}}],
+        "threats":[{"center":{"x":403000,"y":4062000},"radius_m":1500}],"planner":{"algorithm":"optimal"}}"#;
+    let mut child = bin()
+        .args(["plan", "--terrain", &root("tests/fixtures/dem/ridge-utm.tif"), "--mission", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(mission.as_bytes()).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["tracks"][0]["algorithm"], "optimal");
+    assert_eq!(v["tracks"][0]["constraints"]["ok"], true);
+    assert_eq!(v["coordination"]["state"], "simultaneous");
+}
+
+#[test]
+fn coordinate_prints_the_coordination() {
+    let dir = std::env::temp_dir().join(format!("uav-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let req = dir.join("req.json");
+    std::fs::write(
+        &req,
+        r#"{"uavs":[{"id":"a","track_length_m":15000},{"id":"b","track_length_m":30000}],"interval_s":{"min":10,"max":600}}"#,
+    )
+    .unwrap();
+    let out = bin().arg("coordinate").arg(&req).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["state"], "sequential");
+    assert!(v["interval_s"].as_f64().unwrap() >= 10.0);
+}
+
+#[test]
+fn errors_go_to_stderr_with_a_failure_code() {
+    let out = bin().args(["plan", "--terrain", "paper", "--mission", &root("Cargo.toml")]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(out.stdout.is_empty());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("mission"));
+    let out = bin().args(["plan", "--terrain", &root("Cargo.toml"), "--mission", "-"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("terrain"), "{}", String::from_utf8_lossy(&out.stderr));
+}
