@@ -29,6 +29,7 @@ pub struct Surface {
     pub fused: Grid,
     values: Vec<f64>,
     passable: Vec<bool>,
+    any_impassable: bool,
     slope: f64,
 }
 
@@ -53,7 +54,8 @@ impl Surface {
         for zone in no_fly {
             mark_zone(&fused, zone, &mut passable);
         }
-        Surface { fused, values, passable, slope }
+        let any_impassable = passable.iter().any(|p| !p);
+        Surface { fused, values, passable, any_impassable, slope }
     }
 
     /// Surface height at every cell centre, row-major (row 0 south).
@@ -112,8 +114,11 @@ impl Surface {
             let s = &self.values;
             let lower = s[j0 * cols + i0] * (1.0 - fu) + s[j0 * cols + i1] * fu;
             let upper = s[j1 * cols + i0] * (1.0 - fu) + s[j1 * cols + i1] * fu;
-            let (ci, cj) = ((u + 0.5) as usize, (v + 0.5) as usize);
-            (lower * (1.0 - fv) + upper * fv, !self.passable[cj.min(rows - 1) * cols + ci.min(cols - 1)])
+            let blocked = self.any_impassable && {
+                let (ci, cj) = ((u + 0.5) as usize, (v + 0.5) as usize);
+                !self.passable[cj.min(rows - 1) * cols + ci.min(cols - 1)]
+            };
+            (lower * (1.0 - fv) + upper * fv, blocked)
         };
         let (mut prev, b0) = sample(0);
         let (mut climb, mut blocked) = (0.0, usize::from(b0));
