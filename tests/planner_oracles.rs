@@ -107,7 +107,7 @@ fn astar_equals_dijkstra_for_both_cost_variants() {
         let k = 1.0 - space.beta;
         // astar: fuel + height, h = distance
         let base = |a, d, b| space.edge_distance_cost(a, d, b);
-        let found = astar_grid(&space.surface, s, g, base, |c| (space.surface.center(c) - goal).norm(), &ctl).unwrap();
+        let found = astar_grid(&space.surface, s, g, base, |c| (c - goal).norm(), &ctl).unwrap();
         let oracle = dijkstra(&space, s, g, base);
         assert_eq!(found.is_some(), oracle.is_some(), "seed {seed}: reachability");
         if let (Some(p), Some(o)) = (&found, oracle) {
@@ -118,8 +118,7 @@ fn astar_equals_dijkstra_for_both_cost_variants() {
         }
         // optimal: full J, h = (1 - beta) distance
         let full = |a, d, b| space.edge_cost(a, d, b);
-        let found =
-            astar_grid(&space.surface, s, g, full, |c| k * (space.surface.center(c) - goal).norm(), &ctl).unwrap();
+        let found = astar_grid(&space.surface, s, g, full, |c| k * (c - goal).norm(), &ctl).unwrap();
         let oracle = dijkstra(&space, s, g, full);
         assert_eq!(found.is_some(), oracle.is_some());
         if let (Some(p), Some(o)) = (found, oracle) {

@@ -231,13 +231,7 @@ pub fn optimal_search(
 ) -> Result<Option<Vec<usize>>, Canceled> {
     let goal = space.surface.center(to);
     let k = 1.0 - space.beta;
-    let path = astar_grid(
-        &space.surface,
-        from,
-        to,
-        |a, d, b| space.edge_cost(a, d, b),
-        |c| k * (space.surface.center(c) - goal).norm(),
-        ctl,
-    )?;
+    let path =
+        astar_grid(&space.surface, from, to, |a, d, b| space.edge_cost(a, d, b), |c| k * (c - goal).norm(), ctl)?;
     Ok(path.map(|p| p.cells))
 }

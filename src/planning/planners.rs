@@ -82,7 +82,7 @@ pub fn plan_uav(
                 start,
                 goal,
                 |a, d, b| space.edge_distance_cost(a, d, b),
-                |c| (space.surface.center(c) - goal_c).norm(),
+                |c| (c - goal_c).norm(),
                 ctl,
             )?
             .ok_or(PlannerFailure::Unreachable)?;

@@ -6,6 +6,7 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use super::control::{Canceled, RunControl};
+use super::grid::Point2;
 use super::surface::{MOVES, Surface};
 
 /// How often (in expansions) a search polls the cancel flag.
@@ -70,7 +71,7 @@ pub fn astar_grid(
     start: usize,
     goal: usize,
     edge: impl Fn(usize, usize, usize) -> f64,
-    heuristic: impl Fn(usize) -> f64,
+    heuristic: impl Fn(Point2) -> f64,
     ctl: &RunControl,
 ) -> Result<Option<GridPath>, Canceled> {
     let n = surface.cols() * surface.rows();
@@ -82,7 +83,7 @@ pub fn astar_grid(
     let mut closed = vec![false; n];
     let mut open = BinaryHeap::new();
     g[start] = 0.0;
-    open.push(Open { f: OrdF64(heuristic(start)), cell: start as u32 });
+    open.push(Open { f: OrdF64(heuristic(surface.center(start))), cell: start as u32 });
     let mut expanded = 0usize;
     while let Some(Open { cell, .. }) = open.pop() {
         let i = cell as usize;
@@ -97,8 +98,11 @@ pub fn astar_grid(
         if i == goal {
             return Ok(Some(GridPath { cells: walk_back(&parent, goal), cost: g[goal], expanded }));
         }
+        let (c, r) = surface.fused.col_row(i);
+        let here = surface.fused.cell_center(c, r);
+        let (dx, dy) = (surface.fused.dx(), surface.fused.dy());
         for d in 0..MOVES.len() {
-            let Some(j) = surface.step(i, d) else { continue };
+            let Some(j) = surface.step_from(i, c, r, d) else { continue };
             if closed[j] {
                 continue;
             }
@@ -106,7 +110,9 @@ pub fn astar_grid(
             if candidate < g[j] {
                 g[j] = candidate;
                 parent[j] = cell;
-                open.push(Open { f: OrdF64(candidate + heuristic(j)), cell: j as u32 });
+                let (dc, dr) = MOVES[d];
+                let there = here + Point2::new(dc as f64 * dx, dr as f64 * dy);
+                open.push(Open { f: OrdF64(candidate + heuristic(there)), cell: j as u32 });
             }
         }
     }

@@ -30,6 +30,7 @@ pub struct Surface {
     values: Vec<f64>,
     passable: Vec<bool>,
     any_impassable: bool,
+    move_lengths: [f64; 8],
     slope: f64,
 }
 
@@ -55,7 +56,11 @@ impl Surface {
             mark_zone(&fused, zone, &mut passable);
         }
         let any_impassable = passable.iter().any(|p| !p);
-        Surface { fused, values, passable, any_impassable, slope }
+        let move_lengths = MOVES.map(|(dc, dr)| {
+            let (dx, dy) = (fused.dx() * dc as f64, fused.dy() * dr as f64);
+            (dx * dx + dy * dy).sqrt()
+        });
+        Surface { fused, values, passable, any_impassable, move_lengths, slope }
     }
 
     /// Surface height at every cell centre, row-major (row 0 south).
@@ -146,33 +151,34 @@ impl Surface {
     /// Horizontal length of move `d`.
     #[inline]
     pub fn move_length(&self, d: usize) -> f64 {
-        let (dc, dr) = MOVES[d];
-        let (dx, dy) = (self.fused.dx() * dc as f64, self.fused.dy() * dr as f64);
-        (dx * dx + dy * dy).sqrt()
+        self.move_lengths[d]
     }
     /// The cell reached from `index` by move `d`, if it is on the grid and passable,
     /// and (for a diagonal move) neither orthogonal cell it cuts past is impassable.
     #[inline]
     pub fn step(&self, index: usize, d: usize) -> Option<usize> {
-        let cols = self.cols() as isize;
-        let rows = self.rows() as isize;
-        let (c, r) = ((index as isize) % cols, (index as isize) / cols);
+        let (c, r) = self.fused.col_row(index);
+        self.step_from(index, c, r, d)
+    }
+
+    /// [`Surface::step`] for a cell whose column and row the caller already has (the
+    /// search's inner loop: no division).
+    #[inline]
+    pub fn step_from(&self, index: usize, c: usize, r: usize, d: usize) -> Option<usize> {
+        let (cols, rows) = (self.cols(), self.rows());
         let (dc, dr) = MOVES[d];
-        let (nc, nr) = (c + dc, r + dr);
-        if nc < 0 || nr < 0 || nc >= cols || nr >= rows {
+        let (nc, nr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
+        if nc >= cols || nr >= rows {
             return None;
         }
-        let n = (nr * cols + nc) as usize;
+        let n = nr * cols + nc;
         if !self.passable[n] {
             return None;
         }
-        if dc != 0 && dr != 0 {
-            let a = (r * cols + nc) as usize;
-            let b = (nr * cols + c) as usize;
-            if !self.passable[a] || !self.passable[b] {
-                return None;
-            }
+        if dc != 0 && dr != 0 && !(self.passable[r * cols + nc] && self.passable[nr * cols + c]) {
+            return None;
         }
+        debug_assert_eq!(n as isize, index as isize + dr * cols as isize + dc);
         Some(n)
     }
 }
