@@ -191,19 +191,42 @@ pub fn abc_waypoints(
 }
 
 /// The refinement stage: A* with the full edge cost `J` from anchor to anchor
-/// (start cell, each passable waypoint cell, goal cell). A waypoint that cannot be
-/// reached is skipped. Returns the joined cell path, or `None` when the goal cannot
-/// be reached at all.
+/// (start cell, each passable waypoint cell, goal cell). The legs are searched in
+/// parallel; only if one fails does it fall back to walking them in order, skipping
+/// a waypoint that cannot be reached. Returns the joined cell path, or `None` when
+/// the goal cannot be reached at all. The result does not depend on the thread count.
 ///
 /// # Errors
 /// [`Canceled`].
 pub fn refine(space: &PlanningSpace, anchors: &[usize], ctl: &RunControl) -> Result<Option<Vec<usize>>, Canceled> {
+    let Some((&first, _)) = anchors.split_first() else { return Ok(None) };
+    let last = anchors.len() - 1;
+    let mut kept: Vec<usize> = anchors
+        .iter()
+        .enumerate()
+        .filter(|&(k, &a)| k == 0 || k == last || space.surface.is_passable(a))
+        .map(|(_, &a)| a)
+        .collect();
+    kept.dedup();
+    let legs: Vec<Option<Vec<usize>>> =
+        kept.par_windows(2).map(|w| optimal_search(space, w[0], w[1], ctl)).collect::<Result<_, _>>()?;
+    if legs.iter().all(Option::is_some) {
+        let mut cells = vec![first];
+        for leg in legs.into_iter().flatten() {
+            cells.extend_from_slice(&leg[1..]);
+        }
+        return Ok(Some(cells));
+    }
+    refine_in_order(space, &kept, ctl)
+}
+
+fn refine_in_order(space: &PlanningSpace, anchors: &[usize], ctl: &RunControl) -> Result<Option<Vec<usize>>, Canceled> {
     let Some((&first, rest)) = anchors.split_first() else { return Ok(None) };
     let mut cells = vec![first];
     let mut at = first;
     for (k, &next) in rest.iter().enumerate() {
         let is_goal = k + 1 == rest.len();
-        if next == at || (!is_goal && !space.surface.is_passable(next)) {
+        if next == at {
             continue;
         }
         match optimal_search(space, at, next, ctl)? {

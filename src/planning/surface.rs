@@ -110,28 +110,27 @@ impl Surface {
         let (u0, v0) = ((a.x - o.x) / dx - 0.5, (a.y - o.y) / dy - 0.5);
         let (du, dv) = (d.x / dx / steps as f64, d.y / dy / steps as f64);
         let (umax, vmax) = ((cols - 1) as f64, (rows - 1) as f64);
-        let sample = |k: usize| {
+        let (last_i, last_j) = (cols.saturating_sub(2), rows.saturating_sub(2));
+        let s = &self.values[..];
+        let (mut prev, mut climb, mut blocked) = (0.0, 0.0, 0usize);
+        for k in 0..=steps {
             let u = (u0 + du * k as f64).clamp(0.0, umax);
             let v = (v0 + dv * k as f64).clamp(0.0, vmax);
-            let (i0, j0) = ((u as usize).min(cols.saturating_sub(2)), (v as usize).min(rows.saturating_sub(2)));
+            let (i0, j0) = ((u as usize).min(last_i), (v as usize).min(last_j));
             let (i1, j1) = ((i0 + 1).min(cols - 1), (j0 + 1).min(rows - 1));
             let (fu, fv) = (u - i0 as f64, v - j0 as f64);
-            let s = &self.values;
-            let lower = s[j0 * cols + i0] * (1.0 - fu) + s[j0 * cols + i1] * fu;
-            let upper = s[j1 * cols + i0] * (1.0 - fu) + s[j1 * cols + i1] * fu;
-            let blocked = self.any_impassable && {
-                let (ci, cj) = ((u + 0.5) as usize, (v + 0.5) as usize);
-                !self.passable[cj.min(rows - 1) * cols + ci.min(cols - 1)]
-            };
-            (lower * (1.0 - fv) + upper * fv, blocked)
-        };
-        let (mut prev, b0) = sample(0);
-        let (mut climb, mut blocked) = (0.0, usize::from(b0));
-        for k in 1..=steps {
-            let (z, bk) = sample(k);
-            climb += (z - prev).abs();
-            blocked += usize::from(bk);
+            let (r0, r1) = (j0 * cols, j1 * cols);
+            let lower = s[r0 + i0] + (s[r0 + i1] - s[r0 + i0]) * fu;
+            let upper = s[r1 + i0] + (s[r1 + i1] - s[r1 + i0]) * fu;
+            let z = lower + (upper - lower) * fv;
+            if k > 0 {
+                climb += (z - prev).abs();
+            }
             prev = z;
+            if self.any_impassable {
+                let (ci, cj) = (((u + 0.5) as usize).min(cols - 1), ((v + 0.5) as usize).min(rows - 1));
+                blocked += usize::from(!self.passable[cj * cols + ci]);
+            }
         }
         (climb, blocked)
     }

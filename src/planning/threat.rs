@@ -1,5 +1,7 @@
 //! Threats, the fused terrain and the threat cost (SPEC 2).
 
+use rayon::prelude::*;
+
 use super::grid::{Grid, GridError, Point2};
 use super::mission::ThreatSpec;
 
@@ -48,7 +50,7 @@ impl Threat {
 /// `z(x,y) = max(z_dem(x,y), sum_i peak_i(x,y))` at every cell centre (SPEC 2);
 /// no-data cells stay no-data.
 ///
-/// Complexity: O(cells * peaks).
+/// Complexity: O(cells * peaks), rows in parallel.
 ///
 /// # Errors
 /// Only if the DEM itself was invalid (never for a checked grid).
@@ -58,10 +60,9 @@ pub fn fuse_peaks(dem: &Grid, threats: &[Threat]) -> Result<Grid, GridError> {
         return Ok(dem.clone());
     }
     let mut values = dem.heights().to_vec();
-    for row in 0..dem.rows() {
-        for col in 0..dem.cols() {
-            let i = dem.index(col, row);
-            if values[i].is_nan() {
+    values.par_chunks_mut(dem.cols()).enumerate().for_each(|(row, line)| {
+        for (col, z) in line.iter_mut().enumerate() {
+            if z.is_nan() {
                 continue;
             }
             let c = dem.cell_center(col, row);
@@ -73,9 +74,9 @@ pub fn fuse_peaks(dem: &Grid, threats: &[Threat]) -> Result<Grid, GridError> {
                     pk.height * (-(u * u) - v * v).exp()
                 })
                 .sum();
-            values[i] = values[i].max(z_peaks);
+            *z = z.max(z_peaks);
         }
-    }
+    });
     dem.with_values(values)
 }
 
