@@ -107,6 +107,10 @@ pub fn plan_mission(
 ) -> Result<PlanResult, PlanError> {
     let t0 = Instant::now();
     validate_mission(mission).map_err(PlanError::Invalid)?;
+    if terrain.len() >= u32::MAX as usize {
+        let reason = format!("the terrain has {} cells; the planners index at most {}", terrain.len(), u32::MAX - 1);
+        return Err(PlanError::Invalid(FieldError::new("terrain_id", reason)));
+    }
     ctl.report(Phase::Surface, 0.0);
     let space = build_space(terrain, mission)?;
     let surface_ms = t0.elapsed().as_secs_f64() * 1e3;
