@@ -1,0 +1,377 @@
+// uav-planner viewer: choose or upload a terrain, place points, plan, watch the
+// job's progress over server-sent events, and read the result. No build step, no
+// network beyond this server (Plotly is vendored and served from /viewer/).
+"use strict";
+
+const $ = (id) => document.getElementById(id);
+const COLOURS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#e377c2", "#8c564b"];
+const state = { terrain: null, heights: null, mission: null, job: null, events: null, result: null };
+
+async function api(path, options = {}) {
+  const res = await fetch(path, options);
+  const type = res.headers.get("content-type") || "";
+  const body = type.includes("json") ? await res.json() : await res.text();
+  if (!res.ok) {
+    const detail = body && body.detail ? `${body.title}: ${body.detail}` : `${res.status} ${res.statusText}`;
+    throw new Error(detail + (body && body.field ? ` (field ${body.field})` : ""));
+  }
+  return body;
+}
+
+function showError(e) {
+  $("error").textContent = e ? String(e.message || e) : "";
+}
+
+// ---------- mission state <-> form ----------
+
+function defaultMission() {
+  return { target: { x: 0, y: 0 }, uavs: [], threats: [] };
+}
+
+function readForm(m) {
+  const num = (id) => Number($(id).value);
+  m.planner = Object.assign({}, m.planner, {
+    algorithm: $("p-algorithm").value, population: num("p-population"), iterations: num("p-iterations"),
+    waypoints: num("p-waypoints"), runs: num("p-runs"), seed: num("p-seed"),
+  });
+  m.cost = { threat_weight: num("p-beta") };
+  m.constraints = Object.assign({}, m.constraints, {
+    clearance_m: num("p-clearance"), max_climb_deg: num("p-climb"), max_turn_deg: num("p-turn"),
+  });
+  m.coordination = { interval_s: { min: num("p-dtmin"), max: num("p-dtmax") } };
+  return m;
+}
+
+function writeForm(m) {
+  const p = m.planner || {}, c = m.constraints || {}, k = (m.coordination || {}).interval_s || {};
+  const set = (id, v) => { if (v !== undefined && v !== null) $(id).value = v; };
+  set("p-algorithm", p.algorithm); set("p-population", p.population); set("p-iterations", p.iterations);
+  set("p-waypoints", p.waypoints); set("p-runs", p.runs); set("p-seed", p.seed);
+  set("p-beta", (m.cost || {}).threat_weight); set("p-clearance", c.clearance_m);
+  set("p-climb", c.max_climb_deg); set("p-turn", c.max_turn_deg); set("p-dtmin", k.min); set("p-dtmax", k.max);
+}
+
+function missionFromEditor() {
+  const text = $("mission-json").value.trim();
+  return text ? JSON.parse(text) : defaultMission();
+}
+
+function setMission(m) {
+  state.mission = m;
+  $("mission-json").value = JSON.stringify(m, null, 2);
+  drawMap();
+}
+
+// ---------- terrains ----------
+
+async function loadTerrains(select) {
+  const list = await api("/v1/terrains");
+  const sel = $("terrain-select");
+  sel.innerHTML = "";
+  for (const t of list.terrains) {
+    const o = document.createElement("option");
+    o.value = t.id;
+    o.textContent = `${t.name} (${t.id}, ${t.cols} x ${t.rows})`;
+    sel.appendChild(o);
+  }
+  if (select) sel.value = select;
+  await chooseTerrain(sel.value);
+}
+
+async function chooseTerrain(id) {
+  if (!id) return;
+  state.terrain = await api(`/v1/terrains/${encodeURIComponent(id)}`);
+  state.heights = await api(`/v1/terrains/${encodeURIComponent(id)}/heights?max_cells=40000`);
+  const t = state.terrain;
+  $("terrain-info").textContent =
+    `${t.format}, ${t.cols} x ${t.rows} cells of ${t.cell_size_m.x.toFixed(1)} x ${t.cell_size_m.y.toFixed(1)} m, ` +
+    `heights ${t.z_min.toFixed(0)}-${t.z_max.toFixed(0)} m`;
+  drawMap();
+}
+
+async function uploadTerrain(file) {
+  const bytes = await file.arrayBuffer();
+  const t = await api(`/v1/terrains?name=${encodeURIComponent(file.name)}`, {
+    method: "POST", headers: { "content-type": "application/octet-stream" }, body: bytes,
+  });
+  await loadTerrains(t.id);
+}
+
+// ---------- the map ----------
+
+function threatShapes(m) {
+  const shapes = [];
+  for (const t of m.threats || []) {
+    const r = t.radius_m || (t.peak ? Math.max(t.peak.spread_m.x, t.peak.spread_m.y) : 0);
+    shapes.push({ type: "circle", xref: "x", yref: "y", x0: t.center.x - r, x1: t.center.x + r,
+      y0: t.center.y - r, y1: t.center.y + r, line: { color: t.peak ? "#8c2d04" : "#b00020", width: 2, dash: "dot" } });
+  }
+  for (const z of m.no_fly_zones || []) {
+    shapes.push({ type: "circle", xref: "x", yref: "y", x0: z.center.x - z.radius_m, x1: z.center.x + z.radius_m,
+      y0: z.center.y - z.radius_m, y1: z.center.y + z.radius_m, fillcolor: "rgba(0,0,0,0.25)", line: { color: "#000" } });
+  }
+  return shapes;
+}
+
+function drawMap() {
+  const h = state.heights, m = state.mission || defaultMission();
+  if (!h) return;
+  const traces = [{ type: "heatmap", x: h.x, y: h.y, z: h.z, colorscale: "Earth", colorbar: { title: { text: "m" } },
+    hovertemplate: "x %{x:.0f} m<br>y %{y:.0f} m<br>z %{z:.0f} m<extra></extra>" }];
+  const result = state.result;
+  if (result) {
+    result.tracks.forEach((t, i) => traces.push({
+      type: "scatter", mode: "lines", name: t.uav_id, x: t.points.map((p) => p.x), y: t.points.map((p) => p.y),
+      line: { color: COLOURS[i % COLOURS.length], width: 3 }, meta: "track",
+    }));
+  }
+  traces.push({ type: "scatter", mode: "markers+text", name: "starts", text: m.uavs.map((u) => u.id),
+    textposition: "top center", x: m.uavs.map((u) => u.start.x), y: m.uavs.map((u) => u.start.y),
+    marker: { symbol: "triangle-up", size: 12, color: "#fff", line: { color: "#000", width: 1.5 } } });
+  traces.push({ type: "scatter", mode: "markers", name: "target", x: [m.target.x], y: [m.target.y],
+    marker: { symbol: "star", size: 18, color: "#ffd700", line: { color: "#000", width: 1.5 } } });
+  const layout = { title: { text: state.terrain ? state.terrain.name : "" }, shapes: threatShapes(m),
+    xaxis: { title: { text: "x (m)" } }, yaxis: { title: { text: "y (m)" }, scaleanchor: "x" },
+    margin: { t: 40, r: 10, b: 40, l: 60 }, legend: { orientation: "h" } };
+  Plotly.react("map", traces, layout, { responsive: true });
+  const div = $("map");
+  div.dataset.trackCount = result ? String(result.tracks.length) : "0";
+  if (!div.dataset.clickBound) {
+    div.dataset.clickBound = "1";
+    div.on("plotly_click", (ev) => placePoint(ev.points[0].x, ev.points[0].y));
+  }
+}
+
+function placePoint(x, y) {
+  const m = readForm(missionFromEditor());
+  const mode = document.querySelector("input[name=click-mode]:checked").value;
+  if (mode === "target") {
+    m.target = { x, y };
+  } else {
+    m.uavs.push({ id: `uav-${m.uavs.length + 1}`, start: { x, y } });
+  }
+  setMission(m);
+}
+
+// ---------- jobs ----------
+
+async function submit() {
+  showError(null);
+  let m;
+  try {
+    m = readForm(missionFromEditor());
+  } catch (e) {
+    return showError(`the mission JSON does not parse: ${e.message}`);
+  }
+  m.terrain_id = $("terrain-select").value;
+  setMission(m);
+  try {
+    const receipt = await api("/v1/missions", {
+      method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(m),
+    });
+    history.replaceState(null, "", `/?job=${receipt.id}`);
+    watch(receipt.id);
+    refreshJobs();
+  } catch (e) {
+    showError(e);
+  }
+}
+
+function watch(id) {
+  if (state.events) state.events.close();
+  state.job = id;
+  state.result = null;
+  $("cancel").disabled = false;
+  $("progress").value = 0;
+  $("job-status").textContent = `job ${id}: queued`;
+  const es = new EventSource(`/v1/jobs/${id}/events`);
+  state.events = es;
+  es.addEventListener("progress", (ev) => {
+    const p = JSON.parse(ev.data);
+    $("progress").value = p.fraction;
+    $("job-status").textContent = `job ${id}: ${p.phase || "running"} ${(100 * p.fraction).toFixed(0)} %`;
+  });
+  es.addEventListener("status", (ev) => {
+    const s = JSON.parse(ev.data);
+    $("job-status").textContent = `job ${id}: ${s.status}`;
+    if (["succeeded", "failed", "canceled"].includes(s.status)) {
+      es.close();
+      $("cancel").disabled = true;
+      openJob(id);
+    }
+  });
+  es.onerror = () => { es.close(); openJob(id); };
+}
+
+async function openJob(id) {
+  try {
+    const job = await api(`/v1/jobs/${id}`);
+    state.job = id;
+    $("job-status").textContent = `job ${id}: ${job.status}`;
+    if (job.mission) {
+      writeForm(job.mission);
+      if ($("terrain-select").value !== job.terrain_id) await loadTerrains(job.terrain_id);
+      setMission(job.mission);
+    }
+    if (job.status === "queued" || job.status === "running") return watch(id);
+    $("cancel").disabled = true;
+    $("progress").value = job.status === "succeeded" ? 1 : $("progress").value;
+    if (job.error) showError(`${job.error.title}: ${job.error.detail}`);
+    if (job.result) showResult(job.result);
+  } catch (e) {
+    showError(e);
+  }
+}
+
+async function cancel() {
+  if (!state.job) return;
+  try {
+    await api(`/v1/jobs/${state.job}/cancel`, { method: "POST" });
+  } catch (e) {
+    showError(e);
+  }
+}
+
+async function refreshJobs() {
+  try {
+    const list = await api("/v1/jobs?limit=20");
+    const ul = $("job-list");
+    ul.innerHTML = "";
+    for (const j of list.jobs) {
+      const li = document.createElement("li");
+      li.innerHTML = `<a href="/?job=${j.id}">${j.id.slice(0, 12)}</a> ${j.status} <span class="muted">${j.created_at}</span>`;
+      li.querySelector("a").addEventListener("click", (ev) => { ev.preventDefault(); history.replaceState(null, "", `/?job=${j.id}`); openJob(j.id); });
+      ul.appendChild(li);
+    }
+  } catch (e) {
+    $("server-status").textContent = String(e.message || e);
+  }
+}
+
+// ---------- results ----------
+
+function showResult(result) {
+  state.result = result;
+  drawMap();
+  drawCoordination(result.coordination);
+  drawTables(result);
+  drawProfiles(result);
+  drawConvergence(result);
+  draw3d(result);
+}
+
+function drawCoordination(c) {
+  const el = $("coordination-state");
+  el.textContent = c.state;
+  el.dataset.state = c.state;
+  let detail = "";
+  if (c.state === "sequential") detail = `interval ${c.interval_s.toFixed(1)} s`;
+  if (c.state === "infeasible") detail = c.conflicts.map((k) => k.detail).join("; ");
+  $("coordination-detail").textContent = detail;
+  const order = [...c.arrivals].sort((a, b) => a.rank - b.rank);
+  const traces = [{ type: "bar", orientation: "h", name: "arrival window", y: order.map((a) => a.uav_id),
+    x: order.map((a) => a.window_s.max - a.window_s.min), base: order.map((a) => a.window_s.min),
+    marker: { color: "rgba(31,119,180,0.3)" } },
+  { type: "scatter", mode: "markers", name: "arrival", y: order.map((a) => a.uav_id),
+    x: order.map((a) => a.arrival_time_s), marker: { symbol: "diamond", size: 12, color: "#d62728" },
+    text: order.map((a) => (a.speed_mps ? `${a.speed_mps.toFixed(1)} m/s` : "")) }];
+  Plotly.react("timeline", traces, { title: { text: `arrival timeline: ${c.state}` }, barmode: "overlay",
+    xaxis: { title: { text: "time (s)" } }, margin: { t: 40, r: 10, b: 40, l: 80 } }, { responsive: true });
+}
+
+function cell(v, digits = 1) {
+  return v === null || v === undefined ? "-" : Number(v).toFixed(digits);
+}
+
+function drawTables(result) {
+  const rows = result.tracks.map((t) => `<tr><td>${t.uav_id}</td><td>${t.algorithm}</td><td>${cell(t.length_m, 0)}</td>` +
+    `<td>${cell(t.cost.fuel, 0)}</td><td>${cell(t.cost.height, 0)}</td><td>${cell(t.cost.threat, 0)}</td><td>${cell(t.cost.total, 0)}</td></tr>`);
+  const checks = [];
+  for (const t of result.tracks) {
+    for (const c of t.constraints.checks) {
+      checks.push(`<tr><td>${t.uav_id}</td><td>${c.constraint}</td><td>${cell(c.value, 2)}</td><td>${cell(c.limit, 2)}</td>` +
+        `<td class="${c.holds ? "good" : "bad"}">${c.holds ? "holds" : "VIOLATED"}</td></tr>`);
+    }
+  }
+  $("tables").innerHTML =
+    `<table id="cost-table"><tr><th>UAV</th><th>planner</th><th>length m</th><th>fuel</th><th>height</th><th>threat</th><th>total J</th></tr>${rows.join("")}</table>` +
+    `<table id="constraint-table"><tr><th>UAV</th><th>constraint</th><th>worst</th><th>limit</th><th></th></tr>${checks.join("")}</table>`;
+}
+
+function drawProfiles(result) {
+  const clearance = ((state.mission || {}).constraints || {}).clearance_m ?? 50;
+  const traces = [];
+  result.tracks.forEach((t, i) => {
+    const d = [0];
+    for (let k = 1; k < t.points.length; k++) {
+      const a = t.points[k - 1], b = t.points[k];
+      d.push(d[k - 1] + Math.hypot(b.x - a.x, b.y - a.y));
+    }
+    const colour = COLOURS[i % COLOURS.length];
+    const ground = t.points.map((p) => p.z - p.agl_m);
+    traces.push({ x: d, y: t.points.map((p) => p.z), name: `${t.uav_id} track`, line: { color: colour } });
+    traces.push({ x: d, y: ground, name: `${t.uav_id} terrain`, line: { color: colour, dash: "dot", width: 1 } });
+    traces.push({ x: d, y: ground.map((g) => g + clearance), name: `${t.uav_id} clearance`,
+      line: { color: colour, dash: "dash", width: 1 }, visible: "legendonly" });
+  });
+  Plotly.react("profiles", traces, { title: { text: "altitude profiles" }, xaxis: { title: { text: "distance (m)" } },
+    yaxis: { title: { text: "altitude (m)" } }, margin: { t: 40, r: 10, b: 40, l: 60 } }, { responsive: true });
+}
+
+function drawConvergence(result) {
+  const traces = result.tracks.filter((t) => t.convergence.length).map((t, i) => ({
+    y: t.convergence, name: t.uav_id, line: { color: COLOURS[i % COLOURS.length] } }));
+  Plotly.react("convergence", traces, { title: { text: "ABC convergence (best-so-far J)" },
+    xaxis: { title: { text: "iteration" } }, margin: { t: 40, r: 10, b: 40, l: 70 } }, { responsive: true });
+}
+
+function draw3d(result) {
+  const h = state.heights;
+  if (!h) return;
+  const traces = [{ type: "surface", x: h.x, y: h.y, z: h.z, colorscale: "Earth", showscale: false, opacity: 0.9 }];
+  result.tracks.forEach((t, i) => traces.push({ type: "scatter3d", mode: "lines", name: t.uav_id,
+    x: t.points.map((p) => p.x), y: t.points.map((p) => p.y), z: t.points.map((p) => p.z),
+    line: { color: COLOURS[i % COLOURS.length], width: 6 } }));
+  Plotly.react("surface3d", traces, { title: { text: "3D view" }, margin: { t: 40, r: 0, b: 0, l: 0 },
+    scene: { aspectmode: "manual", aspectratio: { x: 1, y: 1, z: 0.3 } } }, { responsive: true });
+}
+
+// ---------- wiring ----------
+
+async function loadExample(name) {
+  if (!name) return;
+  const m = await api(`/viewer/examples/${name}.json`);
+  writeForm(m);
+  if ($("terrain-select").value !== "demo") await loadTerrains("demo");
+  setMission(m);
+}
+
+function bind() {
+  $("terrain-select").addEventListener("change", (ev) => chooseTerrain(ev.target.value).catch(showError));
+  $("terrain-file").addEventListener("change", (ev) => ev.target.files[0] && uploadTerrain(ev.target.files[0]).catch(showError));
+  $("example-select").addEventListener("change", (ev) => loadExample(ev.target.value).catch(showError));
+  $("clear-uavs").addEventListener("click", () => { const m = missionFromEditor(); m.uavs = []; setMission(m); });
+  $("mission-json").addEventListener("change", () => { try { setMission(missionFromEditor()); showError(null); } catch (e) { showError(e); } });
+  for (const input of document.querySelectorAll("#params input, #params select")) {
+    input.addEventListener("change", () => { try { setMission(readForm(missionFromEditor())); } catch (e) { showError(e); } });
+  }
+  $("submit").addEventListener("click", submit);
+  $("cancel").addEventListener("click", cancel);
+}
+
+async function start() {
+  bind();
+  setMission(readForm(defaultMission()));
+  try {
+    await loadTerrains("demo");
+    const health = await api("/readyz");
+    $("server-status").textContent = `server ${health.status}`;
+  } catch (e) {
+    showError(e);
+  }
+  await refreshJobs();
+  const job = new URLSearchParams(location.search).get("job");
+  if (job) await openJob(job);
+}
+
+start();
