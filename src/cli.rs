@@ -12,11 +12,14 @@ use crate::planning::{Grid, Mission, PlanOptions, RunControl, plan_mission};
 
 /// Plans threat-avoiding 3D tracks for UAV teams and coordinates their arrival.
 #[derive(Debug, Parser)]
-#[command(name = "uav-planner", version, about)]
+#[command(name = "uav-planner", version, about, args_conflicts_with_subcommands = true)]
 pub struct Cli {
     /// What to do; without a subcommand the HTTP service starts (`serve`).
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// The service's flags, when no subcommand is given (same as `serve`).
+    #[command(flatten)]
+    pub serve: crate::service::config::ServeArgs,
 }
 
 /// The subcommands.
@@ -29,6 +32,16 @@ pub enum Command {
         /// A coordination request JSON file (`-` for stdin).
         request: PathBuf,
     },
+    /// Run the HTTP service (the default).
+    Serve(crate::service::config::ServeArgs),
+    /// Exit 0 when the service on `--listen` answers `/livez` (for container health checks).
+    Healthcheck {
+        /// Address of the service.
+        #[arg(long, env = "UAV_LISTEN", default_value = "127.0.0.1:8080")]
+        listen: std::net::SocketAddr,
+    },
+    /// Print the OpenAPI document (YAML) on stdout.
+    Openapi,
 }
 
 /// Arguments of `plan`.

@@ -6,7 +6,13 @@ fn main() -> std::process::ExitCode {
     let outcome = match cli.command {
         Some(Command::Plan(args)) => run_plan(&args),
         Some(Command::Coordinate { request }) => run_coordinate(&request),
-        None => Err(anyhow::anyhow!("the HTTP service is not built yet; use `plan` or `coordinate`")),
+        Some(Command::Serve(args)) => uav_planner::service::serve(args),
+        Some(Command::Healthcheck { listen }) => uav_planner::service::healthcheck(listen),
+        Some(Command::Openapi) => {
+            print!("{}", uav_planner::service::api::openapi_yaml());
+            Ok(())
+        }
+        None => uav_planner::service::serve(cli.serve),
     };
     match outcome {
         Ok(()) => std::process::ExitCode::SUCCESS,

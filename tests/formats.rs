@@ -5,8 +5,8 @@ use proptest::prelude::*;
 use proptest::test_runner::{Config as ProptestConfig, RngSeed};
 use serde_json::Value;
 use uav_planner::planning::formats::{
-    FormatError, ReadLimits, TerrainFormat, detect_format, read_terrain, write_dsaa, write_dsbb,
-    write_dsrb, write_esri_ascii, write_geotiff_f32,
+    FormatError, ReadLimits, TerrainFormat, detect_format, read_terrain, write_dsaa, write_dsbb, write_dsrb,
+    write_esri_ascii, write_geotiff_f32,
 };
 use uav_planner::planning::{EquirectangularFrame, Grid, GridError, Point2};
 
@@ -57,40 +57,19 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 /// Checks a projected (`ridge-utm`) grid against its manifest entry.
 fn check_planar(set: &Value, name: &str, grid: &Grid) {
     let cell = set["cell_size"].as_array().unwrap();
-    assert_eq!(
-        (grid.dx(), grid.dy()),
-        (f(&cell[0]), f(&cell[1])),
-        "{name}: cell size"
-    );
+    assert_eq!((grid.dx(), grid.dy()), (f(&cell[0]), f(&cell[1])), "{name}: cell size");
     let ll = set["lower_left_corner"].as_array().unwrap();
-    assert!(
-        close(grid.origin().x, f(&ll[0]), 1e-12),
-        "{name}: x0 {}",
-        grid.origin().x
-    );
-    assert!(
-        close(grid.origin().y, f(&ll[1]), 1e-12),
-        "{name}: y0 {}",
-        grid.origin().y
-    );
+    assert!(close(grid.origin().x, f(&ll[0]), 1e-12), "{name}: x0 {}", grid.origin().x);
+    assert!(close(grid.origin().y, f(&ll[1]), 1e-12), "{name}: y0 {}", grid.origin().y);
     let int16 = name.contains("int16");
     for s in set["samples"].as_array().unwrap() {
         let (x, y, z) = (f(&s["x"]), f(&s["y"]), f(&s["z"]));
         let want = if int16 { z.round() } else { z };
-        let got = grid
-            .sample(Point2::new(x, y))
-            .unwrap_or_else(|| panic!("{name}: no data at ({x}, {y})"));
-        assert!(
-            (got - want).abs() < 1e-6,
-            "{name}: z({x}, {y}) = {got}, want {want}"
-        );
+        let got = grid.sample(Point2::new(x, y)).unwrap_or_else(|| panic!("{name}: no data at ({x}, {y})"));
+        assert!((got - want).abs() < 1e-6, "{name}: z({x}, {y}) = {got}, want {want}");
     }
     if name.ends_with(".tif") {
-        assert_eq!(
-            grid.georef.crs.as_deref(),
-            set["crs"].as_str(),
-            "{name}: crs"
-        );
+        assert_eq!(grid.georef.crs.as_deref(), set["crs"].as_str(), "{name}: crs");
     }
 }
 
@@ -103,43 +82,20 @@ fn check_geographic(set: &Value, name: &str, grid: &Grid) {
     let (cols, rows) = (grid.cols() as f64, grid.rows() as f64);
     let lat0 = f(&ll[1]) + rows * f(&cell[1]) / 2.0;
     let lon0 = f(&ll[0]) + cols * f(&cell[0]) / 2.0;
-    assert!(
-        close(proj.lat0_deg, lat0, 1e-12) && close(proj.lon0_deg, lon0, 1e-12),
-        "{proj:?}"
-    );
+    assert!(close(proj.lat0_deg, lat0, 1e-12) && close(proj.lon0_deg, lon0, 1e-12), "{proj:?}");
     let origin = grid.georef.geodetic_origin.unwrap();
-    assert_eq!(
-        (origin.lat_deg, origin.lon_deg),
-        (proj.lat0_deg, proj.lon0_deg)
-    );
-    assert!(
-        grid.dx() > 74.0 && grid.dx() < 76.0,
-        "{name}: dx {} m",
-        grid.dx()
-    );
-    assert!(
-        grid.dy() > 92.0 && grid.dy() < 93.0,
-        "{name}: dy {} m",
-        grid.dy()
-    );
-    assert!(
-        proj.max_error_m > 0.0 && proj.max_error_m < 1.0,
-        "{name}: max error {} m",
-        proj.max_error_m
-    );
+    assert_eq!((origin.lat_deg, origin.lon_deg), (proj.lat0_deg, proj.lon0_deg));
+    assert!(grid.dx() > 74.0 && grid.dx() < 76.0, "{name}: dx {} m", grid.dx());
+    assert!(grid.dy() > 92.0 && grid.dy() < 93.0, "{name}: dy {} m", grid.dy());
+    assert!(proj.max_error_m > 0.0 && proj.max_error_m < 1.0, "{name}: max error {} m", proj.max_error_m);
     // the planar frame is centred on the terrain
     let centre = grid.origin() + (grid.far_corner() - grid.origin()) / 2.0;
     assert!(centre.norm() < 1e-6, "{centre:?}");
     for s in set["samples"].as_array().unwrap() {
         let (lon, lat, z) = (f(&s["x"]), f(&s["y"]), f(&s["z"]));
         let p = frame.forward(lon, lat);
-        let got = grid
-            .sample(p)
-            .unwrap_or_else(|| panic!("{name}: no data at ({lon}, {lat})"));
-        assert!(
-            (got - z).abs() < 1e-6,
-            "{name}: z({lon}, {lat}) = {got}, want {z}"
-        );
+        let got = grid.sample(p).unwrap_or_else(|| panic!("{name}: no data at ({lon}, {lat})"));
+        assert!((got - z).abs() < 1e-6, "{name}: z({lon}, {lat}) = {got}, want {z}");
     }
     assert_eq!(grid.georef.crs.as_deref(), Some("EPSG:4326"));
 }
@@ -152,26 +108,14 @@ fn every_fixture_is_detected_and_matches_the_manifest() {
         for (driver, file) in set["files"].as_object().unwrap() {
             let name = file.as_str().unwrap();
             let bytes = fixture(name);
-            assert_eq!(
-                detect_format(&bytes),
-                Some(expected_format(driver)),
-                "{name}"
-            );
+            assert_eq!(detect_format(&bytes), Some(expected_format(driver)), "{name}");
             let (grid, format) = read(&bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
             assert_eq!(format, expected_format(driver));
             assert_eq!(grid.cols() as u64, set["cols"].as_u64().unwrap(), "{name}");
             assert_eq!(grid.rows() as u64, set["rows"].as_u64().unwrap(), "{name}");
-            assert_eq!(
-                grid.nodata_count() as u64,
-                set["nodata_cells"].as_u64().unwrap(),
-                "{name}"
-            );
+            assert_eq!(grid.nodata_count() as u64, set["nodata_cells"].as_u64().unwrap(), "{name}");
             let (lo, hi) = grid.z_range();
-            assert_eq!(
-                (lo, hi),
-                (f(&set["z_min"]), f(&set["z_max"])),
-                "{name}: z range"
-            );
+            assert_eq!((lo, hi), (f(&set["z_min"]), f(&set["z_max"])), "{name}: z range");
             if set["crs"] == "EPSG:4326" {
                 check_geographic(set, name, &grid);
             } else {
@@ -186,12 +130,7 @@ fn every_fixture_is_detected_and_matches_the_manifest() {
 #[test]
 fn all_readers_agree_on_the_utm_fixture() {
     let (reference, _) = read(&fixture("ridge-utm.tif")).unwrap();
-    for name in [
-        "ridge-utm.asc",
-        "ridge-utm-dsaa.grd",
-        "ridge-utm-dsbb.grd",
-        "ridge-utm-dsrb.grd",
-    ] {
+    for name in ["ridge-utm.asc", "ridge-utm-dsaa.grd", "ridge-utm-dsbb.grd", "ridge-utm-dsrb.grd"] {
         let (g, _) = read(&fixture(name)).unwrap();
         assert_same(&reference, &g, Precision::Exact, name);
     }
@@ -206,25 +145,15 @@ enum Precision {
 /// Same geometry (to rounding), same no-data mask, same heights.
 fn assert_same(a: &Grid, b: &Grid, precision: Precision, what: &str) {
     assert_eq!((a.cols(), a.rows()), (b.cols(), b.rows()), "{what}: size");
-    assert!(
-        close(a.dx(), b.dx(), 1e-7) && close(a.dy(), b.dy(), 1e-7),
-        "{what}: cell size"
-    );
+    assert!(close(a.dx(), b.dx(), 1e-7) && close(a.dy(), b.dy(), 1e-7), "{what}: cell size");
     let scale = a.dx().max(a.dy());
     for (p, q) in [(a.origin(), b.origin()), (a.far_corner(), b.far_corner())] {
-        assert!(
-            (p - q).norm() <= 1e-9 * (scale + p.norm()),
-            "{what}: corner {p:?} vs {q:?}"
-        );
+        assert!((p - q).norm() <= 1e-9 * (scale + p.norm()), "{what}: corner {p:?} vs {q:?}");
     }
     for (i, (&x, &y)) in a.heights().iter().zip(b.heights()).enumerate() {
         assert_eq!(x.is_nan(), y.is_nan(), "{what}: no-data mask at {i}");
         if !x.is_nan() {
-            let want = if precision == Precision::F32 {
-                x as f32 as f64
-            } else {
-                x
-            };
+            let want = if precision == Precision::F32 { x as f32 as f64 } else { x };
             assert_eq!(want, y, "{what}: height at {i}");
         }
     }
@@ -233,27 +162,11 @@ fn assert_same(a: &Grid, b: &Grid, precision: Precision, what: &str) {
 /// Every writer, its format and the precision it keeps.
 fn write_all(g: &Grid) -> Vec<(TerrainFormat, Vec<u8>, Precision)> {
     vec![
-        (
-            TerrainFormat::EsriAscii,
-            write_esri_ascii(g).into_bytes(),
-            Precision::Exact,
-        ),
-        (
-            TerrainFormat::SurferDsaa,
-            write_dsaa(g).into_bytes(),
-            Precision::Exact,
-        ),
-        (
-            TerrainFormat::SurferDsbb,
-            write_dsbb(g).expect("dsbb"),
-            Precision::F32,
-        ),
+        (TerrainFormat::EsriAscii, write_esri_ascii(g).into_bytes(), Precision::Exact),
+        (TerrainFormat::SurferDsaa, write_dsaa(g).into_bytes(), Precision::Exact),
+        (TerrainFormat::SurferDsbb, write_dsbb(g).expect("dsbb"), Precision::F32),
         (TerrainFormat::SurferDsrb, write_dsrb(g), Precision::Exact),
-        (
-            TerrainFormat::GeoTiff,
-            write_geotiff_f32(g).expect("tiff"),
-            Precision::F32,
-        ),
+        (TerrainFormat::GeoTiff, write_geotiff_f32(g).expect("tiff"), Precision::F32),
     ]
 }
 
@@ -320,9 +233,7 @@ fn dsbb(nx: i16, ny: i16, values: &[f32]) -> Vec<u8> {
     for v in [0.0f64, 10.0, 0.0, 10.0, 0.0, 1.0] {
         b.extend_from_slice(&v.to_le_bytes());
     }
-    values
-        .iter()
-        .for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
+    values.iter().for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
     b
 }
 
@@ -343,17 +254,10 @@ fn raw_tiff(w: u32, h: u32, data: &[f32], transform: Option<[f64; 16]>) -> Vec<u
     let mut enc = TiffEncoder::new(&mut out).unwrap();
     let mut img = enc.new_image::<Gray32Float>(w, h).unwrap();
     match transform {
-        Some(t) => img
-            .encoder()
-            .write_tag(Tag::ModelTransformationTag, &t[..])
-            .unwrap(),
+        Some(t) => img.encoder().write_tag(Tag::ModelTransformationTag, &t[..]).unwrap(),
         None => {
-            img.encoder()
-                .write_tag(Tag::ModelPixelScaleTag, &[1.0, 1.0, 0.0][..])
-                .unwrap();
-            img.encoder()
-                .write_tag(Tag::ModelTiepointTag, &[0.0, 0.0, 0.0, 0.0, 10.0, 0.0][..])
-                .unwrap();
+            img.encoder().write_tag(Tag::ModelPixelScaleTag, &[1.0, 1.0, 0.0][..]).unwrap();
+            img.encoder().write_tag(Tag::ModelTiepointTag, &[0.0, 0.0, 0.0, 0.0, 10.0, 0.0][..]).unwrap();
         }
     }
     img.write_data(data).unwrap();
@@ -373,14 +277,8 @@ fn huge_headers() -> Vec<(&'static str, Vec<u8>)> {
     patch_tiff_tag(&mut tif, 256, 1_000_000);
     patch_tiff_tag(&mut tif, 257, 1_000_000);
     vec![
-        (
-            "asc",
-            b"ncols 1000000\nnrows 1000000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n".to_vec(),
-        ),
-        (
-            "dsaa",
-            b"DSAA\n1000000 1000000\n0 1\n0 1\n0 1\n1 2\n".to_vec(),
-        ),
+        ("asc", b"ncols 1000000\nnrows 1000000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n".to_vec()),
+        ("dsaa", b"DSAA\n1000000 1000000\n0 1\n0 1\n0 1\n1 2\n".to_vec()),
         ("dsbb (i16 maximum)", dsbb(i16::MAX, i16::MAX, &[1.0, 2.0])),
         ("dsrb", dsrb_with_size(1_000_000, 1_000_000, 120)),
         ("tiff", tif),
@@ -392,10 +290,7 @@ fn a_huge_declared_size_is_refused_before_allocating() {
     for (what, bytes) in huge_headers() {
         match grid_err(read(&bytes)) {
             GridError::TooManyCells { cells, limit } => {
-                assert!(
-                    cells > limit && limit == 25_000_000,
-                    "{what}: {cells} {limit}"
-                )
+                assert!(cells > limit && limit == 25_000_000, "{what}: {cells} {limit}")
             }
             e => panic!("{what}: {e}"),
         }
@@ -403,16 +298,7 @@ fn a_huge_declared_size_is_refused_before_allocating() {
     // a lower limit applies to every fixture
     for name in fixture_names() {
         let r = read_terrain(&fixture(&name), &ReadLimits { max_cells: 1000 });
-        assert!(
-            matches!(
-                grid_err(r),
-                GridError::TooManyCells {
-                    cells: 3723,
-                    limit: 1000
-                }
-            ),
-            "{name}"
-        );
+        assert!(matches!(grid_err(r), GridError::TooManyCells { cells: 3723, limit: 1000 }), "{name}");
     }
 }
 
@@ -421,20 +307,14 @@ fn zero_sized_grids_are_refused() {
     let mut tif = write_geotiff_f32(&small_grid()).unwrap();
     patch_tiff_tag(&mut tif, 256, 0);
     let inputs: Vec<(&str, Vec<u8>)> = vec![
-        (
-            "asc",
-            b"ncols 0\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 1\n1\n".to_vec(),
-        ),
+        ("asc", b"ncols 0\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 1\n1\n".to_vec()),
         ("dsaa", b"DSAA\n0 3\n0 1\n0 1\n0 1\n".to_vec()),
         ("dsbb", dsbb(0, 3, &[])),
         ("dsrb", dsrb_with_size(2, 0, 1000)),
         ("tiff", tif),
     ];
     for (what, bytes) in inputs {
-        assert!(
-            matches!(grid_err(read(&bytes)), GridError::Empty { .. }),
-            "{what}"
-        );
+        assert!(matches!(grid_err(read(&bytes)), GridError::Empty { .. }), "{what}");
     }
 }
 
@@ -457,70 +337,34 @@ fn all_no_data_and_infinite_heights_are_refused() {
         assert_eq!(grid_err(read(&bytes)), GridError::AllNoData, "{what}");
     }
     let infinite: Vec<(&str, Vec<u8>)> = vec![
-        (
-            "asc",
-            b"ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 inf\n".to_vec(),
-        ),
+        ("asc", b"ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 inf\n".to_vec()),
         ("dsaa", b"DSAA\n2 2\n0 1\n0 1\n0 1\n1 -inf 2 3\n".to_vec()),
         ("dsbb", dsbb(2, 2, &[1.0, f32::INFINITY, 2.0, 3.0])),
-        (
-            "tiff",
-            raw_tiff(2, 2, &[1.0, 2.0, f32::NEG_INFINITY, 3.0], None),
-        ),
+        ("tiff", raw_tiff(2, 2, &[1.0, 2.0, f32::NEG_INFINITY, 3.0], None)),
     ];
     for (what, bytes) in infinite {
-        assert!(
-            matches!(grid_err(read(&bytes)), GridError::InfiniteHeight { .. }),
-            "{what}"
-        );
+        assert!(matches!(grid_err(read(&bytes)), GridError::InfiniteHeight { .. }), "{what}");
     }
 }
 
 #[test]
 fn garbage_gives_typed_errors_with_useful_messages() {
     assert_eq!(read(b"").unwrap_err(), FormatError::UnknownFormat);
-    assert_eq!(
-        read(b"hello, world").unwrap_err(),
-        FormatError::UnknownFormat
-    );
+    assert_eq!(read(b"hello, world").unwrap_err(), FormatError::UnknownFormat);
     assert_eq!(read(&[0u8; 64]).unwrap_err(), FormatError::UnknownFormat);
     let e = read(b"DSAA\n3 3\n0 1\n0 1\n0 1\n1 2 3\n4 five 6\n7 8 9\n").unwrap_err();
     assert!(matches!(e, FormatError::Syntax { line: 7, .. }), "{e:?}");
-    assert_eq!(
-        e.to_string(),
-        "Surfer 6 text grid (DSAA), line 7: `five` is not a number (height 5 of 9)"
-    );
+    assert_eq!(e.to_string(), "Surfer 6 text grid (DSAA), line 7: `five` is not a number (height 5 of 9)");
     let e = read(b"ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n").unwrap_err();
-    assert_eq!(
-        e.to_string(),
-        "ESRI ASCII grid: the header declares 4 heights but the file holds 3"
-    );
+    assert_eq!(e.to_string(), "ESRI ASCII grid: the header declares 4 heights but the file holds 3");
     let e = read(b"DSBB\x02\x00\x02\x00").unwrap_err();
-    assert!(
-        matches!(
-            e,
-            FormatError::Truncated {
-                offset: 8,
-                needed: 8,
-                available: 0,
-                ..
-            }
-        ),
-        "{e:?}"
-    );
+    assert!(matches!(e, FormatError::Truncated { offset: 8, needed: 8, available: 0, .. }), "{e:?}");
     assert!(e.to_string().contains("truncated"), "{e}");
     let mut short = write_dsbb(&small_grid()).unwrap();
     short.truncate(60);
     let e = read(&short).unwrap_err();
-    assert!(
-        e.to_string()
-            .contains("the heights at byte 56 needs 24 bytes, but only 4 remain"),
-        "{e}"
-    );
-    assert!(matches!(
-        read(b"II*\0\xff\xff\xff\xff"),
-        Err(FormatError::Malformed { .. })
-    ));
+    assert!(e.to_string().contains("the heights at byte 56 needs 24 bytes, but only 4 remain"), "{e}");
+    assert!(matches!(read(b"II*\0\xff\xff\xff\xff"), Err(FormatError::Malformed { .. })));
     assert!(matches!(read(b"DSRB"), Err(FormatError::Truncated { .. })));
     let e = read(b"ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\nbogus 1\n").unwrap_err();
     assert!(matches!(e, FormatError::Syntax { line: 5, .. }), "{e:?}");
@@ -530,10 +374,7 @@ fn garbage_gives_typed_errors_with_useful_messages() {
 fn unsupported_tiffs_are_named() {
     use tiff::encoder::{TiffEncoder, colortype::RGB8};
     let mut out = std::io::Cursor::new(Vec::new());
-    TiffEncoder::new(&mut out)
-        .unwrap()
-        .write_image::<RGB8>(2, 2, &[0u8; 12])
-        .unwrap();
+    TiffEncoder::new(&mut out).unwrap().write_image::<RGB8>(2, 2, &[0u8; 12]).unwrap();
     let e = read(out.get_ref()).unwrap_err();
     assert!(matches!(e, FormatError::Unsupported { .. }), "{e:?}");
     assert!(e.to_string().contains("single grey band"), "{e}");
@@ -544,21 +385,12 @@ fn unsupported_tiffs_are_named() {
     // an unrotated ModelTransformation is a valid georeference
     (t[1], t[4]) = (0.0, 0.0);
     let (g, _) = read(&raw_tiff(2, 2, &[1.0, 2.0, 3.0, 4.0], Some(t))).unwrap();
-    assert_eq!(
-        (g.origin(), g.dx(), g.dy(), g.get(0, 0)),
-        (Point2::new(100.0, 198.0), 1.0, 1.0, Some(3.0))
-    );
+    assert_eq!((g.origin(), g.dx(), g.dy(), g.get(0, 0)), (Point2::new(100.0, 198.0), 1.0, 1.0, Some(3.0)));
     // no georeference at all
     use tiff::encoder::colortype::Gray32Float;
     let mut out = std::io::Cursor::new(Vec::new());
-    TiffEncoder::new(&mut out)
-        .unwrap()
-        .write_image::<Gray32Float>(2, 2, &[1.0f32; 4])
-        .unwrap();
-    assert!(matches!(
-        read(out.get_ref()),
-        Err(FormatError::BadHeader { .. })
-    ));
+    TiffEncoder::new(&mut out).unwrap().write_image::<Gray32Float>(2, 2, &[1.0f32; 4]).unwrap();
+    assert!(matches!(read(out.get_ref()), Err(FormatError::BadHeader { .. })));
 }
 
 // ---------------------------------------------------------------- property tests

@@ -54,12 +54,7 @@ impl EquirectangularFrame {
         let w = (1.0 - WGS84_E2 * phi.sin().powi(2)).sqrt();
         let n = WGS84_A / w;
         let m = WGS84_A * (1.0 - WGS84_E2) / (w * w * w);
-        EquirectangularFrame {
-            lat0_deg,
-            lon0_deg,
-            kx: n * phi.cos(),
-            ky: m,
-        }
+        EquirectangularFrame { lat0_deg, lon0_deg, kx: n * phi.cos(), ky: m }
     }
 
     /// The frame a grid was projected with, from its [`Georef::projection`].
@@ -97,10 +92,7 @@ impl EquirectangularFrame {
     /// # Returns
     /// The planar point, metres (x east, y north) from the centre.
     pub fn forward(&self, lon_deg: f64, lat_deg: f64) -> Point2 {
-        Point2::new(
-            self.kx * (lon_deg - self.lon0_deg).to_radians(),
-            self.ky * (lat_deg - self.lat0_deg).to_radians(),
-        )
+        Point2::new(self.kx * (lon_deg - self.lon0_deg).to_radians(), self.ky * (lat_deg - self.lat0_deg).to_radians())
     }
 
     /// Inverse of [`forward`](Self::forward).
@@ -111,11 +103,7 @@ impl EquirectangularFrame {
     /// # Returns
     /// `(lon_deg, lat_deg)`. Longitude is `NaN` when the frame is centred on a pole.
     pub fn inverse(&self, p: Point2) -> (f64, f64) {
-        let lon = if self.kx > 0.0 {
-            self.lon0_deg + (p.x / self.kx).to_degrees()
-        } else {
-            f64::NAN
-        };
+        let lon = if self.kx > 0.0 { self.lon0_deg + (p.x / self.kx).to_degrees() } else { f64::NAN };
         (lon, self.lat0_deg + (p.y / self.ky).to_degrees())
     }
 
@@ -190,16 +178,8 @@ pub fn project_geographic(
     let (lon_min, lat_min) = lower_left_deg;
     let lon_max = lon_min + cols as f64 * dlon;
     let lat_max = lat_min + rows as f64 * dlat;
-    let finite = [dlon, dlat, lon_min, lat_min, lon_max, lat_max]
-        .iter()
-        .all(|v| v.is_finite());
-    if !finite
-        || dlon <= 0.0
-        || dlat <= 0.0
-        || lat_min < -90.0
-        || lat_max > 90.0
-        || lon_max - lon_min > 360.0
-    {
+    let finite = [dlon, dlat, lon_min, lat_min, lon_max, lat_max].iter().all(|v| v.is_finite());
+    if !finite || dlon <= 0.0 || dlat <= 0.0 || lat_min < -90.0 || lat_max > 90.0 || lon_max - lon_min > 360.0 {
         return None;
     }
     let (lon0, lat0) = ((lon_min + lon_max) / 2.0, (lat_min + lat_max) / 2.0);
@@ -209,24 +189,10 @@ pub fn project_geographic(
     let max_error_m = frame.max_error_m((lon_min, lon_max), (lat_min, lat_max), 9);
     let georef = Georef {
         crs,
-        geodetic_origin: Some(GeodeticOrigin {
-            lat_deg: lat0,
-            lon_deg: lon0,
-        }),
-        projection: Some(Projection {
-            kind: "equirectangular".into(),
-            lat0_deg: lat0,
-            lon0_deg: lon0,
-            max_error_m,
-        }),
+        geodetic_origin: Some(GeodeticOrigin { lat_deg: lat0, lon_deg: lon0 }),
+        projection: Some(Projection { kind: "equirectangular".into(), lat0_deg: lat0, lon0_deg: lon0, max_error_m }),
     };
-    Some(ProjectedGeometry {
-        frame,
-        dx: mx * dlon,
-        dy: my * dlat,
-        origin,
-        georef,
-    })
+    Some(ProjectedGeometry { frame, dx: mx * dlon, dy: my * dlat, origin, georef })
 }
 
 /// The geodesic distance between two positions on the WGS 84 ellipsoid (Vincenty's
@@ -254,8 +220,7 @@ pub fn vincenty_distance_m(lat1: f64, lon1: f64, lat2: f64, lon2: f64) -> f64 {
     let mut lambda = l;
     for _ in 0..200 {
         let (sin_l, cos_l) = lambda.sin_cos();
-        let sin_sigma =
-            ((cos_u2 * sin_l).powi(2) + (cos_u1 * sin_u2 - sin_u1 * cos_u2 * cos_l).powi(2)).sqrt();
+        let sin_sigma = ((cos_u2 * sin_l).powi(2) + (cos_u1 * sin_u2 - sin_u1 * cos_u2 * cos_l).powi(2)).sqrt();
         if sin_sigma == 0.0 {
             return 0.0; // coincident points
         }
@@ -263,23 +228,17 @@ pub fn vincenty_distance_m(lat1: f64, lon1: f64, lat2: f64, lon2: f64) -> f64 {
         let sigma = sin_sigma.atan2(cos_sigma);
         let sin_alpha = cos_u1 * cos_u2 * sin_l / sin_sigma;
         let cos2_alpha = 1.0 - sin_alpha * sin_alpha;
-        let cos_2sm = if cos2_alpha != 0.0 {
-            cos_sigma - 2.0 * sin_u1 * sin_u2 / cos2_alpha
-        } else {
-            0.0
-        };
+        let cos_2sm = if cos2_alpha != 0.0 { cos_sigma - 2.0 * sin_u1 * sin_u2 / cos2_alpha } else { 0.0 };
         let c = f / 16.0 * cos2_alpha * (4.0 + f * (4.0 - 3.0 * cos2_alpha));
         let prev = lambda;
         lambda = l
             + (1.0 - c)
                 * f
                 * sin_alpha
-                * (sigma
-                    + c * sin_sigma * (cos_2sm + c * cos_sigma * (-1.0 + 2.0 * cos_2sm * cos_2sm)));
+                * (sigma + c * sin_sigma * (cos_2sm + c * cos_sigma * (-1.0 + 2.0 * cos_2sm * cos_2sm)));
         if (lambda - prev).abs() < 1e-12 {
             let u_sq = cos2_alpha * (a * a - b * b) / (b * b);
-            let ca =
-                1.0 + u_sq / 16384.0 * (4096.0 + u_sq * (-768.0 + u_sq * (320.0 - 175.0 * u_sq)));
+            let ca = 1.0 + u_sq / 16384.0 * (4096.0 + u_sq * (-768.0 + u_sq * (320.0 - 175.0 * u_sq)));
             let cb = u_sq / 1024.0 * (256.0 + u_sq * (-128.0 + u_sq * (74.0 - 47.0 * u_sq)));
             let delta_sigma = cb
                 * sin_sigma
@@ -342,12 +301,7 @@ mod tests {
     #[test]
     fn forward_inverse_round_trip() {
         let f = EquirectangularFrame::new(36.34, -84.21);
-        for (lon, lat) in [
-            (-84.21, 36.34),
-            (-84.25, 36.30),
-            (-84.1, 36.5),
-            (-85.0, 35.0),
-        ] {
+        for (lon, lat) in [(-84.21, 36.34), (-84.25, 36.30), (-84.1, 36.5), (-85.0, 35.0)] {
             let p = f.forward(lon, lat);
             let (lon2, lat2) = f.inverse(p);
             assert!((lon - lon2).abs() < 1e-12 && (lat - lat2).abs() < 1e-12);
@@ -357,21 +311,11 @@ mod tests {
 
     #[test]
     fn a_geographic_grid_is_centred_and_regular() {
-        let g = project_geographic(73, 51, (1.0 / 1200.0, 1.0 / 1200.0), (-84.25, 36.32), None)
-            .unwrap();
-        assert!(
-            (g.dx - 74.9).abs() < 0.5 && (g.dy - 92.5).abs() < 0.5,
-            "{} {}",
-            g.dx,
-            g.dy
-        );
+        let g = project_geographic(73, 51, (1.0 / 1200.0, 1.0 / 1200.0), (-84.25, 36.32), None).unwrap();
+        assert!((g.dx - 74.9).abs() < 0.5 && (g.dy - 92.5).abs() < 0.5, "{} {}", g.dx, g.dy);
         assert!((g.origin.x + 36.5 * g.dx).abs() < 1e-6 && (g.origin.y + 25.5 * g.dy).abs() < 1e-6);
         let p = g.georef.projection.unwrap();
-        assert!(
-            p.max_error_m > 0.01 && p.max_error_m < 1.0,
-            "{}",
-            p.max_error_m
-        );
+        assert!(p.max_error_m > 0.01 && p.max_error_m < 1.0, "{}", p.max_error_m);
         assert!(project_geographic(10, 10, (1.0, 1.0), (0.0, 85.0), None).is_none());
         assert!(project_geographic(10, 10, (40.0, 1.0), (0.0, 0.0), None).is_none());
     }

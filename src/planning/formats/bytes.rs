@@ -13,11 +13,7 @@ pub(super) struct LeReader<'a> {
 impl<'a> LeReader<'a> {
     /// A reader at offset 0.
     pub(super) fn new(bytes: &'a [u8], format: TerrainFormat) -> LeReader<'a> {
-        LeReader {
-            bytes,
-            pos: 0,
-            format,
-        }
+        LeReader { bytes, pos: 0, format }
     }
 
     /// Bytes left after the current offset.
@@ -45,10 +41,7 @@ impl<'a> LeReader<'a> {
             return Err(self.truncated(n, what));
         }
         let n = n as usize;
-        let out = self
-            .bytes
-            .get(self.pos..self.pos + n)
-            .ok_or_else(|| self.truncated(n as u64, what))?;
+        let out = self.bytes.get(self.pos..self.pos + n).ok_or_else(|| self.truncated(n as u64, what))?;
         self.pos += n;
         Ok(out)
     }
@@ -79,8 +72,7 @@ impl<'a> LeReader<'a> {
 
 /// Decodes `n` little-endian `f32` heights (already bounds-checked slice).
 pub(super) fn f32_values(body: &[u8]) -> impl Iterator<Item = f64> + '_ {
-    body.chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
+    body.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
 }
 
 /// Decodes little-endian `f64` heights (already bounds-checked slice).

@@ -30,16 +30,11 @@ fn number(tokens: &mut Tokens<'_>, field: &str) -> Result<f64, FormatError> {
         line,
         message: format!("the file ends before the header field `{field}`"),
     })?;
-    text::parse_f64(tok)
-        .filter(|v| v.is_finite())
-        .ok_or_else(|| FormatError::Syntax {
-            format: FORMAT,
-            line,
-            message: format!(
-                "header field `{field}`: `{}` is not a finite number",
-                text::show(tok)
-            ),
-        })
+    text::parse_f64(tok).filter(|v| v.is_finite()).ok_or_else(|| FormatError::Syntax {
+        format: FORMAT,
+        line,
+        message: format!("header field `{field}`: `{}` is not a finite number", text::show(tok)),
+    })
 }
 
 /// The next header token, which must be a count.
@@ -53,10 +48,7 @@ fn count(tokens: &mut Tokens<'_>, field: &str) -> Result<u64, FormatError> {
     text::parse_count(tok).ok_or_else(|| FormatError::BadHeader {
         format: FORMAT,
         field: field.to_string(),
-        message: format!(
-            "`{}` (line {line}) is not a non-negative whole number",
-            text::show(tok)
-        ),
+        message: format!("`{}` (line {line}) is not a non-negative whole number", text::show(tok)),
     })
 }
 
@@ -71,15 +63,9 @@ pub(super) fn axis_from_nodes(
     lo: f64,
     hi: f64,
 ) -> Result<(f64, f64), FormatError> {
-    let bad = |message: String| FormatError::BadHeader {
-        format,
-        field: field.to_string(),
-        message,
-    };
+    let bad = |message: String| FormatError::BadHeader { format, field: field.to_string(), message };
     if n < 2 {
-        return Err(bad(format!(
-            "{n} node(s) cannot give a cell size; at least 2 are needed"
-        )));
+        return Err(bad(format!("{n} node(s) cannot give a cell size; at least 2 are needed")));
     }
     if !(lo.is_finite() && hi.is_finite() && hi > lo) {
         return Err(bad(format!("the range {lo} .. {hi} must increase")));
@@ -186,9 +172,6 @@ mod tests {
         let e = read(src, &ReadLimits::default()).unwrap_err();
         assert!(matches!(e, FormatError::BadHeader { .. }), "{e}");
         let short = b"DSAA\n2 2\n0 1\n0 1\n0 5\n1 2 3\n";
-        assert!(matches!(
-            read(short, &ReadLimits::default()),
-            Err(FormatError::ValueCount { found: 3, .. })
-        ));
+        assert!(matches!(read(short, &ReadLimits::default()), Err(FormatError::ValueCount { found: 3, .. })));
     }
 }

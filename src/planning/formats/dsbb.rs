@@ -38,17 +38,8 @@ pub(super) fn read(bytes: &[u8], limits: &ReadLimits) -> Result<Grid, FormatErro
     let (dy, y0) = axis_from_nodes(FORMAT, "ylo yhi", ny, ylo, yhi)?;
     let cells = nx * ny;
     let body = r.take(cells * 4, "the heights")?;
-    let values = f32_values(body)
-        .map(|v| if surfer_blank(v) { f64::NAN } else { v })
-        .collect();
-    Ok(Grid::new(
-        nx as usize,
-        ny as usize,
-        dx,
-        dy,
-        Point2::new(x0, y0),
-        values,
-    )?)
+    let values = f32_values(body).map(|v| if surfer_blank(v) { f64::NAN } else { v }).collect();
+    Ok(Grid::new(nx as usize, ny as usize, dx, dy, Point2::new(x0, y0), values)?)
 }
 
 /// Writes a grid as a Surfer 6 binary grid (DSBB).
@@ -87,11 +78,7 @@ pub fn write_dsbb(grid: &Grid) -> Result<Vec<u8>, FormatError> {
         out.extend_from_slice(&v.to_le_bytes());
     }
     for &h in grid.heights() {
-        let v = if h.is_nan() {
-            SURFER_BLANK as f32
-        } else {
-            h as f32
-        };
+        let v = if h.is_nan() { SURFER_BLANK as f32 } else { h as f32 };
         out.extend_from_slice(&v.to_le_bytes());
     }
     Ok(out)
@@ -103,15 +90,7 @@ mod tests {
 
     #[test]
     fn round_trip_and_negative_counts() {
-        let g = Grid::new(
-            3,
-            2,
-            1.5,
-            2.5,
-            Point2::new(-3.0, 7.0),
-            vec![1.0, f64::NAN, 3.25, 4.0, 5.0, -6.0],
-        )
-        .unwrap();
+        let g = Grid::new(3, 2, 1.5, 2.5, Point2::new(-3.0, 7.0), vec![1.0, f64::NAN, 3.25, 4.0, 5.0, -6.0]).unwrap();
         let bytes = write_dsbb(&g).unwrap();
         let back = read(&bytes, &ReadLimits::default()).unwrap();
         assert_eq!(back.heights()[2], 3.25);
@@ -119,14 +98,8 @@ mod tests {
         assert!((back.origin() - g.origin()).norm() < 1e-12);
         let mut neg = bytes.clone();
         neg[4..6].copy_from_slice(&(-3i16).to_le_bytes());
-        assert!(matches!(
-            read(&neg, &ReadLimits::default()),
-            Err(FormatError::BadHeader { .. })
-        ));
+        assert!(matches!(read(&neg, &ReadLimits::default()), Err(FormatError::BadHeader { .. })));
         let single = Grid::new(1, 2, 1.0, 1.0, Point2::new(0.0, 0.0), vec![1.0, 2.0]).unwrap();
-        assert!(matches!(
-            write_dsbb(&single),
-            Err(FormatError::Unsupported { .. })
-        ));
+        assert!(matches!(write_dsbb(&single), Err(FormatError::Unsupported { .. })));
     }
 }

@@ -30,18 +30,13 @@ struct GridInfo {
 }
 
 fn bad(field: &str, message: String) -> FormatError {
-    FormatError::BadHeader {
-        format: FORMAT,
-        field: field.to_string(),
-        message,
-    }
+    FormatError::BadHeader { format: FORMAT, field: field.to_string(), message }
 }
 
 /// Parses the body of a `GRID` section.
 fn grid_info(body: &[u8]) -> Result<GridInfo, FormatError> {
     let mut r = LeReader::new(body, FORMAT);
-    let count =
-        |v: i32, field: &str| u64::try_from(v).map_err(|_| bad(field, format!("{v} is negative")));
+    let count = |v: i32, field: &str| u64::try_from(v).map_err(|_| bad(field, format!("{v} is negative")));
     let rows = count(r.i32("the GRID section's nRow")?, "nRow")?;
     let cols = count(r.i32("the GRID section's nCol")?, "nCol")?;
     let mut f = [0.0; 8];
@@ -52,34 +47,20 @@ fn grid_info(body: &[u8]) -> Result<GridInfo, FormatError> {
     if rotation != 0.0 {
         return Err(FormatError::Unsupported {
             format: FORMAT,
-            message: format!(
-                "the grid is rotated by {rotation} degrees; only unrotated grids are supported"
-            ),
+            message: format!("the grid is rotated by {rotation} degrees; only unrotated grids are supported"),
         });
     }
     if !(dx.is_finite() && dy.is_finite() && dx > 0.0 && dy > 0.0) {
-        return Err(bad(
-            "xSize ySize",
-            format!("the cell size ({dx}, {dy}) must be finite and positive"),
-        ));
+        return Err(bad("xSize ySize", format!("the cell size ({dx}, {dy}) must be finite and positive")));
     }
-    Ok(GridInfo {
-        rows,
-        cols,
-        x_ll,
-        y_ll,
-        dx,
-        dy,
-        blank,
-    })
+    Ok(GridInfo { rows, cols, x_ll, y_ll, dx, dy, blank })
 }
 
 /// Reads one section header and body.
 fn section<'a>(r: &mut LeReader<'a>) -> Result<(i32, &'a [u8]), FormatError> {
     let tag = r.i32("a section tag")?;
     let size = r.i32("a section size")?;
-    let size =
-        u64::try_from(size).map_err(|_| bad("section size", format!("{size} is negative")))?;
+    let size = u64::try_from(size).map_err(|_| bad("section size", format!("{size} is negative")))?;
     let what = match tag {
         TAG_GRID => "the GRID section",
         TAG_DATA => "the DATA section (the heights)",
@@ -98,10 +79,7 @@ pub(super) fn read(bytes: &[u8], limits: &ReadLimits) -> Result<Grid, FormatErro
     let mut r = LeReader::new(bytes, FORMAT);
     let (tag, _version) = section(&mut r)?;
     if tag != TAG_DSRB {
-        return Err(bad(
-            "DSRB",
-            "the file must start with a `DSRB` header section".into(),
-        ));
+        return Err(bad("DSRB", "the file must start with a `DSRB` header section".into()));
     }
     let mut info: Option<GridInfo> = None;
     while r.remaining() > 0 {
@@ -111,51 +89,26 @@ pub(super) fn read(bytes: &[u8], limits: &ReadLimits) -> Result<Grid, FormatErro
             Grid::check_size(g.cols, g.rows, limits.max_cells)?;
             info = Some(g);
         } else if tag == TAG_DATA {
-            let g = info.ok_or_else(|| {
+            let g = info.ok_or_else(|| bad("DATA", "the DATA section comes before the GRID section".into()))?;
+            let needed = g.cols.saturating_mul(g.rows).saturating_mul(8);
+            let heights = usize::try_from(needed).ok().and_then(|n| body.get(..n)).ok_or_else(|| {
                 bad(
                     "DATA",
-                    "the DATA section comes before the GRID section".into(),
+                    format!(
+                        "the section holds {} bytes, but {} x {} heights need {needed}",
+                        body.len(),
+                        g.cols,
+                        g.rows
+                    ),
                 )
             })?;
-            let needed = g.cols.saturating_mul(g.rows).saturating_mul(8);
-            let heights = usize::try_from(needed)
-                .ok()
-                .and_then(|n| body.get(..n))
-                .ok_or_else(|| {
-                    bad(
-                        "DATA",
-                        format!(
-                            "the section holds {} bytes, but {} x {} heights need {needed}",
-                            body.len(),
-                            g.cols,
-                            g.rows
-                        ),
-                    )
-                })?;
-            let values = f64_values(heights)
-                .map(|v| {
-                    if v == g.blank || surfer_blank(v) {
-                        f64::NAN
-                    } else {
-                        v
-                    }
-                })
-                .collect();
+            let values =
+                f64_values(heights).map(|v| if v == g.blank || surfer_blank(v) { f64::NAN } else { v }).collect();
             let origin = Point2::new(g.x_ll - g.dx / 2.0, g.y_ll - g.dy / 2.0);
-            return Ok(Grid::new(
-                g.cols as usize,
-                g.rows as usize,
-                g.dx,
-                g.dy,
-                origin,
-                values,
-            )?);
+            return Ok(Grid::new(g.cols as usize, g.rows as usize, g.dx, g.dy, origin, values)?);
         }
     }
-    Err(bad(
-        if info.is_some() { "DATA" } else { "GRID" },
-        "the section is missing".into(),
-    ))
+    Err(bad(if info.is_some() { "DATA" } else { "GRID" }, "the section is missing".into()))
 }
 
 /// Writes a grid as a Surfer 7 binary grid (DSRB, version 1).
@@ -180,16 +133,7 @@ pub fn write_dsrb(grid: &Grid) -> Vec<u8> {
     push_i32(&mut out, i32::try_from(grid.cols()).unwrap_or(i32::MAX));
     let ll = grid.cell_center(0, 0);
     let (zlo, zhi) = z_limits(grid);
-    for v in [
-        ll.x,
-        ll.y,
-        grid.dx(),
-        grid.dy(),
-        zlo,
-        zhi,
-        0.0,
-        SURFER_BLANK,
-    ] {
+    for v in [ll.x, ll.y, grid.dx(), grid.dy(), zlo, zhi, 0.0, SURFER_BLANK] {
         out.extend_from_slice(&v.to_le_bytes());
     }
     push_i32(&mut out, TAG_DATA);
@@ -206,15 +150,7 @@ mod tests {
 
     #[test]
     fn unknown_sections_are_skipped_and_rotation_refused() {
-        let g = Grid::new(
-            2,
-            2,
-            3.0,
-            4.0,
-            Point2::new(1.0, 2.0),
-            vec![1.0, 2.0, f64::NAN, 4.5],
-        )
-        .unwrap();
+        let g = Grid::new(2, 2, 3.0, 4.0, Point2::new(1.0, 2.0), vec![1.0, 2.0, f64::NAN, 4.5]).unwrap();
         let bytes = write_dsrb(&g);
         // insert an unknown 8-byte section after the header
         let mut with_extra = bytes[..12].to_vec();
@@ -229,9 +165,6 @@ mod tests {
         let mut rotated = bytes.clone();
         let at = 12 + 8 + 8 + 6 * 8; // rotation field
         rotated[at..at + 8].copy_from_slice(&30.0f64.to_le_bytes());
-        assert!(matches!(
-            read(&rotated, &ReadLimits::default()),
-            Err(FormatError::Unsupported { .. })
-        ));
+        assert!(matches!(read(&rotated, &ReadLimits::default()), Err(FormatError::Unsupported { .. })));
     }
 }

@@ -14,18 +14,8 @@ use crate::planning::grid::{Grid, Point2};
 const FORMAT: TerrainFormat = TerrainFormat::EsriAscii;
 
 /// The header keys, lower case.
-pub(super) const HEADER_KEYS: [&str; 10] = [
-    "ncols",
-    "nrows",
-    "xllcorner",
-    "xllcenter",
-    "yllcorner",
-    "yllcenter",
-    "cellsize",
-    "dx",
-    "dy",
-    "nodata_value",
-];
+pub(super) const HEADER_KEYS: [&str; 10] =
+    ["ncols", "nrows", "xllcorner", "xllcenter", "yllcorner", "yllcenter", "cellsize", "dx", "dy", "nodata_value"];
 
 /// The header's values, indexed like [`HEADER_KEYS`].
 struct Header {
@@ -48,27 +38,18 @@ impl Header {
 }
 
 fn bad(field: &str, message: String) -> FormatError {
-    FormatError::BadHeader {
-        format: FORMAT,
-        field: field.to_string(),
-        message,
-    }
+    FormatError::BadHeader { format: FORMAT, field: field.to_string(), message }
 }
 
 /// Reads the header lines, stopping at the first numeric token.
 fn read_header(tokens: &mut Tokens<'_>) -> Result<Header, FormatError> {
-    let mut header = Header {
-        values: [None; HEADER_KEYS.len()],
-    };
+    let mut header = Header { values: [None; HEADER_KEYS.len()] };
     while let Some((line, tok)) = tokens.peek() {
         if text::parse_f64(tok).is_some() {
             break;
         }
         let key = tok.to_ascii_lowercase();
-        let Some(i) = HEADER_KEYS
-            .iter()
-            .position(|k| k.as_bytes() == key.as_slice())
-        else {
+        let Some(i) = HEADER_KEYS.iter().position(|k| k.as_bytes() == key.as_slice()) else {
             return Err(FormatError::Syntax {
                 format: FORMAT,
                 line,
@@ -80,32 +61,19 @@ fn read_header(tokens: &mut Tokens<'_>) -> Result<Header, FormatError> {
         let value = match tokens.next_token() {
             Some((_, v)) => v,
             None => {
-                return Err(FormatError::Syntax {
-                    format: FORMAT,
-                    line,
-                    message: format!("`{name}` has no value"),
-                });
+                return Err(FormatError::Syntax { format: FORMAT, line, message: format!("`{name}` has no value") });
             }
         };
         let Some(num) = text::parse_f64(value) else {
             return Err(FormatError::Syntax {
                 format: FORMAT,
                 line,
-                message: format!(
-                    "the value `{}` of `{name}` is not a number",
-                    text::show(value)
-                ),
+                message: format!("the value `{}` of `{name}` is not a number", text::show(value)),
             });
         };
-        let slot = header
-            .values
-            .get_mut(i)
-            .ok_or_else(|| bad(name, "internal".into()))?;
+        let slot = header.values.get_mut(i).ok_or_else(|| bad(name, "internal".into()))?;
         if let Some((first, _, _)) = slot {
-            return Err(bad(
-                name,
-                format!("appears twice (lines {first} and {line})"),
-            ));
+            return Err(bad(name, format!("appears twice (lines {first} and {line})")));
         }
         *slot = Some((line, num, text::parse_count(value).unwrap_or(u64::MAX)));
     }
@@ -142,16 +110,10 @@ pub(super) fn read(bytes: &[u8], limits: &ReadLimits) -> Result<Grid, FormatErro
         (Some(c), None, None) => (c, c),
         (None, Some(dx), Some(dy)) => (dx, dy),
         (Some(_), _, _) => {
-            return Err(bad(
-                "cellsize",
-                "cannot be given together with `dx`/`dy`".into(),
-            ));
+            return Err(bad("cellsize", "cannot be given together with `dx`/`dy`".into()));
         }
         (None, None, None) => {
-            return Err(bad(
-                "cellsize",
-                "is missing (give `cellsize` or `dx` and `dy`)".into(),
-            ));
+            return Err(bad("cellsize", "is missing (give `cellsize` or `dx` and `dy`)".into()));
         }
         (None, _, _) => return Err(bad("dx", "`dx` and `dy` must both be given".into())),
     };
@@ -168,28 +130,15 @@ pub(super) fn read(bytes: &[u8], limits: &ReadLimits) -> Result<Grid, FormatErro
             message: "the file has a header but no heights".into(),
         });
     }
-    let values = text::read_values(&mut tokens, cols.saturating_mul(rows), FORMAT, |v| {
-        Some(v) == nodata
-    })?;
-    let grid = Grid::new(
-        cols,
-        rows,
-        dx,
-        dy,
-        Point2::new(x0, y0),
-        flip_rows(values, cols),
-    )?;
+    let values = text::read_values(&mut tokens, cols.saturating_mul(rows), FORMAT, |v| Some(v) == nodata)?;
+    let grid = Grid::new(cols, rows, dx, dy, Point2::new(x0, y0), flip_rows(values, cols))?;
     Ok(grid)
 }
 
 /// Formats a height so that it parses back to the same `f64`, compactly.
 pub(super) fn fmt_num(out: &mut String, v: f64) {
     let a = v.abs();
-    let _ = if a != 0.0 && !(1e-5..1e15).contains(&a) {
-        write!(out, "{v:e}")
-    } else {
-        write!(out, "{v}")
-    };
+    let _ = if a != 0.0 && !(1e-5..1e15).contains(&a) { write!(out, "{v:e}") } else { write!(out, "{v}") };
 }
 
 /// A no-data marker no valid height uses: `-9999` unless taken.
@@ -270,16 +219,11 @@ mod tests {
     fn errors_carry_line_numbers() {
         let src = b"ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n3 x\n";
         match read(src, &ReadLimits::default()) {
-            Err(FormatError::Syntax {
-                line: 7, message, ..
-            }) => assert!(message.contains("`x`"), "{message}"),
+            Err(FormatError::Syntax { line: 7, message, .. }) => assert!(message.contains("`x`"), "{message}"),
             other => panic!("{other:?}"),
         }
         let dup = b"ncols 2\nncols 2\n";
-        assert!(matches!(
-            read(dup, &ReadLimits::default()),
-            Err(FormatError::BadHeader { .. })
-        ));
+        assert!(matches!(read(dup, &ReadLimits::default()), Err(FormatError::BadHeader { .. })));
         let missing = b"ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\n1 2 3 4";
         let e = read(missing, &ReadLimits::default()).unwrap_err();
         assert!(e.to_string().contains("cellsize"), "{e}");
@@ -294,9 +238,6 @@ mod tests {
         let back = read(s.as_bytes(), &ReadLimits::default()).unwrap();
         assert_eq!(back.get(0, 0), Some(-9999.0));
         assert_eq!(back.nodata_count(), 1);
-        assert_eq!(
-            (back.dx(), back.dy(), back.origin()),
-            (2.0, 3.0, g.origin())
-        );
+        assert_eq!((back.dx(), back.dy(), back.origin()), (2.0, 3.0, g.origin()));
     }
 }

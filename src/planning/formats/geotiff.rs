@@ -36,39 +36,26 @@ struct Raw {
 }
 
 fn unsupported(message: String) -> FormatError {
-    FormatError::Unsupported {
-        format: FORMAT,
-        message,
-    }
+    FormatError::Unsupported { format: FORMAT, message }
 }
 
 fn bad(field: &str, message: String) -> FormatError {
-    FormatError::BadHeader {
-        format: FORMAT,
-        field: field.to_string(),
-        message,
-    }
+    FormatError::BadHeader { format: FORMAT, field: field.to_string(), message }
 }
 
 /// Maps a decoder error to a [`FormatError`].
 fn tiff_error(e: TiffError) -> FormatError {
     match e {
         TiffError::UnsupportedError(u) => unsupported(u.to_string()),
-        TiffError::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
-            FormatError::Malformed {
-                format: FORMAT,
-                message: "the file ends before the data its directory points to (truncated?)"
-                    .into(),
-            }
-        }
+        TiffError::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => FormatError::Malformed {
+            format: FORMAT,
+            message: "the file ends before the data its directory points to (truncated?)".into(),
+        },
         TiffError::LimitsExceeded => FormatError::Malformed {
             format: FORMAT,
             message: "a structure in the file exceeds the decoder's limits".into(),
         },
-        other => FormatError::Malformed {
-            format: FORMAT,
-            message: other.to_string(),
-        },
+        other => FormatError::Malformed { format: FORMAT, message: other.to_string() },
     }
 }
 
@@ -84,25 +71,15 @@ fn prescan_dimensions(b: &[u8]) -> Option<(u64, u64)> {
     let uint = |at: usize, n: usize| -> Option<u64> {
         let s = b.get(at..at.checked_add(n)?)?;
         let it = s.iter().map(|&x| u64::from(x));
-        Some(if le {
-            it.rev().fold(0, |a, x| (a << 8) | x)
-        } else {
-            it.fold(0, |a, x| (a << 8) | x)
-        })
+        Some(if le { it.rev().fold(0, |a, x| (a << 8) | x) } else { it.fold(0, |a, x| (a << 8) | x) })
     };
     let big = uint(2, 2)? == 43;
-    let (ifd, count_len, entry_len, value_at) = if big {
-        (uint(8, 8)?, 8, 20, 12)
-    } else {
-        (uint(4, 4)?, 2, 12, 8)
-    };
+    let (ifd, count_len, entry_len, value_at) = if big { (uint(8, 8)?, 8, 20, 12) } else { (uint(4, 4)?, 2, 12, 8) };
     let ifd = usize::try_from(ifd).ok()?;
     let count = uint(ifd, count_len)?.min(4096) as usize;
     let (mut w, mut h) = (None, None);
     for i in 0..count {
-        let e = ifd
-            .checked_add(count_len)?
-            .checked_add(i.checked_mul(entry_len)?)?;
+        let e = ifd.checked_add(count_len)?.checked_add(i.checked_mul(entry_len)?)?;
         let (tag, ty) = (uint(e, 2)?, uint(e + 2, 2)?);
         let v = match ty {
             3 => uint(e + value_at, 2)?,
@@ -138,10 +115,7 @@ fn to_f64(r: DecodingResult) -> Vec<f64> {
 
 /// A tag's value as `f64`s, if present.
 fn f64_tag(d: &mut Decoder<Cursor<&[u8]>>, tag: Tag) -> Result<Option<Vec<f64>>, FormatError> {
-    d.find_tag(tag)
-        .map_err(tiff_error)?
-        .map(|v| v.into_f64_vec().map_err(tiff_error))
-        .transpose()
+    d.find_tag(tag).map_err(tiff_error)?.map(|v| v.into_f64_vec().map_err(tiff_error)).transpose()
 }
 
 /// Decodes the image and reads the GeoTIFF tags (the part that runs the crate).
@@ -150,22 +124,16 @@ fn decode(bytes: &[u8], limits: &ReadLimits) -> Result<Raw, FormatError> {
     let budget = usize::try_from(limits.max_cells.saturating_mul(8)).unwrap_or(usize::MAX);
     lim.decoding_buffer_size = budget.max(1 << 16);
     lim.intermediate_buffer_size = budget.max(1 << 16);
-    let mut d = Decoder::new(Cursor::new(bytes))
-        .map_err(tiff_error)?
-        .with_limits(lim);
+    let mut d = Decoder::new(Cursor::new(bytes)).map_err(tiff_error)?.with_limits(lim);
     let (w, h) = d.dimensions().map_err(tiff_error)?;
     Grid::check_size(u64::from(w), u64::from(h), limits.max_cells)?;
     match d.colortype().map_err(tiff_error)? {
         ColorType::Gray(_) | ColorType::Multiband { num_samples: 1, .. } => {}
         ColorType::Multiband { num_samples, .. } => {
-            return Err(unsupported(format!(
-                "the image has {num_samples} bands; a height raster has exactly one"
-            )));
+            return Err(unsupported(format!("the image has {num_samples} bands; a height raster has exactly one")));
         }
         other => {
-            return Err(unsupported(format!(
-                "the image is {other:?}; a height raster is a single grey band"
-            )));
+            return Err(unsupported(format!("the image is {other:?}; a height raster is a single grey band")));
         }
     }
     let pixel_scale = f64_tag(&mut d, Tag::ModelPixelScaleTag)?;
@@ -186,52 +154,30 @@ fn decode(bytes: &[u8], limits: &ReadLimits) -> Result<Raw, FormatError> {
     if values.len() != width.saturating_mul(height) {
         return Err(FormatError::Malformed {
             format: FORMAT,
-            message: format!(
-                "decoded {} samples for a {width} x {height} image",
-                values.len()
-            ),
+            message: format!("decoded {} samples for a {width} x {height} image", values.len()),
         });
     }
-    Ok(Raw {
-        width,
-        height,
-        values,
-        float32,
-        pixel_scale,
-        tiepoint,
-        transform,
-        geokeys,
-        nodata,
-    })
+    Ok(Raw { width, height, values, float32, pixel_scale, tiepoint, transform, geokeys, nodata })
 }
 
 /// A short GeoKey's value (keys stored in other tags are not needed here).
 fn geokey(keys: &[u16], id: u16) -> Option<u16> {
     let n = usize::from(*keys.get(3)?);
-    keys.get(4..)?
-        .chunks_exact(4)
-        .take(n)
-        .find(|k| k[0] == id && k[1] == 0)
-        .map(|k| k[3])
+    keys.get(4..)?.chunks_exact(4).take(n).find(|k| k[0] == id && k[1] == 0).map(|k| k[3])
 }
 
 /// Cell size and upper-left corner `(sx, sy, ulx, uly)` from the georeference tags.
 fn placement(raw: &Raw) -> Result<(f64, f64, f64, f64), FormatError> {
     if let Some(t) = &raw.transform {
-        let t = t.get(..8).ok_or_else(|| {
-            bad(
-                "ModelTransformation",
-                format!("has {} values, 16 expected", t.len()),
-            )
-        })?;
+        let t = t.get(..8).ok_or_else(|| bad("ModelTransformation", format!("has {} values, 16 expected", t.len())))?;
         let (a, b, d, e, f, h) = (t[0], t[1], t[3], t[4], t[5], t[7]);
         if b != 0.0 || e != 0.0 {
-            return Err(unsupported("the raster is rotated or sheared (ModelTransformation); only north-up rasters are supported".into()));
+            return Err(unsupported(
+                "the raster is rotated or sheared (ModelTransformation); only north-up rasters are supported".into(),
+            ));
         }
         if !(a > 0.0 && f < 0.0) {
-            return Err(unsupported(
-                "the raster is not north-up (ModelTransformation is flipped)".into(),
-            ));
+            return Err(unsupported("the raster is not north-up (ModelTransformation is flipped)".into()));
         }
         return Ok((a, -f, d, h));
     }
@@ -242,22 +188,11 @@ fn placement(raw: &Raw) -> Result<(f64, f64, f64, f64), FormatError> {
         ));
     };
     let (Some(&sx), Some(&sy)) = (ps.first(), ps.get(1)) else {
-        return Err(bad(
-            "ModelPixelScale",
-            format!("has {} values, 3 expected", ps.len()),
-        ));
+        return Err(bad("ModelPixelScale", format!("has {} values, 3 expected", ps.len())));
     };
-    let tp6 = tp.get(..6).ok_or_else(|| {
-        bad(
-            "ModelTiepoint",
-            format!("has {} values, 6 expected", tp.len()),
-        )
-    })?;
+    let tp6 = tp.get(..6).ok_or_else(|| bad("ModelTiepoint", format!("has {} values, 6 expected", tp.len())))?;
     if !(sx.is_finite() && sy.is_finite() && sx > 0.0 && sy > 0.0) {
-        return Err(bad(
-            "ModelPixelScale",
-            format!("the scale ({sx}, {sy}) must be finite and positive (north-up)"),
-        ));
+        return Err(bad("ModelPixelScale", format!("the scale ({sx}, {sy}) must be finite and positive (north-up)")));
     }
     let (i, j, x, y) = (tp6[0], tp6[1], tp6[3], tp6[4]);
     let (mut ulx, mut uly) = (x - i * sx, y + j * sy);
@@ -277,24 +212,14 @@ fn crs_name(keys: &[u16]) -> Option<String> {
 
 /// Applies `GDAL_NODATA` and turns the raw samples into south-first heights.
 fn heights(raw: Raw) -> Result<Vec<f64>, FormatError> {
-    let nodata = match raw
-        .nodata
-        .as_deref()
-        .map(|s| s.trim_matches(|c: char| c == '\0' || c.is_whitespace()))
-    {
+    let nodata = match raw.nodata.as_deref().map(|s| s.trim_matches(|c: char| c == '\0' || c.is_whitespace())) {
         None | Some("") => None,
-        Some(s) => Some(
-            s.parse::<f64>()
-                .map_err(|_| bad("GDAL_NODATA", format!("`{s}` is not a number")))?,
-        ),
+        Some(s) => Some(s.parse::<f64>().map_err(|_| bad("GDAL_NODATA", format!("`{s}` is not a number")))?),
     };
     let nodata = nodata.map(|v| if raw.float32 { f64::from(v as f32) } else { v });
     let mut values = raw.values;
     if let Some(nd) = nodata {
-        values
-            .iter_mut()
-            .filter(|v| **v == nd)
-            .for_each(|v| *v = f64::NAN);
+        values.iter_mut().filter(|v| **v == nd).for_each(|v| *v = f64::NAN);
     }
     Ok(flip_rows(values, raw.width))
 }
@@ -310,11 +235,9 @@ pub(super) fn read(bytes: &[u8], limits: &ReadLimits) -> Result<Grid, FormatErro
     if let Some((w, h)) = prescan_dimensions(bytes) {
         Grid::check_size(w, h, limits.max_cells)?;
     }
-    let raw = catch_unwind(AssertUnwindSafe(|| decode(bytes, limits))).map_err(|_| {
-        FormatError::Malformed {
-            format: FORMAT,
-            message: "the TIFF decoder could not make sense of the file".into(),
-        }
+    let raw = catch_unwind(AssertUnwindSafe(|| decode(bytes, limits))).map_err(|_| FormatError::Malformed {
+        format: FORMAT,
+        message: "the TIFF decoder could not make sense of the file".into(),
     })??;
     let (sx, sy, ulx, uly) = placement(&raw)?;
     let (cols, rows) = (raw.width, raw.height);
@@ -323,18 +246,8 @@ pub(super) fn read(bytes: &[u8], limits: &ReadLimits) -> Result<Grid, FormatErro
     let lower_left = (ulx, uly - rows as f64 * sy);
     let values = heights(raw)?;
     if !geographic {
-        let mut grid = Grid::new(
-            cols,
-            rows,
-            sx,
-            sy,
-            Point2::new(lower_left.0, lower_left.1),
-            values,
-        )?;
-        grid.georef = Georef {
-            crs,
-            ..Georef::default()
-        };
+        let mut grid = Grid::new(cols, rows, sx, sy, Point2::new(lower_left.0, lower_left.1), values)?;
+        grid.georef = Georef { crs, ..Georef::default() };
         return Ok(grid);
     }
     let p = project_geographic(cols, rows, (sx, sy), lower_left, crs).ok_or_else(|| {

@@ -12,9 +12,7 @@ use crate::planning::grid::Grid;
 /// `EPSG:<code>` on a grid that was not re-projected, a projected CRS with that code.
 fn geokeys(grid: &Grid) -> Vec<u16> {
     let code = match (&grid.georef.crs, &grid.georef.projection) {
-        (Some(crs), None) => crs
-            .strip_prefix("EPSG:")
-            .and_then(|c| c.parse::<u16>().ok()),
+        (Some(crs), None) => crs.strip_prefix("EPSG:").and_then(|c| c.parse::<u16>().ok()),
         _ => None,
     };
     match code {
@@ -39,18 +37,11 @@ fn geokeys(grid: &Grid) -> Vec<u16> {
 /// [`FormatError::Unsupported`] when the grid is wider or taller than TIFF allows
 /// (`u32`), or the encoder fails.
 pub fn write_geotiff_f32(grid: &Grid) -> Result<Vec<u8>, FormatError> {
-    let fail = |message: String| FormatError::Unsupported {
-        format: TerrainFormat::GeoTiff,
-        message,
-    };
+    let fail = |message: String| FormatError::Unsupported { format: TerrainFormat::GeoTiff, message };
     let (w, h) = match (u32::try_from(grid.cols()), u32::try_from(grid.rows())) {
         (Ok(w), Ok(h)) => (w, h),
         _ => {
-            return Err(fail(format!(
-                "a {} x {} grid is too large for TIFF",
-                grid.cols(),
-                grid.rows()
-            )));
+            return Err(fail(format!("a {} x {} grid is too large for TIFF", grid.cols(), grid.rows())));
         }
     };
     let mut data = Vec::with_capacity(grid.len());

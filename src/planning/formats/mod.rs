@@ -108,9 +108,7 @@ pub struct ReadLimits {
 
 impl Default for ReadLimits {
     fn default() -> ReadLimits {
-        ReadLimits {
-            max_cells: 25_000_000,
-        }
+        ReadLimits { max_cells: 25_000_000 }
     }
 }
 
@@ -208,18 +206,12 @@ pub fn detect_format(bytes: &[u8]) -> Option<TerrainFormat> {
     }
     let text = text::strip_bom(bytes);
     let head = &text[..text.len().min(256)];
-    let first = head
-        .split(|b| b.is_ascii_whitespace())
-        .find(|t| !t.is_empty())
-        .unwrap_or_default();
+    let first = head.split(|b| b.is_ascii_whitespace()).find(|t| !t.is_empty()).unwrap_or_default();
     if first == b"DSAA" {
         return Some(TerrainFormat::SurferDsaa);
     }
     let lower = first.to_ascii_lowercase();
-    esri::HEADER_KEYS
-        .iter()
-        .any(|k| k.as_bytes() == lower.as_slice())
-        .then_some(TerrainFormat::EsriAscii)
+    esri::HEADER_KEYS.iter().any(|k| k.as_bytes() == lower.as_slice()).then_some(TerrainFormat::EsriAscii)
 }
 
 /// Reads a terrain file in any supported format.
@@ -248,10 +240,7 @@ pub fn detect_format(bytes: &[u8]) -> Option<TerrainFormat> {
 /// assert_eq!(grid.get(0, 0), Some(1.0)); // row 0 is south: the last line of the file
 /// assert_eq!(grid.get(1, 0), None);
 /// ```
-pub fn read_terrain(
-    bytes: &[u8],
-    limits: &ReadLimits,
-) -> Result<(Grid, TerrainFormat), FormatError> {
+pub fn read_terrain(bytes: &[u8], limits: &ReadLimits) -> Result<(Grid, TerrainFormat), FormatError> {
     let format = detect_format(bytes).ok_or(FormatError::UnknownFormat)?;
     let grid = match format {
         TerrainFormat::EsriAscii => esri::read(bytes, limits)?,
@@ -298,26 +287,14 @@ mod tests {
             assert_eq!(serde_json::from_str::<TerrainFormat>(&json).unwrap(), f);
         }
         assert_eq!(TerrainFormat::GeoTiff.name(), "geotiff");
-        assert_eq!(
-            TerrainFormat::SurferDsrb.to_string(),
-            "Surfer 7 binary grid (DSRB)"
-        );
+        assert_eq!(TerrainFormat::SurferDsrb.to_string(), "Surfer 7 binary grid (DSRB)");
     }
 
     #[test]
     fn detection_looks_at_bytes_only() {
-        assert_eq!(
-            detect_format(b"\xEF\xBB\xBF\r\n  NCOLS 3"),
-            Some(TerrainFormat::EsriAscii)
-        );
-        assert_eq!(
-            detect_format(b"DSAA\r\n2 2"),
-            Some(TerrainFormat::SurferDsaa)
-        );
-        assert_eq!(
-            detect_format(b"MM\0*\0\0\0\x08"),
-            Some(TerrainFormat::GeoTiff)
-        );
+        assert_eq!(detect_format(b"\xEF\xBB\xBF\r\n  NCOLS 3"), Some(TerrainFormat::EsriAscii));
+        assert_eq!(detect_format(b"DSAA\r\n2 2"), Some(TerrainFormat::SurferDsaa));
+        assert_eq!(detect_format(b"MM\0*\0\0\0\x08"), Some(TerrainFormat::GeoTiff));
         assert_eq!(detect_format(b"DSA"), None);
         assert_eq!(detect_format(b"ncolsx 3"), None);
     }

@@ -17,11 +17,7 @@ pub(super) struct Tokens<'a> {
 impl<'a> Tokens<'a> {
     /// Tokens of a text file (a leading byte-order mark is skipped).
     pub(super) fn new(bytes: &'a [u8]) -> Tokens<'a> {
-        Tokens {
-            bytes: strip_bom(bytes),
-            pos: 0,
-            line: 1,
-        }
+        Tokens { bytes: strip_bom(bytes), pos: 0, line: 1 }
     }
 
     /// The line the next token would start on (after skipping whitespace).
@@ -51,10 +47,7 @@ impl<'a> Tokens<'a> {
     pub(super) fn peek(&mut self) -> Option<(usize, &'a [u8])> {
         self.skip_ws();
         let rest = self.bytes.get(self.pos..)?;
-        let len = rest
-            .iter()
-            .position(|b| b.is_ascii_whitespace())
-            .unwrap_or(rest.len());
+        let len = rest.iter().position(|b| b.is_ascii_whitespace()).unwrap_or(rest.len());
         (len > 0).then(|| (self.line, &rest[..len]))
     }
 
@@ -69,11 +62,7 @@ impl<'a> Tokens<'a> {
 /// Shows a token in an error message (lossy UTF-8, shortened).
 pub(super) fn show(tok: &[u8]) -> String {
     let s = String::from_utf8_lossy(tok);
-    if s.chars().count() > 40 {
-        format!("{}...", s.chars().take(40).collect::<String>())
-    } else {
-        s.into_owned()
-    }
+    if s.chars().count() > 40 { format!("{}...", s.chars().take(40).collect::<String>()) } else { s.into_owned() }
 }
 
 /// Parses a token as a number (`NaN` and infinities are accepted here; the grid
@@ -109,20 +98,12 @@ pub(super) fn read_values(
     let mut values = Vec::with_capacity(count.min(tokens.remaining() / 2 + 1));
     while values.len() < count {
         let Some((line, tok)) = tokens.next_token() else {
-            return Err(FormatError::ValueCount {
-                format,
-                expected: count as u64,
-                found: values.len() as u64,
-            });
+            return Err(FormatError::ValueCount { format, expected: count as u64, found: values.len() as u64 });
         };
         let v = parse_f64(tok).ok_or_else(|| FormatError::Syntax {
             format,
             line,
-            message: format!(
-                "`{}` is not a number (height {} of {count})",
-                show(tok),
-                values.len() + 1
-            ),
+            message: format!("`{}` is not a number (height {} of {count})", show(tok), values.len() + 1),
         })?;
         values.push(if blank(v) { f64::NAN } else { v });
     }
@@ -130,10 +111,7 @@ pub(super) fn read_values(
         return Err(FormatError::Syntax {
             format,
             line,
-            message: format!(
-                "unexpected `{}` after the {count} heights the header declares",
-                show(tok)
-            ),
+            message: format!("unexpected `{}` after the {count} heights the header declares", show(tok)),
         });
     }
     Ok(values)

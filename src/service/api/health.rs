@@ -1,0 +1,51 @@
+//! `/livez`, `/readyz`, `/metrics`.
+
+use axum::Router;
+use axum::extract::State;
+use axum::http::{StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+
+use super::views::Health;
+use crate::service::state::AppState;
+
+/// The routes.
+pub fn router() -> Router<AppState> {
+    Router::new().route("/livez", get(livez)).route("/readyz", get(readyz)).route("/metrics", get(metrics))
+}
+
+fn health(status: StatusCode, text: &str) -> Response {
+    (status, axum::Json(Health { status: text.to_string() })).into_response()
+}
+
+/// The process is up.
+#[utoipa::path(get, path = "/livez", tag = "health",
+    responses((status = 200, description = "Alive", body = Health)))]
+pub async fn livez() -> Response {
+    health(StatusCode::OK, "ok")
+}
+
+/// The store answers and the server is not draining.
+#[utoipa::path(get, path = "/readyz", tag = "health",
+    responses(
+        (status = 200, description = "Ready", body = Health),
+        (status = 503, description = "Draining or store unavailable", body = Health),
+    ))]
+pub async fn readyz(State(state): State<AppState>) -> Response {
+    if state.draining() {
+        return health(StatusCode::SERVICE_UNAVAILABLE, "draining");
+    }
+    match state.blocking(|s| s.store.ping()).await {
+        Ok(()) => health(StatusCode::OK, "ok"),
+        Err(_) => health(StatusCode::SERVICE_UNAVAILABLE, "store_unavailable"),
+    }
+}
+
+/// Prometheus metrics.
+#[utoipa::path(get, path = "/metrics", tag = "health",
+    responses((status = 200, description = "Prometheus text format", body = String, content_type = "text/plain")))]
+pub async fn metrics(State(state): State<AppState>) -> Response {
+    let counts = state.blocking(|s| s.store.count_by_status()).await.unwrap_or_default();
+    let text = state.metrics.render(&counts, state.jobs.running_count(), state.draining());
+    ([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], text).into_response()
+}

@@ -1,0 +1,196 @@
+//! `/v1/jobs`: get, list, cancel, server-sent events.
+
+use std::convert::Infallible;
+use std::time::Duration;
+
+use axum::Router;
+use axum::extract::{Path, State};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::routing::{get, post};
+use futures_util::Stream;
+use serde::Deserialize;
+use tokio::sync::broadcast;
+
+use super::extract::ApiQuery;
+use super::views::{JobList, JobSummary, JobView, ProgressView};
+use crate::service::error::{ApiError, Code, Problem};
+use crate::service::jobs::{Change, JobEvent, StopReason};
+use crate::service::state::AppState;
+use crate::service::store::{CancelOutcome, Job, JobFilter, JobStatus};
+
+/// The routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route("/v1/jobs", get(list_jobs))
+        .route("/v1/jobs/{id}", get(get_job))
+        .route("/v1/jobs/{id}/cancel", post(cancel_job))
+        .route("/v1/jobs/{id}/events", get(job_events))
+}
+
+/// List parameters.
+#[derive(Debug, Deserialize, utoipa::IntoParams)]
+pub struct ListQuery {
+    /// Only jobs with this status.
+    pub status: Option<JobStatus>,
+    /// Page size, 1 to 100 (default 20).
+    #[param(minimum = 1, maximum = 100)]
+    pub limit: Option<u32>,
+    /// `next_cursor` of the previous page.
+    pub cursor: Option<String>,
+}
+
+async fn load(state: &AppState, id: &str) -> Result<Job, ApiError> {
+    let key = id.to_string();
+    let job = state.blocking(move |s| s.store.get_job(&key)).await?;
+    job.ok_or_else(|| ApiError::not_found("job", id))
+}
+
+/// One job, with its result or problem once finished.
+#[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs",
+    params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "The job", body = JobView),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_job(State(state): State<AppState>, Path(id): Path<String>) -> Result<axum::Json<JobView>, ApiError> {
+    Ok(axum::Json(JobView::from(&load(&state, &id).await?)))
+}
+
+/// Lists jobs, newest first.
+#[utoipa::path(get, path = "/v1/jobs", tag = "jobs",
+    params(ListQuery),
+    responses(
+        (status = 200, description = "A page", body = JobList),
+        (status = 400, description = "Bad status, limit or cursor", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn list_jobs(
+    State(state): State<AppState>,
+    ApiQuery(q): ApiQuery<ListQuery>,
+) -> Result<axum::Json<JobList>, ApiError> {
+    let limit = q.limit.unwrap_or(20);
+    if !(1..=100).contains(&limit) {
+        return Err(ApiError::new(Code::BadRequest, "limit must be 1 to 100").field("limit"));
+    }
+    let before_seq = match q.cursor.as_deref() {
+        None => None,
+        Some(c) => Some(
+            c.parse::<i64>()
+                .map_err(|_| ApiError::new(Code::BadRequest, "cursor is not one this server gave").field("cursor"))?,
+        ),
+    };
+    let filter = JobFilter { status: q.status, limit: limit + 1, before_seq };
+    let mut rows = state.blocking(move |s| s.store.list_jobs(&filter)).await?;
+    let more = rows.len() > limit as usize;
+    rows.truncate(limit as usize);
+    let next_cursor = if more { rows.last().map(|j| j.seq.to_string()) } else { None };
+    Ok(axum::Json(JobList { jobs: rows.iter().map(JobSummary::from).collect(), next_cursor }))
+}
+
+/// Cancels a queued job, or stops a running one (it then ends as `canceled`).
+#[utoipa::path(post, path = "/v1/jobs/{id}/cancel", tag = "jobs",
+    params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 202, description = "Canceled (queued) or stopping (running)", body = JobView),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The job has finished", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn cancel_job(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<(axum::http::StatusCode, axum::Json<JobView>), ApiError> {
+    let key = id.clone();
+    let outcome = state.blocking(move |s| s.store.cancel(&key)).await?;
+    match outcome {
+        CancelOutcome::NotFound => return Err(ApiError::not_found("job", &id)),
+        CancelOutcome::AlreadyFinished(s) => {
+            return Err(ApiError::new(Code::JobFinished, format!("job {id:?} has already {}", s.name())));
+        }
+        CancelOutcome::Canceled => state.jobs.emit(&id, Change::Status(JobStatus::Canceled)),
+        CancelOutcome::Requested => {
+            state.jobs.stop(&id, StopReason::Client);
+        }
+    }
+    Ok((axum::http::StatusCode::ACCEPTED, axum::Json(JobView::from(&load(&state, &id).await?))))
+}
+
+fn status_event(job: &Job) -> Event {
+    let data = serde_json::json!({ "id": job.id, "status": job.status, "error": JobView::from(job).error });
+    Event::default().event("status").json_data(data).unwrap_or_default()
+}
+
+fn progress_event(p: &ProgressView) -> Event {
+    Event::default().event("progress").json_data(p).unwrap_or_default()
+}
+
+enum Sub {
+    Start(Box<Job>),
+    Live,
+    Done,
+}
+
+/// Progress and status of a job as server-sent events, ending when it ends.
+#[utoipa::path(get, path = "/v1/jobs/{id}/events", tag = "jobs",
+    params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status", content_type = "text/event-stream", body = String),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn job_events(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, ApiError> {
+    let rx = state.jobs.events.subscribe();
+    let job = load(&state, &id).await?;
+    let stream = futures_util::stream::unfold((Sub::Start(Box::new(job)), rx, state), move |(sub, mut rx, state)| {
+        let id = id.clone();
+        async move {
+            match sub {
+                Sub::Done => None,
+                Sub::Start(job) => {
+                    let next = if job.status.is_finished() { Sub::Done } else { Sub::Live };
+                    Some((Ok(status_event(&job)), (next, rx, state)))
+                }
+                Sub::Live => {
+                    let (ev, finished) = next_event(&state, &id, &mut rx).await?;
+                    Some((Ok(ev), (if finished { Sub::Done } else { Sub::Live }, rx, state)))
+                }
+            }
+        }
+    });
+    Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
+}
+
+/// Waits for the job's next change; `None` ends the stream.
+async fn next_event(state: &AppState, id: &str, rx: &mut broadcast::Receiver<JobEvent>) -> Option<(Event, bool)> {
+    loop {
+        tokio::select! {
+            msg = rx.recv() => match msg {
+                Ok(JobEvent { job_id, change }) if job_id == id => match change {
+                    Change::Progress { phase, fraction } => {
+                        return Some((progress_event(&ProgressView { phase: Some(phase), fraction }), false));
+                    }
+                    Change::Status(JobStatus::Queued) if state.draining() => return None,
+                    Change::Status(_) => {
+                        let job = load(state, id).await.ok()?;
+                        return Some((status_event(&job), job.status.is_finished()));
+                    }
+                },
+                Ok(_) | Err(broadcast::error::RecvError::Lagged(_)) => {}
+                Err(broadcast::error::RecvError::Closed) => return None,
+            },
+            () = tokio::time::sleep(Duration::from_secs(1)) => {
+                let job = load(state, id).await.ok()?;
+                if job.status.is_finished() {
+                    return Some((status_event(&job), true));
+                }
+                if state.draining() && job.status == JobStatus::Queued {
+                    return None;
+                }
+            }
+        }
+    }
+}

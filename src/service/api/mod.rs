@@ -1,0 +1,187 @@
+//! The HTTP layer: one router per resource, merged with all middleware in [`app`].
+
+pub mod coordination;
+pub mod extract;
+pub mod health;
+pub mod jobs;
+pub mod missions;
+pub mod terrains;
+pub mod views;
+
+use std::time::{Duration, Instant};
+
+use axum::Router;
+use axum::extract::{DefaultBodyLimit, MatchedPath, Request, State};
+use axum::http::{HeaderName, StatusCode, header};
+use axum::middleware::{self, Next};
+use axum::response::{Html, IntoResponse, Response};
+use axum::routing::get;
+use tower::ServiceBuilder;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::trace::{DefaultOnResponse, TraceLayer};
+use utoipa::OpenApi;
+
+use crate::service::error::{ApiError, Code};
+use crate::service::state::AppState;
+
+const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
+
+/// The OpenAPI document.
+#[derive(OpenApi)]
+#[openapi(
+    info(title = "uav-planner", description = "Threat-avoiding 3D track planning for UAV teams: terrains, \
+        mission jobs on a worker pool, arrival coordination. Errors are RFC 9457 problems \
+        (`application/problem+json`) with a stable `code`."),
+    paths(
+        terrains::create_terrain, terrains::list_terrains, terrains::get_terrain, terrains::delete_terrain,
+        missions::create_mission,
+        jobs::list_jobs, jobs::get_job, jobs::cancel_job, jobs::job_events,
+        coordination::coordinate_arrivals,
+        health::livez, health::readyz, health::metrics,
+    ),
+    components(schemas(crate::service::error::Problem, crate::service::error::Code)),
+    modifiers(&BearerAuth),
+    tags(
+        (name = "terrains", description = "Terrain uploads"),
+        (name = "missions", description = "Mission submission"),
+        (name = "jobs", description = "Planning jobs"),
+        (name = "coordination", description = "Arrival coordination"),
+        (name = "health", description = "Probes and metrics"),
+    )
+)]
+pub struct ApiDoc;
+
+struct BearerAuth;
+
+impl utoipa::Modify for BearerAuth {
+    fn modify(&self, openapi: &mut utoipa::openapi::OpenApi) {
+        use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityRequirement, SecurityScheme};
+        let components = openapi.components.get_or_insert_with(Default::default);
+        components.add_security_scheme(
+            "bearer",
+            SecurityScheme::Http(HttpBuilder::new().scheme(HttpAuthScheme::Bearer).build()),
+        );
+        for (path, item) in openapi.paths.paths.iter_mut() {
+            if !path.starts_with("/v1/") {
+                continue;
+            }
+            for op in [&mut item.get, &mut item.post, &mut item.delete].into_iter().flatten() {
+                op.security = Some(vec![SecurityRequirement::default(), SecurityRequirement::new("bearer", [""; 0])]);
+            }
+        }
+    }
+}
+
+/// The spec as YAML (what `openapi/openapi.yaml` holds).
+pub fn openapi_yaml() -> String {
+    ApiDoc::openapi().to_yaml().unwrap_or_default()
+}
+
+async fn openapi_json() -> Response {
+    ([(header::CONTENT_TYPE, "application/json")], ApiDoc::openapi().to_pretty_json().unwrap_or_default())
+        .into_response()
+}
+
+const DOCS_HTML: &str = r##"<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>uav-planner API</title>
+<link rel="stylesheet" href="/docs/swagger-ui.css"></head>
+<body><div id="swagger-ui"></div><script src="/docs/swagger-ui-bundle.js"></script>
+<script>window.ui = SwaggerUIBundle({ url: "/openapi.json", dom_id: "#swagger-ui" });</script>
+</body></html>"##;
+
+async fn docs() -> Html<&'static str> {
+    Html(DOCS_HTML)
+}
+
+async fn docs_js() -> Response {
+    static JS: &[u8] = include_bytes!("../../../assets/swagger-ui/swagger-ui-bundle.js");
+    ([(header::CONTENT_TYPE, "application/javascript"), (header::CACHE_CONTROL, "max-age=86400")], JS).into_response()
+}
+
+async fn docs_css() -> Response {
+    static CSS: &[u8] = include_bytes!("../../../assets/swagger-ui/swagger-ui.css");
+    ([(header::CONTENT_TYPE, "text/css"), (header::CACHE_CONTROL, "max-age=86400")], CSS).into_response()
+}
+
+async fn not_found(req: Request) -> ApiError {
+    ApiError::new(Code::NotFound, format!("no route {}", req.uri().path()))
+}
+
+async fn method_not_allowed(req: Request) -> ApiError {
+    ApiError::new(Code::MethodNotAllowed, format!("{} is not allowed on {}", req.method(), req.uri().path()))
+}
+
+/// Bearer API keys on `/v1/*` when configured.
+async fn require_key(State(state): State<AppState>, req: Request, next: Next) -> Result<Response, ApiError> {
+    if state.cfg.api_keys.is_empty() {
+        return Ok(next.run(req).await);
+    }
+    let given = req.headers().get(header::AUTHORIZATION).and_then(|v| v.to_str().ok()).and_then(|v| {
+        let (scheme, token) = v.split_once(' ')?;
+        scheme.eq_ignore_ascii_case("bearer").then(|| token.trim().to_string())
+    });
+    let ok = given.is_some_and(|g| state.cfg.api_keys.iter().any(|k| constant_time_eq(k.as_bytes(), g.as_bytes())));
+    if ok {
+        Ok(next.run(req).await)
+    } else {
+        Err(ApiError::new(Code::Unauthorized, "send Authorization: Bearer <api key>"))
+    }
+}
+
+fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+}
+
+/// Load shedding (429 over `--max-inflight`) and HTTP metrics.
+async fn observe(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    let Ok(_permit) = state.inflight.clone().try_acquire_owned() else {
+        return ApiError::new(Code::TooManyRequests, "too many requests at once").retry_after(1).into_response();
+    };
+    let t0 = Instant::now();
+    let method = req.method().to_string();
+    let route = req.extensions().get::<MatchedPath>().map_or("unmatched", |m| m.as_str()).to_string();
+    let resp = next.run(req).await;
+    state.metrics.http_request(&method, &route, resp.status().as_u16(), t0.elapsed().as_secs_f64());
+    resp
+}
+
+/// The whole application: every route and every middleware, in one place.
+pub fn app(state: AppState) -> Router {
+    let v1 = Router::new()
+        .merge(terrains::router())
+        .merge(missions::router())
+        .merge(jobs::router())
+        .merge(coordination::router())
+        .route_layer(middleware::from_fn_with_state(state.clone(), require_key));
+    let trace = TraceLayer::new_for_http()
+        .make_span_with(|req: &Request| {
+            let id = req.headers().get(REQUEST_ID).and_then(|v| v.to_str().ok()).unwrap_or("-");
+            tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
+        })
+        .on_request(())
+        .on_response(
+            DefaultOnResponse::new().level(tracing::Level::INFO).latency_unit(tower_http::LatencyUnit::Micros),
+        );
+    Router::new()
+        .merge(v1)
+        .merge(health::router())
+        .route("/openapi.json", get(openapi_json))
+        .route("/docs", get(docs))
+        .route("/docs/swagger-ui-bundle.js", get(docs_js))
+        .route("/docs/swagger-ui.css", get(docs_css))
+        .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed)
+        .layer(DefaultBodyLimit::disable())
+        .route_layer(middleware::from_fn_with_state(state.clone(), observe))
+        .layer(
+            ServiceBuilder::new()
+                .layer(SetRequestIdLayer::new(REQUEST_ID, MakeRequestUuid))
+                .layer(trace)
+                .layer(PropagateRequestIdLayer::new(REQUEST_ID))
+                .layer(tower_http::timeout::TimeoutLayer::with_status_code(
+                    StatusCode::REQUEST_TIMEOUT,
+                    Duration::from_secs(300),
+                )),
+        )
+        .with_state(state)
+}

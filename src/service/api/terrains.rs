@@ -1,0 +1,198 @@
+//! `/v1/terrains`: upload (raw file or synthetic JSON), list, get, delete.
+
+use axum::Router;
+use axum::body::Body;
+use axum::extract::{Path, Request, State};
+use axum::http::{HeaderMap, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use futures_util::StreamExt;
+use serde::Deserialize;
+use tokio::io::AsyncWriteExt;
+
+use super::extract::{ApiJson, ApiQuery, is_json, too_large};
+use super::views::{TerrainList, TerrainView};
+use crate::planning::synthetic::SyntheticSpec;
+use crate::service::error::{ApiError, Code, Problem};
+use crate::service::state::AppState;
+use crate::service::store::files::TerrainError;
+
+/// The routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route("/v1/terrains", get(list_terrains).post(create_terrain))
+        .route("/v1/terrains/{id}", get(get_terrain).delete(delete_terrain))
+}
+
+/// `?name=` of an upload.
+#[derive(Debug, Deserialize, utoipa::IntoParams)]
+pub struct UploadQuery {
+    /// Display name (default: the id).
+    pub name: Option<String>,
+}
+
+/// A synthetic terrain request.
+#[derive(Debug, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SyntheticRequest {
+    /// Display name.
+    pub name: Option<String>,
+    /// `{cols, rows, cell_m, origin?, base: {kind: flat|fractal, ...}, peaks?}`.
+    #[schema(value_type = Object)]
+    pub synthetic: SyntheticSpec,
+}
+
+fn check_name(name: Option<&String>) -> Result<(), ApiError> {
+    match name {
+        Some(n) if n.trim().is_empty() || n.len() > 200 => {
+            Err(ApiError::new(Code::InvalidField, "must be 1 to 200 characters").field("name"))
+        }
+        _ => Ok(()),
+    }
+}
+
+fn terrain_error(e: TerrainError) -> ApiError {
+    match e {
+        TerrainError::UnknownFormat(f) => ApiError::new(Code::UnsupportedTerrainFormat, f.to_string()),
+        TerrainError::Invalid(m) => ApiError::new(Code::InvalidTerrain, m),
+        TerrainError::TooLarge(m) => ApiError::new(Code::LimitExceeded, m).limit("max_terrain_cells"),
+        TerrainError::Store(s) => s.into(),
+    }
+}
+
+fn created(view: TerrainView) -> Response {
+    let location = format!("/v1/terrains/{}", view.id);
+    (StatusCode::CREATED, [(header::LOCATION, location)], axum::Json(view)).into_response()
+}
+
+/// Registers a terrain.
+#[utoipa::path(post, path = "/v1/terrains", tag = "terrains",
+    params(UploadQuery),
+    request_body(description = "The raw DEM file (format detected from the bytes), or JSON `{name, synthetic}`",
+        content(
+            (Vec<u8> = "application/octet-stream"),
+            (SyntheticRequest = "application/json"),
+        )),
+    responses(
+        (status = 201, description = "Stored", body = TerrainView,
+            headers(("Location" = String, description = "/v1/terrains/{id}"))),
+        (status = 400, description = "Malformed JSON or query", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Over max_upload_bytes or max_json_bytes", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Unknown terrain format or multipart body", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid terrain or synthetic spec, or over max_terrain_cells", body = Problem, content_type = "application/problem+json"),
+        (status = 429, description = "Too many requests", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn create_terrain(
+    State(state): State<AppState>,
+    ApiQuery(query): ApiQuery<UploadQuery>,
+    headers: HeaderMap,
+    req: Request,
+) -> Result<Response, ApiError> {
+    if is_json(&headers) {
+        let ApiJson { value: body, .. } = ApiJson::<SyntheticRequest>::from_request_inner(req, &state).await?;
+        check_name(body.name.as_ref())?;
+        let max = state.cfg.limits.max_terrain_cells;
+        let rec = state
+            .blocking(move |s| {
+                let name = body.name.clone().unwrap_or_else(|| "synthetic".to_string());
+                s.files.register_synthetic(s.store.as_ref(), None, &name, &body.synthetic, max).map_err(terrain_error)
+            })
+            .await?;
+        return Ok(created(TerrainView::from(&rec)));
+    }
+    let ct = headers.get(header::CONTENT_TYPE).and_then(|v| v.to_str().ok()).unwrap_or("");
+    if ct.starts_with("multipart/") {
+        return Err(ApiError::new(
+            Code::UnsupportedMediaType,
+            "send the file itself as the body (e.g. curl --data-binary @dem.tif), not a multipart form",
+        ));
+    }
+    check_name(query.name.as_ref())?;
+    let limit = state.cfg.limits.max_upload_bytes;
+    let declared = headers.get(header::CONTENT_LENGTH).and_then(|v| v.to_str().ok()?.parse::<u64>().ok());
+    if declared.is_some_and(|n| n > limit) {
+        return Err(too_large(limit, "max_upload_bytes"));
+    }
+    let temp = state.files.temp_path();
+    if let Err(e) = stream_to_file(req.into_body(), &temp, limit).await {
+        let _ = tokio::fs::remove_file(&temp).await;
+        return Err(e);
+    }
+    let max = state.cfg.limits.max_terrain_cells;
+    let name = query.name;
+    let rec = state
+        .blocking(move |s| s.files.register_upload(s.store.as_ref(), &temp, name, max).map_err(terrain_error))
+        .await?;
+    Ok(created(TerrainView::from(&rec)))
+}
+
+async fn stream_to_file(body: Body, path: &std::path::Path, limit: u64) -> Result<(), ApiError> {
+    let mut file = tokio::fs::File::create(path).await.map_err(ApiError::internal)?;
+    let mut stream = body.into_data_stream();
+    let mut total = 0u64;
+    while let Some(chunk) = stream.next().await {
+        let chunk = chunk.map_err(|e| ApiError::new(Code::BadRequest, format!("the upload broke off: {e}")))?;
+        total += chunk.len() as u64;
+        if total > limit {
+            return Err(too_large(limit, "max_upload_bytes"));
+        }
+        file.write_all(&chunk).await.map_err(ApiError::internal)?;
+    }
+    if total == 0 {
+        return Err(ApiError::new(Code::UnsupportedTerrainFormat, "the body is empty; send a DEM file"));
+    }
+    file.flush().await.map_err(ApiError::internal)?;
+    Ok(())
+}
+
+/// Lists the terrains.
+#[utoipa::path(get, path = "/v1/terrains", tag = "terrains",
+    responses(
+        (status = 200, description = "Newest first", body = TerrainList),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn list_terrains(State(state): State<AppState>) -> Result<axum::Json<TerrainList>, ApiError> {
+    let rows = state.blocking(|s| s.store.list_terrains()).await?;
+    Ok(axum::Json(TerrainList { terrains: rows.iter().map(TerrainView::from).collect() }))
+}
+
+/// One terrain.
+#[utoipa::path(get, path = "/v1/terrains/{id}", tag = "terrains",
+    params(("id" = String, Path, description = "Terrain id")),
+    responses(
+        (status = 200, description = "The terrain", body = TerrainView),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such terrain", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_terrain(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<axum::Json<TerrainView>, ApiError> {
+    let key = id.clone();
+    let row = state.blocking(move |s| s.store.get_terrain(&key)).await?;
+    row.map(|r| axum::Json(TerrainView::from(&r))).ok_or_else(|| ApiError::not_found("terrain", &id))
+}
+
+/// Deletes a terrain that no queued or running job uses.
+#[utoipa::path(delete, path = "/v1/terrains/{id}", tag = "terrains",
+    params(("id" = String, Path, description = "Terrain id")),
+    responses(
+        (status = 204, description = "Deleted"),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such terrain", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "A queued or running job uses it", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn delete_terrain(State(state): State<AppState>, Path(id): Path<String>) -> Result<StatusCode, ApiError> {
+    let key = id.clone();
+    let gone = state
+        .blocking(move |s| {
+            let row = s.store.delete_terrain(&key)?;
+            if let Some(r) = &row {
+                s.files.forget(r);
+            }
+            Ok::<_, crate::service::store::StoreError>(row)
+        })
+        .await?;
+    gone.map(|_| StatusCode::NO_CONTENT).ok_or_else(|| ApiError::not_found("terrain", &id))
+}

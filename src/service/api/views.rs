@@ -1,0 +1,245 @@
+//! API views: built from stored types, never the other way.
+
+use serde::Serialize;
+use serde_json::value::RawValue;
+use utoipa::ToSchema;
+
+use crate::service::error::Problem;
+use crate::service::store::{Job, JobKind, JobStatus, Millis, TerrainRecord};
+
+/// RFC 3339 UTC with milliseconds, from epoch milliseconds.
+pub fn rfc3339(ms: Millis) -> String {
+    let secs = ms.div_euclid(1000);
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil from days (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}.{:03}Z", rem / 3600, rem % 3600 / 60, rem % 60, ms.rem_euclid(1000))
+}
+
+/// A planar point, metres.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct XyView {
+    /// East.
+    pub x: f64,
+    /// North.
+    pub y: f64,
+}
+
+/// The planar extent, metres.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct BoundsView {
+    /// West edge.
+    pub min_x: f64,
+    /// South edge.
+    pub min_y: f64,
+    /// East edge.
+    pub max_x: f64,
+    /// North edge.
+    pub max_y: f64,
+}
+
+/// A stored terrain.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct TerrainView {
+    /// Id (`demo` for the demo terrain).
+    pub id: String,
+    /// Name.
+    pub name: String,
+    /// `esri_ascii`, `surfer_dsaa`, `surfer_dsbb`, `surfer_dsrb`, `geotiff` or `synthetic`.
+    pub format: String,
+    /// Columns.
+    pub cols: u64,
+    /// Rows.
+    pub rows: u64,
+    /// Cell size east and north, metres.
+    pub cell_size_m: XyView,
+    /// Lower-left corner.
+    pub origin: XyView,
+    /// Extent.
+    pub bounds: BoundsView,
+    /// Lowest height, metres.
+    pub z_min: f64,
+    /// Highest height, metres.
+    pub z_max: f64,
+    /// No-data cells.
+    pub nodata_cells: u64,
+    /// CRS named by the file.
+    pub crs: Option<String>,
+    /// SHA-256 of the stored file (hex).
+    pub sha256: String,
+    /// Created, RFC 3339.
+    pub created_at: String,
+}
+
+impl From<&TerrainRecord> for TerrainView {
+    fn from(t: &TerrainRecord) -> TerrainView {
+        TerrainView {
+            id: t.id.clone(),
+            name: t.name.clone(),
+            format: t.format.clone(),
+            cols: t.cols as u64,
+            rows: t.rows as u64,
+            cell_size_m: XyView { x: t.cell_dx, y: t.cell_dy },
+            origin: XyView { x: t.origin_x, y: t.origin_y },
+            bounds: BoundsView { min_x: t.origin_x, min_y: t.origin_y, max_x: t.max_x, max_y: t.max_y },
+            z_min: t.z_min,
+            z_max: t.z_max,
+            nodata_cells: t.nodata_cells as u64,
+            crs: t.crs.clone(),
+            sha256: t.sha256.clone(),
+            created_at: rfc3339(t.created_at),
+        }
+    }
+}
+
+/// The terrain list.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct TerrainList {
+    /// Newest first.
+    pub terrains: Vec<TerrainView>,
+}
+
+/// A job's progress.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ProgressView {
+    /// `surface`, `planning`, `refining`, `coordinating`; null before it starts.
+    pub phase: Option<String>,
+    /// Fraction done, in [0, 1].
+    pub fraction: f64,
+}
+
+/// A job, in full.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct JobView {
+    /// Id.
+    pub id: String,
+    /// Kind.
+    pub kind: JobKind,
+    /// Status.
+    pub status: JobStatus,
+    /// The terrain planned over.
+    pub terrain_id: String,
+    /// Progress.
+    pub progress: ProgressView,
+    /// Created, RFC 3339.
+    pub created_at: String,
+    /// Started (last attempt).
+    pub started_at: Option<String>,
+    /// Finished.
+    pub finished_at: Option<String>,
+    /// Times a worker took the job.
+    pub attempts: u32,
+    /// A cancel was asked for.
+    pub cancel_requested: bool,
+    /// The problem, when failed.
+    pub error: Option<Problem>,
+    /// The plan result (tracks, coordination, surface, seed), when succeeded.
+    #[schema(value_type = Option<Object>)]
+    pub result: Option<Box<RawValue>>,
+}
+
+impl From<&Job> for JobView {
+    fn from(j: &Job) -> JobView {
+        JobView {
+            id: j.id.clone(),
+            kind: j.kind,
+            status: j.status,
+            terrain_id: j.terrain_id.clone(),
+            progress: ProgressView { phase: j.progress_phase.clone(), fraction: j.progress_fraction },
+            created_at: rfc3339(j.created_at),
+            started_at: j.started_at.map(rfc3339),
+            finished_at: j.finished_at.map(rfc3339),
+            attempts: j.attempts,
+            cancel_requested: j.cancel_requested,
+            error: j.error.as_deref().and_then(|e| serde_json::from_str(e).ok()),
+            result: j.result.as_deref().and_then(|r| RawValue::from_string(r.to_string()).ok()),
+        }
+    }
+}
+
+/// The small receipt of an accepted mission.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct JobReceipt {
+    /// Id.
+    pub id: String,
+    /// Kind.
+    pub kind: JobKind,
+    /// Status (`queued` for a new job).
+    pub status: JobStatus,
+    /// The terrain.
+    pub terrain_id: String,
+    /// Created, RFC 3339.
+    pub created_at: String,
+    /// Where to poll.
+    pub location: String,
+}
+
+impl From<&Job> for JobReceipt {
+    fn from(j: &Job) -> JobReceipt {
+        JobReceipt {
+            id: j.id.clone(),
+            kind: j.kind,
+            status: j.status,
+            terrain_id: j.terrain_id.clone(),
+            created_at: rfc3339(j.created_at),
+            location: format!("/v1/jobs/{}", j.id),
+        }
+    }
+}
+
+/// A job in a list (no result).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct JobSummary {
+    /// Id.
+    pub id: String,
+    /// Kind.
+    pub kind: JobKind,
+    /// Status.
+    pub status: JobStatus,
+    /// Terrain.
+    pub terrain_id: String,
+    /// Progress.
+    pub progress: ProgressView,
+    /// Created.
+    pub created_at: String,
+    /// Finished.
+    pub finished_at: Option<String>,
+}
+
+impl From<&Job> for JobSummary {
+    fn from(j: &Job) -> JobSummary {
+        JobSummary {
+            id: j.id.clone(),
+            kind: j.kind,
+            status: j.status,
+            terrain_id: j.terrain_id.clone(),
+            progress: ProgressView { phase: j.progress_phase.clone(), fraction: j.progress_fraction },
+            created_at: rfc3339(j.created_at),
+            finished_at: j.finished_at.map(rfc3339),
+        }
+    }
+}
+
+/// A page of jobs, newest first.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct JobList {
+    /// The jobs.
+    pub jobs: Vec<JobSummary>,
+    /// Pass as `cursor` for the next page; null on the last.
+    pub next_cursor: Option<String>,
+}
+
+/// `/livez` and `/readyz`.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct Health {
+    /// `ok`, `draining` or `store_unavailable`.
+    pub status: String,
+}

@@ -1,0 +1,143 @@
+//! Configuration: parsed once from flags and `UAV_*` environment variables into
+//! per-part option structs.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::Args;
+
+/// Arguments of `serve` (also the default without a subcommand).
+#[derive(Debug, Clone, Args)]
+pub struct ServeArgs {
+    /// Address and port to listen on.
+    #[arg(long, env = "UAV_LISTEN", default_value = "127.0.0.1:8080")]
+    pub listen: SocketAddr,
+    /// Directory of the SQLite store and the terrain files (created if missing).
+    #[arg(long, env = "UAV_DATA_DIR", default_value = "./data")]
+    pub data_dir: PathBuf,
+    /// Planning worker threads (default: the number of cores).
+    #[arg(long, env = "UAV_WORKERS")]
+    pub workers: Option<usize>,
+    /// Most jobs waiting in the queue; beyond it `POST /v1/missions` answers 503.
+    #[arg(long, env = "UAV_MAX_QUEUED", default_value_t = 1000)]
+    pub max_queued: u64,
+    /// Longest a job may run, seconds (a mission's `time_budget_s` is capped by it).
+    #[arg(long, env = "UAV_JOB_TIMEOUT", default_value_t = 600.0)]
+    pub job_timeout: f64,
+    /// How long finished jobs are kept, seconds (default 7 days).
+    #[arg(long, env = "UAV_RETENTION", default_value_t = 604_800.0)]
+    pub retention: f64,
+    /// Bearer API key required on `/v1/*` (repeatable; env: comma-separated). None: open.
+    #[arg(long = "api-key", env = "UAV_API_KEY", value_delimiter = ',', hide_env_values = true)]
+    pub api_keys: Vec<String>,
+    /// Log one JSON object per line instead of text.
+    #[arg(long, env = "UAV_JSON_LOGS")]
+    pub json_logs: bool,
+    /// Seconds running jobs get to finish on SIGTERM/SIGINT before they are requeued.
+    #[arg(long, env = "UAV_DRAIN_BUDGET", default_value_t = 10.0)]
+    pub drain_budget: f64,
+    /// Lease of a running job, seconds: renewed while it runs; an expired lease lets
+    /// another replica take the job over.
+    #[arg(long, env = "UAV_LEASE", default_value_t = 30.0)]
+    pub lease: f64,
+    /// Most HTTP requests handled at once; beyond it requests get 429.
+    #[arg(long, env = "UAV_MAX_INFLIGHT", default_value_t = 1024)]
+    pub max_inflight: usize,
+    /// Input limits.
+    #[command(flatten)]
+    pub limits: Limits,
+}
+
+/// Input limits; each is named in the 413/422 problem when it is hit.
+#[derive(Debug, Clone, Args)]
+pub struct Limits {
+    /// Largest terrain upload, bytes.
+    #[arg(long, env = "UAV_MAX_UPLOAD_BYTES", default_value_t = 256 * 1024 * 1024)]
+    pub max_upload_bytes: u64,
+    /// Largest terrain, cells (uploaded or synthetic).
+    #[arg(long, env = "UAV_MAX_TERRAIN_CELLS", default_value_t = 25_000_000)]
+    pub max_terrain_cells: u64,
+    /// Largest JSON request body, bytes.
+    #[arg(long, env = "UAV_MAX_JSON_BYTES", default_value_t = 1024 * 1024)]
+    pub max_json_bytes: usize,
+    /// Most UAVs in one mission.
+    #[arg(long, env = "UAV_MAX_UAVS", default_value_t = 64)]
+    pub max_uavs: usize,
+    /// Largest `planner.population`.
+    #[arg(long, env = "UAV_MAX_POPULATION", default_value_t = 1000)]
+    pub max_population: usize,
+    /// Largest `planner.iterations`.
+    #[arg(long, env = "UAV_MAX_ITERATIONS", default_value_t = 5000)]
+    pub max_iterations: usize,
+    /// Largest `planner.waypoints`.
+    #[arg(long, env = "UAV_MAX_WAYPOINTS", default_value_t = 100)]
+    pub max_waypoints: usize,
+    /// Largest `planner.runs`.
+    #[arg(long, env = "UAV_MAX_RUNS", default_value_t = 200)]
+    pub max_runs: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_upload_bytes: 256 * 1024 * 1024,
+            max_terrain_cells: 25_000_000,
+            max_json_bytes: 1024 * 1024,
+            max_uavs: 64,
+            max_population: 1000,
+            max_iterations: 5000,
+            max_waypoints: 100,
+            max_runs: 200,
+        }
+    }
+}
+
+impl ServeArgs {
+    /// Defaults for a data directory (tests and embedding), listening on `listen`.
+    pub fn new(listen: SocketAddr, data_dir: PathBuf) -> ServeArgs {
+        ServeArgs {
+            listen,
+            data_dir,
+            workers: None,
+            max_queued: 1000,
+            job_timeout: 600.0,
+            retention: 604_800.0,
+            api_keys: Vec::new(),
+            json_logs: false,
+            drain_budget: 10.0,
+            lease: 30.0,
+            max_inflight: 1024,
+            limits: Limits::default(),
+        }
+    }
+
+    /// The worker count, defaulting to the cores (at least 1).
+    pub fn worker_count(&self) -> usize {
+        self.workers.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1)
+    }
+
+    /// `--job-timeout` as a duration (clamped to something sane).
+    pub fn job_timeout(&self) -> Duration {
+        secs(self.job_timeout)
+    }
+
+    /// `--drain-budget` as a duration.
+    pub fn drain_budget(&self) -> Duration {
+        secs(self.drain_budget)
+    }
+
+    /// `--retention` as a duration.
+    pub fn retention(&self) -> Duration {
+        secs(self.retention)
+    }
+
+    /// `--lease` as a duration (at least one second).
+    pub fn lease(&self) -> Duration {
+        secs(self.lease.max(1.0))
+    }
+}
+
+fn secs(s: f64) -> Duration {
+    Duration::from_secs_f64(if s.is_finite() { s.clamp(0.0, 1e9) } else { 1e9 })
+}

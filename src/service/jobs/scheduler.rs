@@ -1,0 +1,206 @@
+//! The scheduler loop: one thread, one [`tick`] at a time, each ending in a named
+//! [`Tick`] outcome.
+
+use std::sync::atomic::Ordering;
+use std::sync::mpsc::{SyncSender, sync_channel};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use super::{Change, Jobs, RunningJob, StopReason, worker};
+use crate::service::error::{ApiError, Code};
+use crate::service::store::{Job, JobStatus, now_ms};
+
+/// How often the loop runs without a wake-up (deadline checks).
+const POLL: Duration = Duration::from_millis(50);
+/// How often finished jobs past retention are purged.
+const PURGE_EVERY: Duration = Duration::from_secs(30);
+/// A job started this often without finishing (the server died each time) fails.
+pub const MAX_ATTEMPTS: u32 = 5;
+
+/// What one tick did.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Tick {
+    /// A job went to a worker.
+    Dispatched(String),
+    /// Every worker is busy.
+    NoFreeWorker,
+    /// Nothing is queued.
+    QueueEmpty,
+    /// Shutting down: nothing is taken.
+    Draining,
+    /// The store failed (logged; retried next tick).
+    StoreFailed,
+}
+
+struct Loop {
+    jobs: Arc<Jobs>,
+    to_workers: SyncSender<(Job, Arc<RunningJob>)>,
+    last_renew: Instant,
+    last_purge: Instant,
+}
+
+/// The running scheduler and workers.
+pub struct Scheduler {
+    jobs: Arc<Jobs>,
+    threads: Vec<JoinHandle<()>>,
+    stop: Arc<std::sync::atomic::AtomicBool>,
+}
+
+/// The problem stored on a job abandoned after [`MAX_ATTEMPTS`] starts.
+pub fn abandoned_problem() -> String {
+    let p = ApiError::new(Code::JobAbandoned, format!("the job was started {MAX_ATTEMPTS} times without finishing"))
+        .problem();
+    serde_json::to_string(&p).unwrap_or_default()
+}
+
+impl Loop {
+    /// One step of the loop, in order.
+    fn tick(&mut self) -> Tick {
+        let jobs = &self.jobs;
+        // 1. Stop jobs past their deadline.
+        let now = Instant::now();
+        for job in jobs.running.lock().unwrap_or_else(|p| p.into_inner()).values() {
+            if now >= job.deadline {
+                job.stop(StopReason::Timeout);
+            }
+        }
+        // 2. Renew leases; pick up cancels asked through the store; take over expired leases.
+        if self.last_renew.elapsed() >= jobs.cfg.lease / 3 {
+            self.last_renew = Instant::now();
+            if self.renew().is_err() {
+                return Tick::StoreFailed;
+            }
+        }
+        // 3. Purge finished jobs past retention.
+        if self.last_purge.elapsed() >= PURGE_EVERY {
+            self.last_purge = Instant::now();
+            let before = now_ms() - jobs.cfg.retention.as_millis() as i64;
+            match jobs.store.purge_finished(before) {
+                Ok(0) => {}
+                Ok(n) => tracing::info!(purged = n, "deleted finished jobs past retention"),
+                Err(e) => tracing::error!(error = %e, "purge failed"),
+            }
+        }
+        // 4. Take nothing while draining.
+        if jobs.draining.load(Ordering::SeqCst) {
+            return Tick::Draining;
+        }
+        // 5. Dispatch when a worker is free.
+        if jobs.busy.load(Ordering::SeqCst) >= jobs.cfg.workers {
+            return Tick::NoFreeWorker;
+        }
+        let expires = now_ms() + jobs.cfg.lease.as_millis() as i64;
+        let job = match jobs.store.claim(&jobs.owner, expires) {
+            Ok(Some(job)) => job,
+            Ok(None) => return Tick::QueueEmpty,
+            Err(e) => {
+                tracing::error!(error = %e, "claim failed");
+                return Tick::StoreFailed;
+            }
+        };
+        let budget = worker::budget(&job, jobs.cfg.job_timeout);
+        let handle = Arc::new(RunningJob::new(budget));
+        jobs.running.lock().unwrap_or_else(|p| p.into_inner()).insert(job.id.clone(), handle.clone());
+        jobs.busy.fetch_add(1, Ordering::SeqCst);
+        jobs.emit(&job.id, Change::Status(JobStatus::Running));
+        let id = job.id.clone();
+        if self.to_workers.send((job, handle)).is_err() {
+            return Tick::StoreFailed;
+        }
+        Tick::Dispatched(id)
+    }
+
+    fn renew(&self) -> Result<(), ()> {
+        let jobs = &self.jobs;
+        let ids: Vec<String> = jobs.running.lock().unwrap_or_else(|p| p.into_inner()).keys().cloned().collect();
+        let expires = now_ms() + jobs.cfg.lease.as_millis() as i64;
+        let canceled = jobs.store.renew(&jobs.owner, &ids, expires).map_err(|e| tracing::error!(error = %e))?;
+        for id in canceled {
+            jobs.stop(&id, StopReason::Client);
+        }
+        match jobs.store.recover(now_ms(), false, MAX_ATTEMPTS, &abandoned_problem()) {
+            Ok((0, 0)) => {}
+            Ok((requeued, failed)) => tracing::warn!(requeued, failed, "took over jobs with expired leases"),
+            Err(e) => tracing::error!(error = %e, "lease recovery failed"),
+        }
+        Ok(())
+    }
+}
+
+impl Scheduler {
+    /// Requeues what a previous run of this store left running, then starts the
+    /// scheduler thread and `cfg.workers` worker threads.
+    ///
+    /// # Errors
+    /// When the store cannot be recovered or a thread cannot be spawned.
+    pub fn start(jobs: Arc<Jobs>) -> Result<Scheduler, std::io::Error> {
+        match jobs.store.recover(now_ms(), true, MAX_ATTEMPTS, &abandoned_problem()) {
+            Ok((0, 0)) => {}
+            Ok((requeued, failed)) => tracing::warn!(requeued, failed, "recovered jobs left running"),
+            Err(e) => return Err(std::io::Error::other(e.to_string())),
+        }
+        let pool = Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(jobs.cfg.workers)
+                .thread_name(|i| format!("plan-{i}"))
+                .build()
+                .map_err(std::io::Error::other)?,
+        );
+        let (tx, rx) = sync_channel::<(Job, Arc<RunningJob>)>(jobs.cfg.workers);
+        let rx = Arc::new(Mutex::new(rx));
+        let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let mut threads = Vec::new();
+        for i in 0..jobs.cfg.workers {
+            let (jobs, rx, pool) = (jobs.clone(), rx.clone(), pool.clone());
+            threads.push(std::thread::Builder::new().name(format!("worker-{i}")).spawn(move || {
+                loop {
+                    let next = rx.lock().unwrap_or_else(|p| p.into_inner()).recv();
+                    let Ok((job, handle)) = next else { break };
+                    worker::run(&jobs, &pool, job, &handle);
+                    jobs.busy.fetch_sub(1, Ordering::SeqCst);
+                    jobs.wake.notify();
+                }
+            })?);
+        }
+        let mut lp =
+            Loop { jobs: jobs.clone(), to_workers: tx, last_renew: Instant::now(), last_purge: Instant::now() };
+        let stop2 = stop.clone();
+        threads.push(std::thread::Builder::new().name("scheduler".into()).spawn(move || {
+            while !stop2.load(Ordering::SeqCst) {
+                match lp.tick() {
+                    Tick::Dispatched(id) => tracing::debug!(job = %id, "dispatched"),
+                    Tick::NoFreeWorker | Tick::QueueEmpty | Tick::Draining | Tick::StoreFailed => {
+                        lp.jobs.wake.wait(POLL);
+                    }
+                }
+            }
+        })?);
+        Ok(Scheduler { jobs, threads, stop })
+    }
+
+    /// Graceful stop: take no new jobs, give running ones `budget` to finish, then
+    /// stop them (they go back to queued) and join every thread. Blocking.
+    pub fn shutdown(self, budget: Duration) {
+        let jobs = &self.jobs;
+        jobs.draining.store(true, Ordering::SeqCst);
+        jobs.wake.notify();
+        let deadline = Instant::now() + budget;
+        while jobs.busy.load(Ordering::SeqCst) > 0 && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let left: Vec<String> = jobs.running.lock().unwrap_or_else(|p| p.into_inner()).keys().cloned().collect();
+        for id in &left {
+            jobs.stop(id, StopReason::Shutdown);
+        }
+        if !left.is_empty() {
+            tracing::info!(jobs = left.len(), "drain budget spent; requeuing running jobs");
+        }
+        self.stop.store(true, Ordering::SeqCst);
+        jobs.wake.notify();
+        // Dropping the loop's sender (when the scheduler thread ends) ends the workers.
+        for t in self.threads {
+            let _ = t.join();
+        }
+    }
+}

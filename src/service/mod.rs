@@ -1,0 +1,204 @@
+//! The HTTP service shell around the planning core.
+//!
+//! - [`api`]: one router per resource, views, the JSON extractor; [`api::app`]
+//!   puts every route and middleware together. Handlers validate and enqueue.
+//! - [`jobs`]: the scheduler thread and the dedicated worker pool that run the core.
+//! - [`store`]: the durable job queue and terrain catalogue (traits + SQLite) and
+//!   the terrain files.
+//! - [`error`]: the one error-code table and the problem body.
+
+pub mod api;
+pub mod config;
+pub mod error;
+pub mod jobs;
+pub mod state;
+pub mod store;
+pub mod telemetry;
+
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use anyhow::{Context, Result};
+use tokio::sync::{Semaphore, broadcast, oneshot};
+
+use crate::planning::synthetic::paper_preset;
+use config::ServeArgs;
+use jobs::scheduler::Scheduler;
+use jobs::{Jobs, JobsConfig, Wake};
+use state::AppState;
+use store::files::TerrainFiles;
+use store::sqlite::SqliteStore;
+use store::{Store, TerrainStore};
+use telemetry::Metrics;
+
+/// A started server: the bound address and a way to stop it.
+pub struct Running {
+    /// Where it listens.
+    pub addr: SocketAddr,
+    /// The shared state (tests read it).
+    pub state: AppState,
+    stop: Option<oneshot::Sender<()>>,
+    server: tokio::task::JoinHandle<std::io::Result<()>>,
+    scheduler: Option<Scheduler>,
+}
+
+fn register_demo(store: &dyn TerrainStore, files: &TerrainFiles) -> Result<()> {
+    if store.get_terrain("demo")?.is_none() {
+        files
+            .register_synthetic(store, Some("demo"), "demo (paper preset)", &paper_preset(), u64::MAX)
+            .context("demo terrain")?;
+        tracing::info!("registered the demo terrain");
+    }
+    Ok(())
+}
+
+/// Opens the store, recovers jobs, starts the workers and binds the listener.
+///
+/// `panic_on_seed` is a fault-injection point for tests (see [`JobsConfig`]).
+///
+/// # Errors
+/// When the data directory, the store or the listener cannot be set up.
+pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running> {
+    let cfg = Arc::new(cfg);
+    std::fs::create_dir_all(&cfg.data_dir).with_context(|| format!("data dir {}", cfg.data_dir.display()))?;
+    let (store, files) = {
+        let dir = cfg.data_dir.clone();
+        tokio::task::spawn_blocking(move || -> Result<(Arc<dyn Store>, Arc<TerrainFiles>)> {
+            let store = SqliteStore::open(&dir.join("uav-planner.sqlite3")).context("opening the store")?;
+            let files = TerrainFiles::open(&dir).context("terrain directory")?;
+            register_demo(&store, &files)?;
+            Ok((Arc::new(store), Arc::new(files)))
+        })
+        .await??
+    };
+    let metrics = Arc::new(Metrics::default());
+    let (events, _) = broadcast::channel(1024);
+    let jobs = Arc::new(Jobs {
+        store: store.clone(),
+        files: files.clone(),
+        metrics: metrics.clone(),
+        events,
+        owner: format!("{}-{}", std::process::id(), uuid::Uuid::new_v4().simple()),
+        cfg: JobsConfig {
+            workers: cfg.worker_count(),
+            job_timeout: cfg.job_timeout(),
+            lease: cfg.lease(),
+            retention: cfg.retention(),
+            panic_on_seed,
+        },
+        wake: Wake::default(),
+        running: Default::default(),
+        draining: AtomicBool::new(false),
+        busy: Default::default(),
+    });
+    let scheduler = {
+        let jobs = jobs.clone();
+        tokio::task::spawn_blocking(move || Scheduler::start(jobs)).await??
+    };
+    let state = AppState {
+        inflight: Arc::new(Semaphore::new(cfg.max_inflight.max(1))),
+        cfg: cfg.clone(),
+        store,
+        files,
+        jobs,
+        metrics,
+    };
+    let listener =
+        tokio::net::TcpListener::bind(cfg.listen).await.with_context(|| format!("binding {}", cfg.listen))?;
+    let addr = listener.local_addr()?;
+    let (stop, stopped) = oneshot::channel::<()>();
+    let app = api::app(state.clone());
+    let server = tokio::spawn(async move {
+        axum::serve(listener, app)
+            .with_graceful_shutdown(async move {
+                let _ = stopped.await;
+            })
+            .await
+    });
+    tracing::info!(%addr, workers = state.jobs.cfg.workers, "listening");
+    Ok(Running { addr, state, stop: Some(stop), server, scheduler: Some(scheduler) })
+}
+
+impl Running {
+    /// Graceful stop: `/readyz` turns 503 and no new jobs are taken; running jobs
+    /// get the drain budget, then go back to queued; then the listener closes.
+    pub async fn shutdown(mut self) {
+        let budget = self.state.cfg.drain_budget();
+        if let Some(s) = self.scheduler.take() {
+            let _ = tokio::task::spawn_blocking(move || s.shutdown(budget)).await;
+        }
+        if let Some(stop) = self.stop.take() {
+            let _ = stop.send(());
+        }
+        match tokio::time::timeout(std::time::Duration::from_secs(5), &mut self.server).await {
+            Ok(Ok(Ok(()))) => {}
+            Ok(Ok(Err(e))) => tracing::error!(error = %e, "server error"),
+            Ok(Err(e)) => tracing::error!(error = %e, "server task"),
+            Err(_) => {
+                tracing::warn!("connections still open after the drain; closing them");
+                self.server.abort();
+            }
+        }
+        tracing::info!("stopped");
+    }
+}
+
+async fn signal() {
+    let ctrl_c = tokio::signal::ctrl_c();
+    #[cfg(unix)]
+    {
+        let mut term = match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(s) => s,
+            Err(_) => return std::future::pending().await,
+        };
+        tokio::select! {
+            _ = ctrl_c => {}
+            _ = term.recv() => {}
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = ctrl_c.await;
+    }
+}
+
+/// Runs the service until SIGTERM or SIGINT, then shuts down gracefully.
+///
+/// # Errors
+/// Start-up failures.
+pub fn serve(cfg: ServeArgs) -> Result<()> {
+    telemetry::init_tracing(cfg.json_logs);
+    let panic_on_seed = std::env::var("UAV_TEST_PANIC_ON_SEED").ok().and_then(|s| s.parse().ok());
+    let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build()?;
+    rt.block_on(async move {
+        let running = start(cfg, panic_on_seed).await?;
+        signal().await;
+        tracing::info!("signal received; draining");
+        running.shutdown().await;
+        Ok(())
+    })
+}
+
+/// `uav-planner healthcheck`: GET /livez on the configured address (no curl needed).
+///
+/// # Errors
+/// When the server does not answer 200.
+pub fn healthcheck(listen: SocketAddr) -> Result<()> {
+    use std::io::{Read, Write};
+    let mut addr = listen;
+    if addr.ip().is_unspecified() {
+        addr.set_ip(std::net::Ipv4Addr::LOCALHOST.into());
+    }
+    let timeout = std::time::Duration::from_secs(3);
+    let mut s = std::net::TcpStream::connect_timeout(&addr, timeout).with_context(|| format!("connect {addr}"))?;
+    s.set_read_timeout(Some(timeout))?;
+    write!(s, "GET /livez HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n")?;
+    let mut buf = String::new();
+    let _ = s.read_to_string(&mut buf);
+    if buf.starts_with("HTTP/1.1 200") {
+        Ok(())
+    } else {
+        anyhow::bail!("unhealthy: {}", buf.lines().next().unwrap_or("no answer"))
+    }
+}

@@ -1,0 +1,56 @@
+//! The one cloneable application state handed to every handler.
+
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+
+use tokio::sync::Semaphore;
+
+use crate::service::config::ServeArgs;
+use crate::service::error::ApiError;
+use crate::service::jobs::Jobs;
+use crate::service::store::Store;
+use crate::service::store::files::TerrainFiles;
+use crate::service::telemetry::Metrics;
+
+/// Shared state: configuration, store, files, execution, metrics.
+#[derive(Clone)]
+pub struct AppState {
+    /// Parsed configuration.
+    pub cfg: Arc<ServeArgs>,
+    /// The store (trait object: SQLite now, PostgreSQL later).
+    pub store: Arc<dyn Store>,
+    /// Terrain files and grid cache.
+    pub files: Arc<TerrainFiles>,
+    /// Execution state (draining flag, running jobs, events).
+    pub jobs: Arc<Jobs>,
+    /// Metrics.
+    pub metrics: Arc<Metrics>,
+    /// Bounds the requests handled at once.
+    pub inflight: Arc<Semaphore>,
+}
+
+impl AppState {
+    /// Whether the server is shutting down.
+    pub fn draining(&self) -> bool {
+        self.jobs.draining.load(Ordering::SeqCst)
+    }
+
+    /// Runs a blocking store or file call off the async threads.
+    ///
+    /// # Errors
+    /// The call's own error, or an internal error when the task dies.
+    pub async fn blocking<T, E>(
+        &self,
+        f: impl FnOnce(&AppState) -> Result<T, E> + Send + 'static,
+    ) -> Result<T, ApiError>
+    where
+        T: Send + 'static,
+        E: Into<ApiError> + Send + 'static,
+    {
+        let state = self.clone();
+        match tokio::task::spawn_blocking(move || f(&state)).await {
+            Ok(r) => r.map_err(Into::into),
+            Err(e) => Err(ApiError::internal(format!("blocking task: {e}"))),
+        }
+    }
+}

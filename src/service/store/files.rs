@@ -1,0 +1,216 @@
+//! Terrain files under `{data_dir}/terrains`, their registration and a cache of
+//! parsed grids. Everything here is blocking (call it from `spawn_blocking` or a
+//! worker thread).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+use sha2::{Digest, Sha256};
+
+use super::{StoreError, TerrainRecord, TerrainStore, now_ms};
+use crate::planning::Grid;
+use crate::planning::formats::{FormatError, ReadLimits, read_terrain};
+use crate::planning::synthetic::{SyntheticSpec, generate};
+
+/// How many parsed grids stay in memory.
+const CACHE_ENTRIES: usize = 8;
+
+/// Why a terrain could not be registered or loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum TerrainError {
+    /// The bytes are in no known format.
+    #[error("{0}")]
+    UnknownFormat(FormatError),
+    /// The file or spec is invalid.
+    #[error("{0}")]
+    Invalid(String),
+    /// The grid has more cells than allowed.
+    #[error("{0}")]
+    TooLarge(String),
+    /// Storage failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+/// The terrain directory and grid cache.
+pub struct TerrainFiles {
+    dir: PathBuf,
+    tmp: PathBuf,
+    cache: Mutex<HashMap<String, Arc<Grid>>>,
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    hex::encode(Sha256::digest(bytes))
+}
+
+fn record(id: &str, name: &str, format: &str, grid: &Grid, sha256: String, file: String) -> TerrainRecord {
+    let (lo, hi) = (grid.origin(), grid.far_corner());
+    let (z_min, z_max) = grid.z_range();
+    TerrainRecord {
+        id: id.to_string(),
+        name: name.to_string(),
+        format: format.to_string(),
+        cols: grid.cols() as i64,
+        rows: grid.rows() as i64,
+        cell_dx: grid.dx(),
+        cell_dy: grid.dy(),
+        origin_x: lo.x,
+        origin_y: lo.y,
+        max_x: hi.x,
+        max_y: hi.y,
+        z_min,
+        z_max,
+        nodata_cells: grid.nodata_count() as i64,
+        crs: grid.georef.crs.clone(),
+        sha256,
+        file,
+        created_at: now_ms(),
+    }
+}
+
+fn format_error(e: FormatError) -> TerrainError {
+    match e {
+        FormatError::UnknownFormat => TerrainError::UnknownFormat(e),
+        FormatError::Grid(crate::planning::GridError::TooManyCells { .. }) => TerrainError::TooLarge(e.to_string()),
+        other => TerrainError::Invalid(other.to_string()),
+    }
+}
+
+impl TerrainFiles {
+    /// Uses (creating) `{data_dir}/terrains` and `{data_dir}/tmp`; clears stale temp files.
+    ///
+    /// # Errors
+    /// When the directories cannot be created.
+    pub fn open(data_dir: &Path) -> Result<TerrainFiles, StoreError> {
+        let dir = data_dir.join("terrains");
+        let tmp = data_dir.join("tmp");
+        std::fs::create_dir_all(&dir)?;
+        let _ = std::fs::remove_dir_all(&tmp);
+        std::fs::create_dir_all(&tmp)?;
+        Ok(TerrainFiles { dir, tmp, cache: Mutex::new(HashMap::new()) })
+    }
+
+    /// A fresh temp file path for an upload.
+    pub fn temp_path(&self) -> PathBuf {
+        self.tmp.join(format!("{}.part", uuid::Uuid::new_v4()))
+    }
+
+    /// Parses an uploaded temp file, moves it under a new id and inserts its row.
+    /// On any failure the temp file and anything written are deleted.
+    ///
+    /// # Errors
+    /// [`TerrainError`].
+    pub fn register_upload(
+        &self,
+        store: &dyn TerrainStore,
+        temp: &Path,
+        name: Option<String>,
+        max_cells: u64,
+    ) -> Result<TerrainRecord, TerrainError> {
+        let outcome = self.register_upload_inner(store, temp, name, max_cells);
+        let _ = std::fs::remove_file(temp);
+        outcome
+    }
+
+    fn register_upload_inner(
+        &self,
+        store: &dyn TerrainStore,
+        temp: &Path,
+        name: Option<String>,
+        max_cells: u64,
+    ) -> Result<TerrainRecord, TerrainError> {
+        let bytes = std::fs::read(temp).map_err(StoreError::from)?;
+        let (grid, format) = read_terrain(&bytes, &ReadLimits { max_cells }).map_err(format_error)?;
+        let id = format!("t_{}", uuid::Uuid::now_v7().simple());
+        let file = format!("{id}.{}", format.name());
+        let name = name.unwrap_or_else(|| id.clone());
+        let rec = record(&id, &name, format.name(), &grid, sha256_hex(&bytes), file);
+        self.commit(store, &rec, &bytes, grid)
+    }
+
+    /// Generates a synthetic terrain, stores its spec under `id` (generated when
+    /// `None`) and inserts its row.
+    ///
+    /// # Errors
+    /// [`TerrainError`].
+    pub fn register_synthetic(
+        &self,
+        store: &dyn TerrainStore,
+        id: Option<&str>,
+        name: &str,
+        spec: &SyntheticSpec,
+        max_cells: u64,
+    ) -> Result<TerrainRecord, TerrainError> {
+        let grid = generate(spec, max_cells).map_err(|e| match e {
+            crate::planning::GridError::TooManyCells { .. } => TerrainError::TooLarge(e.to_string()),
+            other => TerrainError::Invalid(other.to_string()),
+        })?;
+        let bytes = serde_json::to_vec(spec).map_err(StoreError::from)?;
+        let id = id.map_or_else(|| format!("t_{}", uuid::Uuid::now_v7().simple()), str::to_string);
+        let file = format!("{id}.synthetic.json");
+        let rec = record(&id, name, "synthetic", &grid, sha256_hex(&bytes), file);
+        self.commit(store, &rec, &bytes, grid)
+    }
+
+    fn commit(
+        &self,
+        store: &dyn TerrainStore,
+        rec: &TerrainRecord,
+        bytes: &[u8],
+        grid: Grid,
+    ) -> Result<TerrainRecord, TerrainError> {
+        let path = self.dir.join(&rec.file);
+        let written = write_durably(&path, bytes).and_then(|()| store.insert_terrain(rec));
+        if let Err(e) = written {
+            let _ = std::fs::remove_file(&path);
+            return Err(e.into());
+        }
+        self.remember(&rec.id, Arc::new(grid));
+        Ok(rec.clone())
+    }
+
+    fn remember(&self, id: &str, grid: Arc<Grid>) {
+        let mut cache = self.cache.lock().unwrap_or_else(|p| p.into_inner());
+        if cache.len() >= CACHE_ENTRIES
+            && let Some(k) = cache.keys().next().cloned()
+        {
+            cache.remove(&k);
+        }
+        cache.insert(id.to_string(), grid);
+    }
+
+    /// The parsed grid of a stored terrain (cached).
+    ///
+    /// # Errors
+    /// When the file is gone or does not parse any more.
+    pub fn load(&self, rec: &TerrainRecord) -> Result<Arc<Grid>, TerrainError> {
+        if let Some(g) = self.cache.lock().unwrap_or_else(|p| p.into_inner()).get(&rec.id) {
+            return Ok(g.clone());
+        }
+        let bytes = std::fs::read(self.dir.join(&rec.file)).map_err(StoreError::from)?;
+        let grid = if rec.format == "synthetic" {
+            let spec: SyntheticSpec = serde_json::from_slice(&bytes).map_err(StoreError::from)?;
+            generate(&spec, u64::MAX).map_err(|e| TerrainError::Invalid(e.to_string()))?
+        } else {
+            read_terrain(&bytes, &ReadLimits { max_cells: u64::MAX }).map_err(format_error)?.0
+        };
+        let grid = Arc::new(grid);
+        self.remember(&rec.id, grid.clone());
+        Ok(grid)
+    }
+
+    /// Deletes a terrain's file and cache entry (after its row is gone).
+    pub fn forget(&self, rec: &TerrainRecord) {
+        self.cache.lock().unwrap_or_else(|p| p.into_inner()).remove(&rec.id);
+        let _ = std::fs::remove_file(self.dir.join(&rec.file));
+    }
+}
+
+fn write_durably(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
+    use std::io::Write;
+    let mut f = std::fs::File::create(path)?;
+    f.write_all(bytes)?;
+    f.sync_all()?;
+    Ok(())
+}

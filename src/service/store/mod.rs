@@ -1,0 +1,301 @@
+//! Durable storage of terrains and jobs, behind traits so that a shared
+//! PostgreSQL backend can follow: jobs are claimed under a *lease* (owner, expiry,
+//! attempt count), renewed while they run, and only the lease holder may finish
+//! one; an expired lease lets another replica take the job over.
+//!
+//! Every method is blocking: the async layer calls them through
+//! `tokio::task::spawn_blocking`, the worker threads call them directly.
+
+pub mod files;
+pub mod sqlite;
+
+use serde::{Deserialize, Serialize};
+
+/// Milliseconds since the Unix epoch.
+pub type Millis = i64;
+
+/// Now, in [`Millis`].
+pub fn now_ms() -> Millis {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_millis() as i64)
+}
+
+/// Why a store call failed.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// The database failed.
+    #[error("database: {0}")]
+    Db(#[from] rusqlite::Error),
+    /// The file system failed.
+    #[error("io: {0}")]
+    Io(#[from] std::io::Error),
+    /// A stored JSON document did not parse.
+    #[error("stored json: {0}")]
+    Json(#[from] serde_json::Error),
+    /// A blocking task died.
+    #[error("blocking task: {0}")]
+    Task(String),
+    /// The queue already holds `max` jobs.
+    #[error("queue full ({max})")]
+    QueueFull {
+        /// The limit.
+        max: u64,
+    },
+    /// The idempotency key exists with another body.
+    #[error("idempotency key reused with another body")]
+    IdempotencyMismatch,
+    /// A queued or running job uses the terrain.
+    #[error("terrain {0} in use")]
+    TerrainInUse(String),
+    /// The id exists already.
+    #[error("duplicate id {0}")]
+    Duplicate(String),
+}
+
+/// The closed set of job states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum JobStatus {
+    /// Waiting for a worker.
+    Queued,
+    /// On a worker.
+    Running,
+    /// Done, with a result.
+    Succeeded,
+    /// Done, with a problem body.
+    Failed,
+    /// Stopped by a client.
+    Canceled,
+}
+
+impl JobStatus {
+    /// Every status.
+    pub const ALL: [JobStatus; 5] =
+        [JobStatus::Queued, JobStatus::Running, JobStatus::Succeeded, JobStatus::Failed, JobStatus::Canceled];
+
+    /// The snake_case name (as stored).
+    pub fn name(self) -> &'static str {
+        match self {
+            JobStatus::Queued => "queued",
+            JobStatus::Running => "running",
+            JobStatus::Succeeded => "succeeded",
+            JobStatus::Failed => "failed",
+            JobStatus::Canceled => "canceled",
+        }
+    }
+
+    /// Parses a stored name.
+    pub fn parse(s: &str) -> Option<JobStatus> {
+        JobStatus::ALL.into_iter().find(|x| x.name() == s)
+    }
+
+    /// Whether the job has ended.
+    pub fn is_finished(self) -> bool {
+        match self {
+            JobStatus::Queued | JobStatus::Running => false,
+            JobStatus::Succeeded | JobStatus::Failed | JobStatus::Canceled => true,
+        }
+    }
+}
+
+/// What a job does (fieldless; the payload is in [`Job::payload`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum JobKind {
+    /// Plan a mission.
+    Plan,
+}
+
+impl JobKind {
+    /// The stored name.
+    pub fn name(self) -> &'static str {
+        match self {
+            JobKind::Plan => "plan",
+        }
+    }
+}
+
+/// A job as stored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    /// Insertion order (the list cursor).
+    pub seq: i64,
+    /// Public id.
+    pub id: String,
+    /// What it does.
+    pub kind: JobKind,
+    /// Where it is.
+    pub status: JobStatus,
+    /// The terrain it plans over.
+    pub terrain_id: String,
+    /// The mission JSON.
+    pub payload: String,
+    /// Timestamps.
+    pub created_at: Millis,
+    /// Last start.
+    pub started_at: Option<Millis>,
+    /// End.
+    pub finished_at: Option<Millis>,
+    /// Last stored phase.
+    pub progress_phase: Option<String>,
+    /// Last stored fraction.
+    pub progress_fraction: f64,
+    /// The result JSON (succeeded).
+    pub result: Option<String>,
+    /// The problem JSON (failed).
+    pub error: Option<String>,
+    /// Times a worker took it.
+    pub attempts: u32,
+    /// Lease holder while running.
+    pub lease_owner: Option<String>,
+    /// Lease expiry while running.
+    pub lease_expires_at: Option<Millis>,
+    /// A client asked to cancel it.
+    pub cancel_requested: bool,
+}
+
+/// A job to insert.
+#[derive(Debug, Clone)]
+pub struct NewJob {
+    /// Public id.
+    pub id: String,
+    /// Kind.
+    pub kind: JobKind,
+    /// Terrain.
+    pub terrain_id: String,
+    /// Mission JSON.
+    pub payload: String,
+    /// Optional idempotency key and the body's digest.
+    pub idempotency: Option<(String, String)>,
+}
+
+/// How a running job ended, as its lease holder reports it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Finish {
+    /// With a result JSON.
+    Succeeded(String),
+    /// With a problem JSON.
+    Failed(String),
+    /// Canceled by a client.
+    Canceled,
+    /// Not finished (shutdown): back to the queue.
+    Requeue,
+}
+
+/// What a cancel request found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CancelOutcome {
+    /// It was queued and is now canceled.
+    Canceled,
+    /// It is running; the flag is set and its worker will stop it.
+    Requested,
+    /// It had finished already.
+    AlreadyFinished(JobStatus),
+    /// No such job.
+    NotFound,
+}
+
+/// A listing filter.
+#[derive(Debug, Clone, Default)]
+pub struct JobFilter {
+    /// Only this status.
+    pub status: Option<JobStatus>,
+    /// At most this many.
+    pub limit: u32,
+    /// Only jobs older than this `seq`.
+    pub before_seq: Option<i64>,
+}
+
+/// The job queue.
+pub trait JobStore: Send + Sync {
+    /// Inserts a queued job in one transaction, honouring the idempotency key and
+    /// refusing when `max_queued` jobs wait. Returns the job and whether it is new.
+    fn enqueue(&self, job: NewJob, max_queued: u64) -> Result<(Job, bool), StoreError>;
+    /// One job.
+    fn get_job(&self, id: &str) -> Result<Option<Job>, StoreError>;
+    /// Newest first.
+    fn list_jobs(&self, filter: &JobFilter) -> Result<Vec<Job>, StoreError>;
+    /// Takes the oldest queued job: running, leased to `owner` until `expires`, attempts + 1.
+    fn claim(&self, owner: &str, expires: Millis) -> Result<Option<Job>, StoreError>;
+    /// Extends the leases `owner` holds on these jobs; returns the ids whose cancel was requested.
+    fn renew(&self, owner: &str, ids: &[String], expires: Millis) -> Result<Vec<String>, StoreError>;
+    /// Stores progress (only under the lease).
+    fn progress(&self, id: &str, owner: &str, phase: &str, fraction: f64) -> Result<(), StoreError>;
+    /// Ends a job (only under the lease); false when the lease was lost.
+    fn finish(&self, id: &str, owner: &str, how: &Finish) -> Result<bool, StoreError>;
+    /// Cancels a queued job, or flags a running one.
+    fn cancel(&self, id: &str) -> Result<CancelOutcome, StoreError>;
+    /// Requeues running jobs whose lease expired before `now` or (`all_running`) every
+    /// running job; those started `max_attempts` times fail with `problem`.
+    /// Returns (requeued, failed).
+    fn recover(
+        &self,
+        now: Millis,
+        all_running: bool,
+        max_attempts: u32,
+        problem: &str,
+    ) -> Result<(usize, usize), StoreError>;
+    /// Deletes finished jobs that ended before `before`; returns how many.
+    fn purge_finished(&self, before: Millis) -> Result<usize, StoreError>;
+    /// Jobs per status.
+    fn count_by_status(&self) -> Result<Vec<(JobStatus, u64)>, StoreError>;
+    /// Whether the store answers.
+    fn ping(&self) -> Result<(), StoreError>;
+}
+
+/// A terrain's metadata row.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TerrainRecord {
+    /// Id (`demo`, or generated).
+    pub id: String,
+    /// Display name.
+    pub name: String,
+    /// `esri_ascii`, `surfer_dsaa`, ..., `geotiff`, or `synthetic`.
+    pub format: String,
+    /// Columns.
+    pub cols: i64,
+    /// Rows.
+    pub rows: i64,
+    /// Cell size east, metres.
+    pub cell_dx: f64,
+    /// Cell size north, metres.
+    pub cell_dy: f64,
+    /// Lower-left corner east.
+    pub origin_x: f64,
+    /// Lower-left corner north.
+    pub origin_y: f64,
+    /// Upper-right corner east.
+    pub max_x: f64,
+    /// Upper-right corner north.
+    pub max_y: f64,
+    /// Lowest height.
+    pub z_min: f64,
+    /// Highest height.
+    pub z_max: f64,
+    /// No-data cells.
+    pub nodata_cells: i64,
+    /// The CRS the file named.
+    pub crs: Option<String>,
+    /// Digest of the stored file.
+    pub sha256: String,
+    /// File name under the terrain directory.
+    pub file: String,
+    /// Created.
+    pub created_at: Millis,
+}
+
+/// The terrain catalogue (the files themselves live beside it).
+pub trait TerrainStore: Send + Sync {
+    /// Inserts a row.
+    fn insert_terrain(&self, t: &TerrainRecord) -> Result<(), StoreError>;
+    /// One row.
+    fn get_terrain(&self, id: &str) -> Result<Option<TerrainRecord>, StoreError>;
+    /// All rows, newest first.
+    fn list_terrains(&self) -> Result<Vec<TerrainRecord>, StoreError>;
+    /// Deletes a row unless a queued or running job uses it; the deleted row.
+    fn delete_terrain(&self, id: &str) -> Result<Option<TerrainRecord>, StoreError>;
+}
+
+/// Both stores in one object.
+pub trait Store: JobStore + TerrainStore {}
+
+impl<T: JobStore + TerrainStore> Store for T {}

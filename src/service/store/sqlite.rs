@@ -1,0 +1,429 @@
+//! The embedded store: SQLite in WAL mode with `synchronous=FULL`, one writer
+//! connection and a few readers.
+
+use std::path::Path;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rusqlite::{Connection, OptionalExtension, Row, params};
+
+use super::{
+    CancelOutcome, Finish, Job, JobFilter, JobKind, JobStatus, JobStore, Millis, NewJob, StoreError, TerrainRecord,
+    TerrainStore, now_ms,
+};
+
+const SCHEMA: &str = "
+CREATE TABLE IF NOT EXISTS terrains (
+    id TEXT PRIMARY KEY, name TEXT NOT NULL, format TEXT NOT NULL,
+    cols INTEGER NOT NULL, rows INTEGER NOT NULL, cell_dx REAL NOT NULL, cell_dy REAL NOT NULL,
+    origin_x REAL NOT NULL, origin_y REAL NOT NULL, max_x REAL NOT NULL, max_y REAL NOT NULL,
+    z_min REAL NOT NULL, z_max REAL NOT NULL, nodata_cells INTEGER NOT NULL, crs TEXT,
+    sha256 TEXT NOT NULL, file TEXT NOT NULL, created_at INTEGER NOT NULL);
+CREATE TABLE IF NOT EXISTS jobs (
+    seq INTEGER PRIMARY KEY AUTOINCREMENT, id TEXT NOT NULL UNIQUE, kind TEXT NOT NULL,
+    status TEXT NOT NULL, terrain_id TEXT NOT NULL, payload TEXT NOT NULL,
+    idempotency_key TEXT UNIQUE, body_sha256 TEXT,
+    created_at INTEGER NOT NULL, started_at INTEGER, finished_at INTEGER,
+    progress_phase TEXT, progress_fraction REAL NOT NULL DEFAULT 0,
+    result TEXT, error TEXT, attempts INTEGER NOT NULL DEFAULT 0,
+    lease_owner TEXT, lease_expires_at INTEGER, cancel_requested INTEGER NOT NULL DEFAULT 0);
+CREATE INDEX IF NOT EXISTS jobs_status ON jobs(status, seq);
+CREATE INDEX IF NOT EXISTS jobs_terrain ON jobs(terrain_id, status);
+";
+
+const JOB_COLS: &str = "seq, id, kind, status, terrain_id, payload, created_at, started_at, finished_at, \
+    progress_phase, progress_fraction, result, error, attempts, lease_owner, lease_expires_at, cancel_requested";
+
+const TERRAIN_COLS: &str = "id, name, format, cols, rows, cell_dx, cell_dy, origin_x, origin_y, max_x, max_y, \
+    z_min, z_max, nodata_cells, crs, sha256, file, created_at";
+
+const READERS: usize = 3;
+
+/// The SQLite store.
+pub struct SqliteStore {
+    writer: Mutex<Connection>,
+    readers: Vec<Mutex<Connection>>,
+    next: AtomicUsize,
+}
+
+fn open(path: &Path) -> Result<Connection, StoreError> {
+    let c = Connection::open(path)?;
+    c.busy_timeout(std::time::Duration::from_secs(10))?;
+    c.pragma_update(None, "journal_mode", "WAL")?;
+    c.pragma_update(None, "synchronous", "FULL")?;
+    c.pragma_update(None, "foreign_keys", "ON")?;
+    Ok(c)
+}
+
+fn job_from_row(r: &Row) -> rusqlite::Result<Job> {
+    let status: String = r.get(3)?;
+    Ok(Job {
+        seq: r.get(0)?,
+        id: r.get(1)?,
+        kind: JobKind::Plan,
+        status: JobStatus::parse(&status).unwrap_or(JobStatus::Failed),
+        terrain_id: r.get(4)?,
+        payload: r.get(5)?,
+        created_at: r.get(6)?,
+        started_at: r.get(7)?,
+        finished_at: r.get(8)?,
+        progress_phase: r.get(9)?,
+        progress_fraction: r.get(10)?,
+        result: r.get(11)?,
+        error: r.get(12)?,
+        attempts: r.get(13)?,
+        lease_owner: r.get(14)?,
+        lease_expires_at: r.get(15)?,
+        cancel_requested: r.get::<_, i64>(16)? != 0,
+    })
+}
+
+fn terrain_from_row(r: &Row) -> rusqlite::Result<TerrainRecord> {
+    Ok(TerrainRecord {
+        id: r.get(0)?,
+        name: r.get(1)?,
+        format: r.get(2)?,
+        cols: r.get(3)?,
+        rows: r.get(4)?,
+        cell_dx: r.get(5)?,
+        cell_dy: r.get(6)?,
+        origin_x: r.get(7)?,
+        origin_y: r.get(8)?,
+        max_x: r.get(9)?,
+        max_y: r.get(10)?,
+        z_min: r.get(11)?,
+        z_max: r.get(12)?,
+        nodata_cells: r.get(13)?,
+        crs: r.get(14)?,
+        sha256: r.get(15)?,
+        file: r.get(16)?,
+        created_at: r.get(17)?,
+    })
+}
+
+fn get_job_on(c: &Connection, id: &str) -> Result<Option<Job>, StoreError> {
+    let sql = format!("SELECT {JOB_COLS} FROM jobs WHERE id = ?1");
+    Ok(c.prepare_cached(&sql)?.query_row([id], job_from_row).optional()?)
+}
+
+impl SqliteStore {
+    /// Opens (creating) `path` and its schema.
+    ///
+    /// # Errors
+    /// When the database cannot be opened or migrated.
+    pub fn open(path: &Path) -> Result<SqliteStore, StoreError> {
+        let writer = open(path)?;
+        writer.execute_batch(SCHEMA)?;
+        let readers = (0..READERS).map(|_| open(path).map(Mutex::new)).collect::<Result<_, _>>()?;
+        Ok(SqliteStore { writer: Mutex::new(writer), readers, next: AtomicUsize::new(0) })
+    }
+
+    fn write<T>(&self, f: impl FnOnce(&mut Connection) -> Result<T, StoreError>) -> Result<T, StoreError> {
+        let mut c = self.writer.lock().unwrap_or_else(|p| p.into_inner());
+        f(&mut c)
+    }
+
+    fn read<T>(&self, f: impl FnOnce(&Connection) -> Result<T, StoreError>) -> Result<T, StoreError> {
+        let start = self.next.fetch_add(1, Ordering::Relaxed);
+        for k in 0..self.readers.len() {
+            if let Ok(c) = self.readers[(start + k) % self.readers.len()].try_lock() {
+                return f(&c);
+            }
+        }
+        let c = self.readers[start % self.readers.len()].lock().unwrap_or_else(|p| p.into_inner());
+        f(&c)
+    }
+}
+
+impl JobStore for SqliteStore {
+    fn enqueue(&self, job: NewJob, max_queued: u64) -> Result<(Job, bool), StoreError> {
+        self.write(|c| {
+            let tx = c.transaction()?;
+            if let Some((key, digest)) = &job.idempotency {
+                let found: Option<(String, Option<String>)> = tx
+                    .query_row("SELECT id, body_sha256 FROM jobs WHERE idempotency_key = ?1", [key], |r| {
+                        Ok((r.get(0)?, r.get(1)?))
+                    })
+                    .optional()?;
+                if let Some((id, stored)) = found {
+                    if stored.as_deref() != Some(digest.as_str()) {
+                        return Err(StoreError::IdempotencyMismatch);
+                    }
+                    let existing = get_job_on(&tx, &id)?.ok_or_else(|| StoreError::Duplicate(id))?;
+                    return Ok((existing, false));
+                }
+            }
+            let queued: i64 = tx.query_row("SELECT COUNT(*) FROM jobs WHERE status = 'queued'", [], |r| r.get(0))?;
+            if queued as u64 >= max_queued {
+                return Err(StoreError::QueueFull { max: max_queued });
+            }
+            let (key, digest) = job.idempotency.clone().unzip();
+            tx.execute(
+                "INSERT INTO jobs (id, kind, status, terrain_id, payload, idempotency_key, body_sha256, created_at) \
+                 VALUES (?1, ?2, 'queued', ?3, ?4, ?5, ?6, ?7)",
+                params![job.id, job.kind.name(), job.terrain_id, job.payload, key, digest, now_ms()],
+            )?;
+            let stored = get_job_on(&tx, &job.id)?.ok_or_else(|| StoreError::Duplicate(job.id.clone()))?;
+            tx.commit()?;
+            Ok((stored, true))
+        })
+    }
+
+    fn get_job(&self, id: &str) -> Result<Option<Job>, StoreError> {
+        self.read(|c| get_job_on(c, id))
+    }
+
+    fn list_jobs(&self, f: &JobFilter) -> Result<Vec<Job>, StoreError> {
+        self.read(|c| {
+            let sql = format!(
+                "SELECT {JOB_COLS} FROM jobs WHERE (?1 IS NULL OR status = ?1) AND (?2 IS NULL OR seq < ?2) \
+                 ORDER BY seq DESC LIMIT ?3"
+            );
+            let mut st = c.prepare_cached(&sql)?;
+            let rows = st.query_map(params![f.status.map(JobStatus::name), f.before_seq, f.limit], job_from_row)?;
+            Ok(rows.collect::<Result<Vec<_>, _>>()?)
+        })
+    }
+
+    fn claim(&self, owner: &str, expires: Millis) -> Result<Option<Job>, StoreError> {
+        self.write(|c| {
+            let tx = c.transaction()?;
+            let id: Option<String> = tx
+                .query_row("SELECT id FROM jobs WHERE status = 'queued' ORDER BY seq LIMIT 1", [], |r| r.get(0))
+                .optional()?;
+            let Some(id) = id else { return Ok(None) };
+            tx.execute(
+                "UPDATE jobs SET status = 'running', started_at = ?2, lease_owner = ?3, lease_expires_at = ?4, \
+                 attempts = attempts + 1, progress_phase = NULL, progress_fraction = 0 WHERE id = ?1",
+                params![id, now_ms(), owner, expires],
+            )?;
+            let job = get_job_on(&tx, &id)?;
+            tx.commit()?;
+            Ok(job)
+        })
+    }
+
+    fn renew(&self, owner: &str, ids: &[String], expires: Millis) -> Result<Vec<String>, StoreError> {
+        self.write(|c| {
+            let tx = c.transaction()?;
+            let mut canceled = Vec::new();
+            for id in ids {
+                tx.execute(
+                    "UPDATE jobs SET lease_expires_at = ?3 WHERE id = ?1 AND lease_owner = ?2 AND status = 'running'",
+                    params![id, owner, expires],
+                )?;
+                let flag: Option<i64> =
+                    tx.query_row("SELECT cancel_requested FROM jobs WHERE id = ?1", [id], |r| r.get(0)).optional()?;
+                if flag == Some(1) {
+                    canceled.push(id.clone());
+                }
+            }
+            tx.commit()?;
+            Ok(canceled)
+        })
+    }
+
+    fn progress(&self, id: &str, owner: &str, phase: &str, fraction: f64) -> Result<(), StoreError> {
+        self.write(|c| {
+            c.prepare_cached(
+                "UPDATE jobs SET progress_phase = ?3, progress_fraction = ?4 \
+                 WHERE id = ?1 AND lease_owner = ?2 AND status = 'running'",
+            )?
+            .execute(params![id, owner, phase, fraction])?;
+            Ok(())
+        })
+    }
+
+    fn finish(&self, id: &str, owner: &str, how: &Finish) -> Result<bool, StoreError> {
+        self.write(|c| {
+            let now = now_ms();
+            let cond = "WHERE id = ?1 AND lease_owner = ?2 AND status = 'running'";
+            let n = match how {
+                Finish::Succeeded(result) => c.execute(
+                    &format!(
+                        "UPDATE jobs SET status = 'succeeded', result = ?3, finished_at = ?4, progress_fraction = 1, \
+                         lease_owner = NULL, lease_expires_at = NULL {cond}"
+                    ),
+                    params![id, owner, result, now],
+                )?,
+                Finish::Failed(problem) => c.execute(
+                    &format!(
+                        "UPDATE jobs SET status = 'failed', error = ?3, finished_at = ?4, \
+                         lease_owner = NULL, lease_expires_at = NULL {cond}"
+                    ),
+                    params![id, owner, problem, now],
+                )?,
+                Finish::Canceled => c.execute(
+                    &format!(
+                        "UPDATE jobs SET status = 'canceled', finished_at = ?3, \
+                         lease_owner = NULL, lease_expires_at = NULL {cond}"
+                    ),
+                    params![id, owner, now],
+                )?,
+                Finish::Requeue => c.execute(
+                    &format!(
+                        "UPDATE jobs SET status = 'queued', started_at = NULL, progress_phase = NULL, \
+                         progress_fraction = 0, lease_owner = NULL, lease_expires_at = NULL {cond}"
+                    ),
+                    params![id, owner],
+                )?,
+            };
+            Ok(n == 1)
+        })
+    }
+
+    fn cancel(&self, id: &str) -> Result<CancelOutcome, StoreError> {
+        self.write(|c| {
+            let tx = c.transaction()?;
+            let status: Option<String> =
+                tx.query_row("SELECT status FROM jobs WHERE id = ?1", [id], |r| r.get(0)).optional()?;
+            let outcome = match status.as_deref().and_then(JobStatus::parse) {
+                None => CancelOutcome::NotFound,
+                Some(JobStatus::Queued) => {
+                    tx.execute(
+                        "UPDATE jobs SET status = 'canceled', cancel_requested = 1, finished_at = ?2 WHERE id = ?1",
+                        params![id, now_ms()],
+                    )?;
+                    CancelOutcome::Canceled
+                }
+                Some(JobStatus::Running) => {
+                    tx.execute("UPDATE jobs SET cancel_requested = 1 WHERE id = ?1", [id])?;
+                    CancelOutcome::Requested
+                }
+                Some(s @ (JobStatus::Succeeded | JobStatus::Failed | JobStatus::Canceled)) => {
+                    CancelOutcome::AlreadyFinished(s)
+                }
+            };
+            tx.commit()?;
+            Ok(outcome)
+        })
+    }
+
+    fn recover(
+        &self,
+        now: Millis,
+        all_running: bool,
+        max_attempts: u32,
+        problem: &str,
+    ) -> Result<(usize, usize), StoreError> {
+        self.write(|c| {
+            let tx = c.transaction()?;
+            let stale = "status = 'running' AND (?1 OR lease_expires_at < ?2)";
+            let failed = tx.execute(
+                &format!(
+                    "UPDATE jobs SET status = 'failed', error = ?4, finished_at = ?2, lease_owner = NULL, \
+                     lease_expires_at = NULL WHERE {stale} AND attempts >= ?3"
+                ),
+                params![all_running, now, max_attempts, problem],
+            )?;
+            let requeued = tx.execute(
+                &format!(
+                    "UPDATE jobs SET status = CASE WHEN cancel_requested = 1 THEN 'canceled' ELSE 'queued' END, \
+                     finished_at = CASE WHEN cancel_requested = 1 THEN ?2 ELSE NULL END, \
+                     started_at = NULL, progress_phase = NULL, progress_fraction = 0, lease_owner = NULL, \
+                     lease_expires_at = NULL WHERE {stale}"
+                ),
+                params![all_running, now],
+            )?;
+            tx.commit()?;
+            Ok((requeued, failed))
+        })
+    }
+
+    fn purge_finished(&self, before: Millis) -> Result<usize, StoreError> {
+        self.write(|c| {
+            Ok(c.execute(
+                "DELETE FROM jobs WHERE status IN ('succeeded', 'failed', 'canceled') AND finished_at < ?1",
+                [before],
+            )?)
+        })
+    }
+
+    fn count_by_status(&self) -> Result<Vec<(JobStatus, u64)>, StoreError> {
+        self.read(|c| {
+            let mut st = c.prepare_cached("SELECT status, COUNT(*) FROM jobs GROUP BY status")?;
+            let rows = st.query_map([], |r| Ok((r.get::<_, String>(0)?, r.get::<_, i64>(1)? as u64)))?;
+            let mut counts: Vec<(JobStatus, u64)> = JobStatus::ALL.iter().map(|s| (*s, 0)).collect();
+            for row in rows {
+                let (s, n) = row?;
+                if let Some(slot) = counts.iter_mut().find(|(k, _)| k.name() == s) {
+                    slot.1 = n;
+                }
+            }
+            Ok(counts)
+        })
+    }
+
+    fn ping(&self) -> Result<(), StoreError> {
+        self.read(|c| Ok(c.query_row("SELECT 1", [], |r| r.get::<_, i64>(0)).map(|_| ())?))
+    }
+}
+
+impl TerrainStore for SqliteStore {
+    fn insert_terrain(&self, t: &TerrainRecord) -> Result<(), StoreError> {
+        self.write(|c| {
+            let n = c.execute(
+                &format!(
+                    "INSERT OR IGNORE INTO terrains ({TERRAIN_COLS}) VALUES \
+                     (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)"
+                ),
+                params![
+                    t.id,
+                    t.name,
+                    t.format,
+                    t.cols,
+                    t.rows,
+                    t.cell_dx,
+                    t.cell_dy,
+                    t.origin_x,
+                    t.origin_y,
+                    t.max_x,
+                    t.max_y,
+                    t.z_min,
+                    t.z_max,
+                    t.nodata_cells,
+                    t.crs,
+                    t.sha256,
+                    t.file,
+                    t.created_at
+                ],
+            )?;
+            if n == 1 { Ok(()) } else { Err(StoreError::Duplicate(t.id.clone())) }
+        })
+    }
+
+    fn get_terrain(&self, id: &str) -> Result<Option<TerrainRecord>, StoreError> {
+        self.read(|c| {
+            let sql = format!("SELECT {TERRAIN_COLS} FROM terrains WHERE id = ?1");
+            Ok(c.prepare_cached(&sql)?.query_row([id], terrain_from_row).optional()?)
+        })
+    }
+
+    fn list_terrains(&self) -> Result<Vec<TerrainRecord>, StoreError> {
+        self.read(|c| {
+            let sql = format!("SELECT {TERRAIN_COLS} FROM terrains ORDER BY created_at DESC, id");
+            let mut st = c.prepare_cached(&sql)?;
+            let rows = st.query_map([], terrain_from_row)?;
+            Ok(rows.collect::<Result<Vec<_>, _>>()?)
+        })
+    }
+
+    fn delete_terrain(&self, id: &str) -> Result<Option<TerrainRecord>, StoreError> {
+        self.write(|c| {
+            let tx = c.transaction()?;
+            let sql = format!("SELECT {TERRAIN_COLS} FROM terrains WHERE id = ?1");
+            let Some(row) = tx.query_row(&sql, [id], terrain_from_row).optional()? else { return Ok(None) };
+            let busy: i64 = tx.query_row(
+                "SELECT EXISTS (SELECT 1 FROM jobs WHERE terrain_id = ?1 AND status IN ('queued', 'running'))",
+                [id],
+                |r| r.get(0),
+            )?;
+            if busy != 0 {
+                return Err(StoreError::TerrainInUse(id.to_string()));
+            }
+            tx.execute("DELETE FROM terrains WHERE id = ?1", [id])?;
+            tx.commit()?;
+            Ok(Some(row))
+        })
+    }
+}
