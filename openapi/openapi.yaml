@@ -1,0 +1,925 @@
+openapi: 3.1.0
+info:
+  title: uav-planner
+  description: 'Threat-avoiding 3D track planning for UAV teams: terrains, mission jobs on a worker pool, arrival coordination. Errors are RFC 9457 problems (`application/problem+json`) with a stable `code`.'
+  license:
+    name: ''
+  version: 0.1.0
+paths:
+  /livez:
+    get:
+      tags:
+      - health
+      summary: The process is up.
+      operationId: livez
+      responses:
+        '200':
+          description: Alive
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+  /metrics:
+    get:
+      tags:
+      - health
+      summary: Prometheus metrics.
+      operationId: metrics
+      responses:
+        '200':
+          description: Prometheus text format
+          content:
+            text/plain:
+              schema:
+                type: string
+  /readyz:
+    get:
+      tags:
+      - health
+      summary: The store answers and the server is not draining.
+      operationId: readyz
+      responses:
+        '200':
+          description: Ready
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+        '503':
+          description: Draining or store unavailable
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+  /v1/coordination:
+    post:
+      tags:
+      - coordination
+      summary: Coordinates arrival times for given track lengths.
+      operationId: coordinate_arrivals
+      requestBody:
+        description: '`{uavs: [{id, track_length_m, speed_mps?: {min, max}}], interval_s?: {min, max}}`'
+        content:
+          application/json:
+            schema:
+              type: object
+        required: true
+      responses:
+        '200':
+          description: '`{state: simultaneous|sequential|infeasible, interval_s, arrivals, conflicts}`'
+          content:
+            application/json:
+              schema:
+                type: object
+        '400':
+          description: Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Over max_json_bytes
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid field
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/jobs:
+    get:
+      tags:
+      - jobs
+      summary: Lists jobs, newest first.
+      operationId: list_jobs
+      parameters:
+      - name: status
+        in: path
+        description: Only jobs with this status.
+        required: true
+        schema:
+          oneOf:
+          - $ref: '#/components/schemas/JobStatus'
+          - type: 'null'
+      - name: limit
+        in: path
+        description: Page size, 1 to 100 (default 20).
+        required: true
+        schema:
+          type:
+          - integer
+          - 'null'
+          format: int32
+          maximum: 100
+          minimum: 1
+      - name: cursor
+        in: path
+        description: '`next_cursor` of the previous page.'
+        required: true
+        schema:
+          type:
+          - string
+          - 'null'
+      responses:
+        '200':
+          description: A page
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobList'
+        '400':
+          description: Bad status, limit or cursor
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/jobs/{id}:
+    get:
+      tags:
+      - jobs
+      summary: One job, with its result or problem once finished.
+      operationId: get_job
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: The job
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobView'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/jobs/{id}/cancel:
+    post:
+      tags:
+      - jobs
+      summary: Cancels a queued job, or stops a running one (it then ends as `canceled`).
+      operationId: cancel_job
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '202':
+          description: Canceled (queued) or stopping (running)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobView'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The job has finished
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/jobs/{id}/events:
+    get:
+      tags:
+      - jobs
+      summary: Progress and status of a job as server-sent events, ending when it ends.
+      operationId: job_events
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: '`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status'
+          content:
+            text/event-stream:
+              schema:
+                type: string
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/missions:
+    post:
+      tags:
+      - missions
+      summary: Submits a mission as a planning job.
+      operationId: create_mission
+      parameters:
+      - name: Idempotency-Key
+        in: header
+        description: 'Same key + same body: the same job'
+        required: false
+        schema:
+          type:
+          - string
+          - 'null'
+      requestBody:
+        description: The mission JSON of the planning core, plus optional `terrain_id` (default `demo`) and `time_budget_s`
+        content:
+          application/json:
+            schema:
+              type: object
+        required: true
+      responses:
+        '202':
+          description: Queued (committed)
+          headers:
+            Location:
+              schema:
+                type: string
+              description: /v1/jobs/{id}
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobReceipt'
+        '400':
+          description: Malformed JSON or header
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Over max_json_bytes
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid field, unknown terrain, outside the terrain, limit exceeded, idempotency key reused
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Queue full or shutting down
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                format: int64
+                minimum: 0
+              description: Seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/terrains:
+    get:
+      tags:
+      - terrains
+      summary: Lists the terrains.
+      operationId: list_terrains
+      responses:
+        '200':
+          description: Newest first
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TerrainList'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+    post:
+      tags:
+      - terrains
+      summary: Registers a terrain.
+      operationId: create_terrain
+      parameters:
+      - name: name
+        in: path
+        description: 'Display name (default: the id).'
+        required: true
+        schema:
+          type:
+          - string
+          - 'null'
+      requestBody:
+        description: The raw DEM file (format detected from the bytes), or JSON `{name, synthetic}`
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SyntheticRequest'
+          application/octet-stream:
+            schema:
+              type: array
+              items:
+                type: integer
+                format: int32
+                minimum: 0
+        required: true
+      responses:
+        '201':
+          description: Stored
+          headers:
+            Location:
+              schema:
+                type: string
+              description: /v1/terrains/{id}
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TerrainView'
+        '400':
+          description: Malformed JSON or query
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Over max_upload_bytes or max_json_bytes
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Unknown terrain format or multipart body
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid terrain or synthetic spec, or over max_terrain_cells
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/terrains/{id}:
+    get:
+      tags:
+      - terrains
+      summary: One terrain.
+      operationId: get_terrain
+      parameters:
+      - name: id
+        in: path
+        description: Terrain id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: The terrain
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TerrainView'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such terrain
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+    delete:
+      tags:
+      - terrains
+      summary: Deletes a terrain that no queued or running job uses.
+      operationId: delete_terrain
+      parameters:
+      - name: id
+        in: path
+        description: Terrain id
+        required: true
+        schema:
+          type: string
+      responses:
+        '204':
+          description: Deleted
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such terrain
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: A queued or running job uses it
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+components:
+  schemas:
+    BoundsView:
+      type: object
+      description: The planar extent, metres.
+      required:
+      - min_x
+      - min_y
+      - max_x
+      - max_y
+      properties:
+        min_x:
+          type: number
+          format: double
+          description: West edge.
+        min_y:
+          type: number
+          format: double
+          description: South edge.
+        max_x:
+          type: number
+          format: double
+          description: East edge.
+        max_y:
+          type: number
+          format: double
+          description: North edge.
+    Code:
+      type: string
+      description: A stable machine error code (serialised snake_case in `code`).
+      enum:
+      - malformed_json
+      - bad_request
+      - unauthorized
+      - not_found
+      - method_not_allowed
+      - terrain_in_use
+      - job_finished
+      - payload_too_large
+      - unsupported_media_type
+      - unsupported_terrain_format
+      - invalid_field
+      - limit_exceeded
+      - unknown_terrain
+      - out_of_bounds
+      - unreachable
+      - invalid_terrain
+      - idempotency_key_reused
+      - too_many_requests
+      - queue_full
+      - shutting_down
+      - job_timeout
+      - job_panicked
+      - job_abandoned
+      - internal
+    Health:
+      type: object
+      description: '`/livez` and `/readyz`.'
+      required:
+      - status
+      properties:
+        status:
+          type: string
+          description: '`ok`, `draining` or `store_unavailable`.'
+    JobKind:
+      type: string
+      description: What a job does (fieldless; the payload is in [`Job::payload`]).
+      enum:
+      - plan
+    JobList:
+      type: object
+      description: A page of jobs, newest first.
+      required:
+      - jobs
+      properties:
+        jobs:
+          type: array
+          items:
+            $ref: '#/components/schemas/JobSummary'
+          description: The jobs.
+        next_cursor:
+          type:
+          - string
+          - 'null'
+          description: Pass as `cursor` for the next page; null on the last.
+    JobReceipt:
+      type: object
+      description: The small receipt of an accepted mission.
+      required:
+      - id
+      - kind
+      - status
+      - terrain_id
+      - created_at
+      - location
+      properties:
+        id:
+          type: string
+          description: Id.
+        kind:
+          $ref: '#/components/schemas/JobKind'
+          description: Kind.
+        status:
+          $ref: '#/components/schemas/JobStatus'
+          description: Status (`queued` for a new job).
+        terrain_id:
+          type: string
+          description: The terrain.
+        created_at:
+          type: string
+          description: Created, RFC 3339.
+        location:
+          type: string
+          description: Where to poll.
+    JobStatus:
+      type: string
+      description: The closed set of job states.
+      enum:
+      - queued
+      - running
+      - succeeded
+      - failed
+      - canceled
+    JobSummary:
+      type: object
+      description: A job in a list (no result).
+      required:
+      - id
+      - kind
+      - status
+      - terrain_id
+      - progress
+      - created_at
+      properties:
+        id:
+          type: string
+          description: Id.
+        kind:
+          $ref: '#/components/schemas/JobKind'
+          description: Kind.
+        status:
+          $ref: '#/components/schemas/JobStatus'
+          description: Status.
+        terrain_id:
+          type: string
+          description: Terrain.
+        progress:
+          $ref: '#/components/schemas/ProgressView'
+          description: Progress.
+        created_at:
+          type: string
+          description: Created.
+        finished_at:
+          type:
+          - string
+          - 'null'
+          description: Finished.
+    JobView:
+      type: object
+      description: A job, in full.
+      required:
+      - id
+      - kind
+      - status
+      - terrain_id
+      - progress
+      - created_at
+      - attempts
+      - cancel_requested
+      properties:
+        id:
+          type: string
+          description: Id.
+        kind:
+          $ref: '#/components/schemas/JobKind'
+          description: Kind.
+        status:
+          $ref: '#/components/schemas/JobStatus'
+          description: Status.
+        terrain_id:
+          type: string
+          description: The terrain planned over.
+        progress:
+          $ref: '#/components/schemas/ProgressView'
+          description: Progress.
+        created_at:
+          type: string
+          description: Created, RFC 3339.
+        started_at:
+          type:
+          - string
+          - 'null'
+          description: Started (last attempt).
+        finished_at:
+          type:
+          - string
+          - 'null'
+          description: Finished.
+        attempts:
+          type: integer
+          format: int32
+          description: Times a worker took the job.
+          minimum: 0
+        cancel_requested:
+          type: boolean
+          description: A cancel was asked for.
+        error:
+          oneOf:
+          - $ref: '#/components/schemas/Problem'
+            description: The problem, when failed.
+          - type: 'null'
+        result:
+          type:
+          - object
+          - 'null'
+          description: The plan result (tracks, coordination, surface, seed), when succeeded.
+    Problem:
+      type: object
+      description: An RFC 9457 problem body (`application/problem+json`).
+      required:
+      - type
+      - title
+      - status
+      - detail
+      - code
+      properties:
+        type:
+          type: string
+          description: '`urn:uav-planner:problem:{code}`.'
+        title:
+          type: string
+          description: Short, fixed per code.
+        status:
+          type: integer
+          format: int32
+          description: The HTTP status.
+          minimum: 0
+        detail:
+          type: string
+          description: What went wrong in this case.
+        code:
+          $ref: '#/components/schemas/Code'
+          description: The stable machine code.
+        field:
+          type:
+          - string
+          - 'null'
+          description: The JSON path of the field at fault, when there is one.
+        limit:
+          type:
+          - string
+          - 'null'
+          description: The configured limit that was hit, when there is one.
+    ProgressView:
+      type: object
+      description: A job's progress.
+      required:
+      - fraction
+      properties:
+        phase:
+          type:
+          - string
+          - 'null'
+          description: '`surface`, `planning`, `refining`, `coordinating`; null before it starts.'
+        fraction:
+          type: number
+          format: double
+          description: Fraction done, in [0, 1].
+    SyntheticRequest:
+      type: object
+      description: A synthetic terrain request.
+      required:
+      - synthetic
+      properties:
+        name:
+          type:
+          - string
+          - 'null'
+          description: Display name.
+        synthetic:
+          type: object
+          description: '`{cols, rows, cell_m, origin?, base: {kind: flat|fractal, ...}, peaks?}`.'
+      additionalProperties: false
+    TerrainList:
+      type: object
+      description: The terrain list.
+      required:
+      - terrains
+      properties:
+        terrains:
+          type: array
+          items:
+            $ref: '#/components/schemas/TerrainView'
+          description: Newest first.
+    TerrainView:
+      type: object
+      description: A stored terrain.
+      required:
+      - id
+      - name
+      - format
+      - cols
+      - rows
+      - cell_size_m
+      - origin
+      - bounds
+      - z_min
+      - z_max
+      - nodata_cells
+      - sha256
+      - created_at
+      properties:
+        id:
+          type: string
+          description: Id (`demo` for the demo terrain).
+        name:
+          type: string
+          description: Name.
+        format:
+          type: string
+          description: '`esri_ascii`, `surfer_dsaa`, `surfer_dsbb`, `surfer_dsrb`, `geotiff` or `synthetic`.'
+        cols:
+          type: integer
+          format: int64
+          description: Columns.
+          minimum: 0
+        rows:
+          type: integer
+          format: int64
+          description: Rows.
+          minimum: 0
+        cell_size_m:
+          $ref: '#/components/schemas/XyView'
+          description: Cell size east and north, metres.
+        origin:
+          $ref: '#/components/schemas/XyView'
+          description: Lower-left corner.
+        bounds:
+          $ref: '#/components/schemas/BoundsView'
+          description: Extent.
+        z_min:
+          type: number
+          format: double
+          description: Lowest height, metres.
+        z_max:
+          type: number
+          format: double
+          description: Highest height, metres.
+        nodata_cells:
+          type: integer
+          format: int64
+          description: No-data cells.
+          minimum: 0
+        crs:
+          type:
+          - string
+          - 'null'
+          description: CRS named by the file.
+        sha256:
+          type: string
+          description: SHA-256 of the stored file (hex).
+        created_at:
+          type: string
+          description: Created, RFC 3339.
+    XyView:
+      type: object
+      description: A planar point, metres.
+      required:
+      - x
+      - y
+      properties:
+        x:
+          type: number
+          format: double
+          description: East.
+        y:
+          type: number
+          format: double
+          description: North.
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+tags:
+- name: terrains
+  description: Terrain uploads
+- name: missions
+  description: Mission submission
+- name: jobs
+  description: Planning jobs
+- name: coordination
+  description: Arrival coordination
+- name: health
+  description: Probes and metrics

@@ -1,0 +1,143 @@
+//! `TestServer`: the real service on a loopback port with a temp data dir, and
+//! helpers that submit missions and wait for jobs.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+use uav_planner::service::config::ServeArgs;
+use uav_planner::service::{Running, start};
+
+/// A running in-process server.
+pub struct TestServer {
+    pub base: String,
+    pub client: reqwest::Client,
+    pub dir: PathBuf,
+    running: Option<Running>,
+    _tmp: Option<tempfile::TempDir>,
+}
+
+/// The repository's root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// An example mission from `examples/`, if present.
+pub fn example(name: &str) -> Option<Value> {
+    let path = root().join("examples").join(name);
+    std::fs::read(&path).ok().map(|b| serde_json::from_slice(&b).expect("example is JSON"))
+}
+
+/// Small defaults for tests: 2 workers.
+pub fn test_args(dir: &Path) -> ServeArgs {
+    let mut a = ServeArgs::new("127.0.0.1:0".parse().unwrap(), dir.to_path_buf());
+    a.workers = Some(2);
+    a.drain_budget = 5.0;
+    a
+}
+
+impl TestServer {
+    /// Starts on a fresh temp dir.
+    pub async fn start(tune: impl FnOnce(&mut ServeArgs)) -> TestServer {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().to_path_buf();
+        let mut s = TestServer::start_in(&dir, tune).await;
+        s._tmp = Some(tmp);
+        s
+    }
+
+    /// Starts on an existing data dir (kept by the caller).
+    pub async fn start_in(dir: &Path, tune: impl FnOnce(&mut ServeArgs)) -> TestServer {
+        let mut args = test_args(dir);
+        tune(&mut args);
+        let running = start(args, Some(666)).await.expect("server starts");
+        TestServer {
+            base: format!("http://{}", running.addr),
+            client: reqwest::Client::new(),
+            dir: dir.to_path_buf(),
+            running: Some(running),
+            _tmp: None,
+        }
+    }
+
+    /// Graceful stop; returns the temp dir so the caller can restart on it.
+    pub async fn stop(mut self) -> Option<tempfile::TempDir> {
+        if let Some(r) = self.running.take() {
+            r.shutdown().await;
+        }
+        self._tmp.take()
+    }
+
+    pub fn url(&self, path: &str) -> String {
+        format!("{}{path}", self.base)
+    }
+
+    pub async fn get(&self, path: &str) -> (StatusCode, Value) {
+        let r = self.client.get(self.url(path)).send().await.unwrap();
+        let status = r.status();
+        (status, r.json().await.unwrap_or(Value::Null))
+    }
+
+    pub async fn post_json(&self, path: &str, body: &Value) -> (StatusCode, Value) {
+        let r = self.client.post(self.url(path)).json(body).send().await.unwrap();
+        let status = r.status();
+        (status, r.json().await.unwrap_or(Value::Null))
+    }
+
+    /// Submits a mission; asserts 202 and returns the job id.
+    pub async fn submit(&self, mission: &Value) -> String {
+        let (status, body) = self.post_json("/v1/missions", mission).await;
+        assert_eq!(status, StatusCode::ACCEPTED, "{body}");
+        assert_eq!(body["status"], "queued", "{body}");
+        body["id"].as_str().unwrap().to_string()
+    }
+
+    /// Polls until the job's status is one of `statuses`.
+    pub async fn wait_for(&self, id: &str, statuses: &[&str], timeout: Duration) -> Value {
+        let t0 = Instant::now();
+        loop {
+            let (code, job) = self.get(&format!("/v1/jobs/{id}")).await;
+            assert_eq!(code, StatusCode::OK, "{job}");
+            if statuses.iter().any(|s| job["status"] == *s) {
+                return job;
+            }
+            assert!(t0.elapsed() < timeout, "job {id} still {} after {timeout:?}", job["status"]);
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+
+    /// Waits until the job has finished.
+    pub async fn wait_done(&self, id: &str) -> Value {
+        self.wait_for(id, &["succeeded", "failed", "canceled"], Duration::from_secs(120)).await
+    }
+
+    /// Registers a small flat synthetic terrain; returns its id.
+    pub async fn small_terrain(&self) -> String {
+        let spec = json!({"name": "small", "synthetic": {"cols": 40, "rows": 40, "cell_m": 30.0,
+            "base": {"kind": "flat", "height_m": 100.0}}});
+        let (code, body) = self.post_json("/v1/terrains", &spec).await;
+        assert_eq!(code, StatusCode::CREATED, "{body}");
+        body["id"].as_str().unwrap().to_string()
+    }
+}
+
+/// A quick mission over a small terrain.
+pub fn quick_mission(terrain_id: &str, seed: u64) -> Value {
+    json!({
+        "terrain_id": terrain_id,
+        "target": {"x": 1100.0, "y": 1100.0},
+        "uavs": [{"id": "a", "start": {"x": 50.0, "y": 60.0}}, {"id": "b", "start": {"x": 1100.0, "y": 80.0}}],
+        "threats": [{"center": {"x": 600.0, "y": 600.0}, "radius_m": 200.0}],
+        "planner": {"population": 10, "iterations": 10, "waypoints": 3, "runs": 2, "seed": seed}
+    })
+}
+
+/// The paper mission made long (seconds), for cancel / timeout / restart tests.
+pub fn long_mission(runs: u64, iterations: u64) -> Value {
+    let mut m = example("paper-mission.json").expect("examples/paper-mission.json");
+    m["planner"]["runs"] = json!(runs);
+    m["planner"]["iterations"] = json!(iterations);
+    m
+}
