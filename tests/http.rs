@@ -644,3 +644,30 @@ fn openapi_file_matches_the_code() {
          or `cargo run -- openapi > openapi/openapi.yaml`"
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn load_shedding_answers_429() {
+    let s = TestServer::start(|a| a.max_inflight = 1).await;
+    let (tx, rx) = tokio::sync::mpsc::channel::<Result<Vec<u8>, std::io::Error>>(1);
+    tx.send(Ok(b"ncols 2\n".to_vec())).await.unwrap();
+    let stream = futures_util::stream::unfold(rx, |mut rx| async move { rx.recv().await.map(|x| (x, rx)) });
+    let slow = s.client.post(s.url("/v1/terrains")).body(reqwest::Body::wrap_stream(stream)).send();
+    let slow = tokio::spawn(slow);
+    let mut shed = None;
+    for _ in 0..100 {
+        tokio::time::sleep(Duration::from_millis(20)).await;
+        let r = s.client.get(s.url("/livez")).send().await.unwrap();
+        if r.status() == StatusCode::TOO_MANY_REQUESTS {
+            shed = Some(r);
+            break;
+        }
+    }
+    let r = shed.expect("a second request while one is in flight is shed");
+    assert_eq!(r.headers()["retry-after"], "1");
+    problem(&r.json().await.unwrap(), 429, "too_many_requests");
+    drop(tx);
+    let done = slow.await.unwrap().unwrap();
+    assert_eq!(done.status(), StatusCode::UNPROCESSABLE_ENTITY, "the held upload finished normally (a truncated header)");
+    assert_eq!(s.get("/livez").await.0, StatusCode::OK);
+    s.stop().await;
+}
