@@ -112,32 +112,26 @@ paths:
       operationId: list_jobs
       parameters:
       - name: status
-        in: path
+        in: query
         description: Only jobs with this status.
-        required: true
+        required: false
         schema:
-          oneOf:
-          - $ref: '#/components/schemas/JobStatus'
-          - type: 'null'
+          $ref: '#/components/schemas/JobStatus'
       - name: limit
-        in: path
+        in: query
         description: Page size, 1 to 100 (default 20).
-        required: true
+        required: false
         schema:
-          type:
-          - integer
-          - 'null'
+          type: integer
           format: int32
           maximum: 100
           minimum: 1
       - name: cursor
-        in: path
+        in: query
         description: '`next_cursor` of the previous page.'
-        required: true
+        required: false
         schema:
-          type:
-          - string
-          - 'null'
+          type: string
       responses:
         '200':
           description: A page
@@ -386,13 +380,11 @@ paths:
       operationId: create_terrain
       parameters:
       - name: name
-        in: path
+        in: query
         description: 'Display name (default: the id).'
-        required: true
+        required: false
         schema:
-          type:
-          - string
-          - 'null'
+          type: string
       requestBody:
         description: The raw DEM file (format detected from the bytes), or JSON `{name, synthetic}`
         content:

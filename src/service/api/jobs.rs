@@ -29,6 +29,7 @@ pub fn router() -> Router<AppState> {
 
 /// List parameters.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
 pub struct ListQuery {
     /// Only jobs with this status.
     pub status: Option<JobStatus>,

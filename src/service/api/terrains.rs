@@ -26,6 +26,7 @@ pub fn router() -> Router<AppState> {
 
 /// `?name=` of an upload.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
 pub struct UploadQuery {
     /// Display name (default: the id).
     pub name: Option<String>,
