@@ -43,7 +43,9 @@ fn quality() {
         }
         rows.push((algorithm, costs, median(ms)));
     }
-    println!("| planner | fuel + height/2 (median) | threat (median) | total J (median) | vs optimal | wall ms (median) |");
+    println!(
+        "| planner | fuel + height/2 (median) | threat (median) | total J (median) | vs optimal | wall ms (median) |"
+    );
     println!("|---|---|---|---|---|---|");
     let med = |costs: &[[f64; 3]], k: usize| median(costs.iter().map(|c| c[k]).collect());
     let optimal_total = med(&rows[2].1, 2);

@@ -667,7 +667,11 @@ async fn load_shedding_answers_429() {
     problem(&r.json().await.unwrap(), 429, "too_many_requests");
     drop(tx);
     let done = slow.await.unwrap().unwrap();
-    assert_eq!(done.status(), StatusCode::UNPROCESSABLE_ENTITY, "the held upload finished normally (a truncated header)");
+    assert_eq!(
+        done.status(),
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "the held upload finished normally (a truncated header)"
+    );
     assert_eq!(s.get("/livez").await.0, StatusCode::OK);
     s.stop().await;
 }

@@ -15,6 +15,20 @@ use crate::service::store::{Job, JobStatus, now_ms};
 const POLL: Duration = Duration::from_millis(50);
 /// How often finished jobs past retention are purged.
 const PURGE_EVERY: Duration = Duration::from_secs(30);
+/// Nice value of the planning threads: above the HTTP threads' 0, so that under
+/// saturation the kernel still schedules request handling first (it trades a
+/// little planning throughput for submit latency).
+const PLANNER_NICE: i32 = 10;
+
+/// Lowers the calling thread's priority (Linux: `nice` is per thread).
+fn lower_priority() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: setpriority on the calling thread (who = 0) has no memory effects.
+    unsafe {
+        let _ = libc::setpriority(libc::PRIO_PROCESS, 0, PLANNER_NICE);
+    }
+}
+
 /// A job started this often without finishing (the server died each time) fails.
 pub const MAX_ATTEMPTS: u32 = 5;
 
@@ -144,6 +158,7 @@ impl Scheduler {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(jobs.cfg.workers)
                 .thread_name(|i| format!("plan-{i}"))
+                .start_handler(|_| lower_priority())
                 .build()
                 .map_err(std::io::Error::other)?,
         );
@@ -154,6 +169,7 @@ impl Scheduler {
         for i in 0..jobs.cfg.workers {
             let (jobs, rx, pool) = (jobs.clone(), rx.clone(), pool.clone());
             threads.push(std::thread::Builder::new().name(format!("worker-{i}")).spawn(move || {
+                lower_priority();
                 loop {
                     let next = rx.lock().unwrap_or_else(|p| p.into_inner()).recv();
                     let Ok((job, handle)) = next else { break };
