@@ -521,6 +521,57 @@ paths:
       security:
       - {}
       - bearer: []
+  /v1/terrains/{id}/heights:
+    get:
+      tags:
+      - terrains
+      summary: Decimated heights of a terrain, for drawing it.
+      operationId: terrain_heights
+      parameters:
+      - name: id
+        in: path
+        description: Terrain id
+        required: true
+        schema:
+          type: string
+      - name: max_cells
+        in: query
+        description: |-
+          Largest number of samples returned (the grid is decimated by a whole stride
+          until it fits); default 40 000, at most 1 000 000.
+        required: false
+        schema:
+          type: integer
+          format: int64
+          minimum: 0
+      responses:
+        '200':
+          description: Decimated heights
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HeightsView'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such terrain
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: max_cells out of range
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
 components:
   schemas:
     BoundsView:
@@ -585,6 +636,44 @@ components:
         status:
           type: string
           description: '`ok`, `draining` or `store_unavailable`.'
+    HeightsView:
+      type: object
+      description: |-
+        A terrain's heights, decimated for drawing: `z[row][col]` at `(x[col], y[row])`
+        (cell centres, metres; row 0 south), `null` for no-data.
+      required:
+      - stride
+      - x
+      - y
+      - z
+      properties:
+        stride:
+          type: integer
+          format: int64
+          description: Every `stride`-th cell is kept along both axes.
+          minimum: 0
+        x:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Column centres, metres east.
+        y:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Row centres, metres north.
+        z:
+          type: array
+          items:
+            type: array
+            items:
+              type:
+              - number
+              - 'null'
+              format: double
+          description: Heights, metres; `null` for no-data.
     JobKind:
       type: string
       description: What a job does (fieldless; the payload is in [`Job::payload`]).
@@ -732,6 +821,11 @@ components:
           - $ref: '#/components/schemas/Problem'
             description: The problem, when failed.
           - type: 'null'
+        mission:
+          type:
+          - object
+          - 'null'
+          description: The mission as submitted.
         result:
           type:
           - object

@@ -65,8 +65,8 @@ proptest! {
         let s = Surface::build(g.clone(), &p, &[]);
         let t = p.max_climb.tan();
         let d = lattice_distances(&g);
-        for i in 0..g.len() {
-            let oracle = (0..g.len()).map(|q| s0[q] - t * d[i][q]).fold(f64::NEG_INFINITY, f64::max);
+        for (i, row) in d.iter().enumerate() {
+            let oracle = row.iter().zip(&s0).map(|(dist, s)| s - t * dist).fold(f64::NEG_INFINITY, f64::max);
             prop_assert!((s.values()[i] - oracle).abs() <= tol(oracle), "cell {}: {} vs oracle {}", i, s.values()[i], oracle);
         }
     }

@@ -218,6 +218,7 @@ async function openJob(id) {
     $("progress").value = job.status === "succeeded" ? 1 : $("progress").value;
     if (job.error) showError(`${job.error.title}: ${job.error.detail}`);
     if (job.result) showResult(job.result);
+    refreshJobs();
   } catch (e) {
     showError(e);
   }

@@ -101,7 +101,7 @@ pub fn astar_grid(
         let (c, r) = surface.fused.col_row(i);
         let here = surface.fused.cell_center(c, r);
         let (dx, dy) = (surface.fused.dx(), surface.fused.dy());
-        for d in 0..MOVES.len() {
+        for (d, &(dc, dr)) in MOVES.iter().enumerate() {
             let Some(j) = surface.step_from(i, c, r, d) else { continue };
             if closed[j] {
                 continue;
@@ -110,7 +110,6 @@ pub fn astar_grid(
             if candidate < g[j] {
                 g[j] = candidate;
                 parent[j] = cell;
-                let (dc, dr) = MOVES[d];
                 let there = here + Point2::new(dc as f64 * dx, dr as f64 * dy);
                 open.push(Open { f: OrdF64(candidate + heuristic(there)), cell: j as u32 });
             }

@@ -6,6 +6,7 @@ pub mod health;
 pub mod jobs;
 pub mod missions;
 pub mod terrains;
+pub mod viewer;
 pub mod views;
 
 use std::time::{Duration, Instant};
@@ -34,6 +35,7 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
         (`application/problem+json`) with a stable `code`."),
     paths(
         terrains::create_terrain, terrains::list_terrains, terrains::get_terrain, terrains::delete_terrain,
+        viewer::terrain_heights,
         missions::create_mission,
         jobs::list_jobs, jobs::get_job, jobs::cancel_job, jobs::job_events,
         coordination::coordinate_arrivals,
@@ -152,6 +154,7 @@ pub fn app(state: AppState) -> Router {
         .merge(missions::router())
         .merge(jobs::router())
         .merge(coordination::router())
+        .merge(viewer::api_router())
         .route_layer(middleware::from_fn_with_state(state.clone(), require_key));
     let trace = TraceLayer::new_for_http()
         .make_span_with(|req: &Request| {
@@ -165,6 +168,7 @@ pub fn app(state: AppState) -> Router {
     Router::new()
         .merge(v1)
         .merge(health::router())
+        .merge(viewer::static_router())
         .route("/openapi.json", get(openapi_json))
         .route("/docs", get(docs))
         .route("/docs/swagger-ui-bundle.js", get(docs_js))

@@ -141,6 +141,9 @@ pub struct JobView {
     pub cancel_requested: bool,
     /// The problem, when failed.
     pub error: Option<Problem>,
+    /// The mission as submitted.
+    #[schema(value_type = Option<Object>)]
+    pub mission: Option<Box<RawValue>>,
     /// The plan result (tracks, coordination, surface, seed), when succeeded.
     #[schema(value_type = Option<Object>)]
     pub result: Option<Box<RawValue>>,
@@ -160,6 +163,7 @@ impl From<&Job> for JobView {
             attempts: j.attempts,
             cancel_requested: j.cancel_requested,
             error: j.error.as_deref().and_then(|e| serde_json::from_str(e).ok()),
+            mission: RawValue::from_string(j.payload.clone()).ok(),
             result: j.result.as_deref().and_then(|r| RawValue::from_string(r.to_string()).ok()),
         }
     }

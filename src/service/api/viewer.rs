@@ -1,0 +1,114 @@
+//! The browser viewer at `/` (static files embedded in the binary; no CDN) and the
+//! downsampled terrain heights it draws.
+
+use axum::Router;
+use axum::extract::{Path, Query, State};
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+
+use crate::service::error::{ApiError, Code, Problem};
+use crate::service::state::AppState;
+
+const INDEX: &str = include_str!("../../../assets/viewer/index.html");
+const APP_JS: &str = include_str!("../../../assets/viewer/app.js");
+const STYLE: &str = include_str!("../../../assets/viewer/style.css");
+/// plotly.js-dist-min 4.1.2 (MIT), vendored from the npm registry.
+const PLOTLY: &str = include_str!("../../../assets/vendor/plotly-4.1.2.min.js");
+const FAVICON: &str =
+    "<svg xmlns='http://www.w3.org/2000/svg' viewBox='0 0 16 16'><path d='M1 14 8 2l7 12z' fill='#1d2530'/></svg>";
+const EXAMPLES: [(&str, &str); 3] = [
+    ("paper-mission.json", include_str!("../../../examples/paper-mission.json")),
+    ("paper-3uav-simultaneous.json", include_str!("../../../examples/paper-3uav-simultaneous.json")),
+    ("paper-3uav-sequential.json", include_str!("../../../examples/paper-3uav-sequential.json")),
+];
+
+/// The viewer's static routes (outside `/v1`, no API key).
+pub fn static_router() -> Router<AppState> {
+    Router::new()
+        .route("/", get(|| async { file("text/html; charset=utf-8", INDEX) }))
+        .route("/viewer/app.js", get(|| async { file("text/javascript; charset=utf-8", APP_JS) }))
+        .route("/viewer/style.css", get(|| async { file("text/css; charset=utf-8", STYLE) }))
+        .route("/viewer/plotly.min.js", get(|| async { file("text/javascript; charset=utf-8", PLOTLY) }))
+        .route("/viewer/examples/{name}", get(example))
+        .route("/favicon.ico", get(|| async { file("image/svg+xml", FAVICON) }))
+}
+
+/// The heights route (under `/v1`, behind the API key like the rest).
+pub fn api_router() -> Router<AppState> {
+    Router::new().route("/v1/terrains/{id}/heights", get(terrain_heights))
+}
+
+fn file(content_type: &'static str, body: &'static str) -> Response {
+    ([(header::CONTENT_TYPE, content_type), (header::CACHE_CONTROL, "public, max-age=300")], body).into_response()
+}
+
+async fn example(Path(name): Path<String>) -> Result<Response, ApiError> {
+    EXAMPLES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, body)| file("application/json", body))
+        .ok_or_else(|| ApiError::not_found("example", &name))
+}
+
+/// `?max_cells=` of the heights route.
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct HeightsQuery {
+    /// Largest number of samples returned (the grid is decimated by a whole stride
+    /// until it fits); default 40 000, at most 1 000 000.
+    pub max_cells: Option<u64>,
+}
+
+/// A terrain's heights, decimated for drawing: `z[row][col]` at `(x[col], y[row])`
+/// (cell centres, metres; row 0 south), `null` for no-data.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct HeightsView {
+    /// Every `stride`-th cell is kept along both axes.
+    pub stride: u64,
+    /// Column centres, metres east.
+    pub x: Vec<f64>,
+    /// Row centres, metres north.
+    pub y: Vec<f64>,
+    /// Heights, metres; `null` for no-data.
+    pub z: Vec<Vec<Option<f64>>>,
+}
+
+/// Decimated heights of a terrain, for drawing it.
+#[utoipa::path(get, path = "/v1/terrains/{id}/heights", tag = "terrains",
+    params(("id" = String, Path, description = "Terrain id"), HeightsQuery),
+    responses(
+        (status = 200, description = "Decimated heights", body = HeightsView),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such terrain", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "max_cells out of range", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn terrain_heights(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    Query(q): Query<HeightsQuery>,
+) -> Result<axum::Json<HeightsView>, ApiError> {
+    let max_cells = q.max_cells.unwrap_or(40_000);
+    if !(1..=1_000_000).contains(&max_cells) {
+        return Err(ApiError::new(Code::InvalidField, "max_cells must be 1 to 1000000").field("max_cells"));
+    }
+    let key = id.clone();
+    let grid = state
+        .blocking(move |s| {
+            let Some(rec) = s.store.get_terrain(&key)? else { return Ok(None) };
+            s.files.load(&rec).map(Some).map_err(|e| ApiError::internal(format!("stored terrain does not load: {e}")))
+        })
+        .await?
+        .ok_or_else(|| ApiError::not_found("terrain", &id))?;
+    let mut s = ((grid.len() as f64 / max_cells as f64).sqrt().floor() as usize).max(1);
+    while (grid.cols().div_ceil(s) * grid.rows().div_ceil(s)) as u64 > max_cells {
+        s += 1;
+    }
+    let x = (0..grid.cols()).step_by(s).map(|c| grid.cell_center(c, 0).x).collect();
+    let y = (0..grid.rows()).step_by(s).map(|r| grid.cell_center(0, r).y).collect();
+    let z =
+        (0..grid.rows()).step_by(s).map(|r| (0..grid.cols()).step_by(s).map(|c| grid.get(c, r)).collect()).collect();
+    Ok(axum::Json(HeightsView { stride: s as u64, x, y, z }))
+}

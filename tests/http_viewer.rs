@@ -1,0 +1,71 @@
+//! The viewer over HTTP: the page and its assets are served from the binary, the
+//! decimated heights fit the asked size, and a job shows the mission it ran.
+
+mod support;
+
+use reqwest::StatusCode;
+use support::{TestServer, quick_mission};
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn page_and_assets_are_embedded() {
+    let s = TestServer::start(|_| {}).await;
+    for (path, kind, needle) in [
+        ("/", "text/html", "coordination-state"),
+        ("/viewer/app.js", "text/javascript", "EventSource"),
+        ("/viewer/style.css", "text/css", "#controls"),
+        ("/viewer/plotly.min.js", "text/javascript", "plotly"),
+        ("/viewer/examples/paper-3uav-sequential.json", "application/json", "uav-3"),
+    ] {
+        let r = s.client.get(s.url(path)).send().await.unwrap();
+        assert_eq!(r.status(), StatusCode::OK, "{path}");
+        let ct = r.headers()["content-type"].to_str().unwrap().to_string();
+        assert!(ct.starts_with(kind), "{path}: {ct}");
+        assert!(r.text().await.unwrap().contains(needle), "{path}");
+    }
+    let (status, body) = s.get("/viewer/examples/nope.json").await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+    assert_eq!(body["status"], 404);
+    s.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn heights_are_decimated_to_fit() {
+    let s = TestServer::start(|_| {}).await;
+    for max in [1u64, 100, 5000, 176_400, 1_000_000] {
+        let (status, h) = s.get(&format!("/v1/terrains/demo/heights?max_cells={max}")).await;
+        assert_eq!(status, StatusCode::OK);
+        let (nx, ny) = (h["x"].as_array().unwrap().len(), h["y"].as_array().unwrap().len());
+        assert!((nx * ny) as u64 <= max, "{nx} x {ny} > {max}");
+        let stride = h["stride"].as_u64().unwrap() as usize;
+        assert_eq!(nx, 420usize.div_ceil(stride));
+        assert_eq!(h["z"].as_array().unwrap().len(), ny);
+        assert_eq!(h["x"][0], 15.0);
+        if stride > 1 {
+            // the smallest stride that fits: one less would not
+            assert!((420usize.div_ceil(stride - 1).pow(2) as u64) > max);
+        }
+    }
+    let (status, body) = s.get("/v1/terrains/demo/heights?max_cells=0").await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert_eq!(body["field"], "max_cells");
+    let (status, _) = s.get("/v1/terrains/nope/heights").await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+    s.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_job_shows_its_mission() {
+    let s = TestServer::start(|_| {}).await;
+    let terrain = s.small_terrain().await;
+    let mission = quick_mission(&terrain, 3);
+    let id = s.submit(&mission).await;
+    let job = s.wait_done(&id).await;
+    // The stored mission is the submitted one with every default filled in.
+    for (stored, sent) in job["mission"]["uavs"].as_array().unwrap().iter().zip(mission["uavs"].as_array().unwrap()) {
+        assert_eq!(stored["id"], sent["id"]);
+        assert_eq!(stored["start"], sent["start"]);
+        assert_eq!(stored["speed_mps"]["min"], 100.0);
+    }
+    assert_eq!(job["mission"]["terrain_id"], terrain.as_str());
+    s.stop().await;
+}
