@@ -1,0 +1,83 @@
+//! `tracks.kml`: one `Placemark` per UAV, a `LineString` with
+//! `altitudeMode absolute` (altitudes are the planning surface on the terrain's
+//! datum, taken as mean sea level; see [`super`]), coordinates `lon,lat,alt`
+//! through the local tangent plane. The placemark's `ExtendedData` carries the
+//! speed, arrival time and costs.
+
+use std::fmt::Write;
+
+use super::super::grid::Georef;
+use super::super::result::PlanResult;
+use super::render::track_colour;
+use super::{ExportError, TangentPlane, flight_timing, xml_escape};
+
+/// The tracks of a result as KML 2.2 (see the module doc).
+///
+/// # Arguments
+/// * `result` - the plan.
+/// * `georef` - the terrain's georeference.
+///
+/// # Returns
+/// The KML document.
+///
+/// # Errors
+/// [`ExportError::NoGeodeticOrigin`] when the terrain has no geodetic origin (KML
+/// is WGS 84 only).
+///
+/// Complexity: O(track points).
+pub fn tracks_kml(result: &PlanResult, georef: &Georef) -> Result<String, ExportError> {
+    let plane = TangentPlane::for_result(georef, result).ok_or(ExportError::NoGeodeticOrigin)?;
+    let mut out = String::new();
+    out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    out.push_str("<kml xmlns=\"http://www.opengis.net/kml/2.2\">\n<Document>\n<name>uav-planner tracks</name>\n");
+    let _ = writeln!(
+        out,
+        "<description>Local tangent plane conversion, largest error {:.3} m; coordination {}</description>",
+        plane.max_error_m,
+        serde_json::to_value(result.coordination.state)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default()
+    );
+    for i in 0..result.tracks.len() {
+        // KML colours are aabbggrr.
+        let rgb = track_colour(i).trim_start_matches('#').to_string();
+        let (r, g, b) = (&rgb[0..2], &rgb[2..4], &rgb[4..6]);
+        let _ = writeln!(
+            out,
+            "<Style id=\"uav{i}\"><LineStyle><color>ff{b}{g}{r}</color><width>3</width></LineStyle></Style>"
+        );
+    }
+    for (i, t) in result.tracks.iter().enumerate() {
+        let timing = flight_timing(result, t);
+        let id = xml_escape(&t.uav_id);
+        let _ = writeln!(out, "<Placemark id=\"{id}\">\n<name>{id}</name>\n<styleUrl>#uav{i}</styleUrl>");
+        out.push_str("<ExtendedData>\n");
+        let data = [
+            ("algorithm", t.algorithm.name().to_string()),
+            ("speed_mps", timing.speed_mps.to_string()),
+            ("arrival_time_s", timing.arrival_time_s.to_string()),
+            (
+                "speed_source",
+                if timing.coordinated { "coordination" } else { "max_speed_coordination_infeasible" }.into(),
+            ),
+            ("length_m", t.length_m.to_string()),
+            ("cost_fuel", t.cost.fuel.to_string()),
+            ("cost_height", t.cost.height.to_string()),
+            ("cost_threat", t.cost.threat.to_string()),
+            ("cost_total", t.cost.total.to_string()),
+            ("constraints_ok", t.constraints.ok.to_string()),
+        ];
+        for (k, v) in data {
+            let _ = writeln!(out, "<Data name=\"{k}\"><value>{}</value></Data>", xml_escape(&v));
+        }
+        out.push_str("</ExtendedData>\n<LineString>\n<altitudeMode>absolute</altitudeMode>\n<coordinates>\n");
+        for p in &t.points {
+            let (lon, lat) = plane.lon_lat(p.x, p.y);
+            let _ = writeln!(out, "{lon},{lat},{}", p.z);
+        }
+        out.push_str("</coordinates>\n</LineString>\n</Placemark>\n");
+    }
+    out.push_str("</Document>\n</kml>\n");
+    Ok(out)
+}

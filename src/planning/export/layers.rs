@@ -1,0 +1,78 @@
+//! Derived layers of a planning space as ESRI ASCII grids, on the terrain's own
+//! lattice and georeference (written by [`write_esri_ascii`], so they read back
+//! bit for bit).
+//!
+//! - `fused`: the DEM with the threat mountains fused in (SPEC 2); the DEM's
+//!   no-data cells stay no-data.
+//! - `surface`: the minimum threat surface `S` (SPEC 3), finite everywhere (also
+//!   over no-data cells, which are impassable all the same).
+//! - `threat`: the point threat cost `f` at every cell centre (SPEC 2),
+//!   dimensionless, `0` outside every threat's range.
+
+use super::super::formats::write_esri_ascii;
+use super::super::space::PlanningSpace;
+use super::ExportError;
+
+/// Which layer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Layer {
+    /// The fused terrain.
+    Fused,
+    /// The minimum threat surface.
+    Surface,
+    /// The point threat field.
+    Threat,
+}
+
+impl Layer {
+    /// From the route's name: `fused`, `surface` or `threat`.
+    pub fn from_name(name: &str) -> Option<Layer> {
+        match name {
+            "fused" => Some(Layer::Fused),
+            "surface" => Some(Layer::Surface),
+            "threat" => Some(Layer::Threat),
+            _ => None,
+        }
+    }
+}
+
+/// The fused terrain as ESRI ASCII. O(cells).
+pub fn fused_asc(space: &PlanningSpace) -> String {
+    write_esri_ascii(&space.surface.fused)
+}
+
+/// The minimum threat surface as ESRI ASCII. O(cells).
+///
+/// # Errors
+/// [`ExportError::Layer`] (never for a built space).
+pub fn surface_asc(space: &PlanningSpace) -> Result<String, ExportError> {
+    let grid = space.surface.fused.with_values(space.surface.values().to_vec())?;
+    Ok(write_esri_ascii(&grid))
+}
+
+/// The point threat field `f` at the cell centres as ESRI ASCII. O(cells * threats).
+///
+/// # Errors
+/// [`ExportError::Layer`] (never for a built space).
+pub fn threat_asc(space: &PlanningSpace) -> Result<String, ExportError> {
+    let g = &space.surface.fused;
+    let values = (0..g.len())
+        .map(|i| {
+            let (c, r) = g.col_row(i);
+            space.threats.point_cost(g.cell_center(c, r))
+        })
+        .collect();
+    Ok(write_esri_ascii(&g.with_values(values)?))
+}
+
+/// One layer by kind.
+///
+/// # Errors
+/// As [`surface_asc`] and [`threat_asc`].
+pub fn layer_asc(space: &PlanningSpace, layer: Layer) -> Result<String, ExportError> {
+    match layer {
+        Layer::Fused => Ok(fused_asc(space)),
+        Layer::Surface => surface_asc(space),
+        Layer::Threat => threat_asc(space),
+    }
+}

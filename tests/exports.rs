@@ -1,0 +1,320 @@
+//! Exports of a plan: GeoJSON, KML, QGC plan and WPL, ESRI ASCII layers, SVG and PNG.
+//! Each test checks a property of the file against the plan it came from.
+
+use resvg::usvg::roxmltree;
+use serde_json::Value;
+use uav_planner::planning::coordination::CoordinationState;
+use uav_planner::planning::export::{ExportError, TangentPlane, geojson, kml, layers, qgc, render, turn_points};
+use uav_planner::planning::formats::{ReadLimits, read_terrain};
+use uav_planner::planning::mission::Mission;
+use uav_planner::planning::synthetic::{Base, SyntheticSpec, generate};
+use uav_planner::planning::{
+    EquirectangularFrame, GeodeticOrigin, Georef, Grid, PlanOptions, PlanResult, PlanningSpace, RunControl,
+    build_space, plan_mission,
+};
+
+fn terrain() -> Grid {
+    let spec = SyntheticSpec {
+        cols: 60,
+        rows: 50,
+        cell_m: 100.0,
+        origin: uav_planner::planning::mission::Xy { x: 0.0, y: 0.0 },
+        base: Base::Fractal {
+            height_m: 200.0,
+            relief_m: 150.0,
+            wavelength_m: 2000.0,
+            octaves: 3,
+            persistence: 0.5,
+            seed: 7,
+        },
+        peaks: Vec::new(),
+    };
+    generate(&spec, 1 << 20).unwrap()
+}
+
+fn mission(extra: Value) -> Mission {
+    let mut m = serde_json::json!({
+        "target": { "x": 5500, "y": 4500 },
+        "uavs": [
+            { "id": "a", "start": { "x": 300, "y": 400 } },
+            { "id": "b", "start": { "x": 400, "y": 4200 } },
+            { "id": "c", "start": { "x": 5200, "y": 300 } }
+        ],
+        "threats": [
+            { "id": "M1", "center": { "x": 2500, "y": 2300 }, "peak": { "height_m": 500, "spread_m": { "x": 900, "y": 700 } } },
+            { "id": "R1", "center": { "x": 4200, "y": 3300 }, "radius_m": 800 }
+        ],
+        "no_fly_zones": [ { "center": { "x": 1500, "y": 3500 }, "radius_m": 400 } ],
+        "planner": { "algorithm": "hybrid", "population": 20, "iterations": 10, "runs": 2, "seed": 3 }
+    });
+    if let (Some(obj), Value::Object(extra)) = (m.as_object_mut(), extra) {
+        obj.extend(extra);
+    }
+    serde_json::from_value(m).unwrap()
+}
+
+fn plan(grid: &Grid, m: &Mission) -> (PlanResult, PlanningSpace) {
+    let r = plan_mission(grid, m, &PlanOptions::default(), &RunControl::unattended()).unwrap();
+    (r, build_space(grid, m).unwrap())
+}
+
+/// Equal up to the last bits serde_json's float parser may lose.
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0)
+}
+
+fn geo() -> Georef {
+    Georef { geodetic_origin: Some(GeodeticOrigin { lat_deg: 46.5, lon_deg: 7.25 }), ..Georef::default() }
+}
+
+fn times_are_consistent(feature: &Value, result: &PlanResult) {
+    let id = feature["properties"]["uav_id"].as_str().unwrap();
+    let times: Vec<f64> =
+        feature["properties"]["times_s"].as_array().unwrap().iter().map(|t| t.as_f64().unwrap()).collect();
+    let n = feature["geometry"]["coordinates"].as_array().unwrap().len();
+    assert_eq!(times.len(), n);
+    assert_eq!(times[0], 0.0);
+    assert!(times.windows(2).all(|w| w[1] > w[0]), "{id}: times must strictly increase");
+    let arrival = feature["properties"]["arrival_time_s"].as_f64().unwrap();
+    assert!((times[n - 1] - arrival).abs() < 1e-6);
+    let a = result.coordination.arrivals.iter().find(|a| a.uav_id == id).unwrap();
+    if result.coordination.state != CoordinationState::Infeasible {
+        assert!((arrival - a.arrival_time_s.unwrap()).abs() < 1e-6);
+        assert_eq!(feature["properties"]["speed_source"], "coordination");
+    }
+}
+
+#[test]
+fn geojson_round_trips_through_the_tangent_plane_and_times_end_at_arrival() {
+    let grid = terrain();
+    let m = mission(Value::Null);
+    let (r, _) = plan(&grid, &m);
+    let text = geojson::tracks_geojson(&r, &geo());
+    let v: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["type"], "FeatureCollection");
+    assert_eq!(v["coordinates"], "wgs84");
+    assert!(v["tangent_plane_max_error_m"].as_f64().unwrap() < 5.0);
+    let features = v["features"].as_array().unwrap();
+    assert_eq!(features.len(), 3);
+    let frame = EquirectangularFrame::new(46.5, 7.25);
+    for (f, t) in features.iter().zip(&r.tracks) {
+        assert_eq!(f["geometry"]["type"], "LineString");
+        assert_eq!(f["properties"]["uav_id"], t.uav_id.as_str());
+        assert!(close(f["properties"]["length_m"].as_f64().unwrap(), t.length_m));
+        assert!(close(f["properties"]["cost"]["total"].as_f64().unwrap(), t.cost.total));
+        let coords = f["geometry"]["coordinates"].as_array().unwrap();
+        assert_eq!(coords.len(), t.points.len());
+        for (c, p) in coords.iter().zip(&t.points) {
+            let (lon, lat, z) = (c[0].as_f64().unwrap(), c[1].as_f64().unwrap(), c[2].as_f64().unwrap());
+            assert!((40.0..50.0).contains(&lat) && (5.0..10.0).contains(&lon));
+            let back = frame.forward(lon, lat);
+            assert!((back.x - p.x).abs() < 1e-6 && (back.y - p.y).abs() < 1e-6, "{back:?} vs {p:?}");
+            assert!(close(z, p.z), "altitude {z} vs {}", p.z);
+        }
+        times_are_consistent(f, &r);
+    }
+}
+
+#[test]
+fn geojson_without_an_origin_is_planar_and_says_so() {
+    let mut grid = terrain();
+    grid.georef.crs = Some("EPSG:32632".into());
+    let m = mission(Value::Null);
+    let (r, _) = plan(&grid, &m);
+    let v: Value = serde_json::from_str(&geojson::tracks_geojson(&r, &grid.georef)).unwrap();
+    assert_eq!(v["coordinates"], "planar");
+    for (f, t) in v["features"].as_array().unwrap().iter().zip(&r.tracks) {
+        assert!(f["properties"]["crs"].as_str().unwrap().contains("EPSG:32632"));
+        let c = &f["geometry"]["coordinates"][0];
+        assert_eq!((c[0].as_f64().unwrap(), c[1].as_f64().unwrap()), (t.points[0].x, t.points[0].y));
+        times_are_consistent(f, &r);
+    }
+}
+
+#[test]
+fn infeasible_coordination_falls_back_to_the_maximum_speed_and_says_so() {
+    let grid = terrain();
+    let m = mission(serde_json::json!({
+        "uavs": [
+            { "id": "a", "start": { "x": 300, "y": 400 }, "speed_mps": { "min": 100, "max": 100.001 } },
+            { "id": "c", "start": { "x": 5200, "y": 3800 }, "speed_mps": { "min": 100, "max": 100.001 } }
+        ],
+        "coordination": { "interval_s": { "min": 0, "max": 0 } }
+    }));
+    let (r, _) = plan(&grid, &m);
+    assert_eq!(r.coordination.state, CoordinationState::Infeasible);
+    let v: Value = serde_json::from_str(&geojson::tracks_geojson(&r, &geo())).unwrap();
+    for (f, t) in v["features"].as_array().unwrap().iter().zip(&r.tracks) {
+        assert_eq!(f["properties"]["speed_source"], "max_speed_coordination_infeasible");
+        assert!((f["properties"]["speed_mps"].as_f64().unwrap() - 100.001).abs() < 1e-9);
+        let arrival = f["properties"]["arrival_time_s"].as_f64().unwrap();
+        assert!((arrival - t.length_m / 100.001).abs() < 1e-6);
+        times_are_consistent(f, &r);
+    }
+}
+
+#[test]
+fn kml_has_one_placemark_per_uav_at_absolute_track_altitudes() {
+    let grid = terrain();
+    let m = mission(Value::Null);
+    let (r, _) = plan(&grid, &m);
+    assert_eq!(kml::tracks_kml(&r, &Georef::default()), Err(ExportError::NoGeodeticOrigin));
+    let text = kml::tracks_kml(&r, &geo()).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let placemarks: Vec<_> = doc.descendants().filter(|n| n.has_tag_name("Placemark")).collect();
+    assert_eq!(placemarks.len(), r.tracks.len());
+    let frame = EquirectangularFrame::new(46.5, 7.25);
+    for (pm, t) in placemarks.iter().zip(&r.tracks) {
+        let name = pm.descendants().find(|n| n.has_tag_name("name")).unwrap().text().unwrap();
+        assert_eq!(name, t.uav_id);
+        let mode = pm.descendants().find(|n| n.has_tag_name("altitudeMode")).unwrap().text().unwrap();
+        assert_eq!(mode, "absolute");
+        let coords = pm.descendants().find(|n| n.has_tag_name("coordinates")).unwrap().text().unwrap();
+        let triples: Vec<Vec<f64>> =
+            coords.split_whitespace().map(|c| c.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+        assert_eq!(triples.len(), t.points.len());
+        for (c, p) in triples.iter().zip(&t.points) {
+            assert_eq!(c[2], p.z, "KML altitude must be the track's z");
+            let back = frame.forward(c[0], c[1]);
+            assert!((back.x - p.x).abs() < 1e-6 && (back.y - p.y).abs() < 1e-6);
+        }
+    }
+}
+
+#[test]
+fn qgc_waypoint_list_flies_the_turn_points_at_the_coordinated_speed() {
+    let grid = terrain();
+    let m = mission(Value::Null);
+    let (r, _) = plan(&grid, &m);
+    let georef = geo();
+    let plane = TangentPlane::for_result(&georef, &r).unwrap();
+    assert!(matches!(qgc::mission_waypoints(&r, "nope", &georef), Err(ExportError::UnknownUav { .. })));
+    assert_eq!(qgc::mission_waypoints(&r, "a", &Georef::default()), Err(ExportError::NoGeodeticOrigin));
+    for t in &r.tracks {
+        let turns = turn_points(&t.points);
+        assert!(turns.len() >= 2 && turns.len() < t.points.len(), "{} of {}", turns.len(), t.points.len());
+        let text = qgc::mission_waypoints(&r, &t.uav_id, &georef).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), turns.len() + 2, "header + speed item + turn points");
+        assert_eq!(lines[0], "QGC WPL 110");
+        let rows: Vec<Vec<&str>> = lines[1..].iter().map(|l| l.split('\t').collect()).collect();
+        assert!(rows.iter().all(|f| f.len() == 12));
+        assert_eq!(&rows[0][..4], &["0", "1", "0", "16"], "home");
+        let speed = r.coordination.arrivals.iter().find(|a| a.uav_id == t.uav_id).unwrap().speed_mps.unwrap();
+        assert_eq!(&rows[1][..4], &["1", "0", "2", "178"]);
+        assert_eq!(rows[1][5].parse::<f64>().unwrap(), speed);
+        let nav: Vec<&Vec<&str>> = rows.iter().filter(|f| f[3] == "16").collect();
+        assert_eq!(nav.len(), turns.len());
+        for (k, (f, p)) in nav.iter().zip(&turns).enumerate() {
+            assert_eq!(f[2], "0", "MAV_FRAME_GLOBAL");
+            let (lat, lon, alt): (f64, f64, f64) =
+                (f[8].parse().unwrap(), f[9].parse().unwrap(), f[10].parse().unwrap());
+            let back = plane.frame.forward(lon, lat);
+            assert!((back.x - p.x).abs() < 1e-6 && (back.y - p.y).abs() < 1e-6, "waypoint {k}");
+            assert_eq!(alt, p.z);
+        }
+        // Every dropped point lies horizontally on the leg between the kept points
+        // around it, and the leg is not lower than the track there.
+        let mut j = 0;
+        for p in &t.points {
+            if j + 1 < turns.len() && *p == turns[j + 1] {
+                j += 1;
+                continue;
+            }
+            if j + 1 >= turns.len() {
+                break;
+            }
+            let (a, b) = (turns[j], turns[j + 1]);
+            let (abx, aby, apx, apy) = (b.x - a.x, b.y - a.y, p.x - a.x, p.y - a.y);
+            let len = (abx * abx + aby * aby).sqrt();
+            assert!((abx * apy - aby * apx).abs() <= 1e-6 * len, "a dropped point off its leg");
+            let u = (abx * apx + aby * apy) / (len * len);
+            assert!((-1e-9..=1.0 + 1e-9).contains(&u));
+            assert!(a.z + u * (b.z - a.z) >= p.z - 1e-6, "the leg dips below the track");
+        }
+    }
+}
+
+#[test]
+fn qgc_plan_is_a_plan_file_with_speed_first_and_amsl_waypoints() {
+    let grid = terrain();
+    let m = mission(Value::Null);
+    let (r, _) = plan(&grid, &m);
+    let t = &r.tracks[1];
+    let turns = turn_points(&t.points);
+    let v: Value = serde_json::from_str(&qgc::mission_plan(&r, &t.uav_id, &geo()).unwrap()).unwrap();
+    assert_eq!(v["fileType"], "Plan");
+    assert_eq!(v["version"], 1);
+    let items = v["mission"]["items"].as_array().unwrap();
+    assert_eq!(items.len(), turns.len(), "speed item + turn points after home");
+    assert_eq!(items[0]["command"], 178);
+    let speed = r.coordination.arrivals[1].speed_mps.unwrap();
+    assert!((items[0]["params"][1].as_f64().unwrap() - speed).abs() <= 1e-9 * speed);
+    for (it, p) in items[1..].iter().zip(&turns[1..]) {
+        assert_eq!(
+            (it["type"].as_str(), it["command"].as_u64(), it["frame"].as_u64()),
+            (Some("SimpleItem"), Some(16), Some(0))
+        );
+        assert!((it["params"][6].as_f64().unwrap() - p.z).abs() < 1e-9);
+    }
+    let home = v["mission"]["plannedHomePosition"].as_array().unwrap();
+    assert!((home[2].as_f64().unwrap() - turns[0].z).abs() < 1e-9);
+    assert!(matches!(qgc::mission_plan(&r, "zz", &geo()), Err(ExportError::UnknownUav { .. })));
+}
+
+#[test]
+fn layers_read_back_as_the_space_they_came_from() {
+    let grid = terrain();
+    let m = mission(Value::Null);
+    let space = build_space(&grid, &m).unwrap();
+    let limits = ReadLimits { max_cells: 1 << 20 };
+    let (fused, _) = read_terrain(layers::fused_asc(&space).as_bytes(), &limits).unwrap();
+    assert_eq!(fused.heights(), space.surface.fused.heights());
+    let (surface, _) = read_terrain(layers::surface_asc(&space).unwrap().as_bytes(), &limits).unwrap();
+    assert_eq!(surface.heights(), space.surface.values());
+    let (threat, _) = read_terrain(layers::threat_asc(&space).unwrap().as_bytes(), &limits).unwrap();
+    assert_eq!((threat.cols(), threat.rows(), threat.origin()), (grid.cols(), grid.rows(), grid.origin()));
+    for (i, f) in threat.heights().iter().enumerate() {
+        let (c, r) = grid.col_row(i);
+        assert_eq!(*f, space.threats.point_cost(grid.cell_center(c, r)));
+    }
+    assert!(threat.heights().iter().any(|f| *f > 1.0) && threat.heights().contains(&0.0));
+    assert_eq!(layers::Layer::from_name("threat"), Some(layers::Layer::Threat));
+    assert_eq!(layers::Layer::from_name("other"), None);
+}
+
+#[test]
+fn svg_parses_with_one_track_path_per_uav_and_png_has_its_size() {
+    let grid = terrain();
+    let m = mission(Value::Null);
+    let (r, space) = plan(&grid, &m);
+    let svg = render::render_svg(&r, &space, &m);
+    assert!(svg.len() < 400_000, "{} bytes", svg.len());
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let root = doc.root_element();
+    let (w, h): (u32, u32) =
+        (root.attribute("width").unwrap().parse().unwrap(), root.attribute("height").unwrap().parse().unwrap());
+    let tracks: Vec<_> =
+        doc.descendants().filter(|n| n.has_tag_name("path") && n.attribute("class") == Some("track")).collect();
+    assert_eq!(tracks.len(), r.tracks.len());
+    for (p, t) in tracks.iter().zip(&r.tracks) {
+        assert_eq!(p.attribute("data-uav"), Some(t.uav_id.as_str()));
+    }
+    let circles = |class: &str| doc.descendants().filter(|n| n.attribute("class") == Some(class)).count();
+    assert_eq!(circles("threat"), 2);
+    assert_eq!(circles("mountain"), 1);
+    assert_eq!(circles("start"), 3);
+    assert_eq!(circles("no-fly"), 1);
+    assert!(doc.descendants().any(|n| n.attribute("id") == Some("scale-bar")));
+    assert!(doc.descendants().any(|n| n.attribute("id") == Some("legend")));
+
+    // Text is drawn when a font is given; the test uses one when the machine has it.
+    let font = std::fs::read("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf").ok();
+    let fonts: Vec<&[u8]> = font.as_deref().into_iter().collect();
+    let png = render::render_png(&r, &space, &m, &fonts).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert_eq!(&png[12..16], b"IHDR");
+    let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+    assert_eq!((be(&png[16..20]), be(&png[20..24])), (w, h));
+    assert!(matches!(render::svg_to_png("<svg", &[]), Err(ExportError::Render(_))));
+}
