@@ -29,6 +29,13 @@ pub enum Command {
         /// A coordination request JSON file (`-` for stdin).
         request: PathBuf,
     },
+    /// Run the method's published experiments on the `paper` preset and write
+    /// `report.md` with its SVG figures into a directory.
+    Reproduce {
+        /// The directory to write into (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 /// Arguments of `plan`.
@@ -109,5 +116,40 @@ pub fn run_coordinate(path: &Path) -> Result<()> {
         serde_json::from_slice(&read_input(path)?).with_context(|| format!("request {}", path.display()))?;
     let result = coordinate(&request)?;
     println!("{}", to_json(&result, true)?);
+    Ok(())
+}
+
+/// Runs `reproduce`: the paper preset and the bundled example missions (compiled in,
+/// so the command works from any directory), the report built by
+/// [`crate::report::reproduce`], written to `out`.
+///
+/// # Errors
+/// A plan that fails, or a file that cannot be written.
+pub fn run_reproduce(out: &Path) -> Result<()> {
+    let parse = |name: &str, text: &str| -> Result<Mission> {
+        serde_json::from_str(text).with_context(|| format!("bundled example {name}"))
+    };
+    let single = parse("paper-mission", include_str!("../examples/paper-mission.json"))?;
+    let simultaneous = parse("paper-3uav-simultaneous", include_str!("../examples/paper-3uav-simultaneous.json"))?;
+    let sequential = parse("paper-3uav-sequential", include_str!("../examples/paper-3uav-sequential.json"))?;
+    let terrain = load_terrain("paper", u64::MAX)?;
+    let inputs = crate::report::ReproduceInputs {
+        terrain: &terrain,
+        terrain_name: "paper",
+        single: &single,
+        simultaneous: &simultaneous,
+        sequential: &sequential,
+    };
+    let report = crate::report::reproduce(&inputs, &crate::report::ReproduceSettings::default())?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let write = |name: &str, text: &str| {
+        let path = out.join(name);
+        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
+    };
+    write("report.md", &report.markdown)?;
+    for f in &report.figures {
+        write(&f.file_name, &f.svg)?;
+    }
+    eprintln!("wrote {} and {} figures", out.join("report.md").display(), report.figures.len());
     Ok(())
 }

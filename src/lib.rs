@@ -16,3 +16,4 @@
 
 pub mod cli;
 pub mod planning;
+pub mod report;

@@ -170,7 +170,7 @@ fn terrain_layer(out: &mut String, g: &Grid, view: &View) {
     let (x0, y0) = view.px(g.origin().x, g.origin().y);
     let _ = writeln!(
         out,
-        "<g id=\"terrain\" clip-path=\"url(#map-clip)\" shape-rendering=\"crispEdges\" \
+        "<g id=\"terrain\" clip-path=\"url(#map-clip)\"><g shape-rendering=\"crispEdges\" \
          transform=\"translate({x0:.2} {y0:.2}) scale({sx:.5} {:.5})\">",
         -sy
     );
@@ -179,7 +179,9 @@ fn terrain_layer(out: &mut String, g: &Grid, view: &View) {
         let f = 0.45 + 0.55 * s as f64 / (SHADE_LEVELS - 1.0);
         let _ = writeln!(out, "<path fill=\"{}\" d=\"{d}\"/>", hex(base.map(|v| v * f)));
     }
-    out.push_str("</g>\n");
+    // The clip sits on the outer group: a clip path is read in the user space of the
+    // element it is on, which for the inner group is block units.
+    out.push_str("</g></g>\n");
 }
 
 fn nice_length(max_m: f64) -> f64 {

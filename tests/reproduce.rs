@@ -1,0 +1,69 @@
+//! The reproduction report on a reduced setting: a coarse version of the paper
+//! terrain and few ABC iterations. Checks the tables and that every figure parses.
+
+use resvg::usvg;
+use uav_planner::planning::mission::{Mission, Xy};
+use uav_planner::planning::synthetic::{SyntheticSpec, generate, paper_preset};
+use uav_planner::report::{ReproduceInputs, ReproduceSettings, reproduce};
+
+fn example(name: &str) -> Mission {
+    let path = format!("{}/examples/{name}.json", env!("CARGO_MANIFEST_DIR"));
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+#[test]
+fn the_report_has_every_table_and_its_figures_parse() {
+    // The paper's 12.6 km square at 105 m cells instead of 30 m.
+    let spec = SyntheticSpec { cols: 120, rows: 120, cell_m: 105.0, origin: Xy { x: 0.0, y: 0.0 }, ..paper_preset() };
+    let terrain = generate(&spec, 1 << 20).unwrap();
+    let (single, simultaneous, sequential) =
+        (example("paper-mission"), example("paper-3uav-simultaneous"), example("paper-3uav-sequential"));
+    let inputs = ReproduceInputs {
+        terrain: &terrain,
+        terrain_name: "paper (coarse)",
+        single: &single,
+        simultaneous: &simultaneous,
+        sequential: &sequential,
+    };
+    let report = reproduce(&inputs, &ReproduceSettings { iterations: Some(8), runs: Some(2) }).unwrap();
+    let md = &report.markdown;
+    for heading in ["## (a)", "## (b)", "## (c)", "## (d)", "### simultaneous", "### sequential"] {
+        assert!(md.contains(heading), "missing {heading}");
+    }
+    // (a): one row per planner with fuel, height, threat and total columns.
+    assert!(md.contains("| planner | fuel (m) | height (m) | fuel + height/2 | threat | total J |"));
+    for planner in ["| `astar` |", "| `hybrid` |", "| `optimal` |"] {
+        assert!(md.contains(planner), "{planner}");
+    }
+    let optimal_row = md.lines().find(|l| l.starts_with("| `optimal` |")).unwrap();
+    assert_eq!(optimal_row.split('|').nth(7).unwrap().trim(), "1.0000", "optimal is its own reference");
+    // (b) and (c): populations 100 and 30 at 5 waypoints, 8 waypoints at 100.
+    assert!(md.contains("| 100 | 5 |") && md.contains("| 30 | 5 |") && md.contains("| 100 | 8 |"));
+    // (d): states, windows, arrivals and speeds for three UAVs each.
+    assert!(md.contains("State: **simultaneous**") && md.contains("State: **sequential, interval dt = "));
+    assert_eq!(md.lines().filter(|l| l.starts_with("| uav-")).count(), 6);
+    // Every linked figure is there and parses as SVG.
+    let names: Vec<&str> = report.figures.iter().map(|f| f.file_name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "tracks-planners.svg",
+            "convergence.svg",
+            "waypoints.svg",
+            "tracks-simultaneous.svg",
+            "tracks-sequential.svg",
+            "arrivals.svg"
+        ]
+    );
+    for f in &report.figures {
+        assert!(md.contains(&format!("]({})", f.file_name)), "{} not linked", f.file_name);
+        usvg::Tree::from_str(&f.svg, &usvg::Options::default()).unwrap_or_else(|e| panic!("{}: {e}", f.file_name));
+        let doc = usvg::roxmltree::Document::parse(&f.svg).unwrap();
+        let count = |class: &str| doc.descendants().filter(|n| n.attribute("class") == Some(class)).count();
+        match f.file_name.as_str() {
+            "convergence.svg" | "waypoints.svg" => assert_eq!(count("series"), 2),
+            "arrivals.svg" => assert_eq!((count("window"), count("arrival")), (6, 6)),
+            _ => assert_eq!(count("track"), 3),
+        }
+    }
+}
