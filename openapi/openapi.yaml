@@ -265,6 +265,288 @@ paths:
       security:
       - {}
       - bearer: []
+  /v1/jobs/{id}/layers/{file}:
+    get:
+      tags:
+      - exports
+      summary: 'A derived layer as an ESRI ASCII grid: `fused.asc`, `surface.asc` or `threat.asc`.'
+      operationId: layer
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      - name: file
+        in: path
+        description: '`fused.asc`, `surface.asc` or `threat.asc`'
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: ESRI ASCII grid
+          content:
+            text/plain:
+              schema:
+                type: string
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job or layer
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/jobs/{id}/render.png:
+    get:
+      tags:
+      - exports
+      summary: The same map as PNG.
+      operationId: render_png
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: PNG map
+          content:
+            image/png:
+              schema:
+                type: array
+                items:
+                  type: integer
+                  format: int32
+                  minimum: 0
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/jobs/{id}/render.svg:
+    get:
+      tags:
+      - exports
+      summary: 'The map of a job as SVG: terrain shading, threats, tracks, markers, legend, scale.'
+      operationId: render_svg
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: SVG map
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/jobs/{id}/tracks.geojson:
+    get:
+      tags:
+      - exports
+      summary: 'Tracks as a GeoJSON FeatureCollection: one LineString Z per UAV, with per-point times.'
+      operationId: tracks_geojson
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: GeoJSON
+          content:
+            application/geo+json:
+              schema:
+                type: object
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/jobs/{id}/tracks.kml:
+    get:
+      tags:
+      - exports
+      summary: Tracks as KML with absolute altitudes, one placemark per UAV.
+      operationId: tracks_kml
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: KML
+          content:
+            application/vnd.google-earth.kml+xml:
+              schema:
+                type: string
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: The terrain has no geodetic origin
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/jobs/{id}/uavs/{uav_id}/{file}:
+    get:
+      tags:
+      - exports
+      summary: |-
+        One UAV's flyable mission: `mission.plan` (QGroundControl JSON) or
+        `mission.waypoints` (QGC WPL 110).
+      operationId: uav_mission
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      - name: uav_id
+        in: path
+        description: UAV id
+        required: true
+        schema:
+          type: string
+      - name: file
+        in: path
+        description: '`mission.plan` or `mission.waypoints`'
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: The mission file
+          content:
+            text/plain:
+              schema:
+                type: string
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job, UAV or file
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: The terrain has no geodetic origin
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/missions:
     post:
       tags:
@@ -626,6 +908,8 @@ components:
       - job_timeout
       - job_panicked
       - job_abandoned
+      - job_not_succeeded
+      - no_geodetic_origin
       - internal
     Health:
       type: object
@@ -1007,5 +1291,7 @@ tags:
   description: Planning jobs
 - name: coordination
   description: Arrival coordination
+- name: exports
+  description: Maps, tracks and flyable missions of a succeeded job
 - name: health
   description: Probes and metrics

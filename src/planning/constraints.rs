@@ -7,7 +7,7 @@
 //! half of each, `r = min(a, b) / 2 / tan(theta / 2)`. A limit holds when the measured
 //! value is within it up to `1e-6` (rounding).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::grid::{Grid, Point2};
 
@@ -28,10 +28,10 @@ pub struct Limits {
 }
 
 /// One checked quantity.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Check {
     /// `clearance`, `climb`, `dive`, `turn` or `turn_radius`.
-    pub constraint: &'static str,
+    pub constraint: String,
     /// The worst measured value.
     pub value: Option<f64>,
     /// The limit (`None`: reported, not enforced).
@@ -41,10 +41,10 @@ pub struct Check {
 }
 
 /// A broken limit: how often, how badly, and where it is worst.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Violation {
     /// Which constraint.
-    pub constraint: &'static str,
+    pub constraint: String,
     /// The limit.
     pub limit: f64,
     /// The worst value.
@@ -56,7 +56,7 @@ pub struct Violation {
 }
 
 /// The report returned with every track.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ConstraintReport {
     /// Lowest clearance above the fused terrain along the track, metres.
     pub min_clearance_m: f64,
@@ -153,9 +153,15 @@ pub fn check_track(points: &[Point2], z: &[f64], ground: &Grid, limits: &Limits)
     let mut violations = Vec::new();
     for (name, w, limit) in &entries {
         let holds = w.count == 0;
-        checks.push(Check { constraint: name, value: w.value, limit: *limit, holds });
+        checks.push(Check { constraint: name.to_string(), value: w.value, limit: *limit, holds });
         if let (false, Some(l), Some(v)) = (holds, limit, w.value) {
-            violations.push(Violation { constraint: name, limit: *l, worst: v, at_point: w.at, count: w.count });
+            violations.push(Violation {
+                constraint: name.to_string(),
+                limit: *l,
+                worst: v,
+                at_point: w.at,
+                count: w.count,
+            });
         }
     }
     ConstraintReport {

@@ -9,7 +9,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::abc::{AbcParams, AbcRun, Objective, run_abc};
 use super::control::{Canceled, RunControl};
@@ -41,7 +41,7 @@ pub struct HybridParams {
 }
 
 /// Spread of the kept objective over the runs.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RunStats {
     /// Number of runs.
     pub runs: usize,

@@ -158,8 +158,8 @@ pub fn plan_mission(
     let coordination = coordinate_tracks(mission, &tracks)?;
     let mut timings_ms = BTreeMap::new();
     if options.record_timings {
-        timings_ms.insert("surface", surface_ms);
-        timings_ms.insert("total", t0.elapsed().as_secs_f64() * 1e3);
+        timings_ms.insert("surface".to_string(), surface_ms);
+        timings_ms.insert("total".to_string(), t0.elapsed().as_secs_f64() * 1e3);
     }
     ctl.report(Phase::Coordinating, 1.0);
     Ok(PlanResult { tracks, coordination, surface: summarize(&space), seed: p.seed, timings_ms })
@@ -213,8 +213,8 @@ fn build_track(
     let constraints = check_track(&pts, &z, fused, &limits);
     let mut timings_ms = BTreeMap::new();
     if options.record_timings {
-        timings_ms = plan.timings_ms;
-        timings_ms.insert("report", t0.elapsed().as_secs_f64() * 1e3);
+        timings_ms = plan.timings_ms.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+        timings_ms.insert("report".to_string(), t0.elapsed().as_secs_f64() * 1e3);
     }
     Track {
         uav_id: uav_id.to_string(),

@@ -2,7 +2,7 @@
 
 use std::collections::BTreeMap;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::constraints::ConstraintReport;
 use super::coordination::Coordination;
@@ -12,7 +12,7 @@ use super::space::TrackCost;
 
 /// A 3D track point: on the minimum threat surface, with its height above the
 /// fused terrain.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TrackPoint {
     /// East, metres.
     pub x: f64,
@@ -25,7 +25,7 @@ pub struct TrackPoint {
 }
 
 /// One UAV's planned track.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Track {
     /// Which UAV.
     pub uav_id: String,
@@ -44,18 +44,18 @@ pub struct Track {
     /// Best-so-far straight-track `J` per ABC iteration of the kept run (hybrid only).
     pub convergence: Vec<f64>,
     /// Spread of the ABC objective over runs (hybrid only).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stats: Option<RunStats>,
     /// Grid nodes the searches expanded.
     pub expanded_nodes: usize,
     /// Wall-clock time per stage, milliseconds (only when asked for: it is the one
     /// part of a result that differs between identical runs).
-    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
-    pub timings_ms: BTreeMap<&'static str, f64>,
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub timings_ms: BTreeMap<String, f64>,
 }
 
 /// Facts about the surface the tracks were planned on.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SurfaceSummary {
     /// Lowest surface height, metres.
     pub min_m: f64,
@@ -68,7 +68,7 @@ pub struct SurfaceSummary {
 }
 
 /// The whole answer to a mission.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanResult {
     /// One track per UAV, in mission order.
     pub tracks: Vec<Track>,
@@ -79,6 +79,6 @@ pub struct PlanResult {
     /// The seed every stochastic step drew from.
     pub seed: u64,
     /// Wall-clock time per stage of the whole plan, milliseconds (when asked for).
-    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
-    pub timings_ms: BTreeMap<&'static str, f64>,
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub timings_ms: BTreeMap<String, f64>,
 }

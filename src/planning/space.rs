@@ -3,14 +3,14 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::grid::Point2;
 use super::surface::Surface;
 use super::threat::ThreatField;
 
 /// The four numbers every track reports (SPEC 4).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TrackCost {
     /// Total horizontal length, metres.
     pub fuel: f64,

@@ -58,13 +58,17 @@ pub enum Code {
     JobPanicked,
     /// A job was started too many times (the server died each time).
     JobAbandoned,
+    /// The job has no result (yet): exports need a succeeded job.
+    JobNotSucceeded,
+    /// A geodetic export of a terrain without a geodetic origin.
+    NoGeodeticOrigin,
     /// Something went wrong on the server.
     Internal,
 }
 
 impl Code {
     /// Every code, for the documentation table.
-    pub const ALL: [Code; 24] = [
+    pub const ALL: [Code; 26] = [
         Code::MalformedJson,
         Code::BadRequest,
         Code::Unauthorized,
@@ -88,6 +92,8 @@ impl Code {
         Code::JobTimeout,
         Code::JobPanicked,
         Code::JobAbandoned,
+        Code::JobNotSucceeded,
+        Code::NoGeodeticOrigin,
         Code::Internal,
     ];
 
@@ -122,6 +128,8 @@ impl Code {
             Code::JobTimeout => (S::UNPROCESSABLE_ENTITY, "Job timed out", "job_timeout"),
             Code::JobPanicked => (S::INTERNAL_SERVER_ERROR, "Job failed", "job_panicked"),
             Code::JobAbandoned => (S::INTERNAL_SERVER_ERROR, "Job abandoned", "job_abandoned"),
+            Code::JobNotSucceeded => (S::CONFLICT, "Job has no result", "job_not_succeeded"),
+            Code::NoGeodeticOrigin => (S::UNPROCESSABLE_ENTITY, "No geodetic origin", "no_geodetic_origin"),
             Code::Internal => (S::INTERNAL_SERVER_ERROR, "Internal error", "internal"),
         }
     }

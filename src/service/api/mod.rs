@@ -1,6 +1,7 @@
 //! The HTTP layer: one router per resource, merged with all middleware in [`app`].
 
 pub mod coordination;
+pub mod exports;
 pub mod extract;
 pub mod health;
 pub mod jobs;
@@ -36,6 +37,8 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
     paths(
         terrains::create_terrain, terrains::list_terrains, terrains::get_terrain, terrains::delete_terrain,
         viewer::terrain_heights,
+        exports::render_svg, exports::render_png, exports::tracks_geojson, exports::tracks_kml,
+        exports::uav_mission, exports::layer,
         missions::create_mission,
         jobs::list_jobs, jobs::get_job, jobs::cancel_job, jobs::job_events,
         coordination::coordinate_arrivals,
@@ -48,6 +51,7 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
         (name = "missions", description = "Mission submission"),
         (name = "jobs", description = "Planning jobs"),
         (name = "coordination", description = "Arrival coordination"),
+        (name = "exports", description = "Maps, tracks and flyable missions of a succeeded job"),
         (name = "health", description = "Probes and metrics"),
     )
 )]
@@ -155,6 +159,7 @@ pub fn app(state: AppState) -> Router {
         .merge(jobs::router())
         .merge(coordination::router())
         .merge(viewer::api_router())
+        .merge(exports::router())
         .route_layer(middleware::from_fn_with_state(state.clone(), require_key));
     let trace = TraceLayer::new_for_http()
         .make_span_with(|req: &Request| {

@@ -1,0 +1,196 @@
+//! Pictures and exports of a succeeded job: rendered maps, GeoJSON, KML,
+//! QGroundControl plans and the derived layers. The core builds every byte; these
+//! handlers load the job, its mission and terrain, and call it off the async threads.
+
+use std::sync::Arc;
+
+use axum::Router;
+use axum::extract::{Path, State};
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+
+use crate::planning::export::{ExportError, geojson, kml, layers, qgc, render};
+use crate::planning::{Grid, Mission, PlanResult, PlanningSpace, build_space};
+use crate::service::error::{ApiError, Code, Problem};
+use crate::service::state::AppState;
+use crate::service::store::JobStatus;
+
+/// Font files tried for the text of `render.png` (Debian's `fonts-dejavu-core`);
+/// without one the picture has no labels.
+const FONT_PATHS: [&str; 2] =
+    ["/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf"];
+
+/// The export routes (under `/v1`).
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route("/v1/jobs/{id}/render.svg", get(render_svg))
+        .route("/v1/jobs/{id}/render.png", get(render_png))
+        .route("/v1/jobs/{id}/tracks.geojson", get(tracks_geojson))
+        .route("/v1/jobs/{id}/tracks.kml", get(tracks_kml))
+        .route("/v1/jobs/{id}/uavs/{uav_id}/{file}", get(uav_mission))
+        .route("/v1/jobs/{id}/layers/{file}", get(layer))
+}
+
+/// What every export needs: the result, the mission, the terrain.
+struct Finished {
+    result: PlanResult,
+    mission: Mission,
+    grid: Arc<Grid>,
+}
+
+fn export_error(e: ExportError) -> ApiError {
+    match e {
+        ExportError::NoGeodeticOrigin => ApiError::new(Code::NoGeodeticOrigin, e.to_string()),
+        ExportError::UnknownUav { ref uav_id } => ApiError::not_found("UAV", uav_id),
+        ExportError::Layer(_) | ExportError::Render(_) => ApiError::internal(e.to_string()),
+    }
+}
+
+/// Runs `f` on the finished job off the async threads.
+async fn with_job<T: Send + 'static>(
+    state: &AppState,
+    id: &str,
+    f: impl FnOnce(&Finished) -> Result<T, ApiError> + Send + 'static,
+) -> Result<T, ApiError> {
+    let key = id.to_string();
+    state
+        .blocking(move |s| {
+            let job = s.store.get_job(&key)?.ok_or_else(|| ApiError::not_found("job", &key))?;
+            let (JobStatus::Succeeded, Some(result)) = (job.status, job.result.as_deref()) else {
+                let status = job.status.name();
+                return Err(ApiError::new(
+                    Code::JobNotSucceeded,
+                    format!("job {key} is {status}; exports need a result"),
+                ));
+            };
+            let result: PlanResult = serde_json::from_str(result).map_err(ApiError::internal)?;
+            let mission: Mission = serde_json::from_str(&job.payload).map_err(ApiError::internal)?;
+            let rec =
+                s.store.get_terrain(&job.terrain_id)?.ok_or_else(|| ApiError::not_found("terrain", &job.terrain_id))?;
+            let grid =
+                s.files.load(&rec).map_err(|e| ApiError::internal(format!("stored terrain does not load: {e}")))?;
+            f(&Finished { result, mission, grid })
+        })
+        .await
+}
+
+fn space(f: &Finished) -> Result<PlanningSpace, ApiError> {
+    build_space(&f.grid, &f.mission).map_err(|e| ApiError::internal(e.to_string()))
+}
+
+fn body(content_type: &'static str, bytes: impl IntoResponse) -> Response {
+    ([(header::CONTENT_TYPE, content_type)], bytes).into_response()
+}
+
+/// The map of a job as SVG: terrain shading, threats, tracks, markers, legend, scale.
+#[utoipa::path(get, path = "/v1/jobs/{id}/render.svg", tag = "exports",
+    params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "SVG map", content_type = "image/svg+xml", body = String),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn render_svg(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
+    let svg = with_job(&state, &id, |f| Ok(render::render_svg(&f.result, &space(f)?, &f.mission))).await?;
+    Ok(body("image/svg+xml", svg))
+}
+
+/// The same map as PNG.
+#[utoipa::path(get, path = "/v1/jobs/{id}/render.png", tag = "exports",
+    params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "PNG map", content_type = "image/png", body = Vec<u8>),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn render_png(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
+    let png = with_job(&state, &id, |f| {
+        let fonts: Vec<Vec<u8>> = FONT_PATHS.iter().filter_map(|p| std::fs::read(p).ok()).take(1).collect();
+        let fonts: Vec<&[u8]> = fonts.iter().map(Vec::as_slice).collect();
+        render::render_png(&f.result, &space(f)?, &f.mission, &fonts).map_err(export_error)
+    })
+    .await?;
+    Ok(body("image/png", png))
+}
+
+/// Tracks as a GeoJSON FeatureCollection: one LineString Z per UAV, with per-point times.
+#[utoipa::path(get, path = "/v1/jobs/{id}/tracks.geojson", tag = "exports",
+    params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "GeoJSON", content_type = "application/geo+json", body = Object),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn tracks_geojson(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
+    let text = with_job(&state, &id, |f| Ok(geojson::tracks_geojson(&f.result, &f.grid.georef))).await?;
+    Ok(body("application/geo+json", text))
+}
+
+/// Tracks as KML with absolute altitudes, one placemark per UAV.
+#[utoipa::path(get, path = "/v1/jobs/{id}/tracks.kml", tag = "exports",
+    params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "KML", content_type = "application/vnd.google-earth.kml+xml", body = String),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The terrain has no geodetic origin", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn tracks_kml(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
+    let text = with_job(&state, &id, |f| kml::tracks_kml(&f.result, &f.grid.georef).map_err(export_error)).await?;
+    Ok(body("application/vnd.google-earth.kml+xml", text))
+}
+
+/// One UAV's flyable mission: `mission.plan` (QGroundControl JSON) or
+/// `mission.waypoints` (QGC WPL 110).
+#[utoipa::path(get, path = "/v1/jobs/{id}/uavs/{uav_id}/{file}", tag = "exports",
+    params(("id" = String, Path, description = "Job id"), ("uav_id" = String, Path, description = "UAV id"),
+        ("file" = String, Path, description = "`mission.plan` or `mission.waypoints`")),
+    responses(
+        (status = 200, description = "The mission file", content_type = "text/plain", body = String),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job, UAV or file", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The terrain has no geodetic origin", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn uav_mission(
+    State(state): State<AppState>,
+    Path((id, uav_id, file)): Path<(String, String, String)>,
+) -> Result<Response, ApiError> {
+    let plan = match file.as_str() {
+        "mission.plan" => true,
+        "mission.waypoints" => false,
+        _ => return Err(ApiError::not_found("file", &file)),
+    };
+    let text = with_job(&state, &id, move |f| {
+        let g = &f.grid.georef;
+        if plan { qgc::mission_plan(&f.result, &uav_id, g) } else { qgc::mission_waypoints(&f.result, &uav_id, g) }
+            .map_err(export_error)
+    })
+    .await?;
+    Ok(body(if plan { "application/json" } else { "text/plain; charset=utf-8" }, text))
+}
+
+/// A derived layer as an ESRI ASCII grid: `fused.asc`, `surface.asc` or `threat.asc`.
+#[utoipa::path(get, path = "/v1/jobs/{id}/layers/{file}", tag = "exports",
+    params(("id" = String, Path, description = "Job id"),
+        ("file" = String, Path, description = "`fused.asc`, `surface.asc` or `threat.asc`")),
+    responses(
+        (status = 200, description = "ESRI ASCII grid", content_type = "text/plain", body = String),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job or layer", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn layer(
+    State(state): State<AppState>,
+    Path((id, file)): Path<(String, String)>,
+) -> Result<Response, ApiError> {
+    let which = file.strip_suffix(".asc").and_then(layers::Layer::from_name);
+    let Some(which) = which else { return Err(ApiError::not_found("layer", &file)) };
+    let text = with_job(&state, &id, move |f| layers::layer_asc(&space(f)?, which).map_err(export_error)).await?;
+    Ok(body("text/plain; charset=utf-8", text))
+}

@@ -1,0 +1,117 @@
+//! Pictures and exports of a job over HTTP: SVG/PNG maps, GeoJSON, KML, QGC
+//! missions and layers, and the errors when a job has no result, the terrain has no
+//! geodetic origin, or the UAV or layer does not exist.
+
+mod support;
+
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+use support::{TestServer, long_mission, quick_mission, root};
+
+async fn fetch(s: &TestServer, path: &str) -> (StatusCode, String, Vec<u8>) {
+    let r = s.client.get(s.url(path)).send().await.unwrap();
+    let status = r.status();
+    let ct = r.headers().get("content-type").map(|v| v.to_str().unwrap().to_string()).unwrap_or_default();
+    (status, ct, r.bytes().await.unwrap().to_vec())
+}
+
+fn problem(bytes: &[u8]) -> Value {
+    serde_json::from_slice(bytes).unwrap()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn planar_terrain_exports_and_their_errors() {
+    let s = TestServer::start(|_| {}).await;
+    let terrain = s.small_terrain().await;
+    let id = s.submit(&quick_mission(&terrain, 1)).await;
+    assert_eq!(s.wait_done(&id).await["status"], "succeeded");
+
+    let (st, ct, svg) = fetch(&s, &format!("/v1/jobs/{id}/render.svg")).await;
+    assert_eq!((st, ct.as_str()), (StatusCode::OK, "image/svg+xml"));
+    let svg = String::from_utf8(svg).unwrap();
+    assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"));
+    assert_eq!(svg.matches("class=\"track\"").count(), 2, "one track path per UAV");
+
+    let (st, ct, png) = fetch(&s, &format!("/v1/jobs/{id}/render.png")).await;
+    assert_eq!((st, ct.as_str()), (StatusCode::OK, "image/png"));
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+
+    let (st, _, geo) = fetch(&s, &format!("/v1/jobs/{id}/tracks.geojson")).await;
+    assert_eq!(st, StatusCode::OK);
+    let geo: Value = serde_json::from_slice(&geo).unwrap();
+    assert_eq!(geo["type"], "FeatureCollection");
+    assert_eq!(geo["features"].as_array().unwrap().len(), 2);
+    assert_eq!(geo["features"][0]["geometry"]["type"], "LineString");
+
+    for path in ["tracks.kml", "uavs/a/mission.plan", "uavs/a/mission.waypoints"] {
+        let (st, ct, b) = fetch(&s, &format!("/v1/jobs/{id}/{path}")).await;
+        assert_eq!(st, StatusCode::UNPROCESSABLE_ENTITY, "{path}");
+        assert!(ct.starts_with("application/problem+json"));
+        assert_eq!(problem(&b)["code"], "no_geodetic_origin", "{path}");
+    }
+    for layer in ["fused", "surface", "threat"] {
+        let (st, _, b) = fetch(&s, &format!("/v1/jobs/{id}/layers/{layer}.asc")).await;
+        assert_eq!(st, StatusCode::OK, "{layer}");
+        let text = String::from_utf8(b).unwrap();
+        assert!(text.to_lowercase().starts_with("ncols"), "{layer}: {}", &text[..40]);
+        assert_eq!(text.lines().filter(|l| !l.starts_with(char::is_alphabetic)).count(), 40, "{layer}: 40 rows");
+    }
+    let (st, _, b) = fetch(&s, &format!("/v1/jobs/{id}/layers/slope.asc")).await;
+    assert_eq!((st, problem(&b)["code"].as_str()), (StatusCode::NOT_FOUND, Some("not_found")));
+    let (st, _, _) = fetch(&s, &format!("/v1/jobs/{id}/uavs/zz/mission.plan")).await;
+    assert_eq!(st, StatusCode::NOT_FOUND);
+    let (st, _, _) = fetch(&s, "/v1/jobs/j_nope/render.svg").await;
+    assert_eq!(st, StatusCode::NOT_FOUND);
+
+    // A job without a result yet: 409.
+    let mut long = long_mission(50, 400);
+    long["terrain_id"] = json!("demo");
+    let running = s.submit(&long).await;
+    let (st, _, b) = fetch(&s, &format!("/v1/jobs/{running}/tracks.geojson")).await;
+    assert_eq!((st, problem(&b)["code"].as_str()), (StatusCode::CONFLICT, Some("job_not_succeeded")));
+    s.client.post(s.url(&format!("/v1/jobs/{running}/cancel"))).send().await.unwrap();
+    s.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn geographic_terrain_gives_flyable_missions() {
+    let s = TestServer::start(|_| {}).await;
+    let bytes = std::fs::read(root().join("tests/fixtures/dem/ridge-wgs84.tif")).unwrap();
+    let r = s.client.post(s.url("/v1/terrains?name=wgs84")).body(bytes).send().await.unwrap();
+    assert_eq!(r.status(), StatusCode::CREATED);
+    let terrain: Value = r.json().await.unwrap();
+    let mission = json!({
+        "terrain_id": terrain["id"], "target": {"x": 2000.0, "y": 1800.0},
+        "uavs": [{"id": "u1", "start": {"x": -2000.0, "y": -1500.0}}],
+        "planner": {"algorithm": "optimal"}
+    });
+    let id = s.submit(&mission).await;
+    let job = s.wait_done(&id).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    let points = job["result"]["tracks"][0]["points"].as_array().unwrap().len();
+
+    let (st, _, kml) = fetch(&s, &format!("/v1/jobs/{id}/tracks.kml")).await;
+    assert_eq!(st, StatusCode::OK);
+    let kml = String::from_utf8(kml).unwrap();
+    assert!(kml.contains("<altitudeMode>absolute</altitudeMode>"));
+    assert_eq!(kml.matches("<Placemark").count(), 1);
+
+    let (st, _, plan) = fetch(&s, &format!("/v1/jobs/{id}/uavs/u1/mission.plan")).await;
+    assert_eq!(st, StatusCode::OK);
+    let plan: Value = serde_json::from_slice(&plan).unwrap();
+    assert_eq!(plan["fileType"], "Plan");
+    let items = plan["mission"]["items"].as_array().unwrap();
+    assert_eq!(items[0]["command"], 178, "DO_CHANGE_SPEED first");
+    assert!(items[1..].iter().all(|i| i["command"] == 16), "then NAV_WAYPOINTs");
+    assert!(items.len() - 1 <= points, "thinned to turn points");
+    for i in &items[1..] {
+        let p = i["params"].as_array().unwrap();
+        let (lat, lon) = (p[4].as_f64().unwrap(), p[5].as_f64().unwrap());
+        assert!((36.32..36.37).contains(&lat) && (-84.25..-84.18).contains(&lon), "{lat} {lon}");
+    }
+    let (st, _, wpl) = fetch(&s, &format!("/v1/jobs/{id}/uavs/u1/mission.waypoints")).await;
+    assert_eq!(st, StatusCode::OK);
+    let wpl = String::from_utf8(wpl).unwrap();
+    assert!(wpl.starts_with("QGC WPL 110"));
+    s.stop().await;
+}
