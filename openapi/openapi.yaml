@@ -62,7 +62,7 @@ paths:
         content:
           application/json:
             schema:
-              type: object
+              $ref: '#/components/schemas/CoordinationRequest'
         required: true
       responses:
         '200':
@@ -132,6 +132,7 @@ paths:
         required: false
         schema:
           type: string
+          pattern: ^[0-9]{1,18}$
       responses:
         '200':
           description: A page
@@ -249,7 +250,7 @@ paths:
           content:
             text/event-stream:
               schema:
-                type: string
+                $ref: '#/components/schemas/JobEvent'
         '401':
           description: API key missing or wrong
           content:
@@ -274,7 +275,7 @@ paths:
       parameters:
       - name: Idempotency-Key
         in: header
-        description: 'Same key + same body: the same job'
+        description: 'Same key + same body: the same job; same key + another body: 422 (empty: ignored)'
         required: false
         schema:
           type:
@@ -285,7 +286,7 @@ paths:
         content:
           application/json:
             schema:
-              type: object
+              $ref: '#/components/schemas/Mission'
         required: true
       responses:
         '202':
@@ -523,6 +524,13 @@ paths:
       - bearer: []
 components:
   schemas:
+    Algorithm:
+      type: string
+      description: Which planner.
+      enum:
+      - astar
+      - hybrid
+      - optimal
     BoundsView:
       type: object
       description: The planar extent, metres.
@@ -576,6 +584,90 @@ components:
       - job_panicked
       - job_abandoned
       - internal
+    Constraints:
+      type: object
+      description: Flight constraints.
+      properties:
+        clearance_m:
+          type: number
+          format: double
+          description: Metres above the smoothed terrain, [0, 1e5]; default 50.
+          maximum: 100000
+          minimum: 0
+        max_climb_deg:
+          type: number
+          format: double
+          description: Degrees, [0.1, 89.9]; default 60.
+          maximum: 89.9
+          minimum: 0.1
+        max_turn_deg:
+          type: number
+          format: double
+          description: Degrees, [0, 180]; default 60.
+          maximum: 180
+          minimum: 0
+        max_altitude_m:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Cells above this altitude are impassable.
+        min_turn_radius_m:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Metres, checked when given.
+        smoothing_cells:
+          type: integer
+          format: int64
+          description: Box filter half-width, cells, <= 50; default 1.
+          maximum: 50
+          minimum: 0
+    CoordinationRequest:
+      type: object
+      description: A coordination request.
+      required:
+      - uavs
+      properties:
+        uavs:
+          type: array
+          items:
+            $ref: '#/components/schemas/CoordinationUav'
+          description: At least one.
+          minItems: 1
+        interval_s:
+          $ref: '#/components/schemas/Interval'
+          description: Allowed sequential interval, seconds; default `[0, 600]`.
+    CoordinationUav:
+      type: object
+      description: One UAV to coordinate.
+      required:
+      - id
+      - track_length_m
+      properties:
+        id:
+          type: string
+          description: Unique, non-empty.
+          minLength: 1
+        track_length_m:
+          type: number
+          format: double
+          description: Track length, metres (> 0).
+          exclusiveMinimum: 0
+        speed_mps:
+          $ref: '#/components/schemas/Interval'
+          description: Speed range, m/s; default `[100, 150]`.
+    Cost:
+      type: object
+      description: Cost weights.
+      properties:
+        threat_weight:
+          type: number
+          format: double
+          description: '`beta`, in [0, 1]; default 0.5.'
+          maximum: 1
+          minimum: 0
     Health:
       type: object
       description: '`/livez` and `/readyz`.'
@@ -585,6 +677,39 @@ components:
         status:
           type: string
           description: '`ok`, `draining` or `store_unavailable`.'
+    Interval:
+      type: object
+      description: A closed range.
+      required:
+      - min
+      - max
+      properties:
+        min:
+          type: number
+          format: double
+          description: Lower end (inclusive).
+        max:
+          type: number
+          format: double
+          description: Upper end (inclusive).
+    JobEvent:
+      type: object
+      description: |-
+        One server-sent event of `GET /v1/jobs/{id}/events` (OpenAPI < 3.2: the schema
+        describes each event).
+      required:
+      - event
+      - data
+      properties:
+        event:
+          type: string
+          description: '`progress` or `status`.'
+          pattern: ^(progress|status)$
+        data:
+          type: string
+          description: |-
+            JSON text: `{phase, fraction}` for `progress`; `{id, status, error}` for
+            `status` (the last event, when the status is final).
     JobKind:
       type: string
       description: What a job does (fieldless; the payload is in [`Job::payload`]).
@@ -737,6 +862,136 @@ components:
           - object
           - 'null'
           description: The plan result (tracks, coordination, surface, seed), when succeeded.
+    Mission:
+      type: object
+      description: |-
+        A mission (the core's schema plus `terrain_id` and `time_budget_s`). Unknown
+        fields are refused (422 naming the field).
+      required:
+      - target
+      - uavs
+      properties:
+        terrain_id:
+          type:
+          - string
+          - 'null'
+          description: The terrain to plan over; default `demo`.
+        time_budget_s:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Wall-clock budget, seconds (> 0), capped by `--job-timeout`.
+        target:
+          $ref: '#/components/schemas/Xy'
+          description: The common target.
+        uavs:
+          type: array
+          items:
+            $ref: '#/components/schemas/Uav'
+          description: The team, at least one (at most `--max-uavs`).
+          minItems: 1
+        threats:
+          type: array
+          items:
+            $ref: '#/components/schemas/Threat'
+          description: Threats.
+        no_fly_zones:
+          type: array
+          items:
+            $ref: '#/components/schemas/NoFlyZone'
+          description: No-fly zones.
+        planner:
+          $ref: '#/components/schemas/Planner'
+          description: Planner.
+        cost:
+          $ref: '#/components/schemas/Cost'
+          description: Cost.
+        constraints:
+          $ref: '#/components/schemas/Constraints'
+          description: Constraints.
+        coordination:
+          $ref: '#/components/schemas/MissionCoordination'
+          description: Coordination.
+    MissionCoordination:
+      type: object
+      description: Arrival coordination settings.
+      properties:
+        interval_s:
+          $ref: '#/components/schemas/Interval'
+          description: Range of the sequential interval, seconds; default `[0, 600]`.
+    NoFlyZone:
+      type: object
+      description: A circular no-fly zone.
+      required:
+      - center
+      - radius_m
+      properties:
+        id:
+          type:
+          - string
+          - 'null'
+          description: Name.
+        center:
+          $ref: '#/components/schemas/Xy'
+          description: Centre.
+        radius_m:
+          type: number
+          format: double
+          description: Radius, metres (> 0).
+    Peak:
+      type: object
+      description: A threat mountain's peak.
+      required:
+      - height_m
+      - spread_m
+      properties:
+        height_m:
+          type: number
+          format: double
+          description: Peak height, metres.
+        spread_m:
+          $ref: '#/components/schemas/Xy'
+          description: Spreads, metres (> 0).
+    Planner:
+      type: object
+      description: Planner settings.
+      properties:
+        algorithm:
+          $ref: '#/components/schemas/Algorithm'
+          description: '`astar`, `hybrid` (default) or `optimal`.'
+        population:
+          type: integer
+          format: int64
+          description: ABC colony size, >= 4 (default 50; capped by `--max-population`).
+          minimum: 4
+        iterations:
+          type: integer
+          format: int64
+          description: ABC iterations, >= 1 (default 60; capped by `--max-iterations`).
+          minimum: 1
+        waypoints:
+          type: integer
+          format: int64
+          description: ABC waypoints, >= 1 (default 5; capped by `--max-waypoints`).
+          minimum: 1
+        runs:
+          type: integer
+          format: int64
+          description: Independent ABC runs, >= 1 (default 10; capped by `--max-runs`).
+          minimum: 1
+        seed:
+          type: integer
+          format: int64
+          description: Seed (default 1).
+          minimum: 0
+        abc_limit:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: Scout limit, >= 1.
+          minimum: 1
     Problem:
       type: object
       description: An RFC 9457 problem body (`application/problem+json`).
@@ -885,6 +1140,69 @@ components:
         created_at:
           type: string
           description: Created, RFC 3339.
+    Threat:
+      type: object
+      description: A threat (circular range, inverse-fourth-power cost), optionally a mountain.
+      required:
+      - center
+      properties:
+        id:
+          type:
+          - string
+          - 'null'
+          description: Name; default `T1`, `T2`, ...
+        center:
+          $ref: '#/components/schemas/Xy'
+          description: Centre.
+        radius_m:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Radius, metres (> 0); required without a peak.
+        weight:
+          type: number
+          format: double
+          description: Weight, in [0, 1e6]; default 1.
+          maximum: 1000000
+          minimum: 0
+        peak:
+          oneOf:
+          - $ref: '#/components/schemas/Peak'
+            description: Makes it a threat mountain.
+          - type: 'null'
+    Uav:
+      type: object
+      description: One UAV.
+      required:
+      - id
+      - start
+      properties:
+        id:
+          type: string
+          description: Unique, non-empty.
+          minLength: 1
+        start:
+          $ref: '#/components/schemas/Xy'
+          description: Take-off point (on the terrain).
+        speed_mps:
+          $ref: '#/components/schemas/Interval'
+          description: Airspeed range, m/s; default `[100, 150]`.
+    Xy:
+      type: object
+      description: A planar position, metres.
+      required:
+      - x
+      - y
+      properties:
+        x:
+          type: number
+          format: double
+          description: East.
+        y:
+          type: number
+          format: double
+          description: North.
     XyView:
       type: object
       description: A planar point, metres.

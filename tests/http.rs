@@ -335,6 +335,15 @@ async fn mission_errors_name_the_field() {
             "invalid_field",
             "uavs[0].id",
         ),
+        (
+            {
+                let mut m = quick_mission(&t, 1);
+                m["planner"]["algorithm"] = Value::Null;
+                m
+            },
+            "invalid_field",
+            "planner.algorithm",
+        ),
     ];
     for (mission, code, field) in cases {
         let (status, body) = s.post_json("/v1/missions", &mission).await;
@@ -674,4 +683,60 @@ async fn load_shedding_answers_429() {
     );
     assert_eq!(s.get("/livez").await.0, StatusCode::OK);
     s.stop().await;
+}
+
+/// Every field of the core's request types is documented in the OpenAPI schemas, and
+/// nothing else is.
+#[test]
+fn request_schemas_match_the_core() {
+    use uav_planner::planning::Mission;
+    use uav_planner::planning::coordination::CoordinationRequest;
+    use uav_planner::service::api::schemas::documented_fields;
+    use utoipa::OpenApi;
+    fn paths(v: &Value, prefix: &str, out: &mut Vec<String>) {
+        match v {
+            Value::Object(map) => {
+                for (k, x) in map {
+                    let p = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                    out.push(p.clone());
+                    paths(x, &p, out);
+                }
+            }
+            Value::Array(items) => {
+                if let Some(first) = items.first() {
+                    paths(first, &format!("{prefix}[0]"), out);
+                }
+            }
+            _ => {}
+        }
+    }
+    let spec = serde_json::to_value(uav_planner::service::api::ApiDoc::openapi()).unwrap();
+    let defs = &spec["components"]["schemas"];
+    let full = json!({
+        "terrain_id": "demo", "time_budget_s": 10.0, "target": {"x": 1, "y": 1},
+        "uavs": [{"id": "a", "start": {"x": 0, "y": 0}}],
+        "threats": [{"id": "T", "center": {"x": 1, "y": 1}, "radius_m": 1, "peak": {"height_m": 1, "spread_m": {"x": 1, "y": 1}}}],
+        "no_fly_zones": [{"id": "Z", "center": {"x": 1, "y": 1}, "radius_m": 1}],
+        "planner": {"abc_limit": 3}, "constraints": {"max_altitude_m": 1, "min_turn_radius_m": 1}
+    });
+    let mission: Mission = serde_json::from_value(full).unwrap();
+    for (core, schema) in [
+        (serde_json::to_value(&mission).unwrap(), &defs["Mission"]),
+        (
+            serde_json::to_value(
+                serde_json::from_value::<CoordinationRequest>(json!({"uavs": [{"id": "a", "track_length_m": 1}]}))
+                    .unwrap(),
+            )
+            .unwrap(),
+            &defs["CoordinationRequest"],
+        ),
+    ] {
+        let mut want = Vec::new();
+        paths(&core, "", &mut want);
+        let mut got = Vec::new();
+        documented_fields(schema, defs, "", &mut got);
+        want.sort();
+        got.sort();
+        assert_eq!(got, want, "documented fields differ from the core's serde fields");
+    }
 }

@@ -18,7 +18,7 @@ pub fn router() -> Router<AppState> {
 
 /// Coordinates arrival times for given track lengths.
 #[utoipa::path(post, path = "/v1/coordination", tag = "coordination",
-    request_body(content = Object, content_type = "application/json",
+    request_body(content = super::schemas::CoordinationRequestDoc, content_type = "application/json",
         description = "`{uavs: [{id, track_length_m, speed_mps?: {min, max}}], interval_s?: {min, max}}`"),
     responses(
         (status = 200, description = "`{state: simultaneous|sequential|infeasible, interval_s, arrivals, conflicts}`", body = Object),

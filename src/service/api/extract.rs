@@ -82,6 +82,20 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
                         None => e,
                     })
                 }
+                // serde_json reports some type errors (e.g. `null` for an enum) as
+                // syntax errors: a document that parses as a `Value` is well-formed.
+                serde_json::error::Category::Syntax
+                    if serde_json::from_slice::<serde::de::IgnoredAny>(bytes).is_ok() =>
+                {
+                    let e = ApiError::new(
+                        Code::InvalidField,
+                        format!("wrong type or value: {}", strip_position(&inner.to_string())),
+                    );
+                    Err(match field {
+                        Some(f) => e.field(f),
+                        None => e,
+                    })
+                }
                 serde_json::error::Category::Syntax if non_finite_at(bytes, &inner) => {
                     let e = ApiError::new(Code::InvalidField, "must be a finite number (NaN and Infinity are not)");
                     Err(match field {

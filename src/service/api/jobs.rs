@@ -37,6 +37,7 @@ pub struct ListQuery {
     #[param(minimum = 1, maximum = 100)]
     pub limit: Option<u32>,
     /// `next_cursor` of the previous page.
+    #[param(pattern = "^[0-9]{1,18}$")]
     pub cursor: Option<String>,
 }
 
@@ -136,7 +137,7 @@ enum Sub {
 #[utoipa::path(get, path = "/v1/jobs/{id}/events", tag = "jobs",
     params(("id" = String, Path, description = "Job id")),
     responses(
-        (status = 200, description = "`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status", content_type = "text/event-stream", body = String),
+        (status = 200, description = "`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status", content_type = "text/event-stream", body = super::schemas::JobEventDoc),
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
     ))]

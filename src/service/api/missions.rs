@@ -71,20 +71,17 @@ pub fn check_bounds(m: &Mission, t: &TerrainRecord) -> Result<(), ApiError> {
     Ok(())
 }
 
-fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
-    let Some(v) = headers.get("idempotency-key") else { return Ok(None) };
-    match v.to_str() {
-        Ok(s) if !s.is_empty() && s.len() <= 200 => Ok(Some(s.to_string())),
-        _ => Err(ApiError::new(Code::BadRequest, "Idempotency-Key must be 1 to 200 visible ASCII characters")
-            .field("Idempotency-Key")),
-    }
+fn idempotency_key(headers: &HeaderMap) -> Option<String> {
+    // Stored as a digest, so any header bytes work; an empty key means none.
+    let v = headers.get("idempotency-key")?;
+    (!v.as_bytes().is_empty()).then(|| hex::encode(Sha256::digest(v.as_bytes())))
 }
 
 /// Submits a mission as a planning job.
 #[utoipa::path(post, path = "/v1/missions", tag = "missions",
-    request_body(content = Object, content_type = "application/json",
+    request_body(content = super::schemas::MissionDoc, content_type = "application/json",
         description = "The mission JSON of the planning core, plus optional `terrain_id` (default `demo`) and `time_budget_s`"),
-    params(("Idempotency-Key" = Option<String>, Header, description = "Same key + same body: the same job")),
+    params(("Idempotency-Key" = Option<String>, Header, description = "Same key + same body: the same job; same key + another body: 422 (empty: ignored)")),
     responses(
         (status = 202, description = "Queued (committed)", body = JobReceipt,
             headers(("Location" = String, description = "/v1/jobs/{id}"))),
@@ -102,7 +99,7 @@ pub async fn create_mission(
     headers: HeaderMap,
     body: ApiJson<Mission>,
 ) -> Result<Response, ApiError> {
-    let key = idempotency_key(&headers)?;
+    let key = idempotency_key(&headers);
     let mut mission = body.value;
     validate_mission(&mission).map_err(|f| ApiError::new(Code::InvalidField, f.to_string()).field(&f.field))?;
     check_limits(&mission, &state.cfg.limits)?;

@@ -5,6 +5,7 @@ pub mod extract;
 pub mod health;
 pub mod jobs;
 pub mod missions;
+pub mod schemas;
 pub mod terrains;
 pub mod views;
 
