@@ -740,3 +740,23 @@ fn request_schemas_match_the_core() {
         assert_eq!(got, want, "documented fields differ from the core's serde fields");
     }
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn finished_jobs_are_deleted_after_retention() {
+    let s = TestServer::start(|a| a.retention = 0.3).await;
+    let t = s.small_terrain().await;
+    let id = s.submit(&quick_mission(&t, 9)).await;
+    let job = s.wait_done(&id).await;
+    assert_eq!(job["status"], "succeeded");
+    let mut gone = false;
+    for _ in 0..100 {
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        if s.get(&format!("/v1/jobs/{id}")).await.0 == StatusCode::NOT_FOUND {
+            gone = true;
+            break;
+        }
+    }
+    assert!(gone, "a finished job outlived its retention");
+    assert_eq!(s.get(&format!("/v1/terrains/{t}")).await.0, StatusCode::OK, "terrains are not purged");
+    s.stop().await;
+}

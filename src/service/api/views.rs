@@ -148,6 +148,14 @@ pub struct JobView {
 
 impl From<&Job> for JobView {
     fn from(j: &Job) -> JobView {
+        let mut v = JobView::from_without_result(j);
+        v.result = j.result.as_deref().and_then(|r| RawValue::from_string(r.to_string()).ok());
+        v
+    }
+}
+
+impl JobView {
+    fn from_without_result(j: &Job) -> JobView {
         JobView {
             id: j.id.clone(),
             kind: j.kind,
@@ -160,9 +168,29 @@ impl From<&Job> for JobView {
             attempts: j.attempts,
             cancel_requested: j.cancel_requested,
             error: j.error.as_deref().and_then(|e| serde_json::from_str(e).ok()),
-            result: j.result.as_deref().and_then(|r| RawValue::from_string(r.to_string()).ok()),
+            result: None,
         }
     }
+}
+
+/// The JSON of a [`JobView`], splicing the stored result text in as is (no
+/// re-parse of a result that may be large; `result` is the view's last field).
+///
+/// # Errors
+/// When serialisation fails.
+pub fn job_json(job: &Job) -> Result<String, serde_json::Error> {
+    let mut view = JobView::from_without_result(job);
+    view.result = None;
+    let mut text = serde_json::to_string(&view)?;
+    if let Some(result) = &job.result {
+        let tail = "\"result\":null}";
+        if text.ends_with(tail) {
+            text.truncate(text.len() - "null}".len());
+            text.push_str(result);
+            text.push('}');
+        }
+    }
+    Ok(text)
 }
 
 /// The small receipt of an accepted mission.

@@ -13,7 +13,8 @@ use crate::service::store::{Job, JobStatus, now_ms};
 
 /// How often the loop runs without a wake-up (deadline checks).
 const POLL: Duration = Duration::from_millis(50);
-/// How often finished jobs past retention are purged.
+/// Longest gap between purges of finished jobs past retention (shorter when the
+/// retention itself is short: a quarter of it, at least 50 ms).
 const PURGE_EVERY: Duration = Duration::from_secs(30);
 /// Nice value of the planning threads: above the HTTP threads' 0, so that under
 /// saturation the kernel still schedules request handling first (it trades a
@@ -87,7 +88,8 @@ impl Loop {
             }
         }
         // 3. Purge finished jobs past retention.
-        if self.last_purge.elapsed() >= PURGE_EVERY {
+        let purge_every = (jobs.cfg.retention / 4).clamp(Duration::from_millis(50), PURGE_EVERY);
+        if self.last_purge.elapsed() >= purge_every {
             self.last_purge = Instant::now();
             let before = now_ms() - jobs.cfg.retention.as_millis() as i64;
             match jobs.store.purge_finished(before) {
