@@ -30,6 +30,7 @@ pub struct Surface {
     values: Vec<f64>,
     passable: Vec<bool>,
     any_impassable: bool,
+    move_lengths: [f64; 8],
     slope: f64,
 }
 
@@ -55,7 +56,11 @@ impl Surface {
             mark_zone(&fused, zone, &mut passable);
         }
         let any_impassable = passable.iter().any(|p| !p);
-        Surface { fused, values, passable, any_impassable, slope }
+        let move_lengths = MOVES.map(|(dc, dr)| {
+            let (dx, dy) = (fused.dx() * dc as f64, fused.dy() * dr as f64);
+            (dx * dx + dy * dy).sqrt()
+        });
+        Surface { fused, values, passable, any_impassable, move_lengths, slope }
     }
 
     /// Surface height at every cell centre, row-major (row 0 south).
@@ -105,28 +110,27 @@ impl Surface {
         let (u0, v0) = ((a.x - o.x) / dx - 0.5, (a.y - o.y) / dy - 0.5);
         let (du, dv) = (d.x / dx / steps as f64, d.y / dy / steps as f64);
         let (umax, vmax) = ((cols - 1) as f64, (rows - 1) as f64);
-        let sample = |k: usize| {
+        let (last_i, last_j) = (cols.saturating_sub(2), rows.saturating_sub(2));
+        let s = &self.values[..];
+        let (mut prev, mut climb, mut blocked) = (0.0, 0.0, 0usize);
+        for k in 0..=steps {
             let u = (u0 + du * k as f64).clamp(0.0, umax);
             let v = (v0 + dv * k as f64).clamp(0.0, vmax);
-            let (i0, j0) = ((u as usize).min(cols.saturating_sub(2)), (v as usize).min(rows.saturating_sub(2)));
+            let (i0, j0) = ((u as usize).min(last_i), (v as usize).min(last_j));
             let (i1, j1) = ((i0 + 1).min(cols - 1), (j0 + 1).min(rows - 1));
             let (fu, fv) = (u - i0 as f64, v - j0 as f64);
-            let s = &self.values;
-            let lower = s[j0 * cols + i0] * (1.0 - fu) + s[j0 * cols + i1] * fu;
-            let upper = s[j1 * cols + i0] * (1.0 - fu) + s[j1 * cols + i1] * fu;
-            let blocked = self.any_impassable && {
-                let (ci, cj) = ((u + 0.5) as usize, (v + 0.5) as usize);
-                !self.passable[cj.min(rows - 1) * cols + ci.min(cols - 1)]
-            };
-            (lower * (1.0 - fv) + upper * fv, blocked)
-        };
-        let (mut prev, b0) = sample(0);
-        let (mut climb, mut blocked) = (0.0, usize::from(b0));
-        for k in 1..=steps {
-            let (z, bk) = sample(k);
-            climb += (z - prev).abs();
-            blocked += usize::from(bk);
+            let (r0, r1) = (j0 * cols, j1 * cols);
+            let lower = s[r0 + i0] + (s[r0 + i1] - s[r0 + i0]) * fu;
+            let upper = s[r1 + i0] + (s[r1 + i1] - s[r1 + i0]) * fu;
+            let z = lower + (upper - lower) * fv;
+            if k > 0 {
+                climb += (z - prev).abs();
+            }
             prev = z;
+            if self.any_impassable {
+                let (ci, cj) = (((u + 0.5) as usize).min(cols - 1), ((v + 0.5) as usize).min(rows - 1));
+                blocked += usize::from(!self.passable[cj * cols + ci]);
+            }
         }
         (climb, blocked)
     }
@@ -146,33 +150,34 @@ impl Surface {
     /// Horizontal length of move `d`.
     #[inline]
     pub fn move_length(&self, d: usize) -> f64 {
-        let (dc, dr) = MOVES[d];
-        let (dx, dy) = (self.fused.dx() * dc as f64, self.fused.dy() * dr as f64);
-        (dx * dx + dy * dy).sqrt()
+        self.move_lengths[d]
     }
     /// The cell reached from `index` by move `d`, if it is on the grid and passable,
     /// and (for a diagonal move) neither orthogonal cell it cuts past is impassable.
     #[inline]
     pub fn step(&self, index: usize, d: usize) -> Option<usize> {
-        let cols = self.cols() as isize;
-        let rows = self.rows() as isize;
-        let (c, r) = ((index as isize) % cols, (index as isize) / cols);
+        let (c, r) = self.fused.col_row(index);
+        self.step_from(index, c, r, d)
+    }
+
+    /// [`Surface::step`] for a cell whose column and row the caller already has (the
+    /// search's inner loop: no division).
+    #[inline]
+    pub fn step_from(&self, index: usize, c: usize, r: usize, d: usize) -> Option<usize> {
+        let (cols, rows) = (self.cols(), self.rows());
         let (dc, dr) = MOVES[d];
-        let (nc, nr) = (c + dc, r + dr);
-        if nc < 0 || nr < 0 || nc >= cols || nr >= rows {
+        let (nc, nr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
+        if nc >= cols || nr >= rows {
             return None;
         }
-        let n = (nr * cols + nc) as usize;
+        let n = nr * cols + nc;
         if !self.passable[n] {
             return None;
         }
-        if dc != 0 && dr != 0 {
-            let a = (r * cols + nc) as usize;
-            let b = (nr * cols + c) as usize;
-            if !self.passable[a] || !self.passable[b] {
-                return None;
-            }
+        if dc != 0 && dr != 0 && !(self.passable[r * cols + nc] && self.passable[nr * cols + c]) {
+            return None;
         }
+        debug_assert_eq!(n as isize, index as isize + dr * cols as isize + dc);
         Some(n)
     }
 }

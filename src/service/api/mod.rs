@@ -7,6 +7,7 @@ pub mod jobs;
 pub mod missions;
 pub mod schemas;
 pub mod terrains;
+pub mod viewer;
 pub mod views;
 
 use std::time::{Duration, Instant};
@@ -35,6 +36,7 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
         (`application/problem+json`) with a stable `code`."),
     paths(
         terrains::create_terrain, terrains::list_terrains, terrains::get_terrain, terrains::delete_terrain,
+        viewer::terrain_heights,
         missions::create_mission,
         jobs::list_jobs, jobs::get_job, jobs::cancel_job, jobs::job_events,
         coordination::coordinate_arrivals,
@@ -153,6 +155,7 @@ pub fn app(state: AppState) -> Router {
         .merge(missions::router())
         .merge(jobs::router())
         .merge(coordination::router())
+        .merge(viewer::api_router())
         .route_layer(middleware::from_fn_with_state(state.clone(), require_key));
     let trace = TraceLayer::new_for_http()
         .make_span_with(|req: &Request| {
@@ -166,6 +169,7 @@ pub fn app(state: AppState) -> Router {
     Router::new()
         .merge(v1)
         .merge(health::router())
+        .merge(viewer::static_router())
         .route("/openapi.json", get(openapi_json))
         .route("/docs", get(docs))
         .route("/docs/swagger-ui-bundle.js", get(docs_js))
