@@ -552,6 +552,12 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/HeightsView'
+        '400':
+          description: Malformed query
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '401':
           description: API key missing or wrong
           content:

@@ -2,7 +2,7 @@
 //! downsampled terrain heights it draws.
 
 use axum::Router;
-use axum::extract::{Path, Query, State};
+use axum::extract::{Path, State};
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
@@ -81,6 +81,7 @@ pub struct HeightsView {
     params(("id" = String, Path, description = "Terrain id"), HeightsQuery),
     responses(
         (status = 200, description = "Decimated heights", body = HeightsView),
+        (status = 400, description = "Malformed query", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such terrain", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "max_cells out of range", body = Problem, content_type = "application/problem+json"),
@@ -88,7 +89,7 @@ pub struct HeightsView {
 pub async fn terrain_heights(
     State(state): State<AppState>,
     Path(id): Path<String>,
-    Query(q): Query<HeightsQuery>,
+    super::extract::ApiQuery(q): super::extract::ApiQuery<HeightsQuery>,
 ) -> Result<axum::Json<HeightsView>, ApiError> {
     let max_cells = q.max_cells.unwrap_or(40_000);
     if !(1..=1_000_000).contains(&max_cells) {
