@@ -51,11 +51,15 @@ struct ReportState {
     sent: Instant,
     phase: Option<&'static str>,
     phase_started: Instant,
+    /// Highest fraction seen: what clients see never goes back.
+    fraction: f64,
 }
 
 impl Reporter<'_> {
     fn report(&self, p: Progress) {
-        let mut s = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        // Many planner threads report at once: a busy lock means someone else is
+        // reporting, and progress is throttled anyway, so skip rather than wait.
+        let Ok(mut s) = self.state.try_lock() else { return };
         let phase = p.phase.name();
         let changed = s.phase != Some(phase);
         if changed {
@@ -65,15 +69,22 @@ impl Reporter<'_> {
             s.phase = Some(phase);
             s.phase_started = Instant::now();
         }
-        if changed || s.sent.elapsed() >= BROADCAST_EVERY {
+        s.fraction = s.fraction.max(p.fraction);
+        let fraction = s.fraction;
+        let send = changed || s.sent.elapsed() >= BROADCAST_EVERY;
+        if send {
             s.sent = Instant::now();
-            self.jobs.emit(self.id, Change::Progress { phase: phase.to_string(), fraction: p.fraction });
         }
-        if changed || s.stored.elapsed() >= STORE_EVERY {
+        let store = changed || s.stored.elapsed() >= STORE_EVERY;
+        if store {
             s.stored = Instant::now();
-            if let Err(e) = self.jobs.store.progress(self.id, &self.jobs.owner, phase, p.fraction) {
-                tracing::warn!(job = self.id, error = %e, "progress not stored");
-            }
+        }
+        drop(s);
+        if send {
+            self.jobs.emit(self.id, Change::Progress { phase: phase.to_string(), fraction });
+        }
+        if store && let Err(e) = self.jobs.store.progress(self.id, &self.jobs.owner, phase, fraction) {
+            tracing::warn!(job = self.id, error = %e, "progress not stored");
         }
     }
 
@@ -103,7 +114,7 @@ fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob
     let reporter = Reporter {
         jobs,
         id: &job.id,
-        state: Mutex::new(ReportState { stored: now, sent: now, phase: None, phase_started: now }),
+        state: Mutex::new(ReportState { stored: now, sent: now, phase: None, phase_started: now, fraction: 0.0 }),
     };
     let progress = |p: Progress| reporter.report(p);
     let ctl = RunControl::new(&handle.cancel, &progress);
