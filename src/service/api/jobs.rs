@@ -5,7 +5,9 @@ use std::time::Duration;
 
 use axum::Router;
 use axum::extract::{Path, State};
+use axum::http::header;
 use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use futures_util::Stream;
 use serde::Deserialize;
@@ -37,6 +39,7 @@ pub struct ListQuery {
     #[param(minimum = 1, maximum = 100)]
     pub limit: Option<u32>,
     /// `next_cursor` of the previous page.
+    #[param(pattern = "^[0-9]{1,18}$")]
     pub cursor: Option<String>,
 }
 
@@ -54,8 +57,10 @@ async fn load(state: &AppState, id: &str) -> Result<Job, ApiError> {
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn get_job(State(state): State<AppState>, Path(id): Path<String>) -> Result<axum::Json<JobView>, ApiError> {
-    Ok(axum::Json(JobView::from(&load(&state, &id).await?)))
+pub async fn get_job(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
+    let job = load(&state, &id).await?;
+    let body = super::views::job_json(&job).map_err(ApiError::internal)?;
+    Ok(([(header::CONTENT_TYPE, "application/json")], body).into_response())
 }
 
 /// Lists jobs, newest first.
@@ -136,7 +141,7 @@ enum Sub {
 #[utoipa::path(get, path = "/v1/jobs/{id}/events", tag = "jobs",
     params(("id" = String, Path, description = "Job id")),
     responses(
-        (status = 200, description = "`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status", content_type = "text/event-stream", body = String),
+        (status = 200, description = "`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status", content_type = "text/event-stream", body = super::schemas::JobEventDoc),
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
     ))]

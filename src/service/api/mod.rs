@@ -6,6 +6,7 @@ pub mod extract;
 pub mod health;
 pub mod jobs;
 pub mod missions;
+pub mod schemas;
 pub mod terrains;
 pub mod viewer;
 pub mod views;
