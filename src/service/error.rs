@@ -269,6 +269,9 @@ impl From<crate::service::store::StoreError> for ApiError {
             E::TerrainInUse(id) => {
                 ApiError::new(Code::TerrainInUse, format!("terrain {id:?} is used by a queued or running job"))
             }
+            E::UnknownTerrain(id) => {
+                ApiError::new(Code::UnknownTerrain, format!("no terrain with id {id:?}")).field("terrain_id")
+            }
             E::Duplicate(id) => ApiError::internal(format!("duplicate id {id}")),
             E::Db(_) | E::Io(_) | E::Json(_) | E::Task(_) => ApiError::internal(e),
         }

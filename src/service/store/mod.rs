@@ -46,6 +46,9 @@ pub enum StoreError {
     /// A queued or running job uses the terrain.
     #[error("terrain {0} in use")]
     TerrainInUse(String),
+    /// The job names a terrain that does not exist (checked in the enqueue transaction).
+    #[error("unknown terrain {0}")]
+    UnknownTerrain(String),
     /// The id exists already.
     #[error("duplicate id {0}")]
     Duplicate(String),
@@ -207,8 +210,9 @@ pub struct JobFilter {
 
 /// The job queue.
 pub trait JobStore: Send + Sync {
-    /// Inserts a queued job in one transaction, honouring the idempotency key and
-    /// refusing when `max_queued` jobs wait. Returns the job and whether it is new.
+    /// Inserts a queued job in one transaction, honouring the idempotency key,
+    /// refusing when `max_queued` jobs wait or its terrain does not exist (so a
+    /// concurrent terrain delete cannot strand it). Returns the job and whether it is new.
     fn enqueue(&self, job: NewJob, max_queued: u64) -> Result<(Job, bool), StoreError>;
     /// One job.
     fn get_job(&self, id: &str) -> Result<Option<Job>, StoreError>;

@@ -153,6 +153,11 @@ impl JobStore for SqliteStore {
                     return Ok((existing, false));
                 }
             }
+            let terrain: i64 =
+                tx.query_row("SELECT EXISTS (SELECT 1 FROM terrains WHERE id = ?1)", [&job.terrain_id], |r| r.get(0))?;
+            if terrain == 0 {
+                return Err(StoreError::UnknownTerrain(job.terrain_id.clone()));
+            }
             let queued: i64 = tx.query_row("SELECT COUNT(*) FROM jobs WHERE status = 'queued'", [], |r| r.get(0))?;
             if queued as u64 >= max_queued {
                 return Err(StoreError::QueueFull { max: max_queued });
