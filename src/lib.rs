@@ -16,4 +16,5 @@
 
 pub mod cli;
 pub mod planning;
+pub mod report;
 pub mod service;
