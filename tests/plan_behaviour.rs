@@ -143,3 +143,32 @@ fn bad_missions_name_the_field() {
     let err = serde_json::from_str::<Mission>(r#"{"target":{"x":1,"y":2},"uavs":[],"colour":"red"}"#).unwrap_err();
     assert!(err.to_string().contains("unknown field `colour`"), "{err}");
 }
+
+#[test]
+fn the_first_failing_uav_in_mission_order_is_the_one_reported() {
+    let grid = paper();
+    let mut m = example("paper-3uav-sequential");
+    m.planner.algorithm = uav_planner::planning::Algorithm::Optimal;
+    // A ring of no-fly zones around the target: every UAV fails.
+    m.no_fly_zones = (0..72)
+        .map(|k| {
+            let a = (k as f64 * 5.0).to_radians();
+            uav_planner::planning::mission::NoFlyZone {
+                id: None,
+                center: uav_planner::planning::mission::Xy {
+                    x: 12000.0 + 500.0 * a.cos(),
+                    y: 11100.0 + 500.0 * a.sin(),
+                },
+                radius_m: 60.0,
+            }
+        })
+        .collect();
+    for threads in [1, 2, 3] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let err = pool.install(|| plan_mission(&grid, &m, &PlanOptions::default(), &RunControl::unattended()));
+        match err {
+            Err(PlanError::Unreachable(e)) => assert!(e.reason.contains("uavs[0]"), "{threads} threads: {e}"),
+            other => panic!("expected unreachable, got {other:?}"),
+        }
+    }
+}

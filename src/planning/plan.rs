@@ -131,7 +131,9 @@ pub fn plan_mission(
         ctl.report(Phase::Planning, 0.05 + 0.85 * d as f64 / total_units);
     };
     ctl.report(Phase::Planning, 0.05);
-    let plans: Vec<UavPlan> = starts
+    // Collect every outcome before looking for errors, so that the error reported
+    // is the first UAV's in mission order whatever the threads did.
+    let outcomes: Vec<Result<UavPlan, PlanError>> = starts
         .par_iter()
         .enumerate()
         .map(|(i, &start)| {
@@ -147,7 +149,8 @@ pub fn plan_mission(
                 )),
             })
         })
-        .collect::<Result<_, _>>()?;
+        .collect();
+    let plans = outcomes.into_iter().collect::<Result<Vec<UavPlan>, PlanError>>()?;
     ctl.report(Phase::Coordinating, 0.9);
     let tracks: Vec<Track> = plans
         .into_iter()
