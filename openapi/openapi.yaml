@@ -668,6 +668,34 @@ paths:
         required: false
         schema:
           type: string
+      - name: lat
+        in: query
+        description: |-
+          Latitude (WGS 84, degrees north) of the point named by `anchor`: gives the
+          terrain a geodetic position, so GeoJSON, KML and QGC exports work. With `lon`.
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: lon
+        in: query
+        description: Longitude (WGS 84, degrees east) of that point. With `lat`.
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: anchor
+        in: query
+        description: |-
+          Which point `lat`/`lon` are for: `lower_left` (default; the terrain's `origin`
+          corner) or `center` (the middle of its extent, which quarters the export error).
+        required: false
+        schema:
+          type: string
+          description: Which point of a terrain a geodetic position given at upload is for.
+          enum:
+          - lower_left
+          - center
       requestBody:
         description: The raw DEM file (format detected from the bytes), or JSON `{name, synthetic}`
         content:
@@ -719,7 +747,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid terrain or synthetic spec, or over max_terrain_cells
+          description: Invalid terrain, synthetic spec, lat/lon/anchor, or over max_terrain_cells
           content:
             application/problem+json:
               schema:
@@ -1009,6 +1037,42 @@ components:
           description: '`beta`, in [0, 1]; default 0.5.'
           maximum: 1
           minimum: 0
+    GeodeticAnchorView:
+      type: object
+      description: |-
+        A planar point of the terrain tied to its WGS 84 position; exports convert
+        through a local tangent plane about it.
+      required:
+      - x_m
+      - y_m
+      - lat_deg
+      - lon_deg
+      - source
+      - tangent_plane_max_error_m
+      properties:
+        x_m:
+          type: number
+          format: double
+          description: Planar x of the point, metres.
+        y_m:
+          type: number
+          format: double
+          description: Planar y of the point, metres.
+        lat_deg:
+          type: number
+          format: double
+          description: Its latitude, degrees north.
+        lon_deg:
+          type: number
+          format: double
+          description: Its longitude, degrees east.
+        source:
+          type: string
+          description: '`file` (a geographic GeoTIFF) or `upload` (`?lat=&lon=`).'
+        tangent_plane_max_error_m:
+          type: number
+          format: double
+          description: The tangent plane's largest distance error over the terrain, metres.
     Health:
       type: object
       description: '`/livez` and `/readyz`.'
@@ -1518,6 +1582,13 @@ components:
           - string
           - 'null'
           description: CRS named by the file.
+        geodetic_anchor:
+          oneOf:
+          - $ref: '#/components/schemas/GeodeticAnchorView'
+            description: |-
+              Where the terrain is on Earth, when known (needed by the GeoJSON, KML and
+              QGC exports); null otherwise.
+          - type: 'null'
         sha256:
           type: string
           description: SHA-256 of the stored file (hex).

@@ -9,7 +9,7 @@ use uav_planner::planning::formats::{ReadLimits, read_terrain};
 use uav_planner::planning::mission::Mission;
 use uav_planner::planning::synthetic::{Base, SyntheticSpec, generate};
 use uav_planner::planning::{
-    EquirectangularFrame, GeodeticOrigin, Georef, Grid, PlanOptions, PlanResult, PlanningSpace, RunControl,
+    EquirectangularFrame, GeodeticAnchor, Georef, Grid, PlanOptions, PlanResult, PlanningSpace, RunControl,
     build_space, plan_mission,
 };
 
@@ -63,8 +63,10 @@ fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0)
 }
 
+/// Anchored at the paper terrain's centre, off the planar origin.
 fn geo() -> Georef {
-    Georef { geodetic_origin: Some(GeodeticOrigin { lat_deg: 46.5, lon_deg: 7.25 }), ..Georef::default() }
+    let anchor = GeodeticAnchor { x_m: 6300.0, y_m: 6300.0, lat_deg: 46.5, lon_deg: 7.25 };
+    Georef { geodetic_anchor: Some(anchor), ..Georef::default() }
 }
 
 fn times_are_consistent(feature: &Value, result: &PlanResult) {
@@ -107,8 +109,9 @@ fn geojson_round_trips_through_the_tangent_plane_and_times_end_at_arrival() {
         for (c, p) in coords.iter().zip(&t.points) {
             let (lon, lat, z) = (c[0].as_f64().unwrap(), c[1].as_f64().unwrap(), c[2].as_f64().unwrap());
             assert!((40.0..50.0).contains(&lat) && (5.0..10.0).contains(&lon));
+            // the frame is centred on the anchor (6300, 6300)
             let back = frame.forward(lon, lat);
-            assert!((back.x - p.x).abs() < 1e-6 && (back.y - p.y).abs() < 1e-6, "{back:?} vs {p:?}");
+            assert!((back.x + 6300.0 - p.x).abs() < 1e-6 && (back.y + 6300.0 - p.y).abs() < 1e-6, "{back:?} vs {p:?}");
             assert!(close(z, p.z), "altitude {z} vs {}", p.z);
         }
         times_are_consistent(f, &r);
@@ -176,7 +179,7 @@ fn kml_has_one_placemark_per_uav_at_absolute_track_altitudes() {
         for (c, p) in triples.iter().zip(&t.points) {
             assert_eq!(c[2], p.z, "KML altitude must be the track's z");
             let back = frame.forward(c[0], c[1]);
-            assert!((back.x - p.x).abs() < 1e-6 && (back.y - p.y).abs() < 1e-6);
+            assert!((back.x + 6300.0 - p.x).abs() < 1e-6 && (back.y + 6300.0 - p.y).abs() < 1e-6);
         }
     }
 }
@@ -209,7 +212,7 @@ fn qgc_waypoint_list_flies_the_turn_points_at_the_coordinated_speed() {
             assert_eq!(f[2], "0", "MAV_FRAME_GLOBAL");
             let (lat, lon, alt): (f64, f64, f64) =
                 (f[8].parse().unwrap(), f[9].parse().unwrap(), f[10].parse().unwrap());
-            let back = plane.frame.forward(lon, lat);
+            let back = plane.planar(lon, lat);
             assert!((back.x - p.x).abs() < 1e-6 && (back.y - p.y).abs() < 1e-6, "waypoint {k}");
             assert_eq!(alt, p.z);
         }

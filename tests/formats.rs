@@ -83,7 +83,8 @@ fn check_geographic(set: &Value, name: &str, grid: &Grid) {
     let lat0 = f(&ll[1]) + rows * f(&cell[1]) / 2.0;
     let lon0 = f(&ll[0]) + cols * f(&cell[0]) / 2.0;
     assert!(close(proj.lat0_deg, lat0, 1e-12) && close(proj.lon0_deg, lon0, 1e-12), "{proj:?}");
-    let origin = grid.georef.geodetic_origin.unwrap();
+    let origin = grid.georef.geodetic_anchor.unwrap();
+    assert_eq!((origin.x_m, origin.y_m), (0.0, 0.0), "anchored at the planar origin");
     assert_eq!((origin.lat_deg, origin.lon_deg), (proj.lat0_deg, proj.lon0_deg));
     assert!(grid.dx() > 74.0 && grid.dx() < 76.0, "{name}: dx {} m", grid.dx());
     assert!(grid.dy() > 92.0 && grid.dy() < 93.0, "{name}: dy {} m", grid.dy());

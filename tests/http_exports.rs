@@ -115,3 +115,80 @@ async fn geographic_terrain_gives_flyable_missions() {
     assert!(wpl.starts_with("QGC WPL 110"));
     s.stop().await;
 }
+
+/// Uploads the UTM fixture with a geodetic position for one of its points.
+async fn upload_utm(s: &TestServer, query: &str) -> (StatusCode, Value) {
+    let bytes = std::fs::read(root().join("tests/fixtures/dem/ridge-utm.asc")).unwrap();
+    let r = s.client.post(s.url(&format!("/v1/terrains{query}"))).body(bytes).send().await.unwrap();
+    (r.status(), r.json().await.unwrap())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_position_given_at_upload_places_a_projected_terrain() {
+    let s = TestServer::start(|_| {}).await;
+    // Wrong or partial positions are named.
+    for (query, field) in [
+        ("?lat=36.68", "lon"),
+        ("?lon=-88.12", "lat"),
+        ("?anchor=center", "anchor"),
+        ("?lat=91&lon=0", "lat"),
+        ("?lat=36.68&lon=-188.12", "lon"),
+    ] {
+        let (st, body) = upload_utm(&s, query).await;
+        assert_eq!((st, body["code"].as_str()), (StatusCode::UNPROCESSABLE_ENTITY, Some("invalid_field")), "{query}");
+        assert_eq!(body["field"], field, "{query}: {body}");
+    }
+    let (st, _) = upload_utm(&s, "?lat=36.68&lon=-88.12&anchor=middle").await;
+    assert_eq!(st, StatusCode::BAD_REQUEST, "an unknown anchor is a malformed query");
+    let wgs84 = std::fs::read(root().join("tests/fixtures/dem/ridge-wgs84.tif")).unwrap();
+    let r = s.client.post(s.url("/v1/terrains?lat=36.3&lon=-84.2")).body(wgs84).send().await.unwrap();
+    assert_eq!(r.status(), StatusCode::UNPROCESSABLE_ENTITY, "a geographic file carries its own position");
+    let (st, plain) = upload_utm(&s, "").await;
+    assert_eq!((st, &plain["geodetic_anchor"]), (StatusCode::CREATED, &Value::Null));
+
+    // The lower-left corner of the UTM 16N fixture, (400000, 4060000).
+    let (lat0, lon0) = (36.680_38, -88.119_21);
+    let (st, terrain) = upload_utm(&s, &format!("?name=utm&lat={lat0}&lon={lon0}")).await;
+    assert_eq!(st, StatusCode::CREATED, "{terrain}");
+    let anchor = &terrain["geodetic_anchor"];
+    assert_eq!((anchor["x_m"].as_f64(), anchor["y_m"].as_f64()), (Some(400_000.0), Some(4_060_000.0)));
+    assert_eq!(
+        (anchor["lat_deg"].as_f64(), anchor["lon_deg"].as_f64(), anchor["source"].as_str()),
+        (Some(lat0), Some(lon0), Some("upload"))
+    );
+    let error_m = anchor["tangent_plane_max_error_m"].as_f64().unwrap();
+    assert!(error_m > 0.0 && error_m < 3.0, "{error_m} m over a 6.6 x 4.6 km terrain");
+    let (_, centred) = upload_utm(&s, &format!("?lat={lat0}&lon={lon0}&anchor=center")).await;
+    assert_eq!(centred["geodetic_anchor"]["x_m"], 400_000.0 + 73.0 * 90.0 / 2.0);
+    assert!(centred["geodetic_anchor"]["tangent_plane_max_error_m"].as_f64().unwrap() < error_m);
+
+    let mission = json!({
+        "terrain_id": terrain["id"], "target": {"x": 405_800.0, "y": 4_063_900.0},
+        "uavs": [{"id": "u1", "start": {"x": 400_500.0, "y": 4_060_400.0}}],
+        "planner": {"algorithm": "optimal"}
+    });
+    let id = s.submit(&mission).await;
+    let job = s.wait_done(&id).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    let (st, _, plan) = fetch(&s, &format!("/v1/jobs/{id}/uavs/u1/mission.plan")).await;
+    assert_eq!(st, StatusCode::OK);
+    let plan: Value = serde_json::from_slice(&plan).unwrap();
+    let home = plan["mission"]["plannedHomePosition"].as_array().unwrap();
+    let (lat, lon) = (home[0].as_f64().unwrap(), home[1].as_f64().unwrap());
+    // The start (the plan's home) is 640 m from the anchor: the geodesic distance
+    // to the exported position is the planar one within the reported error.
+    let start = &job["result"]["tracks"][0]["points"][0];
+    let planar = (start["x"].as_f64().unwrap() - 400_000.0).hypot(start["y"].as_f64().unwrap() - 4_060_000.0);
+    let geodesic = uav_planner::planning::vincenty_distance_m(lat0, lon0, lat, lon);
+    assert!((planar - geodesic).abs() <= error_m, "planar {planar} m, geodesic {geodesic} m");
+    assert!(lat > lat0 && lon > lon0, "north-east of the corner: {lat} {lon}");
+
+    // The position is stored: after a restart (no cached grid) the export is the same.
+    let dir = s.stop().await.unwrap();
+    let s = TestServer::start_in(dir.path(), |_| {}).await;
+    let (st, again) = s.get(&format!("/v1/terrains/{}", terrain["id"].as_str().unwrap())).await;
+    assert_eq!((st, &again["geodetic_anchor"]), (StatusCode::OK, anchor));
+    let (st, _, replan) = fetch(&s, &format!("/v1/jobs/{id}/uavs/u1/mission.plan")).await;
+    assert_eq!((st, serde_json::from_slice::<Value>(&replan).unwrap()), (StatusCode::OK, plan));
+    s.stop().await;
+}

@@ -1,6 +1,8 @@
 // Browser test of the viewer at `/` against a running server (URL in $BASE_URL):
 // open the page, load the three-UAV sequential example, plan it, wait for the
-// tracks, and assert on the page state; save a screenshot ($SCREENSHOT).
+// tracks, and assert on the page state; save a screenshot ($SCREENSHOT); then
+// upload a DEM with its position on Earth.
+import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
 
 const base = process.env.BASE_URL || "http://127.0.0.1:8080";
@@ -40,6 +42,15 @@ try {
   check((await page.locator("#progress").evaluate((p) => p.value)) === 1, "the progress bar is full");
   check(/job=/.test(page.url()), "the URL links the job");
   await page.screenshot({ path: shot, fullPage: true });
+  // Upload a projected DEM with its position on Earth.
+  await page.click("#upload-position summary");
+  await page.fill("#upload-lat", "36.68038");
+  await page.fill("#upload-lon", "-88.11921");
+  const dem = fileURLToPath(new URL("../../tests/fixtures/dem/ridge-utm.asc", import.meta.url));
+  await page.setInputFiles("#terrain-file", dem);
+  await page.waitForFunction(() => document.getElementById("terrain-info").textContent.includes("73 x 51"), null, { timeout: 20000 });
+  const info = await page.locator("#terrain-info").textContent();
+  check(info.includes("at 36.68038, -88.11921"), `the uploaded terrain has its position (${info})`);
   check(consoleErrors.length === 0, `no console errors (${consoleErrors.join(" | ")})`);
 } finally {
   await browser.close();

@@ -85,13 +85,24 @@ async function chooseTerrain(id) {
   const t = state.terrain;
   $("terrain-info").textContent =
     `${t.format}, ${t.cols} x ${t.rows} cells of ${t.cell_size_m.x.toFixed(1)} x ${t.cell_size_m.y.toFixed(1)} m, ` +
-    `heights ${t.z_min.toFixed(0)}-${t.z_max.toFixed(0)} m`;
+    `heights ${t.z_min.toFixed(0)}-${t.z_max.toFixed(0)} m` +
+    (t.geodetic_anchor
+      ? `; at ${t.geodetic_anchor.lat_deg.toFixed(5)}, ${t.geodetic_anchor.lon_deg.toFixed(5)} ` +
+        `(tangent plane error ${t.geodetic_anchor.tangent_plane_max_error_m.toFixed(2)} m)`
+      : "; no position on Earth (GeoJSON, KML and QGC exports need one)");
   drawMap();
 }
 
 async function uploadTerrain(file) {
   const bytes = await file.arrayBuffer();
-  const t = await api(`/v1/terrains?name=${encodeURIComponent(file.name)}`, {
+  const query = new URLSearchParams({ name: file.name });
+  const [lat, lon] = [$("upload-lat").value, $("upload-lon").value];
+  if (lat !== "" || lon !== "") {
+    query.set("lat", lat);
+    query.set("lon", lon);
+    query.set("anchor", $("upload-anchor").value);
+  }
+  const t = await api(`/v1/terrains?${query}`, {
     method: "POST", headers: { "content-type": "application/octet-stream" }, body: bytes,
   });
   await loadTerrains(t.id);

@@ -14,7 +14,7 @@
 //! regular, with rectangular cells. Its distance error grows with the extent; it is
 //! measured against [`vincenty_distance_m`] by [`EquirectangularFrame::max_error_m`].
 
-use super::grid::{GeodeticOrigin, Georef, Point2, Projection};
+use super::grid::{GeodeticAnchor, Georef, Point2, Projection};
 
 /// WGS 84 semi-major axis, metres.
 pub const WGS84_A: f64 = 6_378_137.0;
@@ -149,7 +149,7 @@ pub struct ProjectedGeometry {
     pub dy: f64,
     /// The lower-left corner of the lower-left cell, metres.
     pub origin: Point2,
-    /// The georeference to attach: `geodetic_origin` is the centre (planar `(0, 0)`)
+    /// The georeference to attach: `geodetic_anchor` is the centre (planar `(0, 0)`)
     /// and `projection` reports the frame and its largest error over the extent.
     pub georef: Georef,
 }
@@ -189,7 +189,7 @@ pub fn project_geographic(
     let max_error_m = frame.max_error_m((lon_min, lon_max), (lat_min, lat_max), 9);
     let georef = Georef {
         crs,
-        geodetic_origin: Some(GeodeticOrigin { lat_deg: lat0, lon_deg: lon0 }),
+        geodetic_anchor: Some(GeodeticAnchor { x_m: 0.0, y_m: 0.0, lat_deg: lat0, lon_deg: lon0 }),
         projection: Some(Projection { kind: "equirectangular".into(), lat0_deg: lat0, lon0_deg: lon0, max_error_m }),
     };
     Some(ProjectedGeometry { frame, dx: mx * dlon, dy: my * dlat, origin, georef })

@@ -53,13 +53,25 @@ pub struct Projection {
     pub max_error_m: f64,
 }
 
-/// A geodetic position (WGS 84), degrees and metres.
+/// A planar point of the grid's frame tied to its geodetic position (WGS 84): the
+/// tangent plane used for exports is centred there (see `export`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct GeodeticOrigin {
-    /// Latitude of the grid's planar origin `(0, 0)` ... see [`Georef`].
+pub struct GeodeticAnchor {
+    /// Planar x of the anchor, metres (in the grid's own frame).
+    pub x_m: f64,
+    /// Planar y of the anchor, metres.
+    pub y_m: f64,
+    /// Its latitude, degrees north.
     pub lat_deg: f64,
-    /// Longitude, degrees east.
+    /// Its longitude, degrees east.
     pub lon_deg: f64,
+}
+
+impl GeodeticAnchor {
+    /// The planar point of the anchor.
+    pub fn planar(&self) -> Point2 {
+        Point2::new(self.x_m, self.y_m)
+    }
 }
 
 /// What is known about where the grid lies on Earth.
@@ -67,9 +79,10 @@ pub struct GeodeticOrigin {
 pub struct Georef {
     /// The coordinate reference system named by the file, e.g. `"EPSG:32616"`.
     pub crs: Option<String>,
-    /// The geodetic position of the planar point `(0, 0)` of this grid's frame,
-    /// when it is known (a geographic GeoTIFF, or given at upload).
-    pub geodetic_origin: Option<GeodeticOrigin>,
+    /// A planar point with its geodetic position, when it is known: the centre of
+    /// a geographic GeoTIFF (planar `(0, 0)` after projection), or the point and
+    /// position given at upload.
+    pub geodetic_anchor: Option<GeodeticAnchor>,
     /// Set when the file was geographic and was projected to metres on load.
     pub projection: Option<Projection>,
 }

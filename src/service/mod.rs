@@ -46,7 +46,7 @@ pub struct Running {
 fn register_demo(store: &dyn TerrainStore, files: &TerrainFiles) -> Result<()> {
     if store.get_terrain("demo")?.is_none() {
         files
-            .register_synthetic(store, Some("demo"), "demo (paper preset)", &paper_preset(), u64::MAX)
+            .register_synthetic(store, Some("demo"), "demo (paper preset)", &paper_preset(), None, u64::MAX)
             .context("demo terrain")?;
         tracing::info!("registered the demo terrain");
     }

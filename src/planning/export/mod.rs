@@ -15,23 +15,32 @@
 //!
 //! # Geodetic coordinates: the local tangent plane
 //! Tracks are planned in the terrain's planar frame (metres, x east, y north). A
-//! terrain may carry a geodetic origin ([`Georef::geodetic_origin`]): the WGS 84
-//! position of the planar point `(0, 0)`. Planar points are turned into longitude
-//! and latitude with the local equirectangular frame about that origin
-//! ([`EquirectangularFrame`]): `lon = lon0 + x / (N(lat0) cos lat0)`,
-//! `lat = lat0 + y / M(lat0)` (radians; `M`, `N` the WGS 84 radii of curvature at
-//! `lat0`). This is the first-order local tangent plane: exact at the origin, with
-//! a distance error that grows with the square of the distance from it (measured at
-//! 45 degrees latitude with the origin at a corner of a square extent: 0.05 m over
-//! 1 km, 8.7 m over the paper terrain's 12.6 km, 138 m over 50 km; a terrain that
-//! came geographic has its origin at its centre, which quarters the error).
+//! terrain may carry a geodetic anchor ([`Georef::geodetic_anchor`]): a planar point
+//! `(xa, ya)` and its WGS 84 position `(lat0, lon0)`. Planar points are turned into
+//! longitude and latitude with the local equirectangular frame about the anchor
+//! ([`EquirectangularFrame`]): `lon = lon0 + (x - xa) / (N(lat0) cos lat0)`,
+//! `lat = lat0 + (y - ya) / M(lat0)` (radians; `M`, `N` the WGS 84 radii of
+//! curvature at `lat0`). This is the first-order local tangent plane: exact at the
+//! anchor, with a distance error that grows with the square of the distance from it
+//! (measured at 45 degrees latitude with the anchor at a corner of a square extent:
+//! 0.05 m over 1 km, 8.7 m over the paper terrain's 12.6 km, 138 m over 50 km; an
+//! anchor at the centre, as for a terrain that came geographic or an upload with
+//! `anchor=center`, quarters the error).
+//! For a terrain given in a projected CRS (UTM, a national grid) the planar frame is
+//! taken to be true scale with y pointing to true north. That frame's own distortion
+//! is not in the reported figure: a UTM grid's scale is off by 0.04 % to 0.1 %
+//! (4 to 10 m over 10 km) and its grid north is turned from true north by the grid
+//! convergence, about `(lon - lon_cm) sin(lat)` (0.67 degrees for the test fixture
+//! in zone 16N, 12 m of offset per km from the anchor; against PROJ the fixture's
+//! exported positions are off by up to 90 m from a corner anchor, 46 m from the
+//! centre).
 //! The error reported ([`TangentPlane::max_error_m`]) is, for a terrain that came in
 //! geographic coordinates, the one its projection measured over the whole terrain
-//! ([`Projection::max_error_m`]); for an origin given at upload it is measured the
+//! ([`Projection::max_error_m`]); for an anchor given at upload it is measured the
 //! same way ([`EquirectangularFrame::max_error_m`], a 9 x 9 lattice against
 //! Vincenty's ellipsoidal distance) over the extent passed to
 //! [`TangentPlane::new`]: the terrain's with [`TangentPlane::for_terrain`], the
-//! exported tracks' bounding box (and the origin) when only the georeference is at
+//! exported tracks' bounding box (and the anchor) when only the georeference is at
 //! hand, as in the track exports.
 //! Altitudes are the planning surface `S`, on the terrain's own vertical datum,
 //! which for the usual DEMs (SRTM, Copernicus) is mean sea level: they are written
@@ -52,8 +61,8 @@ use super::result::{PlanResult, Track, TrackPoint};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ExportError {
     /// The export needs longitude and latitude, and the terrain has no geodetic
-    /// origin (the HTTP layer answers `422`).
-    #[error("the terrain has no geodetic origin; give one at upload")]
+    /// anchor (the HTTP layer answers `422` with code `no_geodetic_origin`).
+    #[error("the terrain has no geodetic position; give one at upload (POST /v1/terrains?lat=..&lon=..)")]
     NoGeodeticOrigin,
     /// No track of the result belongs to this UAV.
     #[error("the result has no UAV {uav_id:?}")]
@@ -72,8 +81,11 @@ pub enum ExportError {
 /// The conversion from the terrain's planar frame to WGS 84 (see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TangentPlane {
-    /// The frame about the geodetic origin (planar `(0, 0)`).
+    /// The frame about the anchor's geodetic position (its planar `(0, 0)` is the
+    /// anchor).
     pub frame: EquirectangularFrame,
+    /// The anchor's point in the terrain's planar frame, metres.
+    pub anchor: Point2,
     /// The largest distance error of the frame over the extent it is used on, metres.
     pub max_error_m: f64,
 }
@@ -87,38 +99,39 @@ impl TangentPlane {
     ///   (only used to measure the error when the terrain was not projected on load).
     ///
     /// # Returns
-    /// `None` when the georeference has no geodetic origin.
+    /// `None` when the georeference has no geodetic anchor.
     ///
     /// Complexity: O(1) (81 geodesics when the error is measured).
     pub fn new(georef: &Georef, lo: Point2, hi: Point2) -> Option<TangentPlane> {
-        let origin = georef.geodetic_origin?;
-        let frame = EquirectangularFrame::new(origin.lat_deg, origin.lon_deg);
+        let anchor = georef.geodetic_anchor?;
+        let frame = EquirectangularFrame::new(anchor.lat_deg, anchor.lon_deg);
+        let anchor = anchor.planar();
         let max_error_m = match &georef.projection {
             Some(Projection { max_error_m, .. }) => *max_error_m,
             None => {
-                let (lon_a, lat_a) = frame.inverse(lo);
-                let (lon_b, lat_b) = frame.inverse(hi);
+                let (lon_a, lat_a) = frame.inverse(Point2::from(lo - anchor));
+                let (lon_b, lat_b) = frame.inverse(Point2::from(hi - anchor));
                 frame.max_error_m((lon_a.min(lon_b), lon_a.max(lon_b)), (lat_a.min(lat_b), lat_a.max(lat_b)), 9)
             }
         };
-        Some(TangentPlane { frame, max_error_m })
+        Some(TangentPlane { frame, anchor, max_error_m })
     }
 
     /// The conversion over a whole terrain (its error measured over its extent).
     ///
     /// # Returns
-    /// `None` when the terrain has no geodetic origin.
+    /// `None` when the terrain has no geodetic anchor.
     pub fn for_terrain(terrain: &Grid) -> Option<TangentPlane> {
         TangentPlane::new(&terrain.georef, terrain.origin(), terrain.far_corner())
     }
 
-    /// The conversion over the bounding box of a result's tracks and the planar
-    /// origin `(0, 0)`.
+    /// The conversion over the bounding box of a result's tracks and the anchor.
     ///
     /// # Returns
-    /// `None` when the georeference has no geodetic origin.
+    /// `None` when the georeference has no geodetic anchor.
     pub fn for_result(georef: &Georef, result: &PlanResult) -> Option<TangentPlane> {
-        let (mut lo, mut hi) = (Point2::new(0.0, 0.0), Point2::new(0.0, 0.0));
+        let anchor = georef.geodetic_anchor?.planar();
+        let (mut lo, mut hi) = (anchor, anchor);
         for p in result.tracks.iter().flat_map(|t| &t.points) {
             lo = Point2::new(lo.x.min(p.x), lo.y.min(p.y));
             hi = Point2::new(hi.x.max(p.x), hi.y.max(p.y));
@@ -128,7 +141,13 @@ impl TangentPlane {
 
     /// `(lon_deg, lat_deg)` of a planar point.
     pub fn lon_lat(&self, x: f64, y: f64) -> (f64, f64) {
-        self.frame.inverse(Point2::new(x, y))
+        self.frame.inverse(Point2::new(x - self.anchor.x, y - self.anchor.y))
+    }
+
+    /// The planar point of a geodetic position (inverse of [`lon_lat`](Self::lon_lat)).
+    pub fn planar(&self, lon_deg: f64, lat_deg: f64) -> Point2 {
+        let p = self.frame.forward(lon_deg, lat_deg);
+        Point2::new(p.x + self.anchor.x, p.y + self.anchor.y)
     }
 }
 
@@ -295,11 +314,9 @@ mod tests {
     }
 
     #[test]
-    fn a_given_origin_measures_its_error_over_the_extent() {
-        let georef = Georef {
-            geodetic_origin: Some(super::super::grid::GeodeticOrigin { lat_deg: 45.0, lon_deg: 7.0 }),
-            ..Georef::default()
-        };
+    fn a_given_anchor_measures_its_error_over_the_extent() {
+        let anchor = super::super::grid::GeodeticAnchor { x_m: 0.0, y_m: 0.0, lat_deg: 45.0, lon_deg: 7.0 };
+        let georef = Georef { geodetic_anchor: Some(anchor), ..Georef::default() };
         let small = TangentPlane::new(&georef, Point2::new(0.0, 0.0), Point2::new(1000.0, 1000.0)).unwrap();
         let large = TangentPlane::new(&georef, Point2::new(0.0, 0.0), Point2::new(50_000.0, 50_000.0)).unwrap();
         let paper = TangentPlane::new(&georef, Point2::new(0.0, 0.0), Point2::new(12_600.0, 12_600.0)).unwrap();
@@ -310,5 +327,27 @@ mod tests {
         assert!(small.max_error_m < 0.1 && paper.max_error_m > small.max_error_m, "{small:?} {paper:?}");
         assert!(large.max_error_m > paper.max_error_m, "{paper:?} {large:?}");
         assert!(TangentPlane::new(&Georef::default(), Point2::new(0.0, 0.0), Point2::new(1.0, 1.0)).is_none());
+    }
+
+    #[test]
+    fn an_anchor_off_the_planar_origin_moves_the_frame_with_it() {
+        // a UTM-like terrain: the same geometry 400 km east and 4,060 km north
+        let (lat, lon) = (36.68, -88.12);
+        let at = |x_m, y_m| {
+            let anchor = super::super::grid::GeodeticAnchor { x_m, y_m, lat_deg: lat, lon_deg: lon };
+            Georef { geodetic_anchor: Some(anchor), ..Georef::default() }
+        };
+        let near = TangentPlane::new(&at(0.0, 0.0), Point2::new(0.0, 0.0), Point2::new(6570.0, 4590.0)).unwrap();
+        let (x0, y0) = (400_000.0, 4_060_000.0);
+        let far = TangentPlane::new(&at(x0, y0), Point2::new(x0, y0), Point2::new(x0 + 6570.0, y0 + 4590.0)).unwrap();
+        assert_eq!(far.lon_lat(x0, y0), (lon, lat), "exact at the anchor");
+        for (dx, dy) in [(0.0, 0.0), (6570.0, 0.0), (0.0, 4590.0), (3210.5, 1234.25)] {
+            let (a, b) = (near.lon_lat(dx, dy), far.lon_lat(x0 + dx, y0 + dy));
+            assert!((a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12, "{a:?} {b:?}");
+            let back = far.planar(b.0, b.1);
+            assert!((back.x - x0 - dx).abs() < 1e-6 && (back.y - y0 - dy).abs() < 1e-6, "{back:?}");
+        }
+        assert!((near.max_error_m - far.max_error_m).abs() < 1e-9, "{near:?} {far:?}");
+        assert!(far.max_error_m > 0.0 && far.max_error_m < 2.0, "{far:?}");
     }
 }

@@ -15,7 +15,7 @@ use super::views::{TerrainList, TerrainView};
 use crate::planning::synthetic::SyntheticSpec;
 use crate::service::error::{ApiError, Code, Problem};
 use crate::service::state::AppState;
-use crate::service::store::files::TerrainError;
+use crate::service::store::files::{AnchorPoint, AnchorRequest, TerrainError};
 
 /// The routes.
 pub fn router() -> Router<AppState> {
@@ -24,12 +24,43 @@ pub fn router() -> Router<AppState> {
         .route("/v1/terrains/{id}", get(get_terrain).delete(delete_terrain))
 }
 
-/// `?name=` of an upload.
+/// `?name=&lat=&lon=&anchor=` of an upload.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
 #[into_params(parameter_in = Query)]
 pub struct UploadQuery {
     /// Display name (default: the id).
     pub name: Option<String>,
+    /// Latitude (WGS 84, degrees north) of the point named by `anchor`: gives the
+    /// terrain a geodetic position, so GeoJSON, KML and QGC exports work. With `lon`.
+    pub lat: Option<f64>,
+    /// Longitude (WGS 84, degrees east) of that point. With `lat`.
+    pub lon: Option<f64>,
+    /// Which point `lat`/`lon` are for: `lower_left` (default; the terrain's `origin`
+    /// corner) or `center` (the middle of its extent, which quarters the export error).
+    #[param(inline)]
+    pub anchor: Option<AnchorPoint>,
+}
+
+impl UploadQuery {
+    /// The geodetic anchor asked for, checked.
+    fn anchor_request(&self) -> Result<Option<AnchorRequest>, ApiError> {
+        let (lat_deg, lon_deg) = match (self.lat, self.lon) {
+            (None, None) if self.anchor.is_some() => {
+                return Err(ApiError::new(Code::InvalidField, "anchor needs lat and lon").field("anchor"));
+            }
+            (None, None) => return Ok(None),
+            (Some(_), None) => return Err(ApiError::new(Code::InvalidField, "lat needs lon").field("lon")),
+            (None, Some(_)) => return Err(ApiError::new(Code::InvalidField, "lon needs lat").field("lat")),
+            (Some(lat), Some(lon)) => (lat, lon),
+        };
+        if !(lat_deg.is_finite() && (-89.0..=89.0).contains(&lat_deg)) {
+            return Err(ApiError::new(Code::InvalidField, "must be a latitude from -89 to 89 degrees").field("lat"));
+        }
+        if !(lon_deg.is_finite() && (-180.0..=180.0).contains(&lon_deg)) {
+            return Err(ApiError::new(Code::InvalidField, "must be a longitude from -180 to 180 degrees").field("lon"));
+        }
+        Ok(Some(AnchorRequest { lat_deg, lon_deg, at: self.anchor.unwrap_or_default() }))
+    }
 }
 
 /// A synthetic terrain request.
@@ -81,7 +112,7 @@ fn created(view: TerrainView) -> Response {
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Over max_upload_bytes or max_json_bytes", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Unknown terrain format or multipart body", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid terrain or synthetic spec, or over max_terrain_cells", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid terrain, synthetic spec, lat/lon/anchor, or over max_terrain_cells", body = Problem, content_type = "application/problem+json"),
         (status = 429, description = "Too many requests", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn create_terrain(
@@ -90,6 +121,7 @@ pub async fn create_terrain(
     headers: HeaderMap,
     req: Request,
 ) -> Result<Response, ApiError> {
+    let anchor = query.anchor_request()?;
     if is_json(&headers) {
         let ApiJson { value: body, .. } = ApiJson::<SyntheticRequest>::from_request_inner(req, &state).await?;
         check_name(body.name.as_ref())?;
@@ -97,7 +129,9 @@ pub async fn create_terrain(
         let rec = state
             .blocking(move |s| {
                 let name = body.name.clone().unwrap_or_else(|| "synthetic".to_string());
-                s.files.register_synthetic(s.store.as_ref(), None, &name, &body.synthetic, max).map_err(terrain_error)
+                s.files
+                    .register_synthetic(s.store.as_ref(), None, &name, &body.synthetic, anchor, max)
+                    .map_err(terrain_error)
             })
             .await?;
         return Ok(created(TerrainView::from(&rec)));
@@ -123,7 +157,7 @@ pub async fn create_terrain(
     let max = state.cfg.limits.max_terrain_cells;
     let name = query.name;
     let rec = state
-        .blocking(move |s| s.files.register_upload(s.store.as_ref(), &temp, name, max).map_err(terrain_error))
+        .blocking(move |s| s.files.register_upload(s.store.as_ref(), &temp, name, anchor, max).map_err(terrain_error))
         .await?;
     Ok(created(TerrainView::from(&rec)))
 }

@@ -4,6 +4,8 @@ use serde::Serialize;
 use serde_json::value::RawValue;
 use utoipa::ToSchema;
 
+use crate::planning::export::TangentPlane;
+use crate::planning::{Georef, Point2};
 use crate::service::error::Problem;
 use crate::service::store::{Job, JobKind, JobStatus, Millis, TerrainRecord};
 
@@ -73,10 +75,48 @@ pub struct TerrainView {
     pub nodata_cells: u64,
     /// CRS named by the file.
     pub crs: Option<String>,
+    /// Where the terrain is on Earth, when known (needed by the GeoJSON, KML and
+    /// QGC exports); null otherwise.
+    pub geodetic_anchor: Option<GeodeticAnchorView>,
     /// SHA-256 of the stored file (hex).
     pub sha256: String,
     /// Created, RFC 3339.
     pub created_at: String,
+}
+
+/// A planar point of the terrain tied to its WGS 84 position; exports convert
+/// through a local tangent plane about it.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct GeodeticAnchorView {
+    /// Planar x of the point, metres.
+    pub x_m: f64,
+    /// Planar y of the point, metres.
+    pub y_m: f64,
+    /// Its latitude, degrees north.
+    pub lat_deg: f64,
+    /// Its longitude, degrees east.
+    pub lon_deg: f64,
+    /// `file` (a geographic GeoTIFF) or `upload` (`?lat=&lon=`).
+    pub source: String,
+    /// The tangent plane's largest distance error over the terrain, metres.
+    pub tangent_plane_max_error_m: f64,
+}
+
+impl GeodeticAnchorView {
+    fn from_record(t: &TerrainRecord) -> Option<GeodeticAnchorView> {
+        let a = t.geodetic_anchor?;
+        let georef = Georef { geodetic_anchor: Some(a), ..Georef::default() };
+        let (lo, hi) = (Point2::new(t.origin_x, t.origin_y), Point2::new(t.max_x, t.max_y));
+        let plane = TangentPlane::new(&georef, lo, hi)?;
+        Some(GeodeticAnchorView {
+            x_m: a.x_m,
+            y_m: a.y_m,
+            lat_deg: a.lat_deg,
+            lon_deg: a.lon_deg,
+            source: t.anchor_source.clone().unwrap_or_else(|| "file".into()),
+            tangent_plane_max_error_m: plane.max_error_m,
+        })
+    }
 }
 
 impl From<&TerrainRecord> for TerrainView {
@@ -94,6 +134,7 @@ impl From<&TerrainRecord> for TerrainView {
             z_max: t.z_max,
             nodata_cells: t.nodata_cells as u64,
             crs: t.crs.clone(),
+            geodetic_anchor: GeodeticAnchorView::from_record(t),
             sha256: t.sha256.clone(),
             created_at: rfc3339(t.created_at),
         }

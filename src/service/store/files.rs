@@ -9,9 +9,10 @@ use std::sync::{Arc, Mutex};
 use sha2::{Digest, Sha256};
 
 use super::{StoreError, TerrainRecord, TerrainStore, now_ms};
-use crate::planning::Grid;
+use crate::planning::export::TangentPlane;
 use crate::planning::formats::{FormatError, ReadLimits, read_terrain};
 use crate::planning::synthetic::{SyntheticSpec, generate};
+use crate::planning::{GeodeticAnchor, Grid, Point2};
 
 /// How many parsed grids stay in memory.
 const CACHE_ENTRIES: usize = 8;
@@ -31,6 +32,61 @@ pub enum TerrainError {
     /// Storage failed.
     #[error(transparent)]
     Store(#[from] StoreError),
+}
+
+/// Which point of a terrain a geodetic position given at upload is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum AnchorPoint {
+    /// The lower-left corner of the lower-left cell (the terrain's `origin`).
+    #[default]
+    LowerLeft,
+    /// The centre of the terrain's extent (halves the tangent plane's error).
+    Center,
+}
+
+/// The WGS 84 position of a point of the terrain, given at upload.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnchorRequest {
+    /// Latitude, degrees north.
+    pub lat_deg: f64,
+    /// Longitude, degrees east.
+    pub lon_deg: f64,
+    /// Which point it is.
+    pub at: AnchorPoint,
+}
+
+/// Ties the grid to the position given at upload.
+///
+/// # Errors
+/// [`TerrainError::Invalid`] when the file already carries its own position (a
+/// geographic GeoTIFF) or the terrain would reach past a pole.
+fn anchor_grid(grid: &mut Grid, req: Option<AnchorRequest>) -> Result<Option<String>, TerrainError> {
+    if grid.georef.geodetic_anchor.is_some() {
+        return match req {
+            Some(_) => Err(TerrainError::Invalid(
+                "the file is in geographic coordinates and its position is read from it; drop lat and lon".into(),
+            )),
+            None => Ok(Some("file".into())),
+        };
+    }
+    let Some(req) = req else { return Ok(None) };
+    let (lo, hi) = (grid.origin(), grid.far_corner());
+    let at = match req.at {
+        AnchorPoint::LowerLeft => lo,
+        AnchorPoint::Center => Point2::new((lo.x + hi.x) / 2.0, (lo.y + hi.y) / 2.0),
+    };
+    grid.georef.geodetic_anchor =
+        Some(GeodeticAnchor { x_m: at.x, y_m: at.y, lat_deg: req.lat_deg, lon_deg: req.lon_deg });
+    let plane = TangentPlane::for_terrain(grid).expect("the anchor was just set");
+    let (_, lat_lo) = plane.lon_lat(lo.x, lo.y);
+    let (_, lat_hi) = plane.lon_lat(hi.x, hi.y);
+    if !(-89.0..=89.0).contains(&lat_lo) || !(-89.0..=89.0).contains(&lat_hi) {
+        return Err(TerrainError::Invalid(format!(
+            "placed there the terrain spans latitudes {lat_lo:.3} to {lat_hi:.3}; it must stay within -89 to 89"
+        )));
+    }
+    Ok(Some("upload".into()))
 }
 
 /// The terrain directory and grid cache.
@@ -63,6 +119,8 @@ fn record(id: &str, name: &str, format: &str, grid: &Grid, sha256: String, file:
         z_max,
         nodata_cells: grid.nodata_count() as i64,
         crs: grid.georef.crs.clone(),
+        geodetic_anchor: grid.georef.geodetic_anchor,
+        anchor_source: None,
         sha256,
         file,
         created_at: now_ms(),
@@ -106,9 +164,10 @@ impl TerrainFiles {
         store: &dyn TerrainStore,
         temp: &Path,
         name: Option<String>,
+        anchor: Option<AnchorRequest>,
         max_cells: u64,
     ) -> Result<TerrainRecord, TerrainError> {
-        let outcome = self.register_upload_inner(store, temp, name, max_cells);
+        let outcome = self.register_upload_inner(store, temp, name, anchor, max_cells);
         let _ = std::fs::remove_file(temp);
         outcome
     }
@@ -118,14 +177,19 @@ impl TerrainFiles {
         store: &dyn TerrainStore,
         temp: &Path,
         name: Option<String>,
+        anchor: Option<AnchorRequest>,
         max_cells: u64,
     ) -> Result<TerrainRecord, TerrainError> {
         let bytes = std::fs::read(temp).map_err(StoreError::from)?;
-        let (grid, format) = read_terrain(&bytes, &ReadLimits { max_cells }).map_err(format_error)?;
+        let (mut grid, format) = read_terrain(&bytes, &ReadLimits { max_cells }).map_err(format_error)?;
+        let source = anchor_grid(&mut grid, anchor)?;
         let id = format!("t_{}", uuid::Uuid::now_v7().simple());
         let file = format!("{id}.{}", format.name());
         let name = name.unwrap_or_else(|| id.clone());
-        let rec = record(&id, &name, format.name(), &grid, sha256_hex(&bytes), file);
+        let rec = TerrainRecord {
+            anchor_source: source,
+            ..record(&id, &name, format.name(), &grid, sha256_hex(&bytes), file)
+        };
         self.commit(store, &rec, &bytes, grid)
     }
 
@@ -140,16 +204,19 @@ impl TerrainFiles {
         id: Option<&str>,
         name: &str,
         spec: &SyntheticSpec,
+        anchor: Option<AnchorRequest>,
         max_cells: u64,
     ) -> Result<TerrainRecord, TerrainError> {
-        let grid = generate(spec, max_cells).map_err(|e| match e {
+        let mut grid = generate(spec, max_cells).map_err(|e| match e {
             crate::planning::GridError::TooManyCells { .. } => TerrainError::TooLarge(e.to_string()),
             other => TerrainError::Invalid(other.to_string()),
         })?;
+        let source = anchor_grid(&mut grid, anchor)?;
         let bytes = serde_json::to_vec(spec).map_err(StoreError::from)?;
         let id = id.map_or_else(|| format!("t_{}", uuid::Uuid::now_v7().simple()), str::to_string);
         let file = format!("{id}.synthetic.json");
-        let rec = record(&id, name, "synthetic", &grid, sha256_hex(&bytes), file);
+        let rec =
+            TerrainRecord { anchor_source: source, ..record(&id, name, "synthetic", &grid, sha256_hex(&bytes), file) };
         self.commit(store, &rec, &bytes, grid)
     }
 
@@ -195,6 +262,10 @@ impl TerrainFiles {
         } else {
             read_terrain(&bytes, &ReadLimits { max_cells: u64::MAX }).map_err(format_error)?.0
         };
+        let mut grid = grid;
+        if grid.georef.geodetic_anchor.is_none() {
+            grid.georef.geodetic_anchor = rec.geodetic_anchor;
+        }
         let grid = Arc::new(grid);
         self.remember(&rec.id, grid.clone());
         Ok(grid)

@@ -9,6 +9,7 @@
 pub mod files;
 pub mod sqlite;
 
+use crate::planning::GeodeticAnchor;
 use serde::{Deserialize, Serialize};
 
 /// Milliseconds since the Unix epoch.
@@ -279,6 +280,11 @@ pub struct TerrainRecord {
     pub nodata_cells: i64,
     /// The CRS the file named.
     pub crs: Option<String>,
+    /// A planar point with its WGS 84 position: read from a geographic file, or
+    /// given at upload.
+    pub geodetic_anchor: Option<GeodeticAnchor>,
+    /// Where the anchor came from: `file` or `upload`.
+    pub anchor_source: Option<String>,
     /// Digest of the stored file.
     pub sha256: String,
     /// File name under the terrain directory.

@@ -1,59 +1,14 @@
-//! The embedded store: SQLite in WAL mode with `synchronous=FULL`, one writer
-//! connection and a few readers.
-
-use std::path::Path;
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+//! [`JobStore`] on SQLite.
 
 use rusqlite::{Connection, OptionalExtension, Row, params};
 
-use super::{
-    CancelOutcome, Finish, Job, JobFilter, JobKind, JobStatus, JobStore, Millis, NewJob, StoreError, TerrainRecord,
-    TerrainStore, now_ms,
+use super::SqliteStore;
+use crate::service::store::{
+    CancelOutcome, Finish, Job, JobFilter, JobKind, JobStatus, JobStore, Millis, NewJob, StoreError, now_ms,
 };
-
-const SCHEMA: &str = "
-CREATE TABLE IF NOT EXISTS terrains (
-    id TEXT PRIMARY KEY, name TEXT NOT NULL, format TEXT NOT NULL,
-    cols INTEGER NOT NULL, rows INTEGER NOT NULL, cell_dx REAL NOT NULL, cell_dy REAL NOT NULL,
-    origin_x REAL NOT NULL, origin_y REAL NOT NULL, max_x REAL NOT NULL, max_y REAL NOT NULL,
-    z_min REAL NOT NULL, z_max REAL NOT NULL, nodata_cells INTEGER NOT NULL, crs TEXT,
-    sha256 TEXT NOT NULL, file TEXT NOT NULL, created_at INTEGER NOT NULL);
-CREATE TABLE IF NOT EXISTS jobs (
-    seq INTEGER PRIMARY KEY AUTOINCREMENT, id TEXT NOT NULL UNIQUE, kind TEXT NOT NULL,
-    status TEXT NOT NULL, terrain_id TEXT NOT NULL, payload TEXT NOT NULL,
-    idempotency_key TEXT UNIQUE, body_sha256 TEXT,
-    created_at INTEGER NOT NULL, started_at INTEGER, finished_at INTEGER,
-    progress_phase TEXT, progress_fraction REAL NOT NULL DEFAULT 0,
-    result TEXT, error TEXT, attempts INTEGER NOT NULL DEFAULT 0,
-    lease_owner TEXT, lease_expires_at INTEGER, cancel_requested INTEGER NOT NULL DEFAULT 0);
-CREATE INDEX IF NOT EXISTS jobs_status ON jobs(status, seq);
-CREATE INDEX IF NOT EXISTS jobs_terrain ON jobs(terrain_id, status);
-";
 
 const JOB_COLS: &str = "seq, id, kind, status, terrain_id, payload, created_at, started_at, finished_at, \
     progress_phase, progress_fraction, result, error, attempts, lease_owner, lease_expires_at, cancel_requested";
-
-const TERRAIN_COLS: &str = "id, name, format, cols, rows, cell_dx, cell_dy, origin_x, origin_y, max_x, max_y, \
-    z_min, z_max, nodata_cells, crs, sha256, file, created_at";
-
-const READERS: usize = 3;
-
-/// The SQLite store.
-pub struct SqliteStore {
-    writer: Mutex<Connection>,
-    readers: Vec<Mutex<Connection>>,
-    next: AtomicUsize,
-}
-
-fn open(path: &Path) -> Result<Connection, StoreError> {
-    let c = Connection::open(path)?;
-    c.busy_timeout(std::time::Duration::from_secs(10))?;
-    c.pragma_update(None, "journal_mode", "WAL")?;
-    c.pragma_update(None, "synchronous", "FULL")?;
-    c.pragma_update(None, "foreign_keys", "ON")?;
-    Ok(c)
-}
 
 fn job_from_row(r: &Row) -> rusqlite::Result<Job> {
     let status: String = r.get(3)?;
@@ -78,61 +33,9 @@ fn job_from_row(r: &Row) -> rusqlite::Result<Job> {
     })
 }
 
-fn terrain_from_row(r: &Row) -> rusqlite::Result<TerrainRecord> {
-    Ok(TerrainRecord {
-        id: r.get(0)?,
-        name: r.get(1)?,
-        format: r.get(2)?,
-        cols: r.get(3)?,
-        rows: r.get(4)?,
-        cell_dx: r.get(5)?,
-        cell_dy: r.get(6)?,
-        origin_x: r.get(7)?,
-        origin_y: r.get(8)?,
-        max_x: r.get(9)?,
-        max_y: r.get(10)?,
-        z_min: r.get(11)?,
-        z_max: r.get(12)?,
-        nodata_cells: r.get(13)?,
-        crs: r.get(14)?,
-        sha256: r.get(15)?,
-        file: r.get(16)?,
-        created_at: r.get(17)?,
-    })
-}
-
 fn get_job_on(c: &Connection, id: &str) -> Result<Option<Job>, StoreError> {
     let sql = format!("SELECT {JOB_COLS} FROM jobs WHERE id = ?1");
     Ok(c.prepare_cached(&sql)?.query_row([id], job_from_row).optional()?)
-}
-
-impl SqliteStore {
-    /// Opens (creating) `path` and its schema.
-    ///
-    /// # Errors
-    /// When the database cannot be opened or migrated.
-    pub fn open(path: &Path) -> Result<SqliteStore, StoreError> {
-        let writer = open(path)?;
-        writer.execute_batch(SCHEMA)?;
-        let readers = (0..READERS).map(|_| open(path).map(Mutex::new)).collect::<Result<_, _>>()?;
-        Ok(SqliteStore { writer: Mutex::new(writer), readers, next: AtomicUsize::new(0) })
-    }
-
-    fn write<T>(&self, f: impl FnOnce(&mut Connection) -> Result<T, StoreError>) -> Result<T, StoreError> {
-        let mut c = self.writer.lock().unwrap_or_else(|p| p.into_inner());
-        f(&mut c)
-    }
-
-    fn read<T>(&self, f: impl FnOnce(&Connection) -> Result<T, StoreError>) -> Result<T, StoreError> {
-        let start = self.next.fetch_add(1, Ordering::Relaxed);
-        for k in 0..self.readers.len() {
-            if let Ok(c) = self.readers[(start + k) % self.readers.len()].try_lock() {
-                return f(&c);
-            }
-        }
-        let c = self.readers[start % self.readers.len()].lock().unwrap_or_else(|p| p.into_inner());
-        f(&c)
-    }
 }
 
 impl JobStore for SqliteStore {
@@ -361,74 +264,5 @@ impl JobStore for SqliteStore {
 
     fn ping(&self) -> Result<(), StoreError> {
         self.read(|c| Ok(c.query_row("SELECT 1", [], |r| r.get::<_, i64>(0)).map(|_| ())?))
-    }
-}
-
-impl TerrainStore for SqliteStore {
-    fn insert_terrain(&self, t: &TerrainRecord) -> Result<(), StoreError> {
-        self.write(|c| {
-            let n = c.execute(
-                &format!(
-                    "INSERT OR IGNORE INTO terrains ({TERRAIN_COLS}) VALUES \
-                     (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)"
-                ),
-                params![
-                    t.id,
-                    t.name,
-                    t.format,
-                    t.cols,
-                    t.rows,
-                    t.cell_dx,
-                    t.cell_dy,
-                    t.origin_x,
-                    t.origin_y,
-                    t.max_x,
-                    t.max_y,
-                    t.z_min,
-                    t.z_max,
-                    t.nodata_cells,
-                    t.crs,
-                    t.sha256,
-                    t.file,
-                    t.created_at
-                ],
-            )?;
-            if n == 1 { Ok(()) } else { Err(StoreError::Duplicate(t.id.clone())) }
-        })
-    }
-
-    fn get_terrain(&self, id: &str) -> Result<Option<TerrainRecord>, StoreError> {
-        self.read(|c| {
-            let sql = format!("SELECT {TERRAIN_COLS} FROM terrains WHERE id = ?1");
-            Ok(c.prepare_cached(&sql)?.query_row([id], terrain_from_row).optional()?)
-        })
-    }
-
-    fn list_terrains(&self) -> Result<Vec<TerrainRecord>, StoreError> {
-        self.read(|c| {
-            let sql = format!("SELECT {TERRAIN_COLS} FROM terrains ORDER BY created_at DESC, id");
-            let mut st = c.prepare_cached(&sql)?;
-            let rows = st.query_map([], terrain_from_row)?;
-            Ok(rows.collect::<Result<Vec<_>, _>>()?)
-        })
-    }
-
-    fn delete_terrain(&self, id: &str) -> Result<Option<TerrainRecord>, StoreError> {
-        self.write(|c| {
-            let tx = c.transaction()?;
-            let sql = format!("SELECT {TERRAIN_COLS} FROM terrains WHERE id = ?1");
-            let Some(row) = tx.query_row(&sql, [id], terrain_from_row).optional()? else { return Ok(None) };
-            let busy: i64 = tx.query_row(
-                "SELECT EXISTS (SELECT 1 FROM jobs WHERE terrain_id = ?1 AND status IN ('queued', 'running'))",
-                [id],
-                |r| r.get(0),
-            )?;
-            if busy != 0 {
-                return Err(StoreError::TerrainInUse(id.to_string()));
-            }
-            tx.execute("DELETE FROM terrains WHERE id = ?1", [id])?;
-            tx.commit()?;
-            Ok(Some(row))
-        })
     }
 }

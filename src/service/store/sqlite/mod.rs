@@ -1,0 +1,138 @@
+//! The embedded store: SQLite in WAL mode with `synchronous=FULL`, one writer
+//! connection and a few readers. [`jobs`] and [`terrains`] implement the two store
+//! traits on it.
+
+mod jobs;
+mod terrains;
+
+use std::path::Path;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rusqlite::Connection;
+
+use super::StoreError;
+
+const SCHEMA: &str = "
+CREATE TABLE IF NOT EXISTS terrains (
+    id TEXT PRIMARY KEY, name TEXT NOT NULL, format TEXT NOT NULL,
+    cols INTEGER NOT NULL, rows INTEGER NOT NULL, cell_dx REAL NOT NULL, cell_dy REAL NOT NULL,
+    origin_x REAL NOT NULL, origin_y REAL NOT NULL, max_x REAL NOT NULL, max_y REAL NOT NULL,
+    z_min REAL NOT NULL, z_max REAL NOT NULL, nodata_cells INTEGER NOT NULL, crs TEXT,
+    sha256 TEXT NOT NULL, file TEXT NOT NULL, created_at INTEGER NOT NULL);
+CREATE TABLE IF NOT EXISTS jobs (
+    seq INTEGER PRIMARY KEY AUTOINCREMENT, id TEXT NOT NULL UNIQUE, kind TEXT NOT NULL,
+    status TEXT NOT NULL, terrain_id TEXT NOT NULL, payload TEXT NOT NULL,
+    idempotency_key TEXT UNIQUE, body_sha256 TEXT,
+    created_at INTEGER NOT NULL, started_at INTEGER, finished_at INTEGER,
+    progress_phase TEXT, progress_fraction REAL NOT NULL DEFAULT 0,
+    result TEXT, error TEXT, attempts INTEGER NOT NULL DEFAULT 0,
+    lease_owner TEXT, lease_expires_at INTEGER, cancel_requested INTEGER NOT NULL DEFAULT 0);
+CREATE INDEX IF NOT EXISTS jobs_status ON jobs(status, seq);
+CREATE INDEX IF NOT EXISTS jobs_terrain ON jobs(terrain_id, status);
+";
+
+/// Schema changes after [`SCHEMA`], applied in order; `PRAGMA user_version` counts
+/// those already applied, so a database written by an older build is brought up to
+/// date on open.
+const MIGRATIONS: &[&str] = &[
+    // 1: the geodetic anchor of a terrain (read from a geographic file or given at upload)
+    "ALTER TABLE terrains ADD COLUMN anchor_x REAL;
+     ALTER TABLE terrains ADD COLUMN anchor_y REAL;
+     ALTER TABLE terrains ADD COLUMN anchor_lat REAL;
+     ALTER TABLE terrains ADD COLUMN anchor_lon REAL;
+     ALTER TABLE terrains ADD COLUMN anchor_source TEXT;",
+];
+
+const READERS: usize = 3;
+
+/// The SQLite store.
+pub struct SqliteStore {
+    writer: Mutex<Connection>,
+    readers: Vec<Mutex<Connection>>,
+    next: AtomicUsize,
+}
+
+fn open(path: &Path) -> Result<Connection, StoreError> {
+    let c = Connection::open(path)?;
+    c.busy_timeout(std::time::Duration::from_secs(10))?;
+    c.pragma_update(None, "journal_mode", "WAL")?;
+    c.pragma_update(None, "synchronous", "FULL")?;
+    c.pragma_update(None, "foreign_keys", "ON")?;
+    Ok(c)
+}
+
+/// Applies the [`MIGRATIONS`] not yet applied, each in its own transaction.
+fn migrate(c: &mut Connection) -> Result<(), StoreError> {
+    let done: usize = c.query_row("PRAGMA user_version", [], |r| r.get::<_, i64>(0))?.try_into().unwrap_or(0);
+    for (k, sql) in MIGRATIONS.iter().enumerate().skip(done) {
+        let tx = c.transaction()?;
+        tx.execute_batch(sql)?;
+        tx.pragma_update(None, "user_version", (k + 1) as i64)?;
+        tx.commit()?;
+    }
+    Ok(())
+}
+impl SqliteStore {
+    /// Opens (creating) `path` and its schema.
+    ///
+    /// # Errors
+    /// When the database cannot be opened or migrated.
+    pub fn open(path: &Path) -> Result<SqliteStore, StoreError> {
+        let mut writer = open(path)?;
+        writer.execute_batch(SCHEMA)?;
+        migrate(&mut writer)?;
+        let readers = (0..READERS).map(|_| open(path).map(Mutex::new)).collect::<Result<_, _>>()?;
+        Ok(SqliteStore { writer: Mutex::new(writer), readers, next: AtomicUsize::new(0) })
+    }
+
+    fn write<T>(&self, f: impl FnOnce(&mut Connection) -> Result<T, StoreError>) -> Result<T, StoreError> {
+        let mut c = self.writer.lock().unwrap_or_else(|p| p.into_inner());
+        f(&mut c)
+    }
+
+    fn read<T>(&self, f: impl FnOnce(&Connection) -> Result<T, StoreError>) -> Result<T, StoreError> {
+        let start = self.next.fetch_add(1, Ordering::Relaxed);
+        for k in 0..self.readers.len() {
+            if let Ok(c) = self.readers[(start + k) % self.readers.len()].try_lock() {
+                return f(&c);
+            }
+        }
+        let c = self.readers[start % self.readers.len()].lock().unwrap_or_else(|p| p.into_inner());
+        f(&c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::service::store::TerrainStore;
+
+    #[test]
+    fn a_database_from_before_the_migrations_is_brought_up_to_date() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("jobs.sqlite");
+        {
+            // What a build without the migrations left behind: the base schema and a row.
+            let c = open(&path).unwrap();
+            c.execute_batch(SCHEMA).unwrap();
+            c.execute(
+                "INSERT INTO terrains (id, name, format, cols, rows, cell_dx, cell_dy, origin_x, origin_y, max_x, \
+                 max_y, z_min, z_max, nodata_cells, crs, sha256, file, created_at) \
+                 VALUES ('old', 'old', 'esri_ascii', 2, 2, 1, 1, 0, 0, 2, 2, 0, 1, 0, NULL, 'ab', 'old.asc', 7)",
+                [],
+            )
+            .unwrap();
+        }
+        let store = SqliteStore::open(&path).unwrap();
+        let old = store.get_terrain("old").unwrap().expect("the row survives");
+        assert_eq!((old.geodetic_anchor, old.anchor_source), (None, None));
+        let version = |s: &SqliteStore| s.read(|c| Ok(c.query_row("PRAGMA user_version", [], |r| r.get::<_, i64>(0))?));
+        assert_eq!(version(&store).unwrap(), MIGRATIONS.len() as i64);
+        drop(store);
+        // Opening again applies nothing twice.
+        let again = SqliteStore::open(&path).unwrap();
+        assert_eq!(version(&again).unwrap(), MIGRATIONS.len() as i64);
+        assert_eq!(again.list_terrains().unwrap().len(), 1);
+    }
+}
