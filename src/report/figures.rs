@@ -48,14 +48,42 @@ fn frame(out: &mut String, title: &str, x_label: &str, y_label: &str) {
     );
 }
 
-fn axes(out: &mut String, (x0, x1): (f64, f64), y_range: Option<(f64, f64)>, fmt_x: &dyn Fn(f64) -> String) {
+/// A chart's vertical axis: the range of values it shows and whether it is logarithmic.
+#[derive(Debug, Clone, Copy)]
+struct YAxis {
+    lo: f64,
+    hi: f64,
+    log: bool,
+}
+
+impl YAxis {
+    /// The fraction of the plot's height (0 at the bottom) at which `v` is drawn.
+    fn fraction(&self, v: f64) -> f64 {
+        if self.log {
+            (v.log10() - self.lo.log10()) / (self.hi.log10() - self.lo.log10())
+        } else {
+            (v - self.lo) / (self.hi - self.lo)
+        }
+    }
+
+    /// Tick values: a nice linear step, or 1, 2 and 5 times the powers of ten.
+    fn ticks(&self) -> Vec<f64> {
+        if self.log {
+            let (a, b) = (self.lo.log10().floor() as i32, self.hi.log10().ceil() as i32);
+            let all = (a..=b).flat_map(|k| [1.0, 2.0, 5.0].map(|m| m * 10f64.powi(k)));
+            return all.filter(|v| *v >= self.lo && *v <= self.hi).collect();
+        }
+        let step = nice_step(self.hi - self.lo, 7.0);
+        let first = (self.lo / step).ceil() as i64;
+        (first..).map(|k| k as f64 * step).take_while(|v| *v <= self.hi + 1e-9 * step).collect()
+    }
+}
+
+fn axes(out: &mut String, (x0, x1): (f64, f64), y_axis: Option<YAxis>, fmt_x: &dyn Fn(f64) -> String) {
     let (pw, ph) = (W - L - R, H - T - B);
     let _ = writeln!(out, "<rect x=\"{L}\" y=\"{T}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" stroke=\"#444\"/>");
-    let (y0, y1) = y_range.unwrap_or((0.0, 1.0));
-    let ys = nice_step(y1 - y0, 5.0);
-    let mut v = (y0 / ys).ceil() * ys;
-    while y_range.is_some() && v <= y1 + 1e-9 * ys {
-        let y = T + ph * (1.0 - (v - y0) / (y1 - y0));
+    for (v, ya) in y_axis.iter().flat_map(|a| a.ticks().into_iter().map(move |v| (v, a))) {
+        let y = T + ph * (1.0 - ya.fraction(v));
         let _ = writeln!(
             out,
             "<line x1=\"{L}\" y1=\"{y:.1}\" x2=\"{:.1}\" y2=\"{y:.1}\" stroke=\"#ddd\"/>\
@@ -65,7 +93,6 @@ fn axes(out: &mut String, (x0, x1): (f64, f64), y_range: Option<(f64, f64)>, fmt
             y + 4.0,
             trim(v)
         );
-        v += ys;
     }
     let xs = nice_step(x1 - x0, 8.0);
     let mut u = (x0 / xs).ceil() * xs;
@@ -90,26 +117,68 @@ fn trim(v: f64) -> String {
     if s == "-0" { "0".into() } else { s.to_string() }
 }
 
-/// A line chart of best-so-far values per iteration.
+/// Values spanning more than this factor (all positive) get a logarithmic axis, so
+/// one run's high first iterations do not flatten the others' curves.
+pub const LOG_AXIS_SPAN: f64 = 3.0;
+
+/// Iterations at the start of a curve that may lie above the axis: a colony's first
+/// best is often many times its final one and would flatten every curve.
+pub const CLIPPED_ITERATIONS: usize = 3;
+
+/// The vertical axis for a chart's values: from the lowest value to the highest
+/// after the first [`CLIPPED_ITERATIONS`] (higher points are drawn on the top edge),
+/// padded 5 %, logarithmic when all positive and spanning more than
+/// [`LOG_AXIS_SPAN`]. Also returns whether points were clipped.
+fn y_axis_for(series: &[Series]) -> (YAxis, bool) {
+    let finite = |skip: usize| {
+        series
+            .iter()
+            .flat_map(move |s| s.values.iter().skip(skip.min(s.values.len().saturating_sub(1))))
+            .copied()
+            .filter(|v| v.is_finite())
+    };
+    let lo = finite(0).fold(f64::INFINITY, f64::min);
+    let (hi, top) =
+        (finite(0).fold(f64::NEG_INFINITY, f64::max), finite(CLIPPED_ITERATIONS).fold(f64::NEG_INFINITY, f64::max));
+    let clipped = top < hi && top > lo;
+    let hi = if clipped { top } else { hi };
+    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    (linear_or_log(lo, hi), clipped)
+}
+
+fn linear_or_log(lo: f64, hi: f64) -> YAxis {
+    if lo > 0.0 && hi / lo > LOG_AXIS_SPAN {
+        let pad = (hi / lo).powf(0.05);
+        return YAxis { lo: lo / pad, hi: hi * pad, log: true };
+    }
+    let pad = ((hi - lo) * 0.05).max(hi.abs() * 1e-3).max(1e-9);
+    YAxis { lo: lo - pad, hi: hi + pad, log: false }
+}
+
+/// A line chart of best-so-far values per iteration (the y axis as in
+/// [`y_axis_for`]; the SVG's `data-y-scale` says which scale, and the axis label
+/// says when the first iterations are clipped).
 ///
 /// # Returns
 /// A standalone SVG; each curve is a `<path class="series">`.
 pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> String {
     let mut out = String::new();
-    frame(&mut out, title, x_label, y_label);
+    let (y_axis, clipped) = y_axis_for(series);
+    let y_label = match (y_axis.log, clipped) {
+        (true, _) => format!("{y_label} (log scale)"),
+        (false, true) => format!("{y_label} (first iterations clipped)"),
+        (false, false) => y_label.to_string(),
+    };
+    frame(&mut out, title, x_label, &y_label);
+    let _ = writeln!(out, "<g data-y-scale=\"{}\"/>", if y_axis.log { "log" } else { "linear" });
     let n = series.iter().map(|s| s.values.len()).max().unwrap_or(1).max(2);
-    let finite = || series.iter().flat_map(|s| &s.values).copied().filter(|v| v.is_finite());
-    let (lo, hi) = finite().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
-    let pad = ((hi - lo) * 0.05).max(hi.abs() * 1e-3).max(1e-9);
-    let (y0, y1) = (lo - pad, hi + pad);
-    axes(&mut out, (1.0, n as f64), Some((y0, y1)), &|u| trim(u));
+    axes(&mut out, (1.0, n as f64), Some(y_axis), &|u| trim(u));
     let (pw, ph) = (W - L - R, H - T - B);
     for (k, s) in series.iter().enumerate() {
         let mut d = String::new();
         for (i, v) in s.values.iter().enumerate().filter(|(_, v)| v.is_finite()) {
             let x = L + pw * i as f64 / (n - 1) as f64;
-            let y = T + ph * (1.0 - (v - y0) / (y1 - y0));
+            let y = T + ph * (1.0 - y_axis.fraction(v.min(y_axis.hi)));
             let _ = write!(d, "{}{x:.1} {y:.1}", if d.is_empty() { "M" } else { "L" });
         }
         let c = track_colour(k);
@@ -203,4 +272,56 @@ pub fn arrival_timeline(title: &str, cases: &[(&str, &Coordination)]) -> String 
     );
     out.push_str("</svg>\n");
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn series(values: &[f64]) -> Vec<Series> {
+        vec![Series { label: "a".into(), values: values.to_vec() }]
+    }
+
+    /// The y pixel of every point of the first curve.
+    fn path_ys(svg: &str) -> Vec<f64> {
+        let d = svg.split("class=\"series\" d=\"").nth(1).unwrap().split('"').next().unwrap();
+        d.split(['M', 'L']).filter(|p| !p.is_empty()).map(|p| p.split(' ').nth(1).unwrap().parse().unwrap()).collect()
+    }
+
+    #[test]
+    fn a_wide_span_gets_a_log_axis_and_a_narrow_one_a_linear_axis() {
+        let wide = line_chart("t", "x", "J", &series(&[100_000.0, 1000.0, 100.0, 100.0]));
+        assert!(wide.contains("data-y-scale=\"log\"") && wide.contains("J (log scale)"));
+        let ys = path_ys(&wide);
+        // equal ratios are equal distances on a log axis
+        assert!(((ys[1] - ys[0]) - 2.0 * (ys[2] - ys[1])).abs() < 0.2, "{ys:?}");
+        let narrow = line_chart("t", "x", "J", &series(&[120.0, 110.0, 100.0, 100.0]));
+        assert!(narrow.contains("data-y-scale=\"linear\""));
+        let ys = path_ys(&narrow);
+        assert!(((ys[1] - ys[0]) - (ys[2] - ys[1])).abs() < 0.2, "{ys:?}");
+        // zero or negative values never go on a log axis
+        assert!(line_chart("t", "x", "J", &series(&[0.0, 1000.0])).contains("data-y-scale=\"linear\""));
+    }
+
+    #[test]
+    fn a_high_start_is_clipped_to_the_top_edge() {
+        let svg = line_chart("t", "x", "J", &series(&[900.0, 700.0, 650.0, 110.0, 105.0, 100.0]));
+        assert!(svg.contains("first iterations clipped") && svg.contains("data-y-scale=\"linear\""));
+        let ys = path_ys(&svg);
+        assert_eq!(ys.len(), 6, "clipped points are still drawn");
+        let (top, bottom) = (T, H - B);
+        assert!(ys[..3].iter().all(|y| *y >= top && *y < ys[3]), "{ys:?}");
+        assert!(ys.iter().all(|y| *y >= top && *y <= bottom), "{ys:?}");
+        assert!(ys[3] - top < 0.06 * (bottom - top), "the first kept point is near the top: {ys:?}");
+    }
+
+    #[test]
+    fn ticks_stay_inside_the_axis() {
+        for axis in [YAxis { lo: 93.0, hi: 120_000.0, log: true }, YAxis { lo: -3.5, hi: 17.2, log: false }] {
+            let ticks = axis.ticks();
+            assert!(ticks.len() >= 3, "{axis:?}: {ticks:?}");
+            assert!(ticks.iter().all(|v| *v >= axis.lo && *v <= axis.hi), "{axis:?}: {ticks:?}");
+            assert!(ticks.windows(2).all(|w| w[0] < w[1]));
+        }
+    }
 }
