@@ -607,7 +607,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid field, unknown terrain, outside the terrain, limit exceeded, idempotency key reused
+          description: Invalid field (also a target or start on no-data, in a no-fly zone or over max_altitude_m), unknown terrain, outside the terrain, limit exceeded, idempotency key reused
           content:
             application/problem+json:
               schema:

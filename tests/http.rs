@@ -394,11 +394,28 @@ async fn failed_jobs_store_the_same_problem_body() {
     assert_eq!(job["status"], "failed", "{job}");
     problem(&job["error"], 422, "unreachable");
     assert_eq!(job["error"]["field"], "target");
+    // Endpoints on impassable terrain are refused at submit, naming the field.
     let mut inside = quick_mission(&t, 1);
-    inside["no_fly_zones"] = json!([{"center": {"x": 50.0, "y": 60.0}, "radius_m": 100.0}]);
-    let job = s.wait_done(&s.submit(&inside).await).await;
-    problem(&job["error"], 422, "invalid_field");
-    assert_eq!(job["error"]["field"], "uavs[0].start", "start inside impassable terrain");
+    inside["no_fly_zones"] = json!([{"id": "base", "center": {"x": 50.0, "y": 60.0}, "radius_m": 100.0}]);
+    let (st, body) = s.post_json("/v1/missions", &inside).await;
+    assert_eq!(st, 422);
+    problem(&body, 422, "invalid_field");
+    assert_eq!(body["field"], "uavs[0].start", "start inside a no-fly zone");
+    assert!(body["detail"].as_str().unwrap().contains("no-fly zone base"), "{body}");
+    let mut ceiling = quick_mission(&t, 1);
+    ceiling["constraints"] = json!({"clearance_m": 50.0, "max_altitude_m": 120.0});
+    let (st, body) = s.post_json("/v1/missions", &ceiling).await;
+    assert_eq!((st, body["field"].as_str()), (StatusCode::UNPROCESSABLE_ENTITY, Some("target")), "{body}");
+    assert!(body["detail"].as_str().unwrap().contains("max_altitude_m"), "{body}");
+    let dem = std::fs::read(root().join("tests/fixtures/dem/ridge-utm.asc")).unwrap();
+    let utm: Value = s.client.post(s.url("/v1/terrains")).body(dem).send().await.unwrap().json().await.unwrap();
+    let on_nodata = json!({"terrain_id": utm["id"], "target": {"x": 403_015.0, "y": 4_062_745.0},
+        "uavs": [{"id": "a", "start": {"x": 401_000.0, "y": 4_061_000.0}}]});
+    let (st, body) = s.post_json("/v1/missions", &on_nodata).await;
+    assert_eq!((st, body["field"].as_str()), (StatusCode::UNPROCESSABLE_ENTITY, Some("target")), "{body}");
+    assert!(body["detail"].as_str().unwrap().contains("no-data"), "{body}");
+    let (_, jobs) = s.get("/v1/jobs?limit=100").await;
+    assert_eq!(jobs["jobs"].as_array().unwrap().len(), 1, "refused missions are not queued: {jobs}");
     // A panic inside the planner fails the job; the server keeps serving.
     let job = s.wait_done(&s.submit(&quick_mission(&t, 666)).await).await;
     assert_eq!(job["status"], "failed");

@@ -172,3 +172,66 @@ fn the_first_failing_uav_in_mission_order_is_the_one_reported() {
         }
     }
 }
+
+mod endpoint_checks {
+    use proptest::prelude::*;
+    use uav_planner::planning::endpoints::check_endpoints;
+    use uav_planner::planning::mission::{Mission, NoFlyZone, Xy};
+    use uav_planner::planning::plan::build_space;
+    use uav_planner::planning::{Grid, Point2};
+
+    /// A random terrain with no-data cells, a mountain, no-fly zones and a ceiling.
+    fn case() -> impl Strategy<Value = (Grid, Mission)> {
+        let heights = proptest::collection::vec(prop_oneof![9 => 0.0..300.0f64, 1 => Just(f64::NAN)], 12 * 10);
+        let zones = proptest::collection::vec((0.0..360.0f64, 0.0..300.0f64, 5.0..60.0f64), 0..4);
+        let points = proptest::collection::vec((0.0..360.0f64, 0.0..300.0f64), 2..6);
+        (heights, zones, points, proptest::option::of(150.0..400.0f64), 0.0..80.0f64).prop_filter_map(
+            "not all no-data",
+            |(heights, zones, points, ceiling, clearance)| {
+                let grid = Grid::new(12, 10, 30.0, 30.0, Point2::new(0.0, 0.0), heights).ok()?;
+                let uavs: Vec<serde_json::Value> = points[1..]
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (x, y))| serde_json::json!({"id": format!("u{i}"), "start": {"x": x, "y": y}}))
+                    .collect();
+                let mission = serde_json::json!({
+                    "target": {"x": points[0].0, "y": points[0].1}, "uavs": uavs,
+                    "threats": [{"center": {"x": 180.0, "y": 150.0}, "peak": {"height_m": 250.0, "spread_m": {"x": 60.0, "y": 80.0}}}],
+                    "constraints": {"clearance_m": clearance, "max_altitude_m": ceiling},
+                });
+                let mut m: Mission = serde_json::from_value(mission).ok()?;
+                m.no_fly_zones =
+                    zones.iter().map(|(x, y, r)| NoFlyZone { id: None, center: Xy { x: *x, y: *y }, radius_m: *r }).collect();
+                Some((grid, m))
+            },
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        /// Sound: a point refused before planning is impassable on the built surface.
+        /// Complete for what needs no surface: every no-data or no-fly endpoint is refused.
+        #[test]
+        fn the_pre_check_refuses_only_impassable_points((grid, m) in case()) {
+            let space = build_space(&grid, &m).unwrap();
+            let points: Vec<(String, Xy)> = std::iter::once(("target".to_string(), m.target))
+                .chain(m.uavs.iter().enumerate().map(|(i, u)| (format!("uavs[{i}].start"), u.start)))
+                .collect();
+            match check_endpoints(&grid, &m) {
+                Err(e) => {
+                    let (field, p) = points.iter().find(|(f, _)| *f == e.field).expect("a known field");
+                    prop_assert!(!space.surface.passable_at(p.point()), "{field}: {e} but the surface is passable there");
+                }
+                Ok(()) => {
+                    for (field, p) in &points {
+                        let (c, r) = grid.cell_of(p.point());
+                        let centre = grid.cell_center(c, r);
+                        prop_assert!(!grid.heights()[grid.index(c, r)].is_nan(), "{field} on no-data accepted");
+                        prop_assert!(!m.no_fly_zones.iter().any(|z| z.covers(centre)), "{field} in a no-fly zone accepted");
+                    }
+                }
+            }
+        }
+    }
+}

@@ -87,6 +87,13 @@ pub struct NoFlyZone {
     pub radius_m: f64,
 }
 
+impl NoFlyZone {
+    /// Whether a point (a cell centre) lies inside the zone, its boundary included.
+    pub fn covers(&self, p: Point2) -> bool {
+        (p - self.center.point()).norm_squared() <= self.radius_m * self.radius_m
+    }
+}
+
 /// Which planner to run (SPEC 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -9,6 +9,7 @@ pub mod abc;
 pub mod constraints;
 pub mod control;
 pub mod coordination;
+pub mod endpoints;
 pub mod export;
 pub mod formats;
 pub mod geo;

@@ -10,6 +10,7 @@ use rayon::prelude::*;
 use super::constraints::{Limits, check_track};
 use super::control::{Phase, RunControl};
 use super::coordination::{CoordinationRequest, CoordinationUav, coordinate};
+use super::endpoints::check_endpoints;
 use super::grid::{Grid, GridError, Point2};
 use super::mission::{Algorithm, Mission, Xy};
 use super::planners::{PlannerFailure, UavPlan, plan_uav};
@@ -107,6 +108,7 @@ pub fn plan_mission(
 ) -> Result<PlanResult, PlanError> {
     let t0 = Instant::now();
     validate_mission(mission).map_err(PlanError::Invalid)?;
+    check_endpoints(terrain, mission).map_err(PlanError::Invalid)?;
     if terrain.len() >= u32::MAX as usize {
         let reason = format!("the terrain has {} cells; the planners index at most {}", terrain.len(), u32::MAX - 1);
         return Err(PlanError::Invalid(FieldError::new("terrain_id", reason)));

@@ -322,12 +322,11 @@ fn relax(
 
 fn mark_zone(g: &Grid, zone: &NoFlyZone, passable: &mut [bool]) {
     let c = zone.center.point();
-    let r2 = zone.radius_m * zone.radius_m;
     let (c0, r0) = g.cell_of(c - Point2::new(zone.radius_m, zone.radius_m));
     let (c1, r1) = g.cell_of(c + Point2::new(zone.radius_m, zone.radius_m));
     for row in r0..=r1 {
         for col in c0..=c1 {
-            if (g.cell_center(col, row) - c).norm_squared() <= r2 {
+            if zone.covers(g.cell_center(col, row)) {
                 passable[g.index(col, row)] = false;
             }
         }

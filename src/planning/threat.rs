@@ -62,22 +62,33 @@ pub fn fuse_peaks(dem: &Grid, threats: &[Threat]) -> Result<Grid, GridError> {
     let mut values = dem.heights().to_vec();
     values.par_chunks_mut(dem.cols()).enumerate().for_each(|(row, line)| {
         for (col, z) in line.iter_mut().enumerate() {
-            if z.is_nan() {
-                continue;
+            if !z.is_nan() {
+                *z = z.max(peak_sum(&peaks, dem.cell_center(col, row)));
             }
-            let c = dem.cell_center(col, row);
-            let z_peaks: f64 = peaks
-                .iter()
-                .map(|(p0, pk)| {
-                    let u = (c.x - p0.x) / pk.sx;
-                    let v = (c.y - p0.y) / pk.sy;
-                    pk.height * (-(u * u) - v * v).exp()
-                })
-                .sum();
-            *z = z.max(z_peaks);
         }
     });
     dem.with_values(values)
+}
+
+/// `sum_i peak_i(c)`: the threat mountains' height at a point.
+fn peak_sum(peaks: &[(Point2, Peak)], c: Point2) -> f64 {
+    peaks
+        .iter()
+        .map(|(p0, pk)| {
+            let u = (c.x - p0.x) / pk.sx;
+            let v = (c.y - p0.y) / pk.sy;
+            pk.height * (-(u * u) - v * v).exp()
+        })
+        .sum()
+}
+
+/// The fused height of one cell, as [`fuse_peaks`] computes it (`NaN` on no-data).
+///
+/// Complexity: O(peaks).
+pub fn fused_height(dem: &Grid, threats: &[Threat], col: usize, row: usize) -> f64 {
+    let z = dem.heights()[dem.index(col, row)];
+    let peaks: Vec<(Point2, Peak)> = threats.iter().filter_map(|t| t.peak.map(|p| (t.center, p))).collect();
+    if z.is_nan() { z } else { z.max(peak_sum(&peaks, dem.cell_center(col, row))) }
 }
 
 #[derive(Debug, Clone, Copy)]

@@ -10,6 +10,7 @@ use sha2::{Digest, Sha256};
 use super::extract::ApiJson;
 use super::views::JobReceipt;
 use crate::planning::Mission;
+use crate::planning::endpoints::check_endpoints;
 use crate::planning::validate::validate_mission;
 use crate::service::config::Limits;
 use crate::service::error::{ApiError, Code, Problem};
@@ -89,7 +90,7 @@ fn idempotency_key(headers: &HeaderMap) -> Option<String> {
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Over max_json_bytes", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid field, unknown terrain, outside the terrain, limit exceeded, idempotency key reused", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid field (also a target or start on no-data, in a no-fly zone or over max_altitude_m), unknown terrain, outside the terrain, limit exceeded, idempotency key reused", body = Problem, content_type = "application/problem+json"),
         (status = 429, description = "Too many requests", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Queue full or shutting down", body = Problem, content_type = "application/problem+json",
             headers(("Retry-After" = u64, description = "Seconds"))),
@@ -117,6 +118,11 @@ pub async fn create_mission(
                 ApiError::new(Code::UnknownTerrain, format!("no terrain with id {terrain_id:?}")).field("terrain_id")
             })?;
             check_bounds(&mission, &terrain)?;
+            // No-data, no-fly and over-altitude endpoints, on the cached grid: the
+            // same 422 the job would fail with, before it is accepted.
+            let grid = s.files.load(&terrain).map_err(|e| ApiError::internal(format!("stored terrain: {e}")))?;
+            check_endpoints(&grid, &mission)
+                .map_err(|f| ApiError::new(Code::InvalidField, f.to_string()).field(&f.field))?;
             let job = NewJob {
                 id: format!("j_{}", uuid::Uuid::now_v7().simple()),
                 kind: JobKind::Plan,
