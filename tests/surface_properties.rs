@@ -131,6 +131,37 @@ proptest! {
     }
 }
 
+/// `profile` by its definition: `steps + 1` evenly spaced samples read with the
+/// grid's own bilinear sampling, climb plus descent summed.
+fn profile_oracle(s: &Surface, a: Point2, b: Point2) -> f64 {
+    let g = &s.fused;
+    let steps = (((b.x - a.x).abs() / g.dx()).max((b.y - a.y).abs() / g.dy()) - 1e-9).ceil().max(1.0) as usize;
+    let z: Vec<f64> = (0..=steps).map(|k| s.height_at(a + (b - a) * (k as f64 / steps as f64))).collect();
+    z.windows(2).map(|w| (w[1] - w[0]).abs()).sum()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// Segments anywhere on the terrain, inside the lattice of cell centres (the
+    /// unclamped path) or reaching the half cell along its edges (clamped).
+    #[test]
+    fn profile_matches_its_definition(
+        g in grid_strategy().prop_filter("no no-data", |g| g.nodata_count() == 0),
+        p in params_strategy(),
+        ends in proptest::array::uniform4(0.0f64..1.0),
+    ) {
+        let s = Surface::build(g.clone(), &p, &[]);
+        let (lo, hi) = (g.origin(), g.far_corner());
+        let at = |fx: f64, fy: f64| Point2::new(lo.x + fx * (hi.x - lo.x), lo.y + fy * (hi.y - lo.y));
+        let (a, b) = (at(ends[0], ends[1]), at(ends[2], ends[3]));
+        let (climb, blocked) = s.profile(a, b);
+        let want = profile_oracle(&s, a, b);
+        prop_assert!((climb - want).abs() <= 1e-9 * want.max(1.0), "{climb} vs {want}");
+        prop_assert_eq!(blocked, 0);
+    }
+}
+
 #[test]
 fn a_spike_raises_a_cone_and_far_cells_keep_s0() {
     // A single spike on an 11 x 11 plain: at 45 degrees its cone drops 100 m per

@@ -103,6 +103,28 @@ impl Surface {
     /// Complexity: O(steps).
     pub fn profile(&self, a: Point2, b: Point2) -> (f64, usize) {
         let g = &self.fused;
+        let (umax, vmax) = ((g.cols() - 1) as f64, (g.rows() - 1) as f64);
+        let lattice = |p: Point2| ((p.x - g.origin().x) / g.dx() - 0.5, (p.y - g.origin().y) / g.dy() - 0.5);
+        let ((ua, va), (ub, vb)) = (lattice(a), lattice(b));
+        // Strictly inside the lattice of cell centres (with a margin far above the
+        // rounding of the sample positions), no sample needs clamping.
+        const MARGIN: f64 = 1e-6;
+        let inside = |u: f64, v: f64| u > MARGIN && u < umax - MARGIN && v > MARGIN && v < vmax - MARGIN;
+        match (inside(ua, va) && inside(ub, vb), self.any_impassable) {
+            (true, false) => self.profile_with::<false, false>(a, b),
+            (true, true) => self.profile_with::<true, false>(a, b),
+            (false, false) => self.profile_with::<false, true>(a, b),
+            (false, true) => self.profile_with::<true, true>(a, b),
+        }
+    }
+
+    /// [`profile`](Self::profile), with the impassable count and the clamping of
+    /// sample positions to the lattice compiled in or out (a segment whose ends are
+    /// strictly inside needs no clamp: every sample lies between them). Both paths
+    /// give bit-identical results where both apply.
+    #[inline(always)]
+    fn profile_with<const COUNT_BLOCKED: bool, const CLAMP: bool>(&self, a: Point2, b: Point2) -> (f64, usize) {
+        let g = &self.fused;
         let (cols, rows) = (g.cols(), g.rows());
         let (dx, dy, o) = (g.dx(), g.dy(), g.origin());
         let d = b - a;
@@ -111,24 +133,32 @@ impl Surface {
         let (du, dv) = (d.x / dx / steps as f64, d.y / dy / steps as f64);
         let (umax, vmax) = ((cols - 1) as f64, (rows - 1) as f64);
         let (last_i, last_j) = (cols.saturating_sub(2), rows.saturating_sub(2));
+        // The four corners of a sample's cell are at base, base + right, base + up,
+        // base + up + right; on a one-cell-wide grid the neighbour is the cell itself.
+        let (right, up) = (usize::from(cols > 1), if rows > 1 { cols } else { 0 });
         let s = &self.values[..];
         let (mut prev, mut climb, mut blocked) = (0.0, 0.0, 0usize);
         for k in 0..=steps {
-            let u = (u0 + du * k as f64).clamp(0.0, umax);
-            let v = (v0 + dv * k as f64).clamp(0.0, vmax);
-            let (i0, j0) = ((u as usize).min(last_i), (v as usize).min(last_j));
-            let (i1, j1) = ((i0 + 1).min(cols - 1), (j0 + 1).min(rows - 1));
+            let kf = k as f64;
+            // In [0, umax] x [0, vmax]: the signed conversion floors, exactly and cheaply.
+            let (u, v) = (u0 + du * kf, v0 + dv * kf);
+            let (u, v) = if CLAMP { (u.max(0.0).min(umax), v.max(0.0).min(vmax)) } else { (u, v) };
+            let (i0, j0) = (u as i64 as usize, v as i64 as usize);
+            let (i0, j0) = if CLAMP { (i0.min(last_i), j0.min(last_j)) } else { (i0, j0) };
             let (fu, fv) = (u - i0 as f64, v - j0 as f64);
-            let (r0, r1) = (j0 * cols, j1 * cols);
-            let lower = s[r0 + i0] + (s[r0 + i1] - s[r0 + i0]) * fu;
-            let upper = s[r1 + i0] + (s[r1 + i1] - s[r1 + i0]) * fu;
+            let base = j0 * cols + i0;
+            let corners = &s[base..=base + up + right];
+            let (s00, s10) = (corners[0], corners[right]);
+            let (s01, s11) = (corners[up], corners[up + right]);
+            let lower = s00 + (s10 - s00) * fu;
+            let upper = s01 + (s11 - s01) * fu;
             let z = lower + (upper - lower) * fv;
             if k > 0 {
                 climb += (z - prev).abs();
             }
             prev = z;
-            if self.any_impassable {
-                let (ci, cj) = (((u + 0.5) as usize).min(cols - 1), ((v + 0.5) as usize).min(rows - 1));
+            if COUNT_BLOCKED {
+                let (ci, cj) = (((u + 0.5) as i64 as usize).min(cols - 1), ((v + 0.5) as i64 as usize).min(rows - 1));
                 blocked += usize::from(!self.passable[cj * cols + ci]);
             }
         }
