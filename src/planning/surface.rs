@@ -107,7 +107,7 @@ impl Surface {
         let lattice = |p: Point2| ((p.x - g.origin().x) / g.dx() - 0.5, (p.y - g.origin().y) / g.dy() - 0.5);
         let ((ua, va), (ub, vb)) = (lattice(a), lattice(b));
         // Strictly inside the lattice of cell centres (with a margin far above the
-        // rounding of the sample positions), no sample needs clamping.
+        // rounding and drift of the sample positions), no sample needs clamping.
         const MARGIN: f64 = 1e-6;
         let inside = |u: f64, v: f64| u > MARGIN && u < umax - MARGIN && v > MARGIN && v < vmax - MARGIN;
         match (inside(ua, va) && inside(ub, vb), self.any_impassable) {
@@ -121,7 +121,7 @@ impl Surface {
     /// [`profile`](Self::profile), with the impassable count and the clamping of
     /// sample positions to the lattice compiled in or out (a segment whose ends are
     /// strictly inside needs no clamp: every sample lies between them). Both paths
-    /// give bit-identical results where both apply.
+    /// step the positions the same way, so they agree bit for bit where both apply.
     #[inline(always)]
     fn profile_with<const COUNT_BLOCKED: bool, const CLAMP: bool>(&self, a: Point2, b: Point2) -> (f64, usize) {
         let g = &self.fused;
@@ -138,11 +138,15 @@ impl Surface {
         let (right, up) = (usize::from(cols > 1), if rows > 1 { cols } else { 0 });
         let s = &self.values[..];
         let (mut prev, mut climb, mut blocked) = (0.0, 0.0, 0usize);
+        // Positions are stepped by addition: over any segment the drift (steps ulps of
+        // the position) is far below MARGIN, so unclamped samples stay inside.
+        let (mut uk, mut vk) = (u0, v0);
         for k in 0..=steps {
-            let kf = k as f64;
-            // In [0, umax] x [0, vmax]: the signed conversion floors, exactly and cheaply.
-            let (u, v) = (u0 + du * kf, v0 + dv * kf);
+            let (u, v) = (uk, vk);
+            uk += du;
+            vk += dv;
             let (u, v) = if CLAMP { (u.max(0.0).min(umax), v.max(0.0).min(vmax)) } else { (u, v) };
+            // In [0, umax] x [0, vmax]: the signed conversion floors, exactly and cheaply.
             let (i0, j0) = (u as i64 as usize, v as i64 as usize);
             let (i0, j0) = if CLAMP { (i0.min(last_i), j0.min(last_j)) } else { (i0, j0) };
             let (fu, fv) = (u - i0 as f64, v - j0 as f64);

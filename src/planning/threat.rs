@@ -50,7 +50,10 @@ impl Threat {
 /// `z(x,y) = max(z_dem(x,y), sum_i peak_i(x,y))` at every cell centre (SPEC 2);
 /// no-data cells stay no-data.
 ///
-/// Complexity: O(cells * peaks), rows in parallel.
+/// A peak is separable, `h exp(-u^2 - v^2) = h exp(-u^2) exp(-v^2)`, so each peak's
+/// factors are computed once per column and once per row.
+///
+/// Complexity: O(cells * peaks + (cols + rows) * peaks), rows in parallel.
 ///
 /// # Errors
 /// Only if the DEM itself was invalid (never for a checked grid).
@@ -59,27 +62,32 @@ pub fn fuse_peaks(dem: &Grid, threats: &[Threat]) -> Result<Grid, GridError> {
     if peaks.is_empty() {
         return Ok(dem.clone());
     }
+    let (cols, rows) = (dem.cols(), dem.rows());
+    // Per peak: h exp(-u^2) per column, exp(-v^2) per row.
+    let across: Vec<Vec<f64>> = peaks
+        .iter()
+        .map(|(p0, pk)| (0..cols).map(|c| pk.height * peak_factor(dem.cell_center(c, 0).x - p0.x, pk.sx)).collect())
+        .collect();
+    let along: Vec<Vec<f64>> = peaks
+        .iter()
+        .map(|(p0, pk)| (0..rows).map(|r| peak_factor(dem.cell_center(0, r).y - p0.y, pk.sy)).collect())
+        .collect();
     let mut values = dem.heights().to_vec();
-    values.par_chunks_mut(dem.cols()).enumerate().for_each(|(row, line)| {
+    values.par_chunks_mut(cols).enumerate().for_each(|(row, line)| {
         for (col, z) in line.iter_mut().enumerate() {
             if !z.is_nan() {
-                *z = z.max(peak_sum(&peaks, dem.cell_center(col, row)));
+                let z_peaks: f64 = across.iter().zip(&along).map(|(a, b)| a[col] * b[row]).sum();
+                *z = z.max(z_peaks);
             }
         }
     });
     dem.with_values(values)
 }
 
-/// `sum_i peak_i(c)`: the threat mountains' height at a point.
-fn peak_sum(peaks: &[(Point2, Peak)], c: Point2) -> f64 {
-    peaks
-        .iter()
-        .map(|(p0, pk)| {
-            let u = (c.x - p0.x) / pk.sx;
-            let v = (c.y - p0.y) / pk.sy;
-            pk.height * (-(u * u) - v * v).exp()
-        })
-        .sum()
+/// `exp(-(d / spread)^2)`.
+fn peak_factor(d: f64, spread: f64) -> f64 {
+    let u = d / spread;
+    (-(u * u)).exp()
 }
 
 /// The fused height of one cell, as [`fuse_peaks`] computes it (`NaN` on no-data).
@@ -87,8 +95,13 @@ fn peak_sum(peaks: &[(Point2, Peak)], c: Point2) -> f64 {
 /// Complexity: O(peaks).
 pub fn fused_height(dem: &Grid, threats: &[Threat], col: usize, row: usize) -> f64 {
     let z = dem.heights()[dem.index(col, row)];
-    let peaks: Vec<(Point2, Peak)> = threats.iter().filter_map(|t| t.peak.map(|p| (t.center, p))).collect();
-    if z.is_nan() { z } else { z.max(peak_sum(&peaks, dem.cell_center(col, row))) }
+    let c = dem.cell_center(col, row);
+    let z_peaks: f64 = threats
+        .iter()
+        .filter_map(|t| t.peak.map(|pk| (t.center, pk)))
+        .map(|(p0, pk)| pk.height * peak_factor(c.x - p0.x, pk.sx) * peak_factor(c.y - p0.y, pk.sy))
+        .sum();
+    if z.is_nan() { z } else { z.max(z_peaks) }
 }
 
 #[derive(Debug, Clone, Copy)]
