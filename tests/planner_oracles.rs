@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use uav_planner::planning::grid::{Grid, Point2};
 use uav_planner::planning::hybrid::optimal_search;
 use uav_planner::planning::mission::{Algorithm, Mission};
-use uav_planner::planning::search::{OrdF64, astar_grid};
+use uav_planner::planning::search::{OrdF64, astar_grid, lattice_distance};
 use uav_planner::planning::surface::{Surface, SurfaceParams};
 use uav_planner::planning::threat::{Threat, ThreatField};
 use uav_planner::planning::{PlanOptions, PlanningSpace, RunControl, plan_mission};
@@ -105,9 +105,10 @@ fn astar_equals_dijkstra_for_both_cost_variants() {
         let Some((s, g)) = passable_pair(&space, &mut rng) else { continue };
         let goal = space.surface.center(g);
         let k = 1.0 - space.beta;
-        // astar: fuel + height, h = distance
+        // astar: fuel + height, h = the lattice distance (as the planners use)
         let base = |a, d, b| space.edge_distance_cost(a, d, b);
-        let found = astar_grid(&space.surface, s, g, base, |c| (c - goal).norm(), &ctl).unwrap();
+        let found =
+            astar_grid(&space.surface, s, g, base, |c| lattice_distance(&space.surface, c, goal), &ctl).unwrap();
         let oracle = dijkstra(&space, s, g, base);
         assert_eq!(found.is_some(), oracle.is_some(), "seed {seed}: reachability");
         if let (Some(p), Some(o)) = (&found, oracle) {
@@ -116,9 +117,10 @@ fn astar_equals_dijkstra_for_both_cost_variants() {
             assert!(close(sum, p.cost), "seed {seed}: path cost {sum} vs reported {}", p.cost);
             checked += 1;
         }
-        // optimal: full J, h = (1 - beta) distance
+        // optimal: full J, h = (1 - beta) lattice distance
         let full = |a, d, b| space.edge_cost(a, d, b);
-        let found = astar_grid(&space.surface, s, g, full, |c| k * (c - goal).norm(), &ctl).unwrap();
+        let found =
+            astar_grid(&space.surface, s, g, full, |c| k * lattice_distance(&space.surface, c, goal), &ctl).unwrap();
         let oracle = dijkstra(&space, s, g, full);
         assert_eq!(found.is_some(), oracle.is_some());
         if let (Some(p), Some(o)) = (found, oracle) {

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::abc::{AbcParams, AbcRun, Objective, run_abc};
 use super::control::{Canceled, RunControl};
 use super::grid::Point2;
-use super::search::astar_grid;
+use super::search::{astar_grid, lattice_distance};
 use super::space::{PlanningSpace, SegmentCost};
 
 /// Added to `J` per impassable sample of a straight track, so any passable
@@ -254,7 +254,13 @@ pub fn optimal_search(
 ) -> Result<Option<Vec<usize>>, Canceled> {
     let goal = space.surface.center(to);
     let k = 1.0 - space.beta;
-    let path =
-        astar_grid(&space.surface, from, to, |a, d, b| space.edge_cost(a, d, b), |c| k * (c - goal).norm(), ctl)?;
+    let path = astar_grid(
+        &space.surface,
+        from,
+        to,
+        |a, d, b| space.edge_cost(a, d, b),
+        |c| k * lattice_distance(&space.surface, c, goal),
+        ctl,
+    )?;
     Ok(path.map(|p| p.cells))
 }

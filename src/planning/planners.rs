@@ -7,7 +7,7 @@ use super::control::{Canceled, RunControl};
 use super::grid::Point2;
 use super::hybrid::{HybridParams, RunStats, WaypointFrame, abc_waypoints, optimal_search, refine};
 use super::mission::{Algorithm, PlannerParams};
-use super::search::astar_grid;
+use super::search::{astar_grid, lattice_distance};
 use super::space::PlanningSpace;
 
 /// What a planner found for one UAV.
@@ -82,7 +82,7 @@ pub fn plan_uav(
                 start,
                 goal,
                 |a, d, b| space.edge_distance_cost(a, d, b),
-                |c| (c - goal_c).norm(),
+                |c| lattice_distance(&space.surface, c, goal_c),
                 ctl,
             )?
             .ok_or(PlannerFailure::Unreachable)?;

@@ -39,21 +39,50 @@ impl Ord for OrdF64 {
     }
 }
 
-#[derive(Debug, PartialEq, Eq)]
+/// An open-list entry: `f = g + h` and the cell. `f` is finite and non-negative
+/// (edge costs and heuristics are), and for those floats the bit patterns order like
+/// the values, so entries compare as integers: `(f bits, cell)`, the cell breaking
+/// ties so the search is deterministic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Open {
-    f: OrdF64,
+    f_bits: u64,
     cell: u32,
 }
+
+impl Open {
+    fn new(f: f64, cell: u32) -> Open {
+        debug_assert!(f >= 0.0 && f.is_finite(), "f = {f}");
+        // `+ 0.0` turns a -0.0 into 0.0.
+        Open { f_bits: (f + 0.0).to_bits(), cell }
+    }
+}
+
 impl Ord for Open {
     fn cmp(&self, other: &Self) -> Ordering {
         // BinaryHeap is a max-heap: smallest f first, then lowest cell index.
-        other.f.cmp(&self.f).then_with(|| other.cell.cmp(&self.cell))
+        other.f_bits.cmp(&self.f_bits).then_with(|| other.cell.cmp(&self.cell))
     }
 }
+
 impl PartialOrd for Open {
     fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
         Some(self.cmp(other))
     }
+}
+
+/// The length of the shortest 8-neighbour lattice path between two cell centres
+/// on an open grid: `min(a, b)` diagonal moves and the rest straight, with `a`, `b`
+/// the column and row differences. Every grid track is at least this long, and it
+/// obeys the triangle inequality, so it is an admissible and consistent A*
+/// heuristic for any edge cost of at least the move's length (it is never below the
+/// straight-line distance, so it prunes more).
+///
+/// Complexity: O(1).
+pub fn lattice_distance(surface: &Surface, p: Point2, q: Point2) -> f64 {
+    let (dx, dy) = (surface.fused.dx(), surface.fused.dy());
+    let (a, b) = ((p.x - q.x).abs() / dx, (p.y - q.y).abs() / dy);
+    let diagonal = a.min(b);
+    diagonal * surface.move_length(1) + (a - diagonal) * dx + (b - diagonal) * dy
 }
 
 /// A* from `start` to `goal` over passable cells.
@@ -83,7 +112,7 @@ pub fn astar_grid(
     let mut closed = vec![false; n];
     let mut open = BinaryHeap::new();
     g[start] = 0.0;
-    open.push(Open { f: OrdF64(heuristic(surface.center(start))), cell: start as u32 });
+    open.push(Open::new(heuristic(surface.center(start)), start as u32));
     let mut expanded = 0usize;
     while let Some(Open { cell, .. }) = open.pop() {
         let i = cell as usize;
@@ -111,7 +140,7 @@ pub fn astar_grid(
                 g[j] = candidate;
                 parent[j] = cell;
                 let there = here + Point2::new(dc as f64 * dx, dr as f64 * dy);
-                open.push(Open { f: OrdF64(candidate + heuristic(there)), cell: j as u32 });
+                open.push(Open::new(candidate + heuristic(there), j as u32));
             }
         }
     }

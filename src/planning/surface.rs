@@ -205,6 +205,9 @@ impl Surface {
             return None;
         }
         let n = nr * cols + nc;
+        if !self.any_impassable {
+            return Some(n);
+        }
         if !self.passable[n] {
             return None;
         }
@@ -251,14 +254,25 @@ pub fn smooth_terrain(g: &Grid, k: usize) -> Vec<f64> {
         }
         z[nr as usize * cols + nc as usize]
     };
+    let raise = |o: &mut f64, guard: f64| {
+        if guard > *o || o.is_nan() && !guard.is_nan() {
+            *o = guard;
+        }
+    };
     for r in 0..rows {
+        let interior_row = r > 0 && r + 1 < rows;
         for c in 0..cols {
             let i = r * cols + c;
-            for &(p, q) in &PAIRS {
-                let guard = (at(c, r, p) + at(c, r, q)) / 2.0;
-                if guard > out[i] || out[i].is_nan() && !guard.is_nan() {
-                    out[i] = guard;
+            if interior_row && c > 0 && c + 1 < cols {
+                // All four neighbours exist: read them directly (the same pairs, in order).
+                let (e, n, w, s) = (z[i + 1], z[i + cols], z[i - 1], z[i - cols]);
+                for guard in [(e + n) / 2.0, (n + w) / 2.0, (w + s) / 2.0, (s + e) / 2.0] {
+                    raise(&mut out[i], guard);
                 }
+                continue;
+            }
+            for &(p, q) in &PAIRS {
+                raise(&mut out[i], (at(c, r, p) + at(c, r, q)) / 2.0);
             }
         }
     }
@@ -275,13 +289,18 @@ fn box_mean(g: &Grid, k: usize) -> Vec<f64> {
     let w = cols + 1;
     let mut sum = vec![0.0f64; w * (rows + 1)];
     let mut cnt = vec![0u32; w * (rows + 1)];
+    // Each row's running sum plus the table's row below: one addition on the
+    // loop-carried chain per cell.
     for r in 0..rows {
+        let (mut run_sum, mut run_cnt) = (0.0, 0u32);
         for c in 0..cols {
             let z = g.heights()[r * cols + c];
             let (zs, zc) = if z.is_nan() { (0.0, 0) } else { (z, 1) };
+            run_sum += zs;
+            run_cnt += zc;
             let i = (r + 1) * w + c + 1;
-            sum[i] = zs + sum[i - 1] + sum[i - w] - sum[i - w - 1];
-            cnt[i] = zc + cnt[i - 1] + cnt[i - w] - cnt[i - w - 1];
+            sum[i] = sum[i - w] + run_sum;
+            cnt[i] = cnt[i - w] + run_cnt;
         }
     }
     let mut out = vec![f64::NAN; cols * rows];
@@ -303,21 +322,15 @@ fn box_mean(g: &Grid, k: usize) -> Vec<f64> {
 /// most `slope`: `v(p) = max(v(p), v(q) - slope * |pq|)`, forward then backward
 /// raster passes until a pass pair changes nothing.
 pub fn limit_slope(values: &mut [f64], cols: usize, rows: usize, dx: f64, dy: f64, slope: f64) {
-    let drop = [slope * dx, slope * (dx * dx + dy * dy).sqrt(), slope * dy];
-    // (dcol, drow, index into drop) for the half-masks already visited in each pass.
-    const FORWARD: [(isize, isize, usize); 4] = [(-1, 0, 0), (-1, -1, 1), (0, -1, 2), (1, -1, 1)];
-    const BACKWARD: [(isize, isize, usize); 4] = [(1, 0, 0), (1, 1, 1), (0, 1, 2), (-1, 1, 1)];
+    let drop = SlopeDrops { along: slope * dx, diagonal: slope * (dx * dx + dy * dy).sqrt(), across: slope * dy };
+    let mut candidates = vec![0.0; cols];
     loop {
         let mut changed = false;
         for r in 0..rows {
-            for c in 0..cols {
-                changed |= relax(values, cols, rows, c, r, &FORWARD, &drop);
-            }
+            changed |= relax_row(values, cols, r, r.checked_sub(1), &drop, &mut candidates, false);
         }
         for r in (0..rows).rev() {
-            for c in (0..cols).rev() {
-                changed |= relax(values, cols, rows, c, r, &BACKWARD, &drop);
-            }
+            changed |= relax_row(values, cols, r, (r + 1 < rows).then_some(r + 1), &drop, &mut candidates, true);
         }
         if !changed {
             break;
@@ -325,33 +338,64 @@ pub fn limit_slope(values: &mut [f64], cols: usize, rows: usize, dx: f64, dy: f6
     }
 }
 
-#[inline]
-fn relax(
+/// The surface's drop per move: east-west, diagonal, north-south.
+struct SlopeDrops {
+    along: f64,
+    diagonal: f64,
+    across: f64,
+}
+
+/// One row of a raster pass: each cell takes the max of itself, the three cells of
+/// the row already passed (`done`, below in the forward pass, above in the
+/// backward one) and its neighbour already visited in this row (west going
+/// forward, east going backward), each minus its drop. The three from `done` do not
+/// depend on this row and are gathered first; only the in-row neighbour is a chain.
+/// Returns whether a value rose.
+fn relax_row(
     values: &mut [f64],
     cols: usize,
-    rows: usize,
-    c: usize,
     r: usize,
-    mask: &[(isize, isize, usize); 4],
-    drop: &[f64; 3],
+    done: Option<usize>,
+    drop: &SlopeDrops,
+    candidates: &mut [f64],
+    backward: bool,
 ) -> bool {
-    let i = r * cols + c;
-    let mut best = values[i];
-    for &(dc, dr, k) in mask {
-        let (nc, nr) = (c as isize + dc, r as isize + dr);
-        if nc >= 0 && nr >= 0 && (nc as usize) < cols && (nr as usize) < rows {
-            let v = values[nr as usize * cols + nc as usize] - drop[k];
-            if v > best {
-                best = v;
+    let row = r * cols;
+    candidates.copy_from_slice(&values[row..row + cols]);
+    if let Some(d) = done {
+        let other = &values[d * cols..d * cols + cols];
+        for (c, cand) in candidates.iter_mut().enumerate() {
+            let mut best = *cand;
+            best = best.max(other[c] - drop.across);
+            if c > 0 {
+                best = best.max(other[c - 1] - drop.diagonal);
             }
+            if c + 1 < cols {
+                best = best.max(other[c + 1] - drop.diagonal);
+            }
+            *cand = best;
         }
     }
-    if best > values[i] {
-        values[i] = best;
-        true
+    let mut changed = false;
+    let mut visit = |c: usize, previous: f64| {
+        let best = candidates[c].max(previous - drop.along);
+        if best > values[row + c] {
+            values[row + c] = best;
+            changed = true;
+        }
+        values[row + c]
+    };
+    let mut previous = f64::NEG_INFINITY;
+    if backward {
+        for c in (0..cols).rev() {
+            previous = visit(c, previous);
+        }
     } else {
-        false
+        for c in 0..cols {
+            previous = visit(c, previous);
+        }
     }
+    changed
 }
 
 fn mark_zone(g: &Grid, zone: &NoFlyZone, passable: &mut [bool]) {
