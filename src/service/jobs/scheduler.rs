@@ -16,16 +16,21 @@ const POLL: Duration = Duration::from_millis(50);
 /// Longest gap between purges of finished jobs past retention (shorter when the
 /// retention itself is short: a quarter of it, at least 50 ms).
 const PURGE_EVERY: Duration = Duration::from_secs(30);
-/// Nice value of the planning threads: above the HTTP threads' 0, so that under
-/// saturation the kernel still schedules request handling first (it trades a
-/// little planning throughput for submit latency).
-const PLANNER_NICE: i32 = 10;
+/// Nice value of the planning threads: the lowest, far below the HTTP threads' 0,
+/// so that under saturation the kernel schedules request handling first (planning
+/// loses next to nothing: it only waits while a request runs).
+const PLANNER_NICE: i32 = 19;
 
-/// Lowers the calling thread's priority (Linux: `nice` is per thread).
+/// Lowers the calling thread's priority (Linux: `nice` and the policy are per
+/// thread): `SCHED_BATCH`, so a planning thread never preempts a woken request
+/// thread, at nice [`PLANNER_NICE`].
 fn lower_priority() {
     #[cfg(target_os = "linux")]
-    // SAFETY: setpriority on the calling thread (who = 0) has no memory effects.
+    // SAFETY: both calls act on the calling thread (pid/who = 0) and only read the
+    // parameter struct passed by reference.
     unsafe {
+        let batch = libc::sched_param { sched_priority: 0 };
+        let _ = libc::sched_setscheduler(0, libc::SCHED_BATCH, &batch);
         let _ = libc::setpriority(libc::PRIO_PROCESS, 0, PLANNER_NICE);
     }
 }

@@ -131,13 +131,21 @@ impl JobStore for SqliteStore {
         })
     }
 
+    /// Progress is advisory and re-sent every quarter second, so it is committed
+    /// with `synchronous=NORMAL`: appended to the WAL without waiting for the disk
+    /// (durable with the next full commit; a crash loses at most the latest
+    /// figures). A submit then never queues behind a progress `fsync`.
     fn progress(&self, id: &str, owner: &str, phase: &str, fraction: f64) -> Result<(), StoreError> {
         self.write(|c| {
-            c.prepare_cached(
-                "UPDATE jobs SET progress_phase = ?3, progress_fraction = ?4 \
-                 WHERE id = ?1 AND lease_owner = ?2 AND status = 'running'",
-            )?
-            .execute(params![id, owner, phase, fraction])?;
+            c.pragma_update(None, "synchronous", "NORMAL")?;
+            let updated = c
+                .prepare_cached(
+                    "UPDATE jobs SET progress_phase = ?3, progress_fraction = ?4 \
+                     WHERE id = ?1 AND lease_owner = ?2 AND status = 'running'",
+                )
+                .and_then(|mut st| st.execute(params![id, owner, phase, fraction]));
+            c.pragma_update(None, "synchronous", "FULL")?;
+            updated?;
             Ok(())
         })
     }

@@ -46,11 +46,49 @@ const MIGRATIONS: &[&str] = &[
 
 const READERS: usize = 3;
 
+/// How often the background thread checkpoints the WAL into the database file.
+const CHECKPOINT_EVERY: std::time::Duration = std::time::Duration::from_millis(500);
+
 /// The SQLite store.
 pub struct SqliteStore {
     writer: Mutex<Connection>,
     readers: Vec<Mutex<Connection>>,
     next: AtomicUsize,
+    /// Dropping it stops the checkpoint thread.
+    _checkpointer: Checkpointer,
+}
+
+/// Checkpoints the WAL from its own connection every [`CHECKPOINT_EVERY`]
+/// (`PASSIVE`: never blocks a writer). The writer's automatic checkpoint is off, so a
+/// commit never pays for copying the WAL into the database and syncing it: that
+/// landed on an unlucky submit and was the tail of `POST /v1/missions`.
+struct Checkpointer {
+    stop: Option<std::sync::mpsc::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Checkpointer {
+    fn start(path: &Path) -> Result<Checkpointer, StoreError> {
+        let c = open(path)?;
+        let (stop, stopped) = std::sync::mpsc::channel::<()>();
+        let thread = std::thread::Builder::new().name("sqlite-checkpoint".into()).spawn(move || {
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = stopped.recv_timeout(CHECKPOINT_EVERY) {
+                if let Err(e) = c.query_row("PRAGMA wal_checkpoint(PASSIVE)", [], |_| Ok(())) {
+                    tracing::warn!(error = %e, "WAL checkpoint failed");
+                }
+            }
+        })?;
+        Ok(Checkpointer { stop: Some(stop), thread: Some(thread) })
+    }
+}
+
+impl Drop for Checkpointer {
+    fn drop(&mut self) {
+        drop(self.stop.take());
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
 }
 
 fn open(path: &Path) -> Result<Connection, StoreError> {
@@ -82,8 +120,10 @@ impl SqliteStore {
         let mut writer = open(path)?;
         writer.execute_batch(SCHEMA)?;
         migrate(&mut writer)?;
+        writer.pragma_update(None, "wal_autocheckpoint", 0)?;
         let readers = (0..READERS).map(|_| open(path).map(Mutex::new)).collect::<Result<_, _>>()?;
-        Ok(SqliteStore { writer: Mutex::new(writer), readers, next: AtomicUsize::new(0) })
+        let checkpointer = Checkpointer::start(path)?;
+        Ok(SqliteStore { writer: Mutex::new(writer), readers, next: AtomicUsize::new(0), _checkpointer: checkpointer })
     }
 
     fn write<T>(&self, f: impl FnOnce(&mut Connection) -> Result<T, StoreError>) -> Result<T, StoreError> {
@@ -106,7 +146,53 @@ impl SqliteStore {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::service::store::TerrainStore;
+    use crate::service::store::{JobKind, JobStore, NewJob, TerrainRecord, TerrainStore};
+
+    fn terrain(id: &str) -> TerrainRecord {
+        TerrainRecord {
+            id: id.into(),
+            name: id.into(),
+            format: "esri_ascii".into(),
+            cols: 2,
+            rows: 2,
+            cell_dx: 1.0,
+            cell_dy: 1.0,
+            origin_x: 0.0,
+            origin_y: 0.0,
+            max_x: 2.0,
+            max_y: 2.0,
+            z_min: 0.0,
+            z_max: 1.0,
+            nodata_cells: 0,
+            crs: None,
+            geodetic_anchor: None,
+            anchor_source: None,
+            sha256: "ab".into(),
+            file: format!("{id}.asc"),
+            created_at: 1,
+        }
+    }
+
+    #[test]
+    fn progress_is_stored_and_the_writer_stays_fully_synchronous() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = SqliteStore::open(&dir.path().join("jobs.sqlite")).unwrap();
+        store.insert_terrain(&terrain("t")).unwrap();
+        let job = NewJob {
+            id: "j".into(),
+            kind: JobKind::Plan,
+            terrain_id: "t".into(),
+            payload: "{}".into(),
+            idempotency: None,
+        };
+        store.enqueue(job, 10).unwrap();
+        store.claim("w", i64::MAX).unwrap().expect("claimed");
+        store.progress("j", "w", "planning", 0.5).unwrap();
+        let job = store.get_job("j").unwrap().unwrap();
+        assert_eq!((job.progress_phase.as_deref(), job.progress_fraction), (Some("planning"), 0.5));
+        let mode: i64 = store.write(|c| Ok(c.query_row("PRAGMA synchronous", [], |r| r.get(0))?)).unwrap();
+        assert_eq!(mode, 2, "FULL again after a progress write");
+    }
 
     #[test]
     fn a_database_from_before_the_migrations_is_brought_up_to_date() {
