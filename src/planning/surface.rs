@@ -107,10 +107,15 @@ impl Surface {
         let lattice = |p: Point2| ((p.x - g.origin().x) / g.dx() - 0.5, (p.y - g.origin().y) / g.dy() - 0.5);
         let ((ua, va), (ub, vb)) = (lattice(a), lattice(b));
         // Strictly inside the lattice of cell centres (with a margin far above the
-        // rounding and drift of the sample positions), no sample needs clamping.
+        // rounding and drift of the sample positions), no sample needs clamping. The
+        // drift is below steps * (umax + vmax) * 2^-51; the bound on that product
+        // keeps it under a tenth of the margin (every segment on grids up to 7,000
+        // cells a side; the longest ones on larger grids take the clamped path).
         const MARGIN: f64 = 1e-6;
         let inside = |u: f64, v: f64| u > MARGIN && u < umax - MARGIN && v > MARGIN && v < vmax - MARGIN;
-        match (inside(ua, va) && inside(ub, vb), self.any_impassable) {
+        let steps = (ub - ua).abs().max((vb - va).abs()) + 1.0;
+        let drift_bounded = steps * (umax + vmax) < 2.0e8;
+        match (inside(ua, va) && inside(ub, vb) && drift_bounded, self.any_impassable) {
             (true, false) => self.profile_with::<false, false>(a, b),
             (true, true) => self.profile_with::<true, false>(a, b),
             (false, false) => self.profile_with::<false, true>(a, b),

@@ -41,7 +41,7 @@ pub enum AnchorPoint {
     /// The lower-left corner of the lower-left cell (the terrain's `origin`).
     #[default]
     LowerLeft,
-    /// The centre of the terrain's extent (halves the tangent plane's error).
+    /// The centre of the terrain's extent (quarters the tangent plane's error).
     Center,
 }
 
@@ -78,9 +78,10 @@ fn anchor_grid(grid: &mut Grid, req: Option<AnchorRequest>) -> Result<Option<Str
     };
     grid.georef.geodetic_anchor =
         Some(GeodeticAnchor { x_m: at.x, y_m: at.y, lat_deg: req.lat_deg, lon_deg: req.lon_deg });
-    let plane = TangentPlane::for_terrain(grid).expect("the anchor was just set");
-    let (_, lat_lo) = plane.lon_lat(lo.x, lo.y);
-    let (_, lat_hi) = plane.lon_lat(hi.x, hi.y);
+    let (lat_lo, lat_hi) = match TangentPlane::for_terrain(grid) {
+        Some(plane) => (plane.lon_lat(lo.x, lo.y).1, plane.lon_lat(hi.x, hi.y).1),
+        None => (f64::NAN, f64::NAN),
+    };
     if !(-89.0..=89.0).contains(&lat_lo) || !(-89.0..=89.0).contains(&lat_hi) {
         return Err(TerrainError::Invalid(format!(
             "placed there the terrain spans latitudes {lat_lo:.3} to {lat_hi:.3}; it must stay within -89 to 89"
