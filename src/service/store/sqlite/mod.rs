@@ -1,6 +1,7 @@
-//! The embedded store: SQLite in WAL mode with `synchronous=FULL`, one writer
-//! connection and a few readers. [`jobs`] and [`terrains`] implement the two store
-//! traits on it.
+//! The embedded store: SQLite in WAL mode with `synchronous=FULL` for every job
+//! state change (progress alone skips the `fsync`, see [`jobs`]), one writer
+//! connection, a few readers, and a background connection that checkpoints the WAL.
+//! [`jobs`] and [`terrains`] implement the two store traits on it.
 
 mod jobs;
 mod terrains;
