@@ -1,0 +1,184 @@
+//! The surface's shaping steps (SPEC 3): the base surface `S0` over the smoothed
+//! terrain, and the slope limit that raises it.
+
+use super::SurfaceParams;
+use crate::planning::grid::Grid;
+
+/// `S0 = max(smooth(z), z) + clearance` at every cell, `-inf` under no-data (SPEC 3
+/// step 1; see [`smooth_terrain`] for the smoothing operator).
+///
+/// Complexity: O(cells).
+pub fn base_surface(fused: &Grid, params: &SurfaceParams) -> Vec<f64> {
+    let smooth = smooth_terrain(fused, params.smoothing_cells);
+    fused
+        .heights()
+        .iter()
+        .zip(&smooth)
+        .map(|(&z, &s)| if z.is_nan() { f64::NEG_INFINITY } else { z.max(s) + params.clearance })
+        .collect()
+}
+
+/// The smoothing operator of `S0 = max(smooth(z), z) + clearance`: the larger of
+/// the box mean (see [`box_mean`]) and the *diagonal chord guard* — for each of the
+/// four diagonal moves out of a cell, the mean height of the two orthogonal cells
+/// it passes between. With the guard, the straight chord between two diagonal
+/// neighbours on the surface clears the bilinear terrain by `clearance` (the chord
+/// minus the terrain along the diagonal is
+/// `(A - z_a)(1-t)^2 + (D - z_d)t^2 + (A + D - z_b - z_c)t(1-t)`, each term >= 0).
+pub fn smooth_terrain(g: &Grid, k: usize) -> Vec<f64> {
+    let mut out = box_mean(g, k);
+    let (cols, rows) = (g.cols(), g.rows());
+    let z = g.heights();
+    // Orthogonal pairs beside the diagonals NE, NW, SW, SE.
+    const PAIRS: [((isize, isize), (isize, isize)); 4] =
+        [((1, 0), (0, 1)), ((0, 1), (-1, 0)), ((-1, 0), (0, -1)), ((0, -1), (1, 0))];
+    let at = |c: usize, r: usize, (dc, dr): (isize, isize)| {
+        let (nc, nr) = (c as isize + dc, r as isize + dr);
+        if nc < 0 || nr < 0 || nc as usize >= cols || nr as usize >= rows {
+            return f64::NAN;
+        }
+        z[nr as usize * cols + nc as usize]
+    };
+    let raise = |o: &mut f64, guard: f64| {
+        if guard > *o || o.is_nan() && !guard.is_nan() {
+            *o = guard;
+        }
+    };
+    for r in 0..rows {
+        let interior_row = r > 0 && r + 1 < rows;
+        for c in 0..cols {
+            let i = r * cols + c;
+            if interior_row && c > 0 && c + 1 < cols {
+                // All four neighbours exist: read them directly (the same pairs, in order).
+                let (e, n, w, s) = (z[i + 1], z[i + cols], z[i - 1], z[i - cols]);
+                for guard in [(e + n) / 2.0, (n + w) / 2.0, (w + s) / 2.0, (s + e) / 2.0] {
+                    raise(&mut out[i], guard);
+                }
+                continue;
+            }
+            for &(p, q) in &PAIRS {
+                raise(&mut out[i], (at(c, r, p) + at(c, r, q)) / 2.0);
+            }
+        }
+    }
+    out
+}
+
+/// Mean of the valid heights in the `(2k+1)^2` window around each cell (clipped at
+/// the edges), by a summed-area table. O(cells).
+fn box_mean(g: &Grid, k: usize) -> Vec<f64> {
+    let (cols, rows) = (g.cols(), g.rows());
+    if k == 0 {
+        return g.heights().to_vec();
+    }
+    let w = cols + 1;
+    let mut sum = vec![0.0f64; w * (rows + 1)];
+    let mut cnt = vec![0u32; w * (rows + 1)];
+    // Each row's running sum plus the table's row below: one addition on the
+    // loop-carried chain per cell.
+    for r in 0..rows {
+        let (mut run_sum, mut run_cnt) = (0.0, 0u32);
+        for c in 0..cols {
+            let z = g.heights()[r * cols + c];
+            let (zs, zc) = if z.is_nan() { (0.0, 0) } else { (z, 1) };
+            run_sum += zs;
+            run_cnt += zc;
+            let i = (r + 1) * w + c + 1;
+            sum[i] = sum[i - w] + run_sum;
+            cnt[i] = cnt[i - w] + run_cnt;
+        }
+    }
+    let mut out = vec![f64::NAN; cols * rows];
+    for r in 0..rows {
+        let (r0, r1) = (r.saturating_sub(k), (r + k + 1).min(rows));
+        for c in 0..cols {
+            let (c0, c1) = (c.saturating_sub(k), (c + k + 1).min(cols));
+            let s = sum[r1 * w + c1] - sum[r0 * w + c1] - sum[r1 * w + c0] + sum[r0 * w + c0];
+            let n = cnt[r1 * w + c1] + cnt[r0 * w + c0] - cnt[r0 * w + c1] - cnt[r1 * w + c0];
+            if n > 0 {
+                out[r * cols + c] = s / n as f64;
+            }
+        }
+    }
+    out
+}
+
+/// Raises `values` to the smallest surface whose slope between 8-neighbours is at
+/// most `slope`: `v(p) = max(v(p), v(q) - slope * |pq|)`, forward then backward
+/// raster passes until a pass pair changes nothing.
+pub fn limit_slope(values: &mut [f64], cols: usize, rows: usize, dx: f64, dy: f64, slope: f64) {
+    let drop = SlopeDrops { along: slope * dx, diagonal: slope * (dx * dx + dy * dy).sqrt(), across: slope * dy };
+    let mut candidates = vec![0.0; cols];
+    loop {
+        let mut changed = false;
+        for r in 0..rows {
+            changed |= relax_row(values, cols, r, r.checked_sub(1), &drop, &mut candidates, false);
+        }
+        for r in (0..rows).rev() {
+            changed |= relax_row(values, cols, r, (r + 1 < rows).then_some(r + 1), &drop, &mut candidates, true);
+        }
+        if !changed {
+            break;
+        }
+    }
+}
+
+/// The surface's drop per move: east-west, diagonal, north-south.
+struct SlopeDrops {
+    along: f64,
+    diagonal: f64,
+    across: f64,
+}
+
+/// One row of a raster pass: each cell takes the max of itself, the three cells of
+/// the row already passed (`done`, below in the forward pass, above in the
+/// backward one) and its neighbour already visited in this row (west going
+/// forward, east going backward), each minus its drop. The three from `done` do not
+/// depend on this row and are gathered first; only the in-row neighbour is a chain.
+/// Returns whether a value rose.
+fn relax_row(
+    values: &mut [f64],
+    cols: usize,
+    r: usize,
+    done: Option<usize>,
+    drop: &SlopeDrops,
+    candidates: &mut [f64],
+    backward: bool,
+) -> bool {
+    let row = r * cols;
+    candidates.copy_from_slice(&values[row..row + cols]);
+    if let Some(d) = done {
+        let other = &values[d * cols..d * cols + cols];
+        for (c, cand) in candidates.iter_mut().enumerate() {
+            let mut best = *cand;
+            best = best.max(other[c] - drop.across);
+            if c > 0 {
+                best = best.max(other[c - 1] - drop.diagonal);
+            }
+            if c + 1 < cols {
+                best = best.max(other[c + 1] - drop.diagonal);
+            }
+            *cand = best;
+        }
+    }
+    let mut changed = false;
+    let mut visit = |c: usize, previous: f64| {
+        let best = candidates[c].max(previous - drop.along);
+        if best > values[row + c] {
+            values[row + c] = best;
+            changed = true;
+        }
+        values[row + c]
+    };
+    let mut previous = f64::NEG_INFINITY;
+    if backward {
+        for c in (0..cols).rev() {
+            previous = visit(c, previous);
+        }
+    } else {
+        for c in 0..cols {
+            previous = visit(c, previous);
+        }
+    }
+    changed
+}
