@@ -2,7 +2,7 @@
 //! QGroundControl plans and the derived layers. The core builds every byte; these
 //! handlers load the job, its mission and terrain, and call it off the async threads.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use axum::Router;
 use axum::extract::{Path, State};
@@ -20,6 +20,13 @@ use crate::service::store::JobStatus;
 /// without one the picture has no labels.
 const FONT_PATHS: [&str; 2] =
     ["/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf"];
+
+/// The first font of [`FONT_PATHS`] found, read once for all PNG renders (none: the
+/// PNG has no text).
+fn png_font() -> Option<&'static [u8]> {
+    static FONT: OnceLock<Option<Vec<u8>>> = OnceLock::new();
+    FONT.get_or_init(|| FONT_PATHS.iter().find_map(|p| std::fs::read(p).ok())).as_deref()
+}
 
 /// The export routes (under `/v1`).
 pub fn router() -> Router<AppState> {
@@ -108,8 +115,7 @@ pub async fn render_svg(State(state): State<AppState>, Path(id): Path<String>) -
     ))]
 pub async fn render_png(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
     let png = with_job(&state, &id, |f| {
-        let fonts: Vec<Vec<u8>> = FONT_PATHS.iter().filter_map(|p| std::fs::read(p).ok()).take(1).collect();
-        let fonts: Vec<&[u8]> = fonts.iter().map(Vec::as_slice).collect();
+        let fonts: Vec<&[u8]> = png_font().into_iter().collect();
         render::render_png(&f.result, &space(f)?, &f.mission, &fonts).map_err(export_error)
     })
     .await?;
