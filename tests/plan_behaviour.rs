@@ -175,7 +175,7 @@ fn the_first_failing_uav_in_mission_order_is_the_one_reported() {
 
 mod endpoint_checks {
     use proptest::prelude::*;
-    use uav_planner::planning::endpoints::check_endpoints;
+    use uav_planner::planning::endpoints::{check_endpoints, endpoints};
     use uav_planner::planning::mission::{Mission, NoFlyZone, Xy};
     use uav_planner::planning::plan::build_space;
     use uav_planner::planning::{Grid, Point2};
@@ -215,9 +215,7 @@ mod endpoint_checks {
         #[test]
         fn the_pre_check_refuses_only_impassable_points((grid, m) in case()) {
             let space = build_space(&grid, &m).unwrap();
-            let points: Vec<(String, Xy)> = std::iter::once(("target".to_string(), m.target))
-                .chain(m.uavs.iter().enumerate().map(|(i, u)| (format!("uavs[{i}].start"), u.start)))
-                .collect();
+            let points: Vec<(String, Xy)> = endpoints(&m).collect();
             match check_endpoints(&grid, &m) {
                 Err(e) => {
                     let (field, p) = points.iter().find(|(f, _)| *f == e.field).expect("a known field");

@@ -17,8 +17,9 @@ use super::mission::{Mission, Xy};
 use super::threat::{Threat, fused_height};
 use super::validate::FieldError;
 
-/// The mission's points with the field names errors use: `target`, `uavs[i].start`.
-fn endpoints(mission: &Mission) -> impl Iterator<Item = (String, Xy)> + '_ {
+/// The mission's points with the field names errors use: `target`, `uavs[i].start`
+/// (target first, then the starts in mission order).
+pub fn endpoints(mission: &Mission) -> impl Iterator<Item = (String, Xy)> + '_ {
     std::iter::once(("target".to_string(), mission.target))
         .chain(mission.uavs.iter().enumerate().map(|(i, u)| (format!("uavs[{i}].start"), u.start)))
 }

@@ -10,7 +10,7 @@ use sha2::{Digest, Sha256};
 use super::extract::ApiJson;
 use super::views::JobReceipt;
 use crate::planning::Mission;
-use crate::planning::endpoints::check_endpoints;
+use crate::planning::endpoints::{check_endpoints, endpoints};
 use crate::planning::validate::validate_mission;
 use crate::service::config::Limits;
 use crate::service::error::{ApiError, Code, Problem};
@@ -55,9 +55,7 @@ pub fn check_limits(m: &Mission, l: &Limits) -> Result<(), ApiError> {
 /// # Errors
 /// A 422 `out_of_bounds` naming the point.
 pub fn check_bounds(m: &Mission, t: &TerrainRecord) -> Result<(), ApiError> {
-    let points = std::iter::once(("target".to_string(), m.target))
-        .chain(m.uavs.iter().enumerate().map(|(i, u)| (format!("uavs[{i}].start"), u.start)));
-    for (field, p) in points {
+    for (field, p) in endpoints(m) {
         if !(p.x >= t.origin_x && p.x <= t.max_x && p.y >= t.origin_y && p.y <= t.max_y) {
             return Err(ApiError::new(
                 Code::OutOfBounds,
