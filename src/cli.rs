@@ -101,14 +101,23 @@ fn to_json<T: serde::Serialize>(value: &T, pretty: bool) -> Result<String> {
     Ok(if pretty { serde_json::to_string_pretty(value)? } else { serde_json::to_string(value)? })
 }
 
+/// Parses a request file as the service parses a body: no data after the document,
+/// the JSON shape of the OpenAPI schema (no array for an object), the field named.
+fn parse_request<T: serde::de::DeserializeOwned + crate::service::api::shape::Schema>(bytes: &[u8]) -> Result<T> {
+    crate::service::api::extract::parse_json(bytes).map_err(|e| match &e.field {
+        Some(f) => anyhow::anyhow!("{f}: {}", e.detail),
+        None => anyhow::anyhow!("{}", e.detail),
+    })
+}
+
 /// Runs `plan`.
 ///
 /// # Errors
 /// Bad input files, an invalid mission, an unreachable target.
 pub fn run_plan(args: &PlanArgs) -> Result<()> {
     let grid = load_terrain(&args.terrain, args.max_cells)?;
-    let mission: Mission = serde_json::from_slice(&read_input(&args.mission)?)
-        .with_context(|| format!("mission {}", args.mission.display()))?;
+    let mission: Mission =
+        parse_request(&read_input(&args.mission)?).with_context(|| format!("mission {}", args.mission.display()))?;
     let options = PlanOptions { record_timings: args.timings };
     let plan = || plan_mission(&grid, &mission, &options, &RunControl::unattended());
     let result = match args.threads {
@@ -126,7 +135,7 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
 /// A bad request file.
 pub fn run_coordinate(path: &Path) -> Result<()> {
     let request: CoordinationRequest =
-        serde_json::from_slice(&read_input(path)?).with_context(|| format!("request {}", path.display()))?;
+        parse_request(&read_input(path)?).with_context(|| format!("request {}", path.display()))?;
     let result = coordinate(&request)?;
     println!("{}", to_json(&result, true)?);
     Ok(())

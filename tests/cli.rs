@@ -58,3 +58,25 @@ fn errors_go_to_stderr_with_a_failure_code() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("terrain"), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// The command line reads requests as strictly as the service: an array for an
+/// object, data after the document and a bad id are refused, naming the field.
+#[test]
+fn requests_are_read_as_strictly_as_the_service() {
+    let run = |args: &[&str], body: &str| {
+        let mut child = bin().args(args).stdin(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+        child.stdin.take().unwrap().write_all(body.as_bytes()).unwrap();
+        let out = child.wait_with_output().unwrap();
+        assert!(!out.status.success(), "{body} was accepted");
+        String::from_utf8_lossy(&out.stderr).to_string()
+    };
+    let err = run(&["coordinate", "-"], r#"{"uavs":[{"id":"a","track_length_m":9,"speed_mps":[100,150]}]}"#);
+    assert!(err.contains("uavs[0].speed_mps"), "{err}");
+    let err = run(&["coordinate", "-"], r#"{"uavs":[{"id":"a","track_length_m":9}]} []"#);
+    assert!(err.contains("trailing"), "{err}");
+    let err = run(&["coordinate", "-"], r#"{"uavs":[{"id":"../a","track_length_m":9}]}"#);
+    assert!(err.contains("uavs[0].id"), "{err}");
+    let mission = r#"{"target":[600,600],"uavs":[{"id":"a","start":{"x":100,"y":100}}]}"#;
+    let err = run(&["plan", "--terrain", "paper", "--mission", "-"], mission);
+    assert!(err.contains("target"), "{err}");
+}

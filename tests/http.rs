@@ -361,8 +361,9 @@ async fn mission_errors_name_the_field() {
     assert_eq!(code, StatusCode::NOT_FOUND);
     problem(&body, 404, "not_found");
     let (code, body) = s.get("/v1/jobs?limit=0").await;
-    assert_eq!(code, StatusCode::BAD_REQUEST);
-    problem(&body, 400, "bad_request");
+    assert_eq!(code, StatusCode::UNPROCESSABLE_ENTITY);
+    problem(&body, 422, "invalid_field");
+    assert_eq!(body["field"], "limit");
     let (code, _) = s.get("/v1/jobs?status=exploded").await;
     assert_eq!(code, StatusCode::BAD_REQUEST);
     let r = s.client.put(s.url("/v1/missions")).send().await.unwrap();

@@ -6,6 +6,7 @@
 //! point the service and the command line call.
 
 pub mod abc;
+pub mod bounds;
 pub mod constraints;
 pub mod control;
 pub mod coordination;

@@ -3,8 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::bounds::{self as b, at_most, count_in, height, in_range, point};
 use super::grid::{Grid, GridError, Point2};
 use super::mission::Xy;
+use super::validate::FieldError;
 
 /// The base relief.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -25,7 +27,7 @@ pub enum Base {
         wavelength_m: f64,
         /// Number of octaves (each half the wavelength, `persistence` the amplitude).
         octaves: u32,
-        /// Amplitude ratio between octaves, in (0, 1).
+        /// Amplitude ratio between octaves, in [0, 1].
         persistence: f64,
         /// Seed of the noise lattice.
         seed: u64,
@@ -87,6 +89,49 @@ pub fn paper_preset() -> SyntheticSpec {
         },
         peaks: Vec::new(),
     }
+}
+
+/// Most columns or rows of a synthetic terrain.
+pub const MAX_SIDE: usize = 2000;
+/// Most octaves of a fractal base (each halves the wavelength: 16 take 100 km to 3 m).
+pub const MAX_OCTAVES: u32 = 16;
+
+/// Checks every field of a spec against its documented range (README, OpenAPI),
+/// naming it under `prefix` (e.g. `synthetic.base.octaves`). Bounds the work of
+/// [`generate`]: cells times (octaves + peaks).
+///
+/// # Errors
+/// The first [`FieldError`], in document order.
+pub fn validate_spec(spec: &SyntheticSpec, prefix: &str) -> Result<(), FieldError> {
+    let f = |name: &str| format!("{prefix}.{name}");
+    count_in(&f("cols"), spec.cols, [1, MAX_SIDE])?;
+    count_in(&f("rows"), spec.rows, [1, MAX_SIDE])?;
+    in_range(&f("cell_m"), spec.cell_m, [0.1, 1e5])?;
+    point(&f("origin"), spec.origin)?;
+    match spec.base {
+        Base::Flat { height_m } => height(&f("base.height_m"), height_m)?,
+        Base::Fractal { height_m, relief_m, wavelength_m, octaves, persistence, seed } => {
+            height(&f("base.height_m"), height_m)?;
+            in_range(&f("base.relief_m"), relief_m, [0.0, 1e5])?;
+            in_range(&f("base.wavelength_m"), wavelength_m, [1.0, 1e7])?;
+            if !(1..=MAX_OCTAVES).contains(&octaves) {
+                return Err(FieldError::new(
+                    f("base.octaves"),
+                    format!("must be within [1, {MAX_OCTAVES}], got {octaves}"),
+                ));
+            }
+            in_range(&f("base.persistence"), persistence, [0.0, 1.0])?;
+            b::seed(&f("base.seed"), seed)?;
+        }
+    }
+    at_most(&f("peaks"), spec.peaks.len(), b::MAX_FEATURES)?;
+    for (i, p) in spec.peaks.iter().enumerate() {
+        point(&f(&format!("peaks[{i}].center")), p.center)?;
+        height(&f(&format!("peaks[{i}].height_m")), p.height_m)?;
+        in_range(&f(&format!("peaks[{i}].spread_m.x")), p.spread_m.x, b::RADIUS_M)?;
+        in_range(&f(&format!("peaks[{i}].spread_m.y")), p.spread_m.y, b::RADIUS_M)?;
+    }
+    Ok(())
 }
 
 /// Builds the grid of a synthetic spec, refusing more than `max_cells` cells before

@@ -1,9 +1,10 @@
 //! Checks a mission before any planning: every problem names the JSON field and why.
+//! The ranges are those of [`super::bounds`] (README mission table, OpenAPI schema).
 
 use std::collections::HashSet;
 
-use super::coordination::Interval;
-use super::mission::{Mission, Xy};
+use super::bounds::{self as b, at_most, count_in, height, in_range, interval, point};
+use super::mission::Mission;
 
 /// A mission field that is wrong, and why. The service answers it as a `422`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -24,45 +25,13 @@ impl FieldError {
 
 type Check = Result<(), FieldError>;
 
-fn finite(field: &str, v: f64) -> Check {
-    if v.is_finite() { Ok(()) } else { Err(FieldError::new(field, "must be a finite number")) }
-}
-
-fn positive(field: &str, v: f64) -> Check {
-    finite(field, v)?;
-    if v > 0.0 { Ok(()) } else { Err(FieldError::new(field, format!("must be > 0, got {v}"))) }
-}
-
-fn in_range(field: &str, v: f64, lo: f64, hi: f64) -> Check {
-    finite(field, v)?;
-    if v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(FieldError::new(field, format!("must be within [{lo}, {hi}], got {v}")))
+/// Checks that `id` (the id given, or the default one) is not taken yet.
+fn unique(seen: &mut HashSet<String>, field: &str, id: &str, given: bool) -> Check {
+    if seen.insert(id.to_string()) {
+        return Ok(());
     }
-}
-
-fn xy(field: &str, p: Xy) -> Check {
-    finite(&format!("{field}.x"), p.x)?;
-    finite(&format!("{field}.y"), p.y)
-}
-
-/// Checks an interval `{min, max}` with `lower <= min <= max`, both finite.
-///
-/// # Errors
-/// A [`FieldError`] naming `field.min` or `field.max`.
-pub fn interval(field: &str, i: Interval, lower: f64, strict_lower: bool) -> Check {
-    let min_field = format!("{field}.min");
-    finite(&min_field, i.min)?;
-    finite(&format!("{field}.max"), i.max)?;
-    if (strict_lower && i.min <= lower) || i.min < lower {
-        let op = if strict_lower { ">" } else { ">=" };
-        return Err(FieldError::new(min_field, format!("must be {op} {lower}, got {}", i.min)));
-    }
-    if i.min > i.max {
-        return Err(FieldError::new(min_field, format!("must be <= max ({}), got {}", i.max, i.min)));
-    }
-    Ok(())
+    let whose = if given { "" } else { " (the default id of this entry)" };
+    Err(FieldError::new(field, format!("duplicate id {id:?}{whose}")))
 }
 
 /// Checks everything about a mission that does not need the terrain.
@@ -70,80 +39,92 @@ pub fn interval(field: &str, i: Interval, lower: f64, strict_lower: bool) -> Che
 /// # Errors
 /// The first [`FieldError`] found, in document order.
 pub fn validate_mission(m: &Mission) -> Check {
-    if let Some(b) = m.time_budget_s {
-        positive("time_budget_s", b)?;
+    if let Some(t) = m.time_budget_s {
+        in_range("time_budget_s", t, b::TIME_BUDGET_S)?;
     }
-    xy("target", m.target)?;
+    point("target", m.target)?;
     if m.uavs.is_empty() {
         return Err(FieldError::new("uavs", "at least one UAV is needed"));
     }
+    at_most("uavs", m.uavs.len(), b::MAX_UAVS)?;
     let mut ids = HashSet::new();
     for (i, u) in m.uavs.iter().enumerate() {
         let f = format!("uavs[{i}]");
-        if u.id.trim().is_empty() {
-            return Err(FieldError::new(format!("{f}.id"), "must not be empty"));
-        }
-        if !ids.insert(u.id.as_str()) {
-            return Err(FieldError::new(format!("{f}.id"), format!("duplicate id {:?}", u.id)));
-        }
-        xy(&format!("{f}.start"), u.start)?;
-        interval(&format!("{f}.speed_mps"), u.speed_mps, 0.0, true)?;
+        b::id(&format!("{f}.id"), &u.id)?;
+        unique(&mut ids, &format!("{f}.id"), &u.id, true)?;
+        point(&format!("{f}.start"), u.start)?;
+        interval(&format!("{f}.speed_mps"), u.speed_mps, b::SPEED_MPS)?;
     }
+    validate_threats(m)?;
+    validate_zones(m)?;
+    validate_settings(m)
+}
+
+fn validate_threats(m: &Mission) -> Check {
+    at_most("threats", m.threats.len(), b::MAX_FEATURES)?;
+    let mut ids = HashSet::new();
     for (i, t) in m.threats.iter().enumerate() {
         let f = format!("threats[{i}]");
-        xy(&format!("{f}.center"), t.center)?;
+        if let Some(id) = &t.id {
+            b::id(&format!("{f}.id"), id)?;
+        }
+        let id = t.id.clone().unwrap_or_else(|| format!("T{}", i + 1));
+        unique(&mut ids, &format!("{f}.id"), &id, t.id.is_some())?;
+        point(&format!("{f}.center"), t.center)?;
         match (t.radius_m, t.peak) {
-            (Some(r), _) => positive(&format!("{f}.radius_m"), r)?,
+            (Some(r), _) => in_range(&format!("{f}.radius_m"), r, b::RADIUS_M)?,
             (None, None) => {
                 return Err(FieldError::new(format!("{f}.radius_m"), "is required for a threat without a peak"));
             }
             (None, Some(_)) => {}
         }
-        in_range(&format!("{f}.weight"), t.weight, 0.0, 1e6)?;
+        in_range(&format!("{f}.weight"), t.weight, [0.0, 1e6])?;
         if let Some(p) = t.peak {
-            finite(&format!("{f}.peak.height_m"), p.height_m)?;
-            positive(&format!("{f}.peak.spread_m.x"), p.spread_m.x)?;
-            positive(&format!("{f}.peak.spread_m.y"), p.spread_m.y)?;
+            height(&format!("{f}.peak.height_m"), p.height_m)?;
+            in_range(&format!("{f}.peak.spread_m.x"), p.spread_m.x, b::RADIUS_M)?;
+            in_range(&format!("{f}.peak.spread_m.y"), p.spread_m.y, b::RADIUS_M)?;
         }
     }
+    Ok(())
+}
+
+fn validate_zones(m: &Mission) -> Check {
+    at_most("no_fly_zones", m.no_fly_zones.len(), b::MAX_FEATURES)?;
+    let mut ids = HashSet::new();
     for (i, z) in m.no_fly_zones.iter().enumerate() {
         let f = format!("no_fly_zones[{i}]");
-        xy(&format!("{f}.center"), z.center)?;
-        positive(&format!("{f}.radius_m"), z.radius_m)?;
+        if let Some(id) = &z.id {
+            b::id(&format!("{f}.id"), id)?;
+        }
+        let id = z.id.clone().unwrap_or_else(|| format!("Z{}", i + 1));
+        unique(&mut ids, &format!("{f}.id"), &id, z.id.is_some())?;
+        point(&format!("{f}.center"), z.center)?;
+        in_range(&format!("{f}.radius_m"), z.radius_m, b::RADIUS_M)?;
     }
-    validate_settings(m)
+    Ok(())
 }
 
 fn validate_settings(m: &Mission) -> Check {
     let p = &m.planner;
-    if p.population < 4 {
-        return Err(FieldError::new("planner.population", "must be at least 4 (two food sources)"));
+    count_in("planner.population", p.population, b::POPULATION)?;
+    count_in("planner.iterations", p.iterations, b::ITERATIONS)?;
+    count_in("planner.waypoints", p.waypoints, b::WAYPOINTS)?;
+    count_in("planner.runs", p.runs, b::RUNS)?;
+    b::seed("planner.seed", p.seed)?;
+    if let Some(l) = p.abc_limit {
+        count_in("planner.abc_limit", l, b::ABC_LIMIT)?;
     }
-    if p.iterations == 0 {
-        return Err(FieldError::new("planner.iterations", "must be at least 1"));
-    }
-    if p.waypoints == 0 {
-        return Err(FieldError::new("planner.waypoints", "must be at least 1"));
-    }
-    if p.runs == 0 {
-        return Err(FieldError::new("planner.runs", "must be at least 1"));
-    }
-    if p.abc_limit == Some(0) {
-        return Err(FieldError::new("planner.abc_limit", "must be at least 1"));
-    }
-    in_range("cost.threat_weight", m.cost.threat_weight, 0.0, 1.0)?;
+    in_range("cost.threat_weight", m.cost.threat_weight, [0.0, 1.0])?;
     let c = &m.constraints;
-    in_range("constraints.clearance_m", c.clearance_m, 0.0, 1e5)?;
-    in_range("constraints.max_climb_deg", c.max_climb_deg, 0.1, 89.9)?;
-    in_range("constraints.max_turn_deg", c.max_turn_deg, 0.0, 180.0)?;
+    in_range("constraints.clearance_m", c.clearance_m, [0.0, 1e5])?;
+    in_range("constraints.max_climb_deg", c.max_climb_deg, [0.1, 89.9])?;
+    in_range("constraints.max_turn_deg", c.max_turn_deg, [0.0, 180.0])?;
     if let Some(a) = c.max_altitude_m {
-        finite("constraints.max_altitude_m", a)?;
+        height("constraints.max_altitude_m", a)?;
     }
     if let Some(r) = c.min_turn_radius_m {
-        in_range("constraints.min_turn_radius_m", r, 0.0, 1e6)?;
+        in_range("constraints.min_turn_radius_m", r, [0.0, 1e6])?;
     }
-    if c.smoothing_cells > 50 {
-        return Err(FieldError::new("constraints.smoothing_cells", "must be at most 50"));
-    }
-    interval("coordination.interval_s", m.coordination.interval_s, 0.0, false)
+    count_in("constraints.smoothing_cells", c.smoothing_cells, [0, 50])?;
+    interval("coordination.interval_s", m.coordination.interval_s, b::INTERVAL_S)
 }

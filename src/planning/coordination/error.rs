@@ -1,6 +1,8 @@
 //! Input validation for [`coordinate`](super::coordinate).
 
-use super::{CoordinationRequest, Interval};
+use super::CoordinationRequest;
+use crate::planning::bounds as b;
+use crate::planning::validate::FieldError;
 
 /// Why a [`CoordinationRequest`] was rejected: one field and the reason.
 ///
@@ -22,15 +24,22 @@ impl CoordinationError {
     }
 }
 
+impl From<FieldError> for CoordinationError {
+    fn from(e: FieldError) -> Self {
+        Self { field: e.field, reason: e.reason }
+    }
+}
+
 /// Checks every field of `request`, in document order, and returns the first
 /// problem found.
 ///
-/// Rules: at least one UAV; ids non-empty and unique; `track_length_m` finite
-/// and > 0; `speed_mps.min` finite, > 0 and <= `speed_mps.max`; `speed_mps.max`
-/// finite; the resulting arrival window finite and > 0 (no overflow/underflow);
-/// `interval_s.min` finite, >= 0 and <= `interval_s.max`; `interval_s.max` finite.
+/// Rules (the ranges of [`crate::planning::bounds`]): at least one UAV; ids
+/// matching [`ID_PATTERN`](crate::planning::bounds::ID_PATTERN) and unique;
+/// `track_length_m` in `[1, 1e8]`; `speed_mps` ends in `[0.1, 1000]` with
+/// `min <= max`; `interval_s` ends in `[0, 86400]` with `min <= max`. These keep
+/// every arrival window finite and > 0.
 ///
-/// Complexity: O(n log n) for n UAVs (the duplicate-id check).
+/// Complexity: O(n) expected for n UAVs (the duplicate-id check hashes).
 pub(super) fn validate(request: &CoordinationRequest) -> Result<(), CoordinationError> {
     if request.uavs.is_empty() {
         return Err(CoordinationError::new("uavs", "at least one UAV is required"));
@@ -38,49 +47,16 @@ pub(super) fn validate(request: &CoordinationRequest) -> Result<(), Coordination
     let mut seen = std::collections::HashMap::with_capacity(request.uavs.len());
     for (i, uav) in request.uavs.iter().enumerate() {
         let path = |f: &str| format!("uavs[{i}].{f}");
-        if uav.id.is_empty() {
-            return Err(CoordinationError::new(path("id"), "must be non-empty"));
-        }
+        b::id(&path("id"), &uav.id)?;
         if let Some(first) = seen.insert(uav.id.as_str(), i) {
             return Err(CoordinationError::new(
                 path("id"),
                 format!("must be unique ('{}' is also uavs[{first}].id)", uav.id),
             ));
         }
-        let l = uav.track_length_m;
-        if !(l.is_finite() && l > 0.0) {
-            return Err(CoordinationError::new(path("track_length_m"), format!("must be finite and > 0 (got {l})")));
-        }
-        let v = uav.speed_mps;
-        if !v.max.is_finite() {
-            return Err(CoordinationError::new(path("speed_mps.max"), format!("must be finite (got {})", v.max)));
-        }
-        if !(v.min.is_finite() && v.min > 0.0 && v.min <= v.max) {
-            return Err(CoordinationError::new(
-                path("speed_mps.min"),
-                format!("must be finite, > 0 and <= max (got {}, max {})", v.min, v.max),
-            ));
-        }
-        let (earliest, latest) = (l / v.max, l / v.min);
-        if !(earliest > 0.0 && latest.is_finite()) {
-            return Err(CoordinationError::new(
-                path("track_length_m"),
-                format!("the arrival window [{earliest}, {latest}] s it gives must be finite and > 0"),
-            ));
-        }
+        b::in_range(&path("track_length_m"), uav.track_length_m, b::TRACK_LENGTH_M)?;
+        b::interval(&path("speed_mps"), uav.speed_mps, b::SPEED_MPS)?;
     }
-    validate_interval(&request.interval_s)
-}
-
-fn validate_interval(dt: &Interval) -> Result<(), CoordinationError> {
-    if !dt.max.is_finite() {
-        return Err(CoordinationError::new("interval_s.max", format!("must be finite (got {})", dt.max)));
-    }
-    if !(dt.min.is_finite() && dt.min >= 0.0 && dt.min <= dt.max) {
-        return Err(CoordinationError::new(
-            "interval_s.min",
-            format!("must be finite, >= 0 and <= max (got {}, max {})", dt.min, dt.max),
-        ));
-    }
+    b::interval("interval_s", request.interval_s, b::INTERVAL_S)?;
     Ok(())
 }

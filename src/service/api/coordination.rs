@@ -26,7 +26,7 @@ pub fn router() -> Router<AppState> {
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Over max_json_bytes", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid field", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid field (also what the schema cannot say: a speed or interval range with min > max)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn coordinate_arrivals(
     axum::extract::State(state): axum::extract::State<AppState>,

@@ -6,6 +6,7 @@ use axum::extract::{FromRequest, Request};
 use axum::http::{HeaderMap, header};
 use serde::de::DeserializeOwned;
 
+use super::shape::{self, Schema};
 use crate::service::error::{ApiError, Code};
 use crate::service::state::AppState;
 
@@ -52,61 +53,59 @@ pub fn too_large(limit: u64, limit_name: &str) -> ApiError {
         .limit(limit_name)
 }
 
-/// Parses JSON with the failing field's path in the error.
+/// Parses JSON with the failing field's path in the error, refusing data after the
+/// document and values whose JSON type the schema does not allow (an array for an
+/// object: serde alone would read it as a struct).
 ///
 /// # Errors
-/// 400 for malformed JSON, 422 naming the field for a well-formed document that
-/// does not fit (unknown field, wrong type, missing field, NaN or Infinity).
-pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+/// 400 for malformed JSON or trailing data, 422 naming the field for a well-formed
+/// document that does not fit (unknown field, wrong type or shape, missing field,
+/// NaN or Infinity).
+pub fn parse_json<T: DeserializeOwned + Schema>(bytes: &[u8]) -> Result<T, ApiError> {
     let de = &mut serde_json::Deserializer::from_slice(bytes);
-    match serde_path_to_error::deserialize::<_, T>(de) {
-        Ok(v) => Ok(v),
-        Err(err) => {
-            let path = err.path().to_string();
-            let inner = err.into_inner();
-            let field = if path == "." { None } else { Some(path) };
-            match inner.classify() {
-                serde_json::error::Category::Data => {
-                    let mut field = field;
-                    let msg = inner.to_string();
-                    if let Some(name) = msg.strip_prefix("unknown field `").and_then(|s| s.split('`').next()) {
-                        field = Some(match field {
-                            Some(p) if !p.ends_with(name) => format!("{p}.{name}"),
-                            Some(p) => p,
-                            None => name.to_string(),
-                        });
-                    }
-                    let e = ApiError::new(Code::InvalidField, strip_position(&msg));
-                    Err(match field {
-                        Some(f) => e.field(f),
-                        None => e,
-                    })
-                }
-                // serde_json reports some type errors (e.g. `null` for an enum) as
-                // syntax errors: a document that parses as a `Value` is well-formed.
-                serde_json::error::Category::Syntax
-                    if serde_json::from_slice::<serde::de::IgnoredAny>(bytes).is_ok() =>
-                {
-                    let e = ApiError::new(
-                        Code::InvalidField,
-                        format!("wrong type or value: {}", strip_position(&inner.to_string())),
-                    );
-                    Err(match field {
-                        Some(f) => e.field(f),
-                        None => e,
-                    })
-                }
-                serde_json::error::Category::Syntax if non_finite_at(bytes, &inner) => {
-                    let e = ApiError::new(Code::InvalidField, "must be a finite number (NaN and Infinity are not)");
-                    Err(match field {
-                        Some(f) => e.field(f),
-                        None => e,
-                    })
-                }
-                serde_json::error::Category::Syntax
-                | serde_json::error::Category::Eof
-                | serde_json::error::Category::Io => Err(ApiError::new(Code::MalformedJson, inner.to_string())),
+    let value = serde_path_to_error::deserialize::<_, T>(&mut *de).map_err(|e| serde_problem(bytes, e))?;
+    de.end().map_err(|e| ApiError::new(Code::MalformedJson, format!("data after the JSON document: {e}")))?;
+    let doc: serde_json::Value =
+        serde_json::from_slice(bytes).map_err(|e| ApiError::new(Code::MalformedJson, e.to_string()))?;
+    if let Some((field, reason)) = shape::mismatch(&doc, T::NAME) {
+        let e = ApiError::new(Code::InvalidField, reason);
+        return Err(if field.is_empty() { e } else { e.field(field) });
+    }
+    Ok(value)
+}
+
+fn serde_problem(bytes: &[u8], err: serde_path_to_error::Error<serde_json::Error>) -> ApiError {
+    let path = err.path().to_string();
+    let inner = err.into_inner();
+    let field = if path == "." { None } else { Some(path) };
+    let with_field = |e: ApiError, field: Option<String>| match field {
+        Some(f) => e.field(f),
+        None => e,
+    };
+    match inner.classify() {
+        serde_json::error::Category::Data => {
+            let mut field = field;
+            let msg = inner.to_string();
+            if let Some(name) = msg.strip_prefix("unknown field `").and_then(|s| s.split('`').next()) {
+                field = Some(match field {
+                    Some(p) if !p.ends_with(name) => format!("{p}.{name}"),
+                    Some(p) => p,
+                    None => name.to_string(),
+                });
             }
+            with_field(ApiError::new(Code::InvalidField, strip_position(&msg)), field)
+        }
+        // serde_json reports some type errors (e.g. `null` for an enum) as
+        // syntax errors: a document that parses as a `Value` is well-formed.
+        serde_json::error::Category::Syntax if serde_json::from_slice::<serde::de::IgnoredAny>(bytes).is_ok() => {
+            let msg = format!("wrong type or value: {}", strip_position(&inner.to_string()));
+            with_field(ApiError::new(Code::InvalidField, msg), field)
+        }
+        serde_json::error::Category::Syntax if non_finite_at(bytes, &inner) => {
+            with_field(ApiError::new(Code::InvalidField, "must be a finite number (NaN and Infinity are not)"), field)
+        }
+        serde_json::error::Category::Syntax | serde_json::error::Category::Eof | serde_json::error::Category::Io => {
+            ApiError::new(Code::MalformedJson, inner.to_string())
         }
     }
 }
@@ -124,7 +123,7 @@ fn non_finite_at(bytes: &[u8], e: &serde_json::Error) -> bool {
     window.contains("NaN") || window.contains("Infinity")
 }
 
-impl<T: DeserializeOwned> FromRequest<AppState> for ApiJson<T> {
+impl<T: DeserializeOwned + Schema> FromRequest<AppState> for ApiJson<T> {
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &AppState) -> Result<Self, ApiError> {
@@ -132,7 +131,7 @@ impl<T: DeserializeOwned> FromRequest<AppState> for ApiJson<T> {
     }
 }
 
-impl<T: DeserializeOwned> ApiJson<T> {
+impl<T: DeserializeOwned + Schema> ApiJson<T> {
     /// Checks the content type, reads up to `max_json_bytes` and parses.
     ///
     /// # Errors

@@ -70,6 +70,7 @@ pub async fn get_job(State(state): State<AppState>, Path(id): Path<String>) -> R
         (status = 200, description = "A page", body = JobList),
         (status = 400, description = "Bad status, limit or cursor", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "limit out of range", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn list_jobs(
     State(state): State<AppState>,
@@ -77,7 +78,7 @@ pub async fn list_jobs(
 ) -> Result<axum::Json<JobList>, ApiError> {
     let limit = q.limit.unwrap_or(20);
     if !(1..=100).contains(&limit) {
-        return Err(ApiError::new(Code::BadRequest, "limit must be 1 to 100").field("limit"));
+        return Err(ApiError::new(Code::InvalidField, "limit must be 1 to 100").field("limit"));
     }
     let before_seq = match q.cursor.as_deref() {
         None => None,

@@ -7,6 +7,7 @@ pub mod health;
 pub mod jobs;
 pub mod missions;
 pub mod schemas;
+pub mod shape;
 pub mod terrains;
 pub mod viewer;
 pub mod views;
@@ -84,9 +85,27 @@ pub fn openapi_yaml() -> String {
     ApiDoc::openapi().to_yaml().unwrap_or_default()
 }
 
-async fn openapi_json() -> Response {
-    ([(header::CONTENT_TYPE, "application/json")], ApiDoc::openapi().to_pretty_json().unwrap_or_default())
-        .into_response()
+/// The spec a server serves: [`ApiDoc`] with this server's limits as the maxima of
+/// the planner's counts and of a mission's UAVs (`openapi/openapi.yaml` has the
+/// defaults).
+pub fn served_spec(limits: &crate::service::config::Limits) -> serde_json::Value {
+    let mut doc = serde_json::to_value(ApiDoc::openapi()).unwrap_or_default();
+    let schemas = &mut doc["components"]["schemas"];
+    for (field, max) in [
+        ("population", limits.max_population),
+        ("iterations", limits.max_iterations),
+        ("waypoints", limits.max_waypoints),
+        ("runs", limits.max_runs),
+    ] {
+        schemas["Planner"]["properties"][field]["maximum"] = max.into();
+    }
+    schemas["Mission"]["properties"]["uavs"]["maxItems"] = limits.max_uavs.into();
+    doc
+}
+
+async fn openapi_json(State(state): State<AppState>) -> Response {
+    let body = serde_json::to_string_pretty(&served_spec(&state.cfg.limits)).unwrap_or_default();
+    ([(header::CONTENT_TYPE, "application/json")], body).into_response()
 }
 
 const DOCS_HTML: &str = r##"<!doctype html>

@@ -5,23 +5,52 @@
 
 use utoipa::ToSchema;
 
-/// A planar position, metres.
+/// A planar position in the terrain's frame, metres.
 #[derive(ToSchema)]
 #[schema(as = Xy)]
 pub struct XyDoc {
-    /// East.
+    /// East, in [-1e8, 1e8].
+    #[schema(minimum = -100000000.0, maximum = 100000000.0)]
     x: f64,
-    /// North.
+    /// North, in [-1e8, 1e8].
+    #[schema(minimum = -100000000.0, maximum = 100000000.0)]
     y: f64,
 }
 
-/// A closed range.
+/// A radius or spread pair, metres, each in [1, 1e6].
 #[derive(ToSchema)]
-#[schema(as = Interval)]
-pub struct IntervalDoc {
+#[schema(as = Spread)]
+pub struct SpreadDoc {
+    /// Along x.
+    #[schema(minimum = 1.0, maximum = 1000000.0)]
+    x: f64,
+    /// Along y.
+    #[schema(minimum = 1.0, maximum = 1000000.0)]
+    y: f64,
+}
+
+/// An airspeed range, m/s: both ends in [0.1, 1000], `min <= max`.
+#[derive(ToSchema)]
+#[schema(as = SpeedRange)]
+pub struct SpeedRangeDoc {
     /// Lower end (inclusive).
+    #[schema(minimum = 0.1, maximum = 1000.0)]
     min: f64,
     /// Upper end (inclusive).
+    #[schema(minimum = 0.1, maximum = 1000.0)]
+    max: f64,
+}
+
+/// A range of the sequential arrival interval, seconds: both ends in [0, 86400],
+/// `min <= max`.
+#[derive(ToSchema)]
+#[schema(as = IntervalRange)]
+pub struct IntervalRangeDoc {
+    /// Lower end (inclusive).
+    #[schema(minimum = 0.0, maximum = 86400.0)]
+    min: f64,
+    /// Upper end (inclusive).
+    #[schema(minimum = 0.0, maximum = 86400.0)]
     max: f64,
 }
 
@@ -29,35 +58,38 @@ pub struct IntervalDoc {
 #[derive(ToSchema)]
 #[schema(as = Uav)]
 pub struct UavDoc {
-    /// Unique, non-empty.
-    #[schema(min_length = 1)]
+    /// Unique; 1 to 64 of `A-Z a-z 0-9 . _ -`, no leading dot (a path segment of its exports).
+    #[schema(pattern = "^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$")]
     id: String,
     /// Take-off point (on the terrain).
     start: XyDoc,
     /// Airspeed range, m/s; default `[100, 150]`.
     #[schema(required = false)]
-    speed_mps: IntervalDoc,
+    speed_mps: SpeedRangeDoc,
 }
 
 /// A threat mountain's peak.
 #[derive(ToSchema)]
 #[schema(as = Peak)]
 pub struct PeakDoc {
-    /// Peak height, metres.
+    /// Peak height, metres, in [-1e5, 1e5].
+    #[schema(minimum = -100000.0, maximum = 100000.0)]
     height_m: f64,
-    /// Spreads, metres (> 0).
-    spread_m: XyDoc,
+    /// Spreads, metres.
+    spread_m: SpreadDoc,
 }
 
 /// A threat (circular range, inverse-fourth-power cost), optionally a mountain.
 #[derive(ToSchema)]
 #[schema(as = Threat)]
 pub struct ThreatDoc {
-    /// Name; default `T1`, `T2`, ...
+    /// Unique name (same pattern as a UAV's); default `T1`, `T2`, ... by position.
+    #[schema(pattern = "^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$")]
     id: Option<String>,
     /// Centre.
     center: XyDoc,
-    /// Radius, metres (> 0); required without a peak.
+    /// Radius, metres, in [1, 1e6]; required without a peak (422 otherwise).
+    #[schema(minimum = 1.0, maximum = 1000000.0)]
     radius_m: Option<f64>,
     /// Weight, in [0, 1e6]; default 1.
     #[schema(required = false, minimum = 0.0, maximum = 1000000.0)]
@@ -70,11 +102,13 @@ pub struct ThreatDoc {
 #[derive(ToSchema)]
 #[schema(as = NoFlyZone)]
 pub struct NoFlyZoneDoc {
-    /// Name.
+    /// Unique name (same pattern as a UAV's); default `Z1`, `Z2`, ... by position.
+    #[schema(pattern = "^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$")]
     id: Option<String>,
     /// Centre.
     center: XyDoc,
-    /// Radius, metres (> 0).
+    /// Radius, metres, in [1, 1e6].
+    #[schema(minimum = 1.0, maximum = 1000000.0)]
     radius_m: f64,
 }
 
@@ -90,30 +124,31 @@ pub enum AlgorithmDoc {
     Optimal,
 }
 
-/// Planner settings.
+/// Planner settings. The maxima of the counts are the server's limits (here the
+/// defaults; the `/openapi.json` a server serves gives its own).
 #[derive(ToSchema)]
 #[schema(as = Planner)]
 pub struct PlannerDoc {
     /// `astar`, `hybrid` (default) or `optimal`.
     #[schema(required = false)]
     algorithm: AlgorithmDoc,
-    /// ABC colony size, >= 4 (default 50; capped by `--max-population`).
-    #[schema(required = false, minimum = 4)]
+    /// ABC colony size, 4 to `--max-population`; default 50.
+    #[schema(required = false, minimum = 4, maximum = 1000)]
     population: u64,
-    /// ABC iterations, >= 1 (default 60; capped by `--max-iterations`).
-    #[schema(required = false, minimum = 1)]
+    /// ABC iterations, 1 to `--max-iterations`; default 60.
+    #[schema(required = false, minimum = 1, maximum = 5000)]
     iterations: u64,
-    /// ABC waypoints, >= 1 (default 5; capped by `--max-waypoints`).
-    #[schema(required = false, minimum = 1)]
+    /// ABC waypoints, 1 to `--max-waypoints`; default 5.
+    #[schema(required = false, minimum = 1, maximum = 100)]
     waypoints: u64,
-    /// Independent ABC runs, >= 1 (default 10; capped by `--max-runs`).
-    #[schema(required = false, minimum = 1)]
+    /// Independent ABC runs, 1 to `--max-runs`; default 10.
+    #[schema(required = false, minimum = 1, maximum = 200)]
     runs: u64,
-    /// Seed (default 1).
-    #[schema(required = false)]
+    /// Seed, 0 to 2^53 - 1; default 1.
+    #[schema(required = false, minimum = 0, maximum = 9007199254740991_u64)]
     seed: u64,
-    /// Scout limit, >= 1.
-    #[schema(minimum = 1)]
+    /// Scout limit, 1 to 1e6; default food sources x waypoints.
+    #[schema(minimum = 1, maximum = 1000000)]
     abc_limit: Option<u64>,
 }
 
@@ -139,12 +174,14 @@ pub struct ConstraintsDoc {
     /// Degrees, [0, 180]; default 60.
     #[schema(required = false, minimum = 0.0, maximum = 180.0)]
     max_turn_deg: f64,
-    /// Cells above this altitude are impassable.
+    /// Cells above this altitude are impassable; metres, [-1e5, 1e5].
+    #[schema(minimum = -100000.0, maximum = 100000.0)]
     max_altitude_m: Option<f64>,
-    /// Metres, checked when given.
+    /// Metres, [0, 1e6], checked when given.
+    #[schema(minimum = 0.0, maximum = 1000000.0)]
     min_turn_radius_m: Option<f64>,
-    /// Box filter half-width, cells, <= 50; default 1.
-    #[schema(required = false, maximum = 50)]
+    /// Box filter half-width, cells, [0, 50]; default 1.
+    #[schema(required = false, minimum = 0, maximum = 50)]
     smoothing_cells: u64,
 }
 
@@ -154,7 +191,7 @@ pub struct ConstraintsDoc {
 pub struct MissionCoordinationDoc {
     /// Range of the sequential interval, seconds; default `[0, 600]`.
     #[schema(required = false)]
-    interval_s: IntervalDoc,
+    interval_s: IntervalRangeDoc,
 }
 
 /// A mission (the core's schema plus `terrain_id` and `time_budget_s`). Unknown
@@ -164,18 +201,19 @@ pub struct MissionCoordinationDoc {
 pub struct MissionDoc {
     /// The terrain to plan over; default `demo`.
     terrain_id: Option<String>,
-    /// Wall-clock budget, seconds (> 0), capped by `--job-timeout`.
+    /// Wall-clock budget, seconds, in [0.1, 86400], capped by `--job-timeout`.
+    #[schema(minimum = 0.1, maximum = 86400.0)]
     time_budget_s: Option<f64>,
     /// The common target.
     target: XyDoc,
-    /// The team, at least one (at most `--max-uavs`).
-    #[schema(min_items = 1)]
+    /// The team, 1 to `--max-uavs`, ids unique.
+    #[schema(min_items = 1, max_items = 64)]
     uavs: Vec<UavDoc>,
-    /// Threats.
-    #[schema(required = false)]
+    /// Threats, at most 100, ids unique.
+    #[schema(required = false, max_items = 100)]
     threats: Vec<ThreatDoc>,
-    /// No-fly zones.
-    #[schema(required = false)]
+    /// No-fly zones, at most 100, ids unique.
+    #[schema(required = false, max_items = 100)]
     no_fly_zones: Vec<NoFlyZoneDoc>,
     /// Planner.
     #[schema(required = false)]
@@ -195,15 +233,15 @@ pub struct MissionDoc {
 #[derive(ToSchema)]
 #[schema(as = CoordinationUav)]
 pub struct CoordinationUavDoc {
-    /// Unique, non-empty.
-    #[schema(min_length = 1)]
+    /// Unique; the pattern of a mission's UAV ids.
+    #[schema(pattern = "^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$")]
     id: String,
-    /// Track length, metres (> 0).
-    #[schema(exclusive_minimum = 0.0)]
+    /// Track length, metres, in [1, 1e8].
+    #[schema(minimum = 1.0, maximum = 100000000.0)]
     track_length_m: f64,
     /// Speed range, m/s; default `[100, 150]`.
     #[schema(required = false)]
-    speed_mps: IntervalDoc,
+    speed_mps: SpeedRangeDoc,
 }
 
 /// A coordination request.
@@ -215,7 +253,77 @@ pub struct CoordinationRequestDoc {
     uavs: Vec<CoordinationUavDoc>,
     /// Allowed sequential interval, seconds; default `[0, 600]`.
     #[schema(required = false)]
-    interval_s: IntervalDoc,
+    interval_s: IntervalRangeDoc,
+}
+
+/// The base relief of a synthetic terrain.
+#[derive(ToSchema, serde::Deserialize)]
+#[schema(as = SyntheticBase)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum SyntheticBaseDoc {
+    /// Constant height.
+    Flat {
+        /// Metres, [-1e5, 1e5].
+        #[schema(minimum = -100000.0, maximum = 100000.0)]
+        height_m: f64,
+    },
+    /// Seeded fractal (value-noise fBm): heights in `[height_m, height_m + relief_m]`.
+    Fractal {
+        /// Lowest height, metres, [-1e5, 1e5].
+        #[schema(minimum = -100000.0, maximum = 100000.0)]
+        height_m: f64,
+        /// Highest minus lowest point, metres, [0, 1e5].
+        #[schema(minimum = 0.0, maximum = 100000.0)]
+        relief_m: f64,
+        /// Wavelength of the coarsest octave, metres, [1, 1e7].
+        #[schema(minimum = 1.0, maximum = 10000000.0)]
+        wavelength_m: f64,
+        /// Octaves, 1 to 16 (each halves the wavelength).
+        #[schema(minimum = 1, maximum = 16)]
+        octaves: u32,
+        /// Amplitude ratio between octaves, [0, 1].
+        #[schema(minimum = 0.0, maximum = 1.0)]
+        persistence: f64,
+        /// Seed of the noise lattice, 0 to 2^53 - 1.
+        #[schema(minimum = 0, maximum = 9007199254740991_u64)]
+        seed: u64,
+    },
+}
+
+/// A peak fused into a synthetic terrain.
+#[derive(ToSchema)]
+#[schema(as = SyntheticPeak)]
+pub struct SyntheticPeakDoc {
+    /// Centre.
+    center: XyDoc,
+    /// Peak height, metres, [-1e5, 1e5].
+    #[schema(minimum = -100000.0, maximum = 100000.0)]
+    height_m: f64,
+    /// Spreads, metres.
+    spread_m: SpreadDoc,
+}
+
+/// A synthetic terrain: `cols x rows` square cells (at most `--max-terrain-cells`).
+#[derive(ToSchema)]
+#[schema(as = SyntheticSpec)]
+pub struct SyntheticSpecDoc {
+    /// Columns, 1 to 2000.
+    #[schema(minimum = 1, maximum = 2000)]
+    cols: u64,
+    /// Rows, 1 to 2000.
+    #[schema(minimum = 1, maximum = 2000)]
+    rows: u64,
+    /// Cell size, metres, [0.1, 1e5].
+    #[schema(minimum = 0.1, maximum = 100000.0)]
+    cell_m: f64,
+    /// Lower-left corner; default (0, 0).
+    #[schema(required = false)]
+    origin: XyDoc,
+    /// The base relief.
+    base: SyntheticBaseDoc,
+    /// Extra peaks, at most 100.
+    #[schema(required = false, max_items = 100)]
+    peaks: Vec<SyntheticPeakDoc>,
 }
 
 /// Every documented field path of a schema (for the drift test).

@@ -12,7 +12,7 @@ use tokio::io::AsyncWriteExt;
 
 use super::extract::{ApiJson, ApiQuery, is_json, too_large};
 use super::views::{TerrainList, TerrainView};
-use crate::planning::synthetic::SyntheticSpec;
+use crate::planning::synthetic::{SyntheticSpec, validate_spec};
 use crate::service::error::{ApiError, Code, Problem};
 use crate::service::state::AppState;
 use crate::service::store::files::{AnchorPoint, AnchorRequest, TerrainError};
@@ -28,12 +28,16 @@ pub fn router() -> Router<AppState> {
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
 #[into_params(parameter_in = Query)]
 pub struct UploadQuery {
-    /// Display name (default: the id).
+    /// Display name (default: the id), 1 to 200 characters, not all blank.
+    #[param(min_length = 1, max_length = 200, pattern = "\\S")]
     pub name: Option<String>,
-    /// Latitude (WGS 84, degrees north) of the point named by `anchor`: gives the
-    /// terrain a geodetic position, so GeoJSON, KML and QGC exports work. With `lon`.
+    /// Latitude (WGS 84, degrees north, -89 to 89) of the point named by `anchor`:
+    /// gives the terrain a geodetic position, so GeoJSON, KML and QGC exports work.
+    /// With `lon` (422 without).
+    #[param(minimum = -89.0, maximum = 89.0)]
     pub lat: Option<f64>,
-    /// Longitude (WGS 84, degrees east) of that point. With `lat`.
+    /// Longitude (WGS 84, degrees east, -180 to 180) of that point. With `lat`.
+    #[param(minimum = -180.0, maximum = 180.0)]
     pub lon: Option<f64>,
     /// Which point `lat`/`lon` are for: `lower_left` (default; the terrain's `origin`
     /// corner) or `center` (the middle of its extent, which quarters the export error).
@@ -67,16 +71,17 @@ impl UploadQuery {
 #[derive(Debug, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SyntheticRequest {
-    /// Display name.
+    /// Display name, 1 to 200 characters, not all blank.
+    #[schema(min_length = 1, max_length = 200, pattern = "\\S")]
     pub name: Option<String>,
     /// `{cols, rows, cell_m, origin?, base: {kind: flat|fractal, ...}, peaks?}`.
-    #[schema(value_type = Object)]
+    #[schema(value_type = super::schemas::SyntheticSpecDoc)]
     pub synthetic: SyntheticSpec,
 }
 
 fn check_name(name: Option<&String>) -> Result<(), ApiError> {
     match name {
-        Some(n) if n.trim().is_empty() || n.len() > 200 => {
+        Some(n) if n.trim().is_empty() || n.chars().count() > 200 => {
             Err(ApiError::new(Code::InvalidField, "must be 1 to 200 characters").field("name"))
         }
         _ => Ok(()),
@@ -125,6 +130,8 @@ pub async fn create_terrain(
     if is_json(&headers) {
         let ApiJson { value: body, .. } = ApiJson::<SyntheticRequest>::from_request_inner(req, &state).await?;
         check_name(body.name.as_ref())?;
+        validate_spec(&body.synthetic, "synthetic")
+            .map_err(|f| ApiError::new(Code::InvalidField, f.to_string()).field(&f.field))?;
         let max = state.cfg.limits.max_terrain_cells;
         let rec = state
             .blocking(move |s| {

@@ -58,7 +58,8 @@ async fn example(Path(name): Path<String>) -> Result<Response, ApiError> {
 #[into_params(parameter_in = Query)]
 pub struct HeightsQuery {
     /// Largest number of samples returned (the grid is decimated by a whole stride
-    /// until it fits); default 40 000, at most 1 000 000.
+    /// until it fits); 1 to 1 000 000, default 40 000.
+    #[param(minimum = 1, maximum = 1000000)]
     pub max_cells: Option<u64>,
 }
 
