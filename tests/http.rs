@@ -682,7 +682,7 @@ async fn load_shedding_answers_429() {
     let mut shed = None;
     for _ in 0..100 {
         tokio::time::sleep(Duration::from_millis(20)).await;
-        let r = s.client.get(s.url("/livez")).send().await.unwrap();
+        let r = s.client.get(s.url("/v1/terrains")).send().await.unwrap();
         if r.status() == StatusCode::TOO_MANY_REQUESTS {
             shed = Some(r);
             break;
@@ -690,7 +690,10 @@ async fn load_shedding_answers_429() {
     }
     let r = shed.expect("a second request while one is in flight is shed");
     assert_eq!(r.headers()["retry-after"], "1");
-    problem(&r.json().await.unwrap(), 429, "too_many_requests");
+    let body: Value = r.json().await.unwrap();
+    problem(&body, 429, "too_many_requests");
+    assert_eq!(body["limit"], "max_inflight");
+    assert_eq!(s.get("/livez").await.0, StatusCode::OK, "the probes are outside the limit");
     drop(tx);
     let done = slow.await.unwrap().unwrap();
     assert_eq!(

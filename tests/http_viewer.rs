@@ -11,7 +11,7 @@ async fn page_and_assets_are_embedded() {
     let s = TestServer::start(|_| {}).await;
     for (path, kind, needle) in [
         ("/", "text/html", "coordination-state"),
-        ("/viewer/app.js", "text/javascript", "EventSource"),
+        ("/viewer/app.js", "text/javascript", "readEvents"),
         ("/viewer/style.css", "text/css", "#controls"),
         ("/viewer/plotly.min.js", "text/javascript", "plotly"),
         ("/viewer/examples/paper-3uav-sequential.json", "application/json", "uav-3"),

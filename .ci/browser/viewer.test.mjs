@@ -1,12 +1,19 @@
 // Browser test of the viewer at `/` against a running server (URL in $BASE_URL):
 // open the page, load the three-UAV sequential example, plan it, wait for the
 // tracks, and assert on the page state; save a screenshot ($SCREENSHOT); then
-// upload a DEM with its position on Earth.
+// upload a DEM with its position on Earth. Then: open the job with markup in its
+// UAV ids (the job's JSON rewritten on its way to the page, whatever the server
+// accepts) and check it shows as text and runs nothing; open /docs under its
+// content security policy; and, when $KEYED_URL names a server started with
+// --api-key $API_KEY, enter the key in the viewer and plan through it.
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
 
 const base = process.env.BASE_URL || "http://127.0.0.1:8080";
 const shot = process.env.SCREENSHOT || "viewer.png";
+const keyedBase = process.env.KEYED_URL;
+const apiKey = process.env.API_KEY;
+const HOSTILE = '<img src=x onerror="window.__xss=1">';
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
   args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -52,8 +59,82 @@ try {
   const info = await page.locator("#terrain-info").textContent();
   check(info.includes("at 36.68038, -88.11921"), `the uploaded terrain has its position (${info})`);
   check(consoleErrors.length === 0, `no console errors (${consoleErrors.join(" | ")})`);
+  await hostileJob(new URL(page.url()).searchParams.get("job"));
+  await docsPage();
+  if (keyedBase) await keyedViewer();
 } finally {
   await browser.close();
 }
 console.log(`${passes} passed, ${failures} failed`);
+
+async function newPage() {
+  const page = await browser.newPage({ viewport: { width: 1400, height: 1800 } });
+  const errors = [];
+  page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
+  page.on("pageerror", (e) => errors.push(String(e)));
+  return { page, errors };
+}
+
+// The job as the server sends it, with markup prepended to every UAV id.
+async function hostileJob(jobId) {
+  const { page, errors } = await newPage();
+  await page.route(/\/v1\/jobs\/[^/?]+(\?.*)?$/, async (route) => {
+    const response = await route.fetch();
+    const job = await response.json();
+    for (const u of (job.mission || {}).uavs || []) u.id = HOSTILE + u.id;
+    for (const t of (job.result || {}).tracks || []) t.uav_id = HOSTILE + t.uav_id;
+    for (const a of ((job.result || {}).coordination || {}).arrivals || []) a.uav_id = HOSTILE + a.uav_id;
+    await route.fulfill({ response, json: job });
+  });
+  await page.goto(`${base}/?job=${encodeURIComponent(jobId)}`, { waitUntil: "load" });
+  await page.waitForFunction(() => document.querySelectorAll("#cost-table tr").length > 1, null, { timeout: 20000 });
+  await page.waitForTimeout(500);
+  const first = await page.locator("#cost-table tr:nth-child(2) td").first().textContent();
+  check(first.startsWith(HOSTILE), `a UAV id with markup shows as text (got ${JSON.stringify(first)})`);
+  check(await page.locator("#views img").count() === 0, "no element was made from the UAV id");
+  check(await page.evaluate(() => window.__xss) === undefined, "no script ran from the UAV id");
+  check(errors.length === 0, `no console errors with markup in the data (${errors.join(" | ")})`);
+  await page.close();
+}
+
+// /docs: Swagger UI starts from its own file under the page's policy.
+async function docsPage() {
+  const { page, errors } = await newPage();
+  await page.goto(`${base}/docs`, { waitUntil: "load" });
+  const shown = await page.waitForSelector(".opblock", { timeout: 20000 }).then(() => true, () => false);
+  check(shown, "/docs shows the operations");
+  const refused = errors.filter((e) => /Content Security Policy|Refused to/i.test(e));
+  check(refused.length === 0, `/docs breaks no policy (${refused.join(" | ")})`);
+  await page.close();
+}
+
+// The viewer against a server with an API key: asked once, kept for the tab.
+async function keyedViewer() {
+  const { page, errors } = await newPage();
+  const events = [];
+  page.on("response", (r) => {
+    if (r.url().includes("/events")) events.push(`${r.status()} ${r.request().headers().authorization ? "keyed" : "no key"}`);
+  });
+  await page.goto(keyedBase + "/", { waitUntil: "load" });
+  await page.waitForSelector("#key-form:not([hidden])", { timeout: 20000 });
+  await page.fill("#api-key", apiKey);
+  await page.click("#api-key-submit");
+  await page.waitForFunction(() => document.querySelectorAll("#terrain-select option").length > 0, null, { timeout: 20000 });
+  check(await page.locator("#key-form").isHidden(), "the key form is gone once the key is entered");
+  await page.selectOption("#example-select", "paper-mission");
+  await page.waitForFunction(() => document.getElementById("mission-json").value.includes("uav"), null, { timeout: 10000 });
+  await page.fill("#p-runs", "2");
+  await page.fill("#p-iterations", "20");
+  await page.click("#submit");
+  await page.waitForFunction(() => document.getElementById("coordination-state").dataset.state !== "", null, { timeout: 60000 });
+  const tracks = await page.locator("#map").getAttribute("data-track-count");
+  check(tracks === "1", `planned through the keyed server (${tracks} track)`);
+  check(events.includes("200 keyed"), `the events were read with the key (${events.join(", ")})`);
+  await page.reload({ waitUntil: "load" });
+  await page.waitForFunction(() => document.querySelectorAll("#terrain-select option").length > 0, null, { timeout: 20000 });
+  check(await page.locator("#key-form").isHidden(), "the key is kept for the tab (not asked again)");
+  const other = errors.filter((e) => !/status of 401/.test(e));
+  check(other.length === 0, `no console errors but the first 401s (${other.join(" | ")})`);
+  await page.close();
+}
 process.exit(failures === 0 ? 0 : 1);

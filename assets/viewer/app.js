@@ -1,14 +1,75 @@
 // uav-planner viewer: choose or upload a terrain, place points, plan, watch the
 // job's progress over server-sent events, and read the result. No build step, no
 // network beyond this server (Plotly is vendored and served from /viewer/).
+// Data from the server is never parsed as HTML: text goes in with textContent and
+// elements are built with the DOM (the page's CSP allows no inline script either).
+// With --api-key the viewer asks for the key once, keeps it in sessionStorage and
+// sends it on every API call, events included (fetch streaming, not EventSource,
+// which cannot send headers).
 "use strict";
 
 const $ = (id) => document.getElementById(id);
 const COLOURS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#e377c2", "#8c564b"];
 const state = { terrain: null, heights: null, mission: null, job: null, events: null, result: null };
 
+const KEY_ITEM = "uav-planner.api-key";
+let keyPrompt = null;
+
+function withKey(headers = {}) {
+  const key = sessionStorage.getItem(KEY_ITEM);
+  return key ? Object.assign({}, headers, { authorization: `Bearer ${key}` }) : headers;
+}
+
+// Shows the key form (once for every call waiting on it); resolves when a key is entered.
+function askForKey(message) {
+  if (!keyPrompt) {
+    keyPrompt = new Promise((resolve) => {
+      const form = $("key-form");
+      $("key-status").textContent = message;
+      form.hidden = false;
+      $("api-key").focus();
+      form.addEventListener("submit", (ev) => {
+        ev.preventDefault();
+        sessionStorage.setItem(KEY_ITEM, $("api-key").value.trim());
+        $("api-key").value = "";
+        form.hidden = true;
+        keyPrompt = null;
+        resolve();
+      }, { once: true });
+    });
+  }
+  return keyPrompt;
+}
+
+// fetch with the API key; on 401 asks for a key and tries again.
+async function keyedFetch(path, options = {}) {
+  for (;;) {
+    const used = sessionStorage.getItem(KEY_ITEM);
+    const res = await fetch(path, Object.assign({}, options, { headers: withKey(options.headers) }));
+    if (res.status !== 401) return res;
+    if (sessionStorage.getItem(KEY_ITEM) !== used) continue; // a key came in meanwhile
+    await askForKey(used ? "the API key was refused; enter another" : "this server needs an API key");
+  }
+}
+
+// Text for Plotly, which reads `<b>`, `<a>`, `&lt;` in labels: shown literally.
+function plotText(s) {
+  return String(s).replace(/&/g, "&amp;").replace(/</g, "&lt;").replace(/>/g, "&gt;");
+}
+
+function el(tag, text, attrs = {}) {
+  const e = document.createElement(tag);
+  if (text !== undefined && text !== null) e.textContent = String(text);
+  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+  return e;
+}
+
+function jobPath(id, rest = "") {
+  return `/v1/jobs/${encodeURIComponent(id)}${rest}`;
+}
+
 async function api(path, options = {}) {
-  const res = await fetch(path, options);
+  const res = await keyedFetch(path, options);
   const type = res.headers.get("content-type") || "";
   const body = type.includes("json") ? await res.json() : await res.text();
   if (!res.ok) {
@@ -67,7 +128,7 @@ function setMission(m) {
 async function loadTerrains(select) {
   const list = await api("/v1/terrains");
   const sel = $("terrain-select");
-  sel.innerHTML = "";
+  sel.replaceChildren();
   for (const t of list.terrains) {
     const o = document.createElement("option");
     o.value = t.id;
@@ -132,16 +193,16 @@ function drawMap() {
   const result = state.result;
   if (result) {
     result.tracks.forEach((t, i) => traces.push({
-      type: "scatter", mode: "lines", name: t.uav_id, x: t.points.map((p) => p.x), y: t.points.map((p) => p.y),
+      type: "scatter", mode: "lines", name: plotText(t.uav_id), x: t.points.map((p) => p.x), y: t.points.map((p) => p.y),
       line: { color: COLOURS[i % COLOURS.length], width: 3 }, meta: "track",
     }));
   }
-  traces.push({ type: "scatter", mode: "markers+text", name: "starts", text: m.uavs.map((u) => u.id),
+  traces.push({ type: "scatter", mode: "markers+text", name: "starts", text: m.uavs.map((u) => plotText(u.id)),
     textposition: "top center", x: m.uavs.map((u) => u.start.x), y: m.uavs.map((u) => u.start.y),
     marker: { symbol: "triangle-up", size: 12, color: "#fff", line: { color: "#000", width: 1.5 } } });
   traces.push({ type: "scatter", mode: "markers", name: "target", x: [m.target.x], y: [m.target.y],
     marker: { symbol: "star", size: 18, color: "#ffd700", line: { color: "#000", width: 1.5 } } });
-  const layout = { title: { text: state.terrain ? state.terrain.name : "" }, shapes: threatShapes(m),
+  const layout = { title: { text: state.terrain ? plotText(state.terrain.name) : "" }, shapes: threatShapes(m),
     xaxis: { title: { text: "x (m)" } }, yaxis: { title: { text: "y (m)" }, scaleanchor: "x" },
     margin: { t: 40, r: 10, b: 40, l: 60 }, legend: { orientation: "h" } };
   Plotly.react("map", traces, layout, { responsive: true });
@@ -180,7 +241,7 @@ async function submit() {
     const receipt = await api("/v1/missions", {
       method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(m),
     });
-    history.replaceState(null, "", `/?job=${receipt.id}`);
+    history.replaceState(null, "", `/?job=${encodeURIComponent(receipt.id)}`);
     watch(receipt.id);
     refreshJobs();
   } catch (e) {
@@ -188,35 +249,71 @@ async function submit() {
   }
 }
 
+// Reads a server-sent event stream with fetch (so the API key goes along) and
+// calls on(type, data) for each event, until the stream ends or is aborted.
+async function readEvents(path, signal, on) {
+  const res = await keyedFetch(path, { signal, headers: { accept: "text/event-stream" } });
+  if (!res.ok) throw new Error(`events: ${res.status}`);
+  const reader = res.body.pipeThrough(new TextDecoderStream()).getReader();
+  let buffer = "";
+  for (;;) {
+    const { value, done } = await reader.read();
+    if (done) return;
+    buffer += value.replace(/\r\n/g, "\n");
+    let end;
+    while ((end = buffer.indexOf("\n\n")) >= 0) {
+      const block = buffer.slice(0, end);
+      buffer = buffer.slice(end + 2);
+      let type = "message";
+      const data = [];
+      for (const line of block.split("\n")) {
+        if (line === "" || line.startsWith(":")) continue;
+        const colon = line.indexOf(":");
+        const field = colon < 0 ? line : line.slice(0, colon);
+        const v = colon < 0 ? "" : line.slice(colon + 1).replace(/^ /, "");
+        if (field === "event") type = v;
+        if (field === "data") data.push(v);
+      }
+      if (data.length) on(type, data.join("\n"));
+    }
+  }
+}
+
 function watch(id) {
-  if (state.events) state.events.close();
+  if (state.events) state.events.abort();
   state.job = id;
   state.result = null;
   $("cancel").disabled = false;
   $("progress").value = 0;
   $("job-status").textContent = `job ${id}: queued`;
-  const es = new EventSource(`/v1/jobs/${id}/events`);
-  state.events = es;
-  es.addEventListener("progress", (ev) => {
-    const p = JSON.parse(ev.data);
-    $("progress").value = p.fraction;
-    $("job-status").textContent = `job ${id}: ${p.phase || "running"} ${(100 * p.fraction).toFixed(0)} %`;
-  });
-  es.addEventListener("status", (ev) => {
-    const s = JSON.parse(ev.data);
-    $("job-status").textContent = `job ${id}: ${s.status}`;
-    if (["succeeded", "failed", "canceled"].includes(s.status)) {
-      es.close();
-      $("cancel").disabled = true;
-      openJob(id);
+  const events = new AbortController();
+  state.events = events;
+  let finished = false;
+  const on = (type, data) => {
+    if (type === "progress") {
+      const p = JSON.parse(data);
+      $("progress").value = p.fraction;
+      $("job-status").textContent = `job ${id}: ${p.phase || "running"} ${(100 * p.fraction).toFixed(0)} %`;
     }
-  });
-  es.onerror = () => { es.close(); openJob(id); };
+    if (type === "status") {
+      const s = JSON.parse(data);
+      $("job-status").textContent = `job ${id}: ${s.status}`;
+      if (["succeeded", "failed", "canceled"].includes(s.status)) {
+        finished = true;
+        events.abort();
+        $("cancel").disabled = true;
+        openJob(id);
+      }
+    }
+  };
+  readEvents(jobPath(id, "/events"), events.signal, on)
+    .catch(() => {})
+    .finally(() => { if (!finished && !events.signal.aborted) openJob(id); });
 }
 
 async function openJob(id) {
   try {
-    const job = await api(`/v1/jobs/${id}`);
+    const job = await api(jobPath(id));
     state.job = id;
     $("job-status").textContent = `job ${id}: ${job.status}`;
     if (job.mission) {
@@ -238,7 +335,7 @@ async function openJob(id) {
 async function cancel() {
   if (!state.job) return;
   try {
-    await api(`/v1/jobs/${state.job}/cancel`, { method: "POST" });
+    await api(jobPath(state.job, "/cancel"), { method: "POST" });
   } catch (e) {
     showError(e);
   }
@@ -248,11 +345,13 @@ async function refreshJobs() {
   try {
     const list = await api("/v1/jobs?limit=20");
     const ul = $("job-list");
-    ul.innerHTML = "";
+    ul.replaceChildren();
     for (const j of list.jobs) {
-      const li = document.createElement("li");
-      li.innerHTML = `<a href="/?job=${j.id}">${j.id.slice(0, 12)}</a> ${j.status} <span class="muted">${j.created_at}</span>`;
-      li.querySelector("a").addEventListener("click", (ev) => { ev.preventDefault(); history.replaceState(null, "", `/?job=${j.id}`); openJob(j.id); });
+      const href = `/?job=${encodeURIComponent(j.id)}`;
+      const a = el("a", String(j.id).slice(0, 12), { href });
+      a.addEventListener("click", (ev) => { ev.preventDefault(); history.replaceState(null, "", href); openJob(j.id); });
+      const li = el("li");
+      li.append(a, ` ${j.status} `, el("span", j.created_at, { class: "muted" }));
       ul.appendChild(li);
     }
   } catch (e) {
@@ -281,10 +380,10 @@ function drawCoordination(c) {
   if (c.state === "infeasible") detail = c.conflicts.map((k) => k.detail).join("; ");
   $("coordination-detail").textContent = detail;
   const order = [...c.arrivals].sort((a, b) => a.rank - b.rank);
-  const traces = [{ type: "bar", orientation: "h", name: "arrival window", y: order.map((a) => a.uav_id),
+  const traces = [{ type: "bar", orientation: "h", name: "arrival window", y: order.map((a) => plotText(a.uav_id)),
     x: order.map((a) => a.window_s.max - a.window_s.min), base: order.map((a) => a.window_s.min),
     marker: { color: "rgba(31,119,180,0.3)" } },
-  { type: "scatter", mode: "markers", name: "arrival", y: order.map((a) => a.uav_id),
+  { type: "scatter", mode: "markers", name: "arrival", y: order.map((a) => plotText(a.uav_id)),
     x: order.map((a) => a.arrival_time_s), marker: { symbol: "diamond", size: 12, color: "#d62728" },
     text: order.map((a) => (a.speed_mps ? `${a.speed_mps.toFixed(1)} m/s` : "")) }];
   Plotly.react("timeline", traces, { title: { text: `arrival timeline: ${c.state}` }, barmode: "overlay",
@@ -295,19 +394,33 @@ function cell(v, digits = 1) {
   return v === null || v === undefined ? "-" : Number(v).toFixed(digits);
 }
 
+// A table of text cells: the first row is the header.
+function table(id, head, rows) {
+  const t = el("table", null, { id });
+  const tr = el("tr");
+  tr.append(...head.map((h) => el("th", h)));
+  t.appendChild(tr);
+  for (const cells of rows) {
+    const r = el("tr");
+    r.append(...cells.map((c) => (c instanceof Node ? c : el("td", c))));
+    t.appendChild(r);
+  }
+  return t;
+}
+
 function drawTables(result) {
-  const rows = result.tracks.map((t) => `<tr><td>${t.uav_id}</td><td>${t.algorithm}</td><td>${cell(t.length_m, 0)}</td>` +
-    `<td>${cell(t.cost.fuel, 0)}</td><td>${cell(t.cost.height, 0)}</td><td>${cell(t.cost.threat, 0)}</td><td>${cell(t.cost.total, 0)}</td></tr>`);
+  const rows = result.tracks.map((t) => [t.uav_id, t.algorithm, cell(t.length_m, 0),
+    cell(t.cost.fuel, 0), cell(t.cost.height, 0), cell(t.cost.threat, 0), cell(t.cost.total, 0)]);
   const checks = [];
   for (const t of result.tracks) {
     for (const c of t.constraints.checks) {
-      checks.push(`<tr><td>${t.uav_id}</td><td>${c.constraint}</td><td>${cell(c.value, 2)}</td><td>${cell(c.limit, 2)}</td>` +
-        `<td class="${c.holds ? "good" : "bad"}">${c.holds ? "holds" : "VIOLATED"}</td></tr>`);
+      const verdict = el("td", c.holds ? "holds" : "VIOLATED", { class: c.holds ? "good" : "bad" });
+      checks.push([t.uav_id, c.constraint, cell(c.value, 2), cell(c.limit, 2), verdict]);
     }
   }
-  $("tables").innerHTML =
-    `<table id="cost-table"><tr><th>UAV</th><th>planner</th><th>length m</th><th>fuel</th><th>height</th><th>threat</th><th>total J</th></tr>${rows.join("")}</table>` +
-    `<table id="constraint-table"><tr><th>UAV</th><th>constraint</th><th>worst</th><th>limit</th><th></th></tr>${checks.join("")}</table>`;
+  $("tables").replaceChildren(
+    table("cost-table", ["UAV", "planner", "length m", "fuel", "height", "threat", "total J"], rows),
+    table("constraint-table", ["UAV", "constraint", "worst", "limit", ""], checks));
 }
 
 function drawProfiles(result) {
@@ -321,9 +434,10 @@ function drawProfiles(result) {
     }
     const colour = COLOURS[i % COLOURS.length];
     const ground = t.points.map((p) => p.z - p.agl_m);
-    traces.push({ x: d, y: t.points.map((p) => p.z), name: `${t.uav_id} track`, line: { color: colour } });
-    traces.push({ x: d, y: ground, name: `${t.uav_id} terrain`, line: { color: colour, dash: "dot", width: 1 } });
-    traces.push({ x: d, y: ground.map((g) => g + clearance), name: `${t.uav_id} clearance`,
+    const name = plotText(t.uav_id);
+    traces.push({ x: d, y: t.points.map((p) => p.z), name: `${name} track`, line: { color: colour } });
+    traces.push({ x: d, y: ground, name: `${name} terrain`, line: { color: colour, dash: "dot", width: 1 } });
+    traces.push({ x: d, y: ground.map((g) => g + clearance), name: `${name} clearance`,
       line: { color: colour, dash: "dash", width: 1 }, visible: "legendonly" });
   });
   Plotly.react("profiles", traces, { title: { text: "altitude profiles" }, xaxis: { title: { text: "distance (m)" } },
@@ -332,7 +446,7 @@ function drawProfiles(result) {
 
 function drawConvergence(result) {
   const traces = result.tracks.filter((t) => t.convergence.length).map((t, i) => ({
-    y: t.convergence, name: t.uav_id, line: { color: COLOURS[i % COLOURS.length] } }));
+    y: t.convergence, name: plotText(t.uav_id), line: { color: COLOURS[i % COLOURS.length] } }));
   Plotly.react("convergence", traces, { title: { text: "ABC convergence (best-so-far J)" },
     xaxis: { title: { text: "iteration" } }, margin: { t: 40, r: 10, b: 40, l: 70 } }, { responsive: true });
 }
@@ -373,14 +487,14 @@ async function draw3d(result) {
   let h = state.heights;
   try {
     // The fused terrain (DEM with the threat mountains) is what the tracks fly over.
-    const res = await fetch(`/v1/jobs/${state.job}/layers/fused.asc`);
+    const res = await keyedFetch(jobPath(state.job, "/layers/fused.asc"));
     if (res.ok) h = parseAsc(await res.text());
   } catch (e) {
     // keep the plain DEM
   }
   if (!h) return;
   const traces = [{ type: "surface", x: h.x, y: h.y, z: h.z, colorscale: "Earth", showscale: false, opacity: 0.9 }];
-  result.tracks.forEach((t, i) => traces.push({ type: "scatter3d", mode: "lines", name: t.uav_id,
+  result.tracks.forEach((t, i) => traces.push({ type: "scatter3d", mode: "lines", name: plotText(t.uav_id),
     x: t.points.map((p) => p.x), y: t.points.map((p) => p.y), z: t.points.map((p) => p.z),
     line: { color: COLOURS[i % COLOURS.length], width: 6 } }));
   Plotly.react("surface3d", traces, { title: { text: "3D view (fused terrain)" }, margin: { t: 40, r: 0, b: 0, l: 0 },
@@ -391,7 +505,7 @@ async function draw3d(result) {
 
 async function loadExample(name) {
   if (!name) return;
-  const m = await api(`/viewer/examples/${name}.json`);
+  const m = await api(`/viewer/examples/${encodeURIComponent(name)}.json`);
   writeForm(m);
   if ($("terrain-select").value !== "demo") await loadTerrains("demo");
   setMission(m);

@@ -41,9 +41,16 @@ pub struct ServeArgs {
     /// another replica take the job over.
     #[arg(long, env = "UAV_LEASE", default_value_t = 30.0)]
     pub lease: f64,
-    /// Most HTTP requests handled at once; beyond it requests get 429.
+    /// Most HTTP requests handled at once; beyond it requests get 429. The probes
+    /// and `/metrics` are outside this limit.
     #[arg(long, env = "UAV_MAX_INFLIGHT", default_value_t = 1024)]
     pub max_inflight: usize,
+    /// Most terrain uploads (`POST /v1/terrains`) handled at once; beyond it 429.
+    #[arg(long, env = "UAV_MAX_CONCURRENT_UPLOADS", default_value_t = 4)]
+    pub max_concurrent_uploads: usize,
+    /// Connection timeouts.
+    #[command(flatten)]
+    pub timeouts: Timeouts,
     /// Input limits.
     #[command(flatten)]
     pub limits: Limits,
@@ -78,6 +85,46 @@ pub struct Limits {
     pub max_runs: usize,
 }
 
+/// How long a client may keep the server waiting, seconds.
+#[derive(Debug, Clone, Args)]
+pub struct Timeouts {
+    /// Longest wait for a request's headers, from the connection's start or the
+    /// previous response; then the connection is closed.
+    #[arg(long, env = "UAV_HEADER_READ_TIMEOUT", default_value_t = 10.0)]
+    pub header_read_timeout: f64,
+    /// A connection on which no byte moves while none of its requests is being
+    /// handled (a client that stopped reading, an idle HTTP/2 connection) is closed
+    /// after this.
+    #[arg(long, env = "UAV_IDLE_TIMEOUT", default_value_t = 60.0)]
+    pub idle_timeout: f64,
+    /// Longest wait for the next piece of a request body; then 408.
+    #[arg(long, env = "UAV_BODY_TIMEOUT", default_value_t = 30.0)]
+    pub body_timeout: f64,
+}
+
+impl Default for Timeouts {
+    fn default() -> Self {
+        Timeouts { header_read_timeout: 10.0, idle_timeout: 60.0, body_timeout: 30.0 }
+    }
+}
+
+impl Timeouts {
+    /// `--header-read-timeout` as a duration (at least a millisecond).
+    pub fn header_read(&self) -> Duration {
+        secs(self.header_read_timeout.max(0.001))
+    }
+
+    /// `--idle-timeout` as a duration (at least a millisecond).
+    pub fn idle(&self) -> Duration {
+        secs(self.idle_timeout.max(0.001))
+    }
+
+    /// `--body-timeout` as a duration (at least a millisecond).
+    pub fn body(&self) -> Duration {
+        secs(self.body_timeout.max(0.001))
+    }
+}
+
 impl Default for Limits {
     fn default() -> Self {
         Limits {
@@ -108,6 +155,8 @@ impl ServeArgs {
             drain_budget: 10.0,
             lease: 30.0,
             max_inflight: 1024,
+            max_concurrent_uploads: 4,
+            timeouts: Timeouts::default(),
             limits: Limits::default(),
         }
     }

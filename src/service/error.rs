@@ -46,6 +46,8 @@ pub enum Code {
     InvalidTerrain,
     /// The same `Idempotency-Key` was used with another body.
     IdempotencyKeyReused,
+    /// The request body stopped arriving (`--body-timeout`).
+    RequestTimeout,
     /// Too many requests at once.
     TooManyRequests,
     /// The job queue is full.
@@ -68,7 +70,7 @@ pub enum Code {
 
 impl Code {
     /// Every code, for the documentation table.
-    pub const ALL: [Code; 26] = [
+    pub const ALL: [Code; 27] = [
         Code::MalformedJson,
         Code::BadRequest,
         Code::Unauthorized,
@@ -86,6 +88,7 @@ impl Code {
         Code::Unreachable,
         Code::InvalidTerrain,
         Code::IdempotencyKeyReused,
+        Code::RequestTimeout,
         Code::TooManyRequests,
         Code::QueueFull,
         Code::ShuttingDown,
@@ -122,6 +125,7 @@ impl Code {
             Code::Unreachable => (S::UNPROCESSABLE_ENTITY, "Target unreachable", "unreachable"),
             Code::InvalidTerrain => (S::UNPROCESSABLE_ENTITY, "Invalid terrain", "invalid_terrain"),
             Code::IdempotencyKeyReused => (S::UNPROCESSABLE_ENTITY, "Idempotency key reused", "idempotency_key_reused"),
+            Code::RequestTimeout => (S::REQUEST_TIMEOUT, "Request timeout", "request_timeout"),
             Code::TooManyRequests => (S::TOO_MANY_REQUESTS, "Too many requests", "too_many_requests"),
             Code::QueueFull => (S::SERVICE_UNAVAILABLE, "Queue full", "queue_full"),
             Code::ShuttingDown => (S::SERVICE_UNAVAILABLE, "Shutting down", "shutting_down"),

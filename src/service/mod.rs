@@ -6,11 +6,13 @@
 //! - [`store`]: the durable job queue and terrain catalogue (traits + SQLite) and
 //!   the terrain files.
 //! - [`error`]: the one error-code table and the problem body.
+//! - [`server`]: the connections: timeouts for slow clients, graceful shutdown.
 
 pub mod api;
 pub mod config;
 pub mod error;
 pub mod jobs;
+pub mod server;
 pub mod state;
 pub mod store;
 pub mod telemetry;
@@ -61,6 +63,8 @@ fn register_demo(store: &dyn TerrainStore, files: &TerrainFiles) -> Result<()> {
 /// When the data directory, the store or the listener cannot be set up.
 pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running> {
     let cfg = Arc::new(cfg);
+    // Every connection is a file descriptor: let the process have all it may.
+    let open_files = server::raise_open_file_limit();
     std::fs::create_dir_all(&cfg.data_dir).with_context(|| format!("data dir {}", cfg.data_dir.display()))?;
     let (store, files) = {
         let dir = cfg.data_dir.clone();
@@ -98,6 +102,7 @@ pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running
     };
     let state = AppState {
         inflight: Arc::new(Semaphore::new(cfg.max_inflight.max(1))),
+        uploads: Arc::new(Semaphore::new(cfg.max_concurrent_uploads.max(1))),
         cfg: cfg.clone(),
         store,
         files,
@@ -109,14 +114,11 @@ pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running
     let addr = listener.local_addr()?;
     let (stop, stopped) = oneshot::channel::<()>();
     let app = api::app(state.clone());
-    let server = tokio::spawn(async move {
-        axum::serve(listener, app)
-            .with_graceful_shutdown(async move {
-                let _ = stopped.await;
-            })
-            .await
-    });
-    tracing::info!(%addr, workers = state.jobs.cfg.workers, "listening");
+    let timeouts = server::ConnTimeouts { header_read: cfg.timeouts.header_read(), idle: cfg.timeouts.idle() };
+    let server = tokio::spawn(server::run(listener, app, timeouts, async move {
+        let _ = stopped.await;
+    }));
+    tracing::info!(%addr, workers = state.jobs.cfg.workers, open_files, "listening");
     Ok(Running { addr, state, stop: Some(stop), server, scheduler: Some(scheduler) })
 }
 

@@ -25,8 +25,10 @@ pub struct AppState {
     pub jobs: Arc<Jobs>,
     /// Metrics.
     pub metrics: Arc<Metrics>,
-    /// Bounds the requests handled at once.
+    /// Bounds the requests handled at once (`--max-inflight`).
     pub inflight: Arc<Semaphore>,
+    /// Bounds the terrain uploads handled at once (`--max-concurrent-uploads`).
+    pub uploads: Arc<Semaphore>,
 }
 
 impl AppState {

@@ -1,4 +1,5 @@
-//! `/livez`, `/readyz`, `/metrics`.
+//! `/livez`, `/readyz` (open, outside every limit) and `/metrics` (behind the API
+//! key when keys are set, outside the in-flight limit).
 
 use axum::Router;
 use axum::extract::State;
@@ -9,9 +10,14 @@ use axum::routing::get;
 use super::views::Health;
 use crate::service::state::AppState;
 
-/// The routes.
-pub fn router() -> Router<AppState> {
-    Router::new().route("/livez", get(livez)).route("/readyz", get(readyz)).route("/metrics", get(metrics))
+/// The probes.
+pub fn probes_router() -> Router<AppState> {
+    Router::new().route("/livez", get(livez)).route("/readyz", get(readyz))
+}
+
+/// `/metrics`.
+pub fn metrics_router() -> Router<AppState> {
+    Router::new().route("/metrics", get(metrics))
 }
 
 fn health(status: StatusCode, text: &str) -> Response {
@@ -41,9 +47,13 @@ pub async fn readyz(State(state): State<AppState>) -> Response {
     }
 }
 
-/// Prometheus metrics.
+/// Prometheus metrics (send the API key when keys are set).
 #[utoipa::path(get, path = "/metrics", tag = "health",
-    responses((status = 200, description = "Prometheus text format", body = String, content_type = "text/plain")))]
+    responses(
+        (status = 200, description = "Prometheus text format", body = String, content_type = "text/plain"),
+        (status = 401, description = "API key missing or wrong", body = crate::service::error::Problem,
+            content_type = "application/problem+json"),
+    ))]
 pub async fn metrics(State(state): State<AppState>) -> Response {
     let counts = state.blocking(|s| s.store.count_by_status()).await.unwrap_or_default();
     let text = state.metrics.render(&counts, state.jobs.running_count(), state.draining());

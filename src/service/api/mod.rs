@@ -3,6 +3,7 @@
 pub mod coordination;
 pub mod exports;
 pub mod extract;
+pub mod guards;
 pub mod health;
 pub mod jobs;
 pub mod missions;
@@ -69,7 +70,7 @@ impl utoipa::Modify for BearerAuth {
             SecurityScheme::Http(HttpBuilder::new().scheme(HttpAuthScheme::Bearer).build()),
         );
         for (path, item) in openapi.paths.paths.iter_mut() {
-            if !path.starts_with("/v1/") {
+            if !path.starts_with("/v1/") && path != "/metrics" {
                 continue;
             }
             for op in [&mut item.get, &mut item.post, &mut item.delete].into_iter().flatten() {
@@ -93,8 +94,11 @@ const DOCS_HTML: &str = r##"<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>uav-planner API</title>
 <link rel="stylesheet" href="/docs/swagger-ui.css"></head>
 <body><div id="swagger-ui"></div><script src="/docs/swagger-ui-bundle.js"></script>
-<script>window.ui = SwaggerUIBundle({ url: "/openapi.json", dom_id: "#swagger-ui" });</script>
+<script src="/docs/init.js"></script>
 </body></html>"##;
+
+/// Starts Swagger UI (a file, not an inline script: the page policy allows none).
+const DOCS_INIT_JS: &str = r##"window.ui = SwaggerUIBundle({ url: "/openapi.json", dom_id: "#swagger-ui" });"##;
 
 async fn docs() -> Html<&'static str> {
     Html(DOCS_HTML)
@@ -103,6 +107,11 @@ async fn docs() -> Html<&'static str> {
 async fn docs_js() -> Response {
     static JS: &[u8] = include_bytes!("../../../assets/swagger-ui/swagger-ui-bundle.js");
     ([(header::CONTENT_TYPE, "application/javascript"), (header::CACHE_CONTROL, "max-age=86400")], JS).into_response()
+}
+
+async fn docs_init_js() -> Response {
+    ([(header::CONTENT_TYPE, "application/javascript"), (header::CACHE_CONTROL, "max-age=300")], DOCS_INIT_JS)
+        .into_response()
 }
 
 async fn docs_css() -> Response {
@@ -118,7 +127,7 @@ async fn method_not_allowed(req: Request) -> ApiError {
     ApiError::new(Code::MethodNotAllowed, format!("{} is not allowed on {}", req.method(), req.uri().path()))
 }
 
-/// Bearer API keys on `/v1/*` when configured.
+/// Bearer API keys on `/v1/*` and `/metrics` when configured.
 async fn require_key(State(state): State<AppState>, req: Request, next: Next) -> Result<Response, ApiError> {
     if state.cfg.api_keys.is_empty() {
         return Ok(next.run(req).await);
@@ -139,11 +148,8 @@ fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
-/// Load shedding (429 over `--max-inflight`) and HTTP metrics.
+/// HTTP metrics of every matched route.
 async fn observe(State(state): State<AppState>, req: Request, next: Next) -> Response {
-    let Ok(_permit) = state.inflight.clone().try_acquire_owned() else {
-        return ApiError::new(Code::TooManyRequests, "too many requests at once").retry_after(1).into_response();
-    };
     let t0 = Instant::now();
     let method = req.method().to_string();
     let route = req.extensions().get::<MatchedPath>().map_or("unmatched", |m| m.as_str()).to_string();
@@ -152,42 +158,56 @@ async fn observe(State(state): State<AppState>, req: Request, next: Next) -> Res
     resp
 }
 
+/// The HTML pages and what they load, under the page policy.
+fn pages() -> Router<AppState> {
+    Router::new()
+        .merge(viewer::static_router())
+        .route("/docs", get(docs))
+        .route("/docs/init.js", get(docs_init_js))
+        .route("/docs/swagger-ui-bundle.js", get(docs_js))
+        .route("/docs/swagger-ui.css", get(docs_css))
+        .layer(guards::page_policy())
+}
+
 /// The whole application: every route and every middleware, in one place.
 pub fn app(state: AppState) -> Router {
+    let key = || middleware::from_fn_with_state(state.clone(), require_key);
     let v1 = Router::new()
-        .merge(terrains::router())
+        .merge(terrains::router().route_layer(middleware::from_fn_with_state(state.clone(), guards::limit_uploads)))
         .merge(missions::router())
         .merge(jobs::router())
         .merge(coordination::router())
         .merge(viewer::api_router())
         .merge(exports::router())
-        .route_layer(middleware::from_fn_with_state(state.clone(), require_key));
+        .route_layer(key());
     let trace = TraceLayer::new_for_http()
         .make_span_with(|req: &Request| {
             let id = req.headers().get(REQUEST_ID).and_then(|v| v.to_str().ok()).unwrap_or("-");
             tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
         })
         .on_request(())
-        .on_response(
-            DefaultOnResponse::new().level(tracing::Level::INFO).latency_unit(tower_http::LatencyUnit::Micros),
-        );
-    Router::new()
+        .on_response(DefaultOnResponse::new().level(tracing::Level::INFO).latency_unit(tower_http::LatencyUnit::Micros))
+        .on_failure(guards::log_failure);
+    let limited = Router::new()
         .merge(v1)
-        .merge(health::router())
-        .merge(viewer::static_router())
+        .merge(pages())
         .route("/openapi.json", get(openapi_json))
-        .route("/docs", get(docs))
-        .route("/docs/swagger-ui-bundle.js", get(docs_js))
-        .route("/docs/swagger-ui.css", get(docs_css))
+        .route_layer(middleware::from_fn_with_state(state.clone(), guards::limit_inflight));
+    Router::new()
+        .merge(limited)
+        .merge(health::probes_router())
+        .merge(health::metrics_router().route_layer(key()))
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::disable())
         .route_layer(middleware::from_fn_with_state(state.clone(), observe))
         .layer(
             ServiceBuilder::new()
+                .layer(guards::nosniff())
                 .layer(SetRequestIdLayer::new(REQUEST_ID, MakeRequestUuid))
                 .layer(trace)
                 .layer(PropagateRequestIdLayer::new(REQUEST_ID))
+                .layer(middleware::from_fn_with_state(state.clone(), guards::cut_slow_bodies))
                 .layer(tower_http::timeout::TimeoutLayer::with_status_code(
                     StatusCode::REQUEST_TIMEOUT,
                     Duration::from_secs(300),

@@ -1,0 +1,127 @@
+//! Middleware that keeps hostile or slow clients from hurting the others: the
+//! in-flight and upload limits, the request-body timeout, the security headers of
+//! every response, and how failed responses are logged.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use axum::body::Body;
+use axum::extract::{Request, State};
+use axum::http::{HeaderName, HeaderValue, Method, StatusCode, header};
+use axum::middleware::Next;
+use axum::response::{IntoResponse, Response};
+use http_body_util::BodyExt;
+use tower_http::classify::ServerErrorsFailureClass;
+use tower_http::set_header::SetResponseHeaderLayer;
+use tower_http::timeout::{TimeoutBody, TimeoutError};
+
+use crate::service::error::{ApiError, Code};
+use crate::service::state::AppState;
+
+/// The content security policy of the HTML pages (viewer and `/docs`): scripts,
+/// data and frames from this server only, no inline script, never framed.
+/// Plotly and Swagger UI set inline styles and draw into `data:`/`blob:` images.
+pub const PAGE_POLICY: &str = "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; \
+    img-src 'self' data: blob:; connect-src 'self'; object-src 'none'; base-uri 'none'; form-action 'self'; \
+    frame-ancestors 'none'";
+
+/// `X-Content-Type-Options: nosniff` on every response.
+pub fn nosniff() -> SetResponseHeaderLayer<HeaderValue> {
+    SetResponseHeaderLayer::overriding(header::X_CONTENT_TYPE_OPTIONS, HeaderValue::from_static("nosniff"))
+}
+
+/// [`PAGE_POLICY`] as a `Content-Security-Policy` header.
+pub fn page_policy() -> SetResponseHeaderLayer<HeaderValue> {
+    SetResponseHeaderLayer::overriding(
+        HeaderName::from_static("content-security-policy"),
+        HeaderValue::from_static(PAGE_POLICY),
+    )
+}
+
+/// 429 over `--max-inflight` (the probes and `/metrics` are not behind it).
+pub async fn limit_inflight(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    let Ok(_permit) = state.inflight.clone().try_acquire_owned() else {
+        return ApiError::new(Code::TooManyRequests, "too many requests at once")
+            .limit("max_inflight")
+            .retry_after(1)
+            .into_response();
+    };
+    next.run(req).await
+}
+
+/// 429 over `--max-concurrent-uploads` on `POST` (terrain uploads), so slow
+/// uploads cannot take every in-flight place.
+pub async fn limit_uploads(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    if req.method() != Method::POST {
+        return next.run(req).await;
+    }
+    let Ok(_permit) = state.uploads.clone().try_acquire_owned() else {
+        let max = state.cfg.max_concurrent_uploads;
+        return ApiError::new(Code::TooManyRequests, format!("{max} terrain uploads are already in progress"))
+            .limit("max_concurrent_uploads")
+            .retry_after(5)
+            .into_response();
+    };
+    next.run(req).await
+}
+
+/// Cuts a request body that sends nothing for `--body-timeout` and answers 408,
+/// whatever the handler made of the broken body.
+pub async fn cut_slow_bodies(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    let timeout = state.cfg.timeouts.body();
+    let timed_out = Arc::new(AtomicBool::new(false));
+    let (parts, body) = req.into_parts();
+    let body = {
+        let timed_out = timed_out.clone();
+        TimeoutBody::new(timeout, body).map_err(move |e| {
+            if e.is::<TimeoutError>() {
+                timed_out.store(true, Ordering::SeqCst);
+            }
+            e
+        })
+    };
+    let resp = next.run(Request::from_parts(parts, Body::new(body))).await;
+    if timed_out.load(Ordering::SeqCst) {
+        let detail = format!("no request body data for {} s", timeout.as_secs_f64());
+        let mut resp = ApiError::new(Code::RequestTimeout, detail).limit("body_timeout").into_response();
+        resp.headers_mut().insert(header::CONNECTION, HeaderValue::from_static("close"));
+        return resp;
+    }
+    resp
+}
+
+/// How a failed response is logged: 503 is an answer the service gives by design
+/// (queue full, shutting down, not ready while draining): a warning; any other
+/// 5xx or a failure without a response is an error.
+pub fn failure_level(class: &ServerErrorsFailureClass) -> tracing::Level {
+    match class {
+        ServerErrorsFailureClass::StatusCode(StatusCode::SERVICE_UNAVAILABLE) => tracing::Level::WARN,
+        _ => tracing::Level::ERROR,
+    }
+}
+
+/// The trace layer's `on_failure`: [`failure_level`], with the latency.
+pub fn log_failure(class: ServerErrorsFailureClass, latency: Duration, _span: &tracing::Span) {
+    let latency_us = latency.as_micros() as u64;
+    if failure_level(&class) == tracing::Level::WARN {
+        tracing::warn!(classification = %class, latency_us, "service unavailable");
+    } else {
+        tracing::error!(classification = %class, latency_us, "response failed");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_503_is_a_warning() {
+        let of = |s: StatusCode| failure_level(&ServerErrorsFailureClass::StatusCode(s));
+        assert_eq!(of(StatusCode::SERVICE_UNAVAILABLE), tracing::Level::WARN);
+        assert_eq!(of(StatusCode::INTERNAL_SERVER_ERROR), tracing::Level::ERROR);
+        assert_eq!(of(StatusCode::BAD_GATEWAY), tracing::Level::ERROR);
+        let error = ServerErrorsFailureClass::Error("boom".into());
+        assert_eq!(failure_level(&error), tracing::Level::ERROR);
+    }
+}
