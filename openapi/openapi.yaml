@@ -246,7 +246,7 @@ paths:
           type: string
       responses:
         '200':
-          description: '`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status'
+          description: '`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status, or, when the server shuts down, after a `status` `queued` event with a `note` (the job resumes later: reconnect)'
           content:
             text/event-stream:
               schema:
@@ -1152,7 +1152,9 @@ components:
           type: string
           description: |-
             JSON text: `{phase, fraction}` for `progress`; `{id, status, error}` for
-            `status` (the last event, when the status is final).
+            `status` (the last event, when the status is final). A stream closed by a
+            server shutdown ends with `{id, status: "queued", error: null, note}`: the
+            job resumes when a server runs again, so reconnect.
     JobKind:
       type: string
       description: What a job does (fieldless; the payload is in [`Job::payload`]).

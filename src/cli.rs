@@ -1,4 +1,10 @@
-//! The command line: `plan` and `coordinate` call the core directly.
+//! The command line: `plan`, `coordinate` and `reproduce` call the core directly.
+//!
+//! Output flags are the same wherever they mean something: `--out` says where the
+//! output goes (a file for the JSON of `plan` and `coordinate`, default stdout; the
+//! directory of `reproduce`'s report), `--pretty` indents JSON, and `--timings`
+//! adds wall-clock timings to `plan`'s result (`reproduce` always writes its run
+//! times apart, to `timings.md`).
 
 use std::path::{Path, PathBuf};
 
@@ -28,10 +34,7 @@ pub enum Command {
     /// Plan a mission over a terrain and print the result JSON on stdout.
     Plan(PlanArgs),
     /// Coordinate arrival times for given track lengths and print the result JSON.
-    Coordinate {
-        /// A coordination request JSON file (`-` for stdin).
-        request: PathBuf,
-    },
+    Coordinate(CoordinateArgs),
     /// Run the HTTP service (the default).
     Serve(crate::service::config::ServeArgs),
     /// Exit 0 when the service on `--listen` answers `/livez` (for container health checks).
@@ -43,12 +46,52 @@ pub enum Command {
     /// Print the OpenAPI document (YAML) on stdout.
     Openapi,
     /// Run the method's published experiments on the `paper` preset and write
-    /// `report.md` with its SVG figures into a directory.
+    /// `report.md` with its SVG figures, and the run times in `timings.md`, into a
+    /// directory.
     Reproduce {
         /// The directory to write into (created if missing).
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+/// Where and how a subcommand's JSON result is written.
+#[derive(Debug, Args)]
+pub struct JsonOutput {
+    /// Pretty-print the JSON.
+    #[arg(long)]
+    pub pretty: bool,
+    /// Write the JSON to this file instead of stdout.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+impl JsonOutput {
+    /// Writes `value` as JSON (and a newline) to `--out` or stdout.
+    ///
+    /// # Errors
+    /// When the value does not serialise or the file cannot be written.
+    pub fn write<T: serde::Serialize>(&self, value: &T) -> Result<()> {
+        let mut text = to_json(value, self.pretty)?;
+        text.push('\n');
+        match &self.out {
+            Some(path) => std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display())),
+            None => {
+                print!("{text}");
+                Ok(())
+            }
+        }
+    }
+}
+
+/// Arguments of `coordinate`.
+#[derive(Debug, Args)]
+pub struct CoordinateArgs {
+    /// A coordination request JSON file (`-` for stdin).
+    pub request: PathBuf,
+    /// Where the result goes.
+    #[command(flatten)]
+    pub output: JsonOutput,
 }
 
 /// Arguments of `plan`.
@@ -67,9 +110,9 @@ pub struct PlanArgs {
     /// Add wall-clock timings per stage to the result (they differ run to run).
     #[arg(long)]
     pub timings: bool,
-    /// Pretty-print the JSON.
-    #[arg(long)]
-    pub pretty: bool,
+    /// Where the result goes.
+    #[command(flatten)]
+    pub output: JsonOutput,
     /// Largest terrain accepted, in cells.
     #[arg(long, default_value_t = 25_000_000)]
     pub max_cells: u64,
@@ -116,29 +159,28 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
         Some(n) => rayon::ThreadPoolBuilder::new().num_threads(n).build()?.install(plan),
         None => plan(),
     }?;
-    println!("{}", to_json(&result, args.pretty)?);
-    Ok(())
+    args.output.write(&result)
 }
 
 /// Runs `coordinate`.
 ///
 /// # Errors
 /// A bad request file.
-pub fn run_coordinate(path: &Path) -> Result<()> {
+pub fn run_coordinate(args: &CoordinateArgs) -> Result<()> {
+    let path = &args.request;
     let request: CoordinationRequest =
         serde_json::from_slice(&read_input(path)?).with_context(|| format!("request {}", path.display()))?;
     let result = coordinate(&request)?;
-    println!("{}", to_json(&result, true)?);
-    Ok(())
+    args.output.write(&result)
 }
 
-/// Runs `reproduce`: the paper preset and the bundled example missions (compiled in,
-/// so the command works from any directory), the report built by
-/// [`crate::report::reproduce`], written to `out`.
+/// The report of `reproduce`: the paper preset and the bundled example missions
+/// (compiled in, so the command works from any directory), built by
+/// [`crate::report::reproduce`] at the missions' own settings.
 ///
 /// # Errors
-/// A plan that fails, or a file that cannot be written.
-pub fn run_reproduce(out: &Path) -> Result<()> {
+/// A plan that fails.
+pub fn bundled_report() -> Result<crate::report::Report> {
     let parse = |name: &str, text: &str| -> Result<Mission> {
         serde_json::from_str(text).with_context(|| format!("bundled example {name}"))
     };
@@ -153,7 +195,16 @@ pub fn run_reproduce(out: &Path) -> Result<()> {
         simultaneous: &simultaneous,
         sequential: &sequential,
     };
-    let report = crate::report::reproduce(&inputs, &crate::report::ReproduceSettings::default())?;
+    Ok(crate::report::reproduce(&inputs, &crate::report::ReproduceSettings::default())?)
+}
+
+/// Runs `reproduce`: [`bundled_report`] written to `out` (`report.md`, the
+/// figures, `timings.md`).
+///
+/// # Errors
+/// A plan that fails, or a file that cannot be written.
+pub fn run_reproduce(out: &Path) -> Result<()> {
+    let report = bundled_report()?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let write = |name: &str, text: &str| {
         let path = out.join(name);
@@ -163,6 +214,12 @@ pub fn run_reproduce(out: &Path) -> Result<()> {
     for f in &report.figures {
         write(&f.file_name, &f.svg)?;
     }
-    eprintln!("wrote {} and {} figures", out.join("report.md").display(), report.figures.len());
+    write("timings.md", &report.timings)?;
+    eprintln!(
+        "wrote {}, {} figures and the run times in {}",
+        out.join("report.md").display(),
+        report.figures.len(),
+        out.join("timings.md").display()
+    );
     Ok(())
 }

@@ -5,7 +5,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
         Some(Command::Plan(args)) => run_plan(&args),
-        Some(Command::Coordinate { request }) => run_coordinate(&request),
+        Some(Command::Coordinate(args)) => run_coordinate(&args),
         Some(Command::Reproduce { out }) => run_reproduce(&out),
         Some(Command::Serve(args)) => uav_planner::service::serve(args),
         Some(Command::Healthcheck { listen }) => uav_planner::service::healthcheck(listen),

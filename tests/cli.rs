@@ -58,3 +58,41 @@ fn errors_go_to_stderr_with_a_failure_code() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("terrain"), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// Runs the binary with `args`, `stdin` piped in; returns (success, stdout, stderr).
+fn run(args: &[&str], stdin: &str) -> (bool, String, String) {
+    let mut child =
+        bin().args(args).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    child.stdin.take().unwrap().write_all(stdin.as_bytes()).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+    (out.status.success(), text(&out.stdout), text(&out.stderr))
+}
+
+/// `plan` and `coordinate` take the same output flags: compact JSON by default,
+/// `--pretty` indents the same value, `--out FILE` writes it there instead of stdout.
+#[test]
+fn plan_and_coordinate_take_the_same_output_flags() {
+    let mission = std::fs::read_to_string(root("examples/paper-mission.json")).unwrap();
+    let mission = mission.replace("\"runs\": 10", "\"runs\": 1").replace("\"iterations\": 60", "\"iterations\": 5");
+    let request = r#"{"uavs":[{"id":"a","track_length_m":15000},{"id":"b","track_length_m":30000}]}"#;
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&[&str], &str); 2] =
+        [(&["plan", "--terrain", "paper", "--mission", "-"], &mission), (&["coordinate", "-"], request)];
+    for (args, stdin) in cases {
+        let name = args[0];
+        let (ok, compact, err) = run(args, stdin);
+        assert!(ok, "{name}: {err}");
+        assert_eq!(compact.lines().count(), 1, "{name}: compact by default");
+        let (ok, pretty, err) = run(&[args, &["--pretty"]].concat(), stdin);
+        assert!(ok, "{name} --pretty: {err}");
+        assert!(pretty.lines().count() > 5 && pretty.contains("\n  \""), "{name} --pretty indents");
+        let value = |t: &str| serde_json::from_str::<serde_json::Value>(t).unwrap();
+        assert_eq!(value(&pretty), value(&compact), "{name}: the same value");
+        let file = dir.path().join(format!("{name}.json"));
+        let (ok, stdout, err) = run(&[args, &["--pretty", "--out", file.to_str().unwrap()]].concat(), stdin);
+        assert!(ok, "{name} --out: {err}");
+        assert!(stdout.is_empty(), "{name} --out: nothing on stdout");
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), pretty, "{name} --out writes what stdout would");
+    }
+}

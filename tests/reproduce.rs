@@ -67,3 +67,22 @@ fn the_report_has_every_table_and_its_figures_parse() {
         }
     }
 }
+
+/// `docs/reproduction` is what `reproduce` writes for this commit, byte for byte:
+/// the report and figures hold no run-dependent figure (the run times go to
+/// `timings.md`, which git ignores), so regenerating it leaves the tree clean.
+#[test]
+fn the_committed_report_is_what_this_commit_reproduces() {
+    let report = uav_planner::cli::bundled_report().unwrap();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/reproduction");
+    let committed = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let stale = "stale: regenerate with `cargo run --release -- reproduce --out docs/reproduction`";
+    assert!(committed("report.md") == report.markdown, "report.md is {stale}");
+    for f in &report.figures {
+        assert!(committed(&f.file_name) == f.svg, "{} is {stale}", f.file_name);
+    }
+    assert!(!report.markdown.contains(" ms") && !report.markdown.contains("time (ms)"), "no run times in report.md");
+    assert!(report.timings.contains("| plan | time (ms) |") && report.timings.contains("Total time"));
+    let ignored = std::fs::read_to_string(dir.join("../../.gitignore")).unwrap();
+    assert!(ignored.lines().any(|l| l == "/docs/reproduction/timings.md"), "timings.md is ignored");
+}

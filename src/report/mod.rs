@@ -15,8 +15,9 @@
 //!   and per UAV its track length, window, rank, arrival time and speed; a map per
 //!   case and an arrival timeline.
 //!
-//! Run times are wall-clock and vary between runs; everything else is
-//! deterministic.
+//! Run times are wall-clock and vary between runs, so they are kept apart
+//! ([`Report::timings`], written as `timings.md`): the same commit builds the same
+//! `report.md` and figures, byte for byte.
 
 pub mod figures;
 
@@ -66,8 +67,11 @@ pub struct Figure {
 /// The report: `report.md` and the figures it links to.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report {
-    /// The Markdown text.
+    /// The Markdown text; deterministic (no run times).
     pub markdown: String,
+    /// The run times of the experiments as Markdown (`timings.md`); wall-clock,
+    /// different on every run.
+    pub timings: String,
     /// The figures, in the order the Markdown shows them.
     pub figures: Vec<Figure>,
 }
@@ -115,6 +119,19 @@ fn state_text(c: &Coordination) -> String {
     }
 }
 
+/// The run times as Markdown: one row per plan, then the total.
+fn timings_markdown(times: &[(String, f64)], total_s: f64) -> String {
+    let mut md = String::from(
+        "# Reproduction run times\n\nWall-clock times of this run of `uav-planner reproduce` (they vary between runs; \
+         `report.md` beside this file has everything else).\n\n| plan | time (ms) |\n|---|---:|\n",
+    );
+    for (what, ms) in times {
+        let _ = writeln!(md, "| {what} | {ms:.0} |");
+    }
+    let _ = writeln!(md, "\nTotal time to run the experiments: {total_s:.2} s.");
+    md
+}
+
 /// Runs the experiments and builds the report (see the module doc).
 ///
 /// # Arguments
@@ -134,6 +151,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
     let t0 = Instant::now();
     let terrain = inputs.terrain;
     let single = inputs.single;
+    let mut times: Vec<(String, f64)> = Vec::new();
     let mut md = String::new();
     let mut figures = Vec::new();
     let _ = writeln!(md, "# Reproduction report\n");
@@ -141,7 +159,8 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
         md,
         "Produced by `uav-planner reproduce` on the `{}` terrain ({} x {} cells of {} x {} m). \
          Seed {}; costs are SPEC 4's, computed by one function over every final track. \
-         Run times are wall-clock on this machine and vary between runs; everything else is deterministic.\n",
+         Everything here is deterministic; the run times, which vary between runs, are written beside it in \
+         `timings.md` (not committed).\n",
         inputs.terrain_name,
         terrain.cols(),
         terrain.rows(),
@@ -172,15 +191,15 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
         settings.runs.unwrap_or(p.runs)
     );
     md.push_str(
-        "| planner | fuel (m) | height (m) | fuel + height/2 | threat | total J | J / optimal | length (m) | time (ms) |\n",
+        "| planner | fuel (m) | height (m) | fuel + height/2 | threat | total J | J / optimal | length (m) |\n",
     );
-    md.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    md.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for (a, r) in planners.iter().zip(&runs) {
         let t = &r.result.tracks[0];
         let c = t.cost;
         let _ = writeln!(
             md,
-            "| `{}` | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.4} | {:.1} | {:.0} |",
+            "| `{}` | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.4} | {:.1} |",
             a.name(),
             c.fuel,
             c.height,
@@ -188,9 +207,9 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
             c.threat,
             c.total,
             c.total / optimal_total,
-            t.length_m,
-            r.ms
+            t.length_m
         );
+        times.push((format!("(a) `{}`, one UAV", a.name()), r.ms));
     }
     let space = build_space(terrain, single)?;
     let mut combined = runs[1].result.clone();
@@ -219,20 +238,20 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
     let mut abc = Vec::new();
     for (pop, wp) in [(100, 5), (30, 5), (100, 8)] {
         let r = run(terrain, &with(single, settings, Algorithm::Hybrid, Some(pop), Some(wp)))?;
+        times.push((format!("(b, c) `hybrid`, population {pop}, {wp} waypoints"), r.ms));
         abc.push((pop, wp, r));
     }
     let table = |md: &mut String, rows: &[&(usize, usize, Run)]| {
-        md.push_str("| population | waypoints | final ABC J (straight track) | final track J | threat | time (ms) |\n");
-        md.push_str("|---:|---:|---:|---:|---:|---:|\n");
+        md.push_str("| population | waypoints | final ABC J (straight track) | final track J | threat |\n");
+        md.push_str("|---:|---:|---:|---:|---:|\n");
         for (pop, wp, r) in rows {
             let t = &r.result.tracks[0];
             let _ = writeln!(
                 md,
-                "| {pop} | {wp} | {:.1} | {:.1} | {:.1} | {:.0} |",
+                "| {pop} | {wp} | {:.1} | {:.1} | {:.1} |",
                 t.convergence.last().copied().unwrap_or(f64::NAN),
                 t.cost.total,
-                t.cost.threat,
-                r.ms
+                t.cost.threat
             );
         }
     };
@@ -267,16 +286,11 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
     for (name, m) in [("simultaneous", inputs.simultaneous), ("sequential", inputs.sequential)] {
         let mission = with(m, settings, m.planner.algorithm, None, None);
         let r = run(terrain, &mission)?;
+        times.push((format!("(d) three UAVs, {name}"), r.ms));
         let c = &r.result.coordination;
         let iv = mission.coordination.interval_s;
-        let _ = writeln!(
-            md,
-            "### {name}\n\nState: **{}**; allowed interval [{}, {}] s; planned in {:.0} ms.\n",
-            state_text(c),
-            iv.min,
-            iv.max,
-            r.ms
-        );
+        let _ =
+            writeln!(md, "### {name}\n\nState: **{}**; allowed interval [{}, {}] s.\n", state_text(c), iv.min, iv.max);
         md.push_str(
             "| UAV | speed range (m/s) | track length (m) | window (s) | rank | arrival (s) | speed (m/s) | J |\n",
         );
@@ -309,7 +323,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
         file_name: "arrivals.svg".into(),
         svg: arrival_timeline("Arrival windows and planned arrivals", &case_refs),
     });
-    md.push_str("![arrival timeline](arrivals.svg)\n\n");
-    let _ = writeln!(md, "Total time to run the experiments: {:.1} s.", t0.elapsed().as_secs_f64());
-    Ok(Report { markdown: md, figures })
+    md.push_str("![arrival timeline](arrivals.svg)\n");
+    let timings = timings_markdown(&times, t0.elapsed().as_secs_f64());
+    Ok(Report { markdown: md, timings, figures })
 }

@@ -2,12 +2,14 @@
 //! lattice and georeference (written by [`write_esri_ascii`], so they read back
 //! bit for bit).
 //!
-//! - `fused`: the DEM with the threat mountains fused in (SPEC 2); the DEM's
-//!   no-data cells stay no-data.
-//! - `surface`: the minimum threat surface `S` (SPEC 3), finite everywhere (also
-//!   over no-data cells, which are impassable all the same).
+//! - `fused`: the DEM with the threat mountains fused in (SPEC 2).
+//! - `surface`: the minimum threat surface `S` (SPEC 3).
 //! - `threat`: the point threat cost `f` at every cell centre (SPEC 2),
 //!   dimensionless, `0` outside every threat's range.
+//!
+//! In every layer the DEM's no-data cells are written as the file's
+//! `NODATA_value` (the planner holds a finite surface there, but the cells are
+//! impassable and have no terrain to show).
 
 use super::super::formats::write_esri_ascii;
 use super::super::space::PlanningSpace;
@@ -41,13 +43,24 @@ pub fn fused_asc(space: &PlanningSpace) -> String {
     write_esri_ascii(&space.surface.fused)
 }
 
+/// `values` on the fused terrain's lattice as ESRI ASCII, with the DEM's no-data
+/// cells as no-data.
+fn on_lattice_asc(space: &PlanningSpace, mut values: Vec<f64>) -> Result<String, ExportError> {
+    let g = &space.surface.fused;
+    for (i, v) in values.iter_mut().enumerate() {
+        if g.is_nodata(i) {
+            *v = f64::NAN;
+        }
+    }
+    Ok(write_esri_ascii(&g.with_values(values)?))
+}
+
 /// The minimum threat surface as ESRI ASCII. O(cells).
 ///
 /// # Errors
 /// [`ExportError::Layer`] (never for a built space).
 pub fn surface_asc(space: &PlanningSpace) -> Result<String, ExportError> {
-    let grid = space.surface.fused.with_values(space.surface.values().to_vec())?;
-    Ok(write_esri_ascii(&grid))
+    on_lattice_asc(space, space.surface.values().to_vec())
 }
 
 /// The point threat field `f` at the cell centres as ESRI ASCII. O(cells * threats).
@@ -62,7 +75,7 @@ pub fn threat_asc(space: &PlanningSpace) -> Result<String, ExportError> {
             space.threats.point_cost(g.cell_center(c, r))
         })
         .collect();
-    Ok(write_esri_ascii(&g.with_values(values)?))
+    on_lattice_asc(space, values)
 }
 
 /// One layer by kind.

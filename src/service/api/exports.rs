@@ -2,7 +2,7 @@
 //! QGroundControl plans and the derived layers. The core builds every byte; these
 //! handlers load the job, its mission and terrain, and call it off the async threads.
 
-use std::sync::{Arc, OnceLock};
+use std::sync::Arc;
 
 use axum::Router;
 use axum::extract::{Path, State};
@@ -16,17 +16,10 @@ use crate::service::error::{ApiError, Code, Problem};
 use crate::service::state::AppState;
 use crate::service::store::JobStatus;
 
-/// Font files tried for the text of `render.png` (Debian's `fonts-dejavu-core`);
-/// without one the picture has no labels.
-const FONT_PATHS: [&str; 2] =
-    ["/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf"];
-
-/// The first font of [`FONT_PATHS`] found, read once for all PNG renders (none: the
-/// PNG has no text).
-fn png_font() -> Option<&'static [u8]> {
-    static FONT: OnceLock<Option<Vec<u8>>> = OnceLock::new();
-    FONT.get_or_init(|| FONT_PATHS.iter().find_map(|p| std::fs::read(p).ok())).as_deref()
-}
+/// The font `render.png` draws its text with: DejaVu Sans (Debian's
+/// `fonts-dejavu-core` 2.37, Bitstream Vera licence in `assets/fonts/DejaVu-LICENSE`),
+/// compiled in so a render has labels on any host, a slim container included.
+pub const MAP_FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 
 /// The export routes (under `/v1`).
 pub fn router() -> Router<AppState> {
@@ -115,8 +108,7 @@ pub async fn render_svg(State(state): State<AppState>, Path(id): Path<String>) -
     ))]
 pub async fn render_png(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
     let png = with_job(&state, &id, |f| {
-        let fonts: Vec<&[u8]> = png_font().into_iter().collect();
-        render::render_png(&f.result, &space(f)?, &f.mission, &fonts).map_err(export_error)
+        render::render_png(&f.result, &space(f)?, &f.mission, &[MAP_FONT]).map_err(export_error)
     })
     .await?;
     Ok(body("image/png", png))

@@ -127,6 +127,17 @@ fn status_event(job: &Job) -> Event {
     Event::default().event("status").json_data(data).unwrap_or_default()
 }
 
+/// The note of the last event of a stream closed by a shutdown.
+pub const RESUME_NOTE: &str =
+    "the server is shutting down; the job is queued and resumes when a server runs again: reconnect to follow it";
+
+/// The last event of a stream on a job that is queued while the server shuts down:
+/// `status` `queued` with [`RESUME_NOTE`], so a client knows to reconnect.
+fn requeued_event(id: &str) -> Event {
+    let data = serde_json::json!({ "id": id, "status": JobStatus::Queued, "error": null, "note": RESUME_NOTE });
+    Event::default().event("status").json_data(data).unwrap_or_default()
+}
+
 fn progress_event(p: &ProgressView) -> Event {
     Event::default().event("progress").json_data(p).unwrap_or_default()
 }
@@ -141,7 +152,7 @@ enum Sub {
 #[utoipa::path(get, path = "/v1/jobs/{id}/events", tag = "jobs",
     params(("id" = String, Path, description = "Job id")),
     responses(
-        (status = 200, description = "`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status", content_type = "text/event-stream", body = super::schemas::JobEventDoc),
+        (status = 200, description = "`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status, or, when the server shuts down, after a `status` `queued` event with a `note` (the job resumes later: reconnect)", content_type = "text/event-stream", body = super::schemas::JobEventDoc),
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
     ))]
@@ -179,7 +190,7 @@ async fn next_event(state: &AppState, id: &str, rx: &mut broadcast::Receiver<Job
                     Change::Progress { phase, fraction } => {
                         return Some((progress_event(&ProgressView { phase: Some(phase), fraction }), false));
                     }
-                    Change::Status(JobStatus::Queued) if state.draining() => return None,
+                    Change::Status(JobStatus::Queued) if state.draining() => return Some((requeued_event(id), true)),
                     Change::Status(_) => {
                         let job = load(state, id).await.ok()?;
                         return Some((status_event(&job), job.status.is_finished()));
@@ -194,7 +205,7 @@ async fn next_event(state: &AppState, id: &str, rx: &mut broadcast::Receiver<Job
                     return Some((status_event(&job), true));
                 }
                 if state.draining() && job.status == JobStatus::Queued {
-                    return None;
+                    return Some((requeued_event(id), true));
                 }
             }
         }

@@ -250,6 +250,8 @@ pub struct JobEventDoc {
     #[schema(pattern = "^(progress|status)$")]
     event: String,
     /// JSON text: `{phase, fraction}` for `progress`; `{id, status, error}` for
-    /// `status` (the last event, when the status is final).
+    /// `status` (the last event, when the status is final). A stream closed by a
+    /// server shutdown ends with `{id, status: "queued", error: null, note}`: the
+    /// job resumes when a server runs again, so reconnect.
     data: String,
 }
