@@ -23,7 +23,7 @@ paths:
     get:
       tags:
       - health
-      summary: Prometheus metrics.
+      summary: Prometheus metrics (send the API key when keys are set).
       operationId: metrics
       responses:
         '200':
@@ -32,6 +32,15 @@ paths:
             text/plain:
               schema:
                 type: string
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /readyz:
     get:
       tags:
@@ -944,6 +953,7 @@ components:
       - unreachable
       - invalid_terrain
       - idempotency_key_reused
+      - request_timeout
       - too_many_requests
       - queue_full
       - shutting_down
