@@ -12,6 +12,7 @@ async fn page_and_assets_are_embedded() {
     for (path, kind, needle) in [
         ("/", "text/html", "coordination-state"),
         ("/viewer/app.js", "text/javascript", "readEvents"),
+        ("/viewer/api.js", "text/javascript", "keyedFetch"),
         ("/viewer/style.css", "text/css", "#controls"),
         ("/viewer/plotly.min.js", "text/javascript", "plotly"),
         ("/viewer/examples/paper-3uav-sequential.json", "application/json", "uav-3"),

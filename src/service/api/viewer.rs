@@ -14,6 +14,7 @@ use crate::service::state::AppState;
 
 const INDEX: &str = include_str!("../../../assets/viewer/index.html");
 const APP_JS: &str = include_str!("../../../assets/viewer/app.js");
+const API_JS: &str = include_str!("../../../assets/viewer/api.js");
 const STYLE: &str = include_str!("../../../assets/viewer/style.css");
 /// plotly.js-dist-min 4.1.2 (MIT), vendored from the npm registry.
 const PLOTLY: &str = include_str!("../../../assets/vendor/plotly-4.1.2.min.js");
@@ -30,6 +31,7 @@ pub fn static_router() -> Router<AppState> {
     Router::new()
         .route("/", get(|| async { file("text/html; charset=utf-8", INDEX) }))
         .route("/viewer/app.js", get(|| async { file("text/javascript; charset=utf-8", APP_JS) }))
+        .route("/viewer/api.js", get(|| async { file("text/javascript; charset=utf-8", API_JS) }))
         .route("/viewer/style.css", get(|| async { file("text/css; charset=utf-8", STYLE) }))
         .route("/viewer/plotly.min.js", get(|| async { file("text/javascript; charset=utf-8", PLOTLY) }))
         .route("/viewer/examples/{name}", get(example))
