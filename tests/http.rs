@@ -757,6 +757,26 @@ fn request_schemas_match_the_core() {
         got.sort();
         assert_eq!(got, want, "documented fields differ from the core's serde fields");
     }
+    // A synthetic terrain: both base kinds, one peak (fields as a set: the kinds share some).
+    let mut want = std::collections::BTreeSet::new();
+    for base in [
+        uav_planner::planning::synthetic::paper_preset().base,
+        uav_planner::planning::synthetic::Base::Flat { height_m: 1.0 },
+    ] {
+        let mut spec = uav_planner::planning::synthetic::paper_preset();
+        spec.base = base;
+        spec.peaks = vec![uav_planner::planning::synthetic::SyntheticPeak {
+            center: uav_planner::planning::mission::Xy { x: 1.0, y: 1.0 },
+            height_m: 1.0,
+            spread_m: uav_planner::planning::mission::Xy { x: 1.0, y: 1.0 },
+        }];
+        let mut found = Vec::new();
+        paths(&json!({"name": "n", "synthetic": spec}), "", &mut found);
+        want.extend(found);
+    }
+    let mut got = Vec::new();
+    documented_fields(&defs["SyntheticRequest"], defs, "", &mut got);
+    assert_eq!(got.into_iter().collect::<std::collections::BTreeSet<_>>(), want, "synthetic fields differ");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

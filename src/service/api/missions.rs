@@ -100,8 +100,9 @@ pub async fn create_mission(
 ) -> Result<Response, ApiError> {
     let key = idempotency_key(&headers);
     let mut mission = body.value;
-    validate_mission(&mission).map_err(|f| ApiError::new(Code::InvalidField, f.to_string()).field(&f.field))?;
+    // The server's limits first: over one, the problem names the limit.
     check_limits(&mission, &state.cfg.limits)?;
+    validate_mission(&mission).map_err(|f| ApiError::new(Code::InvalidField, f.to_string()).field(&f.field))?;
     if state.draining() {
         return Err(ApiError::new(Code::ShuttingDown, "the server is shutting down; retry on another").retry_after(5));
     }
