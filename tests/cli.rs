@@ -58,3 +58,34 @@ fn errors_go_to_stderr_with_a_failure_code() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("terrain"), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+#[test]
+fn plan_refuses_a_terrain_with_degenerate_cells_as_the_service_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let dem = dir.path().join("thin.grd");
+    std::fs::write(&dem, b"DSAA\n3 3\n0 1000\n0 0.000000001\n0 10\n1 2 3\n4 5 6\n7 8 9\n").unwrap();
+    let mission = dir.path().join("m.json");
+    std::fs::write(&mission, r#"{"target":{"x":900,"y":0},"uavs":[{"id":"a","start":{"x":100,"y":0}}]}"#).unwrap();
+    let mut child = bin()
+        .args(["plan", "--terrain", dem.to_str().unwrap(), "--mission", mission.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // planning on such a grid never ended: bound the wait instead of hanging
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if std::time::Instant::now() > deadline {
+            child.kill().unwrap();
+            panic!("plan on a 5e-10 m-celled terrain still running after 60 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    assert!(!status.success());
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+    assert!(err.contains("min_cell_m"), "{err}");
+}

@@ -112,8 +112,8 @@ async fn bad_uploads_are_client_errors_and_leave_nothing() {
         .await
         .unwrap();
     assert_eq!(r.status(), StatusCode::UNSUPPORTED_MEDIA_TYPE);
-    assert_eq!(std::fs::read_dir(s.dir.join("terrains")).unwrap().count(), 1, "only the demo terrain");
-    assert_eq!(std::fs::read_dir(s.dir.join("tmp")).unwrap().count(), 0, "no temp files left");
+    let left = std::fs::read_dir(s.dir.join("terrains")).unwrap().count();
+    assert_eq!(left, 1, "only the demo terrain, no temporary files");
     s.stop().await;
 }
 

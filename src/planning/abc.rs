@@ -34,6 +34,42 @@ pub struct AbcRun {
     pub evaluations: usize,
 }
 
+/// Why a run has no result.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum AbcError {
+    /// The caller's cancel flag was set.
+    #[error("canceled")]
+    Canceled,
+    /// A dimension's bounds are not a finite interval `lo <= hi` of finite width
+    /// (nothing could be drawn from it).
+    #[error("the bounds ({lo}, {hi}) of dimension {dimension} are not a finite interval")]
+    BadBounds {
+        /// The dimension, 0-based.
+        dimension: usize,
+        /// Its lower bound.
+        lo: f64,
+        /// Its upper bound.
+        hi: f64,
+    },
+}
+
+impl From<Canceled> for AbcError {
+    fn from(_: Canceled) -> Self {
+        AbcError::Canceled
+    }
+}
+
+/// The first dimension whose bounds cannot be sampled or clamped to, if any.
+fn check_bounds(bounds: &[(f64, f64)]) -> Result<(), AbcError> {
+    match bounds.iter().position(|&(lo, hi)| !(lo.is_finite() && hi.is_finite() && lo <= hi && (hi - lo).is_finite())) {
+        Some(dimension) => {
+            let (lo, hi) = bounds[dimension];
+            Err(AbcError::BadBounds { dimension, lo, hi })
+        }
+        None => Ok(()),
+    }
+}
+
 /// What ABC minimises. `State` caches whatever lets a one-dimension move be
 /// re-evaluated cheaply; [`Objective::update`] must return exactly what
 /// [`Objective::evaluate`] would for the moved solution.
@@ -132,7 +168,9 @@ impl<O: Objective> Colony<'_, O> {
 /// after iteration `k` (1-based) for progress.
 ///
 /// # Errors
-/// [`Canceled`] when the flag is set.
+/// [`AbcError::BadBounds`] when a dimension's bounds are not a finite interval
+/// (checked first: drawing from them would panic), [`AbcError::Canceled`] when the
+/// flag is set.
 ///
 /// Complexity: `food_sources * (2 * iterations + 1)` objective evaluations.
 pub fn run_abc<R: Rng, O: Objective>(
@@ -142,7 +180,8 @@ pub fn run_abc<R: Rng, O: Objective>(
     rng: &mut R,
     ctl: &RunControl,
     mut on_iteration: impl FnMut(usize),
-) -> Result<AbcRun, Canceled> {
+) -> Result<AbcRun, AbcError> {
+    check_bounds(bounds)?;
     let sn = params.food_sources.max(2);
     let mut colony = Colony {
         bounds,
@@ -225,5 +264,16 @@ mod tests {
         };
         assert_eq!(run(3), run(3));
         assert_ne!(run(3).best, run(4).best);
+    }
+
+    #[test]
+    fn unsampleable_bounds_are_an_error_not_a_panic() {
+        let p = AbcParams { food_sources: 4, iterations: 3, limit: 2 };
+        for bad in [(-1e308, 1e308), (0.0, f64::INFINITY), (f64::NAN, 1.0), (2.0, 1.0)] {
+            let bounds = vec![(0.0, 1.0), bad];
+            let mut rng = ChaCha8Rng::seed_from_u64(1);
+            let r = run_abc(&bounds, &FnObjective(sphere), &p, &mut rng, &RunControl::unattended(), |_| {});
+            assert!(matches!(r, Err(AbcError::BadBounds { dimension: 1, .. })), "{bad:?}: {r:?}");
+        }
     }
 }

@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::abc::{AbcParams, AbcRun, Objective, run_abc};
+use super::abc::{AbcError, AbcParams, AbcRun, Objective, run_abc};
 use super::control::{Canceled, RunControl};
 use super::grid::Point2;
 use super::search::{astar_grid, lattice_distance};
@@ -157,14 +157,14 @@ pub fn run_seed(seed: u64, stream: u64, run: u64) -> u64 {
 /// the lowest cost is kept (ties: the lowest run number).
 ///
 /// # Errors
-/// [`Canceled`].
+/// [`AbcError`].
 pub fn abc_waypoints(
     space: &PlanningSpace,
     frame: &WaypointFrame,
     params: &HybridParams,
     ctl: &RunControl,
     on_iteration: &(dyn Fn() + Sync),
-) -> Result<(AbcRun, RunStats), Canceled> {
+) -> Result<(AbcRun, RunStats), AbcError> {
     let objective = StraightTrackObjective { space, frame };
     let food_sources = (params.population / 2).max(2);
     let abc = AbcParams {

@@ -27,9 +27,9 @@ pub mod threat;
 pub mod validate;
 
 pub use control::{Canceled, Phase, Progress, RunControl};
-pub use formats::{FormatError, ReadLimits, TerrainFormat, detect_format, read_terrain};
+pub use formats::{FormatError, ReadLimits, TerrainFormat, decode_footprint, detect_format, read_terrain};
 pub use geo::{EquirectangularFrame, vincenty_distance_m};
-pub use grid::{GeodeticAnchor, Georef, Grid, GridError, Point2, Projection};
+pub use grid::{CellGeometryError, GeodeticAnchor, Georef, Grid, GridError, Point2, Projection};
 pub use mission::{Algorithm, Mission};
 pub use plan::{PlanError, PlanOptions, build_space, plan_mission};
 pub use result::PlanResult;

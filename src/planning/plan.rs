@@ -145,6 +145,9 @@ pub fn plan_mission(
             }
             plan.map_err(|e| match e {
                 PlannerFailure::Canceled => PlanError::Canceled,
+                PlannerFailure::BadWaypointBounds { .. } => {
+                    PlanError::Invalid(FieldError::new("terrain_id", format!("uavs[{i}]: {e}")))
+                }
                 PlannerFailure::Unreachable => PlanError::Unreachable(FieldError::new(
                     "target",
                     format!("cannot be reached from uavs[{i}].start over passable terrain"),

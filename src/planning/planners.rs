@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
+use super::abc::AbcError;
 use super::control::{Canceled, RunControl};
 use super::grid::Point2;
 use super::hybrid::{HybridParams, RunStats, WaypointFrame, abc_waypoints, optimal_search, refine};
@@ -36,11 +37,27 @@ pub enum PlannerFailure {
     /// The caller canceled.
     #[error("canceled")]
     Canceled,
+    /// The terrain's extent gives waypoint offsets no finite range (never for a
+    /// terrain within the bounds of `grid::check_cell_geometry`).
+    #[error("the terrain's extent gives waypoint {dimension} no finite range of offsets")]
+    BadWaypointBounds {
+        /// The waypoint, 0-based.
+        dimension: usize,
+    },
 }
 
 impl From<Canceled> for PlannerFailure {
     fn from(_: Canceled) -> Self {
         PlannerFailure::Canceled
+    }
+}
+
+impl From<AbcError> for PlannerFailure {
+    fn from(e: AbcError) -> Self {
+        match e {
+            AbcError::Canceled => PlannerFailure::Canceled,
+            AbcError::BadBounds { dimension, .. } => PlannerFailure::BadWaypointBounds { dimension },
+        }
     }
 }
 

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::grid::{Grid, GridError, Point2};
+use super::grid::{Grid, GridError, Point2, check_cell_geometry};
 use super::mission::Xy;
 
 /// The base relief.
@@ -89,8 +89,16 @@ pub fn paper_preset() -> SyntheticSpec {
     }
 }
 
-/// Builds the grid of a synthetic spec, refusing more than `max_cells` cells before
-/// allocating.
+/// An upper bound of the memory [`generate`] allocates for `spec`: the heights and
+/// the copy the peaks are fused into, 8 bytes a cell each; zero when it refuses the
+/// spec before allocating (more than `max_cells` cells).
+pub fn generate_footprint(spec: &SyntheticSpec, max_cells: u64) -> u64 {
+    let cells = (spec.cols as u64).saturating_mul(spec.rows as u64);
+    if cells > max_cells { 0 } else { cells.saturating_mul(16) }
+}
+
+/// Builds the grid of a synthetic spec, refusing more than `max_cells` cells, or a
+/// cell size out of the bounds of [`check_cell_geometry`], before allocating.
 ///
 /// # Errors
 /// [`GridError`] for a bad size, cell size or origin, or non-finite parameters.
@@ -98,6 +106,7 @@ pub fn paper_preset() -> SyntheticSpec {
 /// Complexity: O(cells * (octaves + peaks)).
 pub fn generate(spec: &SyntheticSpec, max_cells: u64) -> Result<Grid, GridError> {
     Grid::check_size(spec.cols as u64, spec.rows as u64, max_cells)?;
+    check_cell_geometry(spec.cols, spec.rows, spec.cell_m, spec.cell_m)?;
     let origin = spec.origin.point();
     let mut heights = vec![0.0; spec.cols * spec.rows];
     for r in 0..spec.rows {

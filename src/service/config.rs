@@ -58,6 +58,10 @@ pub struct Limits {
     /// Largest terrain, cells (uploaded or synthetic).
     #[arg(long, env = "UAV_MAX_TERRAIN_CELLS", default_value_t = 25_000_000)]
     pub max_terrain_cells: u64,
+    /// Memory, bytes, that terrain uploads being decoded may hold at once (each
+    /// reserves its body plus its decoded grid; beyond it uploads get 503).
+    #[arg(long, env = "UAV_MAX_DECODE_BYTES", default_value_t = 1024 * 1024 * 1024)]
+    pub max_decode_bytes: u64,
     /// Largest JSON request body, bytes.
     #[arg(long, env = "UAV_MAX_JSON_BYTES", default_value_t = 1024 * 1024)]
     pub max_json_bytes: usize,
@@ -83,6 +87,7 @@ impl Default for Limits {
         Limits {
             max_upload_bytes: 256 * 1024 * 1024,
             max_terrain_cells: 25_000_000,
+            max_decode_bytes: 1024 * 1024 * 1024,
             max_json_bytes: 1024 * 1024,
             max_uavs: 64,
             max_population: 1000,

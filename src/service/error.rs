@@ -50,6 +50,8 @@ pub enum Code {
     TooManyRequests,
     /// The job queue is full.
     QueueFull,
+    /// Terrain decodes in progress hold the whole memory budget (`max_decode_bytes`).
+    DecodeBudgetFull,
     /// The server is shutting down.
     ShuttingDown,
     /// A job ran past its time budget.
@@ -68,7 +70,7 @@ pub enum Code {
 
 impl Code {
     /// Every code, for the documentation table.
-    pub const ALL: [Code; 26] = [
+    pub const ALL: [Code; 27] = [
         Code::MalformedJson,
         Code::BadRequest,
         Code::Unauthorized,
@@ -88,6 +90,7 @@ impl Code {
         Code::IdempotencyKeyReused,
         Code::TooManyRequests,
         Code::QueueFull,
+        Code::DecodeBudgetFull,
         Code::ShuttingDown,
         Code::JobTimeout,
         Code::JobPanicked,
@@ -124,6 +127,7 @@ impl Code {
             Code::IdempotencyKeyReused => (S::UNPROCESSABLE_ENTITY, "Idempotency key reused", "idempotency_key_reused"),
             Code::TooManyRequests => (S::TOO_MANY_REQUESTS, "Too many requests", "too_many_requests"),
             Code::QueueFull => (S::SERVICE_UNAVAILABLE, "Queue full", "queue_full"),
+            Code::DecodeBudgetFull => (S::SERVICE_UNAVAILABLE, "Decode budget full", "decode_budget_full"),
             Code::ShuttingDown => (S::SERVICE_UNAVAILABLE, "Shutting down", "shutting_down"),
             Code::JobTimeout => (S::UNPROCESSABLE_ENTITY, "Job timed out", "job_timeout"),
             Code::JobPanicked => (S::INTERNAL_SERVER_ERROR, "Job failed", "job_panicked"),

@@ -6,8 +6,10 @@
 //! - [`store`]: the durable job queue and terrain catalogue (traits + SQLite) and
 //!   the terrain files.
 //! - [`error`]: the one error-code table and the problem body.
+//! - [`budget`]: the memory budget shared by concurrent terrain decodes.
 
 pub mod api;
+pub mod budget;
 pub mod config;
 pub mod error;
 pub mod jobs;
@@ -98,6 +100,7 @@ pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running
     };
     let state = AppState {
         inflight: Arc::new(Semaphore::new(cfg.max_inflight.max(1))),
+        decode_budget: Arc::new(budget::DecodeBudget::new(cfg.limits.max_decode_bytes)),
         cfg: cfg.clone(),
         store,
         files,

@@ -5,6 +5,7 @@ use std::sync::atomic::Ordering;
 
 use tokio::sync::Semaphore;
 
+use crate::service::budget::DecodeBudget;
 use crate::service::config::ServeArgs;
 use crate::service::error::ApiError;
 use crate::service::jobs::Jobs;
@@ -27,6 +28,8 @@ pub struct AppState {
     pub metrics: Arc<Metrics>,
     /// Bounds the requests handled at once.
     pub inflight: Arc<Semaphore>,
+    /// The memory budget of concurrent terrain decodes.
+    pub decode_budget: Arc<DecodeBudget>,
 }
 
 impl AppState {

@@ -74,6 +74,14 @@ pub(super) fn axis_from_nodes(
     Ok((d, lo - d / 2.0))
 }
 
+/// `nx * ny` as the header declares it, `None` when it is unreadable (then [`read`]
+/// fails before it allocates anything).
+pub(super) fn declared_cells(bytes: &[u8]) -> Option<u64> {
+    let mut tokens = Tokens::new(bytes);
+    tokens.next_token().filter(|(_, t)| *t == b"DSAA")?;
+    Some(count(&mut tokens, "nx").ok()?.saturating_mul(count(&mut tokens, "ny").ok()?))
+}
+
 /// Reads a DSAA grid.
 ///
 /// # Errors

@@ -19,6 +19,15 @@ fn count(v: i16, field: &str) -> Result<u64, FormatError> {
     })
 }
 
+/// `nx * ny` as the header declares it, `None` when it is unreadable (then [`read`]
+/// fails before it allocates anything).
+pub(super) fn declared_cells(bytes: &[u8]) -> Option<u64> {
+    let mut r = LeReader::new(bytes, FORMAT);
+    r.take(4, "the `DSBB` tag").ok()?;
+    let nx = count(r.i16("nx").ok()?, "nx").ok()?;
+    Some(nx * count(r.i16("ny").ok()?, "ny").ok()?)
+}
+
 /// Reads a DSBB grid.
 ///
 /// # Errors

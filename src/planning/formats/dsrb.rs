@@ -69,6 +69,21 @@ fn section<'a>(r: &mut LeReader<'a>) -> Result<(i32, &'a [u8]), FormatError> {
     Ok((tag, r.take(size, what)?))
 }
 
+/// `nRow * nCol` of the first `GRID` section, `None` when there is none before the
+/// data or the file is unreadable (then [`read`] fails before it allocates anything).
+pub(super) fn declared_cells(bytes: &[u8]) -> Option<u64> {
+    let mut r = LeReader::new(bytes, FORMAT);
+    section(&mut r).ok().filter(|(tag, _)| *tag == TAG_DSRB)?;
+    while r.remaining() > 0 {
+        let (tag, body) = section(&mut r).ok()?;
+        if tag == TAG_GRID {
+            let g = grid_info(body).ok()?;
+            return Some(g.cols.saturating_mul(g.rows));
+        }
+    }
+    None
+}
+
 /// Reads a DSRB grid.
 ///
 /// # Errors

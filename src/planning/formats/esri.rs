@@ -91,6 +91,13 @@ fn corner(h: &Header, axis: &str, cell: f64) -> Result<f64, FormatError> {
     }
 }
 
+/// `ncols * nrows` as the header declares it, `None` when the header is unreadable
+/// (then [`read`] fails before it allocates anything).
+pub(super) fn declared_cells(bytes: &[u8]) -> Option<u64> {
+    let h = read_header(&mut Tokens::new(bytes)).ok()?;
+    Some(h.count("ncols").ok()?.saturating_mul(h.count("nrows").ok()?))
+}
+
 /// Reads an ESRI ASCII grid.
 ///
 /// # Errors

@@ -96,6 +96,20 @@ fn prescan_dimensions(b: &[u8]) -> Option<(u64, u64)> {
     Some((w?, h?))
 }
 
+/// `width * height` of the first image as both the pre-scan and the decoder see it
+/// (the larger), `None` when the decoder cannot read the directory (then [`read`]
+/// fails before it decodes anything).
+pub(super) fn declared_cells(bytes: &[u8]) -> Option<u64> {
+    let by_decoder = catch_unwind(|| {
+        let mut d = Decoder::new(Cursor::new(bytes)).ok()?;
+        d.dimensions().ok().map(|(w, h)| u64::from(w) * u64::from(h))
+    })
+    .ok()
+    .flatten()?;
+    let by_prescan = prescan_dimensions(bytes).map_or(0, |(w, h)| w.saturating_mul(h));
+    Some(by_decoder.max(by_prescan))
+}
+
 /// Converts any decoded sample type to `f64`.
 fn to_f64(r: DecodingResult) -> Vec<f64> {
     match r {

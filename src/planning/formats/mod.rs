@@ -228,7 +228,8 @@ pub fn detect_format(bytes: &[u8]) -> Option<TerrainFormat> {
 /// [`FormatError::UnknownFormat`] when [`detect_format`] finds nothing; otherwise the
 /// format's reader's error: syntax, header, truncation, unsupported feature, or
 /// [`FormatError::Grid`] (e.g. [`GridError::TooManyCells`], [`GridError::AllNoData`],
-/// [`GridError::InfiniteHeight`]).
+/// [`GridError::InfiniteHeight`], or [`GridError::Geometry`] when the grid, after any
+/// projection, breaks a bound of [`crate::planning::grid::check_cell_geometry`]).
 ///
 /// # Example
 /// ```
@@ -249,7 +250,45 @@ pub fn read_terrain(bytes: &[u8], limits: &ReadLimits) -> Result<(Grid, TerrainF
         TerrainFormat::SurferDsrb => dsrb::read(bytes, limits)?,
         TerrainFormat::GeoTiff => geotiff::read(bytes, limits)?,
     };
+    grid.check_geometry().map_err(|e| FormatError::Grid(e.into()))?;
     Ok((grid, format))
+}
+
+/// Bytes of decoded buffers alive at once per cell while [`read_terrain`] reads a
+/// format: the `f64` heights, plus a second copy for the formats stored north
+/// first (flipped), which for a GeoTIFF also covers the raw samples (at most 8
+/// bytes) held while they are widened to `f64`.
+fn decoded_bytes_per_cell(format: TerrainFormat) -> u64 {
+    match format {
+        TerrainFormat::GeoTiff | TerrainFormat::EsriAscii => 16,
+        TerrainFormat::SurferDsaa | TerrainFormat::SurferDsbb | TerrainFormat::SurferDsrb => 8,
+    }
+}
+
+/// An upper bound of the memory [`read_terrain`] allocates for `bytes` beyond the
+/// bytes themselves: the cells the header declares (a GeoTIFF's width x height
+/// before anything is decompressed; for the other formats no more than the body
+/// can hold) times the decoded bytes per cell. Zero when the header declares more
+/// than `limits.max_cells` or cannot be read: the reader then refuses the file
+/// before allocating. Lets a caller budget concurrent decodes before it starts one.
+///
+/// Complexity: reads the header only.
+pub fn decode_footprint(bytes: &[u8], limits: &ReadLimits) -> u64 {
+    let Some(format) = detect_format(bytes) else { return 0 };
+    let len = bytes.len() as u64;
+    let (declared, body_bound) = match format {
+        TerrainFormat::EsriAscii => (esri::declared_cells(bytes), len / 2 + 1),
+        TerrainFormat::SurferDsaa => (dsaa::declared_cells(bytes), len / 2 + 1),
+        TerrainFormat::SurferDsbb => (dsbb::declared_cells(bytes), len / 4),
+        TerrainFormat::SurferDsrb => (dsrb::declared_cells(bytes), len / 8),
+        TerrainFormat::GeoTiff => (geotiff::declared_cells(bytes), u64::MAX),
+    };
+    match declared {
+        Some(cells) if cells <= limits.max_cells => {
+            cells.min(body_bound).saturating_mul(decoded_bytes_per_cell(format))
+        }
+        _ => 0,
+    }
 }
 
 /// The value at or above which Surfer treats a height as blank (no-data).
@@ -288,6 +327,27 @@ mod tests {
         }
         assert_eq!(TerrainFormat::GeoTiff.name(), "geotiff");
         assert_eq!(TerrainFormat::SurferDsrb.to_string(), "Surfer 7 binary grid (DSRB)");
+    }
+
+    #[test]
+    fn the_decode_footprint_counts_declared_cells_of_every_variant() {
+        let fixtures: [(&[u8], u64); 6] = [
+            (include_bytes!("../../../tests/fixtures/dem/ridge-utm.tif"), 16), // float32, deflate tiles
+            (include_bytes!("../../../tests/fixtures/dem/ridge-utm-int16.tif"), 16), // int16, LZW strips
+            (include_bytes!("../../../tests/fixtures/dem/ridge-utm.asc"), 16),
+            (include_bytes!("../../../tests/fixtures/dem/ridge-utm-dsaa.grd"), 8),
+            (include_bytes!("../../../tests/fixtures/dem/ridge-utm-dsbb.grd"), 8),
+            (include_bytes!("../../../tests/fixtures/dem/ridge-utm-dsrb.grd"), 8),
+        ];
+        for (i, (bytes, per_cell)) in fixtures.into_iter().enumerate() {
+            assert_eq!(decode_footprint(bytes, &ReadLimits::default()), 73 * 51 * per_cell, "fixture {i}");
+            // over the cell limit the reader refuses before allocating
+            assert_eq!(decode_footprint(bytes, &ReadLimits { max_cells: 1000 }), 0, "fixture {i}");
+        }
+        // a short text body cannot make a large declared size count
+        let asc = b"ncols 1000\nnrows 1000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n";
+        assert!(decode_footprint(asc, &ReadLimits::default()) <= (asc.len() as u64 / 2 + 1) * 16);
+        assert_eq!(decode_footprint(b"hello", &ReadLimits::default()), 0);
     }
 
     #[test]

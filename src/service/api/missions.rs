@@ -15,6 +15,7 @@ use crate::planning::validate::validate_mission;
 use crate::service::config::Limits;
 use crate::service::error::{ApiError, Code, Problem};
 use crate::service::state::AppState;
+use crate::service::store::files::TerrainError;
 use crate::service::store::{JobKind, NewJob, TerrainRecord};
 
 /// The terrain of a mission that names none.
@@ -118,7 +119,13 @@ pub async fn create_mission(
             check_bounds(&mission, &terrain)?;
             // No-data, no-fly and over-altitude endpoints, on the cached grid: the
             // same 422 the job would fail with, before it is accepted.
-            let grid = s.files.load(&terrain).map_err(|e| ApiError::internal(format!("stored terrain: {e}")))?;
+            let grid = s.files.load(&terrain).map_err(|e| match e {
+                // stored before the cell-geometry bounds: refused as an upload now is
+                TerrainError::Degenerate { message, bound } => {
+                    ApiError::new(Code::InvalidTerrain, message).limit(bound).field("terrain_id")
+                }
+                e => ApiError::internal(format!("stored terrain: {e}")),
+            })?;
             check_endpoints(&grid, &mission)
                 .map_err(|f| ApiError::new(Code::InvalidField, f.to_string()).field(&f.field))?;
             let job = NewJob {

@@ -12,9 +12,12 @@ use tokio::io::AsyncWriteExt;
 
 use super::extract::{ApiJson, ApiQuery, is_json, too_large};
 use super::views::{TerrainList, TerrainView};
-use crate::planning::synthetic::SyntheticSpec;
+use crate::planning::formats::{ReadLimits, decode_footprint};
+use crate::planning::synthetic::{SyntheticSpec, generate_footprint};
+use crate::service::budget::DecodeReservation;
 use crate::service::error::{ApiError, Code, Problem};
 use crate::service::state::AppState;
+use crate::service::store::TerrainRecord;
 use crate::service::store::files::{AnchorPoint, AnchorRequest, TerrainError};
 
 /// The routes.
@@ -88,6 +91,7 @@ fn terrain_error(e: TerrainError) -> ApiError {
         TerrainError::UnknownFormat(f) => ApiError::new(Code::UnsupportedTerrainFormat, f.to_string()),
         TerrainError::Invalid(m) => ApiError::new(Code::InvalidTerrain, m),
         TerrainError::TooLarge(m) => ApiError::new(Code::LimitExceeded, m).limit("max_terrain_cells"),
+        TerrainError::Degenerate { message, bound } => ApiError::new(Code::InvalidTerrain, message).limit(bound),
         TerrainError::Store(s) => s.into(),
     }
 }
@@ -110,10 +114,11 @@ fn created(view: TerrainView) -> Response {
             headers(("Location" = String, description = "/v1/terrains/{id}"))),
         (status = 400, description = "Malformed JSON or query", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
-        (status = 413, description = "Over max_upload_bytes or max_json_bytes", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Over max_upload_bytes, max_json_bytes, or a body over max_decode_bytes", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Unknown terrain format or multipart body", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid terrain, synthetic spec, lat/lon/anchor, or over max_terrain_cells", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, or over max_terrain_cells or max_decode_bytes", body = Problem, content_type = "application/problem+json"),
         (status = 429, description = "Too many requests", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Concurrent decodes hold the max_decode_bytes budget (decode_budget_full, with Retry-After)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn create_terrain(
     State(state): State<AppState>,
@@ -126,6 +131,9 @@ pub async fn create_terrain(
         let ApiJson { value: body, .. } = ApiJson::<SyntheticRequest>::from_request_inner(req, &state).await?;
         check_name(body.name.as_ref())?;
         let max = state.cfg.limits.max_terrain_cells;
+        let mut held = DecodeReservation::default();
+        let footprint = generate_footprint(&body.synthetic, max);
+        state.decode_budget.reserve(&mut held, footprint, Code::LimitExceeded).await?;
         let rec = state
             .blocking(move |s| {
                 let name = body.name.clone().unwrap_or_else(|| "synthetic".to_string());
@@ -134,6 +142,7 @@ pub async fn create_terrain(
                     .map_err(terrain_error)
             })
             .await?;
+        drop(held);
         return Ok(created(TerrainView::from(&rec)));
     }
     let ct = headers.get(header::CONTENT_TYPE).and_then(|v| v.to_str().ok()).unwrap_or("");
@@ -144,22 +153,63 @@ pub async fn create_terrain(
         ));
     }
     check_name(query.name.as_ref())?;
+    let rec = upload_file(&state, &headers, req.into_body(), query.name, anchor).await?;
+    Ok(created(TerrainView::from(&rec)))
+}
+
+/// Receives a raw DEM into a temporary file, reserves its decode footprint from the
+/// budget, then parses and stores it. The temporary file never outlives the call.
+async fn upload_file(
+    state: &AppState,
+    headers: &HeaderMap,
+    body: Body,
+    name: Option<String>,
+    anchor: Option<AnchorRequest>,
+) -> Result<TerrainRecord, ApiError> {
     let limit = state.cfg.limits.max_upload_bytes;
     let declared = headers.get(header::CONTENT_LENGTH).and_then(|v| v.to_str().ok()?.parse::<u64>().ok());
     if declared.is_some_and(|n| n > limit) {
         return Err(too_large(limit, "max_upload_bytes"));
     }
-    let temp = state.files.temp_path();
-    if let Err(e) = stream_to_file(req.into_body(), &temp, limit).await {
-        let _ = tokio::fs::remove_file(&temp).await;
-        return Err(e);
+    // The body will be held in memory while it is parsed: reserve it before it comes.
+    let mut held = DecodeReservation::default();
+    if let Some(n) = declared {
+        state.decode_budget.reserve(&mut held, n, Code::PayloadTooLarge).await?;
     }
+    let temp = state.files.temp_path();
+    let outcome = receive_and_register(state, &mut held, body, &temp, limit, name, anchor).await;
+    if outcome.is_err() {
+        let _ = tokio::fs::remove_file(&temp).await;
+    }
+    outcome
+}
+
+async fn receive_and_register(
+    state: &AppState,
+    held: &mut DecodeReservation,
+    body: Body,
+    temp: &std::path::Path,
+    limit: u64,
+    name: Option<String>,
+    anchor: Option<AnchorRequest>,
+) -> Result<TerrainRecord, ApiError> {
+    stream_to_file(body, temp, limit).await?;
     let max = state.cfg.limits.max_terrain_cells;
-    let name = query.name;
-    let rec = state
-        .blocking(move |s| s.files.register_upload(s.store.as_ref(), &temp, name, anchor, max).map_err(terrain_error))
+    let path = temp.to_path_buf();
+    let (bytes, footprint) = state
+        .blocking(move |_| {
+            let bytes = std::fs::read(&path).map_err(ApiError::internal)?;
+            let footprint = bytes.len() as u64 + decode_footprint(&bytes, &ReadLimits { max_cells: max });
+            Ok::<_, ApiError>((bytes, footprint))
+        })
         .await?;
-    Ok(created(TerrainView::from(&rec)))
+    state.decode_budget.reserve(held, footprint, Code::LimitExceeded).await?;
+    let path = temp.to_path_buf();
+    state
+        .blocking(move |s| {
+            s.files.register_upload(s.store.as_ref(), &path, bytes, name, anchor, max).map_err(terrain_error)
+        })
+        .await
 }
 
 async fn stream_to_file(body: Body, path: &std::path::Path, limit: u64) -> Result<(), ApiError> {

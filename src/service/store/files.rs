@@ -12,7 +12,7 @@ use super::{StoreError, TerrainRecord, TerrainStore, now_ms};
 use crate::planning::export::TangentPlane;
 use crate::planning::formats::{FormatError, ReadLimits, read_terrain};
 use crate::planning::synthetic::{SyntheticSpec, generate};
-use crate::planning::{GeodeticAnchor, Grid, Point2};
+use crate::planning::{GeodeticAnchor, Grid, GridError, Point2};
 
 /// How many parsed grids stay in memory.
 const CACHE_ENTRIES: usize = 8;
@@ -29,6 +29,14 @@ pub enum TerrainError {
     /// The grid has more cells than allowed.
     #[error("{0}")]
     TooLarge(String),
+    /// The grid breaks a cell-geometry bound (named by `bound`, e.g. `min_cell_m`).
+    #[error("{message}")]
+    Degenerate {
+        /// What is wrong, naming the bound.
+        message: String,
+        /// The bound's snake_case name (see `CellGeometryError::bound`).
+        bound: &'static str,
+    },
     /// Storage failed.
     #[error(transparent)]
     Store(#[from] StoreError),
@@ -93,8 +101,30 @@ fn anchor_grid(grid: &mut Grid, req: Option<AnchorRequest>) -> Result<Option<Str
 /// The terrain directory and grid cache.
 pub struct TerrainFiles {
     dir: PathBuf,
-    tmp: PathBuf,
     cache: Mutex<HashMap<String, Arc<Grid>>>,
+}
+
+/// How the name of a file being written into the terrain directory ends: such a
+/// file is renamed to its final name once complete and synced, so one left over
+/// is from a crash and is removed at start-up.
+pub const TEMP_SUFFIX: &str = ".part";
+
+/// Whether a terrain-directory entry is a temporary file (`.{anything}.part`).
+fn is_temp_name(name: &std::ffi::OsStr) -> bool {
+    name.to_str().is_some_and(|n| n.starts_with('.') && n.ends_with(TEMP_SUFFIX))
+}
+
+/// Removes temporary files left in `dir` by a crash; returns how many went.
+fn sweep_temp_files(dir: &Path) -> std::io::Result<usize> {
+    let mut removed = 0;
+    for entry in std::fs::read_dir(dir)? {
+        let entry = entry?;
+        if is_temp_name(&entry.file_name()) && entry.file_type()?.is_file() {
+            std::fs::remove_file(entry.path())?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
 }
 
 fn sha256_hex(bytes: &[u8]) -> String {
@@ -131,32 +161,49 @@ fn record(id: &str, name: &str, format: &str, grid: &Grid, sha256: String, file:
 fn format_error(e: FormatError) -> TerrainError {
     match e {
         FormatError::UnknownFormat => TerrainError::UnknownFormat(e),
-        FormatError::Grid(crate::planning::GridError::TooManyCells { .. }) => TerrainError::TooLarge(e.to_string()),
+        FormatError::Grid(ref g) => grid_error(g, e.to_string()),
         other => TerrainError::Invalid(other.to_string()),
     }
 }
 
+/// A grid error as a terrain error, with `message` as its text.
+fn grid_error(e: &GridError, message: String) -> TerrainError {
+    match e {
+        GridError::TooManyCells { .. } => TerrainError::TooLarge(message),
+        GridError::Geometry(g) => TerrainError::Degenerate { message, bound: g.bound() },
+        _ => TerrainError::Invalid(message),
+    }
+}
+
 impl TerrainFiles {
-    /// Uses (creating) `{data_dir}/terrains` and `{data_dir}/tmp`; clears stale temp files.
+    /// Uses (creating) `{data_dir}/terrains` and removes the temporary files a crash
+    /// left there (and the `{data_dir}/tmp` of earlier versions), logging how many.
     ///
     /// # Errors
-    /// When the directories cannot be created.
+    /// When the directory cannot be created or swept.
     pub fn open(data_dir: &Path) -> Result<TerrainFiles, StoreError> {
         let dir = data_dir.join("terrains");
-        let tmp = data_dir.join("tmp");
         std::fs::create_dir_all(&dir)?;
-        let _ = std::fs::remove_dir_all(&tmp);
-        std::fs::create_dir_all(&tmp)?;
-        Ok(TerrainFiles { dir, tmp, cache: Mutex::new(HashMap::new()) })
+        let mut removed = sweep_temp_files(&dir)?;
+        let legacy = data_dir.join("tmp");
+        if legacy.is_dir() {
+            removed += std::fs::read_dir(&legacy)?.count();
+            std::fs::remove_dir_all(&legacy)?;
+        }
+        if removed > 0 {
+            tracing::info!(removed, dir = %dir.display(), "removed temporary files left by an interrupted upload");
+        }
+        Ok(TerrainFiles { dir, cache: Mutex::new(HashMap::new()) })
     }
 
-    /// A fresh temp file path for an upload.
+    /// A fresh temporary path in the terrain directory, for an upload being received.
     pub fn temp_path(&self) -> PathBuf {
-        self.tmp.join(format!("{}.part", uuid::Uuid::new_v4()))
+        self.dir.join(format!(".{}{TEMP_SUFFIX}", uuid::Uuid::new_v4().simple()))
     }
 
-    /// Parses an uploaded temp file, moves it under a new id and inserts its row.
-    /// On any failure the temp file and anything written are deleted.
+    /// Parses an upload (`bytes`, the contents of the temporary file `temp`), syncs
+    /// and renames the file to its final name under a new id and inserts its row.
+    /// On any failure the temporary file and anything written are deleted.
     ///
     /// # Errors
     /// [`TerrainError`].
@@ -164,11 +211,12 @@ impl TerrainFiles {
         &self,
         store: &dyn TerrainStore,
         temp: &Path,
+        bytes: Vec<u8>,
         name: Option<String>,
         anchor: Option<AnchorRequest>,
         max_cells: u64,
     ) -> Result<TerrainRecord, TerrainError> {
-        let outcome = self.register_upload_inner(store, temp, name, anchor, max_cells);
+        let outcome = self.register_upload_inner(store, temp, bytes, name, anchor, max_cells);
         let _ = std::fs::remove_file(temp);
         outcome
     }
@@ -177,11 +225,11 @@ impl TerrainFiles {
         &self,
         store: &dyn TerrainStore,
         temp: &Path,
+        bytes: Vec<u8>,
         name: Option<String>,
         anchor: Option<AnchorRequest>,
         max_cells: u64,
     ) -> Result<TerrainRecord, TerrainError> {
-        let bytes = std::fs::read(temp).map_err(StoreError::from)?;
         let (mut grid, format) = read_terrain(&bytes, &ReadLimits { max_cells }).map_err(format_error)?;
         let source = anchor_grid(&mut grid, anchor)?;
         let id = format!("t_{}", uuid::Uuid::now_v7().simple());
@@ -191,7 +239,8 @@ impl TerrainFiles {
             anchor_source: source,
             ..record(&id, &name, format.name(), &grid, sha256_hex(&bytes), file)
         };
-        self.commit(store, &rec, &bytes, grid)
+        drop(bytes);
+        self.commit(store, &rec, Content::File(temp), grid)
     }
 
     /// Generates a synthetic terrain, stores its spec under `id` (generated when
@@ -208,28 +257,30 @@ impl TerrainFiles {
         anchor: Option<AnchorRequest>,
         max_cells: u64,
     ) -> Result<TerrainRecord, TerrainError> {
-        let mut grid = generate(spec, max_cells).map_err(|e| match e {
-            crate::planning::GridError::TooManyCells { .. } => TerrainError::TooLarge(e.to_string()),
-            other => TerrainError::Invalid(other.to_string()),
-        })?;
+        let mut grid = generate(spec, max_cells).map_err(|e| grid_error(&e, e.to_string()))?;
         let source = anchor_grid(&mut grid, anchor)?;
         let bytes = serde_json::to_vec(spec).map_err(StoreError::from)?;
         let id = id.map_or_else(|| format!("t_{}", uuid::Uuid::now_v7().simple()), str::to_string);
         let file = format!("{id}.synthetic.json");
         let rec =
             TerrainRecord { anchor_source: source, ..record(&id, name, "synthetic", &grid, sha256_hex(&bytes), file) };
-        self.commit(store, &rec, &bytes, grid)
+        self.commit(store, &rec, Content::Bytes(&bytes), grid)
     }
 
+    /// Puts the file in place under its final name (durably), then inserts the row.
     fn commit(
         &self,
         store: &dyn TerrainStore,
         rec: &TerrainRecord,
-        bytes: &[u8],
+        content: Content<'_>,
         grid: Grid,
     ) -> Result<TerrainRecord, TerrainError> {
         let path = self.dir.join(&rec.file);
-        let written = write_durably(&path, bytes).and_then(|()| store.insert_terrain(rec));
+        let placed = match content {
+            Content::File(temp) => place_durably(temp, &path),
+            Content::Bytes(bytes) => self.write_durably(&path, bytes),
+        };
+        let written = placed.and_then(|()| store.insert_terrain(rec));
         if let Err(e) = written {
             let _ = std::fs::remove_file(&path);
             return Err(e.into());
@@ -279,10 +330,35 @@ impl TerrainFiles {
     }
 }
 
-fn write_durably(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
-    use std::io::Write;
-    let mut f = std::fs::File::create(path)?;
-    f.write_all(bytes)?;
-    f.sync_all()?;
+/// What [`TerrainFiles::commit`] puts in place: a received temporary file, or bytes.
+enum Content<'a> {
+    File(&'a Path),
+    Bytes(&'a [u8]),
+}
+
+impl TerrainFiles {
+    /// Writes `bytes` to a temporary name beside `path`, then places it there.
+    fn write_durably(&self, path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
+        use std::io::Write;
+        let temp = self.temp_path();
+        let written = std::fs::File::create(&temp)
+            .and_then(|mut f| f.write_all(bytes))
+            .map_err(StoreError::from)
+            .and_then(|()| place_durably(&temp, path));
+        if written.is_err() {
+            let _ = std::fs::remove_file(&temp);
+        }
+        written
+    }
+}
+
+/// Syncs a complete temporary file, renames it to `path` and syncs the directory,
+/// so that after a crash `path` is either absent or whole.
+fn place_durably(temp: &Path, path: &Path) -> Result<(), StoreError> {
+    std::fs::File::open(temp)?.sync_all()?;
+    std::fs::rename(temp, path)?;
+    if let Some(dir) = path.parent() {
+        std::fs::File::open(dir)?.sync_all()?;
+    }
     Ok(())
 }

@@ -11,6 +11,10 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
+mod geometry;
+
+pub use geometry::{CellGeometryError, MAX_CELL_ASPECT, MAX_CELL_M, MAX_EXTENT_M, MIN_CELL_M, check_cell_geometry};
+
 /// A planar point or vector in the terrain's frame (metres: x east, y north).
 pub type Point2 = Vector2<f64>;
 
@@ -38,6 +42,9 @@ pub enum GridError {
     /// Every cell is no-data.
     #[error("every cell is no-data")]
     AllNoData,
+    /// The cells are too small, too large, too elongated, or span too far.
+    #[error("{0}")]
+    Geometry(#[from] CellGeometryError),
 }
 
 /// How a grid given in geographic coordinates was brought into metres.
@@ -159,6 +166,14 @@ impl Grid {
             return Err(GridError::TooManyCells { cells, limit: max_cells });
         }
         Ok(())
+    }
+
+    /// [`check_cell_geometry`] of this grid.
+    ///
+    /// # Errors
+    /// As [`check_cell_geometry`].
+    pub fn check_geometry(&self) -> Result<(), CellGeometryError> {
+        check_cell_geometry(self.cols, self.rows, self.dx, self.dy)
     }
 
     /// Number of columns (west to east).
