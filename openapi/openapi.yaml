@@ -735,7 +735,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
-          description: Over max_upload_bytes or max_json_bytes
+          description: Over max_upload_bytes, max_json_bytes, or a body over max_decode_bytes
           content:
             application/problem+json:
               schema:
@@ -747,13 +747,19 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid terrain, synthetic spec, lat/lon/anchor, or over max_terrain_cells
+          description: Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, or over max_terrain_cells or max_decode_bytes
           content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '429':
           description: Too many requests
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Concurrent decodes hold the max_decode_bytes budget (decode_budget_full, with Retry-After)
           content:
             application/problem+json:
               schema:
@@ -946,6 +952,7 @@ components:
       - idempotency_key_reused
       - too_many_requests
       - queue_full
+      - decode_budget_full
       - shutting_down
       - job_timeout
       - job_panicked

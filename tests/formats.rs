@@ -409,12 +409,14 @@ prop_compose! {
     fn arb_grid()(cols in 2usize..7, rows in 2usize..7)
         (heights in proptest::collection::vec(prop_oneof![1 => Just(f64::NAN), 4 => -500.0f64..9000.0], cols * rows),
          cols in Just(cols), rows in Just(rows),
-         dx in 0.01f64..500.0, dy in 0.01f64..500.0,
+         dx in 0.02f64..500.0, aspect in 0.1f64..10.0,
          x0 in -1e6f64..1e6, y0 in -1e7f64..1e7) -> Grid {
         let mut heights = heights;
         if heights.iter().all(|h| h.is_nan()) {
             heights[0] = 1.0;
         }
+        // within the cell-geometry bounds every reader applies (aspect at most 100)
+        let dy = (dx * aspect).max(0.02);
         Grid::new(cols, rows, dx, dy, Point2::new(x0, y0), heights).unwrap()
     }
 }
