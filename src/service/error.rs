@@ -52,6 +52,8 @@ pub enum Code {
     TooManyRequests,
     /// The job queue is full.
     QueueFull,
+    /// Terrain decodes in progress hold the whole memory budget (`max_decode_bytes`).
+    DecodeBudgetFull,
     /// The server is shutting down.
     ShuttingDown,
     /// A job ran past its time budget.
@@ -91,6 +93,7 @@ impl Code {
         Code::RequestTimeout,
         Code::TooManyRequests,
         Code::QueueFull,
+        Code::DecodeBudgetFull,
         Code::ShuttingDown,
         Code::JobTimeout,
         Code::JobPanicked,
@@ -128,6 +131,7 @@ impl Code {
             Code::RequestTimeout => (S::REQUEST_TIMEOUT, "Request timeout", "request_timeout"),
             Code::TooManyRequests => (S::TOO_MANY_REQUESTS, "Too many requests", "too_many_requests"),
             Code::QueueFull => (S::SERVICE_UNAVAILABLE, "Queue full", "queue_full"),
+            Code::DecodeBudgetFull => (S::SERVICE_UNAVAILABLE, "Decode budget full", "decode_budget_full"),
             Code::ShuttingDown => (S::SERVICE_UNAVAILABLE, "Shutting down", "shutting_down"),
             Code::JobTimeout => (S::UNPROCESSABLE_ENTITY, "Job timed out", "job_timeout"),
             Code::JobPanicked => (S::INTERNAL_SERVER_ERROR, "Job failed", "job_panicked"),

@@ -7,8 +7,10 @@
 //!   the terrain files.
 //! - [`error`]: the one error-code table and the problem body.
 //! - [`server`]: the connections: timeouts for slow clients, graceful shutdown.
+//! - [`budget`]: the memory budget shared by concurrent terrain decodes.
 
 pub mod api;
+pub mod budget;
 pub mod config;
 pub mod error;
 pub mod jobs;
@@ -103,6 +105,7 @@ pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running
     let state = AppState {
         inflight: Arc::new(Semaphore::new(cfg.max_inflight.max(1))),
         uploads: Arc::new(Semaphore::new(cfg.max_concurrent_uploads.max(1))),
+        decode_budget: Arc::new(budget::DecodeBudget::new(cfg.limits.max_decode_bytes)),
         cfg: cfg.clone(),
         store,
         files,

@@ -5,6 +5,7 @@ use std::sync::atomic::Ordering;
 
 use tokio::sync::Semaphore;
 
+use crate::service::budget::DecodeBudget;
 use crate::service::config::ServeArgs;
 use crate::service::error::ApiError;
 use crate::service::jobs::Jobs;
@@ -29,6 +30,8 @@ pub struct AppState {
     pub inflight: Arc<Semaphore>,
     /// Bounds the terrain uploads handled at once (`--max-concurrent-uploads`).
     pub uploads: Arc<Semaphore>,
+    /// The memory budget of concurrent terrain decodes.
+    pub decode_budget: Arc<DecodeBudget>,
 }
 
 impl AppState {
