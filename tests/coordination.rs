@@ -165,27 +165,33 @@ fn check(r: &CoordinationRequest, c: &Coordination) {
             assert!(!simultaneous_possible(&w));
             assert_eq!(c.interval_s, None);
             assert_eq!(oracle_min_dt(r, tol), None, "oracle found a dt");
-            // One disjoint-window entry per disjoint pair, naming [ends-first, later].
+            // Linear in the UAVs: at most two entries per UAV, three ids each.
+            assert!(c.conflicts.len() <= 2 * r.uavs.len(), "{} conflicts", c.conflicts.len());
+            assert!(c.conflicts.iter().all(|x| x.uav_ids.len() <= 3));
+            // One disjoint-window entry per UAV `a` whose window ends before some
+            // other begins, in input order, naming [a, the UAV beginning last] and
+            // counting every window beginning after a's ends (brute force).
             let by_id = |id: &str| r.uavs.iter().position(|u| u.id == id).unwrap();
-            let mut pairs = 0;
-            for a in 0..w.len() {
-                for b in 0..w.len() {
-                    if w[a].1 < w[b].0 {
-                        pairs += 1;
-                    }
-                }
-            }
+            let last = (0..w.len()).fold(0, |best, i| if w[i].0 > w[best].0 { i } else { best });
+            let expected: Vec<(usize, usize)> = (0..w.len())
+                .map(|a| (a, (0..w.len()).filter(|&b| w[a].1 < w[b].0).count()))
+                .filter(|&(_, later)| later > 0)
+                .collect();
             let disjoint: Vec<_> = c.conflicts.iter().filter(|x| x.kind == ConflictKind::DisjointWindows).collect();
-            assert_eq!(disjoint.len(), pairs);
+            let got: Vec<(usize, usize)> = disjoint.iter().map(|x| (by_id(&x.uav_ids[0]), x.pair_count)).collect();
+            assert_eq!(got, expected, "disjoint entries (first UAV, pair count)");
             for x in &disjoint {
                 let (a, b) = (by_id(&x.uav_ids[0]), by_id(&x.uav_ids[1]));
+                assert_eq!(b, last, "the far end is the UAV whose window begins last");
                 assert!(w[a].1 < w[b].0);
             }
-            // One anchor entry per rank, anchor first.
+            // One anchor entry per rank, anchor first, after the disjoint entries.
             let anchors: Vec<_> = c.conflicts.iter().filter(|x| x.kind == ConflictKind::SequentialAnchor).collect();
             assert_eq!(anchors.len(), r.uavs.len());
+            assert!(c.conflicts[..disjoint.len()].iter().all(|x| x.kind == ConflictKind::DisjointWindows));
             for (j, x) in anchors.iter().enumerate() {
                 assert_eq!(by_id(&x.uav_ids[0]), order[j]);
+                assert_eq!(x.pair_count, 0);
                 assert!(!x.detail.is_empty());
             }
         }
@@ -273,7 +279,10 @@ fn dt_min_binds_exactly() {
     // Above every anchor's upper end nothing works.
     let c = run(&three_staggered(176.0, 600.0));
     assert_eq!(c.state, CoordinationState::Infeasible);
-    assert!(c.conflicts[2].detail.contains("interval_s.min"), "{}", c.conflicts[2].detail);
+    // One disjoint entry ("near" ends before "mid" and "far" begin), then the
+    // anchors: "near" first.
+    assert_eq!(c.conflicts[1].kind, ConflictKind::SequentialAnchor);
+    assert!(c.conflicts[1].detail.contains("interval_s.min"), "{}", c.conflicts[1].detail);
 }
 
 #[test]
@@ -290,10 +299,16 @@ fn dt_max_at_the_boundary_and_below() {
     assert_eq!(anchors[2].uav_ids[0], "far");
     assert!(anchors[2].detail.contains("interval_s.max"), "{}", anchors[2].detail);
     assert!(anchors[2].detail.contains("dt >= 75.000"), "{}", anchors[2].detail);
-    // [near, mid] and [near, far] are disjoint; mid and far touch at 300.
-    let pairs: Vec<Vec<String>> =
-        c.conflicts.iter().filter(|x| x.kind == ConflictKind::DisjointWindows).map(|x| x.uav_ids.clone()).collect();
-    assert_eq!(pairs, vec![vec!["near", "far"], vec!["near", "mid"]]);
+    // [near, mid] and [near, far] are disjoint; mid and far touch at 300: one
+    // entry for "near", naming "far" (which begins last) and counting both.
+    let pairs: Vec<(Vec<String>, usize)> = c
+        .conflicts
+        .iter()
+        .filter(|x| x.kind == ConflictKind::DisjointWindows)
+        .map(|x| (x.uav_ids.clone(), x.pair_count))
+        .collect();
+    assert_eq!(pairs, vec![(vec!["near".to_string(), "far".to_string()], 2)]);
+    assert!(c.conflicts[0].detail.contains("and 1 other UAV"), "{}", c.conflicts[0].detail);
 }
 
 #[test]
@@ -309,10 +324,14 @@ fn narrow_windows_with_uneven_gaps_are_infeasible() {
         600.0,
     ));
     assert_eq!(c.state, CoordinationState::Infeasible);
+    // Disjoint: a before b and c (one entry, two pairs), b before c (one entry).
     let kinds: Vec<ConflictKind> = c.conflicts.iter().map(|x| x.kind).collect();
-    assert_eq!(kinds.len(), 3 + 3);
+    assert_eq!(kinds.len(), 2 + 3);
+    assert_eq!((c.conflicts[0].pair_count, c.conflicts[1].pair_count), (2, 1));
+    assert_eq!(c.conflicts[0].uav_ids, vec!["a", "c"]);
+    assert_eq!(c.conflicts[1].uav_ids, vec!["b", "c"]);
     // Anchor a: rank b pushes dt >= 100 but rank c caps it at 75.5.
-    let a = &c.conflicts[3];
+    let a = &c.conflicts[2];
     assert_eq!(a.uav_ids, vec!["a", "b", "c"]);
     assert!(a.detail.contains("dt >= 100.000"), "{}", a.detail);
     assert!(a.detail.contains("dt <= 75.500"), "{}", a.detail);

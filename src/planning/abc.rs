@@ -128,7 +128,7 @@ impl<O: Objective> Colony<'_, O> {
 /// Minimises `objective` over the box `bounds` (one `(lo, hi)` per dimension).
 ///
 /// Every random draw comes from `rng`, so the same generator state gives the same
-/// run. The cancel flag is polled once per iteration; `on_iteration(k)` is called
+/// run. The cancel flag is polled before every objective evaluation; `on_iteration(k)` is called
 /// after iteration `k` (1-based) for progress.
 ///
 /// # Errors
@@ -154,6 +154,7 @@ pub fn run_abc<R: Rng, O: Objective>(
         evaluations: 0,
     };
     for _ in 0..sn {
+        ctl.checkpoint()?;
         let x = colony.random_source(rng);
         let (c, state) = colony.evaluate(&x);
         colony.sources.push(x);
@@ -164,11 +165,14 @@ pub fn run_abc<R: Rng, O: Objective>(
     let (mut best, mut best_cost) = (colony.sources[b].clone(), colony.costs[b]);
     let mut convergence = Vec::with_capacity(params.iterations);
     for iteration in 1..=params.iterations {
-        ctl.checkpoint()?;
+        // Polled before every move: one evaluation can cost a segment profile
+        // across the whole grid, and a colony makes thousands per iteration.
         for i in 0..sn {
+            ctl.checkpoint()?;
             colony.try_neighbour(i, rng);
         }
         for _ in 0..sn {
+            ctl.checkpoint()?;
             let i = colony.roulette(rng);
             colony.try_neighbour(i, rng);
         }

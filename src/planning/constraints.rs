@@ -9,6 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::control::{CANCEL_POLL_SAMPLES, Canceled, RunControl};
 use super::grid::{Grid, Point2};
 
 /// Rounding allowance when comparing a measured value with its limit.
@@ -105,10 +106,22 @@ fn beyond(v: f64, limit: f64, larger_is_worse: bool) -> bool {
 }
 
 /// Checks a 3D track (`(x, y)` plus altitude `z` per point) over the fused terrain.
+/// The cancel flag of `ctl` is polled every [`CANCEL_POLL_SAMPLES`] clearance
+/// samples and once per point.
+///
+/// # Errors
+/// [`Canceled`] when the flag is set.
 ///
 /// Complexity: O(length / cell + points).
-pub fn check_track(points: &[Point2], z: &[f64], ground: &Grid, limits: &Limits) -> ConstraintReport {
+pub fn check_track(
+    points: &[Point2],
+    z: &[f64],
+    ground: &Grid,
+    limits: &Limits,
+    ctl: &RunControl,
+) -> Result<ConstraintReport, Canceled> {
     let step = ground.dx().min(ground.dy());
+    let mut since_poll = 0usize;
     let (mut clearance, mut climb, mut dive) = (Worst::default(), Worst::default(), Worst::default());
     if let (&[p], &[h]) = (points, z)
         && let Some(zg) = ground.sample(p)
@@ -116,10 +129,16 @@ pub fn check_track(points: &[Point2], z: &[f64], ground: &Grid, limits: &Limits)
         clearance.see(h - zg, 0, Some(limits.clearance_m), false);
     }
     for i in 0..points.len().saturating_sub(1) {
+        ctl.checkpoint()?;
         let (a, b) = (points[i], points[i + 1]);
         let run = (b - a).norm();
         let samples = ((run / step).ceil() as usize).max(1);
         for k in 0..=samples {
+            since_poll += 1;
+            if since_poll == CANCEL_POLL_SAMPLES {
+                since_poll = 0;
+                ctl.checkpoint()?;
+            }
             let t = k as f64 / samples as f64;
             if let Some(zg) = ground.sample(a + (b - a) * t) {
                 clearance.see(z[i] + (z[i + 1] - z[i]) * t - zg, i, Some(limits.clearance_m), false);
@@ -164,7 +183,7 @@ pub fn check_track(points: &[Point2], z: &[f64], ground: &Grid, limits: &Limits)
             });
         }
     }
-    ConstraintReport {
+    Ok(ConstraintReport {
         min_clearance_m: entries[0].1.value.unwrap_or(f64::INFINITY),
         max_climb_deg: entries[1].1.value.unwrap_or(0.0),
         max_dive_deg: entries[2].1.value.unwrap_or(0.0),
@@ -173,5 +192,35 @@ pub fn check_track(points: &[Point2], z: &[f64], ground: &Grid, limits: &Limits)
         ok: violations.is_empty(),
         checks,
         violations,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::AtomicBool;
+
+    use super::*;
+
+    /// A thin-celled strip (1 m by 0.01 m cells) and one straight chord along it:
+    /// about 100 clearance samples per metre.
+    fn strip() -> (Grid, Vec<Point2>, Vec<f64>) {
+        let (cols, rows) = (20_000, 2);
+        let grid = Grid::new(cols, rows, 1.0, 0.01, Point2::new(0.0, 0.0), vec![0.0; cols * rows]).unwrap();
+        (grid, vec![Point2::new(0.5, 0.01), Point2::new(19_999.5, 0.01)], vec![100.0, 100.0])
+    }
+
+    const LIMITS: Limits =
+        Limits { clearance_m: 10.0, max_climb_deg: 30.0, max_turn_deg: 60.0, min_turn_radius_m: None };
+
+    #[test]
+    fn a_set_cancel_flag_stops_the_check_of_a_long_track() {
+        let (grid, points, z) = strip();
+        let never = |_| {};
+        let flag = AtomicBool::new(true);
+        let canceled = RunControl::new(&flag, &never);
+        assert_eq!(check_track(&points, &z, &grid, &LIMITS, &canceled), Err(Canceled));
+        let report = check_track(&points, &z, &grid, &LIMITS, &RunControl::unattended()).unwrap();
+        assert_eq!(report.min_clearance_m, 100.0);
+        assert!(report.ok);
     }
 }

@@ -1,11 +1,19 @@
 //! Cancellation and progress: how a caller steers a long plan.
 //!
-//! The planners poll [`RunControl::checkpoint`] at least once per ABC iteration and
-//! every few thousand A* expansions; a set flag ends them with [`Canceled`].
+//! Every loop of a plan whose length depends on the input polls
+//! [`RunControl::checkpoint`]: once per ABC bee move, every few thousand A*
+//! expansions, every [`CANCEL_POLL_SAMPLES`] samples or cells of the constraint
+//! check, the threat fusion and the layers, and once per row of every surface pass;
+//! a set flag ends them with [`Canceled`]. The work between two polls is bounded by
+//! the grid (at most one straight segment's profile, at most one grid row), never
+//! by the input alone.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde::Serialize;
+
+/// Samples (or cells) a hot loop handles between two polls of the cancel flag.
+pub const CANCEL_POLL_SAMPLES: usize = 4096;
 
 /// The planner stopped because the caller's cancel flag was set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]

@@ -31,6 +31,6 @@ pub use formats::{FormatError, ReadLimits, TerrainFormat, detect_format, read_te
 pub use geo::{EquirectangularFrame, vincenty_distance_m};
 pub use grid::{GeodeticAnchor, Georef, Grid, GridError, Point2, Projection};
 pub use mission::{Algorithm, Mission};
-pub use plan::{PlanError, PlanOptions, build_space, plan_mission};
+pub use plan::{PlanError, PlanOptions, build_space, build_space_with, plan_mission};
 pub use result::PlanResult;
 pub use space::{PlanningSpace, TrackCost};

@@ -8,7 +8,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::constraints::{Limits, check_track};
-use super::control::{Phase, RunControl};
+use super::control::{Canceled, Phase, RunControl};
 use super::coordination::{CoordinationRequest, CoordinationUav, coordinate};
 use super::endpoints::check_endpoints;
 use super::grid::{Grid, GridError, Point2};
@@ -17,7 +17,7 @@ use super::planners::{PlannerFailure, UavPlan, plan_uav};
 use super::result::{PlanResult, SurfaceSummary, Track, TrackPoint};
 use super::space::PlanningSpace;
 use super::surface::{Surface, SurfaceParams};
-use super::threat::{Threat, ThreatField, fuse_peaks};
+use super::threat::{Threat, ThreatField, fused_heights};
 use super::validate::{FieldError, validate_mission};
 
 /// Why a mission has no result.
@@ -38,6 +38,12 @@ pub enum PlanError {
     Terrain(#[from] GridError),
 }
 
+impl From<Canceled> for PlanError {
+    fn from(_: Canceled) -> Self {
+        PlanError::Canceled
+    }
+}
+
 /// Options that do not change the plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct PlanOptions {
@@ -53,8 +59,16 @@ pub struct PlanOptions {
 ///
 /// Complexity: O(cells * (threats + passes)).
 pub fn build_space(terrain: &Grid, mission: &Mission) -> Result<PlanningSpace, PlanError> {
+    build_space_with(terrain, mission, &RunControl::unattended())
+}
+
+/// [`build_space`], polling the cancel flag of `ctl` in every pass over the cells.
+///
+/// # Errors
+/// [`PlanError::Terrain`] (never for a checked grid), [`PlanError::Canceled`].
+pub fn build_space_with(terrain: &Grid, mission: &Mission, ctl: &RunControl) -> Result<PlanningSpace, PlanError> {
     let threats: Vec<Threat> = mission.threats.iter().enumerate().map(|(i, t)| Threat::from_spec(i, t)).collect();
-    let fused = fuse_peaks(terrain, &threats)?;
+    let fused = terrain.with_values(fused_heights(terrain, &threats, ctl)?)?;
     let c = &mission.constraints;
     let params = SurfaceParams {
         clearance: c.clearance_m,
@@ -63,7 +77,7 @@ pub fn build_space(terrain: &Grid, mission: &Mission) -> Result<PlanningSpace, P
         max_altitude: c.max_altitude_m,
     };
     let field = ThreatField::new(&threats, fused.dx().min(fused.dy()));
-    let surface = Surface::build(fused, &params, &mission.no_fly_zones);
+    let surface = Surface::build_with(fused, &params, &mission.no_fly_zones, ctl)?;
     Ok(PlanningSpace::new(surface, field, mission.cost.threat_weight))
 }
 
@@ -96,7 +110,8 @@ fn locate(space: &PlanningSpace, p: Xy, field: String) -> Result<(usize, Point2)
 /// Deterministic: the same terrain, mission and seed give the same result, whatever
 /// the number of threads (UAVs and ABC runs run in parallel on rayon; each draws
 /// from its own seeded stream). Progress is reported through `ctl` per ABC
-/// iteration; the cancel flag is polled there and inside every search.
+/// iteration; the cancel flag is polled in every loop whose length depends on the
+/// input (see [`RunControl`]).
 ///
 /// # Errors
 /// [`PlanError`]: an invalid field, an unreachable target, or cancellation.
@@ -114,7 +129,7 @@ pub fn plan_mission(
         return Err(PlanError::Invalid(FieldError::new("terrain_id", reason)));
     }
     ctl.report(Phase::Surface, 0.0);
-    let space = build_space(terrain, mission)?;
+    let space = build_space_with(terrain, mission, ctl)?;
     let surface_ms = t0.elapsed().as_secs_f64() * 1e3;
     let goal = locate(&space, mission.target, "target".into())?;
     let starts = mission
@@ -158,8 +173,8 @@ pub fn plan_mission(
         .into_iter()
         .zip(&mission.uavs)
         .zip(&starts)
-        .map(|((plan, uav), start)| build_track(&space, mission, &uav.id, plan, start.1, goal.1, options))
-        .collect();
+        .map(|((plan, uav), start)| build_track(&space, mission, &uav.id, plan, (start.1, goal.1), options, ctl))
+        .collect::<Result<_, Canceled>>()?;
     let coordination = coordinate_tracks(mission, &tracks)?;
     let mut timings_ms = BTreeMap::new();
     if options.record_timings {
@@ -185,18 +200,22 @@ pub fn polyline(space: &PlanningSpace, cells: &[usize], start: Point2, goal: Poi
     pts
 }
 
+/// The final track of one UAV with its cost and constraint report; polls `ctl`
+/// between its passes over the points and inside the constraint check.
 fn build_track(
     space: &PlanningSpace,
     mission: &Mission,
     uav_id: &str,
     plan: UavPlan,
-    start: Point2,
-    goal: Point2,
+    (start, goal): (Point2, Point2),
     options: &PlanOptions,
-) -> Track {
+    ctl: &RunControl,
+) -> Result<Track, Canceled> {
     let t0 = Instant::now();
+    ctl.checkpoint()?;
     let pts = polyline(space, &plan.cells, start, goal);
     let cost = space.track_cost(&pts);
+    ctl.checkpoint()?;
     let fused = &space.surface.fused;
     let z: Vec<f64> = pts.iter().map(|p| space.surface.height_at(*p)).collect();
     let points: Vec<TrackPoint> = pts
@@ -215,13 +234,13 @@ fn build_track(
         max_turn_deg: c.max_turn_deg,
         min_turn_radius_m: c.min_turn_radius_m,
     };
-    let constraints = check_track(&pts, &z, fused, &limits);
+    let constraints = check_track(&pts, &z, fused, &limits, ctl)?;
     let mut timings_ms = BTreeMap::new();
     if options.record_timings {
         timings_ms = plan.timings_ms.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
         timings_ms.insert("report".to_string(), t0.elapsed().as_secs_f64() * 1e3);
     }
-    Track {
+    Ok(Track {
         uav_id: uav_id.to_string(),
         algorithm: mission.planner.algorithm,
         points,
@@ -233,10 +252,28 @@ fn build_track(
         stats: plan.stats,
         expanded_nodes: plan.expanded,
         timings_ms,
-    }
+    })
 }
 
+/// Coordinates the planned tracks. Every problem names a field of the mission (the
+/// coordination request is built here, so its own paths mean nothing to the client):
+/// a track of length 0 is a start on the target, an arrival window that overflows is
+/// a speed range the track cannot use.
 fn coordinate_tracks(mission: &Mission, tracks: &[Track]) -> Result<super::coordination::Coordination, PlanError> {
+    for (i, (t, u)) in tracks.iter().zip(&mission.uavs).enumerate() {
+        let (len, v) = (t.length_m, u.speed_mps);
+        let (field, reason) = if len.is_nan() || len <= 0.0 {
+            let at = format!("({}, {})", u.start.x, u.start.y);
+            ("start", format!("{at} is the target itself: the track has length 0, so it has no arrival to coordinate"))
+        } else if !(len / v.min).is_finite() {
+            ("speed_mps.min", format!("{} m/s is too slow to time over the {len} m track (L / min overflows)", v.min))
+        } else if len / v.max <= 0.0 {
+            ("speed_mps.max", format!("{} m/s is too fast to time over the {len} m track (L / max is 0)", v.max))
+        } else {
+            continue;
+        };
+        return Err(PlanError::Invalid(FieldError::new(format!("uavs[{i}].{field}"), reason)));
+    }
     let request = CoordinationRequest {
         uavs: tracks
             .iter()
@@ -245,7 +282,20 @@ fn coordinate_tracks(mission: &Mission, tracks: &[Track]) -> Result<super::coord
             .collect(),
         interval_s: mission.coordination.interval_s,
     };
-    coordinate(&request).map_err(|e| PlanError::Invalid(FieldError::new(e.field.clone(), e.to_string())))
+    coordinate(&request).map_err(|e| PlanError::Invalid(FieldError::new(mission_field(&e.field), e.reason)))
+}
+
+/// The mission's path of a coordination request's field: `interval_s` is under
+/// `coordination`, a track length is the UAV's track from its start; ids and speed
+/// ranges have the same path in both.
+fn mission_field(field: &str) -> String {
+    if field.starts_with("interval_s") {
+        return format!("coordination.{field}");
+    }
+    match field.strip_suffix(".track_length_m") {
+        Some(uav) => format!("{uav}.start"),
+        None => field.to_string(),
+    }
 }
 
 fn summarize(space: &PlanningSpace) -> SurfaceSummary {
@@ -256,5 +306,56 @@ fn summarize(space: &PlanningSpace) -> SurfaceSummary {
         max_m,
         impassable_cells: space.surface.passable().iter().filter(|p| !**p).count(),
         slope_limit: space.surface.slope_limit(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn flat() -> Grid {
+        Grid::new(20, 20, 10.0, 10.0, Point2::new(0.0, 0.0), vec![50.0; 400]).unwrap()
+    }
+
+    fn mission(start: (f64, f64), speed: (f64, f64)) -> Mission {
+        serde_json::from_value(serde_json::json!({
+            "target": {"x": 150.0, "y": 150.0},
+            "uavs": [{"id": "far", "start": {"x": 15.0, "y": 15.0}},
+                     {"id": "b", "start": {"x": start.0, "y": start.1}, "speed_mps": {"min": speed.0, "max": speed.1}}],
+            "planner": {"algorithm": "astar"}
+        }))
+        .unwrap()
+    }
+
+    fn failed_field(m: &Mission) -> String {
+        match plan_mission(&flat(), m, &PlanOptions::default(), &RunControl::unattended()) {
+            Err(PlanError::Invalid(f)) => f.field,
+            other => panic!("expected an invalid field, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_start_on_the_target_names_the_start_not_the_track_length() {
+        assert_eq!(failed_field(&mission((150.0, 150.0), (100.0, 150.0))), "uavs[1].start");
+        // Elsewhere in the target's cell the track is short but not empty: it plans.
+        let ok = plan_mission(
+            &flat(),
+            &mission((152.0, 151.0), (100.0, 150.0)),
+            &PlanOptions::default(),
+            &RunControl::unattended(),
+        );
+        assert!(ok.is_ok(), "{ok:?}");
+    }
+
+    #[test]
+    fn a_window_that_overflows_names_the_speed_range() {
+        assert_eq!(failed_field(&mission((15.0, 150.0), (1e-310, 1.0))), "uavs[1].speed_mps.min");
+    }
+
+    #[test]
+    fn coordination_paths_map_to_the_mission() {
+        assert_eq!(mission_field("interval_s.min"), "coordination.interval_s.min");
+        assert_eq!(mission_field("uavs[3].track_length_m"), "uavs[3].start");
+        assert_eq!(mission_field("uavs[3].speed_mps.max"), "uavs[3].speed_mps.max");
     }
 }

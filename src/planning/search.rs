@@ -9,8 +9,11 @@ use super::control::{Canceled, RunControl};
 use super::grid::Point2;
 use super::surface::{MOVES, Surface};
 
-/// How often (in expansions) a search polls the cancel flag.
-pub const CANCEL_POLL_EXPANSIONS: usize = 4096;
+/// How often (in expansions) a search polls the cancel flag. An expansion costs up
+/// to eight edge costs, each O(threats) the first time, so the interval is kept
+/// short: a few hundred expansions with thousands of threats still end in well
+/// under a second.
+pub const CANCEL_POLL_EXPANSIONS: usize = 256;
 
 /// A found path: cell indices from start to goal, its cost, and the work done.
 #[derive(Debug, Clone, PartialEq)]

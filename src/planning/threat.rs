@@ -2,6 +2,7 @@
 
 use rayon::prelude::*;
 
+use super::control::{CANCEL_POLL_SAMPLES, Canceled, RunControl};
 use super::grid::{Grid, GridError, Point2};
 use super::mission::ThreatSpec;
 
@@ -58,30 +59,48 @@ impl Threat {
 /// # Errors
 /// Only if the DEM itself was invalid (never for a checked grid).
 pub fn fuse_peaks(dem: &Grid, threats: &[Threat]) -> Result<Grid, GridError> {
+    match fused_heights(dem, threats, &RunControl::unattended()) {
+        Ok(values) => dem.with_values(values),
+        Err(Canceled) => unreachable!("an unattended fusion is never canceled"),
+    }
+}
+
+/// The heights of [`fuse_peaks`], row-major, polling the cancel flag of `ctl` every
+/// [`CANCEL_POLL_SAMPLES`] / peaks cells (the work per cell is one term per peak).
+///
+/// # Errors
+/// [`Canceled`] when the flag is set.
+pub fn fused_heights(dem: &Grid, threats: &[Threat], ctl: &RunControl) -> Result<Vec<f64>, Canceled> {
     let peaks: Vec<(Point2, Peak)> = threats.iter().filter_map(|t| t.peak.map(|p| (t.center, p))).collect();
     if peaks.is_empty() {
-        return Ok(dem.clone());
+        return Ok(dem.heights().to_vec());
     }
     let (cols, rows) = (dem.cols(), dem.rows());
     // Per peak: h exp(-u^2) per column, exp(-v^2) per row.
-    let across: Vec<Vec<f64>> = peaks
-        .iter()
-        .map(|(p0, pk)| (0..cols).map(|c| pk.height * peak_factor(dem.cell_center(c, 0).x - p0.x, pk.sx)).collect())
-        .collect();
-    let along: Vec<Vec<f64>> = peaks
-        .iter()
-        .map(|(p0, pk)| (0..rows).map(|r| peak_factor(dem.cell_center(0, r).y - p0.y, pk.sy)).collect())
-        .collect();
+    let (mut across, mut along) = (Vec::with_capacity(peaks.len()), Vec::with_capacity(peaks.len()));
+    for (p0, pk) in &peaks {
+        ctl.checkpoint()?;
+        across.push(
+            (0..cols).map(|c| pk.height * peak_factor(dem.cell_center(c, 0).x - p0.x, pk.sx)).collect::<Vec<_>>(),
+        );
+        along.push((0..rows).map(|r| peak_factor(dem.cell_center(0, r).y - p0.y, pk.sy)).collect::<Vec<_>>());
+    }
+    let cells_per_poll = (CANCEL_POLL_SAMPLES / peaks.len()).max(1);
     let mut values = dem.heights().to_vec();
-    values.par_chunks_mut(cols).enumerate().for_each(|(row, line)| {
-        for (col, z) in line.iter_mut().enumerate() {
-            if !z.is_nan() {
-                let z_peaks: f64 = across.iter().zip(&along).map(|(a, b)| a[col] * b[row]).sum();
-                *z = z.max(z_peaks);
+    values.par_chunks_mut(cols).enumerate().try_for_each(|(row, line)| {
+        for (chunk, part) in line.chunks_mut(cells_per_poll).enumerate() {
+            ctl.checkpoint()?;
+            for (k, z) in part.iter_mut().enumerate() {
+                let col = chunk * cells_per_poll + k;
+                if !z.is_nan() {
+                    let z_peaks: f64 = across.iter().zip(&along).map(|(a, b)| a[col] * b[row]).sum();
+                    *z = z.max(z_peaks);
+                }
             }
         }
-    });
-    dem.with_values(values)
+        Ok(())
+    })?;
+    Ok(values)
 }
 
 /// `exp(-(d / spread)^2)`.
@@ -136,6 +155,11 @@ impl ThreatField {
     /// Whether there is no threat at all (every cost is 0).
     pub fn is_empty(&self) -> bool {
         self.terms.is_empty()
+    }
+
+    /// How many threats add to the cost (the work of one [`point_cost`](Self::point_cost)).
+    pub fn len(&self) -> usize {
+        self.terms.len()
     }
 
     /// Point threat cost `f(p)` (dimensionless). O(threats).

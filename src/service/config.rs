@@ -25,6 +25,10 @@ pub struct ServeArgs {
     /// Longest a job may run, seconds (a mission's `time_budget_s` is capped by it).
     #[arg(long, env = "UAV_JOB_TIMEOUT", default_value_t = 600.0)]
     pub job_timeout: f64,
+    /// Longest an export (render, GeoJSON, KML, QGC, layers) may run, seconds;
+    /// beyond it the request answers `422 export_timeout`.
+    #[arg(long, env = "UAV_EXPORT_TIMEOUT", default_value_t = 30.0)]
+    pub export_timeout: f64,
     /// How long finished jobs are kept, seconds (default 7 days).
     #[arg(long, env = "UAV_RETENTION", default_value_t = 604_800.0)]
     pub retention: f64,
@@ -102,6 +106,7 @@ impl ServeArgs {
             workers: None,
             max_queued: 1000,
             job_timeout: 600.0,
+            export_timeout: 30.0,
             retention: 604_800.0,
             api_keys: Vec::new(),
             json_logs: false,
@@ -120,6 +125,11 @@ impl ServeArgs {
     /// `--job-timeout` as a duration (clamped to something sane).
     pub fn job_timeout(&self) -> Duration {
         secs(self.job_timeout)
+    }
+
+    /// `--export-timeout` as a duration.
+    pub fn export_timeout(&self) -> Duration {
+        secs(self.export_timeout)
     }
 
     /// `--drain-budget` as a duration.

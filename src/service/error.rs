@@ -62,13 +62,15 @@ pub enum Code {
     JobNotSucceeded,
     /// A geodetic export of a terrain without a geodetic origin.
     NoGeodeticOrigin,
+    /// An export ran past the server's `--export-timeout`.
+    ExportTimeout,
     /// Something went wrong on the server.
     Internal,
 }
 
 impl Code {
     /// Every code, for the documentation table.
-    pub const ALL: [Code; 26] = [
+    pub const ALL: [Code; 27] = [
         Code::MalformedJson,
         Code::BadRequest,
         Code::Unauthorized,
@@ -94,6 +96,7 @@ impl Code {
         Code::JobAbandoned,
         Code::JobNotSucceeded,
         Code::NoGeodeticOrigin,
+        Code::ExportTimeout,
         Code::Internal,
     ];
 
@@ -130,6 +133,7 @@ impl Code {
             Code::JobAbandoned => (S::INTERNAL_SERVER_ERROR, "Job abandoned", "job_abandoned"),
             Code::JobNotSucceeded => (S::CONFLICT, "Job has no result", "job_not_succeeded"),
             Code::NoGeodeticOrigin => (S::UNPROCESSABLE_ENTITY, "No geodetic origin", "no_geodetic_origin"),
+            Code::ExportTimeout => (S::UNPROCESSABLE_ENTITY, "Export timed out", "export_timeout"),
             Code::Internal => (S::INTERNAL_SERVER_ERROR, "Internal error", "internal"),
         }
     }

@@ -23,10 +23,14 @@
 //! - [`Coordination::interval_s`] is `Some(dt)` only for
 //!   [`CoordinationState::Sequential`]; it is `None` for simultaneous arrival (no
 //!   interval applies, even if `interval_s.min > 0`) and when infeasible.
-//! - Conflicts (only when infeasible) are [`Conflict`] `{uav_ids, kind, detail}`:
-//!   one [`ConflictKind::DisjointWindows`] entry per pair of disjoint windows, then
-//!   one [`ConflictKind::SequentialAnchor`] entry per anchor, in rank order, naming
-//!   the two bounds on `dt` that cannot both be met.
+//! - Conflicts (only when infeasible) are [`Conflict`] `{uav_ids, kind,
+//!   pair_count, detail}`, at most `2n` of them, each naming at most three UAVs, so
+//!   the result is linear in the UAV count (n^2 pairs are counted, not listed):
+//!   one [`ConflictKind::DisjointWindows`] entry per UAV whose window ends before
+//!   another's begins (input order), naming it and the UAV whose window begins
+//!   last (ties: input order), with `pair_count` the number of windows beginning
+//!   after it ends; then one [`ConflictKind::SequentialAnchor`] entry per anchor, in
+//!   rank order, naming the two bounds on `dt` that cannot both be met.
 //! - Rounding: window comparisons accept a violation up to `1e-12` times the
 //!   problem's time scale (`max(max_i T_i, interval_s.min)`), so windows that touch
 //!   exactly are treated as touching. Sequential arrival times are clamped into
@@ -123,8 +127,10 @@ pub struct Arrival {
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[serde(rename_all = "snake_case")]
 pub enum ConflictKind {
-    /// Two windows do not overlap, so there is no common arrival time.
-    /// `uav_ids` is `[a, b]` where `a`'s window ends before `b`'s begins.
+    /// Windows do not overlap, so there is no common arrival time. `uav_ids` is
+    /// `[a, b]` where `a`'s window ends before `b`'s begins and `b` is the UAV whose
+    /// window begins last; [`Conflict::pair_count`] counts every window that begins
+    /// after `a`'s ends.
     DisjointWindows,
     /// With this anchor no `dt` works: the largest lower bound on `dt` exceeds
     /// the smallest upper bound. `uav_ids` starts with the anchor, followed by the
@@ -140,6 +146,10 @@ pub struct Conflict {
     pub uav_ids: Vec<String>,
     /// The kind of conflict.
     pub kind: ConflictKind,
+    /// For [`ConflictKind::DisjointWindows`]: how many UAVs' windows begin after
+    /// `uav_ids[0]`'s ends (the disjoint pairs this entry stands for, listed or
+    /// not); 0 for [`ConflictKind::SequentialAnchor`].
+    pub pair_count: usize,
     /// A human-readable explanation with the numbers involved.
     pub detail: String,
 }
@@ -176,8 +186,8 @@ pub struct Coordination {
 /// with `min` not in `[0, max]` or a non-finite bound; a window that overflows.
 ///
 /// # Complexity
-/// O(n^2) time for n UAVs (n anchors, O(n) constraints each; O(n^2) window pairs
-/// when infeasible), O(n) memory plus the conflicts.
+/// O(n^2) time for n UAVs (n anchors, O(n) constraints each), O(n) memory and
+/// output (at most `2n` conflicts of bounded size; window pairs are counted).
 pub fn coordinate(request: &CoordinationRequest) -> Result<Coordination, CoordinationError> {
     error::validate(request)?;
     Ok(solve::solve(request))

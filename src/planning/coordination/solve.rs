@@ -30,7 +30,7 @@ struct AnchorRange {
     hi_by: Bound,
 }
 
-/// Solves a validated request. O(n^2).
+/// Solves a validated request. O(n^2) time, O(n) memory and output.
 pub(super) fn solve(request: &CoordinationRequest) -> Coordination {
     let uavs = &request.uavs;
     let windows: Vec<Window> = uavs
@@ -131,30 +131,38 @@ fn anchor_range(ranked: &[Window], j: usize, range: Interval) -> AnchorRange {
     r
 }
 
-/// One conflict per pair of disjoint windows, pairs in input order. O(n^2).
+/// The disjoint window pairs, one entry per UAV `a` whose window ends before some
+/// other begins, in input order: `[a, b]` with `b` the UAV whose window begins last
+/// (ties: input order), and `pair_count` the number of windows beginning after `a`'s
+/// ends. At most n entries, each of O(1) size. O(n log n).
 fn disjoint_pairs(request: &CoordinationRequest, windows: &[Window], tol: f64) -> Vec<Conflict> {
+    let mut earliest: Vec<f64> = windows.iter().map(|w| w.earliest).collect();
+    earliest.sort_by(f64::total_cmp);
+    // The first UAV in input order whose window begins last.
+    let last =
+        (0..windows.len()).fold(0, |best, i| if windows[i].earliest > windows[best].earliest { i } else { best });
     let mut out = Vec::new();
-    for a in 0..windows.len() {
-        for b in a + 1..windows.len() {
-            let (first, second) = if windows[b].earliest > windows[a].latest + tol {
-                (a, b)
-            } else if windows[a].earliest > windows[b].latest + tol {
-                (b, a)
-            } else {
-                continue;
-            };
-            let (f, s) = (&request.uavs[first], &request.uavs[second]);
-            let (wf, ws) = (windows[first], windows[second]);
-            out.push(Conflict {
-                uav_ids: vec![f.id.clone(), s.id.clone()],
-                kind: ConflictKind::DisjointWindows,
-                detail: format!(
-                    "UAV '{}' must arrive by {:.3} s (window [{:.3}, {:.3}] s) but UAV '{}' \
-                     cannot arrive before {:.3} s (window [{:.3}, {:.3}] s): no common arrival time",
-                    f.id, wf.latest, wf.earliest, wf.latest, s.id, ws.earliest, ws.earliest, ws.latest
-                ),
-            });
+    for (first, wf) in windows.iter().enumerate() {
+        let later = earliest.len() - earliest.partition_point(|&e| e <= wf.latest + tol);
+        if later == 0 {
+            continue;
         }
+        let (f, s, ws) = (&request.uavs[first], &request.uavs[last], windows[last]);
+        let others = match later - 1 {
+            0 => String::new(),
+            1 => " (and 1 other UAV cannot either)".to_string(),
+            k => format!(" (and {k} other UAVs cannot either)"),
+        };
+        out.push(Conflict {
+            uav_ids: vec![f.id.clone(), s.id.clone()],
+            kind: ConflictKind::DisjointWindows,
+            pair_count: later,
+            detail: format!(
+                "UAV '{}' must arrive by {:.3} s (window [{:.3}, {:.3}] s) but UAV '{}' \
+                 cannot arrive before {:.3} s (window [{:.3}, {:.3}] s){others}: no common arrival time",
+                f.id, wf.latest, wf.earliest, wf.latest, s.id, ws.earliest, ws.earliest, ws.latest
+            ),
+        });
     }
     out
 }
@@ -184,6 +192,7 @@ fn anchor_conflict(ids: &[&str], ranked: &[Window], j: usize, r: &AnchorRange) -
     Conflict {
         uav_ids,
         kind: ConflictKind::SequentialAnchor,
+        pair_count: 0,
         detail: format!(
             "anchoring UAV '{}' (rank {}) at its earliest arrival {:.3} s needs \
              dt >= {:.3} s ({}) and dt <= {:.3} s ({})",

@@ -79,3 +79,32 @@ fn ranks_follow_earliest_arrival_with_input_order_on_ties() {
     let ranks: Vec<usize> = c.arrivals.iter().map(|a| a.rank).collect();
     assert_eq!(ranks, vec![3, 1, 2]);
 }
+
+/// `n` UAVs at one fixed speed each, arriving 10 s apart: every pair of windows is
+/// disjoint, and with `dt <= 1` no sequence works either.
+fn all_disjoint(n: usize) -> CoordinationRequest {
+    let uavs = (0..n).map(|k| uav(&format!("u{k}"), 1000.0 * (k + 1) as f64, 100.0, 100.0)).collect();
+    req(uavs, 0.0, 1.0)
+}
+
+#[test]
+fn conflicts_are_linear_in_the_uav_count() {
+    for n in [1usize, 2, 3, 50, 400] {
+        let c = coordinate(&all_disjoint(n)).unwrap();
+        if n == 1 {
+            assert_eq!(c.state, CoordinationState::Simultaneous);
+            continue;
+        }
+        assert_eq!(c.state, CoordinationState::Infeasible);
+        assert!(c.conflicts.len() <= 2 * n, "{n} UAVs, {} conflicts", c.conflicts.len());
+        assert!(c.conflicts.iter().all(|x| x.uav_ids.len() <= 3));
+        let disjoint: Vec<_> = c.conflicts.iter().filter(|x| x.kind == ConflictKind::DisjointWindows).collect();
+        // Every pair is counted once, by the UAV whose window ends first...
+        assert_eq!(disjoint.iter().map(|x| x.pair_count).sum::<usize>(), n * (n - 1) / 2);
+        // ...each entry naming the UAV arriving last as the far end.
+        assert!(disjoint.iter().all(|x| x.uav_ids[1] == format!("u{}", n - 1)));
+        assert_eq!(disjoint.len(), n - 1);
+        let bytes = serde_json::to_vec(&c).unwrap().len();
+        assert!(bytes < 1000 * n, "{n} UAVs: {bytes} bytes");
+    }
+}

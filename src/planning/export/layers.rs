@@ -9,6 +9,7 @@
 //! - `threat`: the point threat cost `f` at every cell centre (SPEC 2),
 //!   dimensionless, `0` outside every threat's range.
 
+use super::super::control::{CANCEL_POLL_SAMPLES, RunControl};
 use super::super::formats::write_esri_ascii;
 use super::super::space::PlanningSpace;
 use super::ExportError;
@@ -55,24 +56,37 @@ pub fn surface_asc(space: &PlanningSpace) -> Result<String, ExportError> {
 /// # Errors
 /// [`ExportError::Layer`] (never for a built space).
 pub fn threat_asc(space: &PlanningSpace) -> Result<String, ExportError> {
+    threat_asc_with(space, &RunControl::unattended())
+}
+
+/// [`threat_asc`], polling the cancel flag of `ctl` every [`CANCEL_POLL_SAMPLES`] /
+/// threats cells.
+///
+/// # Errors
+/// [`ExportError::Layer`] (never for a built space), [`ExportError::Canceled`].
+pub fn threat_asc_with(space: &PlanningSpace, ctl: &RunControl) -> Result<String, ExportError> {
     let g = &space.surface.fused;
-    let values = (0..g.len())
-        .map(|i| {
-            let (c, r) = g.col_row(i);
-            space.threats.point_cost(g.cell_center(c, r))
-        })
-        .collect();
+    let cells_per_poll = (CANCEL_POLL_SAMPLES / space.threats.len().max(1)).max(1);
+    let mut values = Vec::with_capacity(g.len());
+    for i in 0..g.len() {
+        if i % cells_per_poll == 0 {
+            ctl.checkpoint()?;
+        }
+        let (c, r) = g.col_row(i);
+        values.push(space.threats.point_cost(g.cell_center(c, r)));
+    }
     Ok(write_esri_ascii(&g.with_values(values)?))
 }
 
-/// One layer by kind.
+/// One layer by kind, polling the cancel flag of `ctl` where the work per cell
+/// depends on the mission.
 ///
 /// # Errors
-/// As [`surface_asc`] and [`threat_asc`].
-pub fn layer_asc(space: &PlanningSpace, layer: Layer) -> Result<String, ExportError> {
+/// As [`surface_asc`] and [`threat_asc_with`].
+pub fn layer_asc(space: &PlanningSpace, layer: Layer, ctl: &RunControl) -> Result<String, ExportError> {
     match layer {
         Layer::Fused => Ok(fused_asc(space)),
         Layer::Surface => surface_asc(space),
-        Layer::Threat => threat_asc(space),
+        Layer::Threat => threat_asc_with(space, ctl),
     }
 }

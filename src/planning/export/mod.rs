@@ -76,6 +76,16 @@ pub enum ExportError {
     /// The SVG could not be rasterised.
     #[error("render: {0}")]
     Render(String),
+    /// The caller's cancel flag was set (the HTTP layer sets it at its export
+    /// deadline).
+    #[error("canceled")]
+    Canceled,
+}
+
+impl From<super::control::Canceled> for ExportError {
+    fn from(_: super::control::Canceled) -> Self {
+        ExportError::Canceled
+    }
 }
 
 /// The conversion from the terrain's planar frame to WGS 84 (see the module doc).

@@ -4,6 +4,7 @@ mod shaping;
 
 pub use shaping::{base_surface, limit_slope, smooth_terrain};
 
+use super::control::{Canceled, RunControl};
 use super::grid::{Grid, Point2, bilinear};
 use super::mission::NoFlyZone;
 
@@ -47,9 +48,27 @@ impl Surface {
     ///
     /// Complexity: O(cells * passes + cells * zones).
     pub fn build(fused: Grid, params: &SurfaceParams, no_fly: &[NoFlyZone]) -> Surface {
+        match Surface::build_with(fused, params, no_fly, &RunControl::unattended()) {
+            Ok(s) => s,
+            Err(Canceled) => unreachable!("an unattended build is never canceled"),
+        }
+    }
+
+    /// [`Surface::build`], polling the cancel flag of `ctl` once per row of every
+    /// slope pass and of every no-fly zone.
+    ///
+    /// # Errors
+    /// [`Canceled`] when the flag is set.
+    pub fn build_with(
+        fused: Grid,
+        params: &SurfaceParams,
+        no_fly: &[NoFlyZone],
+        ctl: &RunControl,
+    ) -> Result<Surface, Canceled> {
         let mut values = base_surface(&fused, params);
+        ctl.checkpoint()?;
         let slope = params.max_climb.tan();
-        limit_slope(&mut values, fused.cols(), fused.rows(), fused.dx(), fused.dy(), slope);
+        limit_slope(&mut values, (fused.cols(), fused.rows()), (fused.dx(), fused.dy()), slope, ctl)?;
         let mut passable: Vec<bool> = fused.heights().iter().map(|z| !z.is_nan()).collect();
         if let Some(top) = params.max_altitude {
             for (p, v) in passable.iter_mut().zip(&values) {
@@ -57,14 +76,14 @@ impl Surface {
             }
         }
         for zone in no_fly {
-            mark_zone(&fused, zone, &mut passable);
+            mark_zone(&fused, zone, &mut passable, ctl)?;
         }
         let any_impassable = passable.iter().any(|p| !p);
         let move_lengths = MOVES.map(|(dc, dr)| {
             let (dx, dy) = (fused.dx() * dc as f64, fused.dy() * dr as f64);
             (dx * dx + dy * dy).sqrt()
         });
-        Surface { fused, values, passable, any_impassable, move_lengths, slope }
+        Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope })
     }
 
     /// Surface height at every cell centre, row-major (row 0 south).
@@ -227,15 +246,17 @@ impl Surface {
         Some(n)
     }
 }
-fn mark_zone(g: &Grid, zone: &NoFlyZone, passable: &mut [bool]) {
+fn mark_zone(g: &Grid, zone: &NoFlyZone, passable: &mut [bool], ctl: &RunControl) -> Result<(), Canceled> {
     let c = zone.center.point();
     let (c0, r0) = g.cell_of(c - Point2::new(zone.radius_m, zone.radius_m));
     let (c1, r1) = g.cell_of(c + Point2::new(zone.radius_m, zone.radius_m));
     for row in r0..=r1 {
+        ctl.checkpoint()?;
         for col in c0..=c1 {
             if zone.covers(g.cell_center(col, row)) {
                 passable[g.index(col, row)] = false;
             }
         }
     }
+    Ok(())
 }

@@ -2,6 +2,7 @@
 //! terrain, and the slope limit that raises it.
 
 use super::SurfaceParams;
+use crate::planning::control::{Canceled, RunControl};
 use crate::planning::grid::Grid;
 
 /// `S0 = max(smooth(z), z) + clearance` at every cell, `-inf` under no-data (SPEC 3
@@ -105,20 +106,32 @@ fn box_mean(g: &Grid, k: usize) -> Vec<f64> {
 
 /// Raises `values` to the smallest surface whose slope between 8-neighbours is at
 /// most `slope`: `v(p) = max(v(p), v(q) - slope * |pq|)`, forward then backward
-/// raster passes until a pass pair changes nothing.
-pub fn limit_slope(values: &mut [f64], cols: usize, rows: usize, dx: f64, dy: f64, slope: f64) {
+/// raster passes until a pass pair changes nothing. The cancel flag of `ctl` is
+/// polled once per row of every pass (how many passes depends on the terrain).
+///
+/// # Errors
+/// [`Canceled`] when the flag is set; `values` are then partly raised.
+pub fn limit_slope(
+    values: &mut [f64],
+    (cols, rows): (usize, usize),
+    (dx, dy): (f64, f64),
+    slope: f64,
+    ctl: &RunControl,
+) -> Result<(), Canceled> {
     let drop = SlopeDrops { along: slope * dx, diagonal: slope * (dx * dx + dy * dy).sqrt(), across: slope * dy };
     let mut candidates = vec![0.0; cols];
     loop {
         let mut changed = false;
         for r in 0..rows {
+            ctl.checkpoint()?;
             changed |= relax_row(values, cols, r, r.checked_sub(1), &drop, &mut candidates, false);
         }
         for r in (0..rows).rev() {
+            ctl.checkpoint()?;
             changed |= relax_row(values, cols, r, (r + 1 < rows).then_some(r + 1), &drop, &mut candidates, true);
         }
         if !changed {
-            break;
+            return Ok(());
         }
     }
 }

@@ -1,7 +1,10 @@
 //! Pictures and exports of a succeeded job: rendered maps, GeoJSON, KML,
 //! QGroundControl plans and the derived layers. The core builds every byte; these
-//! handlers load the job, its mission and terrain, and call it off the async threads.
+//! handlers load the job, its mission and terrain, and call it off the async threads
+//! under a deadline (`--export-timeout`): a timer sets the cancel flag the core polls,
+//! and an export still running then answers `422 export_timeout`.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
 use axum::Router;
@@ -11,7 +14,7 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 
 use crate::planning::export::{ExportError, geojson, kml, layers, qgc, render};
-use crate::planning::{Grid, Mission, PlanResult, PlanningSpace, build_space};
+use crate::planning::{Grid, Mission, PlanError, PlanResult, PlanningSpace, RunControl, build_space_with};
 use crate::service::error::{ApiError, Code, Problem};
 use crate::service::state::AppState;
 use crate::service::store::JobStatus;
@@ -50,19 +53,38 @@ fn export_error(e: ExportError) -> ApiError {
     match e {
         ExportError::NoGeodeticOrigin => ApiError::new(Code::NoGeodeticOrigin, e.to_string()),
         ExportError::UnknownUav { ref uav_id } => ApiError::not_found("UAV", uav_id),
+        ExportError::Canceled => timed_out(),
         ExportError::Layer(_) | ExportError::Render(_) => ApiError::internal(e.to_string()),
     }
 }
 
-/// Runs `f` on the finished job off the async threads.
+/// The problem of an export stopped at its deadline.
+fn timed_out() -> ApiError {
+    ApiError::new(Code::ExportTimeout, "the export ran past the server's export time limit").limit("export_timeout")
+}
+
+/// Runs `f` on the finished job off the async threads, with a [`RunControl`] whose
+/// flag a timer sets at `--export-timeout`.
 async fn with_job<T: Send + 'static>(
     state: &AppState,
     id: &str,
-    f: impl FnOnce(&Finished) -> Result<T, ApiError> + Send + 'static,
+    f: impl FnOnce(&Finished, &RunControl) -> Result<T, ApiError> + Send + 'static,
 ) -> Result<T, ApiError> {
     let key = id.to_string();
-    state
+    let after = state.cfg.export_timeout();
+    let ends = std::time::Instant::now() + after;
+    let deadline = Arc::new(AtomicBool::new(false));
+    let timer = {
+        let flag = deadline.clone();
+        tokio::spawn(async move {
+            tokio::time::sleep(after).await;
+            flag.store(true, Ordering::Relaxed);
+        })
+    };
+    let outcome = state
         .blocking(move |s| {
+            let never = |_| {};
+            let ctl = RunControl::new(&deadline, &never);
             let job = s.store.get_job(&key)?.ok_or_else(|| ApiError::not_found("job", &key))?;
             let (JobStatus::Succeeded, Some(result)) = (job.status, job.result.as_deref()) else {
                 let status = job.status.name();
@@ -77,13 +99,22 @@ async fn with_job<T: Send + 'static>(
                 s.store.get_terrain(&job.terrain_id)?.ok_or_else(|| ApiError::not_found("terrain", &job.terrain_id))?;
             let grid =
                 s.files.load(&rec).map_err(|e| ApiError::internal(format!("stored terrain does not load: {e}")))?;
-            f(&Finished { result, mission, grid })
+            // Loading took the whole time (or there was none): stop before the work.
+            if std::time::Instant::now() >= ends {
+                return Err(timed_out());
+            }
+            f(&Finished { result, mission, grid }, &ctl)
         })
-        .await
+        .await;
+    timer.abort();
+    outcome
 }
 
-fn space(f: &Finished) -> Result<PlanningSpace, ApiError> {
-    build_space(&f.grid, &f.mission).map_err(|e| ApiError::internal(e.to_string()))
+fn space(f: &Finished, ctl: &RunControl) -> Result<PlanningSpace, ApiError> {
+    build_space_with(&f.grid, &f.mission, ctl).map_err(|e| match e {
+        PlanError::Canceled => timed_out(),
+        e => ApiError::internal(e.to_string()),
+    })
 }
 
 fn body(content_type: &'static str, bytes: impl IntoResponse) -> Response {
@@ -98,9 +129,10 @@ fn body(content_type: &'static str, bytes: impl IntoResponse) -> Response {
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Past --export-timeout (`export_timeout`)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn render_svg(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
-    let svg = with_job(&state, &id, |f| Ok(render::render_svg(&f.result, &space(f)?, &f.mission))).await?;
+    let svg = with_job(&state, &id, |f, ctl| Ok(render::render_svg(&f.result, &space(f, ctl)?, &f.mission))).await?;
     Ok(body("image/svg+xml", svg))
 }
 
@@ -112,11 +144,12 @@ pub async fn render_svg(State(state): State<AppState>, Path(id): Path<String>) -
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Past --export-timeout (`export_timeout`)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn render_png(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
-    let png = with_job(&state, &id, |f| {
+    let png = with_job(&state, &id, |f, ctl| {
         let fonts: Vec<&[u8]> = png_font().into_iter().collect();
-        render::render_png(&f.result, &space(f)?, &f.mission, &fonts).map_err(export_error)
+        render::render_png(&f.result, &space(f, ctl)?, &f.mission, &fonts).map_err(export_error)
     })
     .await?;
     Ok(body("image/png", png))
@@ -130,9 +163,10 @@ pub async fn render_png(State(state): State<AppState>, Path(id): Path<String>) -
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Past --export-timeout (`export_timeout`)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn tracks_geojson(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
-    let text = with_job(&state, &id, |f| Ok(geojson::tracks_geojson(&f.result, &f.grid.georef))).await?;
+    let text = with_job(&state, &id, |f, _| Ok(geojson::tracks_geojson(&f.result, &f.grid.georef))).await?;
     Ok(body("application/geo+json", text))
 }
 
@@ -144,10 +178,10 @@ pub async fn tracks_geojson(State(state): State<AppState>, Path(id): Path<String
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "The terrain has no geodetic origin", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The terrain has no geodetic origin, or past --export-timeout", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn tracks_kml(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
-    let text = with_job(&state, &id, |f| kml::tracks_kml(&f.result, &f.grid.georef).map_err(export_error)).await?;
+    let text = with_job(&state, &id, |f, _| kml::tracks_kml(&f.result, &f.grid.georef).map_err(export_error)).await?;
     Ok(body("application/vnd.google-earth.kml+xml", text))
 }
 
@@ -161,7 +195,7 @@ pub async fn tracks_kml(State(state): State<AppState>, Path(id): Path<String>) -
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job, UAV or file", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "The terrain has no geodetic origin", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The terrain has no geodetic origin, or past --export-timeout", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn uav_mission(
     State(state): State<AppState>,
@@ -172,7 +206,7 @@ pub async fn uav_mission(
         "mission.waypoints" => false,
         _ => return Err(ApiError::not_found("file", &file)),
     };
-    let text = with_job(&state, &id, move |f| {
+    let text = with_job(&state, &id, move |f, _| {
         let g = &f.grid.georef;
         if plan { qgc::mission_plan(&f.result, &uav_id, g) } else { qgc::mission_waypoints(&f.result, &uav_id, g) }
             .map_err(export_error)
@@ -190,6 +224,7 @@ pub async fn uav_mission(
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job or layer", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Past --export-timeout (`export_timeout`)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn layer(
     State(state): State<AppState>,
@@ -197,6 +232,8 @@ pub async fn layer(
 ) -> Result<Response, ApiError> {
     let which = file.strip_suffix(".asc").and_then(layers::Layer::from_name);
     let Some(which) = which else { return Err(ApiError::not_found("layer", &file)) };
-    let text = with_job(&state, &id, move |f| layers::layer_asc(&space(f)?, which).map_err(export_error)).await?;
+    let text =
+        with_job(&state, &id, move |f, ctl| layers::layer_asc(&space(f, ctl)?, which, ctl).map_err(export_error))
+            .await?;
     Ok(body("text/plain; charset=utf-8", text))
 }

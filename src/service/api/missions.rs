@@ -25,7 +25,8 @@ pub fn router() -> Router<AppState> {
     Router::new().route("/v1/missions", post(create_mission))
 }
 
-fn over(field: &str, value: usize, limit_name: &str, limit: usize) -> Result<(), ApiError> {
+/// A 422 `limit_exceeded` naming the field and the limit when `value > limit`.
+pub(super) fn over(field: &str, value: usize, limit_name: &str, limit: usize) -> Result<(), ApiError> {
     if value > limit {
         return Err(ApiError::new(
             Code::LimitExceeded,
