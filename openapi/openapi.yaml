@@ -66,7 +66,7 @@ paths:
         required: true
       responses:
         '200':
-          description: '`{state: simultaneous|sequential|infeasible, interval_s, arrivals, conflicts}`'
+          description: '`{state: simultaneous|sequential|infeasible, interval_s, arrivals, conflicts [{uav_ids, kind, pair_count, detail}]}` (at most 2 conflicts per UAV)'
           content:
             application/json:
               schema:
@@ -96,7 +96,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid field
+          description: Invalid field, or more UAVs than `max_uavs` (`limit_exceeded`)
           content:
             application/problem+json:
               schema:
@@ -310,6 +310,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '422':
+          description: Past --export-timeout (`export_timeout`)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -355,6 +361,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '422':
+          description: Past --export-timeout (`export_timeout`)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -396,6 +408,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '422':
+          description: Past --export-timeout (`export_timeout`)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -433,6 +451,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Past --export-timeout (`export_timeout`)
           content:
             application/problem+json:
               schema:
@@ -479,7 +503,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: The terrain has no geodetic origin
+          description: The terrain has no geodetic origin, or past --export-timeout
           content:
             application/problem+json:
               schema:
@@ -540,7 +564,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: The terrain has no geodetic origin
+          description: The terrain has no geodetic origin, or past --export-timeout
           content:
             application/problem+json:
               schema:
@@ -952,6 +976,7 @@ components:
       - job_abandoned
       - job_not_succeeded
       - no_geodetic_origin
+      - export_timeout
       - internal
     Constraints:
       type: object
