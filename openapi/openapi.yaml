@@ -23,7 +23,7 @@ paths:
     get:
       tags:
       - health
-      summary: Prometheus metrics (send the API key when keys are set).
+      summary: Prometheus metrics.
       operationId: metrics
       responses:
         '200':
@@ -32,15 +32,6 @@ paths:
             text/plain:
               schema:
                 type: string
-        '401':
-          description: API key missing or wrong
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - {}
-      - bearer: []
   /readyz:
     get:
       tags:
@@ -75,7 +66,7 @@ paths:
         required: true
       responses:
         '200':
-          description: '`{state: simultaneous|sequential|infeasible, interval_s, arrivals, conflicts}`'
+          description: '`{state: simultaneous|sequential|infeasible, interval_s, arrivals, conflicts [{uav_ids, kind, pair_count, detail}]}` (at most 2 conflicts per UAV)'
           content:
             application/json:
               schema:
@@ -105,7 +96,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: 'Invalid field (also what the schema cannot say: a speed or interval range with min > max)'
+          description: Invalid field, or more UAVs than `max_uavs` (`limit_exceeded`)
           content:
             application/problem+json:
               schema:
@@ -157,12 +148,6 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '401':
           description: API key missing or wrong
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '422':
-          description: limit out of range
           content:
             application/problem+json:
               schema:
@@ -261,7 +246,7 @@ paths:
           type: string
       responses:
         '200':
-          description: '`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status, or, when the server shuts down, after a `status` `queued` event with a `note` (the job resumes later: reconnect)'
+          description: '`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status'
           content:
             text/event-stream:
               schema:
@@ -325,6 +310,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '422':
+          description: Past --export-timeout (`export_timeout`)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -370,6 +361,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '422':
+          description: Past --export-timeout (`export_timeout`)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -411,6 +408,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '422':
+          description: Past --export-timeout (`export_timeout`)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -448,6 +451,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Past --export-timeout (`export_timeout`)
           content:
             application/problem+json:
               schema:
@@ -494,7 +503,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: The terrain has no geodetic origin
+          description: The terrain has no geodetic origin, or past --export-timeout
           content:
             application/problem+json:
               schema:
@@ -555,7 +564,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: The terrain has no geodetic origin
+          description: The terrain has no geodetic origin, or past --export-timeout
           content:
             application/problem+json:
               schema:
@@ -622,7 +631,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: 'Invalid field (also what the schema cannot say: a target or start on no-data, in a no-fly zone or over max_altitude_m; a threat with neither radius_m nor peak; a range with min > max), unknown terrain, outside the terrain, limit exceeded, idempotency key reused'
+          description: Invalid field (also a target or start on no-data, in a no-fly zone or over max_altitude_m), unknown terrain, outside the terrain, limit exceeded, idempotency key reused
           content:
             application/problem+json:
               schema:
@@ -679,34 +688,26 @@ paths:
       parameters:
       - name: name
         in: query
-        description: 'Display name (default: the id), 1 to 200 characters, not all blank.'
+        description: 'Display name (default: the id).'
         required: false
         schema:
           type: string
-          maxLength: 200
-          minLength: 1
-          pattern: \S
       - name: lat
         in: query
         description: |-
-          Latitude (WGS 84, degrees north, -89 to 89) of the point named by `anchor`:
-          gives the terrain a geodetic position, so GeoJSON, KML and QGC exports work.
-          With `lon` (422 without).
+          Latitude (WGS 84, degrees north) of the point named by `anchor`: gives the
+          terrain a geodetic position, so GeoJSON, KML and QGC exports work. With `lon`.
         required: false
         schema:
           type: number
           format: double
-          maximum: 89
-          minimum: -89
       - name: lon
         in: query
-        description: Longitude (WGS 84, degrees east, -180 to 180) of that point. With `lat`.
+        description: Longitude (WGS 84, degrees east) of that point. With `lat`.
         required: false
         schema:
           type: number
           format: double
-          maximum: 180
-          minimum: -180
       - name: anchor
         in: query
         description: |-
@@ -758,7 +759,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
-          description: Over max_upload_bytes, max_json_bytes, or a body over max_decode_bytes
+          description: Over max_upload_bytes or max_json_bytes
           content:
             application/problem+json:
               schema:
@@ -770,19 +771,13 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, or over max_terrain_cells or max_decode_bytes
+          description: Invalid terrain, synthetic spec, lat/lon/anchor, or over max_terrain_cells
           content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '429':
           description: Too many requests
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '503':
-          description: Concurrent decodes hold the max_decode_bytes budget (decode_budget_full, with Retry-After)
           content:
             application/problem+json:
               schema:
@@ -878,13 +873,12 @@ paths:
         in: query
         description: |-
           Largest number of samples returned (the grid is decimated by a whole stride
-          until it fits); 1 to 1 000 000, default 40 000.
+          until it fits); default 40 000, at most 1 000 000.
         required: false
         schema:
           type: integer
           format: int64
-          maximum: 1000000
-          minimum: 1
+          minimum: 0
       responses:
         '200':
           description: Decimated heights
@@ -974,16 +968,15 @@ components:
       - unreachable
       - invalid_terrain
       - idempotency_key_reused
-      - request_timeout
       - too_many_requests
       - queue_full
-      - decode_budget_full
       - shutting_down
       - job_timeout
       - job_panicked
       - job_abandoned
       - job_not_succeeded
       - no_geodetic_origin
+      - export_timeout
       - internal
     Constraints:
       type: object
@@ -1012,21 +1005,17 @@ components:
           - number
           - 'null'
           format: double
-          description: Cells above this altitude are impassable; metres, [-1e5, 1e5].
-          maximum: 100000
-          minimum: -100000
+          description: Cells above this altitude are impassable.
         min_turn_radius_m:
           type:
           - number
           - 'null'
           format: double
-          description: Metres, [0, 1e6], checked when given.
-          maximum: 1000000
-          minimum: 0
+          description: Metres, checked when given.
         smoothing_cells:
           type: integer
           format: int64
-          description: Box filter half-width, cells, [0, 50]; default 1.
+          description: Box filter half-width, cells, <= 50; default 1.
           maximum: 50
           minimum: 0
     CoordinationRequest:
@@ -1042,7 +1031,7 @@ components:
           description: At least one.
           minItems: 1
         interval_s:
-          $ref: '#/components/schemas/IntervalRange'
+          $ref: '#/components/schemas/Interval'
           description: Allowed sequential interval, seconds; default `[0, 600]`.
     CoordinationUav:
       type: object
@@ -1053,16 +1042,15 @@ components:
       properties:
         id:
           type: string
-          description: Unique; the pattern of a mission's UAV ids.
-          pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
+          description: Unique, non-empty.
+          minLength: 1
         track_length_m:
           type: number
           format: double
-          description: Track length, metres, in [1, 1e8].
-          maximum: 100000000
-          minimum: 1
+          description: Track length, metres (> 0).
+          exclusiveMinimum: 0
         speed_mps:
-          $ref: '#/components/schemas/SpeedRange'
+          $ref: '#/components/schemas/Interval'
           description: Speed range, m/s; default `[100, 150]`.
     Cost:
       type: object
@@ -1157,11 +1145,9 @@ components:
               - 'null'
               format: double
           description: Heights, metres; `null` for no-data.
-    IntervalRange:
+    Interval:
       type: object
-      description: |-
-        A range of the sequential arrival interval, seconds: both ends in [0, 86400],
-        `min <= max`.
+      description: A closed range.
       required:
       - min
       - max
@@ -1170,14 +1156,10 @@ components:
           type: number
           format: double
           description: Lower end (inclusive).
-          maximum: 86400
-          minimum: 0
         max:
           type: number
           format: double
           description: Upper end (inclusive).
-          maximum: 86400
-          minimum: 0
     JobEvent:
       type: object
       description: |-
@@ -1195,9 +1177,7 @@ components:
           type: string
           description: |-
             JSON text: `{phase, fraction}` for `progress`; `{id, status, error}` for
-            `status` (the last event, when the status is final). A stream closed by a
-            server shutdown ends with `{id, status: "queued", error: null, note}`: the
-            job resumes when a server runs again, so reconnect.
+            `status` (the last event, when the status is final).
     JobKind:
       type: string
       description: What a job does (fieldless; the payload is in [`Job::payload`]).
@@ -1374,9 +1354,7 @@ components:
           - number
           - 'null'
           format: double
-          description: Wall-clock budget, seconds, in [0.1, 86400], capped by `--job-timeout`.
-          maximum: 86400
-          minimum: 0.1
+          description: Wall-clock budget, seconds (> 0), capped by `--job-timeout`.
         target:
           $ref: '#/components/schemas/Xy'
           description: The common target.
@@ -1384,21 +1362,18 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/Uav'
-          description: The team, 1 to `--max-uavs`, ids unique.
-          maxItems: 64
+          description: The team, at least one (at most `--max-uavs`).
           minItems: 1
         threats:
           type: array
           items:
             $ref: '#/components/schemas/Threat'
-          description: Threats, at most 100, ids unique.
-          maxItems: 100
+          description: Threats.
         no_fly_zones:
           type: array
           items:
             $ref: '#/components/schemas/NoFlyZone'
-          description: No-fly zones, at most 100, ids unique.
-          maxItems: 100
+          description: No-fly zones.
         planner:
           $ref: '#/components/schemas/Planner'
           description: Planner.
@@ -1416,7 +1391,7 @@ components:
       description: Arrival coordination settings.
       properties:
         interval_s:
-          $ref: '#/components/schemas/IntervalRange'
+          $ref: '#/components/schemas/Interval'
           description: Range of the sequential interval, seconds; default `[0, 600]`.
     NoFlyZone:
       type: object
@@ -1429,17 +1404,14 @@ components:
           type:
           - string
           - 'null'
-          description: Unique name (same pattern as a UAV's); default `Z1`, `Z2`, ... by position.
-          pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
+          description: Name.
         center:
           $ref: '#/components/schemas/Xy'
           description: Centre.
         radius_m:
           type: number
           format: double
-          description: Radius, metres, in [1, 1e6].
-          maximum: 1000000
-          minimum: 1
+          description: Radius, metres (> 0).
     Peak:
       type: object
       description: A threat mountain's peak.
@@ -1450,17 +1422,13 @@ components:
         height_m:
           type: number
           format: double
-          description: Peak height, metres, in [-1e5, 1e5].
-          maximum: 100000
-          minimum: -100000
+          description: Peak height, metres.
         spread_m:
-          $ref: '#/components/schemas/Spread'
-          description: Spreads, metres.
+          $ref: '#/components/schemas/Xy'
+          description: Spreads, metres (> 0).
     Planner:
       type: object
-      description: |-
-        Planner settings. The maxima of the counts are the server's limits (here the
-        defaults; the `/openapi.json` a server serves gives its own).
+      description: Planner settings.
       properties:
         algorithm:
           $ref: '#/components/schemas/Algorithm'
@@ -1468,40 +1436,34 @@ components:
         population:
           type: integer
           format: int64
-          description: ABC colony size, 4 to `--max-population`; default 50.
-          maximum: 1000
+          description: ABC colony size, >= 4 (default 50; capped by `--max-population`).
           minimum: 4
         iterations:
           type: integer
           format: int64
-          description: ABC iterations, 1 to `--max-iterations`; default 60.
-          maximum: 5000
+          description: ABC iterations, >= 1 (default 60; capped by `--max-iterations`).
           minimum: 1
         waypoints:
           type: integer
           format: int64
-          description: ABC waypoints, 1 to `--max-waypoints`; default 5.
-          maximum: 100
+          description: ABC waypoints, >= 1 (default 5; capped by `--max-waypoints`).
           minimum: 1
         runs:
           type: integer
           format: int64
-          description: Independent ABC runs, 1 to `--max-runs`; default 10.
-          maximum: 200
+          description: Independent ABC runs, >= 1 (default 10; capped by `--max-runs`).
           minimum: 1
         seed:
           type: integer
           format: int64
-          description: Seed, 0 to 2^53 - 1; default 1.
-          maximum: 9007199254740991
+          description: Seed (default 1).
           minimum: 0
         abc_limit:
           type:
           - integer
           - 'null'
           format: int64
-          description: Scout limit, 1 to 1e6; default food sources x waypoints.
-          maximum: 1000000
+          description: Scout limit, >= 1.
           minimum: 1
     Problem:
       type: object
@@ -1555,134 +1517,6 @@ components:
           type: number
           format: double
           description: Fraction done, in [0, 1].
-    SpeedRange:
-      type: object
-      description: 'An airspeed range, m/s: both ends in [0.1, 1000], `min <= max`.'
-      required:
-      - min
-      - max
-      properties:
-        min:
-          type: number
-          format: double
-          description: Lower end (inclusive).
-          maximum: 1000
-          minimum: 0.1
-        max:
-          type: number
-          format: double
-          description: Upper end (inclusive).
-          maximum: 1000
-          minimum: 0.1
-    Spread:
-      type: object
-      description: A radius or spread pair, metres, each in [1, 1e6].
-      required:
-      - x
-      - y
-      properties:
-        x:
-          type: number
-          format: double
-          description: Along x.
-          maximum: 1000000
-          minimum: 1
-        y:
-          type: number
-          format: double
-          description: Along y.
-          maximum: 1000000
-          minimum: 1
-    SyntheticBase:
-      oneOf:
-      - type: object
-        description: Constant height.
-        required:
-        - height_m
-        - kind
-        properties:
-          height_m:
-            type: number
-            format: double
-            description: Metres, [-1e5, 1e5].
-            maximum: 100000
-            minimum: -100000
-          kind:
-            type: string
-            enum:
-            - flat
-      - type: object
-        description: 'Seeded fractal (value-noise fBm): heights in `[height_m, height_m + relief_m]`.'
-        required:
-        - height_m
-        - relief_m
-        - wavelength_m
-        - octaves
-        - persistence
-        - seed
-        - kind
-        properties:
-          height_m:
-            type: number
-            format: double
-            description: Lowest height, metres, [-1e5, 1e5].
-            maximum: 100000
-            minimum: -100000
-          relief_m:
-            type: number
-            format: double
-            description: Highest minus lowest point, metres, [0, 1e5].
-            maximum: 100000
-            minimum: 0
-          wavelength_m:
-            type: number
-            format: double
-            description: Wavelength of the coarsest octave, metres, [1, 1e7].
-            maximum: 10000000
-            minimum: 1
-          octaves:
-            type: integer
-            format: int32
-            description: Octaves, 1 to 16 (each halves the wavelength).
-            maximum: 16
-            minimum: 1
-          persistence:
-            type: number
-            format: double
-            description: Amplitude ratio between octaves, [0, 1].
-            maximum: 1
-            minimum: 0
-          seed:
-            type: integer
-            format: int64
-            description: Seed of the noise lattice, 0 to 2^53 - 1.
-            maximum: 9007199254740991
-            minimum: 0
-          kind:
-            type: string
-            enum:
-            - fractal
-      description: The base relief of a synthetic terrain.
-    SyntheticPeak:
-      type: object
-      description: A peak fused into a synthetic terrain.
-      required:
-      - center
-      - height_m
-      - spread_m
-      properties:
-        center:
-          $ref: '#/components/schemas/Xy'
-          description: Centre.
-        height_m:
-          type: number
-          format: double
-          description: Peak height, metres, [-1e5, 1e5].
-          maximum: 100000
-          minimum: -100000
-        spread_m:
-          $ref: '#/components/schemas/Spread'
-          description: Spreads, metres.
     SyntheticRequest:
       type: object
       description: A synthetic terrain request.
@@ -1693,53 +1527,11 @@ components:
           type:
           - string
           - 'null'
-          description: Display name, 1 to 200 characters, not all blank.
-          maxLength: 200
-          minLength: 1
-          pattern: \S
+          description: Display name.
         synthetic:
-          $ref: '#/components/schemas/SyntheticSpec'
+          type: object
           description: '`{cols, rows, cell_m, origin?, base: {kind: flat|fractal, ...}, peaks?}`.'
       additionalProperties: false
-    SyntheticSpec:
-      type: object
-      description: 'A synthetic terrain: `cols x rows` square cells (at most `--max-terrain-cells`).'
-      required:
-      - cols
-      - rows
-      - cell_m
-      - base
-      properties:
-        cols:
-          type: integer
-          format: int64
-          description: Columns, 1 to 2000.
-          maximum: 2000
-          minimum: 1
-        rows:
-          type: integer
-          format: int64
-          description: Rows, 1 to 2000.
-          maximum: 2000
-          minimum: 1
-        cell_m:
-          type: number
-          format: double
-          description: Cell size, metres, [0.1, 1e5].
-          maximum: 100000
-          minimum: 0.1
-        origin:
-          $ref: '#/components/schemas/Xy'
-          description: Lower-left corner; default (0, 0).
-        base:
-          $ref: '#/components/schemas/SyntheticBase'
-          description: The base relief.
-        peaks:
-          type: array
-          items:
-            $ref: '#/components/schemas/SyntheticPeak'
-          description: Extra peaks, at most 100.
-          maxItems: 100
     TerrainList:
       type: object
       description: The terrain list.
@@ -1838,8 +1630,7 @@ components:
           type:
           - string
           - 'null'
-          description: Unique name (same pattern as a UAV's); default `T1`, `T2`, ... by position.
-          pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
+          description: Name; default `T1`, `T2`, ...
         center:
           $ref: '#/components/schemas/Xy'
           description: Centre.
@@ -1848,9 +1639,7 @@ components:
           - number
           - 'null'
           format: double
-          description: Radius, metres, in [1, 1e6]; required without a peak (422 otherwise).
-          maximum: 1000000
-          minimum: 1
+          description: Radius, metres (> 0); required without a peak.
         weight:
           type: number
           format: double
@@ -1871,17 +1660,17 @@ components:
       properties:
         id:
           type: string
-          description: Unique; 1 to 64 of `A-Z a-z 0-9 . _ -`, no leading dot (a path segment of its exports).
-          pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
+          description: Unique, non-empty.
+          minLength: 1
         start:
           $ref: '#/components/schemas/Xy'
           description: Take-off point (on the terrain).
         speed_mps:
-          $ref: '#/components/schemas/SpeedRange'
+          $ref: '#/components/schemas/Interval'
           description: Airspeed range, m/s; default `[100, 150]`.
     Xy:
       type: object
-      description: A planar position in the terrain's frame, metres.
+      description: A planar position, metres.
       required:
       - x
       - y
@@ -1889,15 +1678,11 @@ components:
         x:
           type: number
           format: double
-          description: East, in [-1e8, 1e8].
-          maximum: 100000000
-          minimum: -100000000
+          description: East.
         y:
           type: number
           format: double
-          description: North, in [-1e8, 1e8].
-          maximum: 100000000
-          minimum: -100000000
+          description: North.
     XyView:
       type: object
       description: A planar point, metres.

@@ -32,6 +32,6 @@ pub use formats::{FormatError, ReadLimits, TerrainFormat, decode_footprint, dete
 pub use geo::{EquirectangularFrame, vincenty_distance_m};
 pub use grid::{CellGeometryError, GeodeticAnchor, Georef, Grid, GridError, Point2, Projection};
 pub use mission::{Algorithm, Mission};
-pub use plan::{PlanError, PlanOptions, build_space, plan_mission};
+pub use plan::{PlanError, PlanOptions, build_space, build_space_with, plan_mission};
 pub use result::PlanResult;
 pub use space::{PlanningSpace, TrackCost};

@@ -66,6 +66,8 @@ pub enum Code {
     JobNotSucceeded,
     /// A geodetic export of a terrain without a geodetic origin.
     NoGeodeticOrigin,
+    /// An export ran past the server's `--export-timeout`.
+    ExportTimeout,
     /// Something went wrong on the server.
     Internal,
 }
@@ -100,6 +102,7 @@ impl Code {
         Code::JobAbandoned,
         Code::JobNotSucceeded,
         Code::NoGeodeticOrigin,
+        Code::ExportTimeout,
         Code::Internal,
     ];
 
@@ -138,6 +141,7 @@ impl Code {
             Code::JobAbandoned => (S::INTERNAL_SERVER_ERROR, "Job abandoned", "job_abandoned"),
             Code::JobNotSucceeded => (S::CONFLICT, "Job has no result", "job_not_succeeded"),
             Code::NoGeodeticOrigin => (S::UNPROCESSABLE_ENTITY, "No geodetic origin", "no_geodetic_origin"),
+            Code::ExportTimeout => (S::UNPROCESSABLE_ENTITY, "Export timed out", "export_timeout"),
             Code::Internal => (S::INTERNAL_SERVER_ERROR, "Internal error", "internal"),
         }
     }
