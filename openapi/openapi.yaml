@@ -23,7 +23,7 @@ paths:
     get:
       tags:
       - health
-      summary: Prometheus metrics.
+      summary: Prometheus metrics (send the API key when keys are set).
       operationId: metrics
       responses:
         '200':
@@ -32,6 +32,15 @@ paths:
             text/plain:
               schema:
                 type: string
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /readyz:
     get:
       tags:
@@ -96,7 +105,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid field, or more UAVs than `max_uavs` (`limit_exceeded`)
+          description: 'Invalid field (also what the schema cannot say: a speed or interval range with min > max), or more UAVs than `max_uavs` (`limit_exceeded`)'
           content:
             application/problem+json:
               schema:
@@ -148,6 +157,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '401':
           description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: limit out of range
           content:
             application/problem+json:
               schema:
@@ -246,7 +261,7 @@ paths:
           type: string
       responses:
         '200':
-          description: '`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status'
+          description: '`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status, or, when the server shuts down, after a `status` `queued` event with a `note` (the job resumes later: reconnect)'
           content:
             text/event-stream:
               schema:
@@ -631,7 +646,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid field (also a target or start on no-data, in a no-fly zone or over max_altitude_m), unknown terrain, outside the terrain, limit exceeded, idempotency key reused
+          description: 'Invalid field (also what the schema cannot say: a target or start on no-data, in a no-fly zone or over max_altitude_m; a threat with neither radius_m nor peak; a range with min > max), unknown terrain, outside the terrain, limit exceeded, idempotency key reused'
           content:
             application/problem+json:
               schema:
@@ -688,26 +703,34 @@ paths:
       parameters:
       - name: name
         in: query
-        description: 'Display name (default: the id).'
+        description: 'Display name (default: the id), 1 to 200 characters, not all blank.'
         required: false
         schema:
           type: string
+          maxLength: 200
+          minLength: 1
+          pattern: \S
       - name: lat
         in: query
         description: |-
-          Latitude (WGS 84, degrees north) of the point named by `anchor`: gives the
-          terrain a geodetic position, so GeoJSON, KML and QGC exports work. With `lon`.
+          Latitude (WGS 84, degrees north, -89 to 89) of the point named by `anchor`:
+          gives the terrain a geodetic position, so GeoJSON, KML and QGC exports work.
+          With `lon` (422 without).
         required: false
         schema:
           type: number
           format: double
+          maximum: 89
+          minimum: -89
       - name: lon
         in: query
-        description: Longitude (WGS 84, degrees east) of that point. With `lat`.
+        description: Longitude (WGS 84, degrees east, -180 to 180) of that point. With `lat`.
         required: false
         schema:
           type: number
           format: double
+          maximum: 180
+          minimum: -180
       - name: anchor
         in: query
         description: |-
@@ -759,7 +782,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
-          description: Over max_upload_bytes or max_json_bytes
+          description: Over max_upload_bytes, max_json_bytes, or a body over max_decode_bytes
           content:
             application/problem+json:
               schema:
@@ -771,13 +794,19 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid terrain, synthetic spec, lat/lon/anchor, or over max_terrain_cells
+          description: Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, or over max_terrain_cells or max_decode_bytes
           content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '429':
           description: Too many requests
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Concurrent decodes hold the max_decode_bytes budget (decode_budget_full, with Retry-After)
           content:
             application/problem+json:
               schema:
@@ -873,12 +902,13 @@ paths:
         in: query
         description: |-
           Largest number of samples returned (the grid is decimated by a whole stride
-          until it fits); default 40 000, at most 1 000 000.
+          until it fits); 1 to 1 000 000, default 40 000.
         required: false
         schema:
           type: integer
           format: int64
-          minimum: 0
+          maximum: 1000000
+          minimum: 1
       responses:
         '200':
           description: Decimated heights
@@ -968,8 +998,10 @@ components:
       - unreachable
       - invalid_terrain
       - idempotency_key_reused
+      - request_timeout
       - too_many_requests
       - queue_full
+      - decode_budget_full
       - shutting_down
       - job_timeout
       - job_panicked
@@ -1005,17 +1037,21 @@ components:
           - number
           - 'null'
           format: double
-          description: Cells above this altitude are impassable.
+          description: Cells above this altitude are impassable; metres, [-1e5, 1e5].
+          maximum: 100000
+          minimum: -100000
         min_turn_radius_m:
           type:
           - number
           - 'null'
           format: double
-          description: Metres, checked when given.
+          description: Metres, [0, 1e6], checked when given.
+          maximum: 1000000
+          minimum: 0
         smoothing_cells:
           type: integer
           format: int64
-          description: Box filter half-width, cells, <= 50; default 1.
+          description: Box filter half-width, cells, [0, 50]; default 1.
           maximum: 50
           minimum: 0
     CoordinationRequest:
@@ -1031,7 +1067,7 @@ components:
           description: At least one.
           minItems: 1
         interval_s:
-          $ref: '#/components/schemas/Interval'
+          $ref: '#/components/schemas/IntervalRange'
           description: Allowed sequential interval, seconds; default `[0, 600]`.
     CoordinationUav:
       type: object
@@ -1042,15 +1078,16 @@ components:
       properties:
         id:
           type: string
-          description: Unique, non-empty.
-          minLength: 1
+          description: Unique; the pattern of a mission's UAV ids.
+          pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
         track_length_m:
           type: number
           format: double
-          description: Track length, metres (> 0).
-          exclusiveMinimum: 0
+          description: Track length, metres, in [1, 1e8].
+          maximum: 100000000
+          minimum: 1
         speed_mps:
-          $ref: '#/components/schemas/Interval'
+          $ref: '#/components/schemas/SpeedRange'
           description: Speed range, m/s; default `[100, 150]`.
     Cost:
       type: object
@@ -1145,9 +1182,11 @@ components:
               - 'null'
               format: double
           description: Heights, metres; `null` for no-data.
-    Interval:
+    IntervalRange:
       type: object
-      description: A closed range.
+      description: |-
+        A range of the sequential arrival interval, seconds: both ends in [0, 86400],
+        `min <= max`.
       required:
       - min
       - max
@@ -1156,10 +1195,14 @@ components:
           type: number
           format: double
           description: Lower end (inclusive).
+          maximum: 86400
+          minimum: 0
         max:
           type: number
           format: double
           description: Upper end (inclusive).
+          maximum: 86400
+          minimum: 0
     JobEvent:
       type: object
       description: |-
@@ -1177,7 +1220,9 @@ components:
           type: string
           description: |-
             JSON text: `{phase, fraction}` for `progress`; `{id, status, error}` for
-            `status` (the last event, when the status is final).
+            `status` (the last event, when the status is final). A stream closed by a
+            server shutdown ends with `{id, status: "queued", error: null, note}`: the
+            job resumes when a server runs again, so reconnect.
     JobKind:
       type: string
       description: What a job does (fieldless; the payload is in [`Job::payload`]).
@@ -1354,7 +1399,9 @@ components:
           - number
           - 'null'
           format: double
-          description: Wall-clock budget, seconds (> 0), capped by `--job-timeout`.
+          description: Wall-clock budget, seconds, in [0.1, 86400], capped by `--job-timeout`.
+          maximum: 86400
+          minimum: 0.1
         target:
           $ref: '#/components/schemas/Xy'
           description: The common target.
@@ -1362,18 +1409,21 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/Uav'
-          description: The team, at least one (at most `--max-uavs`).
+          description: The team, 1 to `--max-uavs`, ids unique.
+          maxItems: 64
           minItems: 1
         threats:
           type: array
           items:
             $ref: '#/components/schemas/Threat'
-          description: Threats.
+          description: Threats, at most 100, ids unique.
+          maxItems: 100
         no_fly_zones:
           type: array
           items:
             $ref: '#/components/schemas/NoFlyZone'
-          description: No-fly zones.
+          description: No-fly zones, at most 100, ids unique.
+          maxItems: 100
         planner:
           $ref: '#/components/schemas/Planner'
           description: Planner.
@@ -1391,7 +1441,7 @@ components:
       description: Arrival coordination settings.
       properties:
         interval_s:
-          $ref: '#/components/schemas/Interval'
+          $ref: '#/components/schemas/IntervalRange'
           description: Range of the sequential interval, seconds; default `[0, 600]`.
     NoFlyZone:
       type: object
@@ -1404,14 +1454,17 @@ components:
           type:
           - string
           - 'null'
-          description: Name.
+          description: Unique name (same pattern as a UAV's); default `Z1`, `Z2`, ... by position.
+          pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
         center:
           $ref: '#/components/schemas/Xy'
           description: Centre.
         radius_m:
           type: number
           format: double
-          description: Radius, metres (> 0).
+          description: Radius, metres, in [1, 1e6].
+          maximum: 1000000
+          minimum: 1
     Peak:
       type: object
       description: A threat mountain's peak.
@@ -1422,13 +1475,17 @@ components:
         height_m:
           type: number
           format: double
-          description: Peak height, metres.
+          description: Peak height, metres, in [-1e5, 1e5].
+          maximum: 100000
+          minimum: -100000
         spread_m:
-          $ref: '#/components/schemas/Xy'
-          description: Spreads, metres (> 0).
+          $ref: '#/components/schemas/Spread'
+          description: Spreads, metres.
     Planner:
       type: object
-      description: Planner settings.
+      description: |-
+        Planner settings. The maxima of the counts are the server's limits (here the
+        defaults; the `/openapi.json` a server serves gives its own).
       properties:
         algorithm:
           $ref: '#/components/schemas/Algorithm'
@@ -1436,34 +1493,40 @@ components:
         population:
           type: integer
           format: int64
-          description: ABC colony size, >= 4 (default 50; capped by `--max-population`).
+          description: ABC colony size, 4 to `--max-population`; default 50.
+          maximum: 1000
           minimum: 4
         iterations:
           type: integer
           format: int64
-          description: ABC iterations, >= 1 (default 60; capped by `--max-iterations`).
+          description: ABC iterations, 1 to `--max-iterations`; default 60.
+          maximum: 5000
           minimum: 1
         waypoints:
           type: integer
           format: int64
-          description: ABC waypoints, >= 1 (default 5; capped by `--max-waypoints`).
+          description: ABC waypoints, 1 to `--max-waypoints`; default 5.
+          maximum: 100
           minimum: 1
         runs:
           type: integer
           format: int64
-          description: Independent ABC runs, >= 1 (default 10; capped by `--max-runs`).
+          description: Independent ABC runs, 1 to `--max-runs`; default 10.
+          maximum: 200
           minimum: 1
         seed:
           type: integer
           format: int64
-          description: Seed (default 1).
+          description: Seed, 0 to 2^53 - 1; default 1.
+          maximum: 9007199254740991
           minimum: 0
         abc_limit:
           type:
           - integer
           - 'null'
           format: int64
-          description: Scout limit, >= 1.
+          description: Scout limit, 1 to 1e6; default food sources x waypoints.
+          maximum: 1000000
           minimum: 1
     Problem:
       type: object
@@ -1517,6 +1580,134 @@ components:
           type: number
           format: double
           description: Fraction done, in [0, 1].
+    SpeedRange:
+      type: object
+      description: 'An airspeed range, m/s: both ends in [0.1, 1000], `min <= max`.'
+      required:
+      - min
+      - max
+      properties:
+        min:
+          type: number
+          format: double
+          description: Lower end (inclusive).
+          maximum: 1000
+          minimum: 0.1
+        max:
+          type: number
+          format: double
+          description: Upper end (inclusive).
+          maximum: 1000
+          minimum: 0.1
+    Spread:
+      type: object
+      description: A radius or spread pair, metres, each in [1, 1e6].
+      required:
+      - x
+      - y
+      properties:
+        x:
+          type: number
+          format: double
+          description: Along x.
+          maximum: 1000000
+          minimum: 1
+        y:
+          type: number
+          format: double
+          description: Along y.
+          maximum: 1000000
+          minimum: 1
+    SyntheticBase:
+      oneOf:
+      - type: object
+        description: Constant height.
+        required:
+        - height_m
+        - kind
+        properties:
+          height_m:
+            type: number
+            format: double
+            description: Metres, [-1e5, 1e5].
+            maximum: 100000
+            minimum: -100000
+          kind:
+            type: string
+            enum:
+            - flat
+      - type: object
+        description: 'Seeded fractal (value-noise fBm): heights in `[height_m, height_m + relief_m]`.'
+        required:
+        - height_m
+        - relief_m
+        - wavelength_m
+        - octaves
+        - persistence
+        - seed
+        - kind
+        properties:
+          height_m:
+            type: number
+            format: double
+            description: Lowest height, metres, [-1e5, 1e5].
+            maximum: 100000
+            minimum: -100000
+          relief_m:
+            type: number
+            format: double
+            description: Highest minus lowest point, metres, [0, 1e5].
+            maximum: 100000
+            minimum: 0
+          wavelength_m:
+            type: number
+            format: double
+            description: Wavelength of the coarsest octave, metres, [1, 1e7].
+            maximum: 10000000
+            minimum: 1
+          octaves:
+            type: integer
+            format: int32
+            description: Octaves, 1 to 16 (each halves the wavelength).
+            maximum: 16
+            minimum: 1
+          persistence:
+            type: number
+            format: double
+            description: Amplitude ratio between octaves, [0, 1].
+            maximum: 1
+            minimum: 0
+          seed:
+            type: integer
+            format: int64
+            description: Seed of the noise lattice, 0 to 2^53 - 1.
+            maximum: 9007199254740991
+            minimum: 0
+          kind:
+            type: string
+            enum:
+            - fractal
+      description: The base relief of a synthetic terrain.
+    SyntheticPeak:
+      type: object
+      description: A peak fused into a synthetic terrain.
+      required:
+      - center
+      - height_m
+      - spread_m
+      properties:
+        center:
+          $ref: '#/components/schemas/Xy'
+          description: Centre.
+        height_m:
+          type: number
+          format: double
+          description: Peak height, metres, [-1e5, 1e5].
+          maximum: 100000
+          minimum: -100000
+        spread_m:
+          $ref: '#/components/schemas/Spread'
+          description: Spreads, metres.
     SyntheticRequest:
       type: object
       description: A synthetic terrain request.
@@ -1527,11 +1718,53 @@ components:
           type:
           - string
           - 'null'
-          description: Display name.
+          description: Display name, 1 to 200 characters, not all blank.
+          maxLength: 200
+          minLength: 1
+          pattern: \S
         synthetic:
-          type: object
+          $ref: '#/components/schemas/SyntheticSpec'
           description: '`{cols, rows, cell_m, origin?, base: {kind: flat|fractal, ...}, peaks?}`.'
       additionalProperties: false
+    SyntheticSpec:
+      type: object
+      description: 'A synthetic terrain: `cols x rows` square cells (at most `--max-terrain-cells`).'
+      required:
+      - cols
+      - rows
+      - cell_m
+      - base
+      properties:
+        cols:
+          type: integer
+          format: int64
+          description: Columns, 1 to 2000.
+          maximum: 2000
+          minimum: 1
+        rows:
+          type: integer
+          format: int64
+          description: Rows, 1 to 2000.
+          maximum: 2000
+          minimum: 1
+        cell_m:
+          type: number
+          format: double
+          description: Cell size, metres, [0.1, 1e5].
+          maximum: 100000
+          minimum: 0.1
+        origin:
+          $ref: '#/components/schemas/Xy'
+          description: Lower-left corner; default (0, 0).
+        base:
+          $ref: '#/components/schemas/SyntheticBase'
+          description: The base relief.
+        peaks:
+          type: array
+          items:
+            $ref: '#/components/schemas/SyntheticPeak'
+          description: Extra peaks, at most 100.
+          maxItems: 100
     TerrainList:
       type: object
       description: The terrain list.
@@ -1630,7 +1863,8 @@ components:
           type:
           - string
           - 'null'
-          description: Name; default `T1`, `T2`, ...
+          description: Unique name (same pattern as a UAV's); default `T1`, `T2`, ... by position.
+          pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
         center:
           $ref: '#/components/schemas/Xy'
           description: Centre.
@@ -1639,7 +1873,9 @@ components:
           - number
           - 'null'
           format: double
-          description: Radius, metres (> 0); required without a peak.
+          description: Radius, metres, in [1, 1e6]; required without a peak (422 otherwise).
+          maximum: 1000000
+          minimum: 1
         weight:
           type: number
           format: double
@@ -1660,17 +1896,17 @@ components:
       properties:
         id:
           type: string
-          description: Unique, non-empty.
-          minLength: 1
+          description: Unique; 1 to 64 of `A-Z a-z 0-9 . _ -`, no leading dot (a path segment of its exports).
+          pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
         start:
           $ref: '#/components/schemas/Xy'
           description: Take-off point (on the terrain).
         speed_mps:
-          $ref: '#/components/schemas/Interval'
+          $ref: '#/components/schemas/SpeedRange'
           description: Airspeed range, m/s; default `[100, 150]`.
     Xy:
       type: object
-      description: A planar position, metres.
+      description: A planar position in the terrain's frame, metres.
       required:
       - x
       - y
@@ -1678,11 +1914,15 @@ components:
         x:
           type: number
           format: double
-          description: East.
+          description: East, in [-1e8, 1e8].
+          maximum: 100000000
+          minimum: -100000000
         y:
           type: number
           format: double
-          description: North.
+          description: North, in [-1e8, 1e8].
+          maximum: 100000000
+          minimum: -100000000
     XyView:
       type: object
       description: A planar point, metres.

@@ -74,7 +74,7 @@ pub enum Code {
 
 impl Code {
     /// Every code, for the documentation table.
-    pub const ALL: [Code; 27] = [
+    pub const ALL: [Code; 29] = [
         Code::MalformedJson,
         Code::BadRequest,
         Code::Unauthorized,
