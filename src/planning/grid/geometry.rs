@@ -60,8 +60,7 @@ pub fn check_cell_geometry(cols: usize, rows: usize, dx: f64, dy: f64) -> Result
         return Err(CellGeometryError::NotFinite { dx, dy });
     }
     for (axis, value) in [("dx", dx), ("dy", dy)] {
-        // `!(>=)` also catches NaN
-        if !(value >= MIN_CELL_M) {
+        if value < MIN_CELL_M {
             return Err(CellGeometryError::CellTooSmall { axis, value });
         }
         if value > MAX_CELL_M {
@@ -74,7 +73,7 @@ pub fn check_cell_geometry(cols: usize, rows: usize, dx: f64, dy: f64) -> Result
     }
     for (axis, n, d) in [("cols * dx", cols, dx), ("rows * dy", rows, dy)] {
         let value = n as f64 * d;
-        if !(value < MAX_EXTENT_M) {
+        if value >= MAX_EXTENT_M {
             return Err(CellGeometryError::ExtentTooLarge { axis, value });
         }
     }
