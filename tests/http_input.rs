@@ -58,6 +58,9 @@ async fn synthetic_parameters_are_bounded() {
     assert_invalid(status, &body, "synthetic.base.octaves");
     let (status, body) = s.post_json("/v1/terrains", &synthetic(fractal(16))).await;
     assert_eq!(status, StatusCode::CREATED, "{body}");
+    // A blank ?name= is refused with a JSON body too (schemathesis found it ignored).
+    let (status, body) = s.post_json("/v1/terrains?name=%0C", &synthetic(fractal(2))).await;
+    assert_invalid(status, &body, "name");
     let mut peaks = synthetic(json!({"kind": "flat", "height_m": 0}));
     peaks["synthetic"]["peaks"] =
         json!(vec![json!({"center": {"x": 1, "y": 1}, "height_m": 5, "spread_m": {"x": 9, "y": 9}}); 101]);

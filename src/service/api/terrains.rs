@@ -127,6 +127,7 @@ pub async fn create_terrain(
     req: Request,
 ) -> Result<Response, ApiError> {
     let anchor = query.anchor_request()?;
+    check_name(query.name.as_ref())?;
     if is_json(&headers) {
         let ApiJson { value: body, .. } = ApiJson::<SyntheticRequest>::from_request_inner(req, &state).await?;
         check_name(body.name.as_ref())?;
@@ -150,7 +151,6 @@ pub async fn create_terrain(
             "send the file itself as the body (e.g. curl --data-binary @dem.tif), not a multipart form",
         ));
     }
-    check_name(query.name.as_ref())?;
     let limit = state.cfg.limits.max_upload_bytes;
     let declared = headers.get(header::CONTENT_LENGTH).and_then(|v| v.to_str().ok()?.parse::<u64>().ok());
     if declared.is_some_and(|n| n > limit) {
