@@ -132,6 +132,7 @@ pub async fn create_terrain(
     req: Request,
 ) -> Result<Response, ApiError> {
     let anchor = query.anchor_request()?;
+    check_name(query.name.as_ref())?;
     if is_json(&headers) {
         let ApiJson { value: body, .. } = ApiJson::<SyntheticRequest>::from_request_inner(req, &state).await?;
         check_name(body.name.as_ref())?;
@@ -159,7 +160,6 @@ pub async fn create_terrain(
             "send the file itself as the body (e.g. curl --data-binary @dem.tif), not a multipart form",
         ));
     }
-    check_name(query.name.as_ref())?;
     let rec = upload_file(&state, &headers, req.into_body(), query.name, anchor).await?;
     Ok(created(TerrainView::from(&rec)))
 }
