@@ -1,5 +1,5 @@
 //! Hostile input over HTTP: a job on the worst grid an upload may have, or with
-//! thousands of threat mountains, ends within its time budget and on cancel; a
+//! the most threat mountains a mission may have, ends within its time budget and on cancel; a
 //! coordination answer stays linear in the UAV count; a job failing inside its
 //! coordination names a field the client sent; an export ends at its deadline.
 
@@ -15,10 +15,11 @@ use support::TestServer;
 /// between two polls of the cancel flag, storing the outcome, a loaded machine).
 const SLACK: Duration = Duration::from_secs(10);
 
-/// The thinnest cells an upload may have (0.01 m, aspect ratio 100) on a strip
-/// `cols` long and 2 rows high, as Surfer text (two bytes a cell).
+/// The thinnest cells an upload may have (0.01 m, aspect ratio 100; a hair above
+/// 0.01 m so that the grid's own rounding of the Surfer extents keeps it in bounds)
+/// on a strip `cols` long and 2 rows high, as Surfer text (two bytes a cell).
 fn thin_strip_dsaa(cols: usize) -> Vec<u8> {
-    let (dx, dy) = (1.0, 0.01);
+    let (dx, dy) = (1.0, 0.010_000_000_1);
     let mut text = format!(
         "DSAA\n{cols} 2\n{} {}\n{} {}\n0 0\n",
         dx / 2.0,
@@ -98,20 +99,21 @@ async fn a_job_on_the_thinnest_grid_ends_within_its_time_budget_and_on_cancel() 
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn thousands_of_threat_mountains_do_not_outlast_the_budget() {
+async fn the_most_threat_mountains_on_the_largest_synthetic_terrain_do_not_outlast_the_budget() {
     let s = TestServer::start(|a| a.limits.max_json_bytes = 8 << 20).await;
-    let spec = json!({"name": "square", "synthetic": {"cols": 1000, "rows": 1000, "cell_m": 10.0,
+    let spec = json!({"name": "square", "synthetic": {"cols": 2000, "rows": 2000, "cell_m": 5.0,
         "base": {"kind": "flat", "height_m": 100.0}}});
     let (code, body) = s.post_json("/v1/terrains", &spec).await;
     assert_eq!(code, StatusCode::CREATED, "{body}");
     let tid = body["id"].as_str().unwrap();
-    // Low peaks spread over the terrain, weight 0: only their fusion costs time
-    // (cells x peaks).
-    let threats: Vec<Value> = (0..20_000)
+    // The most threats a mission may have (100; 20,000 outlasted the budget before
+    // the fusion polled the flag, and are now refused at submit), as low wide peaks
+    // of weight 0: only their fusion costs time (cells x peaks).
+    let threats: Vec<Value> = (0..100)
         .map(|k| {
-            let (x, y) = ((k % 200) as f64 * 50.0 + 5.0, (k / 200) as f64 * 100.0 + 5.0);
+            let (x, y) = ((k % 10) as f64 * 1000.0 + 5.0, (k / 10) as f64 * 1000.0 + 5.0);
             json!({"center": {"x": x, "y": y}, "weight": 0,
-                "peak": {"height_m": 1.0, "spread_m": {"x": 20.0, "y": 20.0}}})
+                "peak": {"height_m": 1.0, "spread_m": {"x": 2000.0, "y": 2000.0}}})
         })
         .collect();
     let mission = json!({

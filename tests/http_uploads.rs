@@ -79,12 +79,15 @@ async fn degenerate_cell_geometry_is_refused_at_upload_naming_the_bound() {
     // degrees are checked after projection: 0.001 degree cells are about 80 x 111 m
     let (status, _, body) = upload(&s, tiff(4, 4, 0.001, true)).await;
     assert_eq!(status, StatusCode::CREATED, "{body}");
-    for (cell_m, bound) in [(1e300, "max_cell_m"), (0.001, "min_cell_m")] {
+    // a synthetic spec's cell size has its own documented range (inside the bounds),
+    // refused as the field it is
+    for cell_m in [1e300, 0.001] {
         let spec = json!({"synthetic": {"cols": 10, "rows": 10, "cell_m": cell_m,
             "base": {"kind": "flat", "height_m": 0}}});
         let (status, body) = s.post_json("/v1/terrains", &spec).await;
         assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "synthetic {cell_m}: {body}");
-        assert_refused(&body, "invalid_terrain", bound);
+        assert_eq!(body["code"], "invalid_field", "{body}");
+        assert_eq!(body["field"], "synthetic.cell_m", "{body}");
     }
     s.stop().await;
 }

@@ -237,7 +237,9 @@ mod endpoint_checks {
 #[test]
 fn absurd_cells_past_the_upload_bounds_fail_with_an_error_not_a_panic() {
     // Grid::new alone does not bound the cell size (uploads do): 1e300 m cells used to
-    // make the hybrid's waypoint bounds unsampleable and panic inside ABC.
+    // make the hybrid's waypoint bounds unsampleable and panic inside ABC. Points on
+    // such a grid are now outside their documented range (the mission is refused
+    // naming the first one); ABC's own guard is tested in `abc.rs`.
     let cell = 1e300;
     let grid = Grid::new(3, 3, cell, cell, uav_planner::planning::Point2::new(0.0, 0.0), vec![1.0; 9]).unwrap();
     let mission: Mission = serde_json::from_value(serde_json::json!({
@@ -247,7 +249,7 @@ fn absurd_cells_past_the_upload_bounds_fail_with_an_error_not_a_panic() {
     }))
     .unwrap();
     match plan_mission(&grid, &mission, &PlanOptions::default(), &RunControl::unattended()) {
-        Err(PlanError::Invalid(f)) => assert_eq!(f.field, "terrain_id", "{f}"),
-        other => panic!("expected an invalid terrain_id, got {other:?}"),
+        Err(PlanError::Invalid(f)) => assert_eq!(f.field, "target.x", "{f}"),
+        other => panic!("expected an invalid target.x, got {other:?}"),
     }
 }

@@ -232,4 +232,17 @@ mod tests {
         let corner = 100.0 * (-2.0f64).exp();
         assert_eq!(fused.get(0, 0), Some(50.0f64.max(corner)));
     }
+
+    #[test]
+    fn a_set_cancel_flag_stops_the_fusion() {
+        let dem = Grid::new(3, 3, 10.0, 10.0, Point2::new(-15.0, -15.0), vec![50.0; 9]).unwrap();
+        let mut t = threat(0.0, 0.0, 0.0, 1.0);
+        t.peak = Some(Peak { height: 100.0, sx: 10.0, sy: 10.0 });
+        let flag = std::sync::atomic::AtomicBool::new(true);
+        let ctl = RunControl::new(&flag, &|_| {});
+        assert_eq!(fused_heights(&dem, std::slice::from_ref(&t), &ctl), Err(Canceled));
+        let flag = std::sync::atomic::AtomicBool::new(false);
+        let ctl = RunControl::new(&flag, &|_| {});
+        assert_eq!(fused_heights(&dem, &[t], &ctl).unwrap()[4], 100.0);
+    }
 }
