@@ -27,7 +27,8 @@ impl CoordinationError {
 ///
 /// Rules: at least one UAV; ids non-empty and unique; `track_length_m` finite
 /// and > 0; `speed_mps.min` finite, > 0 and <= `speed_mps.max`; `speed_mps.max`
-/// finite; the resulting arrival window finite and > 0 (no overflow/underflow);
+/// finite; the resulting arrival window finite and at least `f64::MIN_POSITIVE`
+/// (no overflow, no subnormal underflow);
 /// `interval_s.min` finite, >= 0 and <= `interval_s.max`; `interval_s.max` finite.
 ///
 /// Complexity: O(n log n) for n UAVs (the duplicate-id check).
@@ -62,10 +63,15 @@ pub(super) fn validate(request: &CoordinationRequest) -> Result<(), Coordination
             ));
         }
         let (earliest, latest) = (l / v.max, l / v.min);
-        if !(earliest > 0.0 && latest.is_finite()) {
+        // Normal, not only > 0: subnormal times lose the precision that
+        // speed = length / time needs (the speed would leave its range).
+        if !(earliest.is_normal() && latest.is_normal()) {
             return Err(CoordinationError::new(
                 path("track_length_m"),
-                format!("the arrival window [{earliest}, {latest}] s it gives must be finite and > 0"),
+                format!(
+                    "the arrival window [{earliest}, {latest}] s it gives must be finite and at least {:e} s",
+                    f64::MIN_POSITIVE
+                ),
             ));
         }
     }

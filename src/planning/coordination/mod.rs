@@ -27,9 +27,11 @@
 //!   one [`ConflictKind::DisjointWindows`] entry per pair of disjoint windows, then
 //!   one [`ConflictKind::SequentialAnchor`] entry per anchor, in rank order, naming
 //!   the two bounds on `dt` that cannot both be met.
-//! - Rounding: window comparisons accept a violation up to `1e-12` times the
-//!   problem's time scale (`max(max_i T_i, interval_s.min)`), so windows that touch
-//!   exactly are treated as touching. Sequential arrival times are clamped into
+//! - Rounding: a comparison accepts a violation up to `1e-12` times the largest
+//!   time it compares (for two windows, the later one's start; for an anchor, the
+//!   anchor's arrival and the window ends that bound its `dt`), so
+//!   windows that touch exactly are treated as touching, and a UAV with a huge
+//!   window does not widen the allowance for the others. Sequential arrival times are clamped into
 //!   their windows, the returned `dt` into `interval_s`, and speeds into
 //!   `[vmin_i, vmax_i]`, so those bounds hold exactly in the output.
 //!
@@ -173,7 +175,8 @@ pub struct Coordination {
 /// [`CoordinationError`] naming the field path when the input is invalid: no UAVs;
 /// an empty or duplicate id; a track length that is not finite and > 0; a speed
 /// range with `min` not in `(0, max]` or a non-finite bound; an interval range
-/// with `min` not in `[0, max]` or a non-finite bound; a window that overflows.
+/// with `min` not in `[0, max]` or a non-finite bound; a window that overflows
+/// or underflows to a subnormal time.
 ///
 /// # Complexity
 /// O(n^2) time for n UAVs (n anchors, O(n) constraints each; O(n^2) window pairs

@@ -28,6 +28,10 @@ struct AnchorRange {
     lo_by: Bound,
     hi: f64,
     hi_by: Bound,
+    /// The largest of the times that set `lo` and `hi` by arithmetic (the anchor's
+    /// arrival and the window ends named by `lo_by` / `hi_by`; an interval end is
+    /// exact): their rounding scale, which the rounding allowance is relative to.
+    scale: f64,
 }
 
 /// Solves a validated request. O(n^2).
@@ -45,14 +49,14 @@ pub(super) fn solve(request: &CoordinationRequest) -> Coordination {
     for (r, &i) in order.iter().enumerate() {
         rank_of[i] = r;
     }
-    let max_latest = windows.iter().map(|w| w.latest).fold(0.0, f64::max);
-    let tol = REL_TOL * max_latest.max(request.interval_s.min);
 
     let mut times: Vec<Option<f64>> = vec![None; uavs.len()];
     let (state, interval_s, conflicts);
     let t_star = windows.iter().map(|w| w.earliest).fold(0.0, f64::max);
     let min_latest = windows.iter().map(|w| w.latest).fold(f64::INFINITY, f64::min);
-    if t_star <= min_latest + tol {
+    // Relative to the compared times, not to the whole team's: a huge window
+    // elsewhere must not let two disjoint small ones pass as touching.
+    if t_star <= min_latest + REL_TOL * t_star {
         state = CoordinationState::Simultaneous;
         interval_s = None;
         conflicts = Vec::new();
@@ -61,17 +65,17 @@ pub(super) fn solve(request: &CoordinationRequest) -> Coordination {
         let ranked: Vec<Window> = order.iter().map(|&i| windows[i]).collect();
         let ranges: Vec<AnchorRange> =
             (0..ranked.len()).map(|j| anchor_range(&ranked, j, request.interval_s)).collect();
-        let mut best: Option<(usize, f64)> = None;
+        let mut best: Option<(usize, f64, f64)> = None;
         for (j, r) in ranges.iter().enumerate() {
-            if r.lo <= r.hi + tol {
+            if r.lo <= r.hi + REL_TOL * r.scale {
                 let dt = r.lo.min(request.interval_s.max);
                 // A later anchor wins only when clearly smaller (ties: lowest rank).
-                if best.is_none_or(|(_, b)| dt < b - tol) {
-                    best = Some((j, dt));
+                if best.is_none_or(|(_, b, scale)| dt < b - REL_TOL * scale.max(r.scale)) {
+                    best = Some((j, dt, r.scale));
                 }
             }
         }
-        if let Some((j, dt)) = best {
+        if let Some((j, dt, _)) = best {
             state = CoordinationState::Sequential;
             interval_s = Some(dt);
             conflicts = Vec::new();
@@ -84,7 +88,7 @@ pub(super) fn solve(request: &CoordinationRequest) -> Coordination {
             state = CoordinationState::Infeasible;
             interval_s = None;
             let ids: Vec<&str> = order.iter().map(|&i| uavs[i].id.as_str()).collect();
-            let mut c = disjoint_pairs(request, &windows, tol);
+            let mut c = disjoint_pairs(request, &windows);
             c.extend(ranges.iter().enumerate().map(|(j, r)| anchor_conflict(&ids, &ranked, j, r)));
             conflicts = c;
         }
@@ -108,7 +112,7 @@ pub(super) fn solve(request: &CoordinationRequest) -> Coordination {
 /// rank `k`, `E_k <= E_j + (k - j) dt <= T_k` bounds `dt` from both sides. O(n).
 fn anchor_range(ranked: &[Window], j: usize, range: Interval) -> AnchorRange {
     let anchor = ranked[j].earliest;
-    let mut r = AnchorRange { lo: range.min, lo_by: Bound::Range, hi: range.max, hi_by: Bound::Range };
+    let mut r = AnchorRange { lo: range.min, lo_by: Bound::Range, hi: range.max, hi_by: Bound::Range, scale: 0.0 };
     for (k, w) in ranked.iter().enumerate() {
         let (lower, lower_earliest, upper, upper_earliest) = if k > j {
             let d = (k - j) as f64;
@@ -128,17 +132,29 @@ fn anchor_range(ranked: &[Window], j: usize, range: Interval) -> AnchorRange {
             r.hi_by = Bound::Uav { rank: k, earliest: upper_earliest };
         }
     }
+    let end = |by: Bound| match by {
+        Bound::Range => 0.0,
+        Bound::Uav { rank, earliest: true } => ranked[rank].earliest,
+        Bound::Uav { rank, earliest: false } => ranked[rank].latest,
+    };
+    r.scale = anchor.max(end(r.lo_by)).max(end(r.hi_by));
     r
 }
 
+/// Whether window `second` begins after `first` ends, beyond the rounding allowance
+/// (relative to the later time, as in the simultaneous check).
+fn disjoint(first: Window, second: Window) -> bool {
+    second.earliest > first.latest + REL_TOL * second.earliest
+}
+
 /// One conflict per pair of disjoint windows, pairs in input order. O(n^2).
-fn disjoint_pairs(request: &CoordinationRequest, windows: &[Window], tol: f64) -> Vec<Conflict> {
+fn disjoint_pairs(request: &CoordinationRequest, windows: &[Window]) -> Vec<Conflict> {
     let mut out = Vec::new();
     for a in 0..windows.len() {
         for b in a + 1..windows.len() {
-            let (first, second) = if windows[b].earliest > windows[a].latest + tol {
+            let (first, second) = if disjoint(windows[a], windows[b]) {
                 (a, b)
-            } else if windows[a].earliest > windows[b].latest + tol {
+            } else if disjoint(windows[b], windows[a]) {
                 (b, a)
             } else {
                 continue;

@@ -242,14 +242,23 @@ pub fn detect_format(bytes: &[u8]) -> Option<TerrainFormat> {
 /// ```
 pub fn read_terrain(bytes: &[u8], limits: &ReadLimits) -> Result<(Grid, TerrainFormat), FormatError> {
     let format = detect_format(bytes).ok_or(FormatError::UnknownFormat)?;
-    let grid = match format {
-        TerrainFormat::EsriAscii => esri::read(bytes, limits)?,
-        TerrainFormat::SurferDsaa => dsaa::read(bytes, limits)?,
-        TerrainFormat::SurferDsbb => dsbb::read(bytes, limits)?,
-        TerrainFormat::SurferDsrb => dsrb::read(bytes, limits)?,
-        TerrainFormat::GeoTiff => geotiff::read(bytes, limits)?,
-    };
-    Ok((grid, format))
+    Ok((read_terrain_as(bytes, format, limits)?, format))
+}
+
+/// Reads a terrain file with one given format's reader, without detection (the
+/// fuzz targets drive each reader this way; [`read_terrain`] dispatches here).
+///
+/// # Errors
+/// The reader's [`FormatError`], as for [`read_terrain`] (never
+/// [`FormatError::UnknownFormat`]).
+pub fn read_terrain_as(bytes: &[u8], format: TerrainFormat, limits: &ReadLimits) -> Result<Grid, FormatError> {
+    match format {
+        TerrainFormat::EsriAscii => esri::read(bytes, limits),
+        TerrainFormat::SurferDsaa => dsaa::read(bytes, limits),
+        TerrainFormat::SurferDsbb => dsbb::read(bytes, limits),
+        TerrainFormat::SurferDsrb => dsrb::read(bytes, limits),
+        TerrainFormat::GeoTiff => geotiff::read(bytes, limits),
+    }
 }
 
 /// The value at or above which Surfer treats a height as blank (no-data).
