@@ -40,9 +40,11 @@ for t in "${targets[@]}"; do
     # Fork mode's status lines: `#RUNS: cov: .. exec/s: E oom/timeout/crash: O/T/C time: ..`
     last=$(grep -E '^#[0-9]+: ' "logs/$t.log" | tail -n 1 || true)
     runs=$(sed -nE 's/^#([0-9]+):.*/\1/p' <<<"$last")
-    rate=$(sed -nE 's/.*exec\/s: ([0-9]+).*/\1/p' <<<"$last")
+    # The status line's exec/s is the last job's; report the average instead.
+    fuzzed=$(sed -nE 's/.* time: ([0-9]+)s.*/\1/p' <<<"$last")
+    rate=$([ -n "$runs" ] && [ "${fuzzed:-0}" -gt 0 ] && echo $((runs / fuzzed)) || echo "?")
     read -r ooms timeouts crashes < <(sed -nE 's/.*oom\/timeout\/crash: ([0-9]+)\/([0-9]+)\/([0-9]+).*/\1 \2 \3/p' <<<"$last" || true)
     new=$(($(find "artifacts/$t" -type f | wc -l) - before))
-    printf '| %s | %s | %s | %s | %s | %s | %s |\n' "$t" "$took" "${runs:-?}" "${rate:-?}" \
+    printf '| %s | %s | %s | %s | %s | %s | %s |\n' "$t" "${fuzzed:-$took}" "${runs:-?}" "$rate" \
         "${crashes:-?} ($new new files in artifacts/$t)" "${timeouts:-?}" "${ooms:-?}"
 done
