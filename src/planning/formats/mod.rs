@@ -243,6 +243,17 @@ pub fn detect_format(bytes: &[u8]) -> Option<TerrainFormat> {
 /// ```
 pub fn read_terrain(bytes: &[u8], limits: &ReadLimits) -> Result<(Grid, TerrainFormat), FormatError> {
     let format = detect_format(bytes).ok_or(FormatError::UnknownFormat)?;
+    Ok((read_terrain_as(bytes, format, limits)?, format))
+}
+
+/// Reads a terrain file with one given format's reader, without detection (the
+/// fuzz targets drive each reader this way; [`read_terrain`] dispatches here), and
+/// checks the grid's cell geometry.
+///
+/// # Errors
+/// The reader's [`FormatError`], as for [`read_terrain`] (never
+/// [`FormatError::UnknownFormat`]).
+pub fn read_terrain_as(bytes: &[u8], format: TerrainFormat, limits: &ReadLimits) -> Result<Grid, FormatError> {
     let grid = match format {
         TerrainFormat::EsriAscii => esri::read(bytes, limits)?,
         TerrainFormat::SurferDsaa => dsaa::read(bytes, limits)?,
@@ -251,7 +262,7 @@ pub fn read_terrain(bytes: &[u8], limits: &ReadLimits) -> Result<(Grid, TerrainF
         TerrainFormat::GeoTiff => geotiff::read(bytes, limits)?,
     };
     grid.check_geometry().map_err(|e| FormatError::Grid(e.into()))?;
-    Ok((grid, format))
+    Ok(grid)
 }
 
 /// Bytes of decoded buffers alive at once per cell while [`read_terrain`] reads a
