@@ -6,12 +6,22 @@ use std::sync::Mutex;
 
 use crate::service::store::JobStatus;
 
-/// Installs the global tracing subscriber (text or JSON lines); `RUST_LOG` filters.
+/// The log filter: `RUST_LOG` as a list of `level` and `target=level` (for example
+/// `warn,uav_planner=debug`), or `info` when unset, empty or not of that form.
+pub fn log_filter(rust_log: Option<&str>) -> tracing_subscriber::filter::Targets {
+    let default = || tracing_subscriber::filter::Targets::new().with_default(tracing::Level::INFO);
+    rust_log.filter(|s| !s.trim().is_empty()).and_then(|s| s.parse().ok()).unwrap_or_else(default)
+}
+
+/// Installs the global tracing subscriber (text or JSON lines), filtered by
+/// [`log_filter`] of `RUST_LOG`.
 pub fn init_tracing(json: bool) {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,tower_http=info"));
-    let builder = tracing_subscriber::fmt().with_env_filter(filter).with_target(false);
-    let _ = if json { builder.json().flatten_event(true).try_init() } else { builder.try_init() };
+    use tracing_subscriber::layer::SubscriberExt as _;
+    use tracing_subscriber::util::SubscriberInitExt as _;
+    let filter = log_filter(std::env::var("RUST_LOG").ok().as_deref());
+    let registry = tracing_subscriber::registry().with(filter);
+    let fmt = tracing_subscriber::fmt::layer().with_target(false);
+    let _ = if json { registry.with(fmt.json().flatten_event(true)).try_init() } else { registry.with(fmt).try_init() };
 }
 
 /// Upper bounds of the duration histograms, seconds.
@@ -116,5 +126,23 @@ impl Metrics {
         out.push_str("# TYPE uav_http_request_duration_seconds histogram\n");
         g.http_duration.render(&mut out, "uav_http_request_duration_seconds", "");
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use tracing::Level;
+
+    use super::log_filter;
+
+    #[test]
+    fn rust_log_sets_levels_per_target_and_defaults_to_info() {
+        let f = log_filter(Some("warn,uav_planner=debug"));
+        assert!(f.would_enable("uav_planner::service", &Level::DEBUG));
+        assert!(!f.would_enable("tower_http", &Level::INFO) && f.would_enable("tower_http", &Level::WARN));
+        for unset in [None, Some(""), Some(" ")] {
+            let f = log_filter(unset);
+            assert!(f.would_enable("tower_http", &Level::INFO) && !f.would_enable("uav_planner", &Level::DEBUG));
+        }
     }
 }
