@@ -138,6 +138,42 @@ impl EquirectangularFrame {
     }
 }
 
+impl Georef {
+    /// The georeference of a grid placed on Earth by one of its planar points.
+    ///
+    /// # Arguments
+    /// * `at` - the planar point, metres, in the grid's frame.
+    /// * `lat_deg`, `lon_deg` - its WGS 84 position, degrees.
+    pub fn anchored(at: Point2, lat_deg: f64, lon_deg: f64) -> Georef {
+        Georef {
+            crs: None,
+            geodetic_anchor: Some(GeodeticAnchor { x_m: at.x, y_m: at.y, lat_deg, lon_deg }),
+            projection: None,
+        }
+    }
+
+    /// The planar point (metres, the grid's frame) of a WGS 84 position.
+    ///
+    /// # Returns
+    /// `None` when the grid has no position on Earth.
+    pub fn planar_of(&self, lat_deg: f64, lon_deg: f64) -> Option<Point2> {
+        let anchor = self.geodetic_anchor?;
+        let frame = EquirectangularFrame::new(anchor.lat_deg, anchor.lon_deg);
+        Some(frame.forward(lon_deg, lat_deg) + anchor.planar())
+    }
+
+    /// The WGS 84 `(lat_deg, lon_deg)` of a planar point of the grid's frame.
+    ///
+    /// # Returns
+    /// `None` when the grid has no position on Earth.
+    pub fn lat_lon_of(&self, p: Point2) -> Option<(f64, f64)> {
+        let anchor = self.geodetic_anchor?;
+        let frame = EquirectangularFrame::new(anchor.lat_deg, anchor.lon_deg);
+        let (lon, lat) = frame.inverse(p - anchor.planar());
+        Some((lat, lon))
+    }
+}
+
 /// A regular geographic grid's geometry brought into metres.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProjectedGeometry {
