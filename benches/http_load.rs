@@ -16,9 +16,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
-use uav_planner::planning::synthetic::{generate, paper_preset};
 use uav_planner::planning::{Mission, PlanOptions, RunControl, plan_mission};
 use uav_planner::service::config::ServeArgs;
+use uav_planner::terrain::synthetic::{generate, paper_preset};
 
 fn example(name: &str) -> Value {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples").join(name);

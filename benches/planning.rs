@@ -12,8 +12,8 @@ use uav_planner::planning::abc::{AbcParams, run_abc};
 use uav_planner::planning::coordination::CoordinationState;
 use uav_planner::planning::hybrid::{StraightTrackObjective, WaypointFrame, optimal_search};
 use uav_planner::planning::mission::Mission;
-use uav_planner::planning::synthetic::{generate, paper_preset};
 use uav_planner::planning::{Grid, PlanOptions, RunControl, build_space, plan_mission};
+use uav_planner::terrain::synthetic::{generate, paper_preset};
 
 fn example(name: &str) -> Mission {
     let path = format!("{}/examples/{name}.json", env!("CARGO_MANIFEST_DIR"));

@@ -11,8 +11,8 @@
 use std::time::Instant;
 
 use uav_planner::planning::mission::{Algorithm, Mission, UavSpec, Xy};
-use uav_planner::planning::synthetic::{Base, SyntheticSpec, generate, paper_preset};
 use uav_planner::planning::{PlanOptions, RunControl, plan_mission};
+use uav_planner::terrain::synthetic::{Base, SyntheticSpec, generate, paper_preset};
 
 fn example(name: &str) -> Mission {
     let path = format!("{}/examples/{name}.json", env!("CARGO_MANIFEST_DIR"));

@@ -12,9 +12,9 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 
 use crate::planning::coordination::{CoordinationRequest, coordinate};
-use crate::planning::formats::{ReadLimits, read_terrain};
-use crate::planning::synthetic::{generate, paper_preset};
 use crate::planning::{Grid, Mission, PlanOptions, RunControl, plan_mission};
+use crate::terrain::formats::{ReadLimits, read_terrain};
+use crate::terrain::synthetic::{generate, paper_preset};
 
 /// Plans threat-avoiding 3D tracks for UAV teams and coordinates their arrival.
 #[derive(Debug, Parser)]

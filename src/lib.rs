@@ -3,18 +3,24 @@
 //! Plans threat-avoiding 3D tracks for teams of UAVs over real terrain and
 //! coordinates when they arrive.
 //!
-//! The crate has two halves and the dependencies point one way:
-//! `main -> service -> planning`.
-//! - [`planning`] is the pure core: terrain grids and their file formats, threats
+//! The dependencies point one way:
+//! `terrain -> planning -> export -> {service, report} -> main`.
+//! - [`terrain`] is the ground floor: the checked height grid, its file formats, its
+//!   CRS and geodesy, synthetic terrains.
+//! - [`planning`] is the pure core, the method: threats
 //!   and the fused terrain, the minimum threat surface, the track cost model, the
 //!   `astar`, `hybrid` (ABC + A*) and `optimal` planners, the flight-constraint
 //!   report and multi-UAV arrival coordination. It is synchronous and deterministic
 //!   and does no I/O: callers hand it bytes, a seed, a cancel flag and a progress
 //!   callback, and get plain owned data back.
+//! - [`export`] makes files from a plan: GeoJSON, KML, QGroundControl plans, layers
+//!   and the rendered map; pure as well.
 //! - `service` (the HTTP shell) stores terrains and jobs, runs the core on a worker
 //!   pool, and serves the REST API.
 
 pub mod cli;
+pub mod export;
 pub mod planning;
 pub mod report;
 pub mod service;
+pub mod terrain;

@@ -3,15 +3,13 @@
 
 use resvg::usvg::roxmltree;
 use serde_json::Value;
+use uav_planner::export::{ExportError, TangentPlane, geojson, kml, layers, qgc, render, turn_points};
 use uav_planner::planning::coordination::CoordinationState;
-use uav_planner::planning::export::{ExportError, TangentPlane, geojson, kml, layers, qgc, render, turn_points};
-use uav_planner::planning::formats::{ReadLimits, read_terrain};
 use uav_planner::planning::mission::Mission;
-use uav_planner::planning::synthetic::{Base, SyntheticSpec, generate};
-use uav_planner::planning::{
-    EquirectangularFrame, GeodeticAnchor, Georef, Grid, PlanOptions, PlanResult, PlanningSpace, RunControl,
-    build_space, plan_mission,
-};
+use uav_planner::planning::{PlanOptions, PlanResult, PlanningSpace, RunControl, build_space, plan_mission};
+use uav_planner::terrain::formats::{ReadLimits, read_terrain};
+use uav_planner::terrain::synthetic::{Base, SyntheticSpec, generate};
+use uav_planner::terrain::{EquirectangularFrame, GeodeticAnchor, Georef, Grid};
 
 fn terrain() -> Grid {
     let spec = SyntheticSpec {

@@ -4,11 +4,11 @@
 use proptest::prelude::*;
 use proptest::test_runner::{Config as ProptestConfig, RngSeed};
 use serde_json::Value;
-use uav_planner::planning::formats::{
+use uav_planner::terrain::formats::{
     FormatError, ReadLimits, TerrainFormat, detect_format, read_terrain, write_dsaa, write_dsbb, write_dsrb,
     write_esri_ascii, write_geotiff_f32,
 };
-use uav_planner::planning::{EquirectangularFrame, Grid, GridError, Point2};
+use uav_planner::terrain::{EquirectangularFrame, Grid, GridError, Point2};
 
 const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/dem");
 

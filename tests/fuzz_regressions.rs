@@ -9,9 +9,9 @@ use std::path::PathBuf;
 
 use uav_planner::planning::coordination::{CoordinationRequest, coordinate};
 use uav_planner::planning::endpoints::check_endpoints;
-use uav_planner::planning::formats::{ReadLimits, TerrainFormat, read_terrain, read_terrain_as};
 use uav_planner::planning::validate::validate_mission;
 use uav_planner::planning::{Grid, Mission, Point2};
+use uav_planner::terrain::formats::{ReadLimits, TerrainFormat, read_terrain, read_terrain_as};
 
 /// The committed inputs of one target, by file name (none when it found nothing).
 fn inputs(target: &str) -> Vec<(String, Vec<u8>)> {

@@ -763,12 +763,12 @@ fn request_schemas_match_the_core() {
     // A synthetic terrain: both base kinds, one peak (fields as a set: the kinds share some).
     let mut want = std::collections::BTreeSet::new();
     for base in [
-        uav_planner::planning::synthetic::paper_preset().base,
-        uav_planner::planning::synthetic::Base::Flat { height_m: 1.0 },
+        uav_planner::terrain::synthetic::paper_preset().base,
+        uav_planner::terrain::synthetic::Base::Flat { height_m: 1.0 },
     ] {
-        let mut spec = uav_planner::planning::synthetic::paper_preset();
+        let mut spec = uav_planner::terrain::synthetic::paper_preset();
         spec.base = base;
-        spec.peaks = vec![uav_planner::planning::synthetic::SyntheticPeak {
+        spec.peaks = vec![uav_planner::terrain::synthetic::SyntheticPeak {
             center: uav_planner::planning::mission::Xy { x: 1.0, y: 1.0 },
             height_m: 1.0,
             spread_m: uav_planner::planning::mission::Xy { x: 1.0, y: 1.0 },

@@ -179,7 +179,7 @@ async fn a_position_given_at_upload_places_a_projected_terrain() {
     // to the exported position is the planar one within the reported error.
     let start = &job["result"]["tracks"][0]["points"][0];
     let planar = (start["x"].as_f64().unwrap() - 400_000.0).hypot(start["y"].as_f64().unwrap() - 4_060_000.0);
-    let geodesic = uav_planner::planning::vincenty_distance_m(lat0, lon0, lat, lon);
+    let geodesic = uav_planner::terrain::vincenty_distance_m(lat0, lon0, lat, lon);
     assert!((planar - geodesic).abs() <= error_m, "planar {planar} m, geodesic {geodesic} m");
     assert!(lat > lat0 && lon > lon0, "north-east of the corner: {lat} {lon}");
 

@@ -8,9 +8,9 @@ use reqwest::StatusCode;
 use resvg::tiny_skia::Pixmap;
 use serde_json::{Value, json};
 use support::{TestServer, example, root};
-use uav_planner::planning::export::render::svg_to_png;
-use uav_planner::planning::formats::{ReadLimits, read_terrain};
+use uav_planner::export::render::svg_to_png;
 use uav_planner::service::api::exports::MAP_FONT;
+use uav_planner::terrain::formats::{ReadLimits, read_terrain};
 
 async fn fetch(s: &TestServer, path: &str) -> (StatusCode, Vec<u8>) {
     let r = s.client.get(s.url(path)).send().await.unwrap();

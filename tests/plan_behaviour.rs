@@ -7,8 +7,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use uav_planner::planning::coordination::CoordinationState;
 use uav_planner::planning::mission::Mission;
-use uav_planner::planning::synthetic::{generate, paper_preset};
 use uav_planner::planning::{Grid, PlanError, PlanOptions, Progress, RunControl, plan_mission};
+use uav_planner::terrain::synthetic::{generate, paper_preset};
 
 fn example(name: &str) -> Mission {
     let path = format!("{}/examples/{name}.json", env!("CARGO_MANIFEST_DIR"));

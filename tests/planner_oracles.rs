@@ -7,13 +7,13 @@ use std::collections::BinaryHeap;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use uav_planner::planning::grid::{Grid, Point2};
 use uav_planner::planning::hybrid::optimal_search;
 use uav_planner::planning::mission::{Algorithm, Mission};
 use uav_planner::planning::search::{OrdF64, astar_grid, lattice_distance};
 use uav_planner::planning::surface::{Surface, SurfaceParams};
 use uav_planner::planning::threat::{Threat, ThreatField};
 use uav_planner::planning::{PlanOptions, PlanningSpace, RunControl, plan_mission};
+use uav_planner::terrain::grid::{Grid, Point2};
 
 fn random_grid(rng: &mut ChaCha8Rng, cols: usize, rows: usize, nodata: f64) -> Grid {
     let heights = (0..cols * rows)

@@ -3,8 +3,8 @@
 
 use resvg::usvg;
 use uav_planner::planning::mission::{Mission, Xy};
-use uav_planner::planning::synthetic::{SyntheticSpec, generate, paper_preset};
 use uav_planner::report::{ReproduceInputs, ReproduceSettings, reproduce};
+use uav_planner::terrain::synthetic::{SyntheticSpec, generate, paper_preset};
 
 fn example(name: &str) -> Mission {
     let path = format!("{}/examples/{name}.json", env!("CARGO_MANIFEST_DIR"));

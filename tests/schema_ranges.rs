@@ -6,11 +6,11 @@
 use serde_json::{Value, json};
 use uav_planner::planning::Mission;
 use uav_planner::planning::coordination::{CoordinationRequest, coordinate};
-use uav_planner::planning::synthetic::validate_spec;
 use uav_planner::planning::validate::validate_mission;
 use uav_planner::service::api::missions::check_limits;
 use uav_planner::service::api::terrains::SyntheticRequest;
 use uav_planner::service::config::Limits;
+use uav_planner::terrain::synthetic::validate_spec;
 use utoipa::OpenApi;
 
 /// A numeric field: JSON pointer, dotted name, bounds, integer or not.

@@ -3,8 +3,8 @@
 //! with `dist` the 8-neighbour path length (the metric the slope limit is defined on).
 
 use proptest::prelude::*;
-use uav_planner::planning::grid::{Grid, Point2};
 use uav_planner::planning::surface::{MOVES, Surface, SurfaceParams, base_surface};
+use uav_planner::terrain::grid::{Grid, Point2};
 
 fn grid_strategy() -> impl Strategy<Value = Grid> {
     (2usize..9, 2usize..9, 10.0f64..60.0, 10.0f64..60.0).prop_flat_map(|(cols, rows, dx, dy)| {

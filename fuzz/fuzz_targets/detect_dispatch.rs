@@ -2,7 +2,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use uav_planner::planning::formats::{ReadLimits, detect_format, read_terrain};
+use uav_planner::terrain::formats::{ReadLimits, detect_format, read_terrain};
 
 fuzz_target!(|data: &[u8]| {
     uav_planner_fuzz::tolerate_caught_tiff_panics();
@@ -15,7 +15,7 @@ fuzz_target!(|data: &[u8]| {
         Err(e) => {
             // A message for the user, and UnknownFormat exactly when nothing was detected.
             assert!(!e.to_string().is_empty());
-            let unknown = matches!(e, uav_planner::planning::formats::FormatError::UnknownFormat);
+            let unknown = matches!(e, uav_planner::terrain::formats::FormatError::UnknownFormat);
             assert_eq!(unknown, detected.is_none());
         }
     }

@@ -3,7 +3,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use uav_planner::planning::formats::{ReadLimits, TerrainFormat, read_terrain_as};
+use uav_planner::terrain::formats::{ReadLimits, TerrainFormat, read_terrain_as};
 
 fuzz_target!(|data: &[u8]| {
     if let Ok(grid) = read_terrain_as(data, TerrainFormat::SurferDsaa, &ReadLimits::default()) {

@@ -7,15 +7,11 @@
 //! the command line, which has no limits, is held to.
 
 use super::coordination::Interval;
-use super::mission::Xy;
-use super::validate::FieldError;
+pub use crate::terrain::fields::{
+    COORD_M, Check, FieldError, HEIGHT_M, MAX_FEATURES, MAX_SEED, RADIUS_M, at_most, count_in, finite, height,
+    in_range, point, seed,
+};
 
-/// Largest `|x|`, `|y|` of any point, metres (beyond every projected frame).
-pub const COORD_M: f64 = 1e8;
-/// Largest `|height|` of a peak, altitude or synthetic base, metres.
-pub const HEIGHT_M: f64 = 1e5;
-/// Range of a radius or a peak spread, metres.
-pub const RADIUS_M: [f64; 2] = [1.0, 1e6];
 /// Range of an airspeed, m/s.
 pub const SPEED_MPS: [f64; 2] = [0.1, 1000.0];
 /// Range of a sequential arrival interval, seconds.
@@ -24,11 +20,6 @@ pub const INTERVAL_S: [f64; 2] = [0.0, 86_400.0];
 pub const TIME_BUDGET_S: [f64; 2] = [0.1, 86_400.0];
 /// Range of a coordination track length, metres.
 pub const TRACK_LENGTH_M: [f64; 2] = [1.0, 1e8];
-/// Largest seed: 2^53 - 1, the largest integer every JSON reader keeps exactly.
-pub const MAX_SEED: u64 = (1 << 53) - 1;
-/// Most threats, no-fly zones or synthetic peaks in one request (each costs a pass
-/// over the terrain).
-pub const MAX_FEATURES: usize = 100;
 /// Most UAVs in one mission without a server limit.
 pub const MAX_UAVS: usize = 10_000;
 /// Ranges of the planner's counts without a server limit.
@@ -46,74 +37,6 @@ pub const ID_MAX_LEN: usize = 64;
 /// The id pattern, as in the OpenAPI schema: it becomes a path segment of
 /// `uavs/{id}/mission.plan`, so no leading dot (no `.` or `..`).
 pub const ID_PATTERN: &str = "^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$";
-
-type Check = Result<(), FieldError>;
-
-/// A finite number.
-///
-/// # Errors
-/// NaN or an infinity.
-pub fn finite(field: &str, v: f64) -> Check {
-    if v.is_finite() { Ok(()) } else { Err(FieldError::new(field, "must be a finite number")) }
-}
-
-/// A number in `[lo, hi]`.
-///
-/// # Errors
-/// Outside it, or not finite.
-pub fn in_range(field: &str, v: f64, [lo, hi]: [f64; 2]) -> Check {
-    finite(field, v)?;
-    if v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(FieldError::new(field, format!("must be within [{lo}, {hi}], got {v}")))
-    }
-}
-
-/// A count in `[lo, hi]`.
-///
-/// # Errors
-/// Outside it.
-pub fn count_in(field: &str, v: usize, [lo, hi]: [usize; 2]) -> Check {
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(FieldError::new(field, format!("must be within [{lo}, {hi}], got {v}")))
-    }
-}
-
-/// At most `max` items.
-///
-/// # Errors
-/// More.
-pub fn at_most(field: &str, len: usize, max: usize) -> Check {
-    if len <= max { Ok(()) } else { Err(FieldError::new(field, format!("at most {max} items, got {len}"))) }
-}
-
-/// A seed in `[0, MAX_SEED]`.
-///
-/// # Errors
-/// Above it.
-pub fn seed(field: &str, v: u64) -> Check {
-    if v <= MAX_SEED { Ok(()) } else { Err(FieldError::new(field, format!("must be at most {MAX_SEED}, got {v}"))) }
-}
-
-/// A height in `[-HEIGHT_M, HEIGHT_M]`.
-///
-/// # Errors
-/// Outside it.
-pub fn height(field: &str, v: f64) -> Check {
-    in_range(field, v, [-HEIGHT_M, HEIGHT_M])
-}
-
-/// A point with both coordinates in `[-COORD_M, COORD_M]`.
-///
-/// # Errors
-/// Naming `field.x` or `field.y`.
-pub fn point(field: &str, p: Xy) -> Check {
-    in_range(&format!("{field}.x"), p.x, [-COORD_M, COORD_M])?;
-    in_range(&format!("{field}.y"), p.y, [-COORD_M, COORD_M])
-}
 
 /// An interval `{min, max}` with both ends in `range` and `min <= max`.
 ///

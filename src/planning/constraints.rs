@@ -10,7 +10,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::control::{CANCEL_POLL_SAMPLES, Canceled, RunControl};
-use super::grid::{Grid, Point2};
+use crate::terrain::grid::{Grid, Point2};
 
 /// Rounding allowance when comparing a measured value with its limit.
 pub const TOLERANCE: f64 = 1e-6;

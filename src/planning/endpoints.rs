@@ -12,10 +12,10 @@
 //!
 //! [`plan_mission`]: super::plan::plan_mission
 
-use super::grid::Grid;
 use super::mission::{Mission, Xy};
 use super::threat::{Threat, fused_height};
 use super::validate::FieldError;
+use crate::terrain::grid::Grid;
 
 /// The mission's points with the field names errors use: `target`, `uavs[i].start`
 /// (target first, then the starts in mission order).

@@ -13,9 +13,9 @@ use serde::{Deserialize, Serialize};
 
 use super::abc::{AbcError, AbcParams, AbcRun, Objective, run_abc};
 use super::control::{Canceled, RunControl};
-use super::grid::Point2;
 use super::search::{astar_grid, lattice_distance};
 use super::space::{PlanningSpace, SegmentCost};
+use crate::terrain::grid::Point2;
 
 /// Added to `J` per impassable sample of a straight track, so any passable
 /// candidate beats any blocked one while blocked ones still rank by how much.

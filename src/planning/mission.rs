@@ -6,30 +6,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::coordination::{Interval, default_interval, default_speed_range};
-use super::grid::Point2;
+use crate::terrain::grid::Point2;
 
-/// A planar position in the terrain's frame, metres.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Xy {
-    /// East, metres.
-    pub x: f64,
-    /// North, metres.
-    pub y: f64,
-}
-
-impl Xy {
-    /// As a vector.
-    pub fn point(self) -> Point2 {
-        Point2::new(self.x, self.y)
-    }
-}
-
-impl From<Point2> for Xy {
-    fn from(p: Point2) -> Xy {
-        Xy { x: p.x, y: p.y }
-    }
-}
+pub use crate::terrain::grid::Xy;
 
 /// One UAV of the team.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

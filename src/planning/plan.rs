@@ -11,7 +11,6 @@ use super::constraints::{Limits, check_track};
 use super::control::{Canceled, Phase, RunControl};
 use super::coordination::{CoordinationRequest, CoordinationUav, coordinate};
 use super::endpoints::check_endpoints;
-use super::grid::{Grid, GridError, Point2};
 use super::mission::{Algorithm, Mission, Xy};
 use super::planners::{PlannerFailure, UavPlan, plan_uav};
 use super::result::{PlanResult, SurfaceSummary, Track, TrackPoint};
@@ -19,6 +18,7 @@ use super::space::PlanningSpace;
 use super::surface::{Surface, SurfaceParams};
 use super::threat::{Threat, ThreatField, fused_heights};
 use super::validate::{FieldError, validate_mission};
+use crate::terrain::grid::{Grid, GridError, Point2};
 
 /// Why a mission has no result.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -5,11 +5,11 @@ use std::time::Instant;
 
 use super::abc::AbcError;
 use super::control::{Canceled, RunControl};
-use super::grid::Point2;
 use super::hybrid::{HybridParams, RunStats, WaypointFrame, abc_waypoints, optimal_search, refine};
 use super::mission::{Algorithm, PlannerParams};
 use super::search::{astar_grid, lattice_distance};
 use super::space::PlanningSpace;
+use crate::terrain::grid::Point2;
 
 /// What a planner found for one UAV.
 #[derive(Debug, Clone, PartialEq)]

@@ -6,8 +6,8 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use super::control::{Canceled, RunControl};
-use super::grid::Point2;
 use super::surface::{MOVES, Surface};
+use crate::terrain::grid::Point2;
 
 /// How often (in expansions) a search polls the cancel flag. An expansion costs up
 /// to eight edge costs, each O(threats) the first time, so the interval is kept

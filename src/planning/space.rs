@@ -5,9 +5,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::{Deserialize, Serialize};
 
-use super::grid::Point2;
 use super::surface::Surface;
 use super::threat::ThreatField;
+use crate::terrain::grid::Point2;
 
 /// The four numbers every track reports (SPEC 4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -1,21 +1,10 @@
 //! Threats, the fused terrain and the threat cost (SPEC 2).
 
-use rayon::prelude::*;
-
 use super::control::{CANCEL_POLL_SAMPLES, Canceled, RunControl};
-use super::grid::{Grid, GridError, Point2};
 use super::mission::ThreatSpec;
-
-/// A threat mountain's peak: `h * exp(-((x-x0)/sx)^2 - ((y-y0)/sy)^2)`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Peak {
-    /// Peak height, metres (same datum as the DEM).
-    pub height: f64,
-    /// Spread east, metres.
-    pub sx: f64,
-    /// Spread north, metres.
-    pub sy: f64,
-}
+use crate::terrain::grid::{Grid, GridError, Point2};
+pub use crate::terrain::peaks::Peak;
+use crate::terrain::peaks::{self, PlacedPeak};
 
 /// A resolved threat: every default applied.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,79 +37,34 @@ impl Threat {
     }
 }
 
-/// `z(x,y) = max(z_dem(x,y), sum_i peak_i(x,y))` at every cell centre (SPEC 2);
-/// no-data cells stay no-data.
-///
-/// A peak is separable, `h exp(-u^2 - v^2) = h exp(-u^2) exp(-v^2)`, so each peak's
-/// factors are computed once per column and once per row.
-///
-/// Complexity: O(cells * peaks + (cols + rows) * peaks), rows in parallel.
+/// The threat mountains' peaks with their centres.
+fn placed_peaks(threats: &[Threat]) -> impl Iterator<Item = PlacedPeak> + '_ {
+    threats.iter().filter_map(|t| t.peak.map(|p| (t.center, p)))
+}
+
+/// The DEM with the threat mountains fused in (SPEC 2), see [`peaks::fuse_peaks`].
 ///
 /// # Errors
 /// Only if the DEM itself was invalid (never for a checked grid).
 pub fn fuse_peaks(dem: &Grid, threats: &[Threat]) -> Result<Grid, GridError> {
-    match fused_heights(dem, threats, &RunControl::unattended()) {
-        Ok(values) => dem.with_values(values),
-        Err(Canceled) => unreachable!("an unattended fusion is never canceled"),
-    }
+    peaks::fuse_peaks(dem, &placed_peaks(threats).collect::<Vec<_>>())
 }
 
-/// The heights of [`fuse_peaks`], row-major, polling the cancel flag of `ctl` every
-/// [`CANCEL_POLL_SAMPLES`] / peaks cells (the work per cell is one term per peak).
+/// The heights of [`fuse_peaks`], row-major, polling the cancel flag of `ctl` once per
+/// peak and every [`CANCEL_POLL_SAMPLES`] / peaks cells.
 ///
 /// # Errors
 /// [`Canceled`] when the flag is set.
 pub fn fused_heights(dem: &Grid, threats: &[Threat], ctl: &RunControl) -> Result<Vec<f64>, Canceled> {
-    let peaks: Vec<(Point2, Peak)> = threats.iter().filter_map(|t| t.peak.map(|p| (t.center, p))).collect();
-    if peaks.is_empty() {
-        return Ok(dem.heights().to_vec());
-    }
-    let (cols, rows) = (dem.cols(), dem.rows());
-    // Per peak: h exp(-u^2) per column, exp(-v^2) per row.
-    let (mut across, mut along) = (Vec::with_capacity(peaks.len()), Vec::with_capacity(peaks.len()));
-    for (p0, pk) in &peaks {
-        ctl.checkpoint()?;
-        across.push(
-            (0..cols).map(|c| pk.height * peak_factor(dem.cell_center(c, 0).x - p0.x, pk.sx)).collect::<Vec<_>>(),
-        );
-        along.push((0..rows).map(|r| peak_factor(dem.cell_center(0, r).y - p0.y, pk.sy)).collect::<Vec<_>>());
-    }
-    let cells_per_poll = (CANCEL_POLL_SAMPLES / peaks.len()).max(1);
-    let mut values = dem.heights().to_vec();
-    values.par_chunks_mut(cols).enumerate().try_for_each(|(row, line)| {
-        for (chunk, part) in line.chunks_mut(cells_per_poll).enumerate() {
-            ctl.checkpoint()?;
-            for (k, z) in part.iter_mut().enumerate() {
-                let col = chunk * cells_per_poll + k;
-                if !z.is_nan() {
-                    let z_peaks: f64 = across.iter().zip(&along).map(|(a, b)| a[col] * b[row]).sum();
-                    *z = z.max(z_peaks);
-                }
-            }
-        }
-        Ok(())
-    })?;
-    Ok(values)
-}
-
-/// `exp(-(d / spread)^2)`.
-fn peak_factor(d: f64, spread: f64) -> f64 {
-    let u = d / spread;
-    (-(u * u)).exp()
+    let placed: Vec<PlacedPeak> = placed_peaks(threats).collect();
+    peaks::fused_heights(dem, &placed, CANCEL_POLL_SAMPLES, || ctl.checkpoint())
 }
 
 /// The fused height of one cell, as [`fuse_peaks`] computes it (`NaN` on no-data).
 ///
 /// Complexity: O(peaks).
 pub fn fused_height(dem: &Grid, threats: &[Threat], col: usize, row: usize) -> f64 {
-    let z = dem.heights()[dem.index(col, row)];
-    let c = dem.cell_center(col, row);
-    let z_peaks: f64 = threats
-        .iter()
-        .filter_map(|t| t.peak.map(|pk| (t.center, pk)))
-        .map(|(p0, pk)| pk.height * peak_factor(c.x - p0.x, pk.sx) * peak_factor(c.y - p0.y, pk.sy))
-        .sum();
-    if z.is_nan() { z } else { z.max(z_peaks) }
+    peaks::fused_height(dem, placed_peaks(threats), col, row)
 }
 
 #[derive(Debug, Clone, Copy)]

@@ -6,22 +6,7 @@ use std::collections::HashSet;
 use super::bounds::{self as b, at_most, count_in, height, in_range, interval, point};
 use super::mission::Mission;
 
-/// A mission field that is wrong, and why. The service answers it as a `422`.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{field}: {reason}")]
-pub struct FieldError {
-    /// JSON path of the field, e.g. `uavs[2].speed_mps.min`.
-    pub field: String,
-    /// What is wrong with it, in words for the user.
-    pub reason: String,
-}
-
-impl FieldError {
-    /// Builds a field error.
-    pub fn new(field: impl Into<String>, reason: impl Into<String>) -> FieldError {
-        FieldError { field: field.into(), reason: reason.into() }
-    }
-}
+pub use crate::terrain::fields::FieldError;
 
 type Check = Result<(), FieldError>;
 

@@ -3,9 +3,9 @@
 
 use std::fmt::Write;
 
+use crate::export::render::track_colour;
+use crate::export::xml_escape;
 use crate::planning::coordination::{Coordination, CoordinationState};
-use crate::planning::export::render::track_colour;
-use crate::planning::export::xml_escape;
 
 /// One curve of a line chart.
 #[derive(Debug, Clone, PartialEq)]

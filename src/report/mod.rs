@@ -24,8 +24,8 @@ pub mod figures;
 use std::fmt::Write;
 use std::time::Instant;
 
+use crate::export::render::render_svg;
 use crate::planning::coordination::{Coordination, CoordinationState};
-use crate::planning::export::render::render_svg;
 use crate::planning::mission::{Algorithm, Mission};
 use crate::planning::{Grid, PlanError, PlanOptions, PlanResult, RunControl, build_space, plan_mission};
 

@@ -2,7 +2,7 @@
 //!
 //! A semaphore counted in KiB: an upload reserves its declared body size before
 //! the body is received, then tops the reservation up to its estimated decode
-//! footprint (the body plus [`crate::planning::formats::decode_footprint`]) before
+//! footprint (the body plus [`crate::terrain::formats::decode_footprint`]) before
 //! it is parsed, and holds it until the terrain is stored. A reservation that
 //! cannot be had within [`WAIT`] is a 503 `decode_budget_full` with `Retry-After`;
 //! one larger than the whole budget is refused by name.

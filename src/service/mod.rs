@@ -26,7 +26,7 @@ use std::sync::atomic::AtomicBool;
 use anyhow::{Context, Result};
 use tokio::sync::{Semaphore, broadcast, oneshot};
 
-use crate::planning::synthetic::paper_preset;
+use crate::terrain::synthetic::paper_preset;
 use config::ServeArgs;
 use jobs::scheduler::Scheduler;
 use jobs::{Jobs, JobsConfig, Wake};

@@ -5,8 +5,8 @@ mod shaping;
 pub use shaping::{base_surface, limit_slope, smooth_terrain};
 
 use super::control::{Canceled, RunControl};
-use super::grid::{Grid, Point2, bilinear};
 use super::mission::NoFlyZone;
+use crate::terrain::grid::{Grid, Point2, bilinear};
 
 /// The eight moves, counter-clockwise from east: `(dcol, drow)`. Move `d + 4` is the
 /// reverse of move `d`.

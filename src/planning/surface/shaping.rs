@@ -3,7 +3,7 @@
 
 use super::SurfaceParams;
 use crate::planning::control::{Canceled, RunControl};
-use crate::planning::grid::Grid;
+use crate::terrain::grid::Grid;
 
 /// `S0 = max(smooth(z), z) + clearance` at every cell, `-inf` under no-data (SPEC 3
 /// step 1; see [`smooth_terrain`] for the smoothing operator).

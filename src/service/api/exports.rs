@@ -13,7 +13,7 @@ use axum::http::header;
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 
-use crate::planning::export::{ExportError, geojson, kml, layers, qgc, render};
+use crate::export::{ExportError, geojson, kml, layers, qgc, render};
 use crate::planning::{Grid, Mission, PlanError, PlanResult, PlanningSpace, RunControl, build_space_with};
 use crate::service::error::{ApiError, Code, Problem};
 use crate::service::state::AppState;

@@ -12,13 +12,13 @@ use tokio::io::AsyncWriteExt;
 
 use super::extract::{ApiJson, ApiQuery, is_json, too_large};
 use super::views::{TerrainList, TerrainView};
-use crate::planning::formats::{ReadLimits, decode_footprint};
-use crate::planning::synthetic::{SyntheticSpec, generate_footprint, validate_spec};
 use crate::service::budget::DecodeReservation;
 use crate::service::error::{ApiError, Code, Problem};
 use crate::service::state::AppState;
 use crate::service::store::TerrainRecord;
 use crate::service::store::files::{AnchorPoint, AnchorRequest, TerrainError};
+use crate::terrain::formats::{ReadLimits, decode_footprint};
+use crate::terrain::synthetic::{SyntheticSpec, generate_footprint, validate_spec};
 
 /// The routes.
 pub fn router() -> Router<AppState> {

@@ -4,7 +4,7 @@ use serde::Serialize;
 use serde_json::value::RawValue;
 use utoipa::ToSchema;
 
-use crate::planning::export::TangentPlane;
+use crate::export::TangentPlane;
 use crate::planning::{Georef, Point2};
 use crate::service::error::Problem;
 use crate::service::store::{Job, JobKind, JobStatus, Millis, TerrainRecord};

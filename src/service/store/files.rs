@@ -9,10 +9,10 @@ use std::sync::{Arc, Mutex};
 use sha2::{Digest, Sha256};
 
 use super::{StoreError, TerrainRecord, TerrainStore, now_ms};
-use crate::planning::export::TangentPlane;
-use crate::planning::formats::{FormatError, ReadLimits, read_terrain};
-use crate::planning::synthetic::{SyntheticSpec, generate};
+use crate::export::TangentPlane;
 use crate::planning::{GeodeticAnchor, Grid, GridError, Point2};
+use crate::terrain::formats::{FormatError, ReadLimits, read_terrain};
+use crate::terrain::synthetic::{SyntheticSpec, generate};
 
 /// How many parsed grids stay in memory.
 const CACHE_ENTRIES: usize = 8;

@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 
 use super::text::{self, Tokens};
 use super::{FormatError, ReadLimits, TerrainFormat, flip_rows};
-use crate::planning::grid::{Grid, Point2};
+use crate::terrain::grid::{Grid, Point2};
 
 const FORMAT: TerrainFormat = TerrainFormat::EsriAscii;
 

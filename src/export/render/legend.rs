@@ -2,12 +2,12 @@
 
 use std::fmt::Write;
 
-use super::super::super::coordination::CoordinationState;
-use super::super::super::grid::Grid;
-use super::super::super::mission::Mission;
-use super::super::super::result::PlanResult;
 use super::super::{flight_timing, xml_escape};
 use super::{View, track_colour};
+use crate::planning::coordination::CoordinationState;
+use crate::planning::mission::Mission;
+use crate::planning::result::PlanResult;
+use crate::terrain::grid::Grid;
 
 fn nice_length(max_m: f64) -> f64 {
     let p = 10f64.powf(max_m.log10().floor());

@@ -11,10 +11,10 @@
 //! `NODATA_value` (the planner holds a finite surface there, but the cells are
 //! impassable and have no terrain to show).
 
-use super::super::control::{CANCEL_POLL_SAMPLES, RunControl};
-use super::super::formats::write_esri_ascii;
-use super::super::space::PlanningSpace;
 use super::ExportError;
+use crate::planning::control::{CANCEL_POLL_SAMPLES, RunControl};
+use crate::planning::space::PlanningSpace;
+use crate::terrain::formats::write_esri_ascii;
 
 /// Which layer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -6,10 +6,10 @@
 
 use std::fmt::Write;
 
-use super::super::grid::Georef;
-use super::super::result::PlanResult;
 use super::render::track_colour;
 use super::{ExportError, TangentPlane, flight_timing, xml_escape};
+use crate::planning::result::PlanResult;
+use crate::terrain::grid::Georef;
 
 /// The tracks of a result as KML 2.2 (see the module doc).
 ///

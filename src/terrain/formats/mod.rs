@@ -16,7 +16,7 @@
 //! allocates, never panics, and reports what is wrong and where in a
 //! [`FormatError`] whose message can be shown to an end user as is.
 //! A geographic GeoTIFF (degrees) is projected to metres on load (see
-//! [`crate::planning::geo`]).
+//! [`crate::terrain::geo`]).
 
 mod bytes;
 mod dsaa;
@@ -222,18 +222,18 @@ pub fn detect_format(bytes: &[u8]) -> Option<TerrainFormat> {
 ///
 /// # Returns
 /// The checked grid (in metres; a geographic GeoTIFF is projected, see
-/// [`crate::planning::geo`]) and the detected format.
+/// [`crate::terrain::geo`]) and the detected format.
 ///
 /// # Errors
 /// [`FormatError::UnknownFormat`] when [`detect_format`] finds nothing; otherwise the
 /// format's reader's error: syntax, header, truncation, unsupported feature, or
 /// [`FormatError::Grid`] (e.g. [`GridError::TooManyCells`], [`GridError::AllNoData`],
 /// [`GridError::InfiniteHeight`], or [`GridError::Geometry`] when the grid, after any
-/// projection, breaks a bound of [`crate::planning::grid::check_cell_geometry`]).
+/// projection, breaks a bound of [`crate::terrain::grid::check_cell_geometry`]).
 ///
 /// # Example
 /// ```
-/// use uav_planner::planning::formats::{ReadLimits, TerrainFormat, read_terrain};
+/// use uav_planner::terrain::formats::{ReadLimits, TerrainFormat, read_terrain};
 /// let asc = b"ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 10\nNODATA_value -9999\n\
 ///             3 4\n1 -9999\n";
 /// let (grid, format) = read_terrain(asc, &ReadLimits::default()).unwrap();

@@ -18,6 +18,29 @@ pub use geometry::{CellGeometryError, MAX_CELL_ASPECT, MAX_CELL_M, MAX_EXTENT_M,
 /// A planar point or vector in the terrain's frame (metres: x east, y north).
 pub type Point2 = Vector2<f64>;
 
+/// A planar position in the terrain's frame, metres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Xy {
+    /// East, metres.
+    pub x: f64,
+    /// North, metres.
+    pub y: f64,
+}
+
+impl Xy {
+    /// As a vector.
+    pub fn point(self) -> Point2 {
+        Point2::new(self.x, self.y)
+    }
+}
+
+impl From<Point2> for Xy {
+    fn from(p: Point2) -> Xy {
+        Xy { x: p.x, y: p.y }
+    }
+}
+
 /// Why a grid could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GridError {

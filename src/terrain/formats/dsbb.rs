@@ -6,7 +6,7 @@
 use super::bytes::{LeReader, f32_values};
 use super::dsaa::{axis_from_nodes, node_ranges, z_limits};
 use super::{FormatError, ReadLimits, SURFER_BLANK, TerrainFormat, surfer_blank};
-use crate::planning::grid::{Grid, Point2};
+use crate::terrain::grid::{Grid, Point2};
 
 const FORMAT: TerrainFormat = TerrainFormat::SurferDsbb;
 

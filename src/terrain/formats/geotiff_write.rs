@@ -6,7 +6,7 @@ use tiff::encoder::{TiffEncoder, colortype::Gray32Float};
 use tiff::tags::Tag;
 
 use super::{FormatError, TerrainFormat};
-use crate::planning::grid::Grid;
+use crate::terrain::grid::Grid;
 
 /// The GeoKey directory for a grid: pixel-is-area, and for a file CRS given as
 /// `EPSG:<code>` on a grid that was not re-projected, a projected CRS with that code.

@@ -3,10 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::bounds::{self as b, at_most, count_in, height, in_range, point};
-use super::grid::{Grid, GridError, Point2, check_cell_geometry};
-use super::mission::Xy;
-use super::validate::FieldError;
+use super::fields::{self as b, FieldError, at_most, count_in, height, in_range, point};
+use super::grid::{Grid, GridError, Point2, Xy, check_cell_geometry};
+use super::peaks::{Peak, PlacedPeak, fuse_peaks};
 
 /// The base relief.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -165,18 +164,12 @@ pub fn generate(spec: &SyntheticSpec, max_cells: u64) -> Result<Grid, GridError>
     }
     let mut grid = Grid::new(spec.cols, spec.rows, spec.cell_m, spec.cell_m, origin, heights)?;
     if !spec.peaks.is_empty() {
-        let threats: Vec<_> = spec
+        let peaks: Vec<PlacedPeak> = spec
             .peaks
             .iter()
-            .map(|p| super::threat::Threat {
-                id: String::new(),
-                center: p.center.point(),
-                radius: 0.0,
-                weight: 0.0,
-                peak: Some(super::threat::Peak { height: p.height_m, sx: p.spread_m.x, sy: p.spread_m.y }),
-            })
+            .map(|p| (p.center.point(), Peak { height: p.height_m, sx: p.spread_m.x, sy: p.spread_m.y }))
             .collect();
-        grid = super::threat::fuse_peaks(&grid, &threats)?;
+        grid = fuse_peaks(&grid, &peaks)?;
     }
     Ok(grid)
 }

@@ -19,9 +19,9 @@
 
 use serde_json::{Value, json};
 
-use super::super::grid::Georef;
-use super::super::result::{PlanResult, Track, TrackPoint};
 use super::{ExportError, FlightTiming, TangentPlane, flight_timing, track_of, turn_points};
+use crate::planning::result::{PlanResult, Track, TrackPoint};
+use crate::terrain::grid::Georef;
 
 /// `MAV_CMD_NAV_WAYPOINT`.
 pub const NAV_WAYPOINT: u32 = 16;

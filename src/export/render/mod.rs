@@ -23,12 +23,12 @@ use std::sync::Arc;
 
 use resvg::{tiny_skia, usvg};
 
-use super::super::grid::{Grid, Point2};
-use super::super::mission::Mission;
-use super::super::result::PlanResult;
-use super::super::space::PlanningSpace;
-use super::super::threat::Threat;
 use super::{ExportError, xml_escape};
+use crate::planning::mission::Mission;
+use crate::planning::result::PlanResult;
+use crate::planning::space::PlanningSpace;
+use crate::planning::threat::Threat;
+use crate::terrain::grid::{Grid, Point2};
 
 /// Largest number of shading blocks along the terrain's longer side (trades SVG
 /// size against shading detail; 120 keeps the paper terrain's map near 150 kB).

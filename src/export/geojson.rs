@@ -21,9 +21,9 @@
 
 use serde_json::{Value, json};
 
-use super::super::grid::Georef;
-use super::super::result::PlanResult;
 use super::{TangentPlane, flight_timing, point_times};
+use crate::planning::result::PlanResult;
+use crate::terrain::grid::Georef;
 
 /// The tracks of a result as GeoJSON (see the module doc).
 ///

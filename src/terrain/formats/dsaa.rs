@@ -18,7 +18,7 @@ use std::fmt::Write as _;
 use super::esri::fmt_num;
 use super::text::{self, Tokens};
 use super::{FormatError, ReadLimits, SURFER_BLANK, TerrainFormat, surfer_blank};
-use crate::planning::grid::{Grid, Point2};
+use crate::terrain::grid::{Grid, Point2};
 
 const FORMAT: TerrainFormat = TerrainFormat::SurferDsaa;
 

@@ -3,8 +3,8 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-use super::super::super::grid::Grid;
 use super::{MAX_BLOCKS, SHADE_EXAGGERATION, View};
+use crate::terrain::grid::Grid;
 
 pub(super) const TINT: [(f64, [f64; 3]); 5] = [
     (0.0, [0.36, 0.60, 0.35]),

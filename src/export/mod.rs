@@ -52,10 +52,10 @@ pub mod layers;
 pub mod qgc;
 pub mod render;
 
-use super::coordination::CoordinationState;
-use super::geo::EquirectangularFrame;
-use super::grid::{Georef, Grid, GridError, Point2, Projection};
-use super::result::{PlanResult, Track, TrackPoint};
+use crate::planning::coordination::CoordinationState;
+use crate::planning::result::{PlanResult, Track, TrackPoint};
+use crate::terrain::geo::EquirectangularFrame;
+use crate::terrain::grid::{Georef, Grid, GridError, Point2, Projection};
 
 /// Why an export cannot be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -82,8 +82,8 @@ pub enum ExportError {
     Canceled,
 }
 
-impl From<super::control::Canceled> for ExportError {
-    fn from(_: super::control::Canceled) -> Self {
+impl From<crate::planning::control::Canceled> for ExportError {
+    fn from(_: crate::planning::control::Canceled) -> Self {
         ExportError::Canceled
     }
 }
@@ -198,7 +198,7 @@ pub fn flight_timing(result: &PlanResult, track: &Track) -> FlightTiming {
     }
     let earliest = arrival.map(|a| a.window_s.min).filter(|t| *t > 0.0);
     // Without a window (never for a planned result) fall back to the default vmax.
-    let speed_mps = earliest.map_or(super::coordination::default_speed_range().max, |t| track.length_m / t);
+    let speed_mps = earliest.map_or(crate::planning::coordination::default_speed_range().max, |t| track.length_m / t);
     FlightTiming { speed_mps, arrival_time_s: track.length_m / speed_mps, coordinated: false }
 }
 
@@ -325,7 +325,7 @@ mod tests {
 
     #[test]
     fn a_given_anchor_measures_its_error_over_the_extent() {
-        let anchor = super::super::grid::GeodeticAnchor { x_m: 0.0, y_m: 0.0, lat_deg: 45.0, lon_deg: 7.0 };
+        let anchor = crate::terrain::grid::GeodeticAnchor { x_m: 0.0, y_m: 0.0, lat_deg: 45.0, lon_deg: 7.0 };
         let georef = Georef { geodetic_anchor: Some(anchor), ..Georef::default() };
         let small = TangentPlane::new(&georef, Point2::new(0.0, 0.0), Point2::new(1000.0, 1000.0)).unwrap();
         let large = TangentPlane::new(&georef, Point2::new(0.0, 0.0), Point2::new(50_000.0, 50_000.0)).unwrap();
@@ -344,7 +344,7 @@ mod tests {
         // a UTM-like terrain: the same geometry 400 km east and 4,060 km north
         let (lat, lon) = (36.68, -88.12);
         let at = |x_m, y_m| {
-            let anchor = super::super::grid::GeodeticAnchor { x_m, y_m, lat_deg: lat, lon_deg: lon };
+            let anchor = crate::terrain::grid::GeodeticAnchor { x_m, y_m, lat_deg: lat, lon_deg: lon };
             Georef { geodetic_anchor: Some(anchor), ..Georef::default() }
         };
         let near = TangentPlane::new(&at(0.0, 0.0), Point2::new(0.0, 0.0), Point2::new(6570.0, 4590.0)).unwrap();

@@ -11,7 +11,7 @@
 use super::bytes::{LeReader, f64_values};
 use super::dsaa::z_limits;
 use super::{FormatError, ReadLimits, SURFER_BLANK, TerrainFormat, surfer_blank};
-use crate::planning::grid::{Grid, Point2};
+use crate::terrain::grid::{Grid, Point2};
 
 const FORMAT: TerrainFormat = TerrainFormat::SurferDsrb;
 const TAG_DSRB: i32 = i32::from_le_bytes(*b"DSRB");

@@ -7,7 +7,7 @@
 //! of the upper-left pixel (pixel-is-point, `GTRasterTypeGeoKey = 2`, is shifted by
 //! half a cell, as GDAL does). TIFF row 0 is north and is flipped. `GDAL_NODATA`
 //! (42113) marks no-data. A geographic raster (`GTModelTypeGeoKey = 2`) is projected
-//! to metres (see [`crate::planning::geo`]).
+//! to metres (see [`crate::terrain::geo`]).
 
 use std::io::Cursor;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -17,8 +17,8 @@ use tiff::tags::Tag;
 use tiff::{ColorType, TiffError};
 
 use super::{FormatError, ReadLimits, TerrainFormat, flip_rows};
-use crate::planning::geo::project_geographic;
-use crate::planning::grid::{Georef, Grid, Point2};
+use crate::terrain::geo::project_geographic;
+use crate::terrain::grid::{Georef, Grid, Point2};
 
 const FORMAT: TerrainFormat = TerrainFormat::GeoTiff;
 

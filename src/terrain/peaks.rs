@@ -1,0 +1,98 @@
+//! Peaks fused into a terrain by `max` (SPEC 2): the threat mountains of a mission
+//! and the peaks of a synthetic terrain.
+
+use rayon::prelude::*;
+
+use super::grid::{Grid, GridError, Point2};
+
+/// A peak: `h * exp(-((x-x0)/sx)^2 - ((y-y0)/sy)^2)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Peak {
+    /// Peak height, metres (same datum as the DEM).
+    pub height: f64,
+    /// Spread east, metres.
+    pub sx: f64,
+    /// Spread north, metres.
+    pub sy: f64,
+}
+
+/// A peak and its centre, planar metres.
+pub type PlacedPeak = (Point2, Peak);
+
+/// `z(x,y) = max(z_dem(x,y), sum_i peak_i(x,y))` at every cell centre (SPEC 2);
+/// no-data cells stay no-data.
+///
+/// Complexity: O(cells * peaks + (cols + rows) * peaks), rows in parallel.
+///
+/// # Errors
+/// Only if the DEM itself was invalid (never for a checked grid).
+pub fn fuse_peaks(dem: &Grid, peaks: &[PlacedPeak]) -> Result<Grid, GridError> {
+    let never = || Ok::<(), std::convert::Infallible>(());
+    match fused_heights(dem, peaks, usize::MAX, never) {
+        Ok(values) => dem.with_values(values),
+        Err(infallible) => match infallible {},
+    }
+}
+
+/// The heights of [`fuse_peaks`], row-major, calling `checkpoint` once per peak and
+/// every `poll_samples / peaks` cells (the work per cell is one term per peak); an
+/// error from it stops the fusion.
+///
+/// A peak is separable, `h exp(-u^2 - v^2) = h exp(-u^2) exp(-v^2)`, so each peak's
+/// factors are computed once per column and once per row.
+///
+/// # Errors
+/// The first error `checkpoint` returns.
+pub fn fused_heights<E: Send>(
+    dem: &Grid,
+    peaks: &[PlacedPeak],
+    poll_samples: usize,
+    checkpoint: impl Fn() -> Result<(), E> + Sync,
+) -> Result<Vec<f64>, E> {
+    if peaks.is_empty() {
+        return Ok(dem.heights().to_vec());
+    }
+    let (cols, rows) = (dem.cols(), dem.rows());
+    // Per peak: h exp(-u^2) per column, exp(-v^2) per row.
+    let (mut across, mut along) = (Vec::with_capacity(peaks.len()), Vec::with_capacity(peaks.len()));
+    for (p0, pk) in peaks {
+        checkpoint()?;
+        across.push(
+            (0..cols).map(|c| pk.height * peak_factor(dem.cell_center(c, 0).x - p0.x, pk.sx)).collect::<Vec<_>>(),
+        );
+        along.push((0..rows).map(|r| peak_factor(dem.cell_center(0, r).y - p0.y, pk.sy)).collect::<Vec<_>>());
+    }
+    let cells_per_poll = (poll_samples / peaks.len()).max(1);
+    let mut values = dem.heights().to_vec();
+    values.par_chunks_mut(cols).enumerate().try_for_each(|(row, line)| {
+        for (chunk, part) in line.chunks_mut(cells_per_poll).enumerate() {
+            checkpoint()?;
+            for (k, z) in part.iter_mut().enumerate() {
+                let col = chunk * cells_per_poll + k;
+                if !z.is_nan() {
+                    let z_peaks: f64 = across.iter().zip(&along).map(|(a, b)| a[col] * b[row]).sum();
+                    *z = z.max(z_peaks);
+                }
+            }
+        }
+        Ok(())
+    })?;
+    Ok(values)
+}
+
+/// `exp(-(d / spread)^2)`.
+fn peak_factor(d: f64, spread: f64) -> f64 {
+    let u = d / spread;
+    (-(u * u)).exp()
+}
+
+/// The fused height of one cell, as [`fuse_peaks`] computes it (`NaN` on no-data).
+///
+/// Complexity: O(peaks).
+pub fn fused_height(dem: &Grid, peaks: impl Iterator<Item = PlacedPeak>, col: usize, row: usize) -> f64 {
+    let z = dem.heights()[dem.index(col, row)];
+    let c = dem.cell_center(col, row);
+    let z_peaks: f64 =
+        peaks.map(|(p0, pk)| pk.height * peak_factor(c.x - p0.x, pk.sx) * peak_factor(c.y - p0.y, pk.sy)).sum();
+    if z.is_nan() { z } else { z.max(z_peaks) }
+}
