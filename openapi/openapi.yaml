@@ -436,7 +436,10 @@ paths:
     get:
       tags:
       - exports
-      summary: 'Tracks as a GeoJSON FeatureCollection: one LineString Z per UAV, with per-point times.'
+      summary: |-
+        Tracks as an RFC 7946 GeoJSON FeatureCollection: one LineString per UAV,
+        `[lon, lat, h]` with `h` the height above the WGS 84 ellipsoid (AMSL + EGM96
+        geoid undulation), with per-point times.
       operationId: tracks_geojson
       parameters:
       - name: id
@@ -471,7 +474,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Past --export-timeout (`export_timeout`)
+          description: The terrain has no geodetic origin (`no_geodetic_origin`), or past --export-timeout
           content:
             application/problem+json:
               schema:
@@ -519,6 +522,56 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: The terrain has no geodetic origin, or past --export-timeout
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/jobs/{id}/tracks.planar.json:
+    get:
+      tags:
+      - exports
+      summary: |-
+        The same tracks in the terrain's planar frame (`[x, y, z]` metres; not GeoJSON):
+        a FeatureCollection-shaped JSON with `"coordinates": "planar"` and `"crs"`, for
+        any terrain, positioned or not.
+      operationId: tracks_planar
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: Planar tracks
+          content:
+            application/json:
+              schema:
+                type: object
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Past --export-timeout (`export_timeout`)
           content:
             application/problem+json:
               schema:
@@ -1376,10 +1429,10 @@ components:
           - 'null'
           description: The mission as submitted.
         result:
-          type:
-          - object
-          - 'null'
-          description: The plan result (tracks, coordination, surface, seed), when succeeded.
+          oneOf:
+          - $ref: '#/components/schemas/PlanResult'
+            description: The plan result (tracks, coordination, surface, seed), when succeeded.
+          - type: 'null'
     Mission:
       type: object
       description: |-
@@ -1481,6 +1534,39 @@ components:
         spread_m:
           $ref: '#/components/schemas/Spread'
           description: Spreads, metres.
+    PlanResult:
+      type: object
+      description: The result of a succeeded mission job.
+      required:
+      - tracks
+      - coordination
+      - surface
+      - seed
+      properties:
+        tracks:
+          type: array
+          items:
+            $ref: '#/components/schemas/Track'
+          description: One track per UAV, in mission order.
+        coordination:
+          type: object
+          description: 'Arrival coordination: `state`, `arrivals`, `interval_s`, `conflicts`.'
+        surface:
+          $ref: '#/components/schemas/SurfaceSummary'
+          description: The surface.
+        seed:
+          type: integer
+          format: int64
+          description: The seed every stochastic step drew from.
+          minimum: 0
+        timings_ms:
+          type: object
+          description: Wall-clock time per stage, milliseconds (only when asked for).
+          additionalProperties:
+            type: number
+            format: double
+          propertyNames:
+            type: string
     Planner:
       type: object
       description: |-
@@ -1618,6 +1704,32 @@ components:
           description: Along y.
           maximum: 1000000
           minimum: 1
+    SurfaceSummary:
+      type: object
+      description: Facts about the surface the tracks were planned on.
+      required:
+      - min_m
+      - max_m
+      - impassable_cells
+      - slope_limit
+      properties:
+        min_m:
+          type: number
+          format: double
+          description: Lowest surface height, metres.
+        max_m:
+          type: number
+          format: double
+          description: Highest surface height, metres.
+        impassable_cells:
+          type: integer
+          format: int64
+          description: Cells no track may cross.
+          minimum: 0
+        slope_limit:
+          type: number
+          format: double
+          description: '`tan(max_climb)` used for the slope limit.'
     SyntheticBase:
       oneOf:
       - type: object
@@ -1887,6 +1999,107 @@ components:
           - $ref: '#/components/schemas/Peak'
             description: Makes it a threat mountain.
           - type: 'null'
+    Track:
+      type: object
+      description: One UAV's planned track.
+      required:
+      - uav_id
+      - algorithm
+      - points
+      - waypoints
+      - length_m
+      - cost
+      - constraints
+      - convergence
+      - expanded_nodes
+      properties:
+        uav_id:
+          type: string
+          description: Which UAV.
+        algorithm:
+          type: string
+          description: '`astar`, `hybrid` or `optimal`.'
+        points:
+          type: array
+          items:
+            $ref: '#/components/schemas/TrackPoint'
+          description: 'The 3D polyline: exact start, grid cell centres, exact target.'
+        waypoints:
+          type: array
+          items:
+            $ref: '#/components/schemas/Waypoint'
+          description: The ABC waypoints (hybrid only; empty otherwise).
+        length_m:
+          type: number
+          format: double
+          description: 3D length along the points, metres.
+        cost:
+          type: object
+          description: 'Cost of the track: `fuel`, `height`, `threat`, `total`.'
+        constraints:
+          type: object
+          description: 'The constraint report: `ok` and the `checks`.'
+        convergence:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Best-so-far straight-track `J` per ABC iteration (hybrid only).
+        stats:
+          type: object
+          description: Spread of the ABC objective over runs (hybrid only).
+        expanded_nodes:
+          type: integer
+          format: int64
+          description: Grid nodes the searches expanded.
+          minimum: 0
+        timings_ms:
+          type: object
+          description: Wall-clock time per stage, milliseconds (only when asked for).
+          additionalProperties:
+            type: number
+            format: double
+          propertyNames:
+            type: string
+    TrackPoint:
+      type: object
+      description: A 3D track point.
+      required:
+      - x
+      - y
+      - z
+      - agl_m
+      properties:
+        x:
+          type: number
+          format: double
+          description: East, metres (the terrain's planar frame).
+        y:
+          type: number
+          format: double
+          description: North, metres.
+        z:
+          type: number
+          format: double
+          description: |-
+            Altitude, metres, on the DEM's vertical datum (above mean sea level for the
+            usual DEMs).
+        lat:
+          type: number
+          format: double
+          description: |-
+            Latitude, WGS 84 degrees north; absent when the terrain has no position on
+            Earth (the same conversion as every export's).
+        lon:
+          type: number
+          format: double
+          description: Longitude, WGS 84 degrees east; absent with `lat`.
+        agl_m:
+          type: number
+          format: double
+          description: |-
+            Height above the ground, metres: `z` minus the raw DEM's bilinear height
+            under the point (not the fused terrain with the threat mountains).
     Uav:
       type: object
       description: One UAV.
@@ -1904,6 +2117,29 @@ components:
         speed_mps:
           $ref: '#/components/schemas/SpeedRange'
           description: Airspeed range, m/s; default `[100, 150]`.
+    Waypoint:
+      type: object
+      description: An ABC waypoint (hybrid tracks).
+      required:
+      - x
+      - y
+      properties:
+        x:
+          type: number
+          format: double
+          description: East, metres.
+        y:
+          type: number
+          format: double
+          description: North, metres.
+        lat:
+          type: number
+          format: double
+          description: Latitude, WGS 84 degrees north; absent when the terrain has no position.
+        lon:
+          type: number
+          format: double
+          description: Longitude, WGS 84 degrees east; absent with `lat`.
     Xy:
       type: object
       description: A planar position in the terrain's frame, metres.

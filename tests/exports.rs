@@ -4,13 +4,12 @@
 use resvg::usvg::roxmltree;
 use serde_json::Value;
 use uav_planner::planning::coordination::CoordinationState;
-use uav_planner::planning::export::{ExportError, TangentPlane, geojson, kml, layers, qgc, render, turn_points};
+use uav_planner::planning::export::{ExportError, geoid, geojson, kml, layers, qgc, render, turn_points};
 use uav_planner::planning::formats::{ReadLimits, read_terrain};
 use uav_planner::planning::mission::Mission;
 use uav_planner::planning::synthetic::{Base, SyntheticSpec, generate};
 use uav_planner::planning::{
-    EquirectangularFrame, GeodeticAnchor, Georef, Grid, PlanOptions, PlanResult, PlanningSpace, RunControl,
-    build_space, plan_mission,
+    GeodeticAnchor, Georef, Grid, PlanOptions, PlanResult, PlanningSpace, Point2, RunControl, build_space, plan_mission,
 };
 
 fn terrain() -> Grid {
@@ -86,48 +85,65 @@ fn times_are_consistent(feature: &Value, result: &PlanResult) {
     }
 }
 
+/// The position every export must write for a planar point.
+fn position(georef: &Georef, x: f64, y: f64) -> (f64, f64) {
+    georef.lat_lon_of(Point2::new(x, y)).unwrap()
+}
+
+fn geojson(r: &PlanResult, georef: &Georef) -> Result<String, ExportError> {
+    geojson::tracks_geojson(r, georef, &RunControl::unattended())
+}
+
 #[test]
-fn geojson_round_trips_through_the_tangent_plane_and_times_end_at_arrival() {
+fn geojson_is_rfc_7946_with_ellipsoidal_heights_and_times_end_at_arrival() {
     let grid = terrain();
     let m = mission(Value::Null);
     let (r, _) = plan(&grid, &m);
-    let text = geojson::tracks_geojson(&r, &geo());
+    let georef = geo();
+    let text = geojson(&r, &georef).unwrap();
+    assert_eq!(geojson(&r, &georef).unwrap(), text, "same bytes out");
     let v: Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["type"], "FeatureCollection");
-    assert_eq!(v["coordinates"], "wgs84");
-    assert!(v["tangent_plane_max_error_m"].as_f64().unwrap() < 5.0);
+    let members: Vec<&String> = v.as_object().unwrap().keys().collect();
+    assert_eq!(members, ["features", "type"], "no foreign members");
     let features = v["features"].as_array().unwrap();
     assert_eq!(features.len(), 3);
-    let frame = EquirectangularFrame::new(46.5, 7.25);
     for (f, t) in features.iter().zip(&r.tracks) {
+        let keys: Vec<&String> = f.as_object().unwrap().keys().collect();
+        assert_eq!(keys, ["geometry", "id", "properties", "type"]);
         assert_eq!(f["geometry"]["type"], "LineString");
         assert_eq!(f["properties"]["uav_id"], t.uav_id.as_str());
         assert!(close(f["properties"]["length_m"].as_f64().unwrap(), t.length_m));
         assert!(close(f["properties"]["cost"]["total"].as_f64().unwrap(), t.cost.total));
         let coords = f["geometry"]["coordinates"].as_array().unwrap();
         assert_eq!(coords.len(), t.points.len());
-        for (c, p) in coords.iter().zip(&t.points) {
-            let (lon, lat, z) = (c[0].as_f64().unwrap(), c[1].as_f64().unwrap(), c[2].as_f64().unwrap());
-            assert!((40.0..50.0).contains(&lat) && (5.0..10.0).contains(&lon));
-            // the frame is centred on the anchor (6300, 6300)
-            let back = frame.forward(lon, lat);
-            assert!((back.x + 6300.0 - p.x).abs() < 1e-6 && (back.y + 6300.0 - p.y).abs() < 1e-6, "{back:?} vs {p:?}");
-            assert!(close(z, p.z), "altitude {z} vs {}", p.z);
+        for (k, (c, p)) in coords.iter().zip(&t.points).enumerate() {
+            let (lon, lat, h) = (c[0].as_f64().unwrap(), c[1].as_f64().unwrap(), c[2].as_f64().unwrap());
+            let (want_lat, want_lon) = position(&georef, p.x, p.y);
+            assert!((lat - want_lat).abs() < 1e-12 && (lon - want_lon).abs() < 1e-12, "[lon, lat] order");
+            // Sparse direct checks of the geoid (each costs about 0.6 ms).
+            if k % 25 == 0 {
+                let n = geoid::undulation_m(lat, lon);
+                assert!((h - p.z - n).abs() < 1e-3, "h = AMSL + N: {h} {} {n}", p.z);
+            }
+            assert!(close(f["properties"]["amsl_m"][k].as_f64().unwrap(), p.z));
         }
         times_are_consistent(f, &r);
     }
 }
 
 #[test]
-fn geojson_without_an_origin_is_planar_and_says_so() {
+fn geojson_needs_a_position_and_the_planar_tracks_say_what_they_are() {
     let mut grid = terrain();
     grid.georef.crs = Some("EPSG:32632".into());
     let m = mission(Value::Null);
     let (r, _) = plan(&grid, &m);
-    let v: Value = serde_json::from_str(&geojson::tracks_geojson(&r, &grid.georef)).unwrap();
+    assert!(r.tracks.iter().flat_map(|t| &t.points).all(|p| p.lat.is_none() && p.lon.is_none()));
+    assert_eq!(geojson(&r, &grid.georef), Err(ExportError::NoGeodeticOrigin));
+    let v: Value = serde_json::from_str(&geojson::tracks_planar_json(&r, &grid.georef)).unwrap();
     assert_eq!(v["coordinates"], "planar");
+    assert!(v["crs"].as_str().unwrap().contains("EPSG:32632"));
     for (f, t) in v["features"].as_array().unwrap().iter().zip(&r.tracks) {
-        assert!(f["properties"]["crs"].as_str().unwrap().contains("EPSG:32632"));
         let c = &f["geometry"]["coordinates"][0];
         assert_eq!((c[0].as_f64().unwrap(), c[1].as_f64().unwrap()), (t.points[0].x, t.points[0].y));
         times_are_consistent(f, &r);
@@ -146,7 +162,7 @@ fn infeasible_coordination_falls_back_to_the_maximum_speed_and_says_so() {
     }));
     let (r, _) = plan(&grid, &m);
     assert_eq!(r.coordination.state, CoordinationState::Infeasible);
-    let v: Value = serde_json::from_str(&geojson::tracks_geojson(&r, &geo())).unwrap();
+    let v: Value = serde_json::from_str(&geojson(&r, &geo()).unwrap()).unwrap();
     for (f, t) in v["features"].as_array().unwrap().iter().zip(&r.tracks) {
         assert_eq!(f["properties"]["speed_source"], "max_speed_coordination_infeasible");
         assert!((f["properties"]["speed_mps"].as_f64().unwrap() - 100.001).abs() < 1e-9);
@@ -166,7 +182,7 @@ fn kml_has_one_placemark_per_uav_at_absolute_track_altitudes() {
     let doc = roxmltree::Document::parse(&text).unwrap();
     let placemarks: Vec<_> = doc.descendants().filter(|n| n.has_tag_name("Placemark")).collect();
     assert_eq!(placemarks.len(), r.tracks.len());
-    let frame = EquirectangularFrame::new(46.5, 7.25);
+    let georef = geo();
     for (pm, t) in placemarks.iter().zip(&r.tracks) {
         let name = pm.descendants().find(|n| n.has_tag_name("name")).unwrap().text().unwrap();
         assert_eq!(name, t.uav_id);
@@ -178,8 +194,8 @@ fn kml_has_one_placemark_per_uav_at_absolute_track_altitudes() {
         assert_eq!(triples.len(), t.points.len());
         for (c, p) in triples.iter().zip(&t.points) {
             assert_eq!(c[2], p.z, "KML altitude must be the track's z");
-            let back = frame.forward(c[0], c[1]);
-            assert!((back.x + 6300.0 - p.x).abs() < 1e-6 && (back.y + 6300.0 - p.y).abs() < 1e-6);
+            let (lat, lon) = position(&georef, p.x, p.y);
+            assert!((c[0] - lon).abs() < 1e-12 && (c[1] - lat).abs() < 1e-12, "lon,lat");
         }
     }
 }
@@ -190,7 +206,6 @@ fn qgc_waypoint_list_flies_the_turn_points_at_the_coordinated_speed() {
     let m = mission(Value::Null);
     let (r, _) = plan(&grid, &m);
     let georef = geo();
-    let plane = TangentPlane::for_result(&georef, &r).unwrap();
     assert!(matches!(qgc::mission_waypoints(&r, "nope", &georef), Err(ExportError::UnknownUav { .. })));
     assert_eq!(qgc::mission_waypoints(&r, "a", &Georef::default()), Err(ExportError::NoGeodeticOrigin));
     for t in &r.tracks {
@@ -212,8 +227,8 @@ fn qgc_waypoint_list_flies_the_turn_points_at_the_coordinated_speed() {
             assert_eq!(f[2], "0", "MAV_FRAME_GLOBAL");
             let (lat, lon, alt): (f64, f64, f64) =
                 (f[8].parse().unwrap(), f[9].parse().unwrap(), f[10].parse().unwrap());
-            let back = plane.planar(lon, lat);
-            assert!((back.x - p.x).abs() < 1e-6 && (back.y - p.y).abs() < 1e-6, "waypoint {k}");
+            let (want_lat, want_lon) = position(&georef, p.x, p.y);
+            assert!((lat - want_lat).abs() < 1e-12 && (lon - want_lon).abs() < 1e-12, "waypoint {k}");
             assert_eq!(alt, p.z);
         }
         // Every dropped point lies horizontally on the leg between the kept points

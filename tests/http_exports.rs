@@ -36,14 +36,15 @@ async fn planar_terrain_exports_and_their_errors() {
     assert_eq!((st, ct.as_str()), (StatusCode::OK, "image/png"));
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 
-    let (st, _, geo) = fetch(&s, &format!("/v1/jobs/{id}/tracks.geojson")).await;
-    assert_eq!(st, StatusCode::OK);
-    let geo: Value = serde_json::from_slice(&geo).unwrap();
-    assert_eq!(geo["type"], "FeatureCollection");
-    assert_eq!(geo["features"].as_array().unwrap().len(), 2);
-    assert_eq!(geo["features"][0]["geometry"]["type"], "LineString");
+    // Planar tracks for a terrain without a position: their own route, not GeoJSON.
+    let (st, ct, planar) = fetch(&s, &format!("/v1/jobs/{id}/tracks.planar.json")).await;
+    assert_eq!((st, ct.as_str()), (StatusCode::OK, "application/json"));
+    let planar: Value = serde_json::from_slice(&planar).unwrap();
+    assert_eq!((planar["type"].as_str(), planar["coordinates"].as_str()), (Some("FeatureCollection"), Some("planar")));
+    assert_eq!(planar["features"].as_array().unwrap().len(), 2);
+    assert_eq!(planar["features"][0]["geometry"]["type"], "LineString");
 
-    for path in ["tracks.kml", "uavs/a/mission.plan", "uavs/a/mission.waypoints"] {
+    for path in ["tracks.geojson", "tracks.kml", "uavs/a/mission.plan", "uavs/a/mission.waypoints"] {
         let (st, ct, b) = fetch(&s, &format!("/v1/jobs/{id}/{path}")).await;
         assert_eq!(st, StatusCode::UNPROCESSABLE_ENTITY, "{path}");
         assert!(ct.starts_with("application/problem+json"));

@@ -79,10 +79,23 @@ async function chooseTerrain(id) {
     `${t.format}, ${t.cols} x ${t.rows} cells of ${t.cell_size_m.x.toFixed(1)} x ${t.cell_size_m.y.toFixed(1)} m, ` +
     `heights ${t.z_min.toFixed(0)}-${t.z_max.toFixed(0)} m` +
     (t.geodetic_anchor
-      ? `; at ${t.geodetic_anchor.lat_deg.toFixed(5)}, ${t.geodetic_anchor.lon_deg.toFixed(5)} ` +
-        `(tangent plane error ${t.geodetic_anchor.tangent_plane_max_error_m.toFixed(2)} m)`
+      ? `; at ${t.geodetic_anchor.lat_deg.toFixed(5)}, ${t.geodetic_anchor.lon_deg.toFixed(5)}` +
+        positionNote(t.geodetic_anchor)
       : "; no position on Earth (GeoJSON, KML and QGC exports need one)");
   drawMap();
+}
+
+// What the terrain view reports about its position's accuracy, when it reports it.
+function positionNote(anchor) {
+  const error = anchor.tangent_plane_max_error_m;
+  return typeof error === "number" ? ` (conversion error up to ${error.toFixed(2)} m)` : "";
+}
+
+// Hover text of a track point: planar, its position on Earth as the result gives
+// it (the viewer never converts), altitude and height above the DEM.
+function pointHover(p) {
+  const where = p.lat !== undefined && p.lon !== undefined ? `<br>${p.lat.toFixed(6)}, ${p.lon.toFixed(6)}` : "";
+  return `x ${p.x.toFixed(0)} m, y ${p.y.toFixed(0)} m${where}<br>z ${p.z.toFixed(1)} m, ${p.agl_m.toFixed(1)} m above ground`;
 }
 
 async function uploadTerrain(file) {
@@ -126,6 +139,7 @@ function drawMap() {
     result.tracks.forEach((t, i) => traces.push({
       type: "scatter", mode: "lines", name: plotText(t.uav_id), x: t.points.map((p) => p.x), y: t.points.map((p) => p.y),
       line: { color: COLOURS[i % COLOURS.length], width: 3 }, meta: "track",
+      text: t.points.map(pointHover), hovertemplate: "%{text}<extra></extra>",
     }));
   }
   traces.push({ type: "scatter", mode: "markers+text", name: "starts", text: m.uavs.map((u) => plotText(u.id)),
@@ -334,10 +348,10 @@ function drawProfiles(result) {
       d.push(d[k - 1] + Math.hypot(b.x - a.x, b.y - a.y));
     }
     const colour = COLOURS[i % COLOURS.length];
-    const ground = t.points.map((p) => p.z - p.agl_m);
+    const ground = t.points.map((p) => p.z - p.agl_m); // the DEM under the track
     const name = plotText(t.uav_id);
     traces.push({ x: d, y: t.points.map((p) => p.z), name: `${name} track`, line: { color: colour } });
-    traces.push({ x: d, y: ground, name: `${name} terrain`, line: { color: colour, dash: "dot", width: 1 } });
+    traces.push({ x: d, y: ground, name: `${name} ground (DEM)`, line: { color: colour, dash: "dot", width: 1 } });
     traces.push({ x: d, y: ground.map((g) => g + clearance), name: `${name} clearance`,
       line: { color: colour, dash: "dash", width: 1 }, visible: "legendonly" });
   });

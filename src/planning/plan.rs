@@ -14,7 +14,7 @@ use super::endpoints::check_endpoints;
 use super::grid::{Grid, GridError, Point2};
 use super::mission::{Algorithm, Mission, Xy};
 use super::planners::{PlannerFailure, UavPlan, plan_uav};
-use super::result::{PlanResult, SurfaceSummary, Track, TrackPoint};
+use super::result::{PlanResult, SurfaceSummary, Track, TrackPoint, Waypoint};
 use super::space::PlanningSpace;
 use super::surface::{Surface, SurfaceParams};
 use super::threat::{Threat, ThreatField, fused_heights};
@@ -176,7 +176,9 @@ pub fn plan_mission(
         .into_iter()
         .zip(&mission.uavs)
         .zip(&starts)
-        .map(|((plan, uav), start)| build_track(&space, mission, &uav.id, plan, (start.1, goal.1), options, ctl))
+        .map(|((plan, uav), start)| {
+            build_track(terrain, &space, mission, &uav.id, plan, (start.1, goal.1), options, ctl)
+        })
         .collect::<Result<_, Canceled>>()?;
     let coordination = coordinate_tracks(mission, &tracks)?;
     let mut timings_ms = BTreeMap::new();
@@ -203,9 +205,27 @@ pub fn polyline(space: &PlanningSpace, cells: &[usize], start: Point2, goal: Poi
     pts
 }
 
+/// A track point at `p` with altitude `z`: its position on Earth through the
+/// terrain's [`Georef::lat_lon_of`](super::grid::Georef::lat_lon_of) and its height
+/// above the raw DEM `terrain` (bilinear).
+fn track_point(terrain: &Grid, p: Point2, z: f64) -> TrackPoint {
+    let position = terrain.georef.lat_lon_of(p);
+    let ground = terrain.sample(p).unwrap_or(z);
+    TrackPoint { x: p.x, y: p.y, z, lat: position.map(|l| l.0), lon: position.map(|l| l.1), agl_m: z - ground }
+}
+
+/// A hybrid waypoint with its position on Earth (when the terrain has one).
+fn waypoint(terrain: &Grid, p: Point2) -> Waypoint {
+    let position = terrain.georef.lat_lon_of(p);
+    Waypoint { x: p.x, y: p.y, lat: position.map(|l| l.0), lon: position.map(|l| l.1) }
+}
+
 /// The final track of one UAV with its cost and constraint report; polls `ctl`
-/// between its passes over the points and inside the constraint check.
+/// between its passes over the points and inside the constraint check. `terrain`
+/// is the raw DEM (positions on Earth and heights above ground come from it).
+#[allow(clippy::too_many_arguments)]
 fn build_track(
+    terrain: &Grid,
     space: &PlanningSpace,
     mission: &Mission,
     uav_id: &str,
@@ -221,11 +241,7 @@ fn build_track(
     ctl.checkpoint()?;
     let fused = &space.surface.fused;
     let z: Vec<f64> = pts.iter().map(|p| space.surface.height_at(*p)).collect();
-    let points: Vec<TrackPoint> = pts
-        .iter()
-        .zip(&z)
-        .map(|(p, &z)| TrackPoint { x: p.x, y: p.y, z, agl_m: z - fused.sample(*p).unwrap_or(z) })
-        .collect();
+    let points: Vec<TrackPoint> = pts.iter().zip(&z).map(|(p, &z)| track_point(terrain, *p, z)).collect();
     let length_m = points
         .windows(2)
         .map(|w| ((w[1].x - w[0].x).powi(2) + (w[1].y - w[0].y).powi(2) + (w[1].z - w[0].z).powi(2)).sqrt())
@@ -247,7 +263,7 @@ fn build_track(
         uav_id: uav_id.to_string(),
         algorithm: mission.planner.algorithm,
         points,
-        waypoints: plan.waypoints.into_iter().map(Xy::from).collect(),
+        waypoints: plan.waypoints.into_iter().map(|w| waypoint(terrain, w)).collect(),
         length_m,
         cost,
         constraints,

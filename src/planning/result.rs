@@ -7,21 +7,55 @@ use serde::{Deserialize, Serialize};
 use super::constraints::ConstraintReport;
 use super::coordination::Coordination;
 use super::hybrid::RunStats;
-use super::mission::{Algorithm, Xy};
+use super::mission::Algorithm;
 use super::space::TrackCost;
 
-/// A 3D track point: on the minimum threat surface, with its height above the
-/// fused terrain.
+/// A 3D track point: on the minimum threat surface, with its position on Earth
+/// (when the terrain has one) and its height above the ground.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TrackPoint {
+    /// East, metres (the terrain's planar frame).
+    pub x: f64,
+    /// North, metres.
+    pub y: f64,
+    /// Altitude, metres: the surface `S(x, y)`, on the DEM's vertical datum (mean
+    /// sea level for the usual DEMs: SRTM, Copernicus, national grids).
+    pub z: f64,
+    /// Latitude, WGS 84 degrees north ([`Georef::lat_lon_of`](super::grid::Georef::lat_lon_of)
+    /// of `(x, y)`); absent when the terrain has no position on Earth.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lat: Option<f64>,
+    /// Longitude, WGS 84 degrees east; absent with `lat`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lon: Option<f64>,
+    /// Height above the ground, metres: `z` minus the raw DEM's bilinear height
+    /// under the point (the ground a pilot sees, not the fused terrain with the
+    /// threat mountains). `0` where the DEM has no value around the point (never
+    /// on a passable cell).
+    pub agl_m: f64,
+}
+
+impl TrackPoint {
+    /// The planar point.
+    pub fn planar(&self) -> super::grid::Point2 {
+        super::grid::Point2::new(self.x, self.y)
+    }
+}
+
+/// An ABC waypoint of a hybrid track: planar, with its position on Earth when the
+/// terrain has one.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Waypoint {
     /// East, metres.
     pub x: f64,
     /// North, metres.
     pub y: f64,
-    /// Altitude, metres (the surface `S(x, y)`, same datum as the terrain).
-    pub z: f64,
-    /// Above the fused terrain, metres.
-    pub agl_m: f64,
+    /// Latitude, WGS 84 degrees north; absent when the terrain has no position.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lat: Option<f64>,
+    /// Longitude, WGS 84 degrees east; absent with `lat`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lon: Option<f64>,
 }
 
 /// One UAV's planned track.
@@ -34,7 +68,7 @@ pub struct Track {
     /// The 3D polyline: exact start, grid cell centres, exact target.
     pub points: Vec<TrackPoint>,
     /// The ABC waypoints (hybrid only; empty otherwise).
-    pub waypoints: Vec<Xy>,
+    pub waypoints: Vec<Waypoint>,
     /// 3D length along the points, metres (the arrival coordination uses it).
     pub length_m: f64,
     /// SPEC 4 cost of the final polyline.

@@ -1,103 +1,107 @@
-//! `tracks.geojson`: a FeatureCollection with one `LineString` Z per UAV.
+//! `tracks.geojson`: an RFC 7946 FeatureCollection with one `LineString` per UAV;
+//! and `tracks.planar.json`, the same collection in the terrain's planar frame.
 //!
-//! # Coordinates (a documented choice)
-//! - With a geodetic origin: `[lon, lat, altitude]`, WGS 84 degrees and metres on
-//!   the terrain's vertical datum, as RFC 7946 requires, through the local tangent
-//!   plane (see [`super`]); the collection carries
-//!   `"coordinates": "wgs84"` and `"tangent_plane_max_error_m"`.
-//! - Without one: `[x, y, altitude]` in the terrain's planar frame (metres, x east,
-//!   y north). That is not RFC 7946 (which allows WGS 84 only), so the collection
-//!   and every feature say so: `"coordinates": "planar"` and a `"crs"` property
-//!   naming the terrain's CRS when it is known. GIS tools read the numbers; they
-//!   must be told the CRS.
+//! # `tracks.geojson` (GeoJSON, `application/geo+json`)
+//! Positions are `[lon, lat, h]`: WGS 84 degrees from [`Georef::lat_lon_of`] (see
+//! [`super`]) and `h` the height above the WGS 84 ellipsoid, as RFC 7946 requires:
+//! the track's altitude above mean sea level plus the EGM96 geoid undulation `N`
+//! ([`super::geoid`]; about -29.8 m at the ridge fixture). The collection has only
+//! the members RFC 7946 defines (`type`, `features`); each feature has `type`,
+//! `id`, `geometry` and `properties`. A terrain without a position on Earth has no
+//! GeoJSON: [`ExportError::NoGeodeticOrigin`].
 //!
-//! # Properties per feature
+//! # `tracks.planar.json` (not GeoJSON, `application/json`)
+//! The same features with `[x, y, z]` in the terrain's planar frame (metres, x
+//! east, y north, `z` on the DEM's vertical datum), for any terrain. It is not RFC
+//! 7946 (which allows WGS 84 only), so the collection says what it is:
+//! `"coordinates": "planar"` and a `"crs"` text naming the terrain's CRS when known.
+//!
+//! # Properties per feature (both)
 //! `uav_id`, `algorithm`, `speed_mps`, `arrival_time_s`, `speed_source`
 //! (`"coordination"`, or `"max_speed_coordination_infeasible"` when the arrival
 //! coordination found no plan and the UAV's maximum speed is used), `rank`,
 //! `window_s` `[earliest, latest]`, `coordination_state`, `cost` (`fuel`, `height`,
-//! `threat`, `total`), `length_m`, `constraints_ok`, and `times_s`: one time per
-//! coordinate, cumulative 3D distance over the speed (the last is the arrival time).
+//! `threat`, `total`), `length_m`, `constraints_ok`, `times_s` (one time per
+//! position, cumulative 3D distance over the speed; the last is the arrival time),
+//! `amsl_m` (the altitude of every position above mean sea level, the DEM's datum)
+//! and `agl_m` (its height above the DEM).
 
 use serde_json::{Value, json};
 
+use super::super::control::RunControl;
 use super::super::grid::Georef;
-use super::super::result::PlanResult;
-use super::{TangentPlane, flight_timing, point_times};
+use super::super::result::{PlanResult, Track};
+use super::geoid::GeoidCache;
+use super::{ExportError, flight_timing, lat_lon, point_times};
 
-/// The tracks of a result as GeoJSON (see the module doc).
+/// The tracks of a result as RFC 7946 GeoJSON (see the module doc).
 ///
 /// # Arguments
 /// * `result` - the plan.
-/// * `georef` - the terrain's georeference (its geodetic origin decides the coordinates).
+/// * `georef` - the terrain's georeference.
+/// * `ctl` - its cancel flag is polled before every geoid evaluation.
 ///
 /// # Returns
 /// The GeoJSON text.
 ///
+/// # Errors
+/// [`ExportError::NoGeodeticOrigin`] when the terrain has no position on Earth;
+/// [`ExportError::Canceled`].
+///
+/// Complexity: O(track points), plus one geoid evaluation (about 0.6 ms) per
+/// 30-arc-second lattice node the tracks pass near.
+pub fn tracks_geojson(result: &PlanResult, georef: &Georef, ctl: &RunControl) -> Result<String, ExportError> {
+    let mut geoid = GeoidCache::new(ctl);
+    let mut features = Vec::with_capacity(result.tracks.len());
+    for t in &result.tracks {
+        let mut coords = Vec::with_capacity(t.points.len());
+        for p in &t.points {
+            let (lat, lon) = lat_lon(georef, p)?;
+            coords.push(json!([lon, lat, geoid.ellipsoidal_height_m(lat, lon, p.z)?]));
+        }
+        features.push(feature(result, t, coords));
+    }
+    Ok(json!({ "type": "FeatureCollection", "features": features }).to_string())
+}
+
+/// The tracks in the terrain's planar frame (see the module doc): not GeoJSON.
+///
 /// Complexity: O(track points).
-pub fn tracks_geojson(result: &PlanResult, georef: &Georef) -> String {
-    let plane = TangentPlane::for_result(georef, result);
-    let state = result.coordination.state;
+pub fn tracks_planar_json(result: &PlanResult, georef: &Georef) -> String {
     let features: Vec<Value> = result
         .tracks
         .iter()
-        .map(|t| {
-            let timing = flight_timing(result, t);
-            let times = point_times(&t.points, &timing);
-            let coords: Vec<Value> = t
-                .points
-                .iter()
-                .map(|p| match &plane {
-                    Some(pl) => {
-                        let (lon, lat) = pl.lon_lat(p.x, p.y);
-                        json!([lon, lat, p.z])
-                    }
-                    None => json!([p.x, p.y, p.z]),
-                })
-                .collect();
-            let arrival = result.coordination.arrivals.iter().find(|a| a.uav_id == t.uav_id);
-            let mut props = json!({
-                "uav_id": t.uav_id,
-                "algorithm": t.algorithm.name(),
-                "speed_mps": timing.speed_mps,
-                "arrival_time_s": timing.arrival_time_s,
-                "speed_source": if timing.coordinated { "coordination" } else { "max_speed_coordination_infeasible" },
-                "coordination_state": state,
-                "rank": arrival.map(|a| a.rank),
-                "window_s": arrival.map(|a| [a.window_s.min, a.window_s.max]),
-                "cost": t.cost,
-                "length_m": t.length_m,
-                "constraints_ok": t.constraints.ok,
-                "times_s": times,
-            });
-            if plane.is_none() {
-                props["crs"] = json!(planar_note(georef));
-            }
-            json!({
-                "type": "Feature",
-                "id": t.uav_id,
-                "geometry": { "type": "LineString", "coordinates": coords },
-                "properties": props,
-            })
-        })
+        .map(|t| feature(result, t, t.points.iter().map(|p| json!([p.x, p.y, p.z])).collect()))
         .collect();
-    let mut fc = json!({ "type": "FeatureCollection", "features": features });
-    match &plane {
-        Some(pl) => {
-            fc["coordinates"] = json!("wgs84");
-            fc["tangent_plane_max_error_m"] = json!(pl.max_error_m);
-        }
-        None => {
-            fc["coordinates"] = json!("planar");
-            fc["crs"] = json!(planar_note(georef));
-        }
-    }
-    fc.to_string()
+    let named = georef.crs.as_deref().map(|c| format!(" ({c})")).unwrap_or_default();
+    let crs = format!("planar metres in the terrain's frame{named}, x east, y north, z on the DEM's vertical datum");
+    json!({ "type": "FeatureCollection", "coordinates": "planar", "crs": crs, "features": features }).to_string()
 }
 
-fn planar_note(georef: &Georef) -> String {
-    let named = georef.crs.as_deref().map(|c| format!(" ({c})")).unwrap_or_default();
-    format!(
-        "planar metres in the terrain's frame{named}, x east, y north; not WGS 84: the terrain has no geodetic origin"
-    )
+/// One UAV's feature with the given positions.
+fn feature(result: &PlanResult, t: &Track, coords: Vec<Value>) -> Value {
+    let timing = flight_timing(result, t);
+    let arrival = result.coordination.arrivals.iter().find(|a| a.uav_id == t.uav_id);
+    let props = json!({
+        "uav_id": t.uav_id,
+        "algorithm": t.algorithm.name(),
+        "speed_mps": timing.speed_mps,
+        "arrival_time_s": timing.arrival_time_s,
+        "speed_source": if timing.coordinated { "coordination" } else { "max_speed_coordination_infeasible" },
+        "coordination_state": result.coordination.state,
+        "rank": arrival.map(|a| a.rank),
+        "window_s": arrival.map(|a| [a.window_s.min, a.window_s.max]),
+        "cost": t.cost,
+        "length_m": t.length_m,
+        "constraints_ok": t.constraints.ok,
+        "times_s": point_times(&t.points, &timing),
+        "amsl_m": t.points.iter().map(|p| p.z).collect::<Vec<_>>(),
+        "agl_m": t.points.iter().map(|p| p.agl_m).collect::<Vec<_>>(),
+    });
+    json!({
+        "type": "Feature",
+        "id": t.uav_id,
+        "geometry": { "type": "LineString", "coordinates": coords },
+        "properties": props,
+    })
 }

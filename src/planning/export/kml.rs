@@ -1,15 +1,15 @@
 //! `tracks.kml`: one `Placemark` per UAV, a `LineString` with
-//! `altitudeMode absolute` (altitudes are the planning surface on the terrain's
-//! datum, taken as mean sea level; see [`super`]), coordinates `lon,lat,alt`
-//! through the local tangent plane. The placemark's `ExtendedData` carries the
-//! speed, arrival time and costs.
+//! `altitudeMode absolute` (altitudes above mean sea level: the planning surface on
+//! the DEM's vertical datum, written unchanged; see [`super`]), coordinates
+//! `lon,lat,alt` with the position from [`Georef::lat_lon_of`]. The placemark's
+//! `ExtendedData` carries the speed, arrival time and costs.
 
 use std::fmt::Write;
 
 use super::super::grid::Georef;
 use super::super::result::PlanResult;
 use super::render::track_colour;
-use super::{ExportError, TangentPlane, flight_timing, xml_escape};
+use super::{ExportError, flight_timing, lat_lon, xml_escape};
 
 /// The tracks of a result as KML 2.2 (see the module doc).
 ///
@@ -26,14 +26,18 @@ use super::{ExportError, TangentPlane, flight_timing, xml_escape};
 ///
 /// Complexity: O(track points).
 pub fn tracks_kml(result: &PlanResult, georef: &Georef) -> Result<String, ExportError> {
-    let plane = TangentPlane::for_result(georef, result).ok_or(ExportError::NoGeodeticOrigin)?;
+    // Every position first, so a terrain without one fails before any output.
+    let positions = result
+        .tracks
+        .iter()
+        .map(|t| t.points.iter().map(|p| lat_lon(georef, p)).collect::<Result<Vec<_>, _>>())
+        .collect::<Result<Vec<_>, _>>()?;
     let mut out = String::new();
     out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     out.push_str("<kml xmlns=\"http://www.opengis.net/kml/2.2\">\n<Document>\n<name>uav-planner tracks</name>\n");
     let _ = writeln!(
         out,
-        "<description>Local tangent plane conversion, largest error {:.3} m; coordination {}</description>",
-        plane.max_error_m,
+        "<description>Altitudes above mean sea level (the DEM's vertical datum); coordination {}</description>",
         serde_json::to_value(result.coordination.state)
             .ok()
             .and_then(|v| v.as_str().map(String::from))
@@ -48,7 +52,7 @@ pub fn tracks_kml(result: &PlanResult, georef: &Georef) -> Result<String, Export
             "<Style id=\"uav{i}\"><LineStyle><color>ff{b}{g}{r}</color><width>3</width></LineStyle></Style>"
         );
     }
-    for (i, t) in result.tracks.iter().enumerate() {
+    for (i, (t, track_positions)) in result.tracks.iter().zip(&positions).enumerate() {
         let timing = flight_timing(result, t);
         let id = xml_escape(&t.uav_id);
         let _ = writeln!(out, "<Placemark id=\"{id}\">\n<name>{id}</name>\n<styleUrl>#uav{i}</styleUrl>");
@@ -72,8 +76,7 @@ pub fn tracks_kml(result: &PlanResult, georef: &Georef) -> Result<String, Export
             let _ = writeln!(out, "<Data name=\"{k}\"><value>{}</value></Data>", xml_escape(&v));
         }
         out.push_str("</ExtendedData>\n<LineString>\n<altitudeMode>absolute</altitudeMode>\n<coordinates>\n");
-        for p in &t.points {
-            let (lon, lat) = plane.lon_lat(p.x, p.y);
+        for (p, (lat, lon)) in t.points.iter().zip(track_positions) {
             let _ = writeln!(out, "{lon},{lat},{}", p.z);
         }
         out.push_str("</coordinates>\n</LineString>\n</Placemark>\n");

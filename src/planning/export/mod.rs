@@ -7,45 +7,31 @@
 //!
 //! | module | what |
 //! |---|---|
-//! | [`geojson`] | `tracks.geojson`: one `LineString` Z per UAV with per-point times |
+//! | [`geojson`] | `tracks.geojson`: RFC 7946, one `LineString` Z per UAV with per-point times |
+//! | [`geojson`] | `tracks.planar.json`: the same collection in the terrain's planar frame (not GeoJSON) |
 //! | [`kml`] | `tracks.kml`: one placemark per UAV, absolute altitudes |
 //! | [`qgc`] | QGroundControl `.plan` and `QGC WPL 110` waypoint lists per UAV |
+//! | [`geoid`] | the EGM96 geoid undulation, for GeoJSON's ellipsoidal heights |
 //! | [`layers`] | fused terrain, minimum threat surface, point threat field as ESRI ASCII |
 //! | [`render`] | the map as SVG (and PNG rendered from it) |
 //!
-//! # Geodetic coordinates: the local tangent plane
-//! Tracks are planned in the terrain's planar frame (metres, x east, y north). A
-//! terrain may carry a geodetic anchor ([`Georef::geodetic_anchor`]): a planar point
-//! `(xa, ya)` and its WGS 84 position `(lat0, lon0)`. Planar points are turned into
-//! longitude and latitude with the local equirectangular frame about the anchor
-//! ([`EquirectangularFrame`]): `lon = lon0 + (x - xa) / (N(lat0) cos lat0)`,
-//! `lat = lat0 + (y - ya) / M(lat0)` (radians; `M`, `N` the WGS 84 radii of
-//! curvature at `lat0`). This is the first-order local tangent plane: exact at the
-//! anchor, with a distance error that grows with the square of the distance from it
-//! (measured at 45 degrees latitude with the anchor at a corner of a square extent:
-//! 0.05 m over 1 km, 8.7 m over the paper terrain's 12.6 km, 138 m over 50 km; an
-//! anchor at the centre, as for a terrain that came geographic or an upload with
-//! `anchor=center`, quarters the error).
-//! For a terrain given in a projected CRS (UTM, a national grid) the planar frame is
-//! taken to be true scale with y pointing to true north. That frame's own distortion
-//! is not in the reported figure: a UTM grid's scale is off by 0.04 % to 0.1 %
-//! (4 to 10 m over 10 km) and its grid north is turned from true north by the grid
-//! convergence, about `(lon - lon_cm) sin(lat)` (0.67 degrees for the test fixture
-//! in zone 16N, 12 m of offset per km from the anchor; against PROJ the fixture's
-//! exported positions are off by up to 90 m from a corner anchor, 46 m from the
-//! centre).
-//! The error reported ([`TangentPlane::max_error_m`]) is, for a terrain that came in
-//! geographic coordinates, the one its projection measured over the whole terrain
-//! ([`Projection::max_error_m`]); for an anchor given at upload it is measured the
-//! same way ([`EquirectangularFrame::max_error_m`], a 9 x 9 lattice against
-//! Vincenty's ellipsoidal distance) over the extent passed to
-//! [`TangentPlane::new`]: the terrain's with [`TangentPlane::for_terrain`], the
-//! exported tracks' bounding box (and the anchor) when only the georeference is at
-//! hand, as in the track exports.
-//! Altitudes are the planning surface `S`, on the terrain's own vertical datum,
-//! which for the usual DEMs (SRTM, Copernicus) is mean sea level: they are written
-//! as AMSL / absolute altitudes unchanged.
+//! # Positions on Earth
+//! Tracks are planned in the terrain's planar frame (metres, x east, y north). Every
+//! exported longitude and latitude is [`Georef::lat_lon_of`] of the planar point
+//! ([`lat_lon`]), the same conversion that gives the result's track points their
+//! `lat` and `lon`: the exports and the result agree, and they are as exact as that
+//! conversion. A terrain without a position on Earth has no WGS 84 export
+//! ([`ExportError::NoGeodeticOrigin`]).
+//!
+//! # Heights and their datum
+//! Track altitudes are the planning surface `S`, on the DEM's vertical datum: mean
+//! sea level for the usual DEMs (SRTM, Copernicus, national grids). KML
+//! (`altitudeMode absolute`) and the QGC plans (`MAV_FRAME_GLOBAL`) take heights
+//! above mean sea level and write them unchanged. GeoJSON (RFC 7946) takes heights
+//! above the WGS 84 ellipsoid: it writes `H + N`, `N` the EGM96 geoid undulation
+//! ([`geoid`]).
 
+pub mod geoid;
 pub mod geojson;
 pub mod kml;
 pub mod layers;
@@ -53,8 +39,7 @@ pub mod qgc;
 pub mod render;
 
 use super::coordination::CoordinationState;
-use super::geo::EquirectangularFrame;
-use super::grid::{Georef, Grid, GridError, Point2, Projection};
+use super::grid::{Georef, GridError, Point2};
 use super::result::{PlanResult, Track, TrackPoint};
 
 /// Why an export cannot be made.
@@ -88,77 +73,13 @@ impl From<super::control::Canceled> for ExportError {
     }
 }
 
-/// The conversion from the terrain's planar frame to WGS 84 (see the module doc).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TangentPlane {
-    /// The frame about the anchor's geodetic position (its planar `(0, 0)` is the
-    /// anchor).
-    pub frame: EquirectangularFrame,
-    /// The anchor's point in the terrain's planar frame, metres.
-    pub anchor: Point2,
-    /// The largest distance error of the frame over the extent it is used on, metres.
-    pub max_error_m: f64,
-}
-
-impl TangentPlane {
-    /// Builds the conversion for points inside a planar extent.
-    ///
-    /// # Arguments
-    /// * `georef` - the terrain's georeference.
-    /// * `lo`, `hi` - the south-west and north-east corners of the extent, metres
-    ///   (only used to measure the error when the terrain was not projected on load).
-    ///
-    /// # Returns
-    /// `None` when the georeference has no geodetic anchor.
-    ///
-    /// Complexity: O(1) (81 geodesics when the error is measured).
-    pub fn new(georef: &Georef, lo: Point2, hi: Point2) -> Option<TangentPlane> {
-        let anchor = georef.geodetic_anchor?;
-        let frame = EquirectangularFrame::new(anchor.lat_deg, anchor.lon_deg);
-        let anchor = anchor.planar();
-        let max_error_m = match &georef.projection {
-            Some(Projection { max_error_m, .. }) => *max_error_m,
-            None => {
-                let (lon_a, lat_a) = frame.inverse(Point2::from(lo - anchor));
-                let (lon_b, lat_b) = frame.inverse(Point2::from(hi - anchor));
-                frame.max_error_m((lon_a.min(lon_b), lon_a.max(lon_b)), (lat_a.min(lat_b), lat_a.max(lat_b)), 9)
-            }
-        };
-        Some(TangentPlane { frame, anchor, max_error_m })
-    }
-
-    /// The conversion over a whole terrain (its error measured over its extent).
-    ///
-    /// # Returns
-    /// `None` when the terrain has no geodetic anchor.
-    pub fn for_terrain(terrain: &Grid) -> Option<TangentPlane> {
-        TangentPlane::new(&terrain.georef, terrain.origin(), terrain.far_corner())
-    }
-
-    /// The conversion over the bounding box of a result's tracks and the anchor.
-    ///
-    /// # Returns
-    /// `None` when the georeference has no geodetic anchor.
-    pub fn for_result(georef: &Georef, result: &PlanResult) -> Option<TangentPlane> {
-        let anchor = georef.geodetic_anchor?.planar();
-        let (mut lo, mut hi) = (anchor, anchor);
-        for p in result.tracks.iter().flat_map(|t| &t.points) {
-            lo = Point2::new(lo.x.min(p.x), lo.y.min(p.y));
-            hi = Point2::new(hi.x.max(p.x), hi.y.max(p.y));
-        }
-        TangentPlane::new(georef, lo, hi)
-    }
-
-    /// `(lon_deg, lat_deg)` of a planar point.
-    pub fn lon_lat(&self, x: f64, y: f64) -> (f64, f64) {
-        self.frame.inverse(Point2::new(x - self.anchor.x, y - self.anchor.y))
-    }
-
-    /// The planar point of a geodetic position (inverse of [`lon_lat`](Self::lon_lat)).
-    pub fn planar(&self, lon_deg: f64, lat_deg: f64) -> Point2 {
-        let p = self.frame.forward(lon_deg, lat_deg);
-        Point2::new(p.x + self.anchor.x, p.y + self.anchor.y)
-    }
+/// The WGS 84 `(lat_deg, lon_deg)` of a track point: [`Georef::lat_lon_of`] of its
+/// planar point (the one conversion every export uses).
+///
+/// # Errors
+/// [`ExportError::NoGeodeticOrigin`] when the terrain has no position on Earth.
+pub fn lat_lon(georef: &Georef, p: &TrackPoint) -> Result<(f64, f64), ExportError> {
+    georef.lat_lon_of(p.planar()).ok_or(ExportError::NoGeodeticOrigin)
 }
 
 /// How fast a UAV flies its track in an export, and where that speed comes from.
@@ -307,7 +228,7 @@ mod tests {
     use super::*;
 
     fn tp(x: f64, y: f64, z: f64) -> TrackPoint {
-        TrackPoint { x, y, z, agl_m: 0.0 }
+        TrackPoint { x, y, z, lat: None, lon: None, agl_m: 0.0 }
     }
 
     #[test]
@@ -321,43 +242,5 @@ mod tests {
         // a reversal is a turn
         let back = [tp(0.0, 0.0, 0.0), tp(2.0, 0.0, 0.0), tp(1.0, 0.0, 0.0)];
         assert_eq!(turn_points(&back).len(), 3);
-    }
-
-    #[test]
-    fn a_given_anchor_measures_its_error_over_the_extent() {
-        let anchor = super::super::grid::GeodeticAnchor { x_m: 0.0, y_m: 0.0, lat_deg: 45.0, lon_deg: 7.0 };
-        let georef = Georef { geodetic_anchor: Some(anchor), ..Georef::default() };
-        let small = TangentPlane::new(&georef, Point2::new(0.0, 0.0), Point2::new(1000.0, 1000.0)).unwrap();
-        let large = TangentPlane::new(&georef, Point2::new(0.0, 0.0), Point2::new(50_000.0, 50_000.0)).unwrap();
-        let paper = TangentPlane::new(&georef, Point2::new(0.0, 0.0), Point2::new(12_600.0, 12_600.0)).unwrap();
-        eprintln!(
-            "errors: 1 km {} m, 12.6 km {} m, 50 km {} m",
-            small.max_error_m, paper.max_error_m, large.max_error_m
-        );
-        assert!(small.max_error_m < 0.1 && paper.max_error_m > small.max_error_m, "{small:?} {paper:?}");
-        assert!(large.max_error_m > paper.max_error_m, "{paper:?} {large:?}");
-        assert!(TangentPlane::new(&Georef::default(), Point2::new(0.0, 0.0), Point2::new(1.0, 1.0)).is_none());
-    }
-
-    #[test]
-    fn an_anchor_off_the_planar_origin_moves_the_frame_with_it() {
-        // a UTM-like terrain: the same geometry 400 km east and 4,060 km north
-        let (lat, lon) = (36.68, -88.12);
-        let at = |x_m, y_m| {
-            let anchor = super::super::grid::GeodeticAnchor { x_m, y_m, lat_deg: lat, lon_deg: lon };
-            Georef { geodetic_anchor: Some(anchor), ..Georef::default() }
-        };
-        let near = TangentPlane::new(&at(0.0, 0.0), Point2::new(0.0, 0.0), Point2::new(6570.0, 4590.0)).unwrap();
-        let (x0, y0) = (400_000.0, 4_060_000.0);
-        let far = TangentPlane::new(&at(x0, y0), Point2::new(x0, y0), Point2::new(x0 + 6570.0, y0 + 4590.0)).unwrap();
-        assert_eq!(far.lon_lat(x0, y0), (lon, lat), "exact at the anchor");
-        for (dx, dy) in [(0.0, 0.0), (6570.0, 0.0), (0.0, 4590.0), (3210.5, 1234.25)] {
-            let (a, b) = (near.lon_lat(dx, dy), far.lon_lat(x0 + dx, y0 + dy));
-            assert!((a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12, "{a:?} {b:?}");
-            let back = far.planar(b.0, b.1);
-            assert!((back.x - x0 - dx).abs() < 1e-6 && (back.y - y0 - dy).abs() < 1e-6, "{back:?}");
-        }
-        assert!((near.max_error_m - far.max_error_m).abs() < 1e-9, "{near:?} {far:?}");
-        assert!(far.max_error_m > 0.0 && far.max_error_m < 2.0, "{far:?}");
     }
 }

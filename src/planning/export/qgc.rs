@@ -11,8 +11,8 @@
 //! 2. one `MAV_CMD_NAV_WAYPOINT` (16) per remaining turn point, frame 0
 //!    (`MAV_FRAME_GLOBAL`: altitude above mean sea level), hold 0, acceptance
 //!    radius 0 (the autopilot's default), pass-through, yaw unchanged; latitude and
-//!    longitude through the local tangent plane ([`super`]), altitude the planning
-//!    surface `S` on the terrain's datum.
+//!    longitude from [`Georef::lat_lon_of`] ([`super`]), altitude the planning
+//!    surface `S` on the DEM's vertical datum (mean sea level), unchanged.
 //!
 //! So the WPL text has `1 + 1 + turn points` lines (header, speed item, home and
 //! waypoints) and the `.plan` has `1 + turn points - 1` items.
@@ -21,7 +21,7 @@ use serde_json::{Value, json};
 
 use super::super::grid::Georef;
 use super::super::result::{PlanResult, Track, TrackPoint};
-use super::{ExportError, FlightTiming, TangentPlane, flight_timing, track_of, turn_points};
+use super::{ExportError, FlightTiming, flight_timing, lat_lon, track_of, turn_points};
 
 /// `MAV_CMD_NAV_WAYPOINT`.
 pub const NAV_WAYPOINT: u32 = 16;
@@ -41,15 +41,11 @@ struct Prepared<'r> {
 
 fn prepare<'r>(result: &'r PlanResult, uav_id: &str, georef: &Georef) -> Result<Prepared<'r>, ExportError> {
     let track = track_of(result, uav_id)?;
-    let plane = TangentPlane::for_result(georef, result).ok_or(ExportError::NoGeodeticOrigin)?;
     let timing = flight_timing(result, track);
     let points = turn_points(&track.points)
         .iter()
-        .map(|p: &TrackPoint| {
-            let (lon, lat) = plane.lon_lat(p.x, p.y);
-            (lat, lon, p.z)
-        })
-        .collect();
+        .map(|p: &TrackPoint| lat_lon(georef, p).map(|(lat, lon)| (lat, lon, p.z)))
+        .collect::<Result<_, _>>()?;
     Ok(Prepared { track, timing, points })
 }
 

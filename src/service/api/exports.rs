@@ -30,6 +30,7 @@ pub fn router() -> Router<AppState> {
         .route("/v1/jobs/{id}/render.svg", get(render_svg))
         .route("/v1/jobs/{id}/render.png", get(render_png))
         .route("/v1/jobs/{id}/tracks.geojson", get(tracks_geojson))
+        .route("/v1/jobs/{id}/tracks.planar.json", get(tracks_planar))
         .route("/v1/jobs/{id}/tracks.kml", get(tracks_kml))
         .route("/v1/jobs/{id}/uavs/{uav_id}/{file}", get(uav_mission))
         .route("/v1/jobs/{id}/layers/{file}", get(layer))
@@ -147,7 +148,9 @@ pub async fn render_png(State(state): State<AppState>, Path(id): Path<String>) -
     Ok(body("image/png", png))
 }
 
-/// Tracks as a GeoJSON FeatureCollection: one LineString Z per UAV, with per-point times.
+/// Tracks as an RFC 7946 GeoJSON FeatureCollection: one LineString per UAV,
+/// `[lon, lat, h]` with `h` the height above the WGS 84 ellipsoid (AMSL + EGM96
+/// geoid undulation), with per-point times.
 #[utoipa::path(get, path = "/v1/jobs/{id}/tracks.geojson", tag = "exports",
     params(("id" = String, Path, description = "Job id")),
     responses(
@@ -155,11 +158,30 @@ pub async fn render_png(State(state): State<AppState>, Path(id): Path<String>) -
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Past --export-timeout (`export_timeout`)", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The terrain has no geodetic origin (`no_geodetic_origin`), or past --export-timeout", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn tracks_geojson(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
-    let text = with_job(&state, &id, |f, _| Ok(geojson::tracks_geojson(&f.result, &f.grid.georef))).await?;
+    let text =
+        with_job(&state, &id, |f, ctl| geojson::tracks_geojson(&f.result, &f.grid.georef, ctl).map_err(export_error))
+            .await?;
     Ok(body("application/geo+json", text))
+}
+
+/// The same tracks in the terrain's planar frame (`[x, y, z]` metres; not GeoJSON):
+/// a FeatureCollection-shaped JSON with `"coordinates": "planar"` and `"crs"`, for
+/// any terrain, positioned or not.
+#[utoipa::path(get, path = "/v1/jobs/{id}/tracks.planar.json", tag = "exports",
+    params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "Planar tracks", content_type = "application/json", body = Object),
+        (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Past --export-timeout (`export_timeout`)", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn tracks_planar(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
+    let text = with_job(&state, &id, |f, _| Ok(geojson::tracks_planar_json(&f.result, &f.grid.georef))).await?;
+    Ok(body("application/json", text))
 }
 
 /// Tracks as KML with absolute altitudes, one placemark per UAV.

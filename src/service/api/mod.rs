@@ -7,6 +7,7 @@ pub mod guards;
 pub mod health;
 pub mod jobs;
 pub mod missions;
+pub mod result_schemas;
 pub mod schemas;
 pub mod shape;
 pub mod terrains;
@@ -40,7 +41,8 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
     paths(
         terrains::create_terrain, terrains::list_terrains, terrains::get_terrain, terrains::delete_terrain,
         viewer::terrain_heights,
-        exports::render_svg, exports::render_png, exports::tracks_geojson, exports::tracks_kml,
+        exports::render_svg, exports::render_png, exports::tracks_geojson, exports::tracks_planar,
+        exports::tracks_kml,
         exports::uav_mission, exports::layer,
         missions::create_mission,
         jobs::list_jobs, jobs::get_job, jobs::cancel_job, jobs::job_events,

@@ -4,8 +4,7 @@ use serde::Serialize;
 use serde_json::value::RawValue;
 use utoipa::ToSchema;
 
-use crate::planning::export::TangentPlane;
-use crate::planning::{Georef, Point2};
+use crate::planning::{EquirectangularFrame, Georef, Point2};
 use crate::service::error::Problem;
 use crate::service::store::{Job, JobKind, JobStatus, Millis, TerrainRecord};
 
@@ -107,14 +106,19 @@ impl GeodeticAnchorView {
         let a = t.geodetic_anchor?;
         let georef = Georef { geodetic_anchor: Some(a), ..Georef::default() };
         let (lo, hi) = (Point2::new(t.origin_x, t.origin_y), Point2::new(t.max_x, t.max_y));
-        let plane = TangentPlane::new(&georef, lo, hi)?;
+        // The equirectangular frame's error over the extent (h9-exports: the two
+        // corners through `Georef::lat_lon_of`; the terrain API's owner replaces this).
+        let ((lat_a, lon_a), (lat_b, lon_b)) = (georef.lat_lon_of(lo)?, georef.lat_lon_of(hi)?);
+        let frame = EquirectangularFrame::new(a.lat_deg, a.lon_deg);
+        let max_error_m =
+            frame.max_error_m((lon_a.min(lon_b), lon_a.max(lon_b)), (lat_a.min(lat_b), lat_a.max(lat_b)), 9);
         Some(GeodeticAnchorView {
             x_m: a.x_m,
             y_m: a.y_m,
             lat_deg: a.lat_deg,
             lon_deg: a.lon_deg,
             source: t.anchor_source.clone().unwrap_or_else(|| "file".into()),
-            tangent_plane_max_error_m: plane.max_error_m,
+            tangent_plane_max_error_m: max_error_m,
         })
     }
 }
@@ -186,7 +190,7 @@ pub struct JobView {
     #[schema(value_type = Option<Object>)]
     pub mission: Option<Box<RawValue>>,
     /// The plan result (tracks, coordination, surface, seed), when succeeded.
-    #[schema(value_type = Option<Object>)]
+    #[schema(value_type = Option<super::result_schemas::PlanResultDoc>)]
     pub result: Option<Box<RawValue>>,
 }
 

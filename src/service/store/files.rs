@@ -9,7 +9,6 @@ use std::sync::{Arc, Mutex};
 use sha2::{Digest, Sha256};
 
 use super::{StoreError, TerrainRecord, TerrainStore, now_ms};
-use crate::planning::export::TangentPlane;
 use crate::planning::formats::{FormatError, ReadLimits, read_terrain};
 use crate::planning::synthetic::{SyntheticSpec, generate};
 use crate::planning::{GeodeticAnchor, Grid, GridError, Point2};
@@ -86,10 +85,8 @@ fn anchor_grid(grid: &mut Grid, req: Option<AnchorRequest>) -> Result<Option<Str
     };
     grid.georef.geodetic_anchor =
         Some(GeodeticAnchor { x_m: at.x, y_m: at.y, lat_deg: req.lat_deg, lon_deg: req.lon_deg });
-    let (lat_lo, lat_hi) = match TangentPlane::for_terrain(grid) {
-        Some(plane) => (plane.lon_lat(lo.x, lo.y).1, plane.lon_lat(hi.x, hi.y).1),
-        None => (f64::NAN, f64::NAN),
-    };
+    let latitude = |p| grid.georef.lat_lon_of(p).map_or(f64::NAN, |(lat, _)| lat);
+    let (lat_lo, lat_hi) = (latitude(lo), latitude(hi));
     if !(-89.0..=89.0).contains(&lat_lo) || !(-89.0..=89.0).contains(&lat_hi) {
         return Err(TerrainError::Invalid(format!(
             "placed there the terrain spans latitudes {lat_lo:.3} to {lat_hi:.3}; it must stay within -89 to 89"
