@@ -12,7 +12,8 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 
 use crate::planning::coordination::{CoordinationRequest, coordinate};
-use crate::planning::formats::{ReadLimits, read_terrain};
+use crate::planning::crs::TerrainCrs;
+use crate::planning::formats::{ReadLimits, read_terrain_in};
 use crate::planning::synthetic::{generate, paper_preset};
 use crate::planning::{Grid, Mission, PlanOptions, RunControl, plan_mission};
 
@@ -101,6 +102,10 @@ pub struct PlanArgs {
     /// method's synthetic 420 x 420 preset.
     #[arg(long)]
     pub terrain: String,
+    /// The DEM's CRS, `EPSG:NNNN[+VVVV]`, for a file that names none (ESRI ASCII,
+    /// Surfer); a GeoTIFF's own must match. Coordinates and heights become metres.
+    #[arg(long)]
+    pub crs: Option<String>,
     /// The mission JSON file (`-` for stdin).
     #[arg(long)]
     pub mission: PathBuf,
@@ -132,11 +137,22 @@ fn read_input(path: &Path) -> Result<Vec<u8>> {
 /// # Errors
 /// When the file cannot be read or parsed.
 pub fn load_terrain(arg: &str, max_cells: u64) -> Result<Grid> {
+    load_terrain_in(arg, max_cells, None)
+}
+
+/// [`load_terrain`] with the DEM's CRS given (`EPSG:NNNN[+VVVV]`, see `plan --crs`).
+///
+/// # Errors
+/// As [`load_terrain`]; an unknown CRS, or one given for `paper`.
+pub fn load_terrain_in(arg: &str, max_cells: u64, crs: Option<&str>) -> Result<Grid> {
+    let crs = crs.map(TerrainCrs::parse).transpose().context("--crs")?;
     if arg == "paper" {
+        anyhow::ensure!(crs.is_none(), "--crs is for a DEM file, not the synthetic `paper` terrain");
         return Ok(generate(&paper_preset(), max_cells)?);
     }
     let bytes = read_input(Path::new(arg))?;
-    let (grid, _) = read_terrain(&bytes, &ReadLimits { max_cells }).with_context(|| format!("terrain {arg}"))?;
+    let limits = ReadLimits { max_cells };
+    let (grid, _) = read_terrain_in(&bytes, &limits, crs.as_ref()).with_context(|| format!("terrain {arg}"))?;
     Ok(grid)
 }
 
@@ -158,7 +174,7 @@ fn parse_request<T: serde::de::DeserializeOwned + crate::service::api::shape::Sc
 /// # Errors
 /// Bad input files, an invalid mission, an unreachable target.
 pub fn run_plan(args: &PlanArgs) -> Result<()> {
-    let grid = load_terrain(&args.terrain, args.max_cells)?;
+    let grid = load_terrain_in(&args.terrain, args.max_cells, args.crs.as_deref())?;
     let mission: Mission =
         parse_request(&read_input(&args.mission)?).with_context(|| format!("mission {}", args.mission.display()))?;
     let options = PlanOptions { record_timings: args.timings };

@@ -1,20 +1,15 @@
-//! Geodesy for terrains given in geographic coordinates (degrees, WGS 84).
+//! Geodesy: WGS 84 constants, Vincenty distances, and the georeference's
+//! conversions between a grid's planar frame and WGS 84 ([`Georef::planar_of`],
+//! [`Georef::lat_lon_of`], exact through the terrain's [`PlanningFrame`]; see
+//! [`crate::planning::crs`]).
 //!
-//! A geographic grid is brought into metres on load with a local equirectangular
-//! projection about the terrain's centre, using the WGS 84 ellipsoid's radii of
-//! curvature at the centre latitude `lat0`:
-//!
-//! ```text
-//! x = N(lat0) * cos(lat0) * (lon - lon0)      (radians)
-//! y = M(lat0) * (lat - lat0)
-//! ```
-//!
-//! where `M` is the meridional radius and `N` the prime-vertical radius. The
-//! projection is linear in longitude and latitude, so a regular geographic grid stays
-//! regular, with rectangular cells. Its distance error grows with the extent; it is
-//! measured against [`vincenty_distance_m`] by [`EquirectangularFrame::max_error_m`].
+//! [`EquirectangularFrame`] is a local equirectangular projection about a centre
+//! (`x = N(lat0) cos(lat0) (lon - lon0)`, `y = M(lat0) (lat - lat0)`); it is no longer
+//! used for terrains, and kept as a measured reference of what a linear frame costs
+//! ([`EquirectangularFrame::max_error_m`]).
 
-use super::grid::{GeodeticAnchor, Georef, Point2, Projection};
+use super::crs::PlanningFrame;
+use super::grid::{GeodeticAnchor, Georef, Point2};
 
 /// WGS 84 semi-major axis, metres.
 pub const WGS84_A: f64 = 6_378_137.0;
@@ -139,96 +134,61 @@ impl EquirectangularFrame {
 }
 
 impl Georef {
-    /// The georeference of a grid placed on Earth by one of its planar points.
+    /// The georeference of a grid in an unknown local frame placed on Earth by one
+    /// of its planar points: its frame is a transverse Mercator (scale 1) about that
+    /// position, which is exact only when the local frame is true-scale and north-up
+    /// there (see [`PlanningFrame::anchor_error_m`] for the bound).
     ///
     /// # Arguments
     /// * `at` - the planar point, metres, in the grid's frame.
     /// * `lat_deg`, `lon_deg` - its WGS 84 position, degrees.
     pub fn anchored(at: Point2, lat_deg: f64, lon_deg: f64) -> Georef {
         Georef {
-            crs: None,
             geodetic_anchor: Some(GeodeticAnchor { x_m: at.x, y_m: at.y, lat_deg, lon_deg }),
-            projection: None,
+            frame: PlanningFrame::transverse_mercator(lat_deg, lon_deg, at).ok(),
+            ..Georef::default()
         }
     }
 
-    /// The planar point (metres, the grid's frame) of a WGS 84 position.
+    /// The planning frame positions convert through: the stored one, or for a
+    /// georeference that carries only an anchor, the transverse Mercator about it.
+    pub fn planning_frame(&self) -> Option<PlanningFrame> {
+        if let Some(f) = &self.frame {
+            return Some(f.clone());
+        }
+        let a = self.geodetic_anchor?;
+        PlanningFrame::transverse_mercator(a.lat_deg, a.lon_deg, a.planar()).ok()
+    }
+
+    /// Whether the grid has a position on Earth.
+    pub fn is_positioned(&self) -> bool {
+        self.frame.is_some() || self.geodetic_anchor.is_some()
+    }
+
+    /// The planar point (metres, the grid's frame) of a WGS 84 position: one
+    /// `proj4rs` transform through [`Georef::frame`].
     ///
     /// # Returns
-    /// `None` when the grid has no position on Earth.
+    /// `None` when the grid has no position on Earth (or the position is outside
+    /// the frame's domain).
     pub fn planar_of(&self, lat_deg: f64, lon_deg: f64) -> Option<Point2> {
-        let anchor = self.geodetic_anchor?;
-        let frame = EquirectangularFrame::new(anchor.lat_deg, anchor.lon_deg);
-        Some(frame.forward(lon_deg, lat_deg) + anchor.planar())
+        match &self.frame {
+            Some(f) => f.planar_of(lat_deg, lon_deg),
+            None => self.planning_frame()?.planar_of(lat_deg, lon_deg),
+        }
     }
 
     /// The WGS 84 `(lat_deg, lon_deg)` of a planar point of the grid's frame.
     ///
     /// # Returns
-    /// `None` when the grid has no position on Earth.
+    /// `None` when the grid has no position on Earth (or the point is outside the
+    /// frame's domain).
     pub fn lat_lon_of(&self, p: Point2) -> Option<(f64, f64)> {
-        let anchor = self.geodetic_anchor?;
-        let frame = EquirectangularFrame::new(anchor.lat_deg, anchor.lon_deg);
-        let (lon, lat) = frame.inverse(p - anchor.planar());
-        Some((lat, lon))
+        match &self.frame {
+            Some(f) => f.lat_lon_of(p),
+            None => self.planning_frame()?.lat_lon_of(p),
+        }
     }
-}
-
-/// A regular geographic grid's geometry brought into metres.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ProjectedGeometry {
-    /// The frame (centred on the grid's centre).
-    pub frame: EquirectangularFrame,
-    /// Cell width, metres.
-    pub dx: f64,
-    /// Cell height, metres.
-    pub dy: f64,
-    /// The lower-left corner of the lower-left cell, metres.
-    pub origin: Point2,
-    /// The georeference to attach: `geodetic_anchor` is the centre (planar `(0, 0)`)
-    /// and `projection` reports the frame and its largest error over the extent.
-    pub georef: Georef,
-}
-
-/// Projects the geometry of a regular grid in degrees to a local metric frame about
-/// its centre (see the module doc).
-///
-/// # Arguments
-/// * `cols`, `rows` - the grid size.
-/// * `cell_deg` - `(dlon, dlat)`, the cell size in degrees (positive).
-/// * `lower_left_deg` - `(lon, lat)` of the lower-left corner of the lower-left cell.
-/// * `crs` - the CRS name to keep in the georeference, e.g. `"EPSG:4326"`.
-///
-/// # Returns
-/// The metric geometry, or `None` when the extent is not a valid geographic one
-/// (latitudes outside -90..90, a longitude span above 360 degrees, a non-finite or
-/// non-positive cell size).
-pub fn project_geographic(
-    cols: usize,
-    rows: usize,
-    cell_deg: (f64, f64),
-    lower_left_deg: (f64, f64),
-    crs: Option<String>,
-) -> Option<ProjectedGeometry> {
-    let (dlon, dlat) = cell_deg;
-    let (lon_min, lat_min) = lower_left_deg;
-    let lon_max = lon_min + cols as f64 * dlon;
-    let lat_max = lat_min + rows as f64 * dlat;
-    let finite = [dlon, dlat, lon_min, lat_min, lon_max, lat_max].iter().all(|v| v.is_finite());
-    if !finite || dlon <= 0.0 || dlat <= 0.0 || lat_min < -90.0 || lat_max > 90.0 || lon_max - lon_min > 360.0 {
-        return None;
-    }
-    let (lon0, lat0) = ((lon_min + lon_max) / 2.0, (lat_min + lat_max) / 2.0);
-    let frame = EquirectangularFrame::new(lat0, lon0);
-    let (mx, my) = frame.metres_per_degree();
-    let origin = frame.forward(lon_min, lat_min);
-    let max_error_m = frame.max_error_m((lon_min, lon_max), (lat_min, lat_max), 9);
-    let georef = Georef {
-        crs,
-        geodetic_anchor: Some(GeodeticAnchor { x_m: 0.0, y_m: 0.0, lat_deg: lat0, lon_deg: lon0 }),
-        projection: Some(Projection { kind: "equirectangular".into(), lat0_deg: lat0, lon0_deg: lon0, max_error_m }),
-    };
-    Some(ProjectedGeometry { frame, dx: mx * dlon, dy: my * dlat, origin, georef })
 }
 
 /// The geodesic distance between two positions on the WGS 84 ellipsoid (Vincenty's
@@ -343,17 +303,6 @@ mod tests {
             assert!((lon - lon2).abs() < 1e-12 && (lat - lat2).abs() < 1e-12);
         }
         assert_eq!(f.forward(-84.21, 36.34), Point2::new(0.0, 0.0));
-    }
-
-    #[test]
-    fn a_geographic_grid_is_centred_and_regular() {
-        let g = project_geographic(73, 51, (1.0 / 1200.0, 1.0 / 1200.0), (-84.25, 36.32), None).unwrap();
-        assert!((g.dx - 74.9).abs() < 0.5 && (g.dy - 92.5).abs() < 0.5, "{} {}", g.dx, g.dy);
-        assert!((g.origin.x + 36.5 * g.dx).abs() < 1e-6 && (g.origin.y + 25.5 * g.dy).abs() < 1e-6);
-        let p = g.georef.projection.unwrap();
-        assert!(p.max_error_m > 0.01 && p.max_error_m < 1.0, "{}", p.max_error_m);
-        assert!(project_geographic(10, 10, (1.0, 1.0), (0.0, 85.0), None).is_none());
-        assert!(project_geographic(10, 10, (40.0, 1.0), (0.0, 0.0), None).is_none());
     }
 
     #[test]

@@ -10,6 +10,7 @@ pub mod bounds;
 pub mod constraints;
 pub mod control;
 pub mod coordination;
+pub mod crs;
 pub mod endpoints;
 pub mod export;
 pub mod formats;

@@ -44,6 +44,8 @@ pub enum Code {
     Unreachable,
     /// The uploaded terrain could not be read.
     InvalidTerrain,
+    /// The terrain's CRS (named by the file or given as `crs`) is unknown or unsupported.
+    UnsupportedCrs,
     /// The same `Idempotency-Key` was used with another body.
     IdempotencyKeyReused,
     /// The request body stopped arriving (`--body-timeout`).
@@ -74,7 +76,7 @@ pub enum Code {
 
 impl Code {
     /// Every code, for the documentation table.
-    pub const ALL: [Code; 29] = [
+    pub const ALL: [Code; 30] = [
         Code::MalformedJson,
         Code::BadRequest,
         Code::Unauthorized,
@@ -91,6 +93,7 @@ impl Code {
         Code::OutOfBounds,
         Code::Unreachable,
         Code::InvalidTerrain,
+        Code::UnsupportedCrs,
         Code::IdempotencyKeyReused,
         Code::RequestTimeout,
         Code::TooManyRequests,
@@ -130,6 +133,7 @@ impl Code {
             Code::OutOfBounds => (S::UNPROCESSABLE_ENTITY, "Outside the terrain", "out_of_bounds"),
             Code::Unreachable => (S::UNPROCESSABLE_ENTITY, "Target unreachable", "unreachable"),
             Code::InvalidTerrain => (S::UNPROCESSABLE_ENTITY, "Invalid terrain", "invalid_terrain"),
+            Code::UnsupportedCrs => (S::UNPROCESSABLE_ENTITY, "Unsupported CRS", "unsupported_crs"),
             Code::IdempotencyKeyReused => (S::UNPROCESSABLE_ENTITY, "Idempotency key reused", "idempotency_key_reused"),
             Code::RequestTimeout => (S::REQUEST_TIMEOUT, "Request timeout", "request_timeout"),
             Code::TooManyRequests => (S::TOO_MANY_REQUESTS, "Too many requests", "too_many_requests"),

@@ -6,8 +6,9 @@
 //! `ModelTransformation` (34264). Pixel-is-area: the tiepoint is the upper-left corner
 //! of the upper-left pixel (pixel-is-point, `GTRasterTypeGeoKey = 2`, is shifted by
 //! half a cell, as GDAL does). TIFF row 0 is north and is flipped. `GDAL_NODATA`
-//! (42113) marks no-data. A geographic raster (`GTModelTypeGeoKey = 2`) is projected
-//! to metres (see [`crate::planning::geo`]).
+//! (42113) marks no-data. The CRS comes from the GeoKeys (see [`file_crs`]); the
+//! grid is returned in the file's units and placed in metres by
+//! [`crate::planning::crs::place`].
 
 use std::io::Cursor;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -17,8 +18,8 @@ use tiff::tags::Tag;
 use tiff::{ColorType, TiffError};
 
 use super::{FormatError, ReadLimits, TerrainFormat, flip_rows};
-use crate::planning::geo::project_geographic;
-use crate::planning::grid::{Georef, Grid, Point2};
+use crate::planning::crs::{CrsError, LengthUnit, TerrainCrs};
+use crate::planning::grid::{Grid, Point2};
 
 const FORMAT: TerrainFormat = TerrainFormat::GeoTiff;
 
@@ -218,10 +219,50 @@ fn placement(raw: &Raw) -> Result<(f64, f64, f64, f64), FormatError> {
     Ok((sx, sy, ulx, uly))
 }
 
-/// The CRS named by the GeoKeys, e.g. `"EPSG:32616"`.
-fn crs_name(keys: &[u16]) -> Option<String> {
-    let code = geokey(keys, 3072).or_else(|| geokey(keys, 2048))?;
-    (1..32767).contains(&code).then(|| format!("EPSG:{code}"))
+/// The CRS the GeoKeys name (`None`: no CRS, a local frame).
+///
+/// `GTModelTypeGeoKey` 2 (geographic) needs `GeographicTypeGeoKey` (2048); otherwise
+/// `ProjectedCSTypeGeoKey` (3072) names the CRS, or `GeographicTypeGeoKey` alone.
+/// `ProjLinearUnitsGeoKey` (3076) overrides the CRS's linear unit,
+/// `VerticalCSTypeGeoKey` (4096) names the vertical CRS and `VerticalUnitsGeoKey`
+/// (4099) the height unit (overriding the vertical CRS's).
+///
+/// # Errors
+/// [`CrsError`] naming the key or code for a user-defined (32767) or unknown CRS or
+/// an unsupported unit.
+fn file_crs(keys: &[u16]) -> Result<Option<TerrainCrs>, CrsError> {
+    const USER_DEFINED: u16 = 32767;
+    let user = |key| Err(CrsError::UserDefined { key });
+    let code = if geokey(keys, 1024) == Some(2) {
+        match geokey(keys, 2048) {
+            None => return Err(CrsError::NoGeographicCode),
+            Some(USER_DEFINED) => return user("GeographicTypeGeoKey (2048)"),
+            Some(c) => c,
+        }
+    } else {
+        match (geokey(keys, 3072), geokey(keys, 2048)) {
+            (Some(USER_DEFINED), _) => return user("ProjectedCSTypeGeoKey (3072)"),
+            (Some(c), _) => c,
+            (None, Some(USER_DEFINED)) => return user("GeographicTypeGeoKey (2048)"),
+            (None, Some(c)) => c,
+            (None, None) => return Ok(None),
+        }
+    };
+    let height_unit = geokey(keys, 4099).map(|u| LengthUnit::from_epsg("VerticalUnitsGeoKey (4099)", u)).transpose()?;
+    let vertical = match geokey(keys, 4096) {
+        None | Some(0) => None,
+        Some(USER_DEFINED) if height_unit.is_some() => None,
+        Some(USER_DEFINED) => return user("VerticalCSTypeGeoKey (4096)"),
+        Some(v) => Some(v),
+    };
+    let mut crs = TerrainCrs::from_epsg(code, vertical)?;
+    if let Some(u) = geokey(keys, 3076).filter(|_| !crs.geographic) {
+        crs.linear_unit = LengthUnit::from_epsg("ProjLinearUnitsGeoKey (3076)", u)?;
+    }
+    if let Some(u) = height_unit {
+        crs.height_unit = u;
+    }
+    Ok(Some(crs))
 }
 
 /// Applies `GDAL_NODATA` and turns the raw samples into south-first heights.
@@ -238,14 +279,16 @@ fn heights(raw: Raw) -> Result<Vec<f64>, FormatError> {
     Ok(flip_rows(values, raw.width))
 }
 
-/// Reads a single-band GeoTIFF.
+/// Reads a single-band GeoTIFF, in the file's own coordinates and units, with the
+/// CRS its GeoKeys name (placed in metres by the caller).
 ///
 /// # Errors
 /// [`FormatError::Grid`] (e.g. too many cells, checked before decoding),
 /// [`FormatError::Unsupported`] (several bands, rotation, an unknown compression),
 /// [`FormatError::BadHeader`] (no or bad georeference), [`FormatError::Malformed`]
-/// (damaged file; a panic inside the decoder is also reported this way).
-pub(super) fn read(bytes: &[u8], limits: &ReadLimits) -> Result<Grid, FormatError> {
+/// (damaged file; a panic inside the decoder is also reported this way),
+/// [`FormatError::Crs`] (an unknown or unsupported CRS).
+pub(super) fn read(bytes: &[u8], limits: &ReadLimits) -> Result<(Grid, Option<TerrainCrs>), FormatError> {
     if let Some((w, h)) = prescan_dimensions(bytes) {
         Grid::check_size(w, h, limits.max_cells)?;
     }
@@ -255,25 +298,47 @@ pub(super) fn read(bytes: &[u8], limits: &ReadLimits) -> Result<Grid, FormatErro
     })??;
     let (sx, sy, ulx, uly) = placement(&raw)?;
     let (cols, rows) = (raw.width, raw.height);
-    let crs = crs_name(&raw.geokeys);
-    let geographic = geokey(&raw.geokeys, 1024) == Some(2);
-    let lower_left = (ulx, uly - rows as f64 * sy);
+    let crs = file_crs(&raw.geokeys)?;
+    let lower_left = Point2::new(ulx, uly - rows as f64 * sy);
     let values = heights(raw)?;
-    if !geographic {
-        let mut grid = Grid::new(cols, rows, sx, sy, Point2::new(lower_left.0, lower_left.1), values)?;
-        grid.georef = Georef { crs, ..Georef::default() };
-        return Ok(grid);
+    Ok((Grid::new(cols, rows, sx, sy, lower_left, values)?, crs))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A GeoKey directory of short keys.
+    fn keys(entries: &[(u16, u16)]) -> Vec<u16> {
+        let mut k = vec![1, 1, 0, entries.len() as u16];
+        for &(id, v) in entries {
+            k.extend([id, 0, 1, v]);
+        }
+        k
     }
-    let p = project_geographic(cols, rows, (sx, sy), lower_left, crs).ok_or_else(|| {
-        bad(
-            "ModelTiepoint",
-            format!(
-                "the geographic extent from ({}, {}) is not valid longitudes and latitudes",
-                lower_left.0, lower_left.1
-            ),
-        )
-    })?;
-    let mut grid = Grid::new(cols, rows, p.dx, p.dy, p.origin, values)?;
-    grid.georef = p.georef;
-    Ok(grid)
+
+    #[test]
+    fn the_geokeys_name_the_crs_and_its_units() {
+        assert_eq!(file_crs(&keys(&[(1024, 1), (1025, 1)])), Ok(None));
+        let utm = file_crs(&keys(&[(1024, 1), (3072, 32616)])).unwrap().unwrap();
+        assert_eq!((utm.name(), utm.linear_unit), ("EPSG:32616".to_string(), LengthUnit::Metre));
+        let feet = file_crs(&keys(&[(1024, 1), (3072, 32616), (3076, 9002), (4096, 5703), (4099, 9003)]));
+        let feet = feet.unwrap().unwrap();
+        assert_eq!((feet.linear_unit, feet.height_unit), (LengthUnit::Foot, LengthUnit::UsSurveyFoot));
+        assert_eq!(feet.vertical, Some(5703));
+        let geo = file_crs(&keys(&[(1024, 2), (2048, 4326)])).unwrap().unwrap();
+        assert!(geo.geographic);
+    }
+
+    #[test]
+    fn user_defined_or_unknown_crs_are_named_never_guessed() {
+        let e = file_crs(&keys(&[(1024, 1), (3072, 32767)])).unwrap_err();
+        assert!(e.to_string().contains("ProjectedCSTypeGeoKey (3072)"), "{e}");
+        assert_eq!(file_crs(&keys(&[(1024, 1), (3072, 9999)])), Err(CrsError::UnknownCode(9999)));
+        assert_eq!(file_crs(&keys(&[(1024, 2)])), Err(CrsError::NoGeographicCode));
+        let e = file_crs(&keys(&[(1024, 1), (3072, 32616), (3076, 9036)])).unwrap_err();
+        assert!(e.to_string().contains("ProjLinearUnitsGeoKey (3076)") && e.to_string().contains("9036"), "{e}");
+        assert!(matches!(file_crs(&keys(&[(3072, 32616), (4096, 32767)])), Err(CrsError::UserDefined { .. })));
+        assert_eq!(file_crs(&keys(&[(3072, 32616), (4096, 4444)])), Err(CrsError::UnknownVertical(4444)));
+    }
 }

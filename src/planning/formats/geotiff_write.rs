@@ -6,13 +6,16 @@ use tiff::encoder::{TiffEncoder, colortype::Gray32Float};
 use tiff::tags::Tag;
 
 use super::{FormatError, TerrainFormat};
+use crate::planning::crs::{LengthUnit, TerrainCrs};
 use crate::planning::grid::Grid;
 
-/// The GeoKey directory for a grid: pixel-is-area, and for a file CRS given as
-/// `EPSG:<code>` on a grid that was not re-projected, a projected CRS with that code.
+/// The GeoKey directory for a grid: pixel-is-area, and for a projected CRS in
+/// metres (the grid's planning frame is then the CRS itself), that CRS's code.
 fn geokeys(grid: &Grid) -> Vec<u16> {
     let code = match (&grid.georef.crs, &grid.georef.projection) {
-        (Some(crs), None) => crs.strip_prefix("EPSG:").and_then(|c| c.parse::<u16>().ok()),
+        (Some(crs), None) => crs.strip_prefix("EPSG:").and_then(|c| c.parse::<u16>().ok()).filter(|&c| {
+            TerrainCrs::from_epsg(c, None).is_ok_and(|t| !t.geographic && t.linear_unit == LengthUnit::Metre)
+        }),
         _ => None,
     };
     match code {
@@ -29,9 +32,9 @@ fn geokeys(grid: &Grid) -> Vec<u16> {
 ///
 /// # Returns
 /// The file's bytes, georeferenced by `ModelPixelScale` + `ModelTiepoint`
-/// (pixel-is-area). When the grid's georeference names an `EPSG:` CRS and the grid
-/// was not projected on load, the CRS is written as `ProjectedCSTypeGeoKey`; a grid
-/// projected from degrees is written in its local metric frame without a CRS.
+/// (pixel-is-area). When the grid's georeference names a projected `EPSG:` CRS in
+/// metres, it is written as `ProjectedCSTypeGeoKey`; any other grid (one converted
+/// from feet, or resampled from degrees) is written in its metric frame without a CRS.
 ///
 /// # Errors
 /// [`FormatError::Unsupported`] when the grid is wider or taller than TIFF allows

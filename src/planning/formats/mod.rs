@@ -15,8 +15,8 @@
 //! Every reader refuses a declared size above [`ReadLimits::max_cells`] before it
 //! allocates, never panics, and reports what is wrong and where in a
 //! [`FormatError`] whose message can be shown to an end user as is.
-//! A geographic GeoTIFF (degrees) is projected to metres on load (see
-//! [`crate::planning::geo`]).
+//! A grid with a CRS (a GeoTIFF's GeoKeys, or one given for a format that carries
+//! none) is placed in metres in its planning frame (see [`crate::planning::crs`]).
 
 mod bytes;
 mod dsaa;
@@ -31,6 +31,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
+use super::crs::{CrsError, TerrainCrs, place};
 use super::grid::{Grid, GridError};
 
 pub use dsaa::write_dsaa;
@@ -188,6 +189,10 @@ pub enum FormatError {
     /// The data do not make a valid grid (too many cells, no cells, all no-data...).
     #[error("invalid terrain grid: {0}")]
     Grid(#[from] GridError),
+    /// The CRS (named by the file or given) is unknown, unsupported or
+    /// contradictory, or the grid cannot be placed in it.
+    #[error("{0}")]
+    Crs(#[from] CrsError),
 }
 
 /// Identifies a terrain format from the file's leading bytes (never its name).
@@ -242,8 +247,23 @@ pub fn detect_format(bytes: &[u8]) -> Option<TerrainFormat> {
 /// assert_eq!(grid.get(1, 0), None);
 /// ```
 pub fn read_terrain(bytes: &[u8], limits: &ReadLimits) -> Result<(Grid, TerrainFormat), FormatError> {
+    read_terrain_in(bytes, limits, None)
+}
+
+/// [`read_terrain`] with a CRS given for the file (at upload): the grid's
+/// coordinates and heights are in it (for a format that names no CRS) or it must be
+/// the file's own (a GeoTIFF).
+///
+/// # Errors
+/// As [`read_terrain`]; [`FormatError::Crs`] ([`CrsError::Contradiction`]) when the
+/// file names a different CRS.
+pub fn read_terrain_in(
+    bytes: &[u8],
+    limits: &ReadLimits,
+    given: Option<&TerrainCrs>,
+) -> Result<(Grid, TerrainFormat), FormatError> {
     let format = detect_format(bytes).ok_or(FormatError::UnknownFormat)?;
-    Ok((read_terrain_as(bytes, format, limits)?, format))
+    Ok((read_as(bytes, format, limits, given)?, format))
 }
 
 /// Reads a terrain file with one given format's reader, without detection (the
@@ -254,15 +274,47 @@ pub fn read_terrain(bytes: &[u8], limits: &ReadLimits) -> Result<(Grid, TerrainF
 /// The reader's [`FormatError`], as for [`read_terrain`] (never
 /// [`FormatError::UnknownFormat`]).
 pub fn read_terrain_as(bytes: &[u8], format: TerrainFormat, limits: &ReadLimits) -> Result<Grid, FormatError> {
-    let grid = match format {
-        TerrainFormat::EsriAscii => esri::read(bytes, limits)?,
-        TerrainFormat::SurferDsaa => dsaa::read(bytes, limits)?,
-        TerrainFormat::SurferDsbb => dsbb::read(bytes, limits)?,
-        TerrainFormat::SurferDsrb => dsrb::read(bytes, limits)?,
+    read_as(bytes, format, limits, None)
+}
+
+fn read_as(
+    bytes: &[u8],
+    format: TerrainFormat,
+    limits: &ReadLimits,
+    given: Option<&TerrainCrs>,
+) -> Result<Grid, FormatError> {
+    let (grid, file_crs) = match format {
+        TerrainFormat::EsriAscii => (esri::read(bytes, limits)?, None),
+        TerrainFormat::SurferDsaa => (dsaa::read(bytes, limits)?, None),
+        TerrainFormat::SurferDsbb => (dsbb::read(bytes, limits)?, None),
+        TerrainFormat::SurferDsrb => (dsrb::read(bytes, limits)?, None),
         TerrainFormat::GeoTiff => geotiff::read(bytes, limits)?,
+    };
+    let grid = match resolve_crs(file_crs, given)? {
+        Some(crs) => place(&grid, &crs)?,
+        None => grid,
     };
     grid.check_geometry().map_err(|e| FormatError::Grid(e.into()))?;
     Ok(grid)
+}
+
+/// The CRS to place a grid in: the file's, which a given one must match (a given
+/// vertical CRS completes a file that names none), or the given one.
+fn resolve_crs(file: Option<TerrainCrs>, given: Option<&TerrainCrs>) -> Result<Option<TerrainCrs>, CrsError> {
+    match (file, given) {
+        (Some(f), Some(g)) => {
+            let vertical_differs = f.vertical.is_some() && g.vertical.is_some() && f.vertical != g.vertical;
+            if f.horizontal != g.horizontal || vertical_differs {
+                return Err(CrsError::Contradiction { given: g.name(), file: f.name() });
+            }
+            let mut f = f;
+            if f.vertical.is_none() && g.vertical.is_some() {
+                (f.vertical, f.height_unit) = (g.vertical, g.height_unit);
+            }
+            Ok(Some(f))
+        }
+        (f, g) => Ok(f.or_else(|| g.cloned())),
+    }
 }
 
 /// Bytes of decoded buffers alive at once per cell while [`read_terrain`] reads a

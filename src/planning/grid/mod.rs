@@ -11,6 +11,8 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
+use super::crs::{LengthUnit, PlanningFrame};
+
 mod geometry;
 
 pub use geometry::{CellGeometryError, MAX_CELL_ASPECT, MAX_CELL_M, MAX_EXTENT_M, MIN_CELL_M, check_cell_geometry};
@@ -47,21 +49,26 @@ pub enum GridError {
     Geometry(#[from] CellGeometryError),
 }
 
-/// How a grid given in geographic coordinates was brought into metres.
+/// How a grid given in geographic coordinates was brought into metres (see
+/// [`crate::planning::crs::place`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Projection {
-    /// Always `"equirectangular"` (about the terrain's centre latitude).
+    /// Always `"transverse_mercator"` (scale 1 about the centre of the extent).
     pub kind: String,
-    /// The latitude of true scale, degrees.
+    /// The latitude of the frame's origin, degrees.
     pub lat0_deg: f64,
     /// The central meridian, degrees.
     pub lon0_deg: f64,
-    /// The largest distance error of the projection over the terrain's extent, metres.
+    /// The largest difference between the planar and the ellipsoidal distance from
+    /// the centre over the extent, metres (positions themselves are exact).
     pub max_error_m: f64,
+    /// The frame's largest scale error over the extent, parts per million.
+    pub scale_error_ppm: f64,
 }
 
-/// A planar point of the grid's frame tied to its geodetic position (WGS 84): the
-/// tangent plane used for exports is centred there (see `export`).
+/// A planar point of the grid's frame tied to its geodetic position (WGS 84): for a
+/// terrain with a CRS, the centre of its extent (for display); for one placed at
+/// upload, the point given, about which its frame is a transverse Mercator.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GeodeticAnchor {
     /// Planar x of the anchor, metres (in the grid's own frame).
@@ -84,14 +91,23 @@ impl GeodeticAnchor {
 /// What is known about where the grid lies on Earth.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Georef {
-    /// The coordinate reference system named by the file, e.g. `"EPSG:32616"`.
+    /// The horizontal CRS, from the file or given at upload, e.g. `"EPSG:32616"`.
     pub crs: Option<String>,
-    /// A planar point with its geodetic position, when it is known: the centre of
-    /// a geographic GeoTIFF (planar `(0, 0)` after projection), or the point and
-    /// position given at upload.
+    /// A planar point with its WGS 84 position: the centre of a terrain with a CRS,
+    /// or the point and position given at upload.
     pub geodetic_anchor: Option<GeodeticAnchor>,
-    /// Set when the file was geographic and was projected to metres on load.
+    /// Set when the file was geographic and was resampled to metres on load.
     pub projection: Option<Projection>,
+    /// The planning frame (metres) `planar_of` / `lat_lon_of` convert through; for
+    /// a terrain placed at upload, a transverse Mercator about the anchor.
+    #[serde(default)]
+    pub frame: Option<PlanningFrame>,
+    /// The vertical CRS of the heights, e.g. `"EPSG:6360"`, when known.
+    #[serde(default)]
+    pub vertical_crs: Option<String>,
+    /// The unit the file gave heights in (they are metres in the grid).
+    #[serde(default)]
+    pub height_unit: Option<LengthUnit>,
 }
 
 /// A checked, row-major height grid (see the module doc for the axis convention).

@@ -12,13 +12,14 @@ use tokio::io::AsyncWriteExt;
 
 use super::extract::{ApiJson, ApiQuery, is_json, too_large};
 use super::views::{TerrainList, TerrainView};
+use crate::planning::crs::{CrsError, TerrainCrs};
 use crate::planning::formats::{ReadLimits, decode_footprint};
 use crate::planning::synthetic::{SyntheticSpec, generate_footprint, validate_spec};
 use crate::service::budget::DecodeReservation;
 use crate::service::error::{ApiError, Code, Problem};
 use crate::service::state::AppState;
 use crate::service::store::TerrainRecord;
-use crate::service::store::files::{AnchorPoint, AnchorRequest, TerrainError};
+use crate::service::store::files::{AnchorPoint, AnchorRequest, Position, TerrainError};
 
 /// The routes.
 pub fn router() -> Router<AppState> {
@@ -27,16 +28,24 @@ pub fn router() -> Router<AppState> {
         .route("/v1/terrains/{id}", get(get_terrain).delete(delete_terrain))
 }
 
-/// `?name=&lat=&lon=&anchor=` of an upload.
+/// `?name=&crs=&lat=&lon=&anchor=` of an upload.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
 #[into_params(parameter_in = Query)]
 pub struct UploadQuery {
     /// Display name (default: the id), 1 to 200 characters, not all blank.
     #[param(min_length = 1, max_length = 200, pattern = "\\S")]
     pub name: Option<String>,
-    /// Latitude (WGS 84, degrees north, -89 to 89) of the point named by `anchor`:
-    /// gives the terrain a geodetic position, so GeoJSON, KML and QGC exports work.
-    /// With `lon` (422 without).
+    /// The file's CRS, `EPSG:NNNN` (projected or geographic), optionally
+    /// `+VVVV` for the heights' vertical CRS (e.g. `EPSG:2264+6360`): for an ESRI
+    /// ASCII or Surfer grid, whose files name none; for a GeoTIFF it must be the
+    /// file's own (422 otherwise). Coordinates, cell sizes and heights are then
+    /// converted to metres and positions are exact. Not with `lat`/`lon` (422).
+    #[param(example = "EPSG:32616")]
+    pub crs: Option<String>,
+    /// Latitude (WGS 84, degrees north, -89 to 89) of the point named by `anchor`,
+    /// for a terrain in an unknown local frame: places it approximately (the frame
+    /// is taken as true-scale and north-up about that point; the bound is shown as
+    /// `position.max_position_error_m`). With `lon` (422 without); not with `crs`.
     #[param(minimum = -89.0, maximum = 89.0)]
     pub lat: Option<f64>,
     /// Longitude (WGS 84, degrees east, -180 to 180) of that point. With `lat`.
@@ -49,6 +58,24 @@ pub struct UploadQuery {
 }
 
 impl UploadQuery {
+    /// How the upload is to be placed on Earth, checked.
+    fn position(&self) -> Result<Position, ApiError> {
+        let anchor = self.anchor_request()?;
+        let Some(text) = &self.crs else { return Ok(anchor.map_or(Position::None, Position::Anchor)) };
+        if anchor.is_some() {
+            return Err(ApiError::new(
+                Code::InvalidField,
+                "give either crs (exact) or lat/lon (approximate, for an unknown local frame), not both",
+            )
+            .field("crs"));
+        }
+        match TerrainCrs::parse(text) {
+            Ok(crs) => Ok(Position::Crs(crs)),
+            Err(e @ CrsError::Syntax(_)) => Err(ApiError::new(Code::InvalidField, e.to_string()).field("crs")),
+            Err(e) => Err(ApiError::new(Code::UnsupportedCrs, e.to_string()).field("crs")),
+        }
+    }
+
     /// The geodetic anchor asked for, checked.
     fn anchor_request(&self) -> Result<Option<AnchorRequest>, ApiError> {
         let (lat_deg, lon_deg) = match (self.lat, self.lon) {
@@ -95,6 +122,7 @@ fn terrain_error(e: TerrainError) -> ApiError {
     match e {
         TerrainError::UnknownFormat(f) => ApiError::new(Code::UnsupportedTerrainFormat, f.to_string()),
         TerrainError::Invalid(m) => ApiError::new(Code::InvalidTerrain, m),
+        TerrainError::Crs(m) => ApiError::new(Code::UnsupportedCrs, m),
         TerrainError::TooLarge(m) => ApiError::new(Code::LimitExceeded, m).limit("max_terrain_cells"),
         TerrainError::Degenerate { message, bound } => ApiError::new(Code::InvalidTerrain, message).limit(bound),
         TerrainError::Store(s) => s.into(),
@@ -121,7 +149,7 @@ fn created(view: TerrainView) -> Response {
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Over max_upload_bytes, max_json_bytes, or a body over max_decode_bytes", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Unknown terrain format or multipart body", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, or over max_terrain_cells or max_decode_bytes", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, crs (unsupported_crs for an unknown or unsupported one, invalid_terrain for one contradicting the file's), or over max_terrain_cells or max_decode_bytes", body = Problem, content_type = "application/problem+json"),
         (status = 429, description = "Too many requests", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Concurrent decodes hold the max_decode_bytes budget (decode_budget_full, with Retry-After)", body = Problem, content_type = "application/problem+json"),
     ))]
@@ -131,9 +159,20 @@ pub async fn create_terrain(
     headers: HeaderMap,
     req: Request,
 ) -> Result<Response, ApiError> {
-    let anchor = query.anchor_request()?;
+    let position = query.position()?;
     check_name(query.name.as_ref())?;
     if is_json(&headers) {
+        let anchor = match &position {
+            Position::Crs(_) => {
+                return Err(ApiError::new(
+                    Code::InvalidField,
+                    "crs is for an uploaded file; a synthetic terrain takes lat/lon",
+                )
+                .field("crs"));
+            }
+            Position::Anchor(a) => Some(*a),
+            Position::None => None,
+        };
         let ApiJson { value: body, .. } = ApiJson::<SyntheticRequest>::from_request_inner(req, &state).await?;
         check_name(body.name.as_ref())?;
         validate_spec(&body.synthetic, "synthetic")
@@ -160,7 +199,7 @@ pub async fn create_terrain(
             "send the file itself as the body (e.g. curl --data-binary @dem.tif), not a multipart form",
         ));
     }
-    let rec = upload_file(&state, &headers, req.into_body(), query.name, anchor).await?;
+    let rec = upload_file(&state, &headers, req.into_body(), query.name, position).await?;
     Ok(created(TerrainView::from(&rec)))
 }
 
@@ -171,7 +210,7 @@ async fn upload_file(
     headers: &HeaderMap,
     body: Body,
     name: Option<String>,
-    anchor: Option<AnchorRequest>,
+    position: Position,
 ) -> Result<TerrainRecord, ApiError> {
     let limit = state.cfg.limits.max_upload_bytes;
     let declared = headers.get(header::CONTENT_LENGTH).and_then(|v| v.to_str().ok()?.parse::<u64>().ok());
@@ -184,7 +223,7 @@ async fn upload_file(
         state.decode_budget.reserve(&mut held, n, Code::PayloadTooLarge).await?;
     }
     let temp = state.files.temp_path();
-    let outcome = receive_and_register(state, &mut held, body, &temp, limit, name, anchor).await;
+    let outcome = receive_and_register(state, &mut held, body, &temp, limit, name, position).await;
     if outcome.is_err() {
         let _ = tokio::fs::remove_file(&temp).await;
     }
@@ -198,7 +237,7 @@ async fn receive_and_register(
     temp: &std::path::Path,
     limit: u64,
     name: Option<String>,
-    anchor: Option<AnchorRequest>,
+    position: Position,
 ) -> Result<TerrainRecord, ApiError> {
     stream_to_file(body, temp, limit).await?;
     let max = state.cfg.limits.max_terrain_cells;
@@ -214,7 +253,7 @@ async fn receive_and_register(
     let path = temp.to_path_buf();
     state
         .blocking(move |s| {
-            s.files.register_upload(s.store.as_ref(), &path, bytes, name, anchor, max).map_err(terrain_error)
+            s.files.register_upload(s.store.as_ref(), &path, bytes, name, position, max).map_err(terrain_error)
         })
         .await
 }

@@ -4,7 +4,7 @@ use serde::Serialize;
 use serde_json::value::RawValue;
 use utoipa::ToSchema;
 
-use crate::planning::export::TangentPlane;
+use crate::planning::crs::PlanningFrame;
 use crate::planning::{Georef, Point2};
 use crate::service::error::Problem;
 use crate::service::store::{Job, JobKind, JobStatus, Millis, TerrainRecord};
@@ -73,10 +73,18 @@ pub struct TerrainView {
     pub z_max: f64,
     /// No-data cells.
     pub nodata_cells: u64,
-    /// CRS named by the file.
+    /// The horizontal CRS, named by the file or given as `?crs=` (e.g. `EPSG:32616`).
     pub crs: Option<String>,
-    /// Where the terrain is on Earth, when known (needed by the GeoJSON, KML and
-    /// QGC exports); null otherwise.
+    /// The heights' vertical CRS (e.g. `EPSG:6360`), when known.
+    pub vertical_crs: Option<String>,
+    /// The unit the file gave heights in (`metre`, `foot`, `us_survey_foot`); every
+    /// height and cell size shown and planned is in metres. Null without a CRS.
+    pub height_unit_in_file: Option<String>,
+    /// How positions on Earth are computed, when the terrain has one (needed by the
+    /// GeoJSON, KML and QGC exports); null otherwise.
+    pub position: Option<PositionView>,
+    /// A planar point with its WGS 84 position (the centre of a terrain with a CRS,
+    /// or the point given at upload); null without a position.
     pub geodetic_anchor: Option<GeodeticAnchorView>,
     /// SHA-256 of the stored file (hex).
     pub sha256: String,
@@ -84,8 +92,7 @@ pub struct TerrainView {
     pub created_at: String,
 }
 
-/// A planar point of the terrain tied to its WGS 84 position; exports convert
-/// through a local tangent plane about it.
+/// A planar point of the terrain tied to its WGS 84 position.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct GeodeticAnchorView {
     /// Planar x of the point, metres.
@@ -96,25 +103,61 @@ pub struct GeodeticAnchorView {
     pub lat_deg: f64,
     /// Its longitude, degrees east.
     pub lon_deg: f64,
-    /// `file` (a geographic GeoTIFF) or `upload` (`?lat=&lon=`).
+    /// `crs` (the terrain's CRS: the centre of its extent), `upload` (`?lat=&lon=`),
+    /// or `file` (a geographic GeoTIFF stored before CRSs were read).
     pub source: String,
-    /// The tangent plane's largest distance error over the terrain, metres.
-    pub tangent_plane_max_error_m: f64,
 }
 
 impl GeodeticAnchorView {
     fn from_record(t: &TerrainRecord) -> Option<GeodeticAnchorView> {
         let a = t.geodetic_anchor?;
-        let georef = Georef { geodetic_anchor: Some(a), ..Georef::default() };
-        let (lo, hi) = (Point2::new(t.origin_x, t.origin_y), Point2::new(t.max_x, t.max_y));
-        let plane = TangentPlane::new(&georef, lo, hi)?;
         Some(GeodeticAnchorView {
             x_m: a.x_m,
             y_m: a.y_m,
             lat_deg: a.lat_deg,
             lon_deg: a.lon_deg,
             source: t.anchor_source.clone().unwrap_or_else(|| "file".into()),
-            tangent_plane_max_error_m: plane.max_error_m,
+        })
+    }
+}
+
+/// How a terrain's planar points convert to WGS 84 and back.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct PositionView {
+    /// `exact` (the terrain's CRS, from the file or `?crs=`: one PROJ-equivalent
+    /// transform) or `approximate` (placed by `?lat=&lon=`: the local frame is taken
+    /// as true-scale and north-up about that point).
+    pub accuracy: String,
+    /// The planning frame, a proj4 definition in metres (x east, y north).
+    pub planning_frame: String,
+    /// What is still approximate, metres: 0 for an exact CRS; for a terrain placed
+    /// by `?lat=&lon=`, the largest position error over its extent of the
+    /// transverse Mercator about the anchor (distance from the anchor, planar
+    /// against ellipsoidal), assuming its frame is true-scale and north-up.
+    pub max_position_error_m: f64,
+    /// The planning frame's largest scale error over the extent, parts per million
+    /// (planned distances against distances on the ellipsoid; UTM is up to 400).
+    pub frame_scale_error_ppm: f64,
+}
+
+impl PositionView {
+    fn from_record(t: &TerrainRecord) -> Option<PositionView> {
+        let georef = Georef { geodetic_anchor: t.geodetic_anchor, ..Georef::default() };
+        let frame = match t.planning_frame.as_deref().map(PlanningFrame::parse) {
+            Some(Ok(f)) => f,
+            _ => georef.planning_frame()?,
+        };
+        let (lo, hi) = (Point2::new(t.origin_x, t.origin_y), Point2::new(t.max_x, t.max_y));
+        let exact = t.anchor_source.as_deref() == Some("crs");
+        let max_position_error_m = match (exact, t.geodetic_anchor) {
+            (false, Some(a)) => frame.anchor_error_m(a.planar(), lo, hi).unwrap_or(f64::NAN),
+            _ => 0.0,
+        };
+        Some(PositionView {
+            accuracy: if exact { "exact" } else { "approximate" }.into(),
+            planning_frame: frame.proj4().to_string(),
+            max_position_error_m,
+            frame_scale_error_ppm: frame.scale_error_ppm(lo, hi).unwrap_or(f64::NAN),
         })
     }
 }
@@ -134,6 +177,9 @@ impl From<&TerrainRecord> for TerrainView {
             z_max: t.z_max,
             nodata_cells: t.nodata_cells as u64,
             crs: t.crs.clone(),
+            vertical_crs: t.vertical_crs.clone(),
+            height_unit_in_file: t.height_unit.clone(),
+            position: PositionView::from_record(t),
             geodetic_anchor: GeodeticAnchorView::from_record(t),
             sha256: t.sha256.clone(),
             created_at: rfc3339(t.created_at),

@@ -9,10 +9,10 @@ use std::sync::{Arc, Mutex};
 use sha2::{Digest, Sha256};
 
 use super::{StoreError, TerrainRecord, TerrainStore, now_ms};
-use crate::planning::export::TangentPlane;
-use crate::planning::formats::{FormatError, ReadLimits, read_terrain};
+use crate::planning::crs::{CrsError, TerrainCrs};
+use crate::planning::formats::{FormatError, ReadLimits, read_terrain_in};
 use crate::planning::synthetic::{SyntheticSpec, generate};
-use crate::planning::{GeodeticAnchor, Grid, GridError, Point2};
+use crate::planning::{Georef, Grid, GridError, Point2};
 
 /// How many parsed grids stay in memory.
 const CACHE_ENTRIES: usize = 8;
@@ -26,6 +26,9 @@ pub enum TerrainError {
     /// The file or spec is invalid.
     #[error("{0}")]
     Invalid(String),
+    /// The CRS (named by the file or given) is unknown or unsupported.
+    #[error("{0}")]
+    Crs(String),
     /// The grid has more cells than allowed.
     #[error("{0}")]
     TooLarge(String),
@@ -64,18 +67,20 @@ pub struct AnchorRequest {
     pub at: AnchorPoint,
 }
 
-/// Ties the grid to the position given at upload.
+/// Ties the grid to the position given at upload: its frame becomes a transverse
+/// Mercator about that point (see [`Georef::anchored`]).
 ///
 /// # Errors
-/// [`TerrainError::Invalid`] when the file already carries its own position (a
-/// geographic GeoTIFF) or the terrain would reach past a pole.
+/// [`TerrainError::Invalid`] when the grid already has a position (a CRS, from the
+/// file or given) or the terrain would reach past a pole.
 fn anchor_grid(grid: &mut Grid, req: Option<AnchorRequest>) -> Result<Option<String>, TerrainError> {
-    if grid.georef.geodetic_anchor.is_some() {
+    if grid.georef.frame.is_some() {
+        let crs = grid.georef.crs.clone().unwrap_or_default();
         return match req {
-            Some(_) => Err(TerrainError::Invalid(
-                "the file is in geographic coordinates and its position is read from it; drop lat and lon".into(),
-            )),
-            None => Ok(Some("file".into())),
+            Some(_) => {
+                Err(TerrainError::Invalid(format!("the terrain's CRS ({crs}) places it exactly; drop lat and lon")))
+            }
+            None => Ok(Some("crs".into())),
         };
     }
     let Some(req) = req else { return Ok(None) };
@@ -84,17 +89,15 @@ fn anchor_grid(grid: &mut Grid, req: Option<AnchorRequest>) -> Result<Option<Str
         AnchorPoint::LowerLeft => lo,
         AnchorPoint::Center => Point2::new((lo.x + hi.x) / 2.0, (lo.y + hi.y) / 2.0),
     };
-    grid.georef.geodetic_anchor =
-        Some(GeodeticAnchor { x_m: at.x, y_m: at.y, lat_deg: req.lat_deg, lon_deg: req.lon_deg });
-    let (lat_lo, lat_hi) = match TangentPlane::for_terrain(grid) {
-        Some(plane) => (plane.lon_lat(lo.x, lo.y).1, plane.lon_lat(hi.x, hi.y).1),
-        None => (f64::NAN, f64::NAN),
-    };
+    let georef = Georef::anchored(at, req.lat_deg, req.lon_deg);
+    let lat = |p: Point2| georef.lat_lon_of(p).map_or(f64::NAN, |(lat, _)| lat);
+    let (lat_lo, lat_hi) = (lat(lo), lat(hi));
     if !(-89.0..=89.0).contains(&lat_lo) || !(-89.0..=89.0).contains(&lat_hi) {
         return Err(TerrainError::Invalid(format!(
             "placed there the terrain spans latitudes {lat_lo:.3} to {lat_hi:.3}; it must stay within -89 to 89"
         )));
     }
+    grid.georef = georef;
     Ok(Some("upload".into()))
 }
 
@@ -150,6 +153,9 @@ fn record(id: &str, name: &str, format: &str, grid: &Grid, sha256: String, file:
         z_max,
         nodata_cells: grid.nodata_count() as i64,
         crs: grid.georef.crs.clone(),
+        vertical_crs: grid.georef.vertical_crs.clone(),
+        height_unit: grid.georef.height_unit.map(|u| u.name().to_string()),
+        planning_frame: grid.georef.frame.as_ref().map(|f| f.proj4().to_string()),
         geodetic_anchor: grid.georef.geodetic_anchor,
         anchor_source: None,
         sha256,
@@ -161,6 +167,10 @@ fn record(id: &str, name: &str, format: &str, grid: &Grid, sha256: String, file:
 fn format_error(e: FormatError) -> TerrainError {
     match e {
         FormatError::UnknownFormat => TerrainError::UnknownFormat(e),
+        FormatError::Crs(CrsError::Contradiction { .. } | CrsError::BadExtent(_)) => {
+            TerrainError::Invalid(e.to_string())
+        }
+        FormatError::Crs(c) => TerrainError::Crs(c.to_string()),
         FormatError::Grid(ref g) => grid_error(g, e.to_string()),
         other => TerrainError::Invalid(other.to_string()),
     }
@@ -213,10 +223,10 @@ impl TerrainFiles {
         temp: &Path,
         bytes: Vec<u8>,
         name: Option<String>,
-        anchor: Option<AnchorRequest>,
+        position: Position,
         max_cells: u64,
     ) -> Result<TerrainRecord, TerrainError> {
-        let outcome = self.register_upload_inner(store, temp, bytes, name, anchor, max_cells);
+        let outcome = self.register_upload_inner(store, temp, bytes, name, position, max_cells);
         let _ = std::fs::remove_file(temp);
         outcome
     }
@@ -227,10 +237,16 @@ impl TerrainFiles {
         temp: &Path,
         bytes: Vec<u8>,
         name: Option<String>,
-        anchor: Option<AnchorRequest>,
+        position: Position,
         max_cells: u64,
     ) -> Result<TerrainRecord, TerrainError> {
-        let (mut grid, format) = read_terrain(&bytes, &ReadLimits { max_cells }).map_err(format_error)?;
+        let (crs, anchor) = match position {
+            Position::Crs(crs) => (Some(crs), None),
+            Position::Anchor(a) => (None, Some(a)),
+            Position::None => (None, None),
+        };
+        let limits = ReadLimits { max_cells };
+        let (mut grid, format) = read_terrain_in(&bytes, &limits, crs.as_ref()).map_err(format_error)?;
         let source = anchor_grid(&mut grid, anchor)?;
         let id = format!("t_{}", uuid::Uuid::now_v7().simple());
         let file = format!("{id}.{}", format.name());
@@ -308,15 +324,18 @@ impl TerrainFiles {
             return Ok(g.clone());
         }
         let bytes = std::fs::read(self.dir.join(&rec.file)).map_err(StoreError::from)?;
-        let grid = if rec.format == "synthetic" {
+        let mut grid = if rec.format == "synthetic" {
             let spec: SyntheticSpec = serde_json::from_slice(&bytes).map_err(StoreError::from)?;
             generate(&spec, u64::MAX).map_err(|e| TerrainError::Invalid(e.to_string()))?
         } else {
-            read_terrain(&bytes, &ReadLimits { max_cells: u64::MAX }).map_err(format_error)?.0
+            let crs = stored_crs(rec)?;
+            read_terrain_in(&bytes, &ReadLimits { max_cells: u64::MAX }, crs.as_ref()).map_err(format_error)?.0
         };
-        let mut grid = grid;
-        if grid.georef.geodetic_anchor.is_none() {
-            grid.georef.geodetic_anchor = rec.geodetic_anchor;
+        if !grid.georef.is_positioned()
+            && let Some(a) = rec.geodetic_anchor
+        {
+            // placed at upload (rows from before planning frames were stored too)
+            grid.georef = Georef::anchored(a.planar(), a.lat_deg, a.lon_deg);
         }
         let grid = Arc::new(grid);
         self.remember(&rec.id, grid.clone());
@@ -328,6 +347,29 @@ impl TerrainFiles {
         self.cache.lock().unwrap_or_else(|p| p.into_inner()).remove(&rec.id);
         let _ = std::fs::remove_file(self.dir.join(&rec.file));
     }
+}
+
+/// The CRS a stored terrain was placed in (`crs` + `vertical_crs` of its row):
+/// given at upload for a format that names none, or the GeoTIFF's own.
+fn stored_crs(rec: &TerrainRecord) -> Result<Option<TerrainCrs>, TerrainError> {
+    let Some(h) = &rec.crs else { return Ok(None) };
+    let name = match rec.vertical_crs.as_deref().and_then(|v| v.strip_prefix("EPSG:")) {
+        Some(v) => format!("{h}+{v}"),
+        None => h.clone(),
+    };
+    TerrainCrs::parse(&name).map(Some).map_err(|e| TerrainError::Crs(e.to_string()))
+}
+
+/// How an upload is placed on Earth.
+#[derive(Debug, Clone, Default)]
+pub enum Position {
+    /// Not at all (or by the file's own CRS, if it names one).
+    #[default]
+    None,
+    /// In a CRS given at upload (`?crs=`); a GeoTIFF's own must match.
+    Crs(TerrainCrs),
+    /// By a point of an unknown local frame (`?lat=&lon=&anchor=`), approximately.
+    Anchor(AnchorRequest),
 }
 
 /// What [`TerrainFiles::commit`] puts in place: a received temporary file, or bytes.

@@ -278,12 +278,21 @@ pub struct TerrainRecord {
     pub z_max: f64,
     /// No-data cells.
     pub nodata_cells: i64,
-    /// The CRS the file named.
+    /// The horizontal CRS, named by the file or given at upload (`?crs=`).
     pub crs: Option<String>,
-    /// A planar point with its WGS 84 position: read from a geographic file, or
-    /// given at upload.
+    /// The heights' vertical CRS, when known.
+    pub vertical_crs: Option<String>,
+    /// The unit the file gave heights in (`metre`, `foot`, `us_survey_foot`;
+    /// they are metres once loaded), when the terrain has a CRS.
+    pub height_unit: Option<String>,
+    /// The planning frame (a proj4 string in metres) positions convert through;
+    /// absent on rows from before it was stored.
+    pub planning_frame: Option<String>,
+    /// A planar point with its WGS 84 position: the centre of a terrain with a CRS,
+    /// or the point given at upload.
     pub geodetic_anchor: Option<GeodeticAnchor>,
-    /// Where the anchor came from: `file` or `upload`.
+    /// Where the position came from: `crs` (exact), `upload` (`?lat=&lon=`), or
+    /// `file` (rows from before CRSs were read: a geographic GeoTIFF).
     pub anchor_source: Option<String>,
     /// Digest of the stored file.
     pub sha256: String,

@@ -43,6 +43,10 @@ const MIGRATIONS: &[&str] = &[
      ALTER TABLE terrains ADD COLUMN anchor_lat REAL;
      ALTER TABLE terrains ADD COLUMN anchor_lon REAL;
      ALTER TABLE terrains ADD COLUMN anchor_source TEXT;",
+    // 2: what the terrain's CRS says about heights, and its planning frame (issue 9)
+    "ALTER TABLE terrains ADD COLUMN vertical_crs TEXT;
+     ALTER TABLE terrains ADD COLUMN height_unit TEXT;
+     ALTER TABLE terrains ADD COLUMN planning_frame TEXT;",
 ];
 
 const READERS: usize = 3;
@@ -168,6 +172,9 @@ mod tests {
             crs: None,
             geodetic_anchor: None,
             anchor_source: None,
+            vertical_crs: None,
+            height_unit: None,
+            planning_frame: None,
             sha256: "ab".into(),
             file: format!("{id}.asc"),
             created_at: 1,

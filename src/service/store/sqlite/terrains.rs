@@ -6,7 +6,8 @@ use super::SqliteStore;
 use crate::service::store::{GeodeticAnchor, StoreError, TerrainRecord, TerrainStore};
 
 const TERRAIN_COLS: &str = "id, name, format, cols, rows, cell_dx, cell_dy, origin_x, origin_y, max_x, max_y, \
-    z_min, z_max, nodata_cells, crs, sha256, file, created_at, anchor_x, anchor_y, anchor_lat, anchor_lon, anchor_source";
+    z_min, z_max, nodata_cells, crs, sha256, file, created_at, anchor_x, anchor_y, anchor_lat, anchor_lon, anchor_source, \
+    vertical_crs, height_unit, planning_frame";
 
 fn terrain_from_row(r: &Row) -> rusqlite::Result<TerrainRecord> {
     Ok(TerrainRecord {
@@ -30,6 +31,9 @@ fn terrain_from_row(r: &Row) -> rusqlite::Result<TerrainRecord> {
         created_at: r.get(17)?,
         geodetic_anchor: anchor_from_row(r)?,
         anchor_source: r.get(22)?,
+        vertical_crs: r.get(23)?,
+        height_unit: r.get(24)?,
+        planning_frame: r.get(25)?,
     })
 }
 
@@ -48,7 +52,7 @@ impl TerrainStore for SqliteStore {
                 &format!(
                     "INSERT OR IGNORE INTO terrains ({TERRAIN_COLS}) VALUES \
                      (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, \
-                     ?19, ?20, ?21, ?22, ?23)"
+                     ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26)"
                 ),
                 params![
                     t.id,
@@ -73,7 +77,10 @@ impl TerrainStore for SqliteStore {
                     t.geodetic_anchor.map(|a| a.y_m),
                     t.geodetic_anchor.map(|a| a.lat_deg),
                     t.geodetic_anchor.map(|a| a.lon_deg),
-                    t.anchor_source
+                    t.anchor_source,
+                    t.vertical_crs,
+                    t.height_unit,
+                    t.planning_frame
                 ],
             )?;
             if n == 1 { Ok(()) } else { Err(StoreError::Duplicate(t.id.clone())) }
