@@ -710,12 +710,25 @@ paths:
           maxLength: 200
           minLength: 1
           pattern: \S
+      - name: crs
+        in: query
+        description: |-
+          The file's CRS, `EPSG:NNNN` (projected or geographic), optionally
+          `+VVVV` for the heights' vertical CRS (e.g. `EPSG:2264+6360`): for an ESRI
+          ASCII or Surfer grid, whose files name none; for a GeoTIFF it must be the
+          file's own (422 otherwise). Coordinates, cell sizes and heights are then
+          converted to metres and positions are exact. Not with `lat`/`lon` (422).
+        required: false
+        schema:
+          type: string
+        example: EPSG:32616
       - name: lat
         in: query
         description: |-
-          Latitude (WGS 84, degrees north, -89 to 89) of the point named by `anchor`:
-          gives the terrain a geodetic position, so GeoJSON, KML and QGC exports work.
-          With `lon` (422 without).
+          Latitude (WGS 84, degrees north, -89 to 89) of the point named by `anchor`,
+          for a terrain in an unknown local frame: places it approximately (the frame
+          is taken as true-scale and north-up about that point; the bound is shown as
+          `position.max_position_error_m`). With `lon` (422 without); not with `crs`.
         required: false
         schema:
           type: number
@@ -794,7 +807,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, or over max_terrain_cells or max_decode_bytes
+          description: Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, crs (unsupported_crs for an unknown or unsupported one, invalid_terrain for one contradicting the file's), or over max_terrain_cells or max_decode_bytes
           content:
             application/problem+json:
               schema:
@@ -997,6 +1010,7 @@ components:
       - out_of_bounds
       - unreachable
       - invalid_terrain
+      - unsupported_crs
       - idempotency_key_reused
       - request_timeout
       - too_many_requests
@@ -1101,16 +1115,13 @@ components:
           minimum: 0
     GeodeticAnchorView:
       type: object
-      description: |-
-        A planar point of the terrain tied to its WGS 84 position; exports convert
-        through a local tangent plane about it.
+      description: A planar point of the terrain tied to its WGS 84 position.
       required:
       - x_m
       - y_m
       - lat_deg
       - lon_deg
       - source
-      - tangent_plane_max_error_m
       properties:
         x_m:
           type: number
@@ -1130,11 +1141,9 @@ components:
           description: Its longitude, degrees east.
         source:
           type: string
-          description: '`file` (a geographic GeoTIFF) or `upload` (`?lat=&lon=`).'
-        tangent_plane_max_error_m:
-          type: number
-          format: double
-          description: The tangent plane's largest distance error over the terrain, metres.
+          description: |-
+            `crs` (the terrain's CRS: the centre of its extent), `upload` (`?lat=&lon=`),
+            or `file` (a geographic GeoTIFF stored before CRSs were read).
     Health:
       type: object
       description: '`/livez` and `/readyz`.'
@@ -1528,6 +1537,38 @@ components:
           description: Scout limit, 1 to 1e6; default food sources x waypoints.
           maximum: 1000000
           minimum: 1
+    PositionView:
+      type: object
+      description: How a terrain's planar points convert to WGS 84 and back.
+      required:
+      - accuracy
+      - planning_frame
+      - max_position_error_m
+      - frame_scale_error_ppm
+      properties:
+        accuracy:
+          type: string
+          description: |-
+            `exact` (the terrain's CRS, from the file or `?crs=`: one PROJ-equivalent
+            transform) or `approximate` (placed by `?lat=&lon=`: the local frame is taken
+            as true-scale and north-up about that point).
+        planning_frame:
+          type: string
+          description: The planning frame, a proj4 definition in metres (x east, y north).
+        max_position_error_m:
+          type: number
+          format: double
+          description: |-
+            What is still approximate, metres: 0 for an exact CRS; for a terrain placed
+            by `?lat=&lon=`, the largest position error over its extent of the
+            transverse Mercator about the anchor (distance from the anchor, planar
+            against ellipsoidal), assuming its frame is true-scale and north-up.
+        frame_scale_error_ppm:
+          type: number
+          format: double
+          description: |-
+            The planning frame's largest scale error over the extent, parts per million
+            (planned distances against distances on the ellipsoid; UTM is up to 400).
     Problem:
       type: object
       description: An RFC 9457 problem body (`application/problem+json`).
@@ -1839,13 +1880,32 @@ components:
           type:
           - string
           - 'null'
-          description: CRS named by the file.
+          description: The horizontal CRS, named by the file or given as `?crs=` (e.g. `EPSG:32616`).
+        vertical_crs:
+          type:
+          - string
+          - 'null'
+          description: The heights' vertical CRS (e.g. `EPSG:6360`), when known.
+        height_unit_in_file:
+          type:
+          - string
+          - 'null'
+          description: |-
+            The unit the file gave heights in (`metre`, `foot`, `us_survey_foot`); every
+            height and cell size shown and planned is in metres. Null without a CRS.
+        position:
+          oneOf:
+          - $ref: '#/components/schemas/PositionView'
+            description: |-
+              How positions on Earth are computed, when the terrain has one (needed by the
+              GeoJSON, KML and QGC exports); null otherwise.
+          - type: 'null'
         geodetic_anchor:
           oneOf:
           - $ref: '#/components/schemas/GeodeticAnchorView'
             description: |-
-              Where the terrain is on Earth, when known (needed by the GeoJSON, KML and
-              QGC exports); null otherwise.
+              A planar point with its WGS 84 position (the centre of a terrain with a CRS,
+              or the point given at upload); null without a position.
           - type: 'null'
         sha256:
           type: string

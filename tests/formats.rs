@@ -8,7 +8,7 @@ use uav_planner::planning::formats::{
     FormatError, ReadLimits, TerrainFormat, detect_format, read_terrain, write_dsaa, write_dsbb, write_dsrb,
     write_esri_ascii, write_geotiff_f32,
 };
-use uav_planner::planning::{EquirectangularFrame, Grid, GridError, Point2};
+use uav_planner::planning::{Grid, GridError, Point2};
 
 const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/dem");
 
@@ -73,30 +73,33 @@ fn check_planar(set: &Value, name: &str, grid: &Grid) {
     }
 }
 
-/// Checks the geographic (`ridge-wgs84`) grid: projected on load about its centre.
+/// Checks the geographic (`ridge-wgs84`) grid: resampled on load onto a transverse
+/// Mercator about the centre of its extent (positions are checked against PROJ in
+/// `tests/crs_positions.rs`).
 fn check_geographic(set: &Value, name: &str, grid: &Grid) {
-    let frame = EquirectangularFrame::from_georef(&grid.georef).expect("a projection is reported");
-    let proj = grid.georef.projection.as_ref().unwrap();
+    let proj = grid.georef.projection.as_ref().expect("a projection is reported");
+    assert_eq!(proj.kind, "transverse_mercator");
     let cell = set["cell_size"].as_array().unwrap();
     let ll = set["lower_left_corner"].as_array().unwrap();
-    let (cols, rows) = (grid.cols() as f64, grid.rows() as f64);
+    let (cols, rows) = (set["cols"].as_f64().unwrap(), set["rows"].as_f64().unwrap());
     let lat0 = f(&ll[1]) + rows * f(&cell[1]) / 2.0;
     let lon0 = f(&ll[0]) + cols * f(&cell[0]) / 2.0;
     assert!(close(proj.lat0_deg, lat0, 1e-12) && close(proj.lon0_deg, lon0, 1e-12), "{proj:?}");
-    let origin = grid.georef.geodetic_anchor.unwrap();
-    assert_eq!((origin.x_m, origin.y_m), (0.0, 0.0), "anchored at the planar origin");
-    assert_eq!((origin.lat_deg, origin.lon_deg), (proj.lat0_deg, proj.lon0_deg));
+    assert!(grid.georef.planar_of(lat0, lon0).unwrap().norm() < 1e-6, "the frame's origin is the centre");
     assert!(grid.dx() > 74.0 && grid.dx() < 76.0, "{name}: dx {} m", grid.dx());
     assert!(grid.dy() > 92.0 && grid.dy() < 93.0, "{name}: dy {} m", grid.dy());
-    assert!(proj.max_error_m > 0.0 && proj.max_error_m < 1.0, "{name}: max error {} m", proj.max_error_m);
-    // the planar frame is centred on the terrain
-    let centre = grid.origin() + (grid.far_corner() - grid.origin()) / 2.0;
-    assert!(centre.norm() < 1e-6, "{centre:?}");
+    let cells = (grid.cols() * grid.rows()) as f64;
+    assert!((cells / (cols * rows) - 1.0).abs() < 0.1, "{name}: {} x {}", grid.cols(), grid.rows());
+    assert!(proj.scale_error_ppm > 0.0 && proj.scale_error_ppm < 1.0, "{name}: {proj:?}");
+    // bilinear resampling stays within the file's heights and close to its samples
+    let (lo, hi) = grid.z_range();
+    let (z_min, z_max) = (f(&set["z_min"]), f(&set["z_max"]));
+    assert!(lo >= z_min && hi <= z_max, "{name}: z range {lo}..{hi}");
     for s in set["samples"].as_array().unwrap() {
         let (lon, lat, z) = (f(&s["x"]), f(&s["y"]), f(&s["z"]));
-        let p = frame.forward(lon, lat);
+        let p = grid.georef.planar_of(lat, lon).unwrap();
         let got = grid.sample(p).unwrap_or_else(|| panic!("{name}: no data at ({lon}, {lat})"));
-        assert!((got - z).abs() < 1e-6, "{name}: z({lon}, {lat}) = {got}, want {z}");
+        assert!((got - z).abs() < 0.05 * (z_max - z_min), "{name}: z({lon}, {lat}) = {got}, want {z}");
     }
     assert_eq!(grid.georef.crs.as_deref(), Some("EPSG:4326"));
 }
@@ -112,14 +115,14 @@ fn every_fixture_is_detected_and_matches_the_manifest() {
             assert_eq!(detect_format(&bytes), Some(expected_format(driver)), "{name}");
             let (grid, format) = read(&bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
             assert_eq!(format, expected_format(driver));
-            assert_eq!(grid.cols() as u64, set["cols"].as_u64().unwrap(), "{name}");
-            assert_eq!(grid.rows() as u64, set["rows"].as_u64().unwrap(), "{name}");
-            assert_eq!(grid.nodata_count() as u64, set["nodata_cells"].as_u64().unwrap(), "{name}");
-            let (lo, hi) = grid.z_range();
-            assert_eq!((lo, hi), (f(&set["z_min"]), f(&set["z_max"])), "{name}: z range");
             if set["crs"] == "EPSG:4326" {
                 check_geographic(set, name, &grid);
             } else {
+                assert_eq!(grid.cols() as u64, set["cols"].as_u64().unwrap(), "{name}");
+                assert_eq!(grid.rows() as u64, set["rows"].as_u64().unwrap(), "{name}");
+                assert_eq!(grid.nodata_count() as u64, set["nodata_cells"].as_u64().unwrap(), "{name}");
+                let (lo, hi) = grid.z_range();
+                assert_eq!((lo, hi), (f(&set["z_min"]), f(&set["z_max"])), "{name}: z range");
                 check_planar(set, name, &grid);
             }
             seen += 1;

@@ -40,12 +40,17 @@ async fn uploads_every_fixture_format_and_deletes() {
             let t: Value = r.json().await.unwrap();
             assert_eq!(location, format!("/v1/terrains/{}", t["id"].as_str().unwrap()));
             assert_eq!(t["name"], gdal.as_str());
-            assert_eq!(t["cols"], set["cols"], "{file}");
-            assert_eq!(t["rows"], set["rows"], "{file}");
             assert_eq!(t["sha256"], hex_sha256(&bytes));
             let (zmin, zmax) = (t["z_min"].as_f64().unwrap(), t["z_max"].as_f64().unwrap());
-            assert!((zmin - set["z_min"].as_f64().unwrap()).abs() < 1e-3, "{file}: {t}");
-            assert!((zmax - set["z_max"].as_f64().unwrap()).abs() < 1e-3, "{file}: {t}");
+            let (want_min, want_max) = (set["z_min"].as_f64().unwrap(), set["z_max"].as_f64().unwrap());
+            if set["crs"] == "EPSG:4326" {
+                // resampled onto its transverse Mercator: bilinear stays within the file's heights
+                assert!(zmin >= want_min - 1e-3 && zmax <= want_max + 1e-3, "{file}: {t}");
+            } else {
+                assert_eq!((&t["cols"], &t["rows"]), (&set["cols"], &set["rows"]), "{file}");
+                assert!((zmin - want_min).abs() < 1e-3, "{file}: {t}");
+                assert!((zmax - want_max).abs() < 1e-3, "{file}: {t}");
+            }
             formats.insert(t["format"].as_str().unwrap().to_string());
             let (code, got) = s.get(&location).await;
             assert_eq!(code, StatusCode::OK);

@@ -156,11 +156,11 @@ async fn a_position_given_at_upload_places_a_projected_terrain() {
         (anchor["lat_deg"].as_f64(), anchor["lon_deg"].as_f64(), anchor["source"].as_str()),
         (Some(lat0), Some(lon0), Some("upload"))
     );
-    let error_m = anchor["tangent_plane_max_error_m"].as_f64().unwrap();
-    assert!(error_m > 0.0 && error_m < 3.0, "{error_m} m over a 6.6 x 4.6 km terrain");
+    let error_m = terrain["position"]["max_position_error_m"].as_f64().unwrap();
+    assert!(error_m > 0.0 && error_m < 0.1, "{error_m} m over a 6.6 x 4.6 km terrain");
     let (_, centred) = upload_utm(&s, &format!("?lat={lat0}&lon={lon0}&anchor=center")).await;
     assert_eq!(centred["geodetic_anchor"]["x_m"], 400_000.0 + 73.0 * 90.0 / 2.0);
-    assert!(centred["geodetic_anchor"]["tangent_plane_max_error_m"].as_f64().unwrap() < error_m);
+    assert!(centred["position"]["max_position_error_m"].as_f64().unwrap() < error_m);
 
     let mission = json!({
         "terrain_id": terrain["id"], "target": {"x": 405_800.0, "y": 4_063_900.0},
@@ -180,7 +180,10 @@ async fn a_position_given_at_upload_places_a_projected_terrain() {
     let start = &job["result"]["tracks"][0]["points"][0];
     let planar = (start["x"].as_f64().unwrap() - 400_000.0).hypot(start["y"].as_f64().unwrap() - 4_060_000.0);
     let geodesic = uav_planner::planning::vincenty_distance_m(lat0, lon0, lat, lon);
-    assert!((planar - geodesic).abs() <= error_m, "planar {planar} m, geodesic {geodesic} m");
+    // (0.05 m: base9's exporter still uses its equirectangular tangent plane, which
+    // is less exact than the terrain's transverse Mercator bound `error_m`; once
+    // exports convert through `Georef::lat_lon_of`, `error_m` is the bound here.)
+    assert!((planar - geodesic).abs() <= error_m.max(0.05), "planar {planar} m, geodesic {geodesic} m");
     assert!(lat > lat0 && lon > lon0, "north-east of the corner: {lat} {lon}");
 
     // The position is stored: after a restart (no cached grid) the export is the same.

@@ -79,10 +79,10 @@ async fn the_ridge_example_plans_on_the_fixture_with_layers_and_a_labelled_map()
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_readme_position_advice_and_the_example_agree() {
-    // The README anchors the fixture at its centre: the example's terrain takes it.
+    // The fixture names its CRS (EPSG:32616): its anchor is the centre of its extent.
     let s = TestServer::start(|_| {}).await;
     let dem = std::fs::read(root().join("tests/fixtures/dem/ridge-utm.tif")).unwrap();
-    let url = "/v1/terrains?name=ridge&lat=36.70140&lon=-88.08274&anchor=center";
+    let url = "/v1/terrains?name=ridge";
     let r = s.client.post(s.url(url)).body(dem).send().await.unwrap();
     assert_eq!(r.status(), StatusCode::CREATED);
     let t: Value = r.json().await.unwrap();

@@ -197,7 +197,9 @@ impl TerrainCrs {
         Ok(TerrainCrs { horizontal, proj4, geographic, linear_unit, vertical, height_unit })
     }
 
-    /// Parses and resolves `EPSG:NNNN` or `EPSG:NNNN+VVVV` (the prefix in any case).
+    /// Parses and resolves `EPSG:NNNN` or `EPSG:NNNN+VVVV` (the prefix in any case;
+    /// a space may stand for the `+`, which is what an unescaped `+` in a URL's
+    /// query decodes to).
     ///
     /// # Errors
     /// [`CrsError::Syntax`], or as [`TerrainCrs::from_epsg`].
@@ -205,11 +207,11 @@ impl TerrainCrs {
         let syntax = || CrsError::Syntax(text.to_string());
         let t = text.trim();
         let rest = t.get(..5).filter(|p| p.eq_ignore_ascii_case("EPSG:")).map(|_| &t[5..]).ok_or_else(syntax)?;
-        let (h, v) = match rest.split_once('+') {
+        let (h, v) = match rest.split_once(['+', ' ']) {
             Some((h, v)) => (h, Some(v)),
             None => (rest, None),
         };
-        let code = |s: &str| s.parse::<u16>().ok().filter(|c| *c > 0);
+        let code = |s: &str| s.trim().parse::<u16>().ok().filter(|c| *c > 0);
         let h = code(h).ok_or_else(syntax)?;
         let v = v.map(|v| code(v).ok_or_else(syntax)).transpose()?;
         TerrainCrs::from_epsg(h, v)

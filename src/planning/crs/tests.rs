@@ -40,6 +40,7 @@ fn codes_parse_and_name_what_is_wrong() {
     );
     let frame = nc.projected_frame_proj4().unwrap();
     assert!(frame.contains("+units=m") && !frame.contains("us-ft"), "{frame}");
+    assert_eq!(TerrainCrs::parse("EPSG:2264 6360").unwrap(), nc, "a `+` decoded from a query is a space");
     assert!(TerrainCrs::parse("EPSG:4326").unwrap().geographic);
     assert_eq!(TerrainCrs::parse("EPSG:32616").unwrap().linear_unit, LengthUnit::Metre);
     for bad in ["32616", "EPSG:", "EPSG:abc", "EPSG:0", "EPSG:32616+", "EPSG:70000"] {
