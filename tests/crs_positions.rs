@@ -113,3 +113,15 @@ fn a_given_crs_must_match_the_geotiffs_own() {
     let same = TerrainCrs::parse("EPSG:32616").unwrap();
     assert!(read_terrain_in(&bytes, &ReadLimits::default(), Some(&same)).is_ok());
 }
+
+#[test]
+fn plan_crs_places_a_terrain_file_as_the_upload_does() {
+    use uav_planner::cli::load_terrain_in;
+    let asc = format!("{}/tests/fixtures/dem/ridge-utm.asc", env!("CARGO_MANIFEST_DIR"));
+    let grid = load_terrain_in(&asc, 25_000_000, Some("EPSG:32616")).unwrap();
+    check_projected(&grid, "ridge-utm.csv", "plan --crs EPSG:32616");
+    assert!(load_terrain_in(&asc, 25_000_000, None).unwrap().georef.frame.is_none());
+    let e = load_terrain_in(&asc, 25_000_000, Some("EPSG:9999")).unwrap_err();
+    assert!(format!("{e:#}").contains("EPSG:9999"), "{e:#}");
+    assert!(load_terrain_in("paper", 1_000_000, Some("EPSG:32616")).is_err());
+}
