@@ -80,7 +80,7 @@ fn resample_geographic(grid: &Grid, crs: &TerrainCrs) -> Result<(Grid, Projectio
     let file = Proj::from_proj_string(crs.proj4)
         .map_err(|e| CrsError::Unsupported { code: crs.horizontal, reason: format!("its definition: {e}") })?;
     let outside = || CrsError::BadExtent(format!("the extent cannot be projected about ({lat0}, {lon0})"));
-    let to_plane = |lon: f64, lat: f64| frame.from_crs(&file, (lon, lat)).ok_or_else(outside);
+    let to_plane = |lon: f64, lat: f64| frame.planar_from_crs(&file, (lon, lat)).ok_or_else(outside);
     let (dlon, dlat) = (grid.dx(), grid.dy());
     let dx = (to_plane(lon0 + dlon / 2.0, lat0)? - to_plane(lon0 - dlon / 2.0, lat0)?).norm();
     let dy = (to_plane(lon0, lat0 + dlat / 2.0)? - to_plane(lon0, lat0 - dlat / 2.0)?).norm();
@@ -103,7 +103,7 @@ fn resample_geographic(grid: &Grid, crs: &TerrainCrs) -> Result<(Grid, Projectio
     for row in 0..rows {
         for col in 0..cols {
             let p = min + Point2::new((col as f64 + 0.5) * dx, (row as f64 + 0.5) * dy);
-            let h = match frame.to_crs(&file, p) {
+            let h = match frame.planar_to_crs(&file, p) {
                 Some((lon, lat)) if lon >= lo.x && lon <= hi.x && lat >= lo.y && lat <= hi.y => {
                     let src = Point2::new(lon, lat);
                     bilinear(grid.heights(), grid.cols(), grid.rows(), dlon, dlat, lo, src).map_or(f64::NAN, |h| h * vk)
