@@ -157,11 +157,11 @@ async fn a_position_given_at_upload_places_a_projected_terrain() {
         (anchor["lat_deg"].as_f64(), anchor["lon_deg"].as_f64(), anchor["source"].as_str()),
         (Some(lat0), Some(lon0), Some("upload"))
     );
-    let error_m = anchor["tangent_plane_max_error_m"].as_f64().unwrap();
-    assert!(error_m > 0.0 && error_m < 3.0, "{error_m} m over a 6.6 x 4.6 km terrain");
+    let error_m = terrain["position"]["max_position_error_m"].as_f64().unwrap();
+    assert!(error_m > 0.0 && error_m < 0.1, "{error_m} m over a 6.6 x 4.6 km terrain");
     let (_, centred) = upload_utm(&s, &format!("?lat={lat0}&lon={lon0}&anchor=center")).await;
     assert_eq!(centred["geodetic_anchor"]["x_m"], 400_000.0 + 73.0 * 90.0 / 2.0);
-    assert!(centred["geodetic_anchor"]["tangent_plane_max_error_m"].as_f64().unwrap() < error_m);
+    assert!(centred["position"]["max_position_error_m"].as_f64().unwrap() < error_m);
 
     let mission = json!({
         "terrain_id": terrain["id"], "target": {"x": 405_800.0, "y": 4_063_900.0},

@@ -6,6 +6,7 @@
 //! [`crate::export`] and the service above that (`tests/layering.rs` checks it).
 //! Readers take bytes and return a [`Grid`]; nothing here does I/O.
 
+pub mod crs;
 pub mod fields;
 pub mod formats;
 pub mod geo;
