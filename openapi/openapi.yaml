@@ -603,7 +603,7 @@ paths:
           - string
           - 'null'
       requestBody:
-        description: The mission JSON of the planning core, plus optional `terrain_id` (default `demo`) and `time_budget_s`
+        description: The mission JSON of the planning core (points as `{x, y}` or `{lat, lon}`), plus optional `terrain_id` (default `demo`) and `time_budget_s`
         content:
           application/json:
             schema:
@@ -646,7 +646,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: 'Invalid field (also what the schema cannot say: a target or start on no-data, in a no-fly zone or over max_altitude_m; a threat with neither radius_m nor peak; a range with min > max), unknown terrain, outside the terrain, limit exceeded, idempotency key reused'
+          description: 'Invalid field (also what the schema cannot say: a threat with neither radius_m nor peak; a range with min > max), unknown terrain, a target or start outside the terrain or on impassable terrain (no-data, a no-fly zone, over max_altitude_m: `out_of_bounds`), lat/lon on a terrain without a position (`no_geodetic_origin`), limit exceeded, idempotency key reused'
           content:
             application/problem+json:
               schema:
@@ -1380,11 +1380,32 @@ components:
           - object
           - 'null'
           description: The plan result (tracks, coordination, surface, seed), when succeeded.
+    LatLon:
+      type: object
+      description: |-
+        A WGS 84 position, degrees (only on a terrain with a position on Earth; else
+        `422 no_geodetic_origin`).
+      required:
+      - lat
+      - lon
+      properties:
+        lat:
+          type: number
+          format: double
+          description: Latitude, degrees north, in [-90, 90].
+          maximum: 90
+          minimum: -90
+        lon:
+          type: number
+          format: double
+          description: Longitude, degrees east, in [-180, 180].
+          maximum: 180
+          minimum: -180
     Mission:
       type: object
       description: |-
-        A mission (the core's schema plus `terrain_id` and `time_budget_s`). Unknown
-        fields are refused (422 naming the field).
+        A mission request: the core's mission plus the envelope's `terrain_id` and
+        `time_budget_s`. Unknown fields are refused (422 naming the field).
       required:
       - target
       - uavs
@@ -1403,7 +1424,7 @@ components:
           maximum: 86400
           minimum: 0.1
         target:
-          $ref: '#/components/schemas/Xy'
+          $ref: '#/components/schemas/Point'
           description: The common target.
         uavs:
           type: array
@@ -1457,7 +1478,7 @@ components:
           description: Unique name (same pattern as a UAV's); default `Z1`, `Z2`, ... by position.
           pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
         center:
-          $ref: '#/components/schemas/Xy'
+          $ref: '#/components/schemas/Point'
           description: Centre.
         radius_m:
           type: number
@@ -1528,6 +1549,16 @@ components:
           description: Scout limit, 1 to 1e6; default food sources x waypoints.
           maximum: 1000000
           minimum: 1
+    Point:
+      oneOf:
+      - $ref: '#/components/schemas/Xy'
+        description: Planar metres.
+      - $ref: '#/components/schemas/LatLon'
+        description: WGS 84 degrees.
+      description: |-
+        A mission point: planar metres `{x, y}` or WGS 84 degrees `{lat, lon}`, exactly
+        one of the two shapes (mixed or partial keys: 422 naming the point). Lat/lon is
+        converted to the terrain's frame when the mission is submitted.
     Problem:
       type: object
       description: An RFC 9457 problem body (`application/problem+json`).
@@ -1866,7 +1897,7 @@ components:
           description: Unique name (same pattern as a UAV's); default `T1`, `T2`, ... by position.
           pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
         center:
-          $ref: '#/components/schemas/Xy'
+          $ref: '#/components/schemas/Point'
           description: Centre.
         radius_m:
           type:
@@ -1899,7 +1930,7 @@ components:
           description: Unique; 1 to 64 of `A-Z a-z 0-9 . _ -`, no leading dot (a path segment of its exports).
           pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
         start:
-          $ref: '#/components/schemas/Xy'
+          $ref: '#/components/schemas/Point'
           description: Take-off point (on the terrain).
         speed_mps:
           $ref: '#/components/schemas/SpeedRange'

@@ -13,8 +13,10 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::planning::coordination::{CoordinationRequest, coordinate};
 use crate::planning::formats::{ReadLimits, read_terrain};
+use crate::planning::position::{PositionError, Resolved, resolve};
 use crate::planning::synthetic::{generate, paper_preset};
-use crate::planning::{Grid, Mission, PlanOptions, RunControl, plan_mission};
+use crate::planning::{Grid, Mission, PlanError, PlanOptions, RunControl, plan_mission};
+use crate::service::api::missions::MissionRequest;
 
 /// Plans threat-avoiding 3D tracks for UAV teams and coordinates their arrival.
 #[derive(Debug, Parser)]
@@ -101,7 +103,9 @@ pub struct PlanArgs {
     /// method's synthetic 420 x 420 preset.
     #[arg(long)]
     pub terrain: String,
-    /// The mission JSON file (`-` for stdin).
+    /// The mission JSON file (`-` for stdin). Points may be `{x, y}` or, on a terrain
+    /// with a position on Earth, `{lat, lon}`; `terrain_id` and `time_budget_s` are
+    /// accepted and ignored.
     #[arg(long)]
     pub mission: PathBuf,
     /// Worker threads for the ABC runs and UAVs (default: all cores).
@@ -147,10 +151,7 @@ fn to_json<T: serde::Serialize>(value: &T, pretty: bool) -> Result<String> {
 /// Parses a request file as the service parses a body: no data after the document,
 /// the JSON shape of the OpenAPI schema (no array for an object), the field named.
 fn parse_request<T: serde::de::DeserializeOwned + crate::service::api::shape::Schema>(bytes: &[u8]) -> Result<T> {
-    crate::service::api::extract::parse_json(bytes).map_err(|e| match &e.field {
-        Some(f) => anyhow::anyhow!("{f}: {}", e.detail),
-        None => anyhow::anyhow!("{}", e.detail),
-    })
+    crate::service::api::extract::parse_json(bytes).map_err(problem_message)
 }
 
 /// Runs `plan`.
@@ -159,16 +160,40 @@ fn parse_request<T: serde::de::DeserializeOwned + crate::service::api::shape::Sc
 /// Bad input files, an invalid mission, an unreachable target.
 pub fn run_plan(args: &PlanArgs) -> Result<()> {
     let grid = load_terrain(&args.terrain, args.max_cells)?;
-    let mission: Mission =
-        parse_request(&read_input(&args.mission)?).with_context(|| format!("mission {}", args.mission.display()))?;
+    let resolved = read_mission(&args.mission, &grid)?;
     let options = PlanOptions { record_timings: args.timings };
-    let plan = || plan_mission(&grid, &mission, &options, &RunControl::unattended());
+    let plan = || plan_mission(&grid, &resolved.mission, &options, &RunControl::unattended());
     let result = match args.threads {
         Some(0) => bail!("--threads must be at least 1"),
         Some(n) => rayon::ThreadPoolBuilder::new().num_threads(n).build()?.install(plan),
         None => plan(),
-    }?;
+    };
+    let result = result.map_err(|e| match e {
+        PlanError::OffTerrain(f) => PlanError::OffTerrain(resolved.explain(f)),
+        e => e,
+    })?;
     args.output.write(&result)
+}
+
+/// Reads a mission file as the service reads a request (its envelope's keys ignored)
+/// and converts its points to the terrain's frame.
+fn read_mission(path: &Path, grid: &Grid) -> Result<Resolved> {
+    let context = || format!("mission {}", path.display());
+    let request = MissionRequest::parse(&read_input(path)?).map_err(problem_message).with_context(context)?;
+    let no_origin = |field: String| anyhow::anyhow!("{field}: is given as lat/lon, but the terrain has no position");
+    resolve(request.mission, &grid.georef)
+        .map_err(|e| match e {
+            PositionError::NoGeodeticOrigin { field } => no_origin(field),
+            PositionError::Invalid(f) => anyhow::anyhow!("{f}"),
+        })
+        .with_context(context)
+}
+
+fn problem_message(e: crate::service::error::ApiError) -> anyhow::Error {
+    match &e.field {
+        Some(f) => anyhow::anyhow!("{f}: {}", e.detail),
+        None => anyhow::anyhow!("{}", e.detail),
+    }
 }
 
 /// Runs `coordinate`.

@@ -400,7 +400,7 @@ async fn failed_jobs_store_the_same_problem_body() {
     inside["no_fly_zones"] = json!([{"id": "base", "center": {"x": 50.0, "y": 60.0}, "radius_m": 100.0}]);
     let (st, body) = s.post_json("/v1/missions", &inside).await;
     assert_eq!(st, 422);
-    problem(&body, 422, "invalid_field");
+    problem(&body, 422, "out_of_bounds");
     assert_eq!(body["field"], "uavs[0].start", "start inside a no-fly zone");
     assert!(body["detail"].as_str().unwrap().contains("no-fly zone base"), "{body}");
     let mut ceiling = quick_mission(&t, 1);
@@ -710,7 +710,6 @@ async fn load_shedding_answers_429() {
 /// nothing else is.
 #[test]
 fn request_schemas_match_the_core() {
-    use uav_planner::planning::Mission;
     use uav_planner::planning::coordination::CoordinationRequest;
     use uav_planner::service::api::schemas::documented_fields;
     use utoipa::OpenApi;
@@ -740,18 +739,32 @@ fn request_schemas_match_the_core() {
         "no_fly_zones": [{"id": "Z", "center": {"x": 1, "y": 1}, "radius_m": 1}],
         "planner": {"abc_limit": 3}, "constraints": {"max_altitude_m": 1, "min_turn_radius_m": 1}
     });
-    let mission: Mission = serde_json::from_value(full).unwrap();
-    for (core, schema) in [
-        (serde_json::to_value(&mission).unwrap(), &defs["Mission"]),
-        (
-            serde_json::to_value(
-                serde_json::from_value::<CoordinationRequest>(json!({"uavs": [{"id": "a", "track_length_m": 1}]}))
-                    .unwrap(),
-            )
-            .unwrap(),
-            &defs["CoordinationRequest"],
-        ),
-    ] {
+    // The request: the envelope's fields around the core mission's, every point given
+    // once in each shape (fields as a set: the shapes share their parent's path).
+    let request = uav_planner::service::api::missions::MissionRequest::from_document(full.clone()).unwrap();
+    let mut want = std::collections::BTreeSet::new();
+    for shape in [json!({"x": 1, "y": 1}), json!({"lat": 1, "lon": 2})] {
+        let mut doc = serde_json::to_value(&request.mission).unwrap();
+        doc["terrain_id"] = full["terrain_id"].clone();
+        doc["time_budget_s"] = full["time_budget_s"].clone();
+        for p in ["/target", "/uavs/0/start", "/threats/0/center", "/no_fly_zones/0/center"] {
+            *doc.pointer_mut(p).unwrap() = shape.clone();
+        }
+        let mut found = Vec::new();
+        paths(&doc, "", &mut found);
+        want.extend(found);
+    }
+    let mut got = Vec::new();
+    documented_fields(&defs["Mission"], defs, "", &mut got);
+    let got: std::collections::BTreeSet<String> = got.into_iter().collect();
+    assert_eq!(got, want, "documented fields differ from the mission request's serde fields");
+    for (core, schema) in [(
+        serde_json::to_value(
+            serde_json::from_value::<CoordinationRequest>(json!({"uavs": [{"id": "a", "track_length_m": 1}]})).unwrap(),
+        )
+        .unwrap(),
+        &defs["CoordinationRequest"],
+    )] {
         let mut want = Vec::new();
         paths(&core, "", &mut want);
         let mut got = Vec::new();

@@ -67,6 +67,8 @@ async fn a_job_shows_its_mission() {
         assert_eq!(stored["start"], sent["start"]);
         assert_eq!(stored["speed_mps"]["min"], 100.0);
     }
-    assert_eq!(job["mission"]["terrain_id"], terrain.as_str());
+    // The terrain is the job's field; the stored mission is the core's, without it.
+    assert_eq!(job["terrain_id"], terrain.as_str());
+    assert!(job["mission"].get("terrain_id").is_none(), "{job}");
     s.stop().await;
 }

@@ -101,7 +101,9 @@ fn a_set_cancel_flag_stops_the_plan_and_progress_is_reported() {
 
 fn expect_field(grid: &Grid, m: &Mission, field: &str) {
     match plan_mission(grid, m, &PlanOptions::default(), &RunControl::unattended()) {
-        Err(PlanError::Invalid(e)) | Err(PlanError::Unreachable(e)) => assert_eq!(e.field, field, "{e}"),
+        Err(PlanError::Invalid(e)) | Err(PlanError::OffTerrain(e)) | Err(PlanError::Unreachable(e)) => {
+            assert_eq!(e.field, field, "{e}")
+        }
         other => panic!("expected an error on {field}, got {other:?}"),
     }
 }

@@ -4,11 +4,9 @@
 //! naming that field.
 
 use serde_json::{Value, json};
-use uav_planner::planning::Mission;
 use uav_planner::planning::coordination::{CoordinationRequest, coordinate};
 use uav_planner::planning::synthetic::validate_spec;
-use uav_planner::planning::validate::validate_mission;
-use uav_planner::service::api::missions::check_limits;
+use uav_planner::service::api::missions::{MissionRequest, check_limits};
 use uav_planner::service::api::terrains::SyntheticRequest;
 use uav_planner::service::config::Limits;
 use utoipa::OpenApi;
@@ -121,13 +119,25 @@ fn mission_ranges_match_the_schema() {
             "min_turn_radius_m": 1, "smoothing_cells": 1},
         "coordination": {"interval_s": {"min": 0, "max": 600}}
     });
-    check_ranges(sample, "Mission", |doc| {
-        let Ok(m) = serde_json::from_value::<Mission>(doc.clone()) else { return Some("(parse)".into()) };
-        if let Err(e) = validate_mission(&m) {
-            return Some(e.field);
-        }
-        check_limits(&m, &Limits::default()).err().map(|e| e.field.unwrap())
-    });
+    check_ranges(sample.clone(), "Mission", check_mission);
+    // Every point given as lat/lon instead.
+    let mut geodetic = sample;
+    for p in ["/target", "/uavs/0/start", "/threats/0/center", "/no_fly_zones/0/center"] {
+        *geodetic.pointer_mut(p).unwrap() = json!({"lat": 47.4, "lon": 8.5});
+    }
+    check_ranges(geodetic, "Mission", check_mission);
+}
+
+/// A mission request as the service checks it before it needs the terrain.
+fn check_mission(doc: &Value) -> Option<String> {
+    let request = match MissionRequest::from_document(doc.clone()) {
+        Ok(r) => r,
+        Err(e) => return Some(e.field.unwrap_or_else(|| "(parse)".into())),
+    };
+    if let Err(e) = request.validate() {
+        return e.field;
+    }
+    check_limits(&request.mission, &Limits::default()).err().map(|e| e.field.unwrap())
 }
 
 #[test]

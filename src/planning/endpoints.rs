@@ -24,6 +24,33 @@ pub fn endpoints(mission: &Mission) -> impl Iterator<Item = (String, Xy)> + '_ {
         .chain(mission.uavs.iter().enumerate().map(|(i, u)| (format!("uavs[{i}].start"), u.start)))
 }
 
+/// Where a target or start lies on the terrain: its cell `(col, row)`, or why it
+/// cannot be flown from or to. The one check of "on the terrain and passable", with
+/// one wording, used before the surface exists ([`check_endpoints`]) and on it
+/// ([`plan_mission`]): `impassable` says why a cell is impassable, if it is.
+///
+/// # Errors
+/// `"(x, y) lies outside the terrain (x .. to .., y .. to ..)"` or
+/// `"(x, y) lies on impassable terrain: <why>"`.
+///
+/// [`plan_mission`]: super::plan::plan_mission
+pub fn locate(
+    terrain: &Grid,
+    p: Xy,
+    impassable: impl FnOnce(usize, usize) -> Option<String>,
+) -> Result<(usize, usize), String> {
+    let at = format!("({}, {})", p.x, p.y);
+    if !terrain.contains(p.point()) {
+        let (lo, hi) = (terrain.origin(), terrain.far_corner());
+        return Err(format!("{at} lies outside the terrain (x {} to {}, y {} to {})", lo.x, hi.x, lo.y, hi.y));
+    }
+    let (col, row) = terrain.cell_of(p.point());
+    match impassable(col, row) {
+        Some(why) => Err(format!("{at} lies on impassable terrain: {why}")),
+        None => Ok((col, row)),
+    }
+}
+
 /// Checks every endpoint of a (validated) mission against the terrain.
 ///
 /// # Errors
@@ -33,34 +60,34 @@ pub fn endpoints(mission: &Mission) -> impl Iterator<Item = (String, Xy)> + '_ {
 pub fn check_endpoints(terrain: &Grid, mission: &Mission) -> Result<(), FieldError> {
     let threats: Vec<Threat> = mission.threats.iter().enumerate().map(|(i, t)| Threat::from_spec(i, t)).collect();
     endpoints(mission).try_for_each(|(field, p)| {
-        check_point(terrain, mission, &threats, p).map_err(|why| FieldError::new(field, why))
+        locate(terrain, p, |col, row| impassable_before_surface(terrain, mission, &threats, col, row))
+            .map(drop)
+            .map_err(|why| FieldError::new(field, why))
     })
 }
 
-fn check_point(terrain: &Grid, mission: &Mission, threats: &[Threat], p: Xy) -> Result<(), String> {
-    let at = format!("({}, {})", p.x, p.y);
-    if !terrain.contains(p.point()) {
-        let (lo, hi) = (terrain.origin(), terrain.far_corner());
-        return Err(format!("{at} lies outside the terrain (x {} to {}, y {} to {})", lo.x, hi.x, lo.y, hi.y));
-    }
-    let (col, row) = terrain.cell_of(p.point());
+/// Why a cell is impassable for sure, before the surface is built (see the module doc).
+fn impassable_before_surface(
+    terrain: &Grid,
+    mission: &Mission,
+    threats: &[Threat],
+    col: usize,
+    row: usize,
+) -> Option<String> {
     let centre = terrain.cell_center(col, row);
     let z = fused_height(terrain, threats, col, row);
     if z.is_nan() {
-        return Err(format!("{at} lies on a no-data cell of the terrain (impassable)"));
+        return Some("a no-data cell".into());
     }
     if let Some((k, zone)) = mission.no_fly_zones.iter().enumerate().find(|(_, zone)| zone.covers(centre)) {
         let name = zone.id.clone().unwrap_or_else(|| format!("Z{}", k + 1));
-        return Err(format!("{at} lies inside no-fly zone {name} (impassable)"));
+        return Some(format!("inside no-fly zone {name}"));
     }
     let c = &mission.constraints;
-    if let Some(top) = c.max_altitude_m
-        && z + c.clearance_m > top
-    {
-        return Err(format!(
-            "{at}: terrain {z:.1} m plus clearance {} m is above max_altitude_m = {top} (impassable)",
-            c.clearance_m
-        ));
+    match c.max_altitude_m {
+        Some(top) if z + c.clearance_m > top => {
+            Some(format!("terrain {z:.1} m plus clearance {} m is above max_altitude_m = {top}", c.clearance_m))
+        }
+        _ => None,
     }
-    Ok(())
 }

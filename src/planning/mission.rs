@@ -1,7 +1,13 @@
-//! The mission: what the caller asks for, as JSON (the service uses the same schema).
+//! The mission: what the caller asks for, as JSON (the service uses the same schema,
+//! inside its request envelope).
 //!
 //! Everything but `target` and `uavs` has a default, documented on its field and in
 //! the README. Unknown fields are rejected by name (`deny_unknown_fields`).
+//!
+//! The mission's points have a type parameter: the planner works on [`Mission`]
+//! (`Mission<Xy>`, planar metres); a caller's input may give points in other forms
+//! ([`super::position::MissionInput`]), turned into planar ones by
+//! [`Mission::try_map_points`] before anything plans.
 
 use serde::{Deserialize, Serialize};
 
@@ -34,11 +40,11 @@ impl From<Point2> for Xy {
 /// One UAV of the team.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct UavSpec {
+pub struct UavSpec<P = Xy> {
     /// Unique, non-empty name.
     pub id: String,
     /// Where it takes off (on the surface above this point).
-    pub start: Xy,
+    pub start: P,
     /// Airspeed range, m/s; default `[100, 150]`.
     #[serde(default = "default_speed_range")]
     pub speed_mps: Interval,
@@ -57,12 +63,12 @@ pub struct PeakSpec {
 /// A threat: a circular range with an inverse-fourth-power cost, optionally a peak.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ThreatSpec {
+pub struct ThreatSpec<P = Xy> {
     /// Name; default `T1`, `T2`, ... by position.
     #[serde(default)]
     pub id: Option<String>,
     /// Centre of the threat.
-    pub center: Xy,
+    pub center: P,
     /// Range radius `R`, metres; default `max(sx, sy)` for a threat mountain, required otherwise.
     #[serde(default)]
     pub radius_m: Option<f64>,
@@ -77,12 +83,12 @@ pub struct ThreatSpec {
 /// A circular no-fly zone: every cell whose centre lies inside is impassable.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct NoFlyZone {
+pub struct NoFlyZone<P = Xy> {
     /// Name; default `Z1`, `Z2`, ... by position.
     #[serde(default)]
     pub id: Option<String>,
     /// Centre.
-    pub center: Xy,
+    pub center: P,
     /// Radius, metres.
     pub radius_m: f64,
 }
@@ -212,26 +218,21 @@ impl Default for CoordinationParams {
     }
 }
 
-/// A whole mission (see the module doc).
+/// A whole mission (see the module doc); its points are `P`, planar [`Xy`] for the
+/// planner.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Mission {
-    /// The terrain to plan over; used by the service, ignored by the command line.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub terrain_id: Option<String>,
-    /// Wall-clock budget for the job, seconds; used by the service (capped by its own).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub time_budget_s: Option<f64>,
+pub struct Mission<P = Xy> {
     /// The common target.
-    pub target: Xy,
+    pub target: P,
     /// The team, at least one.
-    pub uavs: Vec<UavSpec>,
+    pub uavs: Vec<UavSpec<P>>,
     /// Threats and threat mountains.
-    #[serde(default)]
-    pub threats: Vec<ThreatSpec>,
+    #[serde(default = "Vec::new")]
+    pub threats: Vec<ThreatSpec<P>>,
     /// Circular no-fly zones.
-    #[serde(default)]
-    pub no_fly_zones: Vec<NoFlyZone>,
+    #[serde(default = "Vec::new")]
+    pub no_fly_zones: Vec<NoFlyZone<P>>,
     /// Planner settings.
     #[serde(default)]
     pub planner: PlannerParams,
@@ -244,6 +245,46 @@ pub struct Mission {
     /// Arrival coordination.
     #[serde(default)]
     pub coordination: CoordinationParams,
+}
+
+impl<P> Mission<P> {
+    /// The same mission with every point mapped by `f`, which is given the point's
+    /// JSON path (`target`, `uavs[i].start`, `threats[i].center`,
+    /// `no_fly_zones[i].center`), in document order.
+    ///
+    /// # Errors
+    /// The first error of `f`.
+    pub fn try_map_points<Q, E>(self, mut f: impl FnMut(&str, P) -> Result<Q, E>) -> Result<Mission<Q>, E> {
+        let target = f("target", self.target)?;
+        let uavs = (self.uavs.into_iter().enumerate())
+            .map(|(i, u)| {
+                let start = f(&format!("uavs[{i}].start"), u.start)?;
+                Ok(UavSpec { id: u.id, start, speed_mps: u.speed_mps })
+            })
+            .collect::<Result<_, E>>()?;
+        let threats = (self.threats.into_iter().enumerate())
+            .map(|(i, t)| {
+                let center = f(&format!("threats[{i}].center"), t.center)?;
+                Ok(ThreatSpec { id: t.id, center, radius_m: t.radius_m, weight: t.weight, peak: t.peak })
+            })
+            .collect::<Result<_, E>>()?;
+        let no_fly_zones = (self.no_fly_zones.into_iter().enumerate())
+            .map(|(i, z)| {
+                let center = f(&format!("no_fly_zones[{i}].center"), z.center)?;
+                Ok(NoFlyZone { id: z.id, center, radius_m: z.radius_m })
+            })
+            .collect::<Result<_, E>>()?;
+        Ok(Mission {
+            target,
+            uavs,
+            threats,
+            no_fly_zones,
+            planner: self.planner,
+            cost: self.cost,
+            constraints: self.constraints,
+            coordination: self.coordination,
+        })
+    }
 }
 
 fn one() -> f64 {

@@ -19,6 +19,7 @@ pub mod hybrid;
 pub mod mission;
 pub mod plan;
 pub mod planners;
+pub mod position;
 pub mod result;
 pub mod search;
 pub mod space;

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use super::constraints::{Limits, check_track};
 use super::control::{Canceled, Phase, RunControl};
 use super::coordination::{CoordinationRequest, CoordinationUav, coordinate};
-use super::endpoints::check_endpoints;
+use super::endpoints::{self, check_endpoints};
 use super::grid::{Grid, GridError, Point2};
 use super::mission::{Algorithm, Mission, Xy};
 use super::planners::{PlannerFailure, UavPlan, plan_uav};
@@ -23,10 +23,13 @@ use super::validate::{FieldError, validate_mission};
 /// Why a mission has no result.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
-    /// A field of the mission is wrong (also: a start outside the terrain or on
-    /// impassable cells).
+    /// A field of the mission is wrong.
     #[error("invalid mission: {0}")]
     Invalid(FieldError),
+    /// The target or a start lies outside the terrain or on impassable cells
+    /// (see [`super::endpoints::locate`]).
+    #[error("not on passable terrain: {0}")]
+    OffTerrain(FieldError),
     /// A UAV's target cannot be reached over passable terrain.
     #[error("unreachable: {0}")]
     Unreachable(FieldError),
@@ -81,28 +84,19 @@ pub fn build_space_with(terrain: &Grid, mission: &Mission, ctl: &RunControl) -> 
     Ok(PlanningSpace::new(surface, field, mission.cost.threat_weight))
 }
 
+/// The cell index of a target or start on the built surface ([`endpoints::locate`]).
 fn locate(space: &PlanningSpace, p: Xy, field: String) -> Result<(usize, Point2), PlanError> {
     let g = &space.surface.fused;
-    let point = p.point();
-    if !g.contains(point) {
-        let (lo, hi) = (g.origin(), g.far_corner());
-        return Err(PlanError::Invalid(FieldError::new(
-            field,
-            format!("({}, {}) lies outside the terrain (x {} to {}, y {} to {})", p.x, p.y, lo.x, hi.x, lo.y, hi.y),
-        )));
-    }
-    let (c, r) = g.cell_of(point);
-    let index = g.index(c, r);
-    if !space.surface.is_passable(index) {
-        return Err(PlanError::Invalid(FieldError::new(
-            field,
-            format!(
-                "({}, {}) lies on impassable terrain (no-data, a no-fly zone, or a surface above max_altitude_m)",
-                p.x, p.y
-            ),
-        )));
-    }
-    Ok((index, point))
+    let impassable = |c, r| {
+        (!space.surface.is_passable(g.index(c, r))).then(|| {
+            "the planning surface is impassable there (no-data, a no-fly zone, or a surface raised above \
+             max_altitude_m)"
+                .to_string()
+        })
+    };
+    let (c, r) =
+        endpoints::locate(g, p, impassable).map_err(|why| PlanError::OffTerrain(FieldError::new(field, why)))?;
+    Ok((g.index(c, r), p.point()))
 }
 
 /// Plans every UAV of a mission over a terrain and coordinates their arrival.
@@ -123,7 +117,7 @@ pub fn plan_mission(
 ) -> Result<PlanResult, PlanError> {
     let t0 = Instant::now();
     validate_mission(mission).map_err(PlanError::Invalid)?;
-    check_endpoints(terrain, mission).map_err(PlanError::Invalid)?;
+    check_endpoints(terrain, mission).map_err(PlanError::OffTerrain)?;
     if terrain.len() >= u32::MAX as usize {
         let reason = format!("the terrain has {} cells; the planners index at most {}", terrain.len(), u32::MAX - 1);
         return Err(PlanError::Invalid(FieldError::new("terrain_id", reason)));

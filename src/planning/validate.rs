@@ -4,7 +4,7 @@
 use std::collections::HashSet;
 
 use super::bounds::{self as b, at_most, count_in, height, in_range, interval, point};
-use super::mission::Mission;
+use super::mission::{Mission, Xy};
 
 /// A mission field that is wrong, and why. The service answers it as a `422`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -25,6 +25,21 @@ impl FieldError {
 
 type Check = Result<(), FieldError>;
 
+/// A point type of a mission, checked for its documented range.
+pub trait MissionPoint {
+    /// Checks the point found at JSON path `field`.
+    ///
+    /// # Errors
+    /// A [`FieldError`] naming the failing coordinate, e.g. `target.x`.
+    fn check(&self, field: &str) -> Check;
+}
+
+impl MissionPoint for Xy {
+    fn check(&self, field: &str) -> Check {
+        point(field, *self)
+    }
+}
+
 /// Checks that `id` (the id given, or the default one) is not taken yet.
 fn unique(seen: &mut HashSet<String>, field: &str, id: &str, given: bool) -> Check {
     if seen.insert(id.to_string()) {
@@ -34,15 +49,13 @@ fn unique(seen: &mut HashSet<String>, field: &str, id: &str, given: bool) -> Che
     Err(FieldError::new(field, format!("duplicate id {id:?}{whose}")))
 }
 
-/// Checks everything about a mission that does not need the terrain.
+/// Checks everything about a mission that does not need the terrain (whatever form
+/// its points are given in).
 ///
 /// # Errors
 /// The first [`FieldError`] found, in document order.
-pub fn validate_mission(m: &Mission) -> Check {
-    if let Some(t) = m.time_budget_s {
-        in_range("time_budget_s", t, b::TIME_BUDGET_S)?;
-    }
-    point("target", m.target)?;
+pub fn validate_mission<P: MissionPoint>(m: &Mission<P>) -> Check {
+    m.target.check("target")?;
     if m.uavs.is_empty() {
         return Err(FieldError::new("uavs", "at least one UAV is needed"));
     }
@@ -52,7 +65,7 @@ pub fn validate_mission(m: &Mission) -> Check {
         let f = format!("uavs[{i}]");
         b::id(&format!("{f}.id"), &u.id)?;
         unique(&mut ids, &format!("{f}.id"), &u.id, true)?;
-        point(&format!("{f}.start"), u.start)?;
+        u.start.check(&format!("{f}.start"))?;
         interval(&format!("{f}.speed_mps"), u.speed_mps, b::SPEED_MPS)?;
     }
     validate_threats(m)?;
@@ -60,7 +73,7 @@ pub fn validate_mission(m: &Mission) -> Check {
     validate_settings(m)
 }
 
-fn validate_threats(m: &Mission) -> Check {
+fn validate_threats<P: MissionPoint>(m: &Mission<P>) -> Check {
     at_most("threats", m.threats.len(), b::MAX_FEATURES)?;
     let mut ids = HashSet::new();
     for (i, t) in m.threats.iter().enumerate() {
@@ -70,7 +83,7 @@ fn validate_threats(m: &Mission) -> Check {
         }
         let id = t.id.clone().unwrap_or_else(|| format!("T{}", i + 1));
         unique(&mut ids, &format!("{f}.id"), &id, t.id.is_some())?;
-        point(&format!("{f}.center"), t.center)?;
+        t.center.check(&format!("{f}.center"))?;
         match (t.radius_m, t.peak) {
             (Some(r), _) => in_range(&format!("{f}.radius_m"), r, b::RADIUS_M)?,
             (None, None) => {
@@ -88,7 +101,7 @@ fn validate_threats(m: &Mission) -> Check {
     Ok(())
 }
 
-fn validate_zones(m: &Mission) -> Check {
+fn validate_zones<P: MissionPoint>(m: &Mission<P>) -> Check {
     at_most("no_fly_zones", m.no_fly_zones.len(), b::MAX_FEATURES)?;
     let mut ids = HashSet::new();
     for (i, z) in m.no_fly_zones.iter().enumerate() {
@@ -98,13 +111,13 @@ fn validate_zones(m: &Mission) -> Check {
         }
         let id = z.id.clone().unwrap_or_else(|| format!("Z{}", i + 1));
         unique(&mut ids, &format!("{f}.id"), &id, z.id.is_some())?;
-        point(&format!("{f}.center"), z.center)?;
+        z.center.check(&format!("{f}.center"))?;
         in_range(&format!("{f}.radius_m"), z.radius_m, b::RADIUS_M)?;
     }
     Ok(())
 }
 
-fn validate_settings(m: &Mission) -> Check {
+fn validate_settings<P>(m: &Mission<P>) -> Check {
     let p = &m.planner;
     count_in("planner.population", p.population, b::POPULATION)?;
     count_in("planner.iterations", p.iterations, b::ITERATIONS)?;

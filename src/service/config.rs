@@ -52,12 +52,45 @@ pub struct ServeArgs {
     /// Most terrain uploads (`POST /v1/terrains`) handled at once; beyond it 429.
     #[arg(long, env = "UAV_MAX_CONCURRENT_UPLOADS", default_value_t = 4)]
     pub max_concurrent_uploads: usize,
+    /// WGS 84 position of the `demo` terrain's centre, `LAT,LON` in degrees (default:
+    /// PX4 SITL's home, so the demo's exports open in QGroundControl); a changed value
+    /// moves the demo on the next start.
+    #[arg(long, env = "UAV_DEMO_POSITION", default_value = "47.397742,8.545594", value_parser = DemoPosition::parse)]
+    pub demo_position: DemoPosition,
     /// Connection timeouts.
     #[command(flatten)]
     pub timeouts: Timeouts,
     /// Input limits.
     #[command(flatten)]
     pub limits: Limits,
+}
+
+/// Where the `demo` terrain lies on Earth (`--demo-position`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DemoPosition {
+    /// Latitude of the centre, degrees north.
+    pub lat_deg: f64,
+    /// Longitude of the centre, degrees east.
+    pub lon_deg: f64,
+}
+
+impl DemoPosition {
+    /// PX4 SITL's default home (Zurich), the default.
+    pub const PX4_SITL_HOME: DemoPosition = DemoPosition { lat_deg: 47.397742, lon_deg: 8.545594 };
+
+    /// Parses `LAT,LON` (degrees; latitude in [-89, 89], longitude in [-180, 180]).
+    ///
+    /// # Errors
+    /// A message for the flag's error.
+    pub fn parse(s: &str) -> Result<DemoPosition, String> {
+        let (lat, lon) = s.split_once(',').ok_or_else(|| format!("{s:?} is not LAT,LON"))?;
+        let num = |v: &str| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}"));
+        let (lat_deg, lon_deg) = (num(lat)?, num(lon)?);
+        if !(-89.0..=89.0).contains(&lat_deg) || !(-180.0..=180.0).contains(&lon_deg) {
+            return Err(format!("{s:?}: latitude must be in [-89, 89] and longitude in [-180, 180]"));
+        }
+        Ok(DemoPosition { lat_deg, lon_deg })
+    }
 }
 
 /// Input limits; each is named in the 413/422 problem when it is hit.
@@ -166,6 +199,7 @@ impl ServeArgs {
             lease: 30.0,
             max_inflight: 1024,
             max_concurrent_uploads: 4,
+            demo_position: DemoPosition::PX4_SITL_HOME,
             timeouts: Timeouts::default(),
             limits: Limits::default(),
         }

@@ -38,7 +38,7 @@ pub enum Code {
     LimitExceeded,
     /// The mission names a terrain that does not exist.
     UnknownTerrain,
-    /// A point lies outside the terrain.
+    /// A target or start lies outside the terrain or on impassable terrain.
     OutOfBounds,
     /// The target cannot be reached.
     Unreachable,
@@ -127,7 +127,7 @@ impl Code {
             Code::InvalidField => (S::UNPROCESSABLE_ENTITY, "Invalid field", "invalid_field"),
             Code::LimitExceeded => (S::UNPROCESSABLE_ENTITY, "Limit exceeded", "limit_exceeded"),
             Code::UnknownTerrain => (S::UNPROCESSABLE_ENTITY, "Unknown terrain", "unknown_terrain"),
-            Code::OutOfBounds => (S::UNPROCESSABLE_ENTITY, "Outside the terrain", "out_of_bounds"),
+            Code::OutOfBounds => (S::UNPROCESSABLE_ENTITY, "Not on passable terrain", "out_of_bounds"),
             Code::Unreachable => (S::UNPROCESSABLE_ENTITY, "Target unreachable", "unreachable"),
             Code::InvalidTerrain => (S::UNPROCESSABLE_ENTITY, "Invalid terrain", "invalid_terrain"),
             Code::IdempotencyKeyReused => (S::UNPROCESSABLE_ENTITY, "Idempotency key reused", "idempotency_key_reused"),

@@ -26,14 +26,15 @@ use std::sync::atomic::AtomicBool;
 use anyhow::{Context, Result};
 use tokio::sync::{Semaphore, broadcast, oneshot};
 
+use crate::planning::GeodeticAnchor;
 use crate::planning::synthetic::paper_preset;
-use config::ServeArgs;
+use config::{DemoPosition, ServeArgs};
 use jobs::scheduler::Scheduler;
 use jobs::{Jobs, JobsConfig, Wake};
 use state::AppState;
-use store::files::TerrainFiles;
+use store::files::{AnchorPoint, AnchorRequest, TerrainFiles};
 use store::sqlite::SqliteStore;
-use store::{Store, TerrainStore};
+use store::{Store, StoreError, TerrainStore};
 use telemetry::Metrics;
 
 /// A started server: the bound address and a way to stop it.
@@ -47,13 +48,36 @@ pub struct Running {
     scheduler: Option<Scheduler>,
 }
 
-fn register_demo(store: &dyn TerrainStore, files: &TerrainFiles) -> Result<()> {
-    if store.get_terrain("demo")?.is_none() {
-        files
-            .register_synthetic(store, Some("demo"), "demo (paper preset)", &paper_preset(), None, u64::MAX)
-            .context("demo terrain")?;
-        tracing::info!("registered the demo terrain");
+/// Registers the `demo` terrain (the paper preset) with its centre at `position`. A
+/// demo row placed elsewhere (an older build's, or another `--demo-position`) is
+/// replaced; while a queued or running job uses it, it keeps its old position.
+fn register_demo(store: &dyn TerrainStore, files: &TerrainFiles, position: DemoPosition) -> Result<()> {
+    let spec = paper_preset();
+    let mid = |lo: f64, cells: usize| (lo + (lo + cells as f64 * spec.cell_m)) / 2.0;
+    let centre = (mid(spec.origin.x, spec.cols), mid(spec.origin.y, spec.rows));
+    let wanted = GeodeticAnchor { x_m: centre.0, y_m: centre.1, lat_deg: position.lat_deg, lon_deg: position.lon_deg };
+    if let Some(old) = store.get_terrain("demo")? {
+        if old.geodetic_anchor == Some(wanted) {
+            return Ok(());
+        }
+        match store.delete_terrain("demo") {
+            Ok(Some(old)) => files.forget(&old),
+            Ok(None) => {}
+            Err(StoreError::TerrainInUse(_)) => {
+                tracing::warn!(
+                    ?position,
+                    "the demo terrain is in use by a queued or running job; it keeps its position"
+                );
+                return Ok(());
+            }
+            Err(e) => return Err(e).context("replacing the demo terrain"),
+        }
     }
+    let anchor = AnchorRequest { lat_deg: position.lat_deg, lon_deg: position.lon_deg, at: AnchorPoint::Center };
+    files
+        .register_synthetic(store, Some("demo"), "demo (paper preset)", &spec, Some(anchor), u64::MAX)
+        .context("demo terrain")?;
+    tracing::info!(lat = position.lat_deg, lon = position.lon_deg, "registered the demo terrain");
     Ok(())
 }
 
@@ -69,11 +93,11 @@ pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running
     let open_files = server::raise_open_file_limit();
     std::fs::create_dir_all(&cfg.data_dir).with_context(|| format!("data dir {}", cfg.data_dir.display()))?;
     let (store, files) = {
-        let dir = cfg.data_dir.clone();
+        let (dir, demo_position) = (cfg.data_dir.clone(), cfg.demo_position);
         tokio::task::spawn_blocking(move || -> Result<(Arc<dyn Store>, Arc<TerrainFiles>)> {
             let store = SqliteStore::open(&dir.join("uav-planner.sqlite3")).context("opening the store")?;
             let files = TerrainFiles::open(&dir).context("terrain directory")?;
-            register_demo(&store, &files)?;
+            register_demo(&store, &files, demo_position)?;
             Ok((Arc::new(store), Arc::new(files)))
         })
         .await??

@@ -74,7 +74,7 @@ pub fn parse_json<T: DeserializeOwned + Schema>(bytes: &[u8]) -> Result<T, ApiEr
     Ok(value)
 }
 
-fn serde_problem(bytes: &[u8], err: serde_path_to_error::Error<serde_json::Error>) -> ApiError {
+pub(crate) fn serde_problem(bytes: &[u8], err: serde_path_to_error::Error<serde_json::Error>) -> ApiError {
     let path = err.path().to_string();
     let inner = err.into_inner();
     let field = if path == "." { None } else { Some(path) };

@@ -1,22 +1,27 @@
-//! `POST /v1/missions`: validate, persist, answer `202` with a receipt.
+//! `POST /v1/missions`: parse the request envelope, validate, resolve its points to
+//! the terrain's frame, persist the planar mission, answer `202` with a receipt.
 
 use axum::Router;
 use axum::extract::State;
 use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use axum::routing::post;
+use serde_json::Value;
 use sha2::{Digest, Sha256};
 
-use super::extract::ApiJson;
+use super::extract::{ApiJson, parse_json, serde_problem};
+use super::shape::Schema;
 use super::views::JobReceipt;
 use crate::planning::Mission;
-use crate::planning::endpoints::{check_endpoints, endpoints};
-use crate::planning::validate::validate_mission;
+use crate::planning::bounds::{TIME_BUDGET_S, in_range};
+use crate::planning::endpoints::check_endpoints;
+use crate::planning::position::{MissionInput, PositionError, Resolved, resolve};
+use crate::planning::validate::{FieldError, validate_mission};
 use crate::service::config::Limits;
 use crate::service::error::{ApiError, Code, Problem};
 use crate::service::state::AppState;
 use crate::service::store::files::TerrainError;
-use crate::service::store::{JobKind, NewJob, TerrainRecord};
+use crate::service::store::{JobKind, NewJob};
 
 /// The terrain of a mission that names none.
 pub const DEFAULT_TERRAIN: &str = "demo";
@@ -24,6 +29,94 @@ pub const DEFAULT_TERRAIN: &str = "demo";
 /// The routes.
 pub fn router() -> Router<AppState> {
     Router::new().route("/v1/missions", post(create_mission))
+}
+
+/// The body of `POST /v1/missions` as a JSON document whose shape fits the `Mission`
+/// schema (the envelope's keys included).
+#[derive(Debug, serde::Deserialize)]
+#[serde(transparent)]
+pub struct MissionBody(pub Value);
+
+impl Schema for MissionBody {
+    const NAME: &'static str = "Mission";
+}
+
+/// The request envelope: the service's fields around the core's mission.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissionRequest {
+    /// The terrain to plan over; default [`DEFAULT_TERRAIN`].
+    pub terrain_id: Option<String>,
+    /// Wall-clock budget for the job, seconds (capped by the server's).
+    pub time_budget_s: Option<f64>,
+    /// The mission, its points as given.
+    pub mission: MissionInput,
+}
+
+/// One envelope field, typed, named in its error.
+fn envelope_field<T: serde::de::DeserializeOwned>(doc: &mut Value, key: &str) -> Result<Option<T>, ApiError> {
+    let Some(v) = doc.as_object_mut().and_then(|o| o.remove(key)) else { return Ok(None) };
+    serde_json::from_value::<Option<T>>(v)
+        .map_err(|e| ApiError::new(Code::InvalidField, format!("wrong type or value: {e}")).field(key))
+}
+
+impl MissionRequest {
+    /// Parses a request body (or a mission file of the command line): JSON errors
+    /// and shape mismatches as [`parse_json`] answers them, then the envelope's keys
+    /// taken out and the rest read as the mission with the failing field's path
+    /// (unknown fields refused).
+    ///
+    /// # Errors
+    /// 400 for malformed JSON, 422 naming the field.
+    pub fn parse(bytes: &[u8]) -> Result<MissionRequest, ApiError> {
+        let MissionBody(doc) = parse_json(bytes)?;
+        MissionRequest::from_document(doc)
+    }
+
+    /// [`MissionRequest::parse`] of an already parsed document.
+    ///
+    /// # Errors
+    /// A 422 naming the field.
+    pub fn from_document(mut doc: Value) -> Result<MissionRequest, ApiError> {
+        let terrain_id = envelope_field::<String>(&mut doc, "terrain_id")?;
+        let time_budget_s = envelope_field::<f64>(&mut doc, "time_budget_s")?;
+        // A document's errors are data errors (its syntax was read already): no bytes needed.
+        let mission = serde_path_to_error::deserialize(doc).map_err(|e| serde_problem(&[], e))?;
+        Ok(MissionRequest { terrain_id, time_budget_s, mission })
+    }
+
+    /// Checks the time budget and everything about the mission that needs no terrain.
+    ///
+    /// # Errors
+    /// A 422 `invalid_field` naming the field.
+    pub fn validate(&self) -> Result<(), ApiError> {
+        let budget = self.time_budget_s.map_or(Ok(()), |t| in_range("time_budget_s", t, TIME_BUDGET_S));
+        budget.and_then(|()| validate_mission(&self.mission)).map_err(invalid)
+    }
+}
+
+fn invalid(f: FieldError) -> ApiError {
+    ApiError::new(Code::InvalidField, f.to_string()).field(&f.field)
+}
+
+/// The 422 of a mission point that is not on passable terrain (the one wording of
+/// [`crate::planning::endpoints::locate`], with the lat/lon it was given as).
+pub fn off_terrain(f: FieldError) -> ApiError {
+    ApiError::new(Code::OutOfBounds, f.to_string()).field(&f.field)
+}
+
+/// The 422 of a point that could not be made planar on terrain `terrain_id`.
+pub fn position_error(e: PositionError, terrain_id: &str) -> ApiError {
+    match e {
+        PositionError::NoGeodeticOrigin { field } => ApiError::new(
+            Code::NoGeodeticOrigin,
+            format!(
+                "{field} is given as lat/lon, but terrain {terrain_id:?} has no position on Earth: give it as \
+                 {{x, y}}, or plan on a terrain with a position (one given at upload with ?lat=&lon=)"
+            ),
+        )
+        .field(field),
+        PositionError::Invalid(f) => invalid(f),
+    }
 }
 
 /// A 422 `limit_exceeded` naming the field and the limit when `value > limit`.
@@ -43,33 +136,13 @@ pub(super) fn over(field: &str, value: usize, limit_name: &str, limit: usize) ->
 ///
 /// # Errors
 /// A 422 `limit_exceeded` naming the field and the limit.
-pub fn check_limits(m: &Mission, l: &Limits) -> Result<(), ApiError> {
+pub fn check_limits<P>(m: &Mission<P>, l: &Limits) -> Result<(), ApiError> {
     over("uavs", m.uavs.len(), "max_uavs", l.max_uavs)?;
     let p = &m.planner;
     over("planner.population", p.population, "max_population", l.max_population)?;
     over("planner.iterations", p.iterations, "max_iterations", l.max_iterations)?;
     over("planner.waypoints", p.waypoints, "max_waypoints", l.max_waypoints)?;
     over("planner.runs", p.runs, "max_runs", l.max_runs)
-}
-
-/// Checks that the target and every start lie on the terrain.
-///
-/// # Errors
-/// A 422 `out_of_bounds` naming the point.
-pub fn check_bounds(m: &Mission, t: &TerrainRecord) -> Result<(), ApiError> {
-    for (field, p) in endpoints(m) {
-        if !(p.x >= t.origin_x && p.x <= t.max_x && p.y >= t.origin_y && p.y <= t.max_y) {
-            return Err(ApiError::new(
-                Code::OutOfBounds,
-                format!(
-                    "({}, {}) lies outside terrain {:?} (x {} to {}, y {} to {})",
-                    p.x, p.y, t.id, t.origin_x, t.max_x, t.origin_y, t.max_y
-                ),
-            )
-            .field(field));
-        }
-    }
-    Ok(())
 }
 
 fn idempotency_key(headers: &HeaderMap) -> Option<String> {
@@ -81,7 +154,7 @@ fn idempotency_key(headers: &HeaderMap) -> Option<String> {
 /// Submits a mission as a planning job.
 #[utoipa::path(post, path = "/v1/missions", tag = "missions",
     request_body(content = super::schemas::MissionDoc, content_type = "application/json",
-        description = "The mission JSON of the planning core, plus optional `terrain_id` (default `demo`) and `time_budget_s`"),
+        description = "The mission JSON of the planning core (points as `{x, y}` or `{lat, lon}`), plus optional `terrain_id` (default `demo`) and `time_budget_s`"),
     params(("Idempotency-Key" = Option<String>, Header, description = "Same key + same body: the same job; same key + another body: 422 (empty: ignored)")),
     responses(
         (status = 202, description = "Queued (committed)", body = JobReceipt,
@@ -90,7 +163,7 @@ fn idempotency_key(headers: &HeaderMap) -> Option<String> {
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Over max_json_bytes", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid field (also what the schema cannot say: a target or start on no-data, in a no-fly zone or over max_altitude_m; a threat with neither radius_m nor peak; a range with min > max), unknown terrain, outside the terrain, limit exceeded, idempotency key reused", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid field (also what the schema cannot say: a threat with neither radius_m nor peak; a range with min > max), unknown terrain, a target or start outside the terrain or on impassable terrain (no-data, a no-fly zone, over max_altitude_m: `out_of_bounds`), lat/lon on a terrain without a position (`no_geodetic_origin`), limit exceeded, idempotency key reused", body = Problem, content_type = "application/problem+json"),
         (status = 429, description = "Too many requests", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Queue full or shutting down", body = Problem, content_type = "application/problem+json",
             headers(("Retry-After" = u64, description = "Seconds"))),
@@ -98,19 +171,17 @@ fn idempotency_key(headers: &HeaderMap) -> Option<String> {
 pub async fn create_mission(
     State(state): State<AppState>,
     headers: HeaderMap,
-    body: ApiJson<Mission>,
+    body: ApiJson<MissionBody>,
 ) -> Result<Response, ApiError> {
     let key = idempotency_key(&headers);
-    let mut mission = body.value;
+    let request = MissionRequest::from_document(body.value.0)?;
     // The server's limits first: over one, the problem names the limit.
-    check_limits(&mission, &state.cfg.limits)?;
-    validate_mission(&mission).map_err(|f| ApiError::new(Code::InvalidField, f.to_string()).field(&f.field))?;
+    check_limits(&request.mission, &state.cfg.limits)?;
+    request.validate()?;
     if state.draining() {
         return Err(ApiError::new(Code::ShuttingDown, "the server is shutting down; retry on another").retry_after(5));
     }
-    let terrain_id = mission.terrain_id.clone().unwrap_or_else(|| DEFAULT_TERRAIN.to_string());
-    mission.terrain_id = Some(terrain_id.clone());
-    let payload = serde_json::to_string(&mission).map_err(ApiError::internal)?;
+    let terrain_id = request.terrain_id.clone().unwrap_or_else(|| DEFAULT_TERRAIN.to_string());
     let digest = hex::encode(Sha256::digest(&body.raw));
     let max_queued = state.cfg.max_queued;
     let (job, new) = state
@@ -118,9 +189,6 @@ pub async fn create_mission(
             let terrain = s.store.get_terrain(&terrain_id)?.ok_or_else(|| {
                 ApiError::new(Code::UnknownTerrain, format!("no terrain with id {terrain_id:?}")).field("terrain_id")
             })?;
-            check_bounds(&mission, &terrain)?;
-            // No-data, no-fly and over-altitude endpoints, on the cached grid: the
-            // same 422 the job would fail with, before it is accepted.
             let grid = s.files.load(&terrain).map_err(|e| match e {
                 // stored before the cell-geometry bounds: refused as an upload now is
                 TerrainError::Degenerate { message, bound } => {
@@ -128,13 +196,18 @@ pub async fn create_mission(
                 }
                 e => ApiError::internal(format!("stored terrain: {e}")),
             })?;
-            check_endpoints(&grid, &mission)
-                .map_err(|f| ApiError::new(Code::InvalidField, f.to_string()).field(&f.field))?;
+            let resolved: Resolved =
+                resolve(request.mission, &grid.georef).map_err(|e| position_error(e, &terrain_id))?;
+            validate_mission(&resolved.mission).map_err(|f| invalid(resolved.explain(f)))?;
+            // Outside, no-data, no-fly and over-altitude endpoints, on the cached grid:
+            // the same 422 the job would fail with, before it is accepted.
+            check_endpoints(&grid, &resolved.mission).map_err(|f| off_terrain(resolved.explain(f)))?;
             let job = NewJob {
                 id: format!("j_{}", uuid::Uuid::now_v7().simple()),
                 kind: JobKind::Plan,
                 terrain_id,
-                payload,
+                time_budget_s: request.time_budget_s,
+                payload: serde_json::to_string(&resolved.mission).map_err(ApiError::internal)?,
                 idempotency: key.map(|k| (k, digest)),
             };
             Ok::<_, ApiError>(s.store.enqueue(job, max_queued)?)

@@ -6,7 +6,7 @@
 use utoipa::ToSchema;
 
 /// A planar position in the terrain's frame, metres.
-#[derive(ToSchema)]
+#[derive(ToSchema, serde::Deserialize)]
 #[schema(as = Xy)]
 pub struct XyDoc {
     /// East, in [-1e8, 1e8].
@@ -15,6 +15,32 @@ pub struct XyDoc {
     /// North, in [-1e8, 1e8].
     #[schema(minimum = -100000000.0, maximum = 100000000.0)]
     y: f64,
+}
+
+/// A WGS 84 position, degrees (only on a terrain with a position on Earth; else
+/// `422 no_geodetic_origin`).
+#[derive(ToSchema, serde::Deserialize)]
+#[schema(as = LatLon)]
+pub struct LatLonDoc {
+    /// Latitude, degrees north, in [-90, 90].
+    #[schema(minimum = -90.0, maximum = 90.0)]
+    lat: f64,
+    /// Longitude, degrees east, in [-180, 180].
+    #[schema(minimum = -180.0, maximum = 180.0)]
+    lon: f64,
+}
+
+/// A mission point: planar metres `{x, y}` or WGS 84 degrees `{lat, lon}`, exactly
+/// one of the two shapes (mixed or partial keys: 422 naming the point). Lat/lon is
+/// converted to the terrain's frame when the mission is submitted.
+#[derive(ToSchema, serde::Deserialize)]
+#[schema(as = Point)]
+#[serde(untagged)]
+pub enum PointDoc {
+    /// Planar metres.
+    Planar(XyDoc),
+    /// WGS 84 degrees.
+    Geodetic(LatLonDoc),
 }
 
 /// A radius or spread pair, metres, each in [1, 1e6].
@@ -62,7 +88,7 @@ pub struct UavDoc {
     #[schema(pattern = "^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$")]
     id: String,
     /// Take-off point (on the terrain).
-    start: XyDoc,
+    start: PointDoc,
     /// Airspeed range, m/s; default `[100, 150]`.
     #[schema(required = false)]
     speed_mps: SpeedRangeDoc,
@@ -87,7 +113,7 @@ pub struct ThreatDoc {
     #[schema(pattern = "^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$")]
     id: Option<String>,
     /// Centre.
-    center: XyDoc,
+    center: PointDoc,
     /// Radius, metres, in [1, 1e6]; required without a peak (422 otherwise).
     #[schema(minimum = 1.0, maximum = 1000000.0)]
     radius_m: Option<f64>,
@@ -106,7 +132,7 @@ pub struct NoFlyZoneDoc {
     #[schema(pattern = "^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$")]
     id: Option<String>,
     /// Centre.
-    center: XyDoc,
+    center: PointDoc,
     /// Radius, metres, in [1, 1e6].
     #[schema(minimum = 1.0, maximum = 1000000.0)]
     radius_m: f64,
@@ -194,8 +220,8 @@ pub struct MissionCoordinationDoc {
     interval_s: IntervalRangeDoc,
 }
 
-/// A mission (the core's schema plus `terrain_id` and `time_budget_s`). Unknown
-/// fields are refused (422 naming the field).
+/// A mission request: the core's mission plus the envelope's `terrain_id` and
+/// `time_budget_s`. Unknown fields are refused (422 naming the field).
 #[derive(ToSchema)]
 #[schema(as = Mission)]
 pub struct MissionDoc {
@@ -205,7 +231,7 @@ pub struct MissionDoc {
     #[schema(minimum = 0.1, maximum = 86400.0)]
     time_budget_s: Option<f64>,
     /// The common target.
-    target: XyDoc,
+    target: PointDoc,
     /// The team, 1 to `--max-uavs`, ids unique.
     #[schema(min_items = 1, max_items = 64)]
     uavs: Vec<UavDoc>,

@@ -15,12 +15,9 @@ const STORE_EVERY: Duration = Duration::from_millis(250);
 /// Progress is broadcast at most this often.
 const BROADCAST_EVERY: Duration = Duration::from_millis(50);
 
-/// The job's time budget: the server's, or the mission's `time_budget_s` if smaller.
+/// The job's time budget: the server's, or the request's `time_budget_s` if smaller.
 pub fn budget(job: &Job, server: Duration) -> Duration {
-    let mission: Option<f64> = serde_json::from_str::<serde_json::Value>(&job.payload)
-        .ok()
-        .and_then(|v| v.get("time_budget_s").and_then(serde_json::Value::as_f64));
-    match mission {
+    match job.time_budget_s {
         Some(s) if s.is_finite() && s > 0.0 => server.min(Duration::from_secs_f64(s.min(1e9))),
         _ => server,
     }
@@ -30,6 +27,7 @@ pub fn budget(job: &Job, server: Duration) -> Duration {
 pub fn plan_error(e: &PlanError) -> ApiError {
     match e {
         PlanError::Invalid(f) => ApiError::new(Code::InvalidField, f.to_string()).field(&f.field),
+        PlanError::OffTerrain(f) => ApiError::new(Code::OutOfBounds, f.to_string()).field(&f.field),
         PlanError::Unreachable(f) => ApiError::new(Code::Unreachable, f.to_string()).field(&f.field),
         PlanError::Canceled => ApiError::new(Code::Internal, "canceled"),
         PlanError::Terrain(g) => ApiError::new(Code::InvalidTerrain, g.to_string()),

@@ -131,7 +131,9 @@ pub struct Job {
     pub status: JobStatus,
     /// The terrain it plans over.
     pub terrain_id: String,
-    /// The mission JSON.
+    /// The wall-clock budget the client asked for, seconds (capped by the server's).
+    pub time_budget_s: Option<f64>,
+    /// The planar mission JSON (the core's [`crate::planning::Mission`]).
     pub payload: String,
     /// Timestamps.
     pub created_at: Millis,
@@ -166,7 +168,9 @@ pub struct NewJob {
     pub kind: JobKind,
     /// Terrain.
     pub terrain_id: String,
-    /// Mission JSON.
+    /// The client's time budget, seconds.
+    pub time_budget_s: Option<f64>,
+    /// The planar mission JSON (the core's [`crate::planning::Mission`]).
     pub payload: String,
     /// Optional idempotency key and the body's digest.
     pub idempotency: Option<(String, String)>,

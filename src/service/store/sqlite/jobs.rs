@@ -8,7 +8,8 @@ use crate::service::store::{
 };
 
 const JOB_COLS: &str = "seq, id, kind, status, terrain_id, payload, created_at, started_at, finished_at, \
-    progress_phase, progress_fraction, result, error, attempts, lease_owner, lease_expires_at, cancel_requested";
+    progress_phase, progress_fraction, result, error, attempts, lease_owner, lease_expires_at, cancel_requested, \
+    time_budget_s";
 
 fn job_from_row(r: &Row) -> rusqlite::Result<Job> {
     let status: String = r.get(3)?;
@@ -30,6 +31,7 @@ fn job_from_row(r: &Row) -> rusqlite::Result<Job> {
         lease_owner: r.get(14)?,
         lease_expires_at: r.get(15)?,
         cancel_requested: r.get::<_, i64>(16)? != 0,
+        time_budget_s: r.get(17)?,
     })
 }
 
@@ -67,9 +69,9 @@ impl JobStore for SqliteStore {
             }
             let (key, digest) = job.idempotency.clone().unzip();
             tx.execute(
-                "INSERT INTO jobs (id, kind, status, terrain_id, payload, idempotency_key, body_sha256, created_at) \
-                 VALUES (?1, ?2, 'queued', ?3, ?4, ?5, ?6, ?7)",
-                params![job.id, job.kind.name(), job.terrain_id, job.payload, key, digest, now_ms()],
+                "INSERT INTO jobs (id, kind, status, terrain_id, payload, idempotency_key, body_sha256, created_at, \
+                 time_budget_s) VALUES (?1, ?2, 'queued', ?3, ?4, ?5, ?6, ?7, ?8)",
+                params![job.id, job.kind.name(), job.terrain_id, job.payload, key, digest, now_ms(), job.time_budget_s],
             )?;
             let stored = get_job_on(&tx, &job.id)?.ok_or_else(|| StoreError::Duplicate(job.id.clone()))?;
             tx.commit()?;

@@ -43,6 +43,16 @@ const MIGRATIONS: &[&str] = &[
      ALTER TABLE terrains ADD COLUMN anchor_lat REAL;
      ALTER TABLE terrains ADD COLUMN anchor_lon REAL;
      ALTER TABLE terrains ADD COLUMN anchor_source TEXT;",
+    // 2 (jobs): the client's time budget becomes a column, and the stored payload the
+    // planar core mission: jobs stored before carry `terrain_id` (a column already)
+    // and `time_budget_s` inside the payload; they are moved out here.
+    "ALTER TABLE jobs ADD COLUMN time_budget_s REAL;
+     UPDATE jobs SET
+         time_budget_s = CASE WHEN json_type(payload, '$.time_budget_s') IN ('integer', 'real')
+                              THEN json_extract(payload, '$.time_budget_s') END,
+         payload = json_remove(payload, '$.terrain_id', '$.time_budget_s')
+     WHERE json_valid(payload)
+       AND (json_type(payload, '$.terrain_id') IS NOT NULL OR json_type(payload, '$.time_budget_s') IS NOT NULL);",
 ];
 
 const READERS: usize = 3;
@@ -183,6 +193,7 @@ mod tests {
             id: "j".into(),
             kind: JobKind::Plan,
             terrain_id: "t".into(),
+            time_budget_s: Some(2.5),
             payload: "{}".into(),
             idempotency: None,
         };
@@ -191,6 +202,7 @@ mod tests {
         store.progress("j", "w", "planning", 0.5).unwrap();
         let job = store.get_job("j").unwrap().unwrap();
         assert_eq!((job.progress_phase.as_deref(), job.progress_fraction), (Some("planning"), 0.5));
+        assert_eq!(job.time_budget_s, Some(2.5));
         let mode: i64 = store.write(|c| Ok(c.query_row("PRAGMA synchronous", [], |r| r.get(0))?)).unwrap();
         assert_eq!(mode, 2, "FULL again after a progress write");
     }
@@ -221,5 +233,37 @@ mod tests {
         let again = SqliteStore::open(&path).unwrap();
         assert_eq!(version(&again).unwrap(), MIGRATIONS.len() as i64);
         assert_eq!(again.list_terrains().unwrap().len(), 1);
+    }
+
+    #[test]
+    fn jobs_stored_with_the_service_fields_in_their_payload_are_split_on_upgrade() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("jobs.sqlite");
+        {
+            // What the build before migration 2 left: the service fields inside the payload.
+            let mut c = open(&path).unwrap();
+            c.execute_batch(SCHEMA).unwrap();
+            let tx = c.transaction().unwrap();
+            tx.execute_batch(MIGRATIONS[0]).unwrap();
+            tx.pragma_update(None, "user_version", 1).unwrap();
+            tx.commit().unwrap();
+            let old = [
+                ("a", r#"{"terrain_id":"t","time_budget_s":2.5,"target":{"x":1.5,"y":2}}"#),
+                ("b", r#"{"terrain_id":"t","target":{"x":1,"y":2}}"#),
+            ];
+            for (id, payload) in old {
+                c.execute(
+                    "INSERT INTO jobs (id, kind, status, terrain_id, payload, created_at) \
+                     VALUES (?1, 'plan', 'queued', 't', ?2, 1)",
+                    [id, payload],
+                )
+                .unwrap();
+            }
+        }
+        let store = SqliteStore::open(&path).unwrap();
+        let a = store.get_job("a").unwrap().unwrap();
+        assert_eq!((a.payload.as_str(), a.time_budget_s), (r#"{"target":{"x":1.5,"y":2}}"#, Some(2.5)));
+        let b = store.get_job("b").unwrap().unwrap();
+        assert_eq!((b.payload.as_str(), b.time_budget_s), (r#"{"target":{"x":1,"y":2}}"#, None));
     }
 }
