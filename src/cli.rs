@@ -180,6 +180,7 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
 fn read_mission(path: &Path, grid: &Grid) -> Result<Resolved> {
     let context = || format!("mission {}", path.display());
     let request = MissionRequest::parse(&read_input(path)?).map_err(problem_message).with_context(context)?;
+    request.validate().map_err(problem_message).with_context(context)?;
     let no_origin = |field: String| anyhow::anyhow!("{field}: is given as lat/lon, but the terrain has no position");
     resolve(request.mission, &grid.georef)
         .map_err(|e| match e {

@@ -216,17 +216,28 @@ fn the_command_line_plans_a_lat_lon_mission_as_the_same_one_in_metres() {
     let (geodetic, planar) = as_lat_lon(&mission, &grid.georef);
     let terrain = file.to_str().unwrap();
     assert_eq!(cli_tracks(terrain, &geodetic), cli_tracks(terrain, &planar));
-    // The paper preset has no position: lat/lon is refused naming the point.
+    // Out of range, or on the paper preset (no position): refused naming the point.
+    let mut far = geodetic.clone();
+    far["target"]["lat"] = json!(95.0);
+    let err = cli_error(terrain, &far);
+    assert!(err.contains("target.lat"), "{err}");
+    let err = cli_error("paper", &geodetic);
+    assert!(err.contains("target: is given as lat/lon"), "{err}");
+}
+
+/// Runs `plan`, which must fail; its stderr.
+fn cli_error(terrain: &str, mission: &Value) -> String {
     let out = Command::new(env!("CARGO_BIN_EXE_uav-planner"))
-        .args(["plan", "--terrain", "paper", "--mission", "-"])
+        .args(["plan", "--terrain", terrain, "--mission", "-"])
         .stdin(Stdio::piped())
+        .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .and_then(|mut c| {
-            c.stdin.take().unwrap().write_all(geodetic.to_string().as_bytes())?;
+            c.stdin.take().unwrap().write_all(mission.to_string().as_bytes())?;
             c.wait_with_output()
         })
         .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("target: is given as lat/lon"), "{err}");
+    assert!(!out.status.success());
+    String::from_utf8_lossy(&out.stderr).into_owned()
 }
