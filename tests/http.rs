@@ -758,21 +758,17 @@ fn request_schemas_match_the_core() {
     documented_fields(&defs["Mission"], defs, "", &mut got);
     let got: std::collections::BTreeSet<String> = got.into_iter().collect();
     assert_eq!(got, want, "documented fields differ from the mission request's serde fields");
-    for (core, schema) in [(
-        serde_json::to_value(
-            serde_json::from_value::<CoordinationRequest>(json!({"uavs": [{"id": "a", "track_length_m": 1}]})).unwrap(),
-        )
-        .unwrap(),
-        &defs["CoordinationRequest"],
-    )] {
-        let mut want = Vec::new();
-        paths(&core, "", &mut want);
-        let mut got = Vec::new();
-        documented_fields(schema, defs, "", &mut got);
-        want.sort();
-        got.sort();
-        assert_eq!(got, want, "documented fields differ from the core's serde fields");
-    }
+    let coordination = serde_json::to_value(
+        serde_json::from_value::<CoordinationRequest>(json!({"uavs": [{"id": "a", "track_length_m": 1}]})).unwrap(),
+    )
+    .unwrap();
+    let mut want = Vec::new();
+    paths(&coordination, "", &mut want);
+    let mut got = Vec::new();
+    documented_fields(&defs["CoordinationRequest"], defs, "", &mut got);
+    want.sort();
+    got.sort();
+    assert_eq!(got, want, "documented fields differ from the core's serde fields");
     // A synthetic terrain: both base kinds, one peak (fields as a set: the kinds share some).
     let mut want = std::collections::BTreeSet::new();
     for base in [
