@@ -436,10 +436,7 @@ paths:
     get:
       tags:
       - exports
-      summary: |-
-        Tracks as an RFC 7946 GeoJSON FeatureCollection: one LineString per UAV,
-        `[lon, lat, h]` with `h` the height above the WGS 84 ellipsoid (AMSL + EGM96
-        geoid undulation), with per-point times.
+      summary: 'Tracks as a GeoJSON FeatureCollection: one LineString Z per UAV, with per-point times.'
       operationId: tracks_geojson
       parameters:
       - name: id
@@ -474,7 +471,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: The terrain has no geodetic origin (`no_geodetic_origin`), or past --export-timeout
+          description: Past --export-timeout (`export_timeout`)
           content:
             application/problem+json:
               schema:
@@ -522,56 +519,6 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: The terrain has no geodetic origin, or past --export-timeout
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - {}
-      - bearer: []
-  /v1/jobs/{id}/tracks.planar.json:
-    get:
-      tags:
-      - exports
-      summary: |-
-        The same tracks in the terrain's planar frame (`[x, y, z]` metres; not GeoJSON):
-        a FeatureCollection-shaped JSON with `"coordinates": "planar"` and `"crs"`, for
-        any terrain, positioned or not.
-      operationId: tracks_planar
-      parameters:
-      - name: id
-        in: path
-        description: Job id
-        required: true
-        schema:
-          type: string
-      responses:
-        '200':
-          description: Planar tracks
-          content:
-            application/json:
-              schema:
-                type: object
-        '401':
-          description: API key missing or wrong
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such job
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '409':
-          description: The job has no result
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '422':
-          description: Past --export-timeout (`export_timeout`)
           content:
             application/problem+json:
               schema:
@@ -656,7 +603,7 @@ paths:
           - string
           - 'null'
       requestBody:
-        description: The mission JSON of the planning core, plus optional `terrain_id` (default `demo`) and `time_budget_s`
+        description: The mission JSON of the planning core (points as `{x, y}` or `{lat, lon}`), plus optional `terrain_id` (default `demo`) and `time_budget_s`
         content:
           application/json:
             schema:
@@ -699,7 +646,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: 'Invalid field (also what the schema cannot say: a target or start on no-data, in a no-fly zone or over max_altitude_m; a threat with neither radius_m nor peak; a range with min > max), unknown terrain, outside the terrain, limit exceeded, idempotency key reused'
+          description: 'Invalid field (also what the schema cannot say: a threat with neither radius_m nor peak; a range with min > max), unknown terrain, a target or start outside the terrain or on impassable terrain (no-data, a no-fly zone, over max_altitude_m: `out_of_bounds`), lat/lon on a terrain without a position (`no_geodetic_origin`), limit exceeded, idempotency key reused'
           content:
             application/problem+json:
               schema:
@@ -763,25 +710,12 @@ paths:
           maxLength: 200
           minLength: 1
           pattern: \S
-      - name: crs
-        in: query
-        description: |-
-          The file's CRS, `EPSG:NNNN` (projected or geographic), optionally
-          `+VVVV` for the heights' vertical CRS (e.g. `EPSG:2264+6360`): for an ESRI
-          ASCII or Surfer grid, whose files name none; for a GeoTIFF it must be the
-          file's own (422 otherwise). Coordinates, cell sizes and heights are then
-          converted to metres and positions are exact. Not with `lat`/`lon` (422).
-        required: false
-        schema:
-          type: string
-        example: EPSG:32616
       - name: lat
         in: query
         description: |-
-          Latitude (WGS 84, degrees north, -89 to 89) of the point named by `anchor`,
-          for a terrain in an unknown local frame: places it approximately (the frame
-          is taken as true-scale and north-up about that point; the bound is shown as
-          `position.max_position_error_m`). With `lon` (422 without); not with `crs`.
+          Latitude (WGS 84, degrees north, -89 to 89) of the point named by `anchor`:
+          gives the terrain a geodetic position, so GeoJSON, KML and QGC exports work.
+          With `lon` (422 without).
         required: false
         schema:
           type: number
@@ -860,7 +794,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, crs (unsupported_crs for an unknown or unsupported one, invalid_terrain for one contradicting the file's), or over max_terrain_cells or max_decode_bytes
+          description: Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, or over max_terrain_cells or max_decode_bytes
           content:
             application/problem+json:
               schema:
@@ -1063,7 +997,6 @@ components:
       - out_of_bounds
       - unreachable
       - invalid_terrain
-      - unsupported_crs
       - idempotency_key_reused
       - request_timeout
       - too_many_requests
@@ -1168,13 +1101,16 @@ components:
           minimum: 0
     GeodeticAnchorView:
       type: object
-      description: A planar point of the terrain tied to its WGS 84 position.
+      description: |-
+        A planar point of the terrain tied to its WGS 84 position; exports convert
+        through a local tangent plane about it.
       required:
       - x_m
       - y_m
       - lat_deg
       - lon_deg
       - source
+      - tangent_plane_max_error_m
       properties:
         x_m:
           type: number
@@ -1194,9 +1130,11 @@ components:
           description: Its longitude, degrees east.
         source:
           type: string
-          description: |-
-            `crs` (the terrain's CRS: the centre of its extent), `upload` (`?lat=&lon=`),
-            or `file` (a geographic GeoTIFF stored before CRSs were read).
+          description: '`file` (a geographic GeoTIFF) or `upload` (`?lat=&lon=`).'
+        tangent_plane_max_error_m:
+          type: number
+          format: double
+          description: The tangent plane's largest distance error over the terrain, metres.
     Health:
       type: object
       description: '`/livez` and `/readyz`.'
@@ -1438,15 +1376,36 @@ components:
           - 'null'
           description: The mission as submitted.
         result:
-          oneOf:
-          - $ref: '#/components/schemas/PlanResult'
-            description: The plan result (tracks, coordination, surface, seed), when succeeded.
-          - type: 'null'
+          type:
+          - object
+          - 'null'
+          description: The plan result (tracks, coordination, surface, seed), when succeeded.
+    LatLon:
+      type: object
+      description: |-
+        A WGS 84 position, degrees (only on a terrain with a position on Earth; else
+        `422 no_geodetic_origin`).
+      required:
+      - lat
+      - lon
+      properties:
+        lat:
+          type: number
+          format: double
+          description: Latitude, degrees north, in [-90, 90].
+          maximum: 90
+          minimum: -90
+        lon:
+          type: number
+          format: double
+          description: Longitude, degrees east, in [-180, 180].
+          maximum: 180
+          minimum: -180
     Mission:
       type: object
       description: |-
-        A mission (the core's schema plus `terrain_id` and `time_budget_s`). Unknown
-        fields are refused (422 naming the field).
+        A mission request: the core's mission plus the envelope's `terrain_id` and
+        `time_budget_s`. Unknown fields are refused (422 naming the field).
       required:
       - target
       - uavs
@@ -1465,7 +1424,7 @@ components:
           maximum: 86400
           minimum: 0.1
         target:
-          $ref: '#/components/schemas/Xy'
+          $ref: '#/components/schemas/Point'
           description: The common target.
         uavs:
           type: array
@@ -1519,7 +1478,7 @@ components:
           description: Unique name (same pattern as a UAV's); default `Z1`, `Z2`, ... by position.
           pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
         center:
-          $ref: '#/components/schemas/Xy'
+          $ref: '#/components/schemas/Point'
           description: Centre.
         radius_m:
           type: number
@@ -1543,39 +1502,6 @@ components:
         spread_m:
           $ref: '#/components/schemas/Spread'
           description: Spreads, metres.
-    PlanResult:
-      type: object
-      description: The result of a succeeded mission job.
-      required:
-      - tracks
-      - coordination
-      - surface
-      - seed
-      properties:
-        tracks:
-          type: array
-          items:
-            $ref: '#/components/schemas/Track'
-          description: One track per UAV, in mission order.
-        coordination:
-          type: object
-          description: 'Arrival coordination: `state`, `arrivals`, `interval_s`, `conflicts`.'
-        surface:
-          $ref: '#/components/schemas/SurfaceSummary'
-          description: The surface.
-        seed:
-          type: integer
-          format: int64
-          description: The seed every stochastic step drew from.
-          minimum: 0
-        timings_ms:
-          type: object
-          description: Wall-clock time per stage, milliseconds (only when asked for).
-          additionalProperties:
-            type: number
-            format: double
-          propertyNames:
-            type: string
     Planner:
       type: object
       description: |-
@@ -1623,38 +1549,16 @@ components:
           description: Scout limit, 1 to 1e6; default food sources x waypoints.
           maximum: 1000000
           minimum: 1
-    PositionView:
-      type: object
-      description: How a terrain's planar points convert to WGS 84 and back.
-      required:
-      - accuracy
-      - planning_frame
-      - max_position_error_m
-      - frame_scale_error_ppm
-      properties:
-        accuracy:
-          type: string
-          description: |-
-            `exact` (the terrain's CRS, from the file or `?crs=`: one PROJ-equivalent
-            transform) or `approximate` (placed by `?lat=&lon=`: the local frame is taken
-            as true-scale and north-up about that point).
-        planning_frame:
-          type: string
-          description: The planning frame, a proj4 definition in metres (x east, y north).
-        max_position_error_m:
-          type: number
-          format: double
-          description: |-
-            What is still approximate, metres: 0 for an exact CRS; for a terrain placed
-            by `?lat=&lon=`, the largest position error over its extent of the
-            transverse Mercator about the anchor (distance from the anchor, planar
-            against ellipsoidal), assuming its frame is true-scale and north-up.
-        frame_scale_error_ppm:
-          type: number
-          format: double
-          description: |-
-            The planning frame's largest scale error over the extent, parts per million
-            (planned distances against distances on the ellipsoid; UTM is up to 400).
+    Point:
+      oneOf:
+      - $ref: '#/components/schemas/Xy'
+        description: Planar metres.
+      - $ref: '#/components/schemas/LatLon'
+        description: WGS 84 degrees.
+      description: |-
+        A mission point: planar metres `{x, y}` or WGS 84 degrees `{lat, lon}`, exactly
+        one of the two shapes (mixed or partial keys: 422 naming the point). Lat/lon is
+        converted to the terrain's frame when the mission is submitted.
     Problem:
       type: object
       description: An RFC 9457 problem body (`application/problem+json`).
@@ -1745,32 +1649,6 @@ components:
           description: Along y.
           maximum: 1000000
           minimum: 1
-    SurfaceSummary:
-      type: object
-      description: Facts about the surface the tracks were planned on.
-      required:
-      - min_m
-      - max_m
-      - impassable_cells
-      - slope_limit
-      properties:
-        min_m:
-          type: number
-          format: double
-          description: Lowest surface height, metres.
-        max_m:
-          type: number
-          format: double
-          description: Highest surface height, metres.
-        impassable_cells:
-          type: integer
-          format: int64
-          description: Cells no track may cross.
-          minimum: 0
-        slope_limit:
-          type: number
-          format: double
-          description: '`tan(max_climb)` used for the slope limit.'
     SyntheticBase:
       oneOf:
       - type: object
@@ -1992,32 +1870,13 @@ components:
           type:
           - string
           - 'null'
-          description: The horizontal CRS, named by the file or given as `?crs=` (e.g. `EPSG:32616`).
-        vertical_crs:
-          type:
-          - string
-          - 'null'
-          description: The heights' vertical CRS (e.g. `EPSG:6360`), when known.
-        height_unit_in_file:
-          type:
-          - string
-          - 'null'
-          description: |-
-            The unit the file gave heights in (`metre`, `foot`, `us_survey_foot`); every
-            height and cell size shown and planned is in metres. Null without a CRS.
-        position:
-          oneOf:
-          - $ref: '#/components/schemas/PositionView'
-            description: |-
-              How positions on Earth are computed, when the terrain has one (needed by the
-              GeoJSON, KML and QGC exports); null otherwise.
-          - type: 'null'
+          description: CRS named by the file.
         geodetic_anchor:
           oneOf:
           - $ref: '#/components/schemas/GeodeticAnchorView'
             description: |-
-              A planar point with its WGS 84 position (the centre of a terrain with a CRS,
-              or the point given at upload); null without a position.
+              Where the terrain is on Earth, when known (needed by the GeoJSON, KML and
+              QGC exports); null otherwise.
           - type: 'null'
         sha256:
           type: string
@@ -2038,7 +1897,7 @@ components:
           description: Unique name (same pattern as a UAV's); default `T1`, `T2`, ... by position.
           pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
         center:
-          $ref: '#/components/schemas/Xy'
+          $ref: '#/components/schemas/Point'
           description: Centre.
         radius_m:
           type:
@@ -2059,107 +1918,6 @@ components:
           - $ref: '#/components/schemas/Peak'
             description: Makes it a threat mountain.
           - type: 'null'
-    Track:
-      type: object
-      description: One UAV's planned track.
-      required:
-      - uav_id
-      - algorithm
-      - points
-      - waypoints
-      - length_m
-      - cost
-      - constraints
-      - convergence
-      - expanded_nodes
-      properties:
-        uav_id:
-          type: string
-          description: Which UAV.
-        algorithm:
-          type: string
-          description: '`astar`, `hybrid` or `optimal`.'
-        points:
-          type: array
-          items:
-            $ref: '#/components/schemas/TrackPoint'
-          description: 'The 3D polyline: exact start, grid cell centres, exact target.'
-        waypoints:
-          type: array
-          items:
-            $ref: '#/components/schemas/Waypoint'
-          description: The ABC waypoints (hybrid only; empty otherwise).
-        length_m:
-          type: number
-          format: double
-          description: 3D length along the points, metres.
-        cost:
-          type: object
-          description: 'Cost of the track: `fuel`, `height`, `threat`, `total`.'
-        constraints:
-          type: object
-          description: 'The constraint report: `ok` and the `checks`.'
-        convergence:
-          type: array
-          items:
-            type: number
-            format: double
-          description: Best-so-far straight-track `J` per ABC iteration (hybrid only).
-        stats:
-          type: object
-          description: Spread of the ABC objective over runs (hybrid only).
-        expanded_nodes:
-          type: integer
-          format: int64
-          description: Grid nodes the searches expanded.
-          minimum: 0
-        timings_ms:
-          type: object
-          description: Wall-clock time per stage, milliseconds (only when asked for).
-          additionalProperties:
-            type: number
-            format: double
-          propertyNames:
-            type: string
-    TrackPoint:
-      type: object
-      description: A 3D track point.
-      required:
-      - x
-      - y
-      - z
-      - agl_m
-      properties:
-        x:
-          type: number
-          format: double
-          description: East, metres (the terrain's planar frame).
-        y:
-          type: number
-          format: double
-          description: North, metres.
-        z:
-          type: number
-          format: double
-          description: |-
-            Altitude, metres, on the DEM's vertical datum (above mean sea level for the
-            usual DEMs).
-        lat:
-          type: number
-          format: double
-          description: |-
-            Latitude, WGS 84 degrees north; absent when the terrain has no position on
-            Earth (the same conversion as every export's).
-        lon:
-          type: number
-          format: double
-          description: Longitude, WGS 84 degrees east; absent with `lat`.
-        agl_m:
-          type: number
-          format: double
-          description: |-
-            Height above the ground, metres: `z` minus the raw DEM's bilinear height
-            under the point (not the fused terrain with the threat mountains).
     Uav:
       type: object
       description: One UAV.
@@ -2172,34 +1930,11 @@ components:
           description: Unique; 1 to 64 of `A-Z a-z 0-9 . _ -`, no leading dot (a path segment of its exports).
           pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
         start:
-          $ref: '#/components/schemas/Xy'
+          $ref: '#/components/schemas/Point'
           description: Take-off point (on the terrain).
         speed_mps:
           $ref: '#/components/schemas/SpeedRange'
           description: Airspeed range, m/s; default `[100, 150]`.
-    Waypoint:
-      type: object
-      description: An ABC waypoint (hybrid tracks).
-      required:
-      - x
-      - y
-      properties:
-        x:
-          type: number
-          format: double
-          description: East, metres.
-        y:
-          type: number
-          format: double
-          description: North, metres.
-        lat:
-          type: number
-          format: double
-          description: Latitude, WGS 84 degrees north; absent when the terrain has no position.
-        lon:
-          type: number
-          format: double
-          description: Longitude, WGS 84 degrees east; absent with `lat`.
     Xy:
       type: object
       description: A planar position in the terrain's frame, metres.
