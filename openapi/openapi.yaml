@@ -436,7 +436,10 @@ paths:
     get:
       tags:
       - exports
-      summary: 'Tracks as a GeoJSON FeatureCollection: one LineString Z per UAV, with per-point times.'
+      summary: |-
+        Tracks as an RFC 7946 GeoJSON FeatureCollection: one LineString per UAV,
+        `[lon, lat, h]` with `h` the height above the WGS 84 ellipsoid (AMSL + EGM96
+        geoid undulation), with per-point times.
       operationId: tracks_geojson
       parameters:
       - name: id
@@ -471,7 +474,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Past --export-timeout (`export_timeout`)
+          description: The terrain has no geodetic origin (`no_geodetic_origin`), or past --export-timeout
           content:
             application/problem+json:
               schema:
@@ -519,6 +522,56 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: The terrain has no geodetic origin, or past --export-timeout
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/jobs/{id}/tracks.planar.json:
+    get:
+      tags:
+      - exports
+      summary: |-
+        The same tracks in the terrain's planar frame (`[x, y, z]` metres; not GeoJSON):
+        a FeatureCollection-shaped JSON with `"coordinates": "planar"` and `"crs"`, for
+        any terrain, positioned or not.
+      operationId: tracks_planar
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: Planar tracks
+          content:
+            application/json:
+              schema:
+                type: object
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Past --export-timeout (`export_timeout`)
           content:
             application/problem+json:
               schema:
@@ -710,12 +763,25 @@ paths:
           maxLength: 200
           minLength: 1
           pattern: \S
+      - name: crs
+        in: query
+        description: |-
+          The file's CRS, `EPSG:NNNN` (projected or geographic), optionally
+          `+VVVV` for the heights' vertical CRS (e.g. `EPSG:2264+6360`): for an ESRI
+          ASCII or Surfer grid, whose files name none; for a GeoTIFF it must be the
+          file's own (422 otherwise). Coordinates, cell sizes and heights are then
+          converted to metres and positions are exact. Not with `lat`/`lon` (422).
+        required: false
+        schema:
+          type: string
+        example: EPSG:32616
       - name: lat
         in: query
         description: |-
-          Latitude (WGS 84, degrees north, -89 to 89) of the point named by `anchor`:
-          gives the terrain a geodetic position, so GeoJSON, KML and QGC exports work.
-          With `lon` (422 without).
+          Latitude (WGS 84, degrees north, -89 to 89) of the point named by `anchor`,
+          for a terrain in an unknown local frame: places it approximately (the frame
+          is taken as true-scale and north-up about that point; the bound is shown as
+          `position.max_position_error_m`). With `lon` (422 without); not with `crs`.
         required: false
         schema:
           type: number
@@ -794,7 +860,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, or over max_terrain_cells or max_decode_bytes
+          description: Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, crs (unsupported_crs for an unknown or unsupported one, invalid_terrain for one contradicting the file's), or over max_terrain_cells or max_decode_bytes
           content:
             application/problem+json:
               schema:
@@ -997,6 +1063,7 @@ components:
       - out_of_bounds
       - unreachable
       - invalid_terrain
+      - unsupported_crs
       - idempotency_key_reused
       - request_timeout
       - too_many_requests
@@ -1101,16 +1168,13 @@ components:
           minimum: 0
     GeodeticAnchorView:
       type: object
-      description: |-
-        A planar point of the terrain tied to its WGS 84 position; exports convert
-        through a local tangent plane about it.
+      description: A planar point of the terrain tied to its WGS 84 position.
       required:
       - x_m
       - y_m
       - lat_deg
       - lon_deg
       - source
-      - tangent_plane_max_error_m
       properties:
         x_m:
           type: number
@@ -1130,11 +1194,9 @@ components:
           description: Its longitude, degrees east.
         source:
           type: string
-          description: '`file` (a geographic GeoTIFF) or `upload` (`?lat=&lon=`).'
-        tangent_plane_max_error_m:
-          type: number
-          format: double
-          description: The tangent plane's largest distance error over the terrain, metres.
+          description: |-
+            `crs` (the terrain's CRS: the centre of its extent), `upload` (`?lat=&lon=`),
+            or `file` (a geographic GeoTIFF stored before CRSs were read).
     Health:
       type: object
       description: '`/livez` and `/readyz`.'
@@ -1376,10 +1438,10 @@ components:
           - 'null'
           description: The mission as submitted.
         result:
-          type:
-          - object
-          - 'null'
-          description: The plan result (tracks, coordination, surface, seed), when succeeded.
+          oneOf:
+          - $ref: '#/components/schemas/PlanResult'
+            description: The plan result (tracks, coordination, surface, seed), when succeeded.
+          - type: 'null'
     LatLon:
       type: object
       description: |-
@@ -1502,6 +1564,39 @@ components:
         spread_m:
           $ref: '#/components/schemas/Spread'
           description: Spreads, metres.
+    PlanResult:
+      type: object
+      description: The result of a succeeded mission job.
+      required:
+      - tracks
+      - coordination
+      - surface
+      - seed
+      properties:
+        tracks:
+          type: array
+          items:
+            $ref: '#/components/schemas/Track'
+          description: One track per UAV, in mission order.
+        coordination:
+          type: object
+          description: 'Arrival coordination: `state`, `arrivals`, `interval_s`, `conflicts`.'
+        surface:
+          $ref: '#/components/schemas/SurfaceSummary'
+          description: The surface.
+        seed:
+          type: integer
+          format: int64
+          description: The seed every stochastic step drew from.
+          minimum: 0
+        timings_ms:
+          type: object
+          description: Wall-clock time per stage, milliseconds (only when asked for).
+          additionalProperties:
+            type: number
+            format: double
+          propertyNames:
+            type: string
     Planner:
       type: object
       description: |-
@@ -1559,6 +1654,38 @@ components:
         A mission point: planar metres `{x, y}` or WGS 84 degrees `{lat, lon}`, exactly
         one of the two shapes (mixed or partial keys: 422 naming the point). Lat/lon is
         converted to the terrain's frame when the mission is submitted.
+    PositionView:
+      type: object
+      description: How a terrain's planar points convert to WGS 84 and back.
+      required:
+      - accuracy
+      - planning_frame
+      - max_position_error_m
+      - frame_scale_error_ppm
+      properties:
+        accuracy:
+          type: string
+          description: |-
+            `exact` (the terrain's CRS, from the file or `?crs=`: one PROJ-equivalent
+            transform) or `approximate` (placed by `?lat=&lon=`: the local frame is taken
+            as true-scale and north-up about that point).
+        planning_frame:
+          type: string
+          description: The planning frame, a proj4 definition in metres (x east, y north).
+        max_position_error_m:
+          type: number
+          format: double
+          description: |-
+            What is still approximate, metres: 0 for an exact CRS; for a terrain placed
+            by `?lat=&lon=`, the largest position error over its extent of the
+            transverse Mercator about the anchor (distance from the anchor, planar
+            against ellipsoidal), assuming its frame is true-scale and north-up.
+        frame_scale_error_ppm:
+          type: number
+          format: double
+          description: |-
+            The planning frame's largest scale error over the extent, parts per million
+            (planned distances against distances on the ellipsoid; UTM is up to 400).
     Problem:
       type: object
       description: An RFC 9457 problem body (`application/problem+json`).
@@ -1649,6 +1776,32 @@ components:
           description: Along y.
           maximum: 1000000
           minimum: 1
+    SurfaceSummary:
+      type: object
+      description: Facts about the surface the tracks were planned on.
+      required:
+      - min_m
+      - max_m
+      - impassable_cells
+      - slope_limit
+      properties:
+        min_m:
+          type: number
+          format: double
+          description: Lowest surface height, metres.
+        max_m:
+          type: number
+          format: double
+          description: Highest surface height, metres.
+        impassable_cells:
+          type: integer
+          format: int64
+          description: Cells no track may cross.
+          minimum: 0
+        slope_limit:
+          type: number
+          format: double
+          description: '`tan(max_climb)` used for the slope limit.'
     SyntheticBase:
       oneOf:
       - type: object
@@ -1870,13 +2023,32 @@ components:
           type:
           - string
           - 'null'
-          description: CRS named by the file.
+          description: The horizontal CRS, named by the file or given as `?crs=` (e.g. `EPSG:32616`).
+        vertical_crs:
+          type:
+          - string
+          - 'null'
+          description: The heights' vertical CRS (e.g. `EPSG:6360`), when known.
+        height_unit_in_file:
+          type:
+          - string
+          - 'null'
+          description: |-
+            The unit the file gave heights in (`metre`, `foot`, `us_survey_foot`); every
+            height and cell size shown and planned is in metres. Null without a CRS.
+        position:
+          oneOf:
+          - $ref: '#/components/schemas/PositionView'
+            description: |-
+              How positions on Earth are computed, when the terrain has one (needed by the
+              GeoJSON, KML and QGC exports); null otherwise.
+          - type: 'null'
         geodetic_anchor:
           oneOf:
           - $ref: '#/components/schemas/GeodeticAnchorView'
             description: |-
-              Where the terrain is on Earth, when known (needed by the GeoJSON, KML and
-              QGC exports); null otherwise.
+              A planar point with its WGS 84 position (the centre of a terrain with a CRS,
+              or the point given at upload); null without a position.
           - type: 'null'
         sha256:
           type: string
@@ -1918,6 +2090,107 @@ components:
           - $ref: '#/components/schemas/Peak'
             description: Makes it a threat mountain.
           - type: 'null'
+    Track:
+      type: object
+      description: One UAV's planned track.
+      required:
+      - uav_id
+      - algorithm
+      - points
+      - waypoints
+      - length_m
+      - cost
+      - constraints
+      - convergence
+      - expanded_nodes
+      properties:
+        uav_id:
+          type: string
+          description: Which UAV.
+        algorithm:
+          type: string
+          description: '`astar`, `hybrid` or `optimal`.'
+        points:
+          type: array
+          items:
+            $ref: '#/components/schemas/TrackPoint'
+          description: 'The 3D polyline: exact start, grid cell centres, exact target.'
+        waypoints:
+          type: array
+          items:
+            $ref: '#/components/schemas/Waypoint'
+          description: The ABC waypoints (hybrid only; empty otherwise).
+        length_m:
+          type: number
+          format: double
+          description: 3D length along the points, metres.
+        cost:
+          type: object
+          description: 'Cost of the track: `fuel`, `height`, `threat`, `total`.'
+        constraints:
+          type: object
+          description: 'The constraint report: `ok` and the `checks`.'
+        convergence:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Best-so-far straight-track `J` per ABC iteration (hybrid only).
+        stats:
+          type: object
+          description: Spread of the ABC objective over runs (hybrid only).
+        expanded_nodes:
+          type: integer
+          format: int64
+          description: Grid nodes the searches expanded.
+          minimum: 0
+        timings_ms:
+          type: object
+          description: Wall-clock time per stage, milliseconds (only when asked for).
+          additionalProperties:
+            type: number
+            format: double
+          propertyNames:
+            type: string
+    TrackPoint:
+      type: object
+      description: A 3D track point.
+      required:
+      - x
+      - y
+      - z
+      - agl_m
+      properties:
+        x:
+          type: number
+          format: double
+          description: East, metres (the terrain's planar frame).
+        y:
+          type: number
+          format: double
+          description: North, metres.
+        z:
+          type: number
+          format: double
+          description: |-
+            Altitude, metres, on the DEM's vertical datum (above mean sea level for the
+            usual DEMs).
+        lat:
+          type: number
+          format: double
+          description: |-
+            Latitude, WGS 84 degrees north; absent when the terrain has no position on
+            Earth (the same conversion as every export's).
+        lon:
+          type: number
+          format: double
+          description: Longitude, WGS 84 degrees east; absent with `lat`.
+        agl_m:
+          type: number
+          format: double
+          description: |-
+            Height above the ground, metres: `z` minus the raw DEM's bilinear height
+            under the point (not the fused terrain with the threat mountains).
     Uav:
       type: object
       description: One UAV.
@@ -1935,6 +2208,29 @@ components:
         speed_mps:
           $ref: '#/components/schemas/SpeedRange'
           description: Airspeed range, m/s; default `[100, 150]`.
+    Waypoint:
+      type: object
+      description: An ABC waypoint (hybrid tracks).
+      required:
+      - x
+      - y
+      properties:
+        x:
+          type: number
+          format: double
+          description: East, metres.
+        y:
+          type: number
+          format: double
+          description: North, metres.
+        lat:
+          type: number
+          format: double
+          description: Latitude, WGS 84 degrees north; absent when the terrain has no position.
+        lon:
+          type: number
+          format: double
+          description: Longitude, WGS 84 degrees east; absent with `lat`.
     Xy:
       type: object
       description: A planar position in the terrain's frame, metres.

@@ -124,7 +124,16 @@ async fn lat_lon_points_are_refused_naming_the_field() {
 /// envelope wrote them: the service fields inside the payload, no budget column.
 fn store_old_jobs(dir: &std::path::Path, jobs: &[(&str, Value)]) {
     let c = rusqlite::Connection::open(dir.join("uav-planner.sqlite3")).unwrap();
-    c.execute_batch("ALTER TABLE jobs DROP COLUMN time_budget_s; PRAGMA user_version = 1;").unwrap();
+    // As the build before issue 9 left it: schema version 1, without the terrains'
+    // CRS columns (migration 2) and the jobs' budget column (migration 3).
+    c.execute_batch(
+        "ALTER TABLE jobs DROP COLUMN time_budget_s;
+         ALTER TABLE terrains DROP COLUMN vertical_crs;
+         ALTER TABLE terrains DROP COLUMN height_unit;
+         ALTER TABLE terrains DROP COLUMN planning_frame;
+         PRAGMA user_version = 1;",
+    )
+    .unwrap();
     for (id, payload) in jobs {
         c.execute(
             "INSERT INTO jobs (id, kind, status, terrain_id, payload, created_at) VALUES (?1, 'plan', 'queued', 'demo', ?2, 1)",

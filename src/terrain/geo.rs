@@ -2,11 +2,6 @@
 //! conversions between a grid's planar frame and WGS 84 ([`Georef::planar_of`],
 //! [`Georef::lat_lon_of`], exact through the terrain's [`PlanningFrame`]; see
 //! [`crate::terrain::crs`]).
-//!
-//! [`EquirectangularFrame`] is a local equirectangular projection about a centre
-//! (`x = N(lat0) cos(lat0) (lon - lon0)`, `y = M(lat0) (lat - lat0)`); it is no longer
-//! used for terrains, and kept as a measured reference of what a linear frame costs
-//! ([`EquirectangularFrame::max_error_m`]).
 
 use super::crs::PlanningFrame;
 use super::grid::{GeodeticAnchor, Georef, Point2};
@@ -17,121 +12,8 @@ pub const WGS84_A: f64 = 6_378_137.0;
 pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
 /// WGS 84 semi-minor axis, metres.
 pub const WGS84_B: f64 = WGS84_A * (1.0 - WGS84_F);
-/// WGS 84 first eccentricity squared.
-pub const WGS84_E2: f64 = WGS84_F * (2.0 - WGS84_F);
 /// Mean Earth radius (IUGG), metres; used only as a fallback.
 const MEAN_RADIUS_M: f64 = 6_371_008.8;
-
-/// A local equirectangular frame about `(lat0, lon0)`: planar `(0, 0)` is that point,
-/// x is east and y north, in metres.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EquirectangularFrame {
-    lat0_deg: f64,
-    lon0_deg: f64,
-    /// Metres per radian of longitude: `N(lat0) cos(lat0)`.
-    kx: f64,
-    /// Metres per radian of latitude: `M(lat0)`.
-    ky: f64,
-}
-
-impl EquirectangularFrame {
-    /// Builds the frame about a centre.
-    ///
-    /// # Arguments
-    /// * `lat0_deg` - latitude of the centre (the latitude of true scale), degrees.
-    /// * `lon0_deg` - longitude of the centre (the central meridian), degrees east.
-    ///
-    /// # Returns
-    /// The frame. At the poles (`|lat0| = 90`) the east scale is zero and
-    /// [`forward`](Self::forward) collapses longitude; callers check the cell size.
-    pub fn new(lat0_deg: f64, lon0_deg: f64) -> EquirectangularFrame {
-        let phi = lat0_deg.to_radians();
-        let w = (1.0 - WGS84_E2 * phi.sin().powi(2)).sqrt();
-        let n = WGS84_A / w;
-        let m = WGS84_A * (1.0 - WGS84_E2) / (w * w * w);
-        EquirectangularFrame { lat0_deg, lon0_deg, kx: n * phi.cos(), ky: m }
-    }
-
-    /// The frame a grid was projected with, from its [`Georef::projection`].
-    ///
-    /// # Returns
-    /// `None` when the grid was not projected from geographic coordinates (or the
-    /// projection is not `"equirectangular"`).
-    pub fn from_georef(georef: &Georef) -> Option<EquirectangularFrame> {
-        let p = georef.projection.as_ref()?;
-        (p.kind == "equirectangular").then(|| EquirectangularFrame::new(p.lat0_deg, p.lon0_deg))
-    }
-
-    /// The centre latitude, degrees.
-    pub fn lat0_deg(&self) -> f64 {
-        self.lat0_deg
-    }
-
-    /// The central meridian, degrees.
-    pub fn lon0_deg(&self) -> f64 {
-        self.lon0_deg
-    }
-
-    /// Metres per degree of longitude (east) and of latitude (north).
-    pub fn metres_per_degree(&self) -> (f64, f64) {
-        (self.kx.to_radians(), self.ky.to_radians())
-    }
-
-    /// Projects a geodetic position to the plane.
-    ///
-    /// # Arguments
-    /// * `lon_deg`, `lat_deg` - the position, degrees. Longitude is taken as given
-    ///   (no wrapping), so a grid crossing the antimeridian must use continuous
-    ///   longitudes.
-    ///
-    /// # Returns
-    /// The planar point, metres (x east, y north) from the centre.
-    pub fn forward(&self, lon_deg: f64, lat_deg: f64) -> Point2 {
-        Point2::new(self.kx * (lon_deg - self.lon0_deg).to_radians(), self.ky * (lat_deg - self.lat0_deg).to_radians())
-    }
-
-    /// Inverse of [`forward`](Self::forward).
-    ///
-    /// # Arguments
-    /// * `p` - a planar point, metres.
-    ///
-    /// # Returns
-    /// `(lon_deg, lat_deg)`. Longitude is `NaN` when the frame is centred on a pole.
-    pub fn inverse(&self, p: Point2) -> (f64, f64) {
-        let lon = if self.kx > 0.0 { self.lon0_deg + (p.x / self.kx).to_degrees() } else { f64::NAN };
-        (lon, self.lat0_deg + (p.y / self.ky).to_degrees())
-    }
-
-    /// The largest difference between the planar distance from the centre and the
-    /// true ellipsoidal distance ([`vincenty_distance_m`]), over an `n x n` lattice
-    /// of positions spanning the given extent (its edges and corners included).
-    ///
-    /// # Arguments
-    /// * `lon_range`, `lat_range` - `(min, max)` of the extent, degrees.
-    /// * `n` - lattice points per side (at least 2 is used).
-    ///
-    /// # Returns
-    /// The error, metres (finite, `>= 0`).
-    pub fn max_error_m(&self, lon_range: (f64, f64), lat_range: (f64, f64), n: usize) -> f64 {
-        let n = n.max(2);
-        let mut worst = 0.0_f64;
-        for i in 0..n {
-            let t = i as f64 / (n - 1) as f64;
-            let lon = lon_range.0 + t * (lon_range.1 - lon_range.0);
-            for j in 0..n {
-                let s = j as f64 / (n - 1) as f64;
-                let lat = lat_range.0 + s * (lat_range.1 - lat_range.0);
-                let planar = self.forward(lon, lat).norm();
-                let truth = vincenty_distance_m(self.lat0_deg, self.lon0_deg, lat, lon);
-                let err = (planar - truth).abs();
-                if err.is_finite() {
-                    worst = worst.max(err);
-                }
-            }
-        }
-        worst
-    }
-}
 
 impl Georef {
     /// The georeference of a grid in an unknown local frame placed on Earth by one
@@ -265,11 +147,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn one_degree_of_latitude_at_45_is_about_111132_m() {
-        let f = EquirectangularFrame::new(45.0, 0.0);
-        let (_, per_lat) = f.metres_per_degree();
+    fn a_degree_on_the_meridian_at_45_and_on_the_equator() {
         // 111132.92 - 559.82 cos 2φ + 1.175 cos 4φ at 45 degrees
-        assert!((per_lat - 111_131.75).abs() < 0.05, "{per_lat}");
         let d = vincenty_distance_m(44.5, 0.0, 45.5, 0.0);
         assert!((d - 111_131.75).abs() < 0.05, "{d}");
         // one degree of longitude on the equator: a * pi / 180
@@ -292,25 +171,5 @@ mod tests {
         let anti = vincenty_distance_m(0.0, 0.0, 0.5, 179.7);
         assert!(anti > 19_900_000.0 && anti < 20_100_000.0, "{anti}");
         assert!(vincenty_distance_m(f64::NAN, 0.0, 0.0, 0.0).is_nan());
-    }
-
-    #[test]
-    fn forward_inverse_round_trip() {
-        let f = EquirectangularFrame::new(36.34, -84.21);
-        for (lon, lat) in [(-84.21, 36.34), (-84.25, 36.30), (-84.1, 36.5), (-85.0, 35.0)] {
-            let p = f.forward(lon, lat);
-            let (lon2, lat2) = f.inverse(p);
-            assert!((lon - lon2).abs() < 1e-12 && (lat - lat2).abs() < 1e-12);
-        }
-        assert_eq!(f.forward(-84.21, 36.34), Point2::new(0.0, 0.0));
-    }
-
-    #[test]
-    fn max_error_is_small_for_a_small_extent_and_grows() {
-        let f = EquirectangularFrame::new(36.34, -84.21);
-        let small = f.max_error_m((-84.25, -84.17), (36.32, 36.36), 9);
-        assert!(small < 0.5, "{small}");
-        let large = f.max_error_m((-86.21, -82.21), (34.34, 38.34), 9);
-        assert!(large > small && large < 2_000.0, "{large}");
     }
 }

@@ -15,5 +15,5 @@ pub mod peaks;
 pub mod synthetic;
 
 pub use formats::{FormatError, ReadLimits, TerrainFormat, decode_footprint, detect_format, read_terrain};
-pub use geo::{EquirectangularFrame, vincenty_distance_m};
+pub use geo::vincenty_distance_m;
 pub use grid::{CellGeometryError, GeodeticAnchor, Georef, Grid, GridError, Point2, Projection, Xy};

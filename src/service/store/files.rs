@@ -52,7 +52,7 @@ pub enum AnchorPoint {
     /// The lower-left corner of the lower-left cell (the terrain's `origin`).
     #[default]
     LowerLeft,
-    /// The centre of the terrain's extent (quarters the tangent plane's error).
+    /// The centre of the terrain's extent (the transverse Mercator is exact there, so its error grows least).
     Center,
 }
 
