@@ -79,10 +79,10 @@ fn walk(v: &Value, schema: &Value, path: &str) -> Option<(String, String)> {
             return misses.into_iter().max_by_key(|(p, _)| p.len());
         }
     }
-    if let Some(all) = s.get("allOf").and_then(Value::as_array) {
-        if let Some(miss) = all.iter().find_map(|a| walk(v, a, path)) {
-            return Some(miss);
-        }
+    if let Some(all) = s.get("allOf").and_then(Value::as_array)
+        && let Some(miss) = all.iter().find_map(|a| walk(v, a, path))
+    {
+        return Some(miss);
     }
     let types: Vec<&str> = match s.get("type") {
         Some(Value::String(t)) => vec![t.as_str()],
