@@ -5,7 +5,9 @@
 //! climb and dive angle per segment, heading change (turn angle) at interior points,
 //! and turn radius there: the largest fillet tangent to both legs that uses at most
 //! half of each, `r = min(a, b) / 2 / tan(theta / 2)`. A limit holds when the measured
-//! value is within it up to `1e-6` (rounding).
+//! value is within it up to `1e-6 * max(|limit|, 1)` (rounding). A violation counts
+//! the segments (clearance, climb, dive) or interior points (turn, turn radius) that
+//! break the limit.
 
 use serde::{Deserialize, Serialize};
 
@@ -133,6 +135,8 @@ pub fn check_track(
         let (a, b) = (points[i], points[i + 1]);
         let run = (b - a).norm();
         let samples = ((run / step).ceil() as usize).max(1);
+        // A segment counts once however many of its samples are too low.
+        let mut lowest: Option<f64> = None;
         for k in 0..=samples {
             since_poll += 1;
             if since_poll == CANCEL_POLL_SAMPLES {
@@ -141,8 +145,12 @@ pub fn check_track(
             }
             let t = k as f64 / samples as f64;
             if let Some(zg) = ground.sample(a + (b - a) * t) {
-                clearance.see(z[i] + (z[i + 1] - z[i]) * t - zg, i, Some(limits.clearance_m), false);
+                let c = z[i] + (z[i + 1] - z[i]) * t - zg;
+                lowest = Some(lowest.map_or(c, |l| l.min(c)));
             }
+        }
+        if let Some(c) = lowest {
+            clearance.see(c, i, Some(limits.clearance_m), false);
         }
         let angle = (z[i + 1] - z[i]).atan2(run).to_degrees();
         climb.see(angle.max(0.0), i, Some(limits.max_climb_deg), true);
