@@ -110,6 +110,8 @@ fn scaling() {
                 id: format!("uav-{i}"),
                 start: Xy { x: 1500.0 + 3000.0 * i as f64, y: 1500.0 + 1000.0 * (i % 4) as f64 },
                 speed_mps: base.uavs[0].speed_mps,
+                launch_time_s: 0.0,
+                end: Default::default(),
             })
             .collect();
         let t0 = Instant::now();

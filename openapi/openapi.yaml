@@ -1112,9 +1112,15 @@ components:
           - number
           - 'null'
           format: double
-          description: Metres, [0, 1e6], checked when given.
+          description: 'Metres, [0, 1e6]: a floor on the turn radius from `max_bank_deg`.'
           maximum: 1000000
           minimum: 0
+        max_bank_deg:
+          type: number
+          format: double
+          description: Largest bank angle, degrees, [1, 89]; default 30. Turn radius `v^2 / (g tan(bank))`.
+          maximum: 89
+          minimum: 1
         smoothing_cells:
           type: integer
           format: int64
@@ -1166,6 +1172,13 @@ components:
           description: '`beta`, in [0, 1]; default 0.5.'
           maximum: 1
           minimum: 0
+    EndAction:
+      type: string
+      description: What a UAV does at the target.
+      enum:
+      - rtl
+      - land
+      - loiter
     GeodeticAnchorView:
       type: object
       description: A planar point of the terrain tied to its WGS 84 position.
@@ -1244,6 +1257,47 @@ components:
               - 'null'
               format: double
           description: Heights, metres; `null` for no-data.
+    Holding:
+      type: string
+      description: Whether UAVs may hold before the target.
+      enum:
+      - allow
+      - none
+    HoldingPattern:
+      type: object
+      description: A holding pattern before the target.
+      required:
+      - center
+      - z
+      - radius_m
+      - at_point
+      - start_t_s
+      - hold_s
+      properties:
+        center:
+          $ref: '#/components/schemas/Waypoint'
+          description: Centre of the orbit.
+        z:
+          type: number
+          format: double
+          description: Altitude of the orbit, metres.
+        radius_m:
+          type: number
+          format: double
+          description: Orbit radius, metres (at least the turn radius).
+        at_point:
+          type: integer
+          format: int64
+          description: Index of the track point where the UAV leaves the track to hold.
+          minimum: 0
+        start_t_s:
+          type: number
+          format: double
+          description: When the holding starts, seconds from the mission's time zero.
+        hold_s:
+          type: number
+          format: double
+          description: How long the UAV holds, seconds.
     IntervalRange:
       type: object
       description: |-
@@ -1525,7 +1579,15 @@ components:
       properties:
         interval_s:
           $ref: '#/components/schemas/IntervalRange'
-          description: Range of the sequential interval, seconds; default `[0, 600]`.
+          description: |-
+            Range of the sequential interval, seconds; default
+            `[separation.horizontal_m / slowest speed_mps.min, max(600, that)]`.
+        separation:
+          $ref: '#/components/schemas/Separation'
+          description: Minimum separation between UAVs; default 300 m horizontally, 100 m vertically.
+        holding:
+          $ref: '#/components/schemas/Holding'
+          description: '`allow` (default) or `none`.'
     NoFlyZone:
       type: object
       description: A circular no-fly zone.
@@ -1580,7 +1642,10 @@ components:
           description: One track per UAV, in mission order.
         coordination:
           type: object
-          description: 'Arrival coordination: `state`, `arrivals`, `interval_s`, `conflicts`.'
+          description: |-
+            Arrival coordination: `state`, `arrivals`, `interval_s`, `conflicts`,
+            `closest_approach {horizontal_m, vertical_m, uav_ids, t_s}` and `resolution`
+            (the separation steps taken).
         surface:
           $ref: '#/components/schemas/SurfaceSummary'
           description: The surface.
@@ -1738,6 +1803,65 @@ components:
           type: number
           format: double
           description: Fraction done, in [0, 1].
+    RoutePoint:
+      type: object
+      description: 'A point an autopilot flies to: an end of the track or a turn.'
+      required:
+      - x
+      - y
+      - z
+      - at_point
+      - t_s
+      properties:
+        x:
+          type: number
+          format: double
+          description: East, metres.
+        y:
+          type: number
+          format: double
+          description: North, metres.
+        z:
+          type: number
+          format: double
+          description: Altitude, metres (flying straight between route points is never below the flown track).
+        lat:
+          type: number
+          format: double
+          description: Latitude, WGS 84 degrees north; absent when the terrain has no position.
+        lon:
+          type: number
+          format: double
+          description: Longitude, WGS 84 degrees east; absent with `lat`.
+        turn_radius_m:
+          type: number
+          format: double
+          description: Radius of the turn flown at this corner, metres; absent at the ends.
+        at_point:
+          type: integer
+          format: int64
+          description: Index of the flown track point it is timed at.
+          minimum: 0
+        t_s:
+          type: number
+          format: double
+          description: When the UAV passes, seconds from the mission's time zero.
+    Separation:
+      type: object
+      description: Minimum separation between two UAVs.
+      properties:
+        horizontal_m:
+          type: number
+          format: double
+          description: Metres, [0, 1e5]; default 300.
+          maximum: 100000
+          minimum: 0
+        vertical_m:
+          type: number
+          format: double
+          description: Metres, [0, 1e5]; default 100.
+          maximum: 100000
+          minimum: 0
     SpeedRange:
       type: object
       description: 'An airspeed range, m/s: both ends in [0.1, 1000], `min <= max`.'
@@ -2090,6 +2214,20 @@ components:
           - $ref: '#/components/schemas/Peak'
             description: Makes it a threat mountain.
           - type: 'null'
+    ThreatExposure:
+      type: object
+      description: Time inside one threat's range.
+      required:
+      - threat_id
+      - exposure_s
+      properties:
+        threat_id:
+          type: string
+          description: The threat's id.
+        exposure_s:
+          type: number
+          format: double
+          description: Seconds inside its range.
     Track:
       type: object
       description: One UAV's planned track.
@@ -2097,9 +2235,17 @@ components:
       - uav_id
       - algorithm
       - points
+      - route
       - waypoints
       - length_m
       - cost
+      - grid_cost
+      - grid_length_m
+      - turn_radius_m
+      - speed_mps
+      - launch_time_s
+      - threat_exposure_s
+      - end
       - constraints
       - convergence
       - expanded_nodes
@@ -2114,7 +2260,14 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/TrackPoint'
-          description: 'The 3D polyline: exact start, grid cell centres, exact target.'
+          description: |-
+            The flown 3D track: straight legs and turn arcs (radius at least
+            `turn_radius_m`), sampled at most one cell apart, exact start to exact target.
+        route:
+          type: array
+          items:
+            $ref: '#/components/schemas/RoutePoint'
+          description: 'The points an autopilot flies: the ends and one per turn.'
         waypoints:
           type: array
           items:
@@ -2126,7 +2279,37 @@ components:
           description: 3D length along the points, metres.
         cost:
           type: object
-          description: 'Cost of the track: `fuel`, `height`, `threat`, `total`.'
+          description: 'Cost of the flown track: `fuel`, `height`, `threat`, `total`.'
+        grid_cost:
+          type: object
+          description: Cost of the planner's grid track before smoothing (the method's output).
+        grid_length_m:
+          type: number
+          format: double
+          description: 3D length of the grid track, metres.
+        turn_radius_m:
+          type: number
+          format: double
+          description: The minimum turn radius the track was made for, metres.
+        speed_mps:
+          type: number
+          format: double
+          description: The speed flown, m/s (coordinated, or the maximum when infeasible).
+        launch_time_s:
+          type: number
+          format: double
+          description: Take-off time, seconds from the mission's time zero.
+        holding:
+          $ref: '#/components/schemas/HoldingPattern'
+          description: The holding pattern, when the UAV holds.
+        threat_exposure_s:
+          type: array
+          items:
+            $ref: '#/components/schemas/ThreatExposure'
+          description: Seconds inside each threat's range, in threat order.
+        end:
+          type: string
+          description: '`rtl`, `land` or `loiter`.'
         constraints:
           type: object
           description: 'The constraint report: `ok` and the `checks`.'
@@ -2160,6 +2343,7 @@ components:
       - y
       - z
       - agl_m
+      - t_s
       properties:
         x:
           type: number
@@ -2191,6 +2375,12 @@ components:
           description: |-
             Height above the ground, metres: `z` minus the raw DEM's bilinear height
             under the point (not the fused terrain with the threat mountains).
+        t_s:
+          type: number
+          format: double
+          description: |-
+            When the UAV is here, seconds from the mission's time zero (launch time,
+            flight at its speed and any holding before this point included).
     Uav:
       type: object
       description: One UAV.
@@ -2208,6 +2398,15 @@ components:
         speed_mps:
           $ref: '#/components/schemas/SpeedRange'
           description: Airspeed range, m/s; default `[100, 150]`.
+        launch_time_s:
+          type: number
+          format: double
+          description: Take-off time, seconds after the mission's time zero, [0, 86400]; default 0.
+          maximum: 86400
+          minimum: 0
+        end:
+          $ref: '#/components/schemas/EndAction'
+          description: 'What the UAV does at the target: `rtl` (default), `land` or `loiter`.'
     Waypoint:
       type: object
       description: An ABC waypoint (hybrid tracks).

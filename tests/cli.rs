@@ -14,8 +14,8 @@ fn root(path: &str) -> String {
 
 #[test]
 fn plan_prints_a_result_for_a_dem_file() {
-    let mission = r#"{"target":{"x":405800,"y":4064300},"uavs":[{"id":"a","start":{"x":400200,"y":4060200}}],
-        "threats":[{"center":{"x":403000,"y":4062000},"radius_m":1500}],"planner":{"algorithm":"optimal"}}"#;
+    let mission = r#"{"target":{"x":405800,"y":4064300},"uavs":[{"id":"a","start":{"x":400200,"y":4060200},
+        "speed_mps":{"min":25,"max":35}}],"threats":[{"center":{"x":403000,"y":4062000},"radius_m":1500}],"planner":{"algorithm":"optimal"}}"#;
     let mut child = bin()
         .args(["plan", "--terrain", &root("tests/fixtures/dem/ridge-utm.tif"), "--mission", "-"])
         .stdin(Stdio::piped())

@@ -250,6 +250,13 @@ async fn result_schemas_match_the_core() {
     assert!(real.contains("tracks[0].points[0].lat") && real.contains("tracks[0].waypoints[0].lon"));
     let undocumented: Vec<&String> = real.difference(&documented).collect();
     assert!(undocumented.is_empty(), "result fields not in the schema: {undocumented:?}");
-    let extra: Vec<&String> = documented.difference(&real).collect();
-    assert_eq!(extra, ["timings_ms", "tracks[0].timings_ms"], "documented fields the result does not have");
+    // Fields this job cannot have: timings (not asked for), a holding pattern (one
+    // UAV never holds), the turn radius of route[0] (the start is not a turn).
+    let optional = |d: &str| {
+        d.ends_with("timings_ms") || d.starts_with("tracks[0].holding") || d == "tracks[0].route[0].turn_radius_m"
+    };
+    let extra: Vec<&String> = documented.difference(&real).filter(|d| !optional(d)).collect();
+    // BASE10: the fleet stage fills threat_exposure_s; remove this allowance with it.
+    let extra: Vec<&String> = extra.into_iter().filter(|d| !d.contains("threat_exposure_s")).collect();
+    assert!(extra.is_empty(), "documented fields the result does not have: {extra:?}");
 }

@@ -228,7 +228,7 @@ mod tests {
     use super::*;
 
     fn tp(x: f64, y: f64, z: f64) -> TrackPoint {
-        TrackPoint { x, y, z, lat: None, lon: None, agl_m: 0.0 }
+        TrackPoint { x, y, z, lat: None, lon: None, agl_m: 0.0, t_s: 0.0 }
     }
 
     #[test]

@@ -16,6 +16,12 @@ pub use crate::terrain::fields::{
 pub const SPEED_MPS: [f64; 2] = [0.1, 1000.0];
 /// Range of a sequential arrival interval, seconds.
 pub const INTERVAL_S: [f64; 2] = [0.0, 86_400.0];
+/// Range of a UAV's `launch_time_s`, seconds.
+pub const LAUNCH_TIME_S: [f64; 2] = [0.0, 86_400.0];
+/// Range of `constraints.max_bank_deg`, degrees.
+pub const BANK_DEG: [f64; 2] = [1.0, 89.0];
+/// Range of each separation distance, metres.
+pub const SEPARATION_M: [f64; 2] = [0.0, 1e5];
 /// Range of a mission's `time_budget_s`, seconds.
 pub const TIME_BUDGET_S: [f64; 2] = [0.1, 86_400.0];
 /// Range of a coordination track length, metres.

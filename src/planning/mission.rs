@@ -27,6 +27,25 @@ pub struct UavSpec<P = Xy> {
     /// Airspeed range, m/s; default `[100, 150]`.
     #[serde(default = "default_speed_range")]
     pub speed_mps: Interval,
+    /// When it takes off, seconds after the mission's time zero; default 0.
+    #[serde(default)]
+    pub launch_time_s: f64,
+    /// What it does at the target: `rtl` (default), `land` or `loiter`.
+    #[serde(default)]
+    pub end: EndAction,
+}
+
+/// What a UAV does once it reaches the target (the last item of its QGC plan).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndAction {
+    /// Return to launch (`MAV_CMD_NAV_RETURN_TO_LAUNCH`).
+    #[default]
+    Rtl,
+    /// Land at the target (`MAV_CMD_NAV_LAND`).
+    Land,
+    /// Loiter over the target until told otherwise (`MAV_CMD_NAV_LOITER_UNLIM`).
+    Loiter,
 }
 
 /// A threat mountain: a Gaussian peak fused into the terrain (SPEC 2).
@@ -163,8 +182,12 @@ pub struct ConstraintParams {
     pub max_turn_deg: f64,
     /// Cells whose surface lies above this altitude are impassable. Default none.
     pub max_altitude_m: Option<f64>,
-    /// Smallest turn radius the airframe flies, metres; checked when given. Default none.
+    /// Smallest turn radius the airframe flies, metres: a floor on top of the radius
+    /// from `max_bank_deg`. Default none.
     pub min_turn_radius_m: Option<f64>,
+    /// Largest bank angle in a turn, degrees in [1, 89]. Default 30. A UAV's minimum
+    /// turn radius at speed `v` is `R = v^2 / (g tan(bank))` ([`turn_radius_m`]).
+    pub max_bank_deg: f64,
     /// Half-width in cells of the box filter that smooths the terrain under the
     /// surface (0 = none). Default 1 (a 3 x 3 mean).
     pub smoothing_cells: usize,
@@ -178,22 +201,79 @@ impl Default for ConstraintParams {
             max_turn_deg: 60.0,
             max_altitude_m: None,
             min_turn_radius_m: None,
+            max_bank_deg: 30.0,
             smoothing_cells: 1,
         }
     }
 }
 
-/// Arrival coordination settings (SPEC 7).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct CoordinationParams {
-    /// Range of the interval between sequential arrivals, seconds. Default `[0, 600]`.
-    pub interval_s: Interval,
+/// Standard gravity, m/s^2 (the turn radius formula).
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// The minimum turn radius of a coordinated turn at `speed_mps` and bank
+/// `max_bank_deg`: `v^2 / (g tan(bank))`, raised to `floor_m` when given.
+pub fn turn_radius_m(speed_mps: f64, max_bank_deg: f64, floor_m: Option<f64>) -> f64 {
+    let r = speed_mps * speed_mps / (STANDARD_GRAVITY * max_bank_deg.to_radians().tan());
+    floor_m.map_or(r, |f| r.max(f))
 }
 
-impl Default for CoordinationParams {
+/// The minimum separation of two UAVs: they are in conflict at an instant when
+/// closer than `horizontal_m` horizontally *and* closer than `vertical_m`
+/// vertically.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Separation {
+    /// Metres; default 300.
+    pub horizontal_m: f64,
+    /// Metres; default 100.
+    pub vertical_m: f64,
+}
+
+impl Default for Separation {
     fn default() -> Self {
-        CoordinationParams { interval_s: default_interval() }
+        Separation { horizontal_m: 300.0, vertical_m: 100.0 }
+    }
+}
+
+/// Whether a UAV may hold (orbit) before the target so the fleet's arrivals meet.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Holding {
+    /// Add a holding pattern when the arrival windows do not meet (default).
+    #[default]
+    Allow,
+    /// Never hold: the paper's three states, unchanged.
+    None,
+}
+
+/// Arrival coordination settings (SPEC 7), separation and holding.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct CoordinationParams {
+    /// Range of the interval between sequential arrivals, seconds. Default
+    /// `[horizontal_m / slowest minimum speed, max(600, that)]`
+    /// ([`CoordinationParams::interval_for`]).
+    pub interval_s: Option<Interval>,
+    /// Minimum separation between UAVs.
+    pub separation: Separation,
+    /// Holding before the target; default `allow`.
+    pub holding: Holding,
+}
+
+impl CoordinationParams {
+    /// The interval range used for `uavs`: the given one, or by default from the
+    /// separation: a UAV arriving `dt` after another is `v dt` along its track from
+    /// the target when the other arrives, so `dt >= horizontal_m / v` for the
+    /// slowest minimum speed `v` of the team; the upper end is the larger of 600 s
+    /// and that.
+    pub fn interval_for<P>(&self, uavs: &[UavSpec<P>]) -> Interval {
+        if let Some(i) = self.interval_s {
+            return i;
+        }
+        let slowest = uavs.iter().map(|u| u.speed_mps.min).fold(f64::INFINITY, f64::min);
+        let min = if slowest.is_finite() && slowest > 0.0 { self.separation.horizontal_m / slowest } else { 0.0 };
+        let max = default_interval().max.max(min);
+        Interval { min, max }
     }
 }
 
@@ -238,7 +318,7 @@ impl<P> Mission<P> {
         let uavs = (self.uavs.into_iter().enumerate())
             .map(|(i, u)| {
                 let start = f(&format!("uavs[{i}].start"), u.start)?;
-                Ok(UavSpec { id: u.id, start, speed_mps: u.speed_mps })
+                Ok(UavSpec { id: u.id, start, speed_mps: u.speed_mps, launch_time_s: u.launch_time_s, end: u.end })
             })
             .collect::<Result<_, E>>()?;
         let threats = (self.threats.into_iter().enumerate())

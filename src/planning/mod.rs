@@ -14,6 +14,8 @@ pub mod constraints;
 pub mod control;
 pub mod coordination;
 pub mod endpoints;
+pub mod fleet;
+pub mod flyable;
 pub mod hybrid;
 pub mod mission;
 pub mod plan;
@@ -24,6 +26,7 @@ pub mod search;
 pub mod space;
 pub mod surface;
 pub mod threat;
+pub mod track;
 pub mod validate;
 
 pub use control::{Canceled, Phase, Progress, RunControl};

@@ -7,16 +7,17 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::constraints::{Limits, check_track};
 use super::control::{Canceled, Phase, RunControl};
-use super::coordination::{CoordinationRequest, CoordinationUav, coordinate};
 use super::endpoints::{self, check_endpoints};
+use super::fleet::fly_fleet;
 use super::mission::{Algorithm, Mission, Xy};
 use super::planners::{PlannerFailure, UavPlan, plan_uav};
-use super::result::{PlanResult, SurfaceSummary, Track, TrackPoint, Waypoint};
+use super::result::{PlanResult, SurfaceSummary, Track};
 use super::space::PlanningSpace;
 use super::surface::{Surface, SurfaceParams};
 use super::threat::{Threat, ThreatField, fused_heights};
+use super::track::build_track;
+pub use super::track::polyline;
 use super::validate::{FieldError, validate_mission};
 use crate::terrain::grid::{Grid, GridError, Point2};
 
@@ -171,10 +172,11 @@ pub fn plan_mission(
         .zip(&mission.uavs)
         .zip(&starts)
         .map(|((plan, uav), start)| {
-            build_track(terrain, &space, mission, &uav.id, plan, (start.1, goal.1), options, ctl)
+            build_track(terrain, &space, mission, uav, plan, (start.1, goal.1), options.record_timings, ctl)
         })
         .collect::<Result<_, Canceled>>()?;
-    let coordination = coordinate_tracks(mission, &tracks)?;
+    let mut tracks = tracks;
+    let coordination = fly_fleet(terrain, &space, mission, &mut tracks, ctl)?;
     let mut timings_ms = BTreeMap::new();
     if options.record_timings {
         timings_ms.insert("surface".to_string(), surface_ms);
@@ -182,133 +184,6 @@ pub fn plan_mission(
     }
     ctl.report(Phase::Coordinating, 1.0);
     Ok(PlanResult { tracks, coordination, surface: summarize(&space), seed: p.seed, timings_ms })
-}
-
-/// The polyline of a cell path: the exact start, the cell centres between, and the
-/// exact target (so a start off a cell centre is flown from where it is).
-pub fn polyline(space: &PlanningSpace, cells: &[usize], start: Point2, goal: Point2) -> Vec<Point2> {
-    let mut pts: Vec<Point2> = cells.iter().map(|&c| space.surface.center(c)).collect();
-    if pts.len() < 2 {
-        pts = vec![start, goal];
-    } else {
-        pts[0] = start;
-        let last = pts.len() - 1;
-        pts[last] = goal;
-    }
-    pts.dedup();
-    pts
-}
-
-/// A track point at `p` with altitude `z`: its position on Earth through the
-/// terrain's [`Georef::lat_lon_of`](crate::terrain::grid::Georef::lat_lon_of) and its height
-/// above the raw DEM `terrain` (bilinear).
-fn track_point(terrain: &Grid, p: Point2, z: f64) -> TrackPoint {
-    let position = terrain.georef.lat_lon_of(p);
-    let ground = terrain.sample(p).unwrap_or(z);
-    TrackPoint { x: p.x, y: p.y, z, lat: position.map(|l| l.0), lon: position.map(|l| l.1), agl_m: z - ground }
-}
-
-/// A hybrid waypoint with its position on Earth (when the terrain has one).
-fn waypoint(terrain: &Grid, p: Point2) -> Waypoint {
-    let position = terrain.georef.lat_lon_of(p);
-    Waypoint { x: p.x, y: p.y, lat: position.map(|l| l.0), lon: position.map(|l| l.1) }
-}
-
-/// The final track of one UAV with its cost and constraint report; polls `ctl`
-/// between its passes over the points and inside the constraint check. `terrain`
-/// is the raw DEM (positions on Earth and heights above ground come from it).
-#[allow(clippy::too_many_arguments)]
-fn build_track(
-    terrain: &Grid,
-    space: &PlanningSpace,
-    mission: &Mission,
-    uav_id: &str,
-    plan: UavPlan,
-    (start, goal): (Point2, Point2),
-    options: &PlanOptions,
-    ctl: &RunControl,
-) -> Result<Track, Canceled> {
-    let t0 = Instant::now();
-    ctl.checkpoint()?;
-    let pts = polyline(space, &plan.cells, start, goal);
-    let cost = space.track_cost(&pts);
-    ctl.checkpoint()?;
-    let fused = &space.surface.fused;
-    let z: Vec<f64> = pts.iter().map(|p| space.surface.height_at(*p)).collect();
-    let points: Vec<TrackPoint> = pts.iter().zip(&z).map(|(p, &z)| track_point(terrain, *p, z)).collect();
-    let length_m = points
-        .windows(2)
-        .map(|w| ((w[1].x - w[0].x).powi(2) + (w[1].y - w[0].y).powi(2) + (w[1].z - w[0].z).powi(2)).sqrt())
-        .sum();
-    let c = &mission.constraints;
-    let limits = Limits {
-        clearance_m: c.clearance_m,
-        max_climb_deg: c.max_climb_deg,
-        max_turn_deg: c.max_turn_deg,
-        min_turn_radius_m: c.min_turn_radius_m,
-    };
-    let constraints = check_track(&pts, &z, fused, &limits, ctl)?;
-    let mut timings_ms = BTreeMap::new();
-    if options.record_timings {
-        timings_ms = plan.timings_ms.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
-        timings_ms.insert("report".to_string(), t0.elapsed().as_secs_f64() * 1e3);
-    }
-    Ok(Track {
-        uav_id: uav_id.to_string(),
-        algorithm: mission.planner.algorithm,
-        points,
-        waypoints: plan.waypoints.into_iter().map(|w| waypoint(terrain, w)).collect(),
-        length_m,
-        cost,
-        constraints,
-        convergence: plan.convergence,
-        stats: plan.stats,
-        expanded_nodes: plan.expanded,
-        timings_ms,
-    })
-}
-
-/// Coordinates the planned tracks. Every problem names a field of the mission (the
-/// coordination request is built here, so its own paths mean nothing to the client):
-/// a track of length 0 is a start on the target, an arrival window that overflows is
-/// a speed range the track cannot use.
-fn coordinate_tracks(mission: &Mission, tracks: &[Track]) -> Result<super::coordination::Coordination, PlanError> {
-    for (i, (t, u)) in tracks.iter().zip(&mission.uavs).enumerate() {
-        let (len, v) = (t.length_m, u.speed_mps);
-        let (field, reason) = if len.is_nan() || len <= 0.0 {
-            let at = format!("({}, {})", u.start.x, u.start.y);
-            ("start", format!("{at} is the target itself: the track has length 0, so it has no arrival to coordinate"))
-        } else if !(len / v.min).is_finite() {
-            ("speed_mps.min", format!("{} m/s is too slow to time over the {len} m track (L / min overflows)", v.min))
-        } else if len / v.max <= 0.0 {
-            ("speed_mps.max", format!("{} m/s is too fast to time over the {len} m track (L / max is 0)", v.max))
-        } else {
-            continue;
-        };
-        return Err(PlanError::Invalid(FieldError::new(format!("uavs[{i}].{field}"), reason)));
-    }
-    let request = CoordinationRequest {
-        uavs: tracks
-            .iter()
-            .zip(&mission.uavs)
-            .map(|(t, u)| CoordinationUav { id: u.id.clone(), track_length_m: t.length_m, speed_mps: u.speed_mps })
-            .collect(),
-        interval_s: mission.coordination.interval_s,
-    };
-    coordinate(&request).map_err(|e| PlanError::Invalid(FieldError::new(mission_field(&e.field), e.reason)))
-}
-
-/// The mission's path of a coordination request's field: `interval_s` is under
-/// `coordination`, a track length is the UAV's track from its start; ids and speed
-/// ranges have the same path in both.
-fn mission_field(field: &str) -> String {
-    if field.starts_with("interval_s") {
-        return format!("coordination.{field}");
-    }
-    match field.strip_suffix(".track_length_m") {
-        Some(uav) => format!("{uav}.start"),
-        None => field.to_string(),
-    }
 }
 
 fn summarize(space: &PlanningSpace) -> SurfaceSummary {
@@ -363,12 +238,5 @@ mod tests {
     #[test]
     fn a_window_that_overflows_names_the_speed_range() {
         assert_eq!(failed_field(&mission((15.0, 150.0), (1e-310, 1.0))), "uavs[1].speed_mps.min");
-    }
-
-    #[test]
-    fn coordination_paths_map_to_the_mission() {
-        assert_eq!(mission_field("interval_s.min"), "coordination.interval_s.min");
-        assert_eq!(mission_field("uavs[3].track_length_m"), "uavs[3].start");
-        assert_eq!(mission_field("uavs[3].speed_mps.max"), "uavs[3].speed_mps.max");
     }
 }

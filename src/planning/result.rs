@@ -33,6 +33,10 @@ pub struct TrackPoint {
     /// threat mountains). `0` where the DEM has no value around the point (never
     /// on a passable cell).
     pub agl_m: f64,
+    /// When the UAV is here, seconds from the mission's time zero: its launch time,
+    /// plus the flight along the track at its speed, plus any holding before this
+    /// point.
+    pub t_s: f64,
 }
 
 impl TrackPoint {
@@ -58,6 +62,62 @@ pub struct Waypoint {
     pub lon: Option<f64>,
 }
 
+/// A point an autopilot flies to: the ends of the track and its turn points, with
+/// the radius of the turn flown there.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RoutePoint {
+    /// East, metres.
+    pub x: f64,
+    /// North, metres.
+    pub y: f64,
+    /// Altitude, metres, on the DEM's vertical datum: flying straight (in 3D)
+    /// between consecutive route points is never below the flown track.
+    pub z: f64,
+    /// Latitude, WGS 84 degrees north; absent when the terrain has no position.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lat: Option<f64>,
+    /// Longitude, WGS 84 degrees east; absent with `lat`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lon: Option<f64>,
+    /// The radius of the turn (arc) that replaces this corner, metres; `None` at
+    /// the ends and where the track does not turn.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_radius_m: Option<f64>,
+    /// Index of the flown track point this route point is timed at (the middle of
+    /// its arc for a turn).
+    pub at_point: usize,
+    /// When the UAV passes here (at the point `at_point`), seconds from the
+    /// mission's time zero.
+    pub t_s: f64,
+}
+
+/// A holding pattern: orbits flown before the target so the fleet's arrivals meet.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HoldingPattern {
+    /// Centre of the orbit.
+    pub center: Waypoint,
+    /// Altitude of the orbit, metres (the track's altitude where it leaves it).
+    pub z: f64,
+    /// Orbit radius, metres (at least the UAV's turn radius).
+    pub radius_m: f64,
+    /// Index of the track point where the UAV leaves the track to hold and
+    /// rejoins it.
+    pub at_point: usize,
+    /// When the holding starts, seconds from the mission's time zero.
+    pub start_t_s: f64,
+    /// How long the UAV holds, seconds.
+    pub hold_s: f64,
+}
+
+/// Time a track spends inside one threat's range.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ThreatExposure {
+    /// The threat's id.
+    pub threat_id: String,
+    /// Seconds inside its range (horizontal distance below `radius_m`).
+    pub exposure_s: f64,
+}
+
 /// One UAV's planned track.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Track {
@@ -65,14 +125,38 @@ pub struct Track {
     pub uav_id: String,
     /// Which planner made it.
     pub algorithm: Algorithm,
-    /// The 3D polyline: exact start, grid cell centres, exact target.
+    /// The flown 3D track: the planner's grid track shortcut and smoothed into
+    /// straight legs and turn arcs (radius at least `turn_radius_m`), sampled at
+    /// most one cell apart, from the exact start to the exact target.
     pub points: Vec<TrackPoint>,
+    /// The points an autopilot flies: the ends and one per turn.
+    pub route: Vec<RoutePoint>,
     /// The ABC waypoints (hybrid only; empty otherwise).
     pub waypoints: Vec<Waypoint>,
     /// 3D length along the points, metres (the arrival coordination uses it).
     pub length_m: f64,
-    /// SPEC 4 cost of the final polyline.
+    /// SPEC 4 cost of the flown track.
     pub cost: TrackCost,
+    /// SPEC 4 cost of the planner's grid track (the method's output before
+    /// smoothing), so quality against the grid optimum stays visible.
+    pub grid_cost: TrackCost,
+    /// 3D length of the planner's grid track, metres.
+    pub grid_length_m: f64,
+    /// The minimum turn radius the track was made for, metres: `v^2 / (g tan(bank))`
+    /// at the UAV's maximum speed, at least `min_turn_radius_m`.
+    pub turn_radius_m: f64,
+    /// The speed the UAV flies, m/s: its coordinated speed, or its maximum speed
+    /// when the coordination is infeasible.
+    pub speed_mps: f64,
+    /// Take-off time, seconds from the mission's time zero.
+    pub launch_time_s: f64,
+    /// The holding pattern, when the UAV holds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub holding: Option<HoldingPattern>,
+    /// Time inside each threat's range, in threat order.
+    pub threat_exposure_s: Vec<ThreatExposure>,
+    /// What the UAV does at the target.
+    pub end: super::mission::EndAction,
     /// SPEC 6 report.
     pub constraints: ConstraintReport,
     /// Best-so-far straight-track `J` per ABC iteration of the kept run (hybrid only).

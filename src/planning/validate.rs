@@ -52,6 +52,7 @@ pub fn validate_mission<P: MissionPoint>(m: &Mission<P>) -> Check {
         unique(&mut ids, &format!("{f}.id"), &u.id, true)?;
         u.start.check(&format!("{f}.start"))?;
         interval(&format!("{f}.speed_mps"), u.speed_mps, b::SPEED_MPS)?;
+        in_range(&format!("{f}.launch_time_s"), u.launch_time_s, b::LAUNCH_TIME_S)?;
     }
     validate_threats(m)?;
     validate_zones(m)?;
@@ -124,5 +125,11 @@ fn validate_settings<P>(m: &Mission<P>) -> Check {
         in_range("constraints.min_turn_radius_m", r, [0.0, 1e6])?;
     }
     count_in("constraints.smoothing_cells", c.smoothing_cells, [0, 50])?;
-    interval("coordination.interval_s", m.coordination.interval_s, b::INTERVAL_S)
+    in_range("constraints.max_bank_deg", c.max_bank_deg, b::BANK_DEG)?;
+    let k = &m.coordination;
+    if let Some(i) = k.interval_s {
+        interval("coordination.interval_s", i, b::INTERVAL_S)?;
+    }
+    in_range("coordination.separation.horizontal_m", k.separation.horizontal_m, b::SEPARATION_M)?;
+    in_range("coordination.separation.vertical_m", k.separation.vertical_m, b::SEPARATION_M)
 }

@@ -288,7 +288,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
         let r = run(terrain, &mission)?;
         times.push((format!("(d) three UAVs, {name}"), r.ms));
         let c = &r.result.coordination;
-        let iv = mission.coordination.interval_s;
+        let iv = mission.coordination.interval_for(&mission.uavs);
         let _ =
             writeln!(md, "### {name}\n\nState: **{}**; allowed interval [{}, {}] s.\n", state_text(c), iv.min, iv.max);
         md.push_str(

@@ -123,6 +123,9 @@ pub struct Arrival {
     pub speed_mps: Option<f64>,
     /// The arrival window `[L / vmax, L / vmin]`, seconds.
     pub window_s: Interval,
+    /// Seconds spent holding before the target (0 without holding).
+    #[serde(default)]
+    pub hold_s: f64,
 }
 
 /// What kind of obstacle a [`Conflict`] describes.
@@ -139,6 +142,9 @@ pub enum ConflictKind {
     /// UAVs whose window bounds set those two bounds (a bound may instead be
     /// `interval_s.min` / `interval_s.max`, named in `detail`).
     SequentialAnchor,
+    /// Two UAVs come closer than the separation minimum and no resolution step
+    /// separated them; `uav_ids` is the pair, `detail` says where and when.
+    LossOfSeparation,
 }
 
 /// Why coordination failed, structured so the caller can re-plan the named UAVs.
@@ -168,6 +174,60 @@ pub struct Coordination {
     pub arrivals: Vec<Arrival>,
     /// Why it is infeasible; empty unless `state` is `infeasible`.
     pub conflicts: Vec<Conflict>,
+    /// The pair of UAVs that came closest along the timed tracks (`None` for one
+    /// UAV, and from [`coordinate`], which has no tracks).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closest_approach: Option<ClosestApproach>,
+    /// What was done, in order, to keep the UAVs separated (empty when nothing was
+    /// needed).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub resolution: Vec<ResolutionStep>,
+}
+
+/// The closest approach of two UAVs along their timed tracks: at the instant
+/// where their separation is the least (the smallest `max(h / horizontal_m, v /
+/// vertical_m)`), their horizontal and vertical distances.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct ClosestApproach {
+    /// Horizontal distance, metres.
+    pub horizontal_m: f64,
+    /// Vertical distance, metres.
+    pub vertical_m: f64,
+    /// The pair, in mission order.
+    pub uav_ids: [String; 2],
+    /// When, seconds from the mission's time zero.
+    pub t_s: f64,
+}
+
+/// What a separation step did.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum ResolutionAction {
+    /// Hold the UAV at the ground longer (its speed still in range, its arrival
+    /// in its window).
+    LaunchDelay,
+    /// Fly the UAV at another altitude over the conflicting stretch.
+    AltitudeLayer,
+    /// Plan the UAV again around the other's track.
+    Replan,
+    /// Add a holding pattern so the arrivals meet.
+    Holding,
+}
+
+/// One step taken to keep the fleet separated or its arrivals coordinated.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct ResolutionStep {
+    /// What was done.
+    pub action: ResolutionAction,
+    /// To which UAV.
+    pub uav_id: String,
+    /// The UAV it was kept apart from (none for holding).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from_uav_id: Option<String>,
+    /// The amount: seconds of delay or holding, metres of altitude offset.
+    pub amount: f64,
+    /// A human-readable account.
+    pub detail: String,
 }
 
 /// Coordinates the arrival times of the UAVs in `request` (SPEC section 7).

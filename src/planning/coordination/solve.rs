@@ -103,9 +103,10 @@ pub(super) fn solve(request: &CoordinationRequest) -> Coordination {
             arrival_time_s: times[i],
             speed_mps: times[i].map(|t| (u.track_length_m / t).clamp(u.speed_mps.min, u.speed_mps.max)),
             window_s: Interval { min: windows[i].earliest, max: windows[i].latest },
+            hold_s: 0.0,
         })
         .collect();
-    Coordination { state, interval_s, arrivals, conflicts }
+    Coordination { state, interval_s, arrivals, conflicts, closest_approach: None, resolution: Vec::new() }
 }
 
 /// The exact `dt` interval for anchor rank `j` over windows in rank order: for

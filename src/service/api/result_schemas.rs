@@ -31,6 +31,62 @@ pub struct TrackPointDoc {
     /// Height above the ground, metres: `z` minus the raw DEM's bilinear height
     /// under the point (not the fused terrain with the threat mountains).
     agl_m: f64,
+    /// When the UAV is here, seconds from the mission's time zero (launch time,
+    /// flight at its speed and any holding before this point included).
+    t_s: f64,
+}
+
+/// A point an autopilot flies to: an end of the track or a turn.
+#[derive(ToSchema)]
+#[schema(as = RoutePoint)]
+pub struct RoutePointDoc {
+    /// East, metres.
+    x: f64,
+    /// North, metres.
+    y: f64,
+    /// Altitude, metres (flying straight between route points is never below the flown track).
+    z: f64,
+    /// Latitude, WGS 84 degrees north; absent when the terrain has no position.
+    #[schema(nullable = false)]
+    lat: Option<f64>,
+    /// Longitude, WGS 84 degrees east; absent with `lat`.
+    #[schema(nullable = false)]
+    lon: Option<f64>,
+    /// Radius of the turn flown at this corner, metres; absent at the ends.
+    #[schema(nullable = false)]
+    turn_radius_m: Option<f64>,
+    /// Index of the flown track point it is timed at.
+    at_point: u64,
+    /// When the UAV passes, seconds from the mission's time zero.
+    t_s: f64,
+}
+
+/// A holding pattern before the target.
+#[derive(ToSchema)]
+#[schema(as = HoldingPattern)]
+pub struct HoldingPatternDoc {
+    /// Centre of the orbit.
+    center: WaypointDoc,
+    /// Altitude of the orbit, metres.
+    z: f64,
+    /// Orbit radius, metres (at least the turn radius).
+    radius_m: f64,
+    /// Index of the track point where the UAV leaves the track to hold.
+    at_point: u64,
+    /// When the holding starts, seconds from the mission's time zero.
+    start_t_s: f64,
+    /// How long the UAV holds, seconds.
+    hold_s: f64,
+}
+
+/// Time inside one threat's range.
+#[derive(ToSchema)]
+#[schema(as = ThreatExposure)]
+pub struct ThreatExposureDoc {
+    /// The threat's id.
+    threat_id: String,
+    /// Seconds inside its range.
+    exposure_s: f64,
 }
 
 /// An ABC waypoint (hybrid tracks).
@@ -57,15 +113,36 @@ pub struct TrackDoc {
     uav_id: String,
     /// `astar`, `hybrid` or `optimal`.
     algorithm: String,
-    /// The 3D polyline: exact start, grid cell centres, exact target.
+    /// The flown 3D track: straight legs and turn arcs (radius at least
+    /// `turn_radius_m`), sampled at most one cell apart, exact start to exact target.
     points: Vec<TrackPointDoc>,
+    /// The points an autopilot flies: the ends and one per turn.
+    route: Vec<RoutePointDoc>,
     /// The ABC waypoints (hybrid only; empty otherwise).
     waypoints: Vec<WaypointDoc>,
     /// 3D length along the points, metres.
     length_m: f64,
-    /// Cost of the track: `fuel`, `height`, `threat`, `total`.
+    /// Cost of the flown track: `fuel`, `height`, `threat`, `total`.
     #[schema(value_type = Object)]
     cost: serde_json::Value,
+    /// Cost of the planner's grid track before smoothing (the method's output).
+    #[schema(value_type = Object)]
+    grid_cost: serde_json::Value,
+    /// 3D length of the grid track, metres.
+    grid_length_m: f64,
+    /// The minimum turn radius the track was made for, metres.
+    turn_radius_m: f64,
+    /// The speed flown, m/s (coordinated, or the maximum when infeasible).
+    speed_mps: f64,
+    /// Take-off time, seconds from the mission's time zero.
+    launch_time_s: f64,
+    /// The holding pattern, when the UAV holds.
+    #[schema(nullable = false)]
+    holding: Option<HoldingPatternDoc>,
+    /// Seconds inside each threat's range, in threat order.
+    threat_exposure_s: Vec<ThreatExposureDoc>,
+    /// `rtl`, `land` or `loiter`.
+    end: String,
     /// The constraint report: `ok` and the `checks`.
     #[schema(value_type = Object)]
     constraints: serde_json::Value,
@@ -101,7 +178,9 @@ pub struct SurfaceSummaryDoc {
 pub struct PlanResultDoc {
     /// One track per UAV, in mission order.
     tracks: Vec<TrackDoc>,
-    /// Arrival coordination: `state`, `arrivals`, `interval_s`, `conflicts`.
+    /// Arrival coordination: `state`, `arrivals`, `interval_s`, `conflicts`,
+    /// `closest_approach {horizontal_m, vertical_m, uav_ids, t_s}` and `resolution`
+    /// (the separation steps taken).
     #[schema(value_type = Object)]
     coordination: serde_json::Value,
     /// The surface.

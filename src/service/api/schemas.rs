@@ -92,6 +92,53 @@ pub struct UavDoc {
     /// Airspeed range, m/s; default `[100, 150]`.
     #[schema(required = false)]
     speed_mps: SpeedRangeDoc,
+    /// Take-off time, seconds after the mission's time zero, [0, 86400]; default 0.
+    #[schema(required = false, minimum = 0.0, maximum = 86400.0)]
+    launch_time_s: f64,
+    /// What the UAV does at the target: `rtl` (default), `land` or `loiter`.
+    #[schema(required = false)]
+    end: EndActionDoc,
+}
+
+/// What a UAV does at the target.
+#[derive(ToSchema)]
+#[schema(as = EndAction)]
+#[allow(dead_code)]
+pub enum EndActionDoc {
+    /// Return to launch.
+    #[schema(rename = "rtl")]
+    Rtl,
+    /// Land at the target.
+    #[schema(rename = "land")]
+    Land,
+    /// Loiter over the target.
+    #[schema(rename = "loiter")]
+    Loiter,
+}
+
+/// Whether UAVs may hold before the target.
+#[derive(ToSchema)]
+#[schema(as = Holding)]
+#[allow(dead_code)]
+pub enum HoldingDoc {
+    /// Add holding patterns when the arrival windows do not meet.
+    #[schema(rename = "allow")]
+    Allow,
+    /// Never hold (the paper's three states).
+    #[schema(rename = "none")]
+    None,
+}
+
+/// Minimum separation between two UAVs.
+#[derive(ToSchema)]
+#[schema(as = Separation)]
+pub struct SeparationDoc {
+    /// Metres, [0, 1e5]; default 300.
+    #[schema(required = false, minimum = 0.0, maximum = 100000.0)]
+    horizontal_m: f64,
+    /// Metres, [0, 1e5]; default 100.
+    #[schema(required = false, minimum = 0.0, maximum = 100000.0)]
+    vertical_m: f64,
 }
 
 /// A threat mountain's peak.
@@ -203,9 +250,12 @@ pub struct ConstraintsDoc {
     /// Cells above this altitude are impassable; metres, [-1e5, 1e5].
     #[schema(minimum = -100000.0, maximum = 100000.0)]
     max_altitude_m: Option<f64>,
-    /// Metres, [0, 1e6], checked when given.
+    /// Metres, [0, 1e6]: a floor on the turn radius from `max_bank_deg`.
     #[schema(minimum = 0.0, maximum = 1000000.0)]
     min_turn_radius_m: Option<f64>,
+    /// Largest bank angle, degrees, [1, 89]; default 30. Turn radius `v^2 / (g tan(bank))`.
+    #[schema(required = false, minimum = 1.0, maximum = 89.0)]
+    max_bank_deg: f64,
     /// Box filter half-width, cells, [0, 50]; default 1.
     #[schema(required = false, minimum = 0, maximum = 50)]
     smoothing_cells: u64,
@@ -215,9 +265,16 @@ pub struct ConstraintsDoc {
 #[derive(ToSchema)]
 #[schema(as = MissionCoordination)]
 pub struct MissionCoordinationDoc {
-    /// Range of the sequential interval, seconds; default `[0, 600]`.
+    /// Range of the sequential interval, seconds; default
+    /// `[separation.horizontal_m / slowest speed_mps.min, max(600, that)]`.
     #[schema(required = false)]
     interval_s: IntervalRangeDoc,
+    /// Minimum separation between UAVs; default 300 m horizontally, 100 m vertically.
+    #[schema(required = false)]
+    separation: SeparationDoc,
+    /// `allow` (default) or `none`.
+    #[schema(required = false)]
+    holding: HoldingDoc,
 }
 
 /// A mission request: the core's mission plus the envelope's `terrain_id` and
