@@ -2,7 +2,8 @@
 //! case, results checked).
 //!
 //! `cargo bench --bench scaling` prints two Markdown tables:
-//! 1. quality on the `paper` preset over seeds 1-10 (median `J` per planner), and
+//! 1. quality on the `paper` preset over seeds 1-10 (median `J` of the planner's grid
+//!    track, `grid_cost`, per planner), and
 //!    asserts the method's claim (hybrid below astar in threat and total cost) and
 //!    that no planner beats `optimal`;
 //! 2. wall time of a whole hybrid mission on a 2000 x 2000 synthetic grid for 1 to
@@ -38,7 +39,7 @@ fn quality() {
             let t0 = Instant::now();
             let r = plan_mission(&grid, &m, &PlanOptions::default(), &RunControl::unattended()).expect("plan");
             ms.push(t0.elapsed().as_secs_f64() * 1e3);
-            let c = r.tracks[0].cost;
+            let c = r.tracks[0].grid_cost;
             costs.push([c.fuel + c.height / 2.0, c.threat, c.total]);
         }
         rows.push((algorithm, costs, median(ms)));

@@ -166,6 +166,7 @@ pub fn plan_mission(
         })
         .collect();
     let plans = outcomes.into_iter().collect::<Result<Vec<UavPlan>, PlanError>>()?;
+    let planned_ms = t0.elapsed().as_secs_f64() * 1e3;
     ctl.report(Phase::Coordinating, 0.9);
     let tracks: Vec<Track> = plans
         .into_iter()
@@ -176,10 +177,17 @@ pub fn plan_mission(
         })
         .collect::<Result<_, Canceled>>()?;
     let mut tracks = tracks;
+    let flown_ms = t0.elapsed().as_secs_f64() * 1e3;
     let coordination = fly_fleet(terrain, &space, mission, &mut tracks, ctl)?;
     let mut timings_ms = BTreeMap::new();
     if options.record_timings {
+        // Wall time of each stage in order: the surface, the planners (UAVs in
+        // parallel), the flyable tracks with their reports, the fleet (coordination,
+        // timing, holding, separation).
         timings_ms.insert("surface".to_string(), surface_ms);
+        timings_ms.insert("planners".to_string(), planned_ms - surface_ms);
+        timings_ms.insert("flyable".to_string(), flown_ms - planned_ms);
+        timings_ms.insert("fleet".to_string(), t0.elapsed().as_secs_f64() * 1e3 - flown_ms);
         timings_ms.insert("total".to_string(), t0.elapsed().as_secs_f64() * 1e3);
     }
     ctl.report(Phase::Coordinating, 1.0);
