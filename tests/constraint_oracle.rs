@@ -54,8 +54,10 @@ fn climb_deg(pts: &[Point2], z: &[f64], i: usize) -> f64 {
     if run > 0.0 { (dz / run).atan().to_degrees() } else { 90.0 * dz.signum() * f64::from(dz != 0.0) }
 }
 
-/// Heading change at interior point `i` (radians, in [0, pi]) and the fillet radius
-/// there, `None` for a zero-length leg.
+/// Heading change at interior point `i` (radians, in [0, pi]) and the turn radius
+/// there: the radius of the circle through the point and its neighbours, found as
+/// the distance to the crossing of two perpendicular bisectors (`None` when the
+/// three are collinear in order, 0 at a reversal); `None` for a zero-length leg.
 fn turn_at(pts: &[Point2], i: usize) -> Option<(f64, Option<f64>)> {
     let (u, v) = (pts[i] - pts[i - 1], pts[i + 1] - pts[i]);
     if u.norm() == 0.0 || v.norm() == 0.0 {
@@ -69,7 +71,17 @@ fn turn_at(pts: &[Point2], i: usize) -> Option<(f64, Option<f64>)> {
         d += 2.0 * std::f64::consts::PI;
     }
     let theta = d.abs();
-    Some((theta, (theta > 1e-9).then(|| u.norm().min(v.norm()) / 2.0 / (theta / 2.0).tan())))
+    // Centre O (relative to the first point) solves 2 b.O = |b|^2 and 2 c.O = |c|^2.
+    let (b, c) = (pts[i] - pts[i - 1], pts[i + 1] - pts[i - 1]);
+    let det = 2.0 * (b.x * c.y - b.y * c.x);
+    let radius = if det.abs() < 1e-9 * b.norm() * c.norm() {
+        (theta > 1.0).then_some(0.0)
+    } else {
+        let (rb, rc) = (b.norm_squared(), c.norm_squared());
+        let o = Point2::new((rb * c.y - rc * b.y) / det, (rc * b.x - rb * c.x) / det);
+        Some(o.norm())
+    };
+    Some((theta, radius))
 }
 
 /// Per constraint: `(point index, measured value)` for every measured item.
@@ -298,14 +310,14 @@ fn a_turn_beyond_the_limit_by_a_small_margin_breaks_it_and_within_holds() {
 fn a_turn_radius_below_the_limit_by_a_small_margin_breaks_it_and_above_holds() {
     let big = 300.0;
     for s in [BREAK, HOLD] {
-        // Legs of 1000 m: the radius at a turn of theta is 500 / tan(theta / 2).
+        // Legs of 100 m: the circle through a turn of theta has radius 50 / sin(theta / 2).
         let radii = [3.0 * big, big * (1.0 - s * MARGIN / 2.0), big * (1.0 - s * MARGIN), 2.0 * big];
         let turns: Vec<_> = radii
             .iter()
             .enumerate()
-            .map(|(k, r)| (2.0 * (500.0 / r).atan()).to_degrees() * [1.0, -1.0][k % 2])
+            .map(|(k, r)| (2.0 * (50.0 / r).asin()).to_degrees() * [1.0, -1.0][k % 2])
             .collect();
-        let pts = polyline(Point2::new(5000.0, 5000.0), &[1000.0; 5], &turns);
+        let pts = polyline(Point2::new(5000.0, 5000.0), &[100.0; 5], &turns);
         let r = report(&pts, &[1000.0; 6], &flat(100), &Limits { min_turn_radius_m: Some(big), ..LOOSE });
         let worst = if s == BREAK { big * (1.0 - MARGIN) } else { big * (1.0 + MARGIN / 2.0) };
         assert_eq!(verdict(&r, "turn_radius", worst), (s == BREAK).then_some((2, 3)));
@@ -331,8 +343,9 @@ fn ties_name_the_first_worst_point() {
         .to_vec();
     let r = report(&square, &[100.0; 5], &g, &Limits { max_turn_deg: 45.0, ..LOOSE });
     assert_eq!(verdict(&r, "turn", 90.0), Some((3, 1)));
-    let r = report(&square, &[100.0; 5], &g, &Limits { min_turn_radius_m: Some(250.0), ..LOOSE });
-    assert_eq!(verdict(&r, "turn_radius", 200.0), Some((3, 1)));
+    // The circle through three corners of the 400 m square has radius 200 sqrt(2).
+    let r = report(&square, &[100.0; 5], &g, &Limits { min_turn_radius_m: Some(300.0), ..LOOSE });
+    assert_eq!(verdict(&r, "turn_radius", 200.0 * 2f64.sqrt()), Some((3, 1)));
 }
 
 /// The smallest limit `l` whose allowance ends exactly at `v` (`l + slack(l) == v`),

@@ -3,8 +3,10 @@
 //! Measured quantities: ground clearance along every segment (the straight 3D chord
 //! between track points, sampled at most one cell apart, against the fused terrain),
 //! climb and dive angle per segment, heading change (turn angle) at interior points,
-//! and turn radius there: the largest fillet tangent to both legs that uses at most
-//! half of each, `r = min(a, b) / 2 / tan(theta / 2)`. A limit holds when the measured
+//! and turn radius there: the horizontal circumradius of the point and its two
+//! neighbours, `r = |AB| |BC| |CA| / (4 area(ABC))` (exact for points sampled on a
+//! circular arc, so the radius is measured everywhere on a densely sampled track;
+//! collinear triples do not turn, a reversal has radius 0). A limit holds when the measured
 //! value is within it up to `1e-6 * max(|limit|, 1)` (rounding). A violation counts
 //! the segments (clearance, climb, dive) or interior points (turn, turn radius) that
 //! break the limit.
@@ -107,6 +109,19 @@ fn beyond(v: f64, limit: f64, larger_is_worse: bool) -> bool {
     if larger_is_worse { v > limit + slack } else { v < limit - slack }
 }
 
+/// Horizontal radius of the circle through `a`, `b`, `c` (the turn radius at `b`):
+/// `None` when the three are collinear in order (no turn), 0 when the track
+/// reverses at `b`.
+pub fn circumradius(a: Point2, b: Point2, c: Point2) -> Option<f64> {
+    let (u, v) = (b - a, c - b);
+    let cross = u.perp(&v);
+    let sides = u.norm() * v.norm() * (c - a).norm();
+    if cross.abs() <= 1e-12 * u.norm() * v.norm() {
+        return (u.dot(&v) < 0.0).then_some(0.0);
+    }
+    Some(sides / (2.0 * cross.abs()))
+}
+
 /// Checks a 3D track (`(x, y)` plus altitude `z` per point) over the fused terrain.
 /// The cancel flag of `ctl` is polled every [`CANCEL_POLL_SAMPLES`] clearance
 /// samples and once per point.
@@ -165,8 +180,8 @@ pub fn check_track(
         }
         let theta = (u.perp(&v)).atan2(u.dot(&v)).abs();
         turn.see(theta.to_degrees(), i, Some(limits.max_turn_deg), true);
-        if theta > 1e-9 {
-            radius.see(a.min(b) / 2.0 / (theta / 2.0).tan(), i, limits.min_turn_radius_m, false);
+        if let Some(r) = circumradius(points[i - 1], points[i], points[i + 1]) {
+            radius.see(r, i, limits.min_turn_radius_m, false);
         }
     }
     let entries = [

@@ -178,28 +178,30 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
     for a in planners {
         runs.push(run(terrain, &with(single, settings, a, None, None))?);
     }
-    let optimal_total = runs[2].result.tracks[0].cost.total;
+    let optimal_total = runs[2].result.tracks[0].grid_cost.total;
     let _ = writeln!(md, "## (a) Planners on the one-UAV mission\n");
     let p = &single.planner;
     let _ = writeln!(
         md,
         "`hybrid`: population {}, {} iterations, {} waypoints, {} runs. `optimal` is the exact grid optimum of `J` \
-         (beyond the method), the reference for the others.\n",
+         (beyond the method), the reference for the others. The columns up to `length` are the method's grid \
+         track; `flown J` and `flown length` are the track after smoothing (shortcut, turn arcs, SPEC 8).\n",
         p.population,
         settings.iterations.unwrap_or(p.iterations),
         p.waypoints,
         settings.runs.unwrap_or(p.runs)
     );
     md.push_str(
-        "| planner | fuel (m) | height (m) | fuel + height/2 | threat | total J | J / optimal | length (m) |\n",
+        "| planner | fuel (m) | height (m) | fuel + height/2 | threat | total J | J / optimal | length (m) | flown J | \
+         flown length (m) |\n",
     );
-    md.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    md.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (a, r) in planners.iter().zip(&runs) {
         let t = &r.result.tracks[0];
-        let c = t.cost;
+        let c = t.grid_cost;
         let _ = writeln!(
             md,
-            "| `{}` | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.4} | {:.1} |",
+            "| `{}` | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.4} | {:.1} | {:.1} | {:.1} |",
             a.name(),
             c.fuel,
             c.height,
@@ -207,6 +209,8 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
             c.threat,
             c.total,
             c.total / optimal_total,
+            t.grid_length_m,
+            t.cost.total,
             t.length_m
         );
         times.push((format!("(a) `{}`, one UAV", a.name()), r.ms));
@@ -242,16 +246,17 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
         abc.push((pop, wp, r));
     }
     let table = |md: &mut String, rows: &[&(usize, usize, Run)]| {
-        md.push_str("| population | waypoints | final ABC J (straight track) | final track J | threat |\n");
-        md.push_str("|---:|---:|---:|---:|---:|\n");
+        md.push_str("| population | waypoints | final ABC J (straight track) | final track J | threat | flown J |\n");
+        md.push_str("|---:|---:|---:|---:|---:|---:|\n");
         for (pop, wp, r) in rows {
             let t = &r.result.tracks[0];
             let _ = writeln!(
                 md,
-                "| {pop} | {wp} | {:.1} | {:.1} | {:.1} |",
+                "| {pop} | {wp} | {:.1} | {:.1} | {:.1} | {:.1} |",
                 t.convergence.last().copied().unwrap_or(f64::NAN),
-                t.cost.total,
-                t.cost.threat
+                t.grid_cost.total,
+                t.grid_cost.threat,
+                t.cost.total
             );
         }
     };
@@ -292,14 +297,15 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
         let _ =
             writeln!(md, "### {name}\n\nState: **{}**; allowed interval [{}, {}] s.\n", state_text(c), iv.min, iv.max);
         md.push_str(
-            "| UAV | speed range (m/s) | track length (m) | window (s) | rank | arrival (s) | speed (m/s) | J |\n",
+            "| UAV | speed range (m/s) | track length (m) | window (s) | rank | arrival (s) | speed (m/s) | J | flown J \
+             |\n",
         );
-        md.push_str("|---|---|---:|---|---:|---:|---:|---:|\n");
+        md.push_str("|---|---|---:|---|---:|---:|---:|---:|---:|\n");
         for ((a, t), u) in c.arrivals.iter().zip(&r.result.tracks).zip(&mission.uavs) {
             let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
             let _ = writeln!(
                 md,
-                "| {} | [{}, {}] | {:.1} | [{:.2}, {:.2}] | {} | {} | {} | {:.1} |",
+                "| {} | [{}, {}] | {:.1} | [{:.2}, {:.2}] | {} | {} | {} | {:.1} | {:.1} |",
                 a.uav_id,
                 u.speed_mps.min,
                 u.speed_mps.max,
@@ -309,6 +315,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
                 a.rank,
                 opt(a.arrival_time_s),
                 opt(a.speed_mps),
+                t.grid_cost.total,
                 t.cost.total
             );
         }

@@ -1,9 +1,41 @@
 //! Flyable tracks: the planner's grid track made into one a fixed-wing aircraft
-//! can fly (issue 10): shortcut on the minimum threat surface, corners replaced by
-//! arcs of at least the turn radius, projected onto the surface.
+//! can fly (issue 10, SPEC 8), in four steps:
 //!
-//! BASE STUB: returns the grid polyline unchanged, on the surface, with every
-//! heading change as a route corner. Replaced by the smoothing.
+//! 1. **Shortcut** ([`shortcut`]): greedily from each kept point, the farthest later
+//!    grid point reachable by a straight horizontal segment is kept next, when that
+//!    segment is on passable cells at every profile sample (samples at most a cell
+//!    apart, `blocked == 0`) and its `J` (`space.polyline_cost`) is at most the `J` of
+//!    the grid sub-path it replaces. The surface carries the clearance, so a segment
+//!    on it keeps clearance; `J` of the whole track never rises.
+//! 2. **Fillet** ([`fillet`]): each corner becomes a circular arc of radius `R`
+//!    tangent to both legs (tangent length `R tan(theta / 2)` for a heading change
+//!    `theta`). Where the tangent lengths of neighbouring corners (or a corner and an
+//!    end) overlap on a leg, the corners are merged: the two corners become one at
+//!    the crossing of the outer legs, or one corner is dropped, whichever straight
+//!    legs are passable (a further line-of-sight check; `J` may rise here, flyability
+//!    first). When nothing fits, the radius is shrunk to what the legs allow and the
+//!    constraint report names the violation. Every arc is sampled and checked for
+//!    passable cells; an arc that is not is shrunk (halved, down to the bare corner)
+//!    and the report shows the smaller radius.
+//! 3. **Profile** ([`profile`]): legs are sampled at most one cell apart, arcs at at
+//!    most one cell and 5 degrees per step; `z = surface.height_at`, then the chord
+//!    between samples is lifted where it dips below `clearance` over the fused
+//!    terrain, then a forward pass (`z_i >= z_{i-1} - tan(climb) ds`, the dive limit)
+//!    and a backward pass (`z_i >= z_{i+1} - tan(climb) ds`, the climb limit) that only
+//!    raise `z`: climb and dive hold on the 3D track and clearance only grows.
+//! 4. **Route** ([`route`]): the start, one corner per arc (the corner of its legs,
+//!    its radius, the arc's middle point) and the target; at most `L / (2R) + 2`
+//!    entries (`L` the flown horizontal length): beyond that the corners with the
+//!    smallest heading change are dropped. Route altitudes are raised so that the
+//!    straight 3D chord between consecutive route points is never below the flown
+//!    track and never steeper than the climb limit.
+//!
+//! Every loop over the input polls the [`RunControl`].
+
+pub mod fillet;
+pub mod profile;
+pub mod route;
+pub mod shortcut;
 
 use super::constraints::Limits;
 use super::control::{Canceled, RunControl};
@@ -46,19 +78,11 @@ pub fn make_flyable(
     limits: &Limits,
     ctl: &RunControl,
 ) -> Result<FlownTrack, Canceled> {
-    let _ = (turn_radius_m, limits);
     ctl.checkpoint()?;
-    let z: Vec<f64> = grid.iter().map(|p| space.surface.height_at(*p)).collect();
-    let mut route = Vec::new();
-    for i in 0..grid.len() {
-        let end = i == 0 || i + 1 == grid.len();
-        let turns = !end && {
-            let (u, v) = (grid[i] - grid[i - 1], grid[i + 1] - grid[i]);
-            u.perp(&v).abs() > 1e-9 * u.norm() * v.norm()
-        };
-        if end || turns {
-            route.push(RouteCorner { at: grid[i], z: z[i], turn_radius_m: None, point_index: i });
-        }
-    }
-    Ok(FlownTrack { points: grid.to_vec(), z, route })
+    let short = shortcut::shortcut(space, grid, ctl)?;
+    let corners = fillet::fit_corners(space, &short, turn_radius_m, ctl)?;
+    let sampled = profile::sample(space, &corners, ctl)?;
+    let z = profile::altitudes(space, &sampled.points, limits, ctl)?;
+    let route = route::route(&sampled, &z, turn_radius_m, limits, ctl)?;
+    Ok(FlownTrack { points: sampled.points, z, route })
 }

@@ -1,0 +1,80 @@
+//! The route of a flown track: its ends and one corner per turn, with altitudes
+//! whose straight 3D chords stay above the flown track within the climb limit.
+
+use super::RouteCorner;
+use super::profile::{ArcMark, Sampled, limit_slopes};
+use crate::planning::constraints::Limits;
+use crate::planning::control::{Canceled, RunControl};
+use crate::terrain::grid::Point2;
+
+/// The most route entries a flown track of horizontal length `length` may have at
+/// turn radius `radius`: one per `2 R` plus the ends.
+pub fn max_entries(length: f64, radius: f64) -> usize {
+    if radius > 0.0 { (length / (2.0 * radius)).floor() as usize + 2 } else { usize::MAX }
+}
+
+/// Altitude of the chord `a -> b` (altitudes `za`, `zb`) over the horizontal
+/// projection of `p` onto it (clamped to the chord).
+pub fn chord_altitude(a: Point2, za: f64, b: Point2, zb: f64, p: Point2) -> f64 {
+    let d = b - a;
+    let len2 = d.norm_squared();
+    let t = if len2 > 0.0 { ((p - a).dot(&d) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    za + (zb - za) * t
+}
+
+/// Drops the corners with the smallest heading change until `arcs` fits in
+/// `keep` entries.
+fn fewest_arcs(arcs: &[ArcMark], keep: usize) -> Vec<ArcMark> {
+    let mut arcs = arcs.to_vec();
+    while arcs.len() > keep {
+        let Some(i) = (0..arcs.len()).min_by(|&a, &b| arcs[a].turn.total_cmp(&arcs[b].turn)) else { break };
+        arcs.remove(i);
+    }
+    arcs
+}
+
+/// The route of the sampled track `s` with altitudes `z` (see the module doc of
+/// [`super`]). Polls `ctl` once per route leg.
+///
+/// # Errors
+/// [`Canceled`].
+pub fn route(
+    s: &Sampled,
+    z: &[f64],
+    radius: f64,
+    limits: &Limits,
+    ctl: &RunControl,
+) -> Result<Vec<RouteCorner>, Canceled> {
+    let (Some(&start), Some(&end)) = (s.points.first(), s.points.last()) else { return Ok(Vec::new()) };
+    let last = s.points.len() - 1;
+    let length: f64 = s.points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+    let keep = max_entries(length, radius).saturating_sub(2);
+    let mut route = vec![RouteCorner { at: start, z: z[0], turn_radius_m: None, point_index: 0 }];
+    for a in fewest_arcs(&s.arcs, keep) {
+        route.push(RouteCorner {
+            at: a.corner,
+            z: z[a.mid_index],
+            turn_radius_m: Some(a.radius),
+            point_index: a.mid_index,
+        });
+    }
+    if last > 0 {
+        route.push(RouteCorner { at: end, z: z[last], turn_radius_m: None, point_index: last });
+    }
+    for i in 0..route.len().saturating_sub(1) {
+        ctl.checkpoint()?;
+        let (a, b) = (route[i], route[i + 1]);
+        let deficit = (a.point_index..=b.point_index)
+            .map(|k| z[k] - chord_altitude(a.at, a.z, b.at, b.z, s.points[k]))
+            .fold(0.0, f64::max);
+        route[i].z += deficit;
+        route[i + 1].z += deficit;
+    }
+    let at: Vec<Point2> = route.iter().map(|c| c.at).collect();
+    let mut heights: Vec<f64> = route.iter().map(|c| c.z).collect();
+    limit_slopes(&at, &mut heights, limits.max_climb_deg.to_radians().tan());
+    for (c, h) in route.iter_mut().zip(heights) {
+        c.z = h;
+    }
+    Ok(route)
+}
