@@ -6,7 +6,10 @@
 //! flown track within the climb limit. A case the smoothing cannot make flyable must
 //! have the broken limit named in its report.
 
+use std::cell::Cell;
+
 use proptest::prelude::*;
+use proptest::test_runner::TestRunner;
 use uav_planner::planning::mission::{Mission, turn_radius_m};
 use uav_planner::planning::result::Track;
 use uav_planner::planning::{PlanOptions, PlanningSpace, RunControl, build_space, plan_mission};
@@ -108,22 +111,22 @@ fn check_route(m: &Mission, t: &Track, radius: f64) -> Result<(), TestCaseError>
 fn mission_json(
     start: (f64, f64),
     target: (f64, f64),
-    threats: &[(f64, f64, f64)],
-    zone: Option<(f64, f64)>,
+    threats: &[(f64, f64, f64, f64)],
+    zones: &[(f64, f64, f64)],
     v: f64,
 ) -> Mission {
     let threats: Vec<_> = threats
         .iter()
-        .map(|&(x, y, r)| serde_json::json!({"center": {"x": x, "y": y}, "radius_m": r, "weight": 1.0}))
+        .map(|&(x, y, r, w)| serde_json::json!({"center": {"x": x, "y": y}, "radius_m": r, "weight": w}))
         .collect();
     let zones: Vec<_> =
-        zone.iter().map(|&(x, y)| serde_json::json!({"center": {"x": x, "y": y}, "radius_m": 150.0})).collect();
+        zones.iter().map(|&(x, y, r)| serde_json::json!({"center": {"x": x, "y": y}, "radius_m": r})).collect();
     serde_json::from_value(serde_json::json!({
         "target": {"x": target.0, "y": target.1},
         "uavs": [{"id": "u1", "start": {"x": start.0, "y": start.1}, "speed_mps": [v * 0.8, v]}],
         "threats": threats,
         "no_fly_zones": zones,
-        "planner": {"algorithm": "astar"},
+        "planner": {"algorithm": "optimal"},
         "constraints": {"clearance_m": 40.0, "max_climb_deg": 20.0},
         "coordination": {"holding": "none"}
     }))
@@ -131,40 +134,84 @@ fn mission_json(
 }
 
 fn bump() -> impl Strategy<Value = (f64, f64, f64, f64)> {
-    (0.0..1800.0, 0.0..1800.0, -80.0..250.0, 100.0..500.0)
+    (0.0..1800.0, 0.0..1800.0, -80.0..400.0, 100.0..400.0)
 }
 
 fn place() -> impl Strategy<Value = (f64, f64)> {
     (60.0..1740.0, 60.0..1740.0)
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, rng_seed: proptest::test_runner::RngSeed::Fixed(10), failure_persistence: None, ..ProptestConfig::default() })]
+/// One random case: terrain, ends, threats (the last near the middle of the way, so
+/// that most tracks turn), no-fly zones, speed.
+#[derive(Debug, Clone)]
+struct Case {
+    bumps: Vec<(f64, f64, f64, f64)>,
+    tilt: f64,
+    ends: ((f64, f64), (f64, f64)),
+    threats: Vec<(f64, f64, f64, f64)>,
+    zones: Vec<(f64, f64, f64)>,
+    speed: f64,
+}
 
-    #[test]
-    fn flown_tracks_hold_every_limit_at_every_point_or_name_it(
-        bumps in prop::collection::vec(bump(), 0..5),
-        tilt in -0.1f64..0.1,
-        (start, target) in (place(), place()).prop_filter("apart", |(a, b)| (a.0 - b.0).hypot(a.1 - b.1) > 600.0),
-        threats in prop::collection::vec((0.0..1800.0, 0.0..1800.0, 100.0..400.0), 0..3),
-        zone in prop::option::of(place()),
-        v in 25.0f64..35.0,
-    ) {
-        let grid = terrain(&bumps, tilt);
-        let m = mission_json(start, target, &threats, zone, v);
-        let Ok(result) = plan_mission(&grid, &m, &PlanOptions::default(), &RunControl::unattended()) else {
-            return Ok(()); // an end inside the zone, or no passable way: not this test's subject
-        };
-        let space = build_space(&grid, &m).unwrap();
-        let radius = turn_radius_m(v, m.constraints.max_bank_deg, m.constraints.min_turn_radius_m);
-        let t = &result.tracks[0];
-        for (name, worst) in broken_limits(&space, &m, t, radius) {
-            let named = if name == "impassable" { "clearance" } else { name };
-            prop_assert!(
-                name != "impassable" && t.constraints.violations.iter().any(|v| v.constraint == named),
-                "{name} broken ({worst}) but the report says {:?}", t.constraints.violations
-            );
-        }
-        check_route(&m, t, radius)?;
+fn case() -> impl Strategy<Value = Case> {
+    (
+        prop::collection::vec(bump(), 0..5),
+        -0.1f64..0.1,
+        (place(), place()).prop_filter("apart", |(a, b)| (a.0 - b.0).hypot(a.1 - b.1) > 600.0),
+        prop::collection::vec((0.0..1800.0, 0.0..1800.0, 150.0..500.0, 1.0..20.0), 0..4),
+        prop::collection::vec((0.0..1800.0, 0.0..1800.0, 80.0..300.0), 0..3),
+        (-200.0f64..200.0, -200.0f64..200.0, 200.0f64..500.0, 2.0f64..30.0),
+        25.0f64..35.0,
+    )
+        .prop_map(|(bumps, tilt, ends, mut threats, zones, (ox, oy, r, w), speed)| {
+            let ((sx, sy), (tx, ty)) = ends;
+            threats.push(((sx + tx) / 2.0 + ox, (sy + ty) / 2.0 + oy, r, w));
+            Case { bumps, tilt, ends, threats, zones, speed }
+        })
+}
+
+/// Plans `c` and checks its flown track; `Ok(Some(true))` when the track breaks a
+/// limit (named in its report), `Ok(None)` when the case has no plan.
+fn check_case(c: &Case) -> Result<Option<bool>, TestCaseError> {
+    let grid = terrain(&c.bumps, c.tilt);
+    let m = mission_json(c.ends.0, c.ends.1, &c.threats, &c.zones, c.speed);
+    let Ok(result) = plan_mission(&grid, &m, &PlanOptions::default(), &RunControl::unattended()) else {
+        return Ok(None); // an end inside a zone, or no passable way: not this test's subject
+    };
+    let space = build_space(&grid, &m).unwrap();
+    let radius = turn_radius_m(c.speed, m.constraints.max_bank_deg, m.constraints.min_turn_radius_m);
+    let t = &result.tracks[0];
+    let broken = broken_limits(&space, &m, t, radius);
+    for (name, worst) in &broken {
+        prop_assert!(
+            *name != "impassable" && t.constraints.violations.iter().any(|v| v.constraint == *name),
+            "{name} broken ({worst}) but the report says {:?}",
+            t.constraints.violations
+        );
     }
+    check_route(&m, t, radius)?;
+    Ok(Some(!broken.is_empty()))
+}
+
+#[test]
+fn flown_tracks_hold_every_limit_at_every_point_or_name_it() {
+    let config = ProptestConfig {
+        cases: 48,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(10),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    };
+    let (planned, unflyable) = (Cell::new(0usize), Cell::new(0usize));
+    TestRunner::new(config)
+        .run(&case(), |c| {
+            if let Some(broken) = check_case(&c)? {
+                planned.set(planned.get() + 1);
+                unflyable.set(unflyable.get() + usize::from(broken));
+            }
+            Ok(())
+        })
+        .unwrap();
+    // Tracks that cannot be made flyable are the rare exception.
+    assert!(planned.get() >= 30, "only {} cases planned", planned.get());
+    assert!(unflyable.get() * 10 <= planned.get(), "{} of {} tracks unflyable", unflyable.get(), planned.get());
 }

@@ -1,6 +1,7 @@
 //! Corner fillets: circular arcs tangent to both legs of a corner, and the fitting
 //! of neighbouring corners whose tangent lengths overlap on a leg.
 
+use super::shortcut::passable_line;
 use crate::planning::control::{Canceled, RunControl};
 use crate::planning::space::PlanningSpace;
 use crate::terrain::grid::Point2;
@@ -76,9 +77,19 @@ pub fn arc_points(f: &Fillet, step: f64) -> Vec<Point2> {
         .collect()
 }
 
-/// Whether the straight segment `a -> b` is on passable cells at every sample.
+/// Whether the straight segment `a -> b` crosses passable cells only.
 fn clear(space: &PlanningSpace, a: Point2, b: Point2) -> bool {
-    space.surface.profile(a, b).1 == 0
+    space.surface.profile(a, b).1 == 0 && passable_line(space, a, b)
+}
+
+/// Whether the flown chords of the arc of `f` cross passable cells only.
+fn arc_clear(space: &PlanningSpace, f: &Fillet, step: f64) -> bool {
+    let mut from = f.enter;
+    arc_points(f, step).into_iter().all(|p| {
+        let ok = passable_line(space, from, p);
+        from = p;
+        ok
+    })
 }
 
 /// Tangent length of point `i` of `c` (0 at the ends).
@@ -205,7 +216,7 @@ pub fn fit_corners(
         let mut tries = 0;
         while c.radii[i] > 0.0 {
             let f = fillet(from, at, to, c.radii[i]);
-            if arc_points(&f, step).iter().all(|&p| space.surface.passable_at(p)) {
+            if arc_clear(space, &f, step) {
                 break;
             }
             tries += 1;

@@ -37,10 +37,58 @@ impl Prefix {
 }
 
 /// Whether the straight segment `a -> b` may replace a sub-path of cost `sub_cost`:
-/// every profile sample on a passable cell and its `J` not above `sub_cost`.
+/// every profile sample on a passable cell (`blocked == 0`), every cell it crosses
+/// passable ([`passable_line`]) and its `J` not above `sub_cost`.
 pub fn acceptable(space: &PlanningSpace, a: Point2, b: Point2, sub_cost: f64) -> bool {
     let s = space.segment(a, b);
-    s.blocked == 0 && space.combine(s.fuel, s.height, s.threat) <= sub_cost + J_TOLERANCE * sub_cost.abs().max(1.0)
+    s.blocked == 0
+        && space.combine(s.fuel, s.height, s.threat) <= sub_cost + J_TOLERANCE * sub_cost.abs().max(1.0)
+        && passable_line(space, a, b)
+}
+
+/// Whether every cell the straight segment `a -> b` passes through is passable
+/// (a grid traversal, so no corner of an impassable cell is clipped between
+/// samples). O(cells crossed).
+pub fn passable_line(space: &PlanningSpace, a: Point2, b: Point2) -> bool {
+    let s = &space.surface;
+    if s.passable().iter().all(|&p| p) {
+        return true;
+    }
+    let g = &s.fused;
+    let (o, dx, dy) = (g.origin(), g.dx(), g.dy());
+    let (ua, va) = ((a.x - o.x) / dx, (a.y - o.y) / dy);
+    let (du, dv) = ((b.x - a.x) / dx, (b.y - a.y) / dy);
+    let clamp = |x: f64, n: usize| (x.floor().max(0.0) as usize).min(n - 1);
+    let (mut c, mut r) = (clamp(ua, g.cols()), clamp(va, g.rows()));
+    let end = (clamp(ua + du, g.cols()), clamp(va + dv, g.rows()));
+    // Parameter (0..1 along the segment) of the next column and row boundary.
+    let next = |x: f64, d: f64| {
+        if d > 0.0 {
+            (x.floor() + 1.0 - x) / d
+        } else if d < 0.0 {
+            (x.floor() - x) / d
+        } else {
+            f64::INFINITY
+        }
+    };
+    let (mut tu, mut tv) = (next(ua, du), next(va, dv));
+    let (step_u, step_v) = (1.0 / du.abs(), 1.0 / dv.abs());
+    for _ in 0..=end.0.abs_diff(c) + end.1.abs_diff(r) + 2 {
+        if !s.is_passable(g.index(c, r)) {
+            return false;
+        }
+        if (c, r) == end {
+            return true;
+        }
+        if tu < tv {
+            c = if du > 0.0 { (c + 1).min(g.cols() - 1) } else { c.saturating_sub(1) };
+            tu += step_u;
+        } else {
+            r = if dv > 0.0 { (r + 1).min(g.rows() - 1) } else { r.saturating_sub(1) };
+            tv += step_v;
+        }
+    }
+    true
 }
 
 /// The shortcut polyline of `grid` (see the module doc of [`super`]): from each kept
