@@ -256,7 +256,5 @@ async fn result_schemas_match_the_core() {
         d.ends_with("timings_ms") || d.starts_with("tracks[0].holding") || d == "tracks[0].route[0].turn_radius_m"
     };
     let extra: Vec<&String> = documented.difference(&real).filter(|d| !optional(d)).collect();
-    // BASE10: the fleet stage fills threat_exposure_s; remove this allowance with it.
-    let extra: Vec<&String> = extra.into_iter().filter(|d| !d.contains("threat_exposure_s")).collect();
     assert!(extra.is_empty(), "documented fields the result does not have: {extra:?}");
 }

@@ -118,7 +118,7 @@ pub struct Arrival {
     pub rank: usize,
     /// Planned arrival time, seconds after the common start; `None` when infeasible.
     pub arrival_time_s: Option<f64>,
-    /// Speed to fly, `track_length_m / arrival_time_s` (within `speed_mps`);
+    /// Speed to fly, `track_length_m / (arrival_time_s - launch - hold_s)` (within `speed_mps`);
     /// `None` when infeasible.
     pub speed_mps: Option<f64>,
     /// The arrival window `[L / vmax, L / vmin]`, seconds.
@@ -172,7 +172,8 @@ pub struct Coordination {
     pub interval_s: Option<f64>,
     /// One entry per UAV, in input order.
     pub arrivals: Vec<Arrival>,
-    /// Why it is infeasible; empty unless `state` is `infeasible`.
+    /// Why it is infeasible (or, from the fleet stage, why a holding pattern or a
+    /// separation could not be made); empty otherwise.
     pub conflicts: Vec<Conflict>,
     /// The pair of UAVs that came closest along the timed tracks (`None` for one
     /// UAV, and from [`coordinate`], which has no tracks).
@@ -253,7 +254,19 @@ pub struct ResolutionStep {
 /// output (at most `2n` conflicts of bounded size; window pairs are counted).
 pub fn coordinate(request: &CoordinationRequest) -> Result<Coordination, CoordinationError> {
     error::validate(request)?;
-    Ok(solve::solve(request))
+    Ok(solve::solve(request, &[]))
+}
+
+/// [`coordinate`] with launch times: UAV `i` takes off at `launch_s[i]` seconds
+/// (missing entries are 0), so its arrival window is
+/// `launch_i + [L_i / vmax_i, L_i / vmin_i]` and its speed `L_i / (arrival_i -
+/// launch_i)`; the states are the same as without launch times.
+///
+/// # Errors
+/// As [`coordinate`].
+pub fn coordinate_launched(request: &CoordinationRequest, launch_s: &[f64]) -> Result<Coordination, CoordinationError> {
+    error::validate(request)?;
+    Ok(solve::solve(request, launch_s))
 }
 
 #[cfg(test)]

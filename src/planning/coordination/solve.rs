@@ -34,12 +34,16 @@ struct AnchorRange {
     scale: f64,
 }
 
-/// Solves a validated request. O(n^2) time, O(n) memory and output.
-pub(super) fn solve(request: &CoordinationRequest) -> Coordination {
+/// Solves a validated request, UAV `i` taking off at `launch_s[i]` (zeros for
+/// [`coordinate`](super::coordinate)). O(n^2) time, O(n) memory and output.
+pub(super) fn solve(request: &CoordinationRequest, launch_s: &[f64]) -> Coordination {
     let uavs = &request.uavs;
-    let windows: Vec<Window> = uavs
-        .iter()
-        .map(|u| Window { earliest: u.track_length_m / u.speed_mps.max, latest: u.track_length_m / u.speed_mps.min })
+    let launch = |i: usize| launch_s.get(i).copied().unwrap_or(0.0);
+    let windows: Vec<Window> = (uavs.iter().enumerate())
+        .map(|(i, u)| Window {
+            earliest: launch(i) + u.track_length_m / u.speed_mps.max,
+            latest: launch(i) + u.track_length_m / u.speed_mps.min,
+        })
         .collect();
     // `order[r]` is the input index of the UAV at rank r (0-based); stable sort
     // keeps input order on ties.
@@ -101,7 +105,7 @@ pub(super) fn solve(request: &CoordinationRequest) -> Coordination {
             uav_id: u.id.clone(),
             rank: rank_of[i] + 1,
             arrival_time_s: times[i],
-            speed_mps: times[i].map(|t| (u.track_length_m / t).clamp(u.speed_mps.min, u.speed_mps.max)),
+            speed_mps: times[i].map(|t| (u.track_length_m / (t - launch(i))).clamp(u.speed_mps.min, u.speed_mps.max)),
             window_s: Interval { min: windows[i].earliest, max: windows[i].latest },
             hold_s: 0.0,
         })

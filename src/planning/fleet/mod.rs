@@ -2,16 +2,29 @@
 //! holding, timed tracks, threat exposure, and separation between every pair of
 //! UAVs, with the steps taken to resolve conflicts.
 //!
-//! BASE STUB: the paper's coordination of the flown lengths (launch times and
-//! holding ignored), each track timed at its coordinated speed, no separation
-//! check. Replaced by the fleet stage.
+//! Order: the paper's coordination over the flown lengths with launch times
+//! ([`coordinate_tracks`]); holding when the windows do not meet and
+//! `coordination.holding` allows it ([`fleet_holding`]); the tracks timed at their
+//! speeds ([`timing`]); the separation check and its resolution ([`deconflict`]);
+//! the threat exposure of the final timed tracks ([`exposure`]).
+
+mod deconflict;
+pub mod exposure;
+pub mod holding;
+mod resolve;
+pub mod separation;
+pub mod timing;
 
 use super::control::RunControl;
-use super::coordination::{Coordination, CoordinationRequest, CoordinationState, CoordinationUav, coordinate};
-use super::mission::Mission;
+use super::coordination::{
+    Conflict, ConflictKind, Coordination, CoordinationRequest, CoordinationState, CoordinationUav, ResolutionAction,
+    ResolutionStep, coordinate_launched,
+};
+use super::mission::{Holding, Mission, turn_radius_m};
 use super::plan::PlanError;
 use super::result::Track;
 use super::space::PlanningSpace;
+use super::threat::Threat;
 use super::validate::FieldError;
 use crate::terrain::grid::Grid;
 
@@ -29,32 +42,88 @@ pub fn fly_fleet(
     tracks: &mut [Track],
     ctl: &RunControl,
 ) -> Result<Coordination, PlanError> {
-    let _ = (terrain, space);
     ctl.checkpoint()?;
-    let coordination = coordinate_tracks(mission, tracks)?;
-    for (t, a) in tracks.iter_mut().zip(&coordination.arrivals) {
-        let speed = match (coordination.state, a.speed_mps) {
-            (CoordinationState::Infeasible, _) | (_, None) => t.length_m / a.window_s.min,
-            (_, Some(v)) => v,
-        };
-        t.speed_mps = speed;
-        let mut s = 0.0;
-        let mut times = Vec::with_capacity(t.points.len());
-        for i in 0..t.points.len() {
-            if i > 0 {
-                let (p, q) = (&t.points[i - 1], &t.points[i]);
-                s += ((q.x - p.x).powi(2) + (q.y - p.y).powi(2) + (q.z - p.z).powi(2)).sqrt();
-            }
-            times.push(t.launch_time_s + s / speed);
-        }
-        for (p, ts) in t.points.iter_mut().zip(&times) {
-            p.t_s = *ts;
-        }
-        for r in t.route.iter_mut() {
-            r.t_s = times.get(r.at_point).copied().unwrap_or(t.launch_time_s);
-        }
+    let threats: Vec<Threat> = mission.threats.iter().enumerate().map(|(i, t)| Threat::from_spec(i, t)).collect();
+    let mut coordination = coordinate_tracks(mission, tracks)?;
+    let holds_allowed = mission.coordination.holding == Holding::Allow && tracks.len() > 1;
+    if coordination.state != CoordinationState::Simultaneous && holds_allowed {
+        fleet_holding(terrain, space, mission, &threats, tracks, &mut coordination, ctl)?;
+    }
+    for ((t, a), u) in tracks.iter_mut().zip(&coordination.arrivals).zip(&mission.uavs) {
+        t.speed_mps =
+            a.speed_mps.filter(|_| coordination.state != CoordinationState::Infeasible).unwrap_or(u.speed_mps.max);
+        timing::time_track(t);
+    }
+    deconflict::deconflict(space, mission, tracks, &mut coordination, ctl)?;
+    for t in tracks.iter_mut() {
+        ctl.checkpoint()?;
+        t.threat_exposure_s = exposure::threat_exposure(t, &threats);
     }
     Ok(coordination)
+}
+
+/// Makes the arrival simultaneous at `t* = max_i E_i` by holding: every UAV whose
+/// window ends before `t*` flies its slowest speed and orbits at the first
+/// holding site back from the target ([`holding::find_site`]) for the rest. When
+/// one of them has no site, nothing changes but a conflict naming it.
+///
+/// # Errors
+/// [`PlanError::Canceled`].
+pub fn fleet_holding(
+    terrain: &Grid,
+    space: &PlanningSpace,
+    mission: &Mission,
+    threats: &[Threat],
+    tracks: &mut [Track],
+    coordination: &mut Coordination,
+    ctl: &RunControl,
+) -> Result<(), PlanError> {
+    let t_star = coordination.arrivals.iter().map(|a| a.window_s.min).fold(f64::NEG_INFINITY, f64::max);
+    let c = &mission.constraints;
+    let mut patterns = vec![None; tracks.len()];
+    for (i, (t, a)) in tracks.iter().zip(&coordination.arrivals).enumerate() {
+        if a.window_s.max >= t_star {
+            continue;
+        }
+        let u = &mission.uavs[i];
+        let radius = turn_radius_m(u.speed_mps.min, c.max_bank_deg, c.min_turn_radius_m);
+        let Some(site) = holding::find_site(space, mission, threats, t, radius, ctl)? else {
+            let last = coordination.arrivals.iter().position(|x| x.window_s.min == t_star).unwrap_or(0);
+            coordination.conflicts.push(Conflict {
+                uav_ids: vec![u.id.clone(), mission.uavs[last].id.clone()],
+                kind: ConflictKind::DisjointWindows,
+                pair_count: 0,
+                detail: format!("holding: {}", holding::no_site_reason(t, radius)),
+            });
+            return Ok(());
+        };
+        patterns[i] = Some(holding::pattern(terrain, &site, radius, t_star - a.window_s.max));
+    }
+    for (i, (t, a)) in tracks.iter_mut().zip(coordination.arrivals.iter_mut()).enumerate() {
+        let u = &mission.uavs[i];
+        a.arrival_time_s = Some(t_star);
+        t.holding = patterns[i];
+        a.hold_s = t.holding.map_or(0.0, |h| h.hold_s);
+        let speed = t.length_m / (t_star - t.launch_time_s - a.hold_s);
+        a.speed_mps = Some(speed.clamp(u.speed_mps.min, u.speed_mps.max));
+        if let Some(h) = t.holding {
+            coordination.resolution.push(ResolutionStep {
+                action: ResolutionAction::Holding,
+                uav_id: u.id.clone(),
+                from_uav_id: None,
+                amount: h.hold_s,
+                detail: format!(
+                    "holds {:.1} s on an orbit of radius {:.0} m at track point {} (centre ({:.0}, {:.0}), \
+                     altitude {:.0} m) so that every UAV arrives at {t_star:.1} s",
+                    h.hold_s, h.radius_m, h.at_point, h.center.x, h.center.y, h.z
+                ),
+            });
+        }
+    }
+    coordination.state = CoordinationState::Simultaneous;
+    coordination.interval_s = None;
+    coordination.conflicts.clear();
+    Ok(())
 }
 
 /// Coordinates the planned tracks. Every problem names a field of the mission (the
@@ -84,7 +153,9 @@ pub fn coordinate_tracks(mission: &Mission, tracks: &[Track]) -> Result<Coordina
             .collect(),
         interval_s: mission.coordination.interval_for(&mission.uavs),
     };
-    coordinate(&request).map_err(|e| PlanError::Invalid(FieldError::new(mission_field(&e.field), e.reason)))
+    let launches: Vec<f64> = mission.uavs.iter().map(|u| u.launch_time_s).collect();
+    coordinate_launched(&request, &launches)
+        .map_err(|e| PlanError::Invalid(FieldError::new(mission_field(&e.field), e.reason)))
 }
 
 /// The mission's path of a coordination request's field: `interval_s` is under

@@ -1,0 +1,175 @@
+//! Separation after coordination and holding: check every pair, resolve each
+//! conflict in order (launch delay, altitude layer), report the closest approach
+//! and name what could not be resolved.
+
+use super::resolve::{altitude_layer, launch_delay, retime_layered};
+use super::separation::{Encounter, PairCheck, PairResult, check_all};
+use super::timing::{Flight, arrival_time};
+use crate::planning::control::{Canceled, RunControl};
+use crate::planning::coordination::{
+    ClosestApproach, Conflict, ConflictKind, Coordination, CoordinationState, ResolutionAction, ResolutionStep,
+};
+use crate::planning::mission::Mission;
+use crate::planning::result::Track;
+use crate::planning::space::PlanningSpace;
+use crate::planning::track::{check_points, limits_at};
+
+/// Checks the separation of every pair of timed `tracks` and resolves conflicts
+/// (not when the coordination is already infeasible: there are no arrival times
+/// to keep); sets `closest_approach`, appends the steps to `resolution`, and makes
+/// the state infeasible with a [`ConflictKind::LossOfSeparation`] conflict per
+/// pair left in conflict. A track whose altitudes changed gets its constraint
+/// report re-checked at its speed.
+///
+/// # Errors
+/// [`Canceled`].
+pub fn deconflict(
+    space: &PlanningSpace,
+    mission: &Mission,
+    tracks: &mut [Track],
+    coordination: &mut Coordination,
+    ctl: &RunControl,
+) -> Result<(), Canceled> {
+    let n = tracks.len();
+    let sep = mission.coordination.separation;
+    let mut given_up: Vec<(usize, usize)> = Vec::new();
+    let resolvable = coordination.state != CoordinationState::Infeasible;
+    for _round in 0..(4 * n * n + 4) {
+        let flights: Vec<Flight> = tracks.iter().map(Flight::of).collect();
+        let checks = check_all(&flights, &sep, ctl)?;
+        let Some(&((a, b), _)) = checks.iter().find(|(p, c)| c.conflict.is_some() && !given_up.contains(p)) else {
+            break;
+        };
+        if !resolvable {
+            given_up.push((a, b));
+            continue;
+        }
+        let rank = |i: usize| coordination.arrivals[i].rank;
+        let (k, o) = if rank(b) >= rank(a) { (b, a) } else { (a, b) };
+        match resolve_pair(space, mission, tracks, (k, o), ctl)? {
+            Some(step) => coordination.resolution.push(step),
+            None => given_up.push((a, b)),
+        }
+    }
+    if resolvable {
+        sync_arrivals(tracks, coordination);
+    }
+    let flights: Vec<Flight> = tracks.iter().map(Flight::of).collect();
+    let checks = check_all(&flights, &sep, ctl)?;
+    coordination.closest_approach = closest(mission, &checks, &sep);
+    let lost: Vec<Conflict> = checks.iter().filter_map(|(p, c)| loss_of_separation(mission, *p, c)).collect();
+    if !lost.is_empty() {
+        coordination.state = CoordinationState::Infeasible;
+        coordination.interval_s = None;
+        for a in coordination.arrivals.iter_mut() {
+            a.arrival_time_s = None;
+            a.speed_mps = None;
+        }
+        coordination.conflicts.extend(lost);
+    }
+    Ok(())
+}
+
+/// The arrivals as flown: time at the target, speed and hold of every track.
+fn sync_arrivals(tracks: &[Track], coordination: &mut Coordination) {
+    for (t, a) in tracks.iter().zip(coordination.arrivals.iter_mut()) {
+        a.arrival_time_s = Some(arrival_time(t));
+        a.speed_mps = Some(t.speed_mps);
+        a.hold_s = t.holding.map_or(0.0, |h| h.hold_s);
+    }
+}
+
+/// Tries the steps on UAV `k` against UAV `o`; applies the first that works.
+fn resolve_pair(
+    space: &PlanningSpace,
+    mission: &Mission,
+    tracks: &mut [Track],
+    (k, o): (usize, usize),
+    ctl: &RunControl,
+) -> Result<Option<ResolutionStep>, Canceled> {
+    let (id, from) = (mission.uavs[k].id.clone(), Some(mission.uavs[o].id.clone()));
+    if let Some((t, delay)) = launch_delay(tracks, k, mission, ctl)? {
+        tracks[k] = t;
+        let detail = format!(
+            "launches {delay:.1} s later (at {:.1} s) and flies {:.2} m/s, keeping its arrival time",
+            tracks[k].launch_time_s, tracks[k].speed_mps
+        );
+        return Ok(Some(ResolutionStep {
+            action: ResolutionAction::LaunchDelay,
+            uav_id: id,
+            from_uav_id: from,
+            amount: delay,
+            detail,
+        }));
+    }
+    // The later-ranked UAV first; the other when the later one cannot fly higher in time.
+    for (k, o) in [(k, o), (o, k)] {
+        if let Some(step) = layer(space, mission, tracks, (k, o), ctl)? {
+            return Ok(Some(step));
+        }
+    }
+    Ok(None)
+}
+
+/// (b) on UAV `k` against UAV `o`, applied when it works.
+fn layer(
+    space: &PlanningSpace,
+    mission: &Mission,
+    tracks: &mut [Track],
+    (k, o): (usize, usize),
+    ctl: &RunControl,
+) -> Result<Option<ResolutionStep>, Canceled> {
+    let (id, from) = (mission.uavs[k].id.clone(), Some(mission.uavs[o].id.clone()));
+    let Some((t, raise)) = altitude_layer(tracks, k, o, mission) else { return Ok(None) };
+    let Some(shift) = retime_layered(tracks, k, t, mission) else { return Ok(None) };
+    tracks[k].constraints = check_points(space, &tracks[k].points, &limits_at(mission, tracks[k].speed_mps), ctl)?;
+    let later = if shift > 0.0 { format!("; every arrival moves {shift:.2} s later") } else { String::new() };
+    let detail = format!(
+        "flies {raise:.0} m higher where it comes within {:.0} m of '{}' horizontally (ramps at the climb limit), \
+         at {:.2} m/s{later}",
+        mission.coordination.separation.horizontal_m, mission.uavs[o].id, tracks[k].speed_mps
+    );
+    Ok(Some(ResolutionStep {
+        action: ResolutionAction::AltitudeLayer,
+        uav_id: id,
+        from_uav_id: from,
+        amount: raise,
+        detail,
+    }))
+}
+
+/// The pair with the least separation ratio, in mission order.
+fn closest(
+    mission: &Mission,
+    checks: &[PairResult],
+    sep: &crate::planning::mission::Separation,
+) -> Option<ClosestApproach> {
+    let best = checks
+        .iter()
+        .filter_map(|(p, c)| c.closest.map(|e| (*p, e)))
+        .min_by(|x, y| x.1.ratio(sep).total_cmp(&y.1.ratio(sep)))?;
+    let ((a, b), e): ((usize, usize), Encounter) = best;
+    Some(ClosestApproach {
+        horizontal_m: e.horizontal_m,
+        vertical_m: e.vertical_m,
+        uav_ids: [mission.uavs[a].id.clone(), mission.uavs[b].id.clone()],
+        t_s: e.t_s,
+    })
+}
+
+/// The conflict naming a pair still in conflict: where and when.
+fn loss_of_separation(mission: &Mission, (a, b): (usize, usize), c: &PairCheck) -> Option<Conflict> {
+    let (first, last) = c.conflict?;
+    let (ia, ib) = (&mission.uavs[a].id, &mission.uavs[b].id);
+    Some(Conflict {
+        uav_ids: vec![ia.clone(), ib.clone()],
+        kind: ConflictKind::LossOfSeparation,
+        pair_count: 1,
+        detail: format!(
+            "'{ia}' and '{ib}' are closer than the separation from {:.1} s to {:.1} s; at {:.1} s '{ia}' is at \
+             ({:.0}, {:.0}, {:.0}) with '{ib}' {:.0} m away horizontally and {:.0} m vertically; neither a launch \
+             delay nor an altitude layer separated them",
+            first.t_s, last.t_s, first.t_s, first.at[0], first.at[1], first.at[2], first.horizontal_m, first.vertical_m
+        ),
+    })
+}

@@ -1,0 +1,222 @@
+//! The resolution steps for a loss of separation, tried in order on the
+//! later-ranked UAV of the pair: (a) a launch delay within its window (arrival time
+//! unchanged, flown faster or held less), (b) an altitude layer over the
+//! conflicting stretch with ramps at the climb limit.
+
+use super::separation::{SAMPLE_STEP_S, check_pair, encounter};
+use super::timing::{Flight, arrival_time, time_track};
+use crate::planning::control::{Canceled, RunControl};
+use crate::planning::mission::{Mission, UavSpec};
+use crate::planning::result::{Track, TrackPoint};
+
+/// Launch delays tried, as fractions of the largest one the window allows.
+const DELAY_STEPS: usize = 8;
+/// Extra metres on top of the vertical separation when layering (rounding margin).
+const LAYER_MARGIN_M: f64 = 1.0;
+/// Share of the climb limit the layer ramps use (rounding margin).
+const RAMP_SHARE: f64 = 0.999;
+
+/// Re-times `track` to take off at `launch` and still reach the target at
+/// `arrival`: flown at `L / (arrival - launch - hold)` within the UAV's speed range;
+/// a UAV with a holding pattern flies its slowest speed and holds less first.
+/// `None` when no speed in range does it.
+pub fn retime(track: &mut Track, uav: &UavSpec, arrival: f64, launch: f64) -> Option<()> {
+    let (v, len) = (uav.speed_mps, track.length_m);
+    let budget = arrival - launch;
+    let hold = if track.holding.is_some() { (budget - len / v.min).max(0.0) } else { 0.0 };
+    let speed = len / (budget - hold);
+    let tol = 1e-9 * v.max;
+    if !(speed.is_finite() && speed > 0.0 && speed >= v.min - tol && speed <= v.max + tol) {
+        return None;
+    }
+    track.launch_time_s = launch;
+    track.speed_mps = speed.clamp(v.min, v.max);
+    if let Some(h) = track.holding.as_mut() {
+        h.hold_s = hold;
+    }
+    time_track(track);
+    Some(())
+}
+
+/// Whether `track` (as UAV `k`) is separated from every other track.
+fn separated_from_all(
+    tracks: &[Track],
+    k: usize,
+    candidate: &Track,
+    mission: &Mission,
+    ctl: &RunControl,
+) -> Result<bool, Canceled> {
+    let f = Flight::of(candidate);
+    for (j, other) in tracks.iter().enumerate() {
+        if j != k && check_pair(&f, &Flight::of(other), &mission.coordination.separation, ctl)?.conflict.is_some() {
+            return Ok(false);
+        }
+    }
+    Ok(true)
+}
+
+/// (a) The smallest of [`DELAY_STEPS`] launch delays of UAV `k` (up to the
+/// largest its speed range allows with its arrival time kept) after which it is
+/// separated from every other UAV: the re-timed track and the delay.
+///
+/// # Errors
+/// [`Canceled`].
+pub fn launch_delay(
+    tracks: &[Track],
+    k: usize,
+    mission: &Mission,
+    ctl: &RunControl,
+) -> Result<Option<(Track, f64)>, Canceled> {
+    let (t, uav) = (&tracks[k], &mission.uavs[k]);
+    let arrival = arrival_time(t);
+    let largest = arrival - t.launch_time_s - t.length_m / uav.speed_mps.max;
+    if largest <= 1e-9 * arrival.abs().max(1.0) {
+        return Ok(None);
+    }
+    for step in 1..=DELAY_STEPS {
+        let delay = largest * step as f64 / DELAY_STEPS as f64;
+        let mut c = t.clone();
+        if retime(&mut c, uav, arrival, t.launch_time_s + delay).is_some()
+            && separated_from_all(tracks, k, &c, mission, ctl)?
+        {
+            return Ok(Some((c, delay)));
+        }
+    }
+    Ok(None)
+}
+
+/// The points of UAV `k`'s track (and whether its holding orbit) that are within
+/// the horizontal separation of UAV `o` at some sampled instant, and the largest
+/// height of `o` above `k` there.
+fn conflicting_stretch(k: &Flight, track: &Track, o: &Flight, horizontal_m: f64) -> (Vec<bool>, f64) {
+    let n = track.points.len();
+    let mut marked = vec![false; n];
+    let mut above = f64::NEG_INFINITY;
+    let times = k.times();
+    for i in 0..n.saturating_sub(1) {
+        let (t0, t1) = (times[i], times[i + 1]);
+        let steps = ((t1 - t0) / SAMPLE_STEP_S).ceil().max(1.0) as usize;
+        for s in 0..=steps {
+            let t = t0 + (t1 - t0) * s as f64 / steps as f64;
+            let (Some(e), Some(q)) = (encounter(k, o, t), o.position(t)) else { continue };
+            if e.horizontal_m < horizontal_m {
+                marked[i] = true;
+                marked[i + 1] = true;
+                above = above.max(q[2] - e.at[2]);
+            }
+        }
+    }
+    (marked, above)
+}
+
+/// The lowest altitudes at or above `raised` whose slope between consecutive
+/// points stays within `tan_limit` (horizontal), keeping the original `z` where it
+/// is higher: two passes of a slope-limited upper envelope.
+fn ramped(p: &[TrackPoint], raised: &[f64], tan_limit: f64) -> Vec<f64> {
+    let mut z = raised.to_vec();
+    let run = |i: usize| ((p[i].x - p[i - 1].x).powi(2) + (p[i].y - p[i - 1].y).powi(2)).sqrt();
+    for i in 1..z.len() {
+        z[i] = z[i].max(z[i - 1] - tan_limit * run(i));
+    }
+    for i in (1..z.len()).rev() {
+        z[i - 1] = z[i - 1].max(z[i] - tan_limit * run(i));
+    }
+    z
+}
+
+/// Moves the route points up with the track: each by the largest raise of the
+/// track points between its neighbours, so the chords stay above the track.
+fn raise_route(track: &mut Track, old_z: &[f64]) {
+    let ats: Vec<usize> = track.route.iter().map(|r| r.at_point).collect();
+    let last = track.points.len().saturating_sub(1);
+    for (j, r) in track.route.iter_mut().enumerate() {
+        let lo = if j == 0 { 0 } else { ats[j - 1].min(last) };
+        let hi = ats.get(j + 1).copied().unwrap_or(last).min(last);
+        let (lo, hi) = (lo.min(hi), lo.max(hi));
+        let delta = (lo..=hi).map(|i| track.points[i].z - old_z[i]).fold(0.0, f64::max);
+        r.z += delta;
+    }
+}
+
+/// (b) UAV `k` raised over the stretch where it comes within the horizontal
+/// separation of UAV `o`, by the vertical separation (plus [`LAYER_MARGIN_M`])
+/// above `o` there and at least the vertical separation, with ramps at the climb
+/// limit, and the raise; the track is not re-timed ([`retime_layered`]). `None`
+/// when nothing conflicts horizontally or the raise breaks `max_altitude_m`.
+pub fn altitude_layer(tracks: &[Track], k: usize, o: usize, mission: &Mission) -> Option<(Track, f64)> {
+    let (t, sep) = (&tracks[k], &mission.coordination.separation);
+    let (fk, fo) = (Flight::of(t), Flight::of(&tracks[o]));
+    let (marked, above) = conflicting_stretch(&fk, t, &fo, sep.horizontal_m);
+    if !marked.iter().any(|m| *m) {
+        return None;
+    }
+    let amount = above.max(0.0) + sep.vertical_m + LAYER_MARGIN_M;
+    let old_z: Vec<f64> = t.points.iter().map(|p| p.z).collect();
+    let raised: Vec<f64> = old_z.iter().zip(&marked).map(|(z, m)| if *m { z + amount } else { *z }).collect();
+    let tan_limit = (mission.constraints.max_climb_deg * RAMP_SHARE).to_radians().tan();
+    let z = ramped(&t.points, &raised, tan_limit);
+    if let Some(top) = mission.constraints.max_altitude_m
+        && z.iter().any(|z| *z > top)
+    {
+        return None;
+    }
+    let mut c = t.clone();
+    for (p, z) in c.points.iter_mut().zip(&z) {
+        p.agl_m += z - p.z;
+        p.z = *z;
+    }
+    raise_route(&mut c, &old_z);
+    if let Some(h) = c.holding.as_mut() {
+        h.z += z[h.at_point] - old_z[h.at_point];
+    }
+    c.length_m = super::timing::arc_lengths(&c).last().copied().unwrap_or(0.0);
+    Some((c, amount))
+}
+
+/// Puts the layered track `layered` of UAV `k` into `tracks`, re-timed to keep its
+/// arrival; when the longer track cannot be flown in time even at its top speed,
+/// every arrival moves later by the same amount (so simultaneous arrivals stay
+/// together and sequential ones keep their interval) and every track is re-timed.
+/// The shift in seconds (0 when none was needed), or `None` (nothing changed)
+/// when some UAV cannot fly its new time within its speed range.
+pub fn retime_layered(tracks: &mut [Track], k: usize, layered: Track, mission: &Mission) -> Option<f64> {
+    let arrival = arrival_time(&tracks[k]);
+    let mut c = layered;
+    let launch = c.launch_time_s;
+    if retime(&mut c, &mission.uavs[k], arrival, launch).is_some() {
+        tracks[k] = c;
+        return Some(0.0);
+    }
+    let hold = c.holding.map_or(0.0, |h| h.hold_s);
+    let shift = launch + hold + c.length_m / mission.uavs[k].speed_mps.max - arrival;
+    if !(shift > 0.0 && shift.is_finite()) {
+        return None;
+    }
+    let mut all: Vec<Track> = tracks.to_vec();
+    all[k] = c;
+    // `all[k]` still carries its old times (a failed re-timing leaves it as it was).
+    for (t, u) in all.iter_mut().zip(&mission.uavs) {
+        let (arrival, launch) = (arrival_time(t), t.launch_time_s);
+        retime(t, u, arrival + shift, launch)?;
+    }
+    tracks.clone_from_slice(&all);
+    Some(shift)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_envelope_keeps_the_slope_and_the_raise() {
+        let at =
+            |i: usize| TrackPoint { x: i as f64 * 10.0, y: 0.0, z: 0.0, lat: None, lon: None, agl_m: 0.0, t_s: 0.0 };
+        let pts: Vec<TrackPoint> = (0..11).map(at).collect();
+        let mut raised = vec![0.0; 11];
+        raised[5] = 30.0;
+        raised[9] = 5.0;
+        let z = ramped(&pts, &raised, 1.0);
+        assert_eq!(&z[1..=10], &[0.0, 0.0, 10.0, 20.0, 30.0, 20.0, 10.0, 0.0, 5.0, 0.0]);
+        assert!(z.windows(2).all(|w| (w[1] - w[0]).abs() <= 10.0 + 1e-9));
+    }
+}

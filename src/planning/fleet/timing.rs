@@ -1,0 +1,136 @@
+//! Timed tracks: every point's `t_s` at constant speed from the launch time, the
+//! holding included, and the position of a UAV at any instant.
+
+use crate::planning::result::{HoldingPattern, Track};
+
+/// The 3D distance along the track from its start to every point, metres.
+pub fn arc_lengths(track: &Track) -> Vec<f64> {
+    let mut s = Vec::with_capacity(track.points.len());
+    let mut acc = 0.0;
+    for (i, q) in track.points.iter().enumerate() {
+        if i > 0 {
+            let p = &track.points[i - 1];
+            acc += ((q.x - p.x).powi(2) + (q.y - p.y).powi(2) + (q.z - p.z).powi(2)).sqrt();
+        }
+        s.push(acc);
+    }
+    s
+}
+
+/// Sets `t_s` of every point and route point of `track` from its `speed_mps`,
+/// `launch_time_s` and `holding`: a point is reached at `launch + s / speed`,
+/// plus `hold_s` for the points after the holding point (the holding point itself
+/// carries the time the hold starts). Also sets `length_m` and the holding's
+/// `start_t_s`.
+pub fn time_track(track: &mut Track) {
+    let s = arc_lengths(track);
+    let speed = track.speed_mps;
+    let (at, hold) = track.holding.map_or((usize::MAX, 0.0), |h| (h.at_point, h.hold_s));
+    for (i, (p, si)) in track.points.iter_mut().zip(&s).enumerate() {
+        p.t_s = track.launch_time_s + si / speed + if i > at { hold } else { 0.0 };
+    }
+    if let Some(h) = track.holding.as_mut() {
+        h.start_t_s = track.points.get(h.at_point).map_or(track.launch_time_s, |p| p.t_s);
+    }
+    let times: Vec<f64> = track.points.iter().map(|p| p.t_s).collect();
+    for r in track.route.iter_mut() {
+        r.t_s = times.get(r.at_point).copied().unwrap_or(track.launch_time_s);
+    }
+    track.length_m = s.last().copied().unwrap_or(0.0);
+}
+
+/// When the UAV reaches the last point of its track (the target).
+pub fn arrival_time(track: &Track) -> f64 {
+    track.points.last().map_or(track.launch_time_s, |p| p.t_s)
+}
+
+/// A timed track, for positions at any instant: the UAV exists from its launch
+/// to its arrival; on its orbit while holding.
+#[derive(Debug, Clone)]
+pub struct Flight {
+    times: Vec<f64>,
+    points: Vec<[f64; 3]>,
+    holding: Option<Orbit>,
+}
+
+/// A holding orbit in time.
+#[derive(Debug, Clone, Copy)]
+struct Orbit {
+    at_point: usize,
+    start: f64,
+    end: f64,
+    center: [f64; 2],
+    z: f64,
+    /// Angular speed, radians per second, signed (positive: counter-clockwise).
+    omega: f64,
+}
+
+impl Flight {
+    /// The flight of a timed track (its `t_s` set by [`time_track`]).
+    pub fn of(track: &Track) -> Flight {
+        let times = track.points.iter().map(|p| p.t_s).collect();
+        let points = track.points.iter().map(|p| [p.x, p.y, p.z]).collect();
+        let holding = track.holding.map(|h| orbit_of(track, &h));
+        Flight { times, points, holding }
+    }
+
+    /// Take-off time.
+    pub fn start(&self) -> f64 {
+        self.times.first().copied().unwrap_or(0.0)
+    }
+
+    /// Arrival time at the target.
+    pub fn end(&self) -> f64 {
+        self.times.last().copied().unwrap_or(0.0)
+    }
+
+    /// The point times (for sampling).
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// Position at `t` (linear between points, on the orbit while holding); `None`
+    /// before launch and after arrival (not in the air). O(log n).
+    pub fn position(&self, t: f64) -> Option<[f64; 3]> {
+        if self.times.is_empty() || t < self.start() || t > self.end() {
+            return None;
+        }
+        if let Some(o) = self.holding
+            && t >= o.start
+            && t <= o.end
+        {
+            let p = self.points[o.at_point];
+            let a = o.omega * (t - o.start);
+            let (dx, dy) = (p[0] - o.center[0], p[1] - o.center[1]);
+            let (sin, cos) = a.sin_cos();
+            return Some([o.center[0] + dx * cos - dy * sin, o.center[1] + dx * sin + dy * cos, o.z]);
+        }
+        let i = self.times.partition_point(|&x| x <= t).clamp(1, self.times.len().max(2) - 1);
+        if self.times.len() == 1 {
+            return Some(self.points[0]);
+        }
+        let (t0, t1) = (self.times[i - 1], self.times[i]);
+        let (p, q) = (self.points[i - 1], self.points[i]);
+        let u = if t1 > t0 { ((t - t0) / (t1 - t0)).clamp(0.0, 1.0) } else { 1.0 };
+        Some([p[0] + u * (q[0] - p[0]), p[1] + u * (q[1] - p[1]), p[2] + u * (q[2] - p[2])])
+    }
+}
+
+/// The orbit of a holding pattern: it starts and ends at the holding point,
+/// turning towards the centre's side of the track.
+fn orbit_of(track: &Track, h: &HoldingPattern) -> Orbit {
+    let p = &track.points[h.at_point];
+    let q = track.points.get(h.at_point + 1).unwrap_or(p);
+    let (dx, dy) = (q.x - p.x, q.y - p.y);
+    let (cx, cy) = (h.center.x - p.x, h.center.y - p.y);
+    let left = dx * cy - dy * cx >= 0.0;
+    let omega = track.speed_mps / h.radius_m * if left { 1.0 } else { -1.0 };
+    Orbit {
+        at_point: h.at_point,
+        start: h.start_t_s,
+        end: h.start_t_s + h.hold_s,
+        center: [h.center.x, h.center.y],
+        z: h.z,
+        omega,
+    }
+}

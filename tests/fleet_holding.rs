@@ -1,0 +1,161 @@
+//! Holding and timed tracks (issue 10, items 4 and 6): a fleet whose windows do
+//! not meet arrives together when holding is allowed, on an orbit that keeps the
+//! turn radius, clearance and distance from threats; with `holding: none` the
+//! paper's state is kept; threat exposure matches an independent integration.
+
+use serde_json::{Value, json};
+use uav_planner::planning::coordination::{CoordinationState, ResolutionAction};
+use uav_planner::planning::mission::{Mission, turn_radius_m};
+use uav_planner::planning::result::{PlanResult, Track};
+use uav_planner::planning::{Grid, PlanOptions, Point2, RunControl, plan_mission};
+
+/// A 10 x 10 km terrain of 50 m cells: flat at 100 m with a 400 m hill in the
+/// south-east quarter.
+fn terrain() -> Grid {
+    let (n, d) = (200usize, 50.0);
+    let heights = (0..n * n)
+        .map(|i| {
+            let (x, y) = ((i % n) as f64 * d, (i / n) as f64 * d);
+            let r2 = (x - 7500.0).powi(2) + (y - 2500.0).powi(2);
+            100.0 + 400.0 * (-r2 / (2.0 * 800.0f64.powi(2))).exp()
+        })
+        .collect();
+    Grid::new(n, n, d, d, Point2::new(0.0, 0.0), heights).unwrap()
+}
+
+fn mission(holding: &str, threats: Value) -> Mission {
+    serde_json::from_value(json!({
+        "target": {"x": 9000.0, "y": 5000.0},
+        "uavs": [{"id": "near", "start": {"x": 6000.0, "y": 5000.0}},
+                 {"id": "far", "start": {"x": 500.0, "y": 5000.0}}],
+        "threats": threats,
+        "planner": {"algorithm": "astar"},
+        "coordination": {"holding": holding}
+    }))
+    .unwrap()
+}
+
+fn plan(m: &Mission) -> PlanResult {
+    plan_mission(&terrain(), m, &PlanOptions::default(), &RunControl::unattended()).unwrap()
+}
+
+fn threats() -> Value {
+    // One threat beside the near UAV's track close to the target: the first orbits
+    // back from the target cross its range.
+    json!([{"center": {"x": 8200.0, "y": 6500.0}, "radius_m": 600.0}])
+}
+
+#[test]
+fn disjoint_windows_become_simultaneous_with_holding() {
+    let m = mission("allow", threats());
+    let r = plan(&m);
+    assert_eq!(r.coordination.state, CoordinationState::Simultaneous, "{:#?}", r.coordination);
+    let near = &r.tracks[0];
+    let h = near.holding.expect("the early UAV holds");
+    assert!(h.hold_s > 0.0 && r.coordination.arrivals[0].hold_s == h.hold_s);
+    assert!(r.tracks[1].holding.is_none());
+    let steps = &r.coordination.resolution;
+    assert!(steps.iter().any(|s| s.action == ResolutionAction::Holding && s.uav_id == "near"), "{steps:?}");
+    let at_target: Vec<f64> = r.tracks.iter().map(|t| t.points.last().unwrap().t_s).collect();
+    assert!((at_target[0] - at_target[1]).abs() < 1e-6, "{at_target:?}");
+    // The near UAV flies its slowest speed, and the points after the orbit carry the hold.
+    assert_eq!(near.speed_mps, m.uavs[0].speed_mps.min);
+    let after = &near.points[h.at_point + 1];
+    let before = &near.points[h.at_point];
+    let flight = ((after.x - before.x).powi(2) + (after.y - before.y).powi(2) + (after.z - before.z).powi(2)).sqrt()
+        / near.speed_mps;
+    assert!((after.t_s - before.t_s - flight - h.hold_s).abs() < 1e-6);
+    assert_orbit_is_flyable(&m, near);
+}
+
+/// The orbit: radius at least R at the flown speed, tangent to the track at the
+/// holding point, outside every threat's range, with clearance over the terrain
+/// (sampled every 10 m around it).
+fn assert_orbit_is_flyable(m: &Mission, t: &Track) {
+    let h = t.holding.unwrap();
+    let c = &m.constraints;
+    let r = turn_radius_m(t.speed_mps, c.max_bank_deg, c.min_turn_radius_m);
+    assert!(h.radius_m >= r - 1e-9, "radius {} < {r}", h.radius_m);
+    let p = &t.points[h.at_point];
+    let d = ((p.x - h.center.x).powi(2) + (p.y - h.center.y).powi(2)).sqrt();
+    assert!((d - h.radius_m).abs() < 1e-6, "the orbit passes through its holding point");
+    let grid = terrain();
+    let n = (std::f64::consts::TAU * h.radius_m / 10.0) as usize;
+    for k in 0..n {
+        let a = std::f64::consts::TAU * k as f64 / n as f64;
+        let q = Point2::new(h.center.x + h.radius_m * a.cos(), h.center.y + h.radius_m * a.sin());
+        for th in &m.threats {
+            let dist = ((q.x - th.center.x).powi(2) + (q.y - th.center.y).powi(2)).sqrt();
+            assert!(dist >= th.radius_m.unwrap(), "orbit point {q:?} inside a threat");
+        }
+        let ground = grid.sample(q).unwrap();
+        assert!(h.z - ground >= c.clearance_m - 1.0, "clearance {} at {q:?}", h.z - ground);
+    }
+}
+
+#[test]
+fn without_holding_the_state_is_the_papers() {
+    let m = mission("none", threats());
+    let r = plan(&m);
+    assert!(
+        matches!(r.coordination.state, CoordinationState::Sequential | CoordinationState::Infeasible),
+        "{:?}",
+        r.coordination.state
+    );
+    assert!(r.tracks.iter().all(|t| t.holding.is_none()));
+    assert!(r.coordination.arrivals.iter().all(|a| a.hold_s == 0.0));
+}
+
+#[test]
+fn launch_times_shift_the_windows() {
+    let mut m = mission("none", json!([]));
+    m.uavs[1].launch_time_s = 0.0;
+    m.uavs[0].launch_time_s = 40.0;
+    let r = plan(&m);
+    for (a, t) in r.coordination.arrivals.iter().zip(&r.tracks) {
+        let v = &m.uavs.iter().find(|u| u.id == a.uav_id).unwrap().speed_mps;
+        let launch = t.launch_time_s;
+        assert!((a.window_s.min - (launch + t.length_m / v.max)).abs() < 1e-6);
+        assert!((a.window_s.max - (launch + t.length_m / v.min)).abs() < 1e-6);
+        assert!((t.points[0].t_s - launch).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn threat_exposure_matches_dense_sampling() {
+    let m: Mission = serde_json::from_value(json!({
+        "target": {"x": 9000.0, "y": 5000.0},
+        "uavs": [{"id": "a", "start": {"x": 1000.0, "y": 5030.0}, "speed_mps": {"min": 100.0, "max": 100.0}}],
+        "threats": [{"center": {"x": 5000.0, "y": 5200.0}, "radius_m": 1000.0},
+                    {"id": "far", "center": {"x": 5000.0, "y": 9000.0}, "radius_m": 500.0}],
+        "planner": {"algorithm": "astar"}
+    }))
+    .unwrap();
+    let r = plan(&m);
+    let t = &r.tracks[0];
+    let ids: Vec<&str> = t.threat_exposure_s.iter().map(|e| e.threat_id.as_str()).collect();
+    assert_eq!(ids, ["T1", "far"]);
+    for (e, th) in t.threat_exposure_s.iter().zip(&m.threats) {
+        let dense = dense_exposure(t, Point2::new(th.center.x, th.center.y), th.radius_m.unwrap());
+        assert!((e.exposure_s - dense).abs() < 0.01, "{}: {} vs {dense}", e.threat_id, e.exposure_s);
+    }
+    assert!(t.threat_exposure_s[0].exposure_s > 10.0);
+    assert_eq!(t.threat_exposure_s[1].exposure_s, 0.0);
+}
+
+/// Time inside the range, sampled every millisecond of the timed track.
+fn dense_exposure(t: &Track, c: Point2, radius: f64) -> f64 {
+    let dt = 1e-3;
+    let mut inside = 0.0;
+    for w in t.points.windows(2) {
+        let steps = ((w[1].t_s - w[0].t_s) / dt).ceil() as usize;
+        for s in 0..steps {
+            let u = (s as f64 + 0.5) / steps as f64;
+            let (x, y) = (w[0].x + u * (w[1].x - w[0].x), w[0].y + u * (w[1].y - w[0].y));
+            if ((x - c.x).powi(2) + (y - c.y).powi(2)).sqrt() < radius {
+                inside += (w[1].t_s - w[0].t_s) / steps as f64;
+            }
+        }
+    }
+    inside
+}
