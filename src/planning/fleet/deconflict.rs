@@ -120,7 +120,7 @@ fn layer(
     ctl: &RunControl,
 ) -> Result<Option<ResolutionStep>, Canceled> {
     let (id, from) = (mission.uavs[k].id.clone(), Some(mission.uavs[o].id.clone()));
-    let Some((t, raise)) = altitude_layer(tracks, k, o, mission) else { return Ok(None) };
+    let Some((t, raise)) = altitude_layer(tracks, (k, o), mission, ctl)? else { return Ok(None) };
     let Some(shift) = retime_layered(tracks, k, t, mission) else { return Ok(None) };
     tracks[k].constraints = check_points(space, &tracks[k].points, &limits_at(mission, tracks[k].speed_mps), ctl)?;
     let later = if shift > 0.0 { format!("; every arrival moves {shift:.2} s later") } else { String::new() };

@@ -50,6 +50,7 @@ pub fn fly_fleet(
         fleet_holding(terrain, space, mission, &threats, tracks, &mut coordination, ctl)?;
     }
     for ((t, a), u) in tracks.iter_mut().zip(&coordination.arrivals).zip(&mission.uavs) {
+        ctl.checkpoint()?;
         t.speed_mps =
             a.speed_mps.filter(|_| coordination.state != CoordinationState::Infeasible).unwrap_or(u.speed_mps.max);
         timing::time_track(t);

@@ -88,12 +88,21 @@ pub fn launch_delay(
 /// The points of UAV `k`'s track (and whether its holding orbit) that are within
 /// the horizontal separation of UAV `o` at some sampled instant, and the largest
 /// height of `o` above `k` there.
-fn conflicting_stretch(k: &Flight, track: &Track, o: &Flight, horizontal_m: f64) -> (Vec<bool>, f64) {
+fn conflicting_stretch(
+    k: &Flight,
+    track: &Track,
+    o: &Flight,
+    horizontal_m: f64,
+    ctl: &RunControl,
+) -> Result<(Vec<bool>, f64), Canceled> {
     let n = track.points.len();
     let mut marked = vec![false; n];
     let mut above = f64::NEG_INFINITY;
     let times = k.times();
     for i in 0..n.saturating_sub(1) {
+        if i % 1024 == 0 {
+            ctl.checkpoint()?;
+        }
         let (t0, t1) = (times[i], times[i + 1]);
         let steps = ((t1 - t0) / SAMPLE_STEP_S).ceil().max(1.0) as usize;
         for s in 0..=steps {
@@ -106,7 +115,7 @@ fn conflicting_stretch(k: &Flight, track: &Track, o: &Flight, horizontal_m: f64)
             }
         }
     }
-    (marked, above)
+    Ok((marked, above))
 }
 
 /// The lowest altitudes at or above `raised` whose slope between consecutive
@@ -143,12 +152,20 @@ fn raise_route(track: &mut Track, old_z: &[f64]) {
 /// above `o` there and at least the vertical separation, with ramps at the climb
 /// limit, and the raise; the track is not re-timed ([`retime_layered`]). `None`
 /// when nothing conflicts horizontally or the raise breaks `max_altitude_m`.
-pub fn altitude_layer(tracks: &[Track], k: usize, o: usize, mission: &Mission) -> Option<(Track, f64)> {
+///
+/// # Errors
+/// [`Canceled`].
+pub fn altitude_layer(
+    tracks: &[Track],
+    (k, o): (usize, usize),
+    mission: &Mission,
+    ctl: &RunControl,
+) -> Result<Option<(Track, f64)>, Canceled> {
     let (t, sep) = (&tracks[k], &mission.coordination.separation);
     let (fk, fo) = (Flight::of(t), Flight::of(&tracks[o]));
-    let (marked, above) = conflicting_stretch(&fk, t, &fo, sep.horizontal_m);
+    let (marked, above) = conflicting_stretch(&fk, t, &fo, sep.horizontal_m, ctl)?;
     if !marked.iter().any(|m| *m) {
-        return None;
+        return Ok(None);
     }
     let amount = above.max(0.0) + sep.vertical_m + LAYER_MARGIN_M;
     let old_z: Vec<f64> = t.points.iter().map(|p| p.z).collect();
@@ -158,7 +175,7 @@ pub fn altitude_layer(tracks: &[Track], k: usize, o: usize, mission: &Mission) -
     if let Some(top) = mission.constraints.max_altitude_m
         && z.iter().any(|z| *z > top)
     {
-        return None;
+        return Ok(None);
     }
     let mut c = t.clone();
     for (p, z) in c.points.iter_mut().zip(&z) {
@@ -170,7 +187,7 @@ pub fn altitude_layer(tracks: &[Track], k: usize, o: usize, mission: &Mission) -
         h.z += z[h.at_point] - old_z[h.at_point];
     }
     c.length_m = super::timing::arc_lengths(&c).last().copied().unwrap_or(0.0);
-    Some((c, amount))
+    Ok(Some((c, amount)))
 }
 
 /// Puts the layered track `layered` of UAV `k` into `tracks`, re-timed to keep its
