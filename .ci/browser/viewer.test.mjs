@@ -1,13 +1,16 @@
 // Browser test of the viewer at `/` against a running server (URL in $BASE_URL):
 // open the page, load the three-UAV sequential example, plan it, wait for the
-// tracks, and assert on the page state; save a screenshot ($SCREENSHOT); then
-// upload a DEM with its position on Earth. Then: open the job with markup in its
+// tracks, and assert on the page state, the time slider, the separation figure and
+// the flight table (fleet-checks.mjs); save a screenshot ($SCREENSHOT); then
+// upload a DEM with its position on Earth. Then: open the job rewritten with a
+// holding pattern and resolution steps and check they are drawn and flown; the job with markup in its
 // UAV ids (the job's JSON rewritten on its way to the page, whatever the server
 // accepts) and check it shows as text and runs nothing; open /docs under its
 // content security policy; and, when $KEYED_URL names a server started with
 // --api-key $API_KEY, enter the key in the viewer and plan through it.
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
+import { holdingChecks, separationChecks, sliderChecks, tableChecks, withHolding } from "./fleet-checks.mjs";
 
 const base = process.env.BASE_URL || "http://127.0.0.1:8080";
 const shot = process.env.SCREENSHOT || "viewer.png";
@@ -30,6 +33,8 @@ try {
   const consoleErrors = [];
   page.on("console", (m) => { if (m.type() === "error") consoleErrors.push(m.text()); });
   page.on("pageerror", (e) => consoleErrors.push(String(e)));
+  const elsewhere = [];
+  page.on("request", (r) => { if (new URL(r.url()).origin !== new URL(base).origin) elsewhere.push(r.url()); });
   await page.goto(base + "/", { waitUntil: "load" });
   await page.waitForFunction(() => document.querySelectorAll("#terrain-select option").length > 0, null, { timeout: 20000 });
   check(await page.locator("#terrain-select").inputValue() === "demo", "the demo terrain is selected");
@@ -48,6 +53,12 @@ try {
   check(await page.locator("#cost-table tr").count() === 4, "the cost table has one row per UAV");
   check((await page.locator("#progress").evaluate((p) => p.value)) === 1, "the progress bar is full");
   check(/job=/.test(page.url()), "the URL links the job");
+  const jobId = new URL(page.url()).searchParams.get("job");
+  const result = (await (await fetch(`${base}/v1/jobs/${encodeURIComponent(jobId)}`)).json()).result;
+  await tableChecks(page, check, result);
+  await separationChecks(page, check, result);
+  await sliderChecks(page, check, result);
+  await page.locator("#time-slider").fill(String(0.4 * Number(await page.locator("#time-slider").getAttribute("max"))));
   await page.screenshot({ path: shot, fullPage: true });
   // Upload a projected DEM with its position on Earth.
   await page.click("#upload-position summary");
@@ -59,7 +70,9 @@ try {
   const info = await page.locator("#terrain-info").textContent();
   check(info.includes("at 36.68038, -88.11921"), `the uploaded terrain has its position (${info})`);
   check(consoleErrors.length === 0, `no console errors (${consoleErrors.join(" | ")})`);
-  await hostileJob(new URL(page.url()).searchParams.get("job"));
+  check(elsewhere.length === 0, `no request leaves the server's origin (${elsewhere.join(" | ")})`);
+  await holdingJob(jobId);
+  await hostileJob(jobId);
   await docsPage();
   if (keyedBase) await keyedViewer();
 } finally {
@@ -73,6 +86,21 @@ async function newPage() {
   page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
   page.on("pageerror", (e) => errors.push(String(e)));
   return { page, errors };
+}
+
+// The job as the server sends it, with uav-1 holding (fleet-checks.mjs withHolding).
+async function holdingJob(jobId) {
+  const { page, errors } = await newPage();
+  await page.route(/\/v1\/jobs\/[^/?]+(\?.*)?$/, async (route) => {
+    const response = await route.fetch();
+    await route.fulfill({ response, json: withHolding(await response.json()) });
+  });
+  await page.goto(`${base}/?job=${encodeURIComponent(jobId)}`, { waitUntil: "load" });
+  await page.waitForFunction(() => document.querySelectorAll("#flight-table tr").length > 1, null, { timeout: 20000 });
+  const job = withHolding(await (await fetch(`${base}/v1/jobs/${encodeURIComponent(jobId)}`)).json());
+  await holdingChecks(page, check, job);
+  check(errors.length === 0, `no console errors with a holding pattern (${errors.join(" | ")})`);
+  await page.close();
 }
 
 // The job as the server sends it, with markup prepended to every UAV id.

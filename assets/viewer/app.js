@@ -8,7 +8,10 @@
 
 const $ = (id) => document.getElementById(id);
 const COLOURS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#e377c2", "#8c564b"];
-const state = { terrain: null, heights: null, mission: null, job: null, events: null, result: null };
+const state = {
+  terrain: null, heights: null, mission: null, job: null, events: null, result: null,
+  fleet: null, time: 0, player: null, // the timed tracks (flight.js), the slider's t, the play timer
+};
 
 function showError(e) {
   $("error").textContent = e ? String(e.message || e) : "";
@@ -29,18 +32,28 @@ function readForm(m) {
   m.cost = { threat_weight: num("p-beta") };
   m.constraints = Object.assign({}, m.constraints, {
     clearance_m: num("p-clearance"), max_climb_deg: num("p-climb"), max_turn_deg: num("p-turn"),
+    max_bank_deg: num("p-bank"),
   });
-  m.coordination = { interval_s: { min: num("p-dtmin"), max: num("p-dtmax") } };
+  const c = Object.assign({}, m.coordination, {
+    separation: { horizontal_m: num("p-sep-h"), vertical_m: num("p-sep-v") }, holding: $("p-holding").value,
+  });
+  // Both interval fields empty: the server's default (from the separation and speeds).
+  if ($("p-dtmin").value === "" && $("p-dtmax").value === "") delete c.interval_s;
+  else c.interval_s = { min: num("p-dtmin"), max: num("p-dtmax") };
+  m.coordination = c;
   return m;
 }
 
 function writeForm(m) {
-  const p = m.planner || {}, c = m.constraints || {}, k = (m.coordination || {}).interval_s || {};
+  const p = m.planner || {}, c = m.constraints || {}, co = m.coordination || {}, k = co.interval_s || {};
   const set = (id, v) => { if (v !== undefined && v !== null) $(id).value = v; };
   set("p-algorithm", p.algorithm); set("p-population", p.population); set("p-iterations", p.iterations);
   set("p-waypoints", p.waypoints); set("p-runs", p.runs); set("p-seed", p.seed);
   set("p-beta", (m.cost || {}).threat_weight); set("p-clearance", c.clearance_m);
-  set("p-climb", c.max_climb_deg); set("p-turn", c.max_turn_deg); set("p-dtmin", k.min); set("p-dtmax", k.max);
+  set("p-climb", c.max_climb_deg); set("p-turn", c.max_turn_deg); set("p-bank", c.max_bank_deg);
+  $("p-dtmin").value = k.min ?? ""; $("p-dtmax").value = k.max ?? "";
+  const sep = co.separation || {};
+  set("p-sep-h", sep.horizontal_m); set("p-sep-v", sep.vertical_m); set("p-holding", co.holding);
 }
 
 function missionFromEditor() {
@@ -135,19 +148,22 @@ function drawMap() {
   const traces = [{ type: "heatmap", x: h.x, y: h.y, z: h.z, colorscale: "Earth", colorbar: { title: { text: "m" } },
     hovertemplate: "x %{x:.0f} m<br>y %{y:.0f} m<br>z %{z:.0f} m<extra></extra>" }];
   const result = state.result;
+  const annotations = [];
   if (result) {
     result.tracks.forEach((t, i) => traces.push({
       type: "scatter", mode: "lines", name: plotText(t.uav_id), x: t.points.map((p) => p.x), y: t.points.map((p) => p.y),
-      line: { color: COLOURS[i % COLOURS.length], width: 3 }, meta: "track",
+      line: { color: COLOURS[i % COLOURS.length], width: 3 }, meta: "track", legendgroup: `uav-${i}`,
       text: t.points.map(pointHover), hovertemplate: "%{text}<extra></extra>",
     }));
+    result.tracks.forEach((t, i) => traces.push(...flightTraces(t, i, annotations)));
   }
   traces.push({ type: "scatter", mode: "markers+text", name: "starts", text: m.uavs.map((u) => plotText(u.id)),
     textposition: "top center", x: m.uavs.map((u) => u.start.x), y: m.uavs.map((u) => u.start.y),
     marker: { symbol: "triangle-up", size: 12, color: "#fff", line: { color: "#000", width: 1.5 } } });
   traces.push({ type: "scatter", mode: "markers", name: "target", x: [m.target.x], y: [m.target.y],
     marker: { symbol: "star", size: 18, color: "#ffd700", line: { color: "#000", width: 1.5 } } });
-  const layout = { title: { text: state.terrain ? plotText(state.terrain.name) : "" }, shapes: threatShapes(m),
+  if (result) traces.push(positionsTrace(state.fleet, state.time));
+  const layout = { title: { text: state.terrain ? plotText(state.terrain.name) : "" }, shapes: threatShapes(m), annotations,
     xaxis: { title: { text: "x (m)" } }, yaxis: { title: { text: "y (m)" }, scaleanchor: "x" },
     margin: { t: 40, r: 10, b: 40, l: 60 }, legend: { orientation: "h" } };
   Plotly.react("map", traces, layout, { responsive: true });
@@ -157,6 +173,33 @@ function drawMap() {
     div.dataset.clickBound = "1";
     div.on("plotly_click", (ev) => placePoint(ev.points[0].x, ev.points[0].y));
   }
+}
+
+// A track's route points (hover: the turn radius) and its holding orbit (dashed,
+// labelled with hold_s); pushes the orbit's label onto `annotations`.
+function flightTraces(t, i, annotations) {
+  const colour = COLOURS[i % COLOURS.length], name = plotText(t.uav_id), out = [];
+  const route = t.route || [];
+  if (route.length) {
+    out.push({ type: "scatter", mode: "markers", name: `${name} route`, meta: "route", legendgroup: `uav-${i}`,
+      showlegend: false, x: route.map((r) => r.x), y: route.map((r) => r.y),
+      marker: { symbol: "circle", size: 7, color: "#fff", line: { color: colour, width: 2 } },
+      text: route.map((r) => `${name} route point<br>` +
+        (typeof r.turn_radius_m === "number" ? `turn radius ${r.turn_radius_m.toFixed(0)} m` : "no turn") +
+        (typeof r.t_s === "number" ? `<br>t ${r.t_s.toFixed(1)} s` : "")),
+      hovertemplate: "%{text}<extra></extra>" });
+  }
+  const h = t.holding;
+  if (h && h.center && h.radius_m > 0) {
+    const n = 72, a = Array.from({ length: n + 1 }, (_, k) => (2 * Math.PI * k) / n);
+    out.push({ type: "scatter", mode: "lines", name: `${name} holding`, meta: "holding", legendgroup: `uav-${i}`,
+      x: a.map((v) => h.center.x + h.radius_m * Math.cos(v)), y: a.map((v) => h.center.y + h.radius_m * Math.sin(v)),
+      line: { color: colour, dash: "dash", width: 2 }, hoverinfo: "skip" });
+    annotations.push({ x: h.center.x, y: h.center.y + h.radius_m, xref: "x", yref: "y", yanchor: "bottom",
+      text: `${name} hold ${Number(h.hold_s).toFixed(0)} s`, showarrow: false, font: { color: colour },
+      bgcolor: "rgba(255,255,255,0.7)" });
+  }
+  return out;
 }
 
 function placePoint(x, y) {
@@ -198,6 +241,8 @@ function watch(id) {
   if (state.events) state.events.abort();
   state.job = id;
   state.result = null;
+  state.fleet = null;
+  stopPlaying();
   $("cancel").disabled = false;
   $("progress").value = 0;
   $("job-status").textContent = `job ${id}: queued`;
@@ -278,8 +323,12 @@ async function refreshJobs() {
 
 function showResult(result) {
   state.result = result;
+  state.fleet = timedFleet(result);
+  state.time = 0;
   drawMap();
+  setupSlider(state.fleet);
   drawCoordination(result.coordination);
+  drawSeparation(state.fleet);
   drawTables(result);
   drawProfiles(result);
   drawConvergence(result);
@@ -335,85 +384,8 @@ function drawTables(result) {
   }
   $("tables").replaceChildren(
     table("cost-table", ["UAV", "planner", "length m", "fuel", "height", "threat", "total J"], rows),
+    flightTable(result),
     table("constraint-table", ["UAV", "constraint", "worst", "limit", ""], checks));
-}
-
-function drawProfiles(result) {
-  const clearance = ((state.mission || {}).constraints || {}).clearance_m ?? 50;
-  const traces = [];
-  result.tracks.forEach((t, i) => {
-    const d = [0];
-    for (let k = 1; k < t.points.length; k++) {
-      const a = t.points[k - 1], b = t.points[k];
-      d.push(d[k - 1] + Math.hypot(b.x - a.x, b.y - a.y));
-    }
-    const colour = COLOURS[i % COLOURS.length];
-    const ground = t.points.map((p) => p.z - p.agl_m); // the DEM under the track
-    const name = plotText(t.uav_id);
-    traces.push({ x: d, y: t.points.map((p) => p.z), name: `${name} track`, line: { color: colour } });
-    traces.push({ x: d, y: ground, name: `${name} ground (DEM)`, line: { color: colour, dash: "dot", width: 1 } });
-    traces.push({ x: d, y: ground.map((g) => g + clearance), name: `${name} clearance`,
-      line: { color: colour, dash: "dash", width: 1 }, visible: "legendonly" });
-  });
-  Plotly.react("profiles", traces, { title: { text: "altitude profiles" }, xaxis: { title: { text: "distance (m)" } },
-    yaxis: { title: { text: "altitude (m)" } }, margin: { t: 40, r: 10, b: 40, l: 60 } }, { responsive: true });
-}
-
-function drawConvergence(result) {
-  const traces = result.tracks.filter((t) => t.convergence.length).map((t, i) => ({
-    y: t.convergence, name: plotText(t.uav_id), line: { color: COLOURS[i % COLOURS.length] } }));
-  Plotly.react("convergence", traces, { title: { text: "ABC convergence (best-so-far J)" },
-    xaxis: { title: { text: "iteration" } }, margin: { t: 40, r: 10, b: 40, l: 70 } }, { responsive: true });
-}
-
-// Parses an ESRI ASCII grid (first data row north) into plot axes, keeping every
-// `stride`-th cell so the 3D view stays at most ~200 x 200.
-function parseAsc(text) {
-  const lines = text.split("\n");
-  const head = {};
-  let i = 0;
-  for (; i < lines.length; i++) {
-    const [k, v] = lines[i].trim().split(/\s+/);
-    if (!k || !/^[a-zA-Z_]+$/.test(k)) break;
-    head[k.toLowerCase()] = Number(v);
-  }
-  const cols = head.ncols, rows = head.nrows;
-  const dx = head.cellsize || head.dx, dy = head.cellsize || head.dy;
-  const x0 = head.xllcorner !== undefined ? head.xllcorner : head.xllcenter - dx / 2;
-  const y0 = head.yllcorner !== undefined ? head.yllcorner : head.yllcenter - dy / 2;
-  const values = lines.slice(i).join(" ").trim().split(/\s+/).map(Number);
-  const stride = Math.max(1, Math.ceil(Math.max(cols, rows) / 200));
-  const x = [], y = [], z = [];
-  for (let c = 0; c < cols; c += stride) x.push(x0 + (c + 0.5) * dx);
-  for (let r = 0; r < rows; r += stride) {
-    y.push(y0 + (r + 0.5) * dy);
-    const fileRow = rows - 1 - r;
-    const line = [];
-    for (let c = 0; c < cols; c += stride) {
-      const v = values[fileRow * cols + c];
-      line.push(v === head.nodata_value ? null : v);
-    }
-    z.push(line);
-  }
-  return { x, y, z };
-}
-
-async function draw3d(result) {
-  let h = state.heights;
-  try {
-    // The fused terrain (DEM with the threat mountains) is what the tracks fly over.
-    const res = await keyedFetch(jobPath(state.job, "/layers/fused.asc"));
-    if (res.ok) h = parseAsc(await res.text());
-  } catch (e) {
-    // keep the plain DEM
-  }
-  if (!h) return;
-  const traces = [{ type: "surface", x: h.x, y: h.y, z: h.z, colorscale: "Earth", showscale: false, opacity: 0.9 }];
-  result.tracks.forEach((t, i) => traces.push({ type: "scatter3d", mode: "lines", name: plotText(t.uav_id),
-    x: t.points.map((p) => p.x), y: t.points.map((p) => p.y), z: t.points.map((p) => p.z),
-    line: { color: COLOURS[i % COLOURS.length], width: 6 } }));
-  Plotly.react("surface3d", traces, { title: { text: "3D view (fused terrain)" }, margin: { t: 40, r: 0, b: 0, l: 0 },
-    scene: { aspectmode: "manual", aspectratio: { x: 1, y: 1, z: 0.3 } } }, { responsive: true });
 }
 
 // ---------- wiring ----------
@@ -437,6 +409,7 @@ function bind() {
   }
   $("submit").addEventListener("click", submit);
   $("cancel").addEventListener("click", cancel);
+  bindSlider();
 }
 
 async function start() {

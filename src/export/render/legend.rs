@@ -70,12 +70,13 @@ pub(super) fn legend(out: &mut String, result: &PlanResult, mission: &Mission, g
         y += 15.0;
         let _ = writeln!(
             out,
-            "<text x=\"{:.1}\" y=\"{y:.1}\" font-size=\"11\" fill=\"#333\">{:.2} km, {:.1} m/s, arrives {:.1} s{}</text>",
+            "<text x=\"{:.1}\" y=\"{y:.1}\" font-size=\"11\" fill=\"#333\">{:.2} km, {:.1} m/s, arrives {:.1} s{}{}</text>",
             x + 30.0,
             t.length_m / 1000.0,
             timing.speed_mps,
             timing.arrival_time_s,
-            if timing.coordinated { "" } else { " (vmax)" }
+            if timing.coordinated { "" } else { " (vmax)" },
+            t.holding.map_or_else(String::new, |h| format!(", holds {:.0} s", h.hold_s))
         );
         y += 20.0;
     }
@@ -122,6 +123,28 @@ pub(super) fn legend(out: &mut String, result: &PlanResult, mission: &Mission, g
         "ABC waypoint",
     );
     y += 20.0;
+    sym(
+        out,
+        y,
+        format!(
+            "<circle cx=\"{:.1}\" cy=\"{y:.1}\" r=\"3\" fill=\"#fff\" stroke=\"#444\" stroke-width=\"1.5\"/>",
+            x + 12.0
+        ),
+        "route point",
+    );
+    y += 20.0;
+    if result.tracks.iter().any(|t| t.holding.is_some()) {
+        sym(
+            out,
+            y,
+            format!(
+                "<circle cx=\"{:.1}\" cy=\"{y:.1}\" r=\"7\" fill=\"none\" stroke=\"#444\" stroke-width=\"2\" stroke-dasharray=\"4 2\"/>",
+                x + 12.0
+            ),
+            "holding orbit",
+        );
+        y += 20.0;
+    }
     sym(
         out,
         y,

@@ -6,17 +6,21 @@
 //! (one `<path>` per quantised colour, so the SVG stays small: about 100-200 kB
 //! for the paper terrain); the threat ranges (dashed circles), threat mountains
 //! (triangles) and plain threats (crosses), no-fly zones (filled), each UAV's track
-//! in its own colour ([`track_colour`]) with its start, the ABC waypoints, the
-//! target, a legend (UAVs with length, speed and arrival time, the coordination
-//! state, the symbols, an elevation colour bar) and a scale bar.
+//! in its own colour ([`track_colour`]) with its start, the ABC waypoints, its route
+//! points and holding orbit (`flight`), the target, a legend (UAVs with length,
+//! speed, arrival time and holding, the coordination state, the symbols, an
+//! elevation colour bar) and a scale bar.
 //!
 //! Every track is one `<path class="track" data-uav="...">`: tests and the viewer
 //! can find them. Text uses the `sans-serif` family; the PNG draws text only with
 //! the font data the caller passes (the core reads no files), otherwise text is left
 //! out of the PNG.
 
+mod flight;
 mod legend;
 mod terrain;
+#[cfg(test)]
+mod tests;
 
 use std::fmt::Write;
 use std::sync::Arc;
@@ -117,6 +121,7 @@ pub fn render_svg(result: &PlanResult, space: &PlanningSpace, mission: &Mission)
 
     threat_layer(&mut out, mission, &view);
     track_layer(&mut out, result, mission, &view);
+    flight::flight_layer(&mut out, result, &view);
     legend::scale_bar(&mut out, &view);
     legend::legend(&mut out, result, mission, g, view.left + mw + MARGIN, view.top);
     out.push_str("</svg>\n");

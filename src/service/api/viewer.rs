@@ -15,6 +15,9 @@ use crate::service::state::AppState;
 const INDEX: &str = include_str!("../../../assets/viewer/index.html");
 const APP_JS: &str = include_str!("../../../assets/viewer/app.js");
 const API_JS: &str = include_str!("../../../assets/viewer/api.js");
+const FLIGHT_JS: &str = include_str!("../../../assets/viewer/flight.js");
+const FLEET_JS: &str = include_str!("../../../assets/viewer/fleet.js");
+const PLOTS_JS: &str = include_str!("../../../assets/viewer/plots.js");
 const STYLE: &str = include_str!("../../../assets/viewer/style.css");
 /// plotly.js-dist-min 4.1.2 (MIT), vendored from the npm registry.
 const PLOTLY: &str = include_str!("../../../assets/vendor/plotly-4.1.2.min.js");
@@ -32,6 +35,9 @@ pub fn static_router() -> Router<AppState> {
         .route("/", get(|| async { file("text/html; charset=utf-8", INDEX) }))
         .route("/viewer/app.js", get(|| async { file("text/javascript; charset=utf-8", APP_JS) }))
         .route("/viewer/api.js", get(|| async { file("text/javascript; charset=utf-8", API_JS) }))
+        .route("/viewer/flight.js", get(|| async { file("text/javascript; charset=utf-8", FLIGHT_JS) }))
+        .route("/viewer/fleet.js", get(|| async { file("text/javascript; charset=utf-8", FLEET_JS) }))
+        .route("/viewer/plots.js", get(|| async { file("text/javascript; charset=utf-8", PLOTS_JS) }))
         .route("/viewer/style.css", get(|| async { file("text/css; charset=utf-8", STYLE) }))
         .route("/viewer/plotly.min.js", get(|| async { file("text/javascript; charset=utf-8", PLOTLY) }))
         .route("/viewer/examples/{name}", get(example))

@@ -1,0 +1,81 @@
+// uav-planner viewer: the result's plots beside the map: altitude profiles, the ABC
+// convergence and the 3D view over the fused terrain. Uses app.js's `state` and COLOURS.
+"use strict";
+
+function drawProfiles(result) {
+  const clearance = ((state.mission || {}).constraints || {}).clearance_m ?? 50;
+  const traces = [];
+  result.tracks.forEach((t, i) => {
+    const d = [0];
+    for (let k = 1; k < t.points.length; k++) {
+      const a = t.points[k - 1], b = t.points[k];
+      d.push(d[k - 1] + Math.hypot(b.x - a.x, b.y - a.y));
+    }
+    const colour = COLOURS[i % COLOURS.length];
+    const ground = t.points.map((p) => p.z - p.agl_m); // the DEM under the track
+    const name = plotText(t.uav_id);
+    traces.push({ x: d, y: t.points.map((p) => p.z), name: `${name} track`, line: { color: colour } });
+    traces.push({ x: d, y: ground, name: `${name} ground (DEM)`, line: { color: colour, dash: "dot", width: 1 } });
+    traces.push({ x: d, y: ground.map((g) => g + clearance), name: `${name} clearance`,
+      line: { color: colour, dash: "dash", width: 1 }, visible: "legendonly" });
+  });
+  Plotly.react("profiles", traces, { title: { text: "altitude profiles" }, xaxis: { title: { text: "distance (m)" } },
+    yaxis: { title: { text: "altitude (m)" } }, margin: { t: 40, r: 10, b: 40, l: 60 } }, { responsive: true });
+}
+
+function drawConvergence(result) {
+  const traces = result.tracks.filter((t) => t.convergence.length).map((t, i) => ({
+    y: t.convergence, name: plotText(t.uav_id), line: { color: COLOURS[i % COLOURS.length] } }));
+  Plotly.react("convergence", traces, { title: { text: "ABC convergence (best-so-far J)" },
+    xaxis: { title: { text: "iteration" } }, margin: { t: 40, r: 10, b: 40, l: 70 } }, { responsive: true });
+}
+
+// Parses an ESRI ASCII grid (first data row north) into plot axes, keeping every
+// `stride`-th cell so the 3D view stays at most ~200 x 200.
+function parseAsc(text) {
+  const lines = text.split("\n");
+  const head = {};
+  let i = 0;
+  for (; i < lines.length; i++) {
+    const [k, v] = lines[i].trim().split(/\s+/);
+    if (!k || !/^[a-zA-Z_]+$/.test(k)) break;
+    head[k.toLowerCase()] = Number(v);
+  }
+  const cols = head.ncols, rows = head.nrows;
+  const dx = head.cellsize || head.dx, dy = head.cellsize || head.dy;
+  const x0 = head.xllcorner !== undefined ? head.xllcorner : head.xllcenter - dx / 2;
+  const y0 = head.yllcorner !== undefined ? head.yllcorner : head.yllcenter - dy / 2;
+  const values = lines.slice(i).join(" ").trim().split(/\s+/).map(Number);
+  const stride = Math.max(1, Math.ceil(Math.max(cols, rows) / 200));
+  const x = [], y = [], z = [];
+  for (let c = 0; c < cols; c += stride) x.push(x0 + (c + 0.5) * dx);
+  for (let r = 0; r < rows; r += stride) {
+    y.push(y0 + (r + 0.5) * dy);
+    const fileRow = rows - 1 - r;
+    const line = [];
+    for (let c = 0; c < cols; c += stride) {
+      const v = values[fileRow * cols + c];
+      line.push(v === head.nodata_value ? null : v);
+    }
+    z.push(line);
+  }
+  return { x, y, z };
+}
+
+async function draw3d(result) {
+  let h = state.heights;
+  try {
+    // The fused terrain (DEM with the threat mountains) is what the tracks fly over.
+    const res = await keyedFetch(jobPath(state.job, "/layers/fused.asc"));
+    if (res.ok) h = parseAsc(await res.text());
+  } catch (e) {
+    // keep the plain DEM
+  }
+  if (!h) return;
+  const traces = [{ type: "surface", x: h.x, y: h.y, z: h.z, colorscale: "Earth", showscale: false, opacity: 0.9 }];
+  result.tracks.forEach((t, i) => traces.push({ type: "scatter3d", mode: "lines", name: plotText(t.uav_id),
+    x: t.points.map((p) => p.x), y: t.points.map((p) => p.y), z: t.points.map((p) => p.z),
+    line: { color: COLOURS[i % COLOURS.length], width: 6 } }));
+  Plotly.react("surface3d", traces, { title: { text: "3D view (fused terrain)" }, margin: { t: 40, r: 0, b: 0, l: 0 },
+    scene: { aspectmode: "manual", aspectratio: { x: 1, y: 1, z: 0.3 } } }, { responsive: true });
+}
