@@ -3,7 +3,9 @@
 // network beyond this server (Plotly is vendored and served from /viewer/).
 // Data from the server is never parsed as HTML: text goes in with textContent and
 // elements are built with the DOM (the page's CSP allows no inline script either).
-// The API calls, the API key and the event stream are in api.js, loaded first.
+// The API calls, the API key and the event stream are in api.js, loaded first; the
+// fleet in time in flight.js (timing) and fleet.js (slider, separation, flight
+// table); the profile, convergence and 3D plots in plots.js.
 "use strict";
 
 const $ = (id) => document.getElementById(id);

@@ -143,7 +143,7 @@ function drawSeparation(fleet) {
     line: { color: "#b00020", dash: "dash", width: 1.5 } });
   const layout = {
     title: { text: "separation between pairs (page, sampled)" }, margin: { t: 40, r: 10, b: 40, l: 70 },
-    xaxis: { title: { text: "time (s)" }, range: [0, fleet.tmax || 1] },
+    xaxis: { title: { text: "time (s)" }, range: [0, fleet.tmax || 1], anchor: "y2" },
     yaxis: { title: { text: "horizontal (m)" }, domain: [0.55, 1], rangemode: "tozero" },
     yaxis2: { title: { text: "vertical (m)" }, domain: [0, 0.45], rangemode: "tozero" },
     shapes: [line(minima.horizontal_m, "y"), line(minima.vertical_m, "y2")],
