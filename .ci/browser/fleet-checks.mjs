@@ -19,6 +19,25 @@ export function interpolate(points, t) {
   return null;
 }
 
+// Where the result says the UAV is at t: on its track as `interpolate`, or, while
+// it holds, {orbit} (the page flies the orbit; only its circle is checked). It
+// joins the orbit at the holding point at start_t_s and leaves it there at
+// start_t_s + hold_s.
+export function expectedAt(track, t) {
+  const h = track.holding, pts = track.points;
+  if (!h) return interpolate(pts, t);
+  const end = h.start_t_s + h.hold_s;
+  if (t >= h.start_t_s && t <= end) return { orbit: h };
+  if (t < h.start_t_s) return interpolate([...pts.slice(0, h.at_point), { ...pts[h.at_point], t_s: h.start_t_s }], t);
+  return interpolate([{ ...pts[h.at_point], t_s: end }, ...pts.slice(h.at_point + 1)], t);
+}
+
+// Within a metre of what the result says (on the orbit's circle while holding).
+function near(x, y, want) {
+  if (want.orbit) return Math.abs(Math.hypot(x - want.orbit.center.x, y - want.orbit.center.y) - want.orbit.radius_m) <= 1;
+  return Math.hypot(x - want.x, y - want.y) <= 1;
+}
+
 const lastTime = (result) => Math.max(...result.tracks.map((t) => t.points[t.points.length - 1].t_s));
 
 // The UAV markers as the page holds them (metres) and as drawn (pixels, and the
@@ -49,8 +68,8 @@ async function setTime(page, t) {
 }
 
 function matchesTrack(check, result, m, t, what) {
-  const want = result.tracks.map((tr) => interpolate(tr.points, t));
-  const metres = want.every((w, i) => (w === null ? m.x[i] === null : Math.hypot(m.x[i] - w.x, m.y[i] - w.y) <= 1));
+  const want = result.tracks.map((tr) => expectedAt(tr, t));
+  const metres = want.every((w, i) => (w === null ? m.x[i] === null : m.x[i] !== null && near(m.x[i], m.y[i], w)));
   check(metres, `${what}: every UAV marker at t = ${t.toFixed(1)} s is within 1 m of its interpolated track position`);
   const present = m.expected.filter(Boolean);
   const pixels = present.length === m.drawn.length &&
@@ -108,9 +127,10 @@ export async function separationChecks(page, check, result) {
   let agree = h.length > 0;
   for (const tr of h) {
     const [a, b] = tr.name.split(" - ").map((id) => result.tracks[ids.indexOf(id)]);
-    const k = tr.y.findIndex((v) => v !== null);
-    const pa = interpolate(a.points, tr.x[k]), pb = interpolate(b.points, tr.x[k]);
-    agree = agree && Math.abs(Math.hypot(pa.x - pb.x, pa.y - pb.y) - tr.y[k]) <= 1;
+    const on = (k) => tr.y[k] !== null && !expectedAt(a, tr.x[k]).orbit && !expectedAt(b, tr.x[k]).orbit;
+    const k = tr.y.findIndex((_, i) => on(i));
+    const pa = expectedAt(a, tr.x[k]), pb = expectedAt(b, tr.x[k]);
+    agree = agree && k >= 0 && Math.abs(Math.hypot(pa.x - pb.x, pa.y - pb.y) - tr.y[k]) <= 1;
   }
   check(agree, "the separation chart's distances are those of the interpolated tracks");
   check(await page.locator("#closest-approach").textContent() !== "", "the closest approach is reported");
@@ -161,12 +181,14 @@ export async function holdingChecks(page, check, job) {
   check(during.t > h.start_t_s && during.t < h.start_t_s + h.hold_s, `the slider is inside the holding (${during.t})`);
   const r = Math.hypot(during.x[0] - h.center.x, during.y[0] - h.center.y);
   check(Math.abs(r - h.radius_m) < 1, `while holding the UAV is on its orbit (${r.toFixed(1)} m from the centre)`);
+  const later = await setTime(page, h.start_t_s + h.hold_s * 0.6);
+  check(Math.hypot(later.x[0] - during.x[0], later.y[0] - during.y[0]) > 10, "the UAV moves along its orbit");
   const after = h.start_t_s + h.hold_s + 0.5 * (t.points[h.at_point + 1].t_s - h.start_t_s - h.hold_s);
   const m = await setTime(page, after);
-  // It leaves the orbit at the holding point at start_t_s + hold_s and flies on.
-  const rest = [{ ...t.points[h.at_point], t_s: h.start_t_s + h.hold_s }, ...t.points.slice(h.at_point + 1)];
-  const want = interpolate(rest, m.t);
-  check(Math.hypot(m.x[0] - want.x, m.y[0] - want.y) <= 1, "after holding the UAV is back on its track");
+  const want = expectedAt(t, m.t);
+  check(!want.orbit && near(m.x[0], m.y[0], want), "after holding the UAV is back on its track");
+  const before = await setTime(page, 0.5 * h.start_t_s);
+  check(near(before.x[0], before.y[0], expectedAt(t, before.t)), "before holding the UAV is on its track");
   const text = await page.locator("#closest-approach").textContent();
   check(text.includes("1235 m horizontally") && text.includes("68 m vertically") && text.includes("12.5 s"),
     `the result's closest approach is shown (${text})`);
