@@ -24,17 +24,19 @@ function pointTimes(track, speed) {
   });
 }
 
-// The holding orbit as the viewer flies it: clockwise (right-hand turns) from the
-// holding point's bearing, whole laps (the nearest number at the UAV's speed, at
-// least one) so the UAV leaves the orbit where it joined it.
+// The holding orbit as the planner times it (src/planning/fleet/timing.rs): from
+// the holding point, at the UAV's speed, turning towards the centre's side of the
+// track (counter-clockwise when the centre is on the left), for hold_s.
 function holdingOrbit(track, speed) {
   const h = track.holding;
   if (!h || !h.center || !(h.radius_m > 0) || !(h.hold_s > 0)) return null;
   const k = Math.min(Math.max(0, h.at_point | 0), track.points.length - 1);
   const p = track.points[k];
-  const laps = speed ? Math.max(1, Math.round((h.hold_s * speed) / (2 * Math.PI * h.radius_m))) : 1;
+  const q = track.points[Math.min(k + 1, track.points.length - 1)];
+  const left = (q.x - p.x) * (h.center.y - p.y) - (q.y - p.y) * (h.center.x - p.x) >= 0;
+  const omega = ((speed || 0) / h.radius_m) * (left ? 1 : -1);
   return {
-    cx: h.center.x, cy: h.center.y, z: typeof h.z === "number" ? h.z : p.z, r: h.radius_m, k, laps,
+    cx: h.center.x, cy: h.center.y, z: typeof h.z === "number" ? h.z : p.z, r: h.radius_m, k, omega,
     start: h.start_t_s, end: h.start_t_s + h.hold_s, hold_s: h.hold_s,
     theta0: Math.atan2(p.y - h.center.y, p.x - h.center.x),
   };
@@ -77,8 +79,7 @@ function timedFleet(result) {
 }
 
 function onOrbit(hold, t) {
-  const f = hold.end > hold.start ? (t - hold.start) / (hold.end - hold.start) : 0;
-  const a = hold.theta0 - 2 * Math.PI * hold.laps * f;
+  const a = hold.theta0 + hold.omega * (Math.min(t, hold.end) - hold.start);
   return { x: hold.cx + hold.r * Math.cos(a), y: hold.cy + hold.r * Math.sin(a), z: hold.z, holding: true };
 }
 
