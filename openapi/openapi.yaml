@@ -585,7 +585,10 @@ paths:
       - exports
       summary: |-
         One UAV's flyable mission: `mission.plan` (QGroundControl JSON) or
-        `mission.waypoints` (QGC WPL 110).
+        `mission.waypoints` (QGC WPL 110): take-off, ground speed, the route with pass
+        radii, holding, end action (and the no-fly zones as geofence in `.plan`). A track
+        whose constraint report is not ok is refused (`409 constraint_violation`, the
+        problem's `violations` naming each) unless `?force=true`.
       operationId: uav_mission
       parameters:
       - name: id
@@ -606,6 +609,15 @@ paths:
         required: true
         schema:
           type: string
+      - name: force
+        in: query
+        description: |-
+          Write the mission even when the track's constraint report is not ok (its
+          `uav_planner` metadata then lists the violations). Default `false`:
+          `409 constraint_violation`.
+        required: false
+        schema:
+          type: boolean
       responses:
         '200':
           description: The mission file
@@ -613,6 +625,12 @@ paths:
             text/plain:
               schema:
                 type: string
+        '400':
+          description: Malformed query (`bad_request`)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '401':
           description: API key missing or wrong
           content:
@@ -626,7 +644,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
-          description: The job has no result
+          description: The job has no result (`job_not_succeeded`), or the track breaks its constraints and `force` is not set (`constraint_violation`, with `violations`)
           content:
             application/problem+json:
               schema:
@@ -1076,6 +1094,7 @@ components:
       - job_not_succeeded
       - no_geodetic_origin
       - export_timeout
+      - constraint_violation
       - internal
     Constraints:
       type: object
@@ -1788,6 +1807,46 @@ components:
           - string
           - 'null'
           description: The configured limit that was hit, when there is one.
+        violations:
+          type:
+          - array
+          - 'null'
+          items:
+            $ref: '#/components/schemas/ProblemViolation'
+          description: The broken constraints (`constraint_violation` only).
+    ProblemViolation:
+      type: object
+      description: One broken constraint of a track, as a `constraint_violation` problem names it.
+      required:
+      - uav_id
+      - constraint
+      - worst
+      - limit
+      - count
+      - at_point
+      properties:
+        uav_id:
+          type: string
+          description: Which UAV's track.
+        constraint:
+          type: string
+          description: Which constraint (as in the result's constraint report).
+        worst:
+          type: number
+          format: double
+          description: The worst value along the track.
+        limit:
+          type: number
+          format: double
+          description: The limit.
+        count:
+          type: integer
+          description: How many points or segments break it.
+          minimum: 0
+        at_point:
+          type: integer
+          description: Index of the track point where it is worst.
+          minimum: 0
     ProgressView:
       type: object
       description: A job's progress.

@@ -3,7 +3,7 @@
 
 use resvg::usvg::roxmltree;
 use serde_json::Value;
-use uav_planner::export::{ExportError, geoid, geojson, kml, layers, qgc, render, turn_points};
+use uav_planner::export::{ExportError, geoid, geojson, kml, layers, qgc, render};
 use uav_planner::planning::coordination::CoordinationState;
 use uav_planner::planning::mission::Mission;
 use uav_planner::planning::{
@@ -201,83 +201,35 @@ fn kml_has_one_placemark_per_uav_at_absolute_track_altitudes() {
 }
 
 #[test]
-fn qgc_waypoint_list_flies_the_turn_points_at_the_coordinated_speed() {
+fn qgc_exports_fly_the_route_of_a_planned_result() {
     let grid = terrain();
     let m = mission(Value::Null);
     let (r, _) = plan(&grid, &m);
     let georef = geo();
     assert!(matches!(qgc::mission_waypoints(&r, "nope", &georef), Err(ExportError::UnknownUav { .. })));
     assert_eq!(qgc::mission_waypoints(&r, "a", &Georef::default()), Err(ExportError::NoGeodeticOrigin));
+    assert!(matches!(qgc::mission_plan(&r, "zz", &georef, &[]), Err(ExportError::UnknownUav { .. })));
     for t in &r.tracks {
-        let turns = turn_points(&t.points);
-        assert!(turns.len() >= 2 && turns.len() < t.points.len(), "{} of {}", turns.len(), t.points.len());
-        let text = qgc::mission_waypoints(&r, &t.uav_id, &georef).unwrap();
-        let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines.len(), turns.len() + 2, "header + speed item + turn points");
-        assert_eq!(lines[0], "QGC WPL 110");
-        let rows: Vec<Vec<&str>> = lines[1..].iter().map(|l| l.split('\t').collect()).collect();
-        assert!(rows.iter().all(|f| f.len() == 12));
-        assert_eq!(&rows[0][..4], &["0", "1", "0", "16"], "home");
-        let speed = r.coordination.arrivals.iter().find(|a| a.uav_id == t.uav_id).unwrap().speed_mps.unwrap();
-        assert_eq!(&rows[1][..4], &["1", "0", "2", "178"]);
-        assert_eq!(rows[1][5].parse::<f64>().unwrap(), speed);
-        let nav: Vec<&Vec<&str>> = rows.iter().filter(|f| f[3] == "16").collect();
-        assert_eq!(nav.len(), turns.len());
-        for (k, (f, p)) in nav.iter().zip(&turns).enumerate() {
-            assert_eq!(f[2], "0", "MAV_FRAME_GLOBAL");
-            let (lat, lon, alt): (f64, f64, f64) =
-                (f[8].parse().unwrap(), f[9].parse().unwrap(), f[10].parse().unwrap());
-            let (want_lat, want_lon) = position(&georef, p.x, p.y);
-            assert!((lat - want_lat).abs() < 1e-12 && (lon - want_lon).abs() < 1e-12, "waypoint {k}");
-            assert_eq!(alt, p.z);
+        assert!(t.route.len() >= 2);
+        let v: Value =
+            serde_json::from_str(&qgc::mission_plan(&r, &t.uav_id, &georef, &m.no_fly_zones).unwrap()).unwrap();
+        assert_eq!((v["fileType"].as_str(), v["version"].as_u64()), (Some("Plan"), Some(1)));
+        let items = v["mission"]["items"].as_array().unwrap();
+        assert_eq!(items.len(), 2 + (t.route.len() - 1) + 1, "take-off, speed, route after the start, RTL");
+        assert_eq!(items[1]["command"], 178);
+        assert!((items[1]["params"][1].as_f64().unwrap() - t.speed_mps).abs() <= 1e-9 * t.speed_mps);
+        let nav: Vec<&Value> = items.iter().filter(|i| i["command"] == 16).collect();
+        for (it, q) in nav.iter().zip(&t.route[1..]) {
+            let (lat, lon) = position(&georef, q.x, q.y);
+            let at = &it["params"];
+            assert!((at[4].as_f64().unwrap() - lat).abs() < 1e-12 && (at[5].as_f64().unwrap() - lon).abs() < 1e-12);
+            assert_eq!(at[6].as_f64().unwrap(), q.z);
+            assert_eq!(at[2].as_f64().unwrap().abs(), q.turn_radius_m.unwrap_or(0.0), "pass radius");
         }
-        // Every dropped point lies horizontally on the leg between the kept points
-        // around it, and the leg is not lower than the track there.
-        let mut j = 0;
-        for p in &t.points {
-            if j + 1 < turns.len() && *p == turns[j + 1] {
-                j += 1;
-                continue;
-            }
-            if j + 1 >= turns.len() {
-                break;
-            }
-            let (a, b) = (turns[j], turns[j + 1]);
-            let (abx, aby, apx, apy) = (b.x - a.x, b.y - a.y, p.x - a.x, p.y - a.y);
-            let len = (abx * abx + aby * aby).sqrt();
-            assert!((abx * apy - aby * apx).abs() <= 1e-6 * len, "a dropped point off its leg");
-            let u = (abx * apx + aby * apy) / (len * len);
-            assert!((-1e-9..=1.0 + 1e-9).contains(&u));
-            assert!(a.z + u * (b.z - a.z) >= p.z - 1e-6, "the leg dips below the track");
-        }
+        assert_eq!(v["geoFence"]["circles"].as_array().unwrap().len(), m.no_fly_zones.len());
+        let wpl = qgc::mission_waypoints(&r, &t.uav_id, &georef).unwrap();
+        assert_eq!(wpl.lines().count(), 1 + 1 + items.len(), "header, home, the same items");
     }
-}
-
-#[test]
-fn qgc_plan_is_a_plan_file_with_speed_first_and_amsl_waypoints() {
-    let grid = terrain();
-    let m = mission(Value::Null);
-    let (r, _) = plan(&grid, &m);
-    let t = &r.tracks[1];
-    let turns = turn_points(&t.points);
-    let v: Value = serde_json::from_str(&qgc::mission_plan(&r, &t.uav_id, &geo()).unwrap()).unwrap();
-    assert_eq!(v["fileType"], "Plan");
-    assert_eq!(v["version"], 1);
-    let items = v["mission"]["items"].as_array().unwrap();
-    assert_eq!(items.len(), turns.len(), "speed item + turn points after home");
-    assert_eq!(items[0]["command"], 178);
-    let speed = r.coordination.arrivals[1].speed_mps.unwrap();
-    assert!((items[0]["params"][1].as_f64().unwrap() - speed).abs() <= 1e-9 * speed);
-    for (it, p) in items[1..].iter().zip(&turns[1..]) {
-        assert_eq!(
-            (it["type"].as_str(), it["command"].as_u64(), it["frame"].as_u64()),
-            (Some("SimpleItem"), Some(16), Some(0))
-        );
-        assert!((it["params"][6].as_f64().unwrap() - p.z).abs() < 1e-9);
-    }
-    let home = v["mission"]["plannedHomePosition"].as_array().unwrap();
-    assert!((home[2].as_f64().unwrap() - turns[0].z).abs() < 1e-9);
-    assert!(matches!(qgc::mission_plan(&r, "zz", &geo()), Err(ExportError::UnknownUav { .. })));
 }
 
 #[test]

@@ -9,7 +9,6 @@ mod support;
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 use support::{TestServer, root};
-use uav_planner::export::turn_points;
 use uav_planner::planning::{Georef, Grid, PlanResult, Point2};
 use uav_planner::terrain::formats::{ReadLimits, read_terrain};
 
@@ -147,28 +146,34 @@ async fn every_export_writes_the_results_own_positions_and_heights_with_their_da
         }
     }
 
-    // QGC plan and WPL: the turn points' positions and AMSL altitudes.
+    // QGC plan and WPL: home on the ground at the start (the DEM height), then the
+    // route points' positions (the result's own lat/lon) and AMSL altitudes.
+    let on = |lat: f64, lon: f64, q: &uav_planner::planning::result::RoutePoint| {
+        (lat - q.lat.unwrap()).abs() < SAME_DEG && (lon - q.lon.unwrap()).abs() < SAME_DEG
+    };
     for t in &result.tracks {
-        let turns = turn_points(&t.points);
-        let (st, _, plan) = fetch(&s, &format!("/v1/jobs/{id}/uavs/{}/mission.plan", t.uav_id)).await;
+        let start = &t.points[0];
+        let (st, _, plan) = fetch(&s, &format!("/v1/jobs/{id}/uavs/{}/mission.plan?force=true", t.uav_id)).await;
         assert_eq!(st, StatusCode::OK);
         let plan: Value = serde_json::from_str(&plan).unwrap();
         let home = &plan["mission"]["plannedHomePosition"];
-        assert!(same(f(&home[0]), f(&home[1]), &turns[0]) && f(&home[2]) == turns[0].z);
+        let ground = dem_bilinear(&dem, Point2::new(start.x, start.y)).unwrap();
+        assert!(same(f(&home[0]), f(&home[1]), start) && (f(&home[2]) - ground).abs() < 1e-6, "home {home}");
         let items = plan["mission"]["items"].as_array().unwrap();
-        assert_eq!(items.len(), turns.len());
-        for (item, p) in items[1..].iter().zip(&turns[1..]) {
-            let q = &item["params"];
-            assert!(same(f(&q[4]), f(&q[5]), p) && f(&q[6]) == p.z, "plan item {item}");
+        let nav: Vec<&Value> = items.iter().filter(|i| i["command"] == 16).collect();
+        assert_eq!(nav.len(), t.route.len() - 1);
+        for (item, q) in nav.iter().zip(&t.route[1..]) {
+            let p = &item["params"];
+            assert!(on(f(&p[4]), f(&p[5]), q) && f(&p[6]) == q.z, "plan item {item}");
         }
-        let (st, _, wpl) = fetch(&s, &format!("/v1/jobs/{id}/uavs/{}/mission.waypoints", t.uav_id)).await;
+        let (st, _, wpl) = fetch(&s, &format!("/v1/jobs/{id}/uavs/{}/mission.waypoints?force=true", t.uav_id)).await;
         assert_eq!(st, StatusCode::OK);
         let rows: Vec<Vec<&str>> = wpl.lines().skip(1).map(|l| l.split('\t').collect()).collect();
-        let nav: Vec<&Vec<&str>> = rows.iter().filter(|r| r[3] == "16").collect();
-        assert_eq!(nav.len(), turns.len());
-        for (row, p) in nav.iter().zip(&turns) {
+        let nav: Vec<&Vec<&str>> = rows[1..].iter().filter(|r| r[3] == "16").collect();
+        assert_eq!(nav.len(), t.route.len() - 1);
+        for (row, q) in nav.iter().zip(&t.route[1..]) {
             let v = |i: usize| row[i].parse::<f64>().unwrap();
-            assert!(same(v(8), v(9), p) && v(10) == p.z, "WPL row {row:?}");
+            assert!(on(v(8), v(9), q) && v(10) == q.z, "WPL row {row:?}");
         }
     }
     s.stop().await;

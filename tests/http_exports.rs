@@ -83,12 +83,15 @@ async fn geographic_terrain_gives_flyable_missions() {
     let terrain: Value = r.json().await.unwrap();
     let mission = json!({
         "terrain_id": terrain["id"], "target": {"x": 2000.0, "y": 1800.0},
-        "uavs": [{"id": "u1", "start": {"x": -2000.0, "y": -1500.0}}],
+        "uavs": [{"id": "u1", "start": {"x": -2000.0, "y": -1500.0}, "speed_mps": {"min": 20.0, "max": 25.0}}],
+        // A turn radius of about 1 m: every turn of the track keeps it.
+        "constraints": {"max_bank_deg": 89.0},
         "planner": {"algorithm": "optimal"}
     });
     let id = s.submit(&mission).await;
     let job = s.wait_done(&id).await;
     assert_eq!(job["status"], "succeeded", "{job}");
+    assert_eq!(job["result"]["tracks"][0]["constraints"]["ok"], true, "{job}");
     let points = job["result"]["tracks"][0]["points"].as_array().unwrap().len();
 
     let (st, _, kml) = fetch(&s, &format!("/v1/jobs/{id}/tracks.kml")).await;
@@ -102,10 +105,12 @@ async fn geographic_terrain_gives_flyable_missions() {
     let plan: Value = serde_json::from_slice(&plan).unwrap();
     assert_eq!(plan["fileType"], "Plan");
     let items = plan["mission"]["items"].as_array().unwrap();
-    assert_eq!(items[0]["command"], 178, "DO_CHANGE_SPEED first");
-    assert!(items[1..].iter().all(|i| i["command"] == 16), "then NAV_WAYPOINTs");
-    assert!(items.len() - 1 <= points, "thinned to turn points");
-    for i in &items[1..] {
+    let n = items.len();
+    assert_eq!((items[0]["command"].as_u64(), items[1]["command"].as_u64()), (Some(22), Some(178)), "take-off, speed");
+    assert!(items[2..n - 1].iter().all(|i| i["command"] == 16), "then NAV_WAYPOINTs");
+    assert_eq!(items[n - 1]["command"], 20, "RTL, the default end");
+    assert!(n - 3 <= points, "the route, not the dense track");
+    for i in items.iter().filter(|i| i["frame"] == 0) {
         let p = i["params"].as_array().unwrap();
         let (lat, lon) = (p[4].as_f64().unwrap(), p[5].as_f64().unwrap());
         assert!((36.32..36.37).contains(&lat) && (-84.25..-84.18).contains(&lon), "{lat} {lon}");
@@ -171,7 +176,8 @@ async fn a_position_given_at_upload_places_a_projected_terrain() {
     let id = s.submit(&mission).await;
     let job = s.wait_done(&id).await;
     assert_eq!(job["status"], "succeeded", "{job}");
-    let (st, _, plan) = fetch(&s, &format!("/v1/jobs/{id}/uavs/u1/mission.plan")).await;
+    // Forced: this test is about the position, not the track's constraints.
+    let (st, _, plan) = fetch(&s, &format!("/v1/jobs/{id}/uavs/u1/mission.plan?force=true")).await;
     assert_eq!(st, StatusCode::OK);
     let plan: Value = serde_json::from_slice(&plan).unwrap();
     let home = plan["mission"]["plannedHomePosition"].as_array().unwrap();
@@ -189,7 +195,62 @@ async fn a_position_given_at_upload_places_a_projected_terrain() {
     let s = TestServer::start_in(dir.path(), |_| {}).await;
     let (st, again) = s.get(&format!("/v1/terrains/{}", terrain["id"].as_str().unwrap())).await;
     assert_eq!((st, &again["geodetic_anchor"]), (StatusCode::OK, anchor));
-    let (st, _, replan) = fetch(&s, &format!("/v1/jobs/{id}/uavs/u1/mission.plan")).await;
+    let (st, _, replan) = fetch(&s, &format!("/v1/jobs/{id}/uavs/u1/mission.plan?force=true")).await;
     assert_eq!((st, serde_json::from_slice::<Value>(&replan).unwrap()), (StatusCode::OK, plan));
+    s.stop().await;
+}
+
+/// A track whose constraint report is not ok: `409 constraint_violation` naming every
+/// violation for `mission.plan` and `mission.waypoints`, unless `?force=true`; the
+/// other exports are not refused.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_track_that_breaks_its_constraints_is_refused_unless_forced() {
+    let s = TestServer::start(|_| {}).await;
+    let bytes = std::fs::read(root().join("tests/fixtures/dem/ridge-wgs84.tif")).unwrap();
+    let r = s.client.post(s.url("/v1/terrains?name=wgs84")).body(bytes).send().await.unwrap();
+    let terrain: Value = r.json().await.unwrap();
+    let mission = json!({
+        "terrain_id": terrain["id"], "target": {"x": 2000.0, "y": 1800.0},
+        "uavs": [{"id": "u1", "start": {"x": -2000.0, "y": -1500.0}}],
+        "constraints": {"max_turn_deg": 1.0, "min_turn_radius_m": 100000.0},
+        "planner": {"algorithm": "optimal"}
+    });
+    let id = s.submit(&mission).await;
+    let job = s.wait_done(&id).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    let report = &job["result"]["tracks"][0]["constraints"];
+    assert_eq!(report["ok"], false, "the mission must break a limit: {report}");
+    let want = report["violations"].as_array().unwrap();
+    assert!(!want.is_empty());
+
+    for file in ["mission.plan", "mission.waypoints"] {
+        let (st, ct, b) = fetch(&s, &format!("/v1/jobs/{id}/uavs/u1/{file}")).await;
+        assert_eq!((st, ct.as_str()), (StatusCode::CONFLICT, "application/problem+json"), "{file}");
+        let p = problem(&b);
+        assert_eq!(p["code"], "constraint_violation");
+        assert_eq!(p["type"], "urn:uav-planner:problem:constraint_violation");
+        let got = p["violations"].as_array().unwrap();
+        assert_eq!(got.len(), want.len(), "every violation: {p}");
+        for (g, w) in got.iter().zip(want) {
+            assert_eq!(g["uav_id"], "u1");
+            for k in ["constraint", "worst", "limit", "count", "at_point"] {
+                assert_eq!(g[k], w[k], "{k} of {g}");
+            }
+            assert!(p["detail"].as_str().unwrap().contains(w["constraint"].as_str().unwrap()), "{p}");
+        }
+        let (st, _, b) = fetch(&s, &format!("/v1/jobs/{id}/uavs/u1/{file}?force=true")).await;
+        assert_eq!(st, StatusCode::OK, "{file} forced");
+        if file == "mission.plan" {
+            let plan: Value = serde_json::from_slice(&b).unwrap();
+            assert_eq!(plan["uav_planner"]["constraints_ok"], false);
+            assert_eq!(plan["uav_planner"]["violations"].as_array().unwrap(), want);
+        }
+        let (st, _, b) = fetch(&s, &format!("/v1/jobs/{id}/uavs/u1/{file}?force=maybe")).await;
+        assert_eq!((st, problem(&b)["code"].as_str()), (StatusCode::BAD_REQUEST, Some("bad_request")));
+    }
+    for path in ["tracks.geojson", "tracks.kml", "render.svg"] {
+        let (st, _, _) = fetch(&s, &format!("/v1/jobs/{id}/{path}")).await;
+        assert_eq!(st, StatusCode::OK, "{path} is not refused");
+    }
     s.stop().await;
 }

@@ -100,7 +100,8 @@ async fn exports_match_proj(s: &TestServer, file: &str, query: &str, csv: &str, 
     near("kml target", triples[triples.len() - 1][1], triples[triples.len() - 1][0], target);
 
     // QGC plan: the planned home is the start, the last waypoint the target.
-    let plan: Value = serde_json::from_str(&text(s, &format!("/v1/jobs/{id}/uavs/u1/mission.plan")).await).unwrap();
+    let plan: Value =
+        serde_json::from_str(&text(s, &format!("/v1/jobs/{id}/uavs/u1/mission.plan?force=true")).await).unwrap();
     let home = &plan["mission"]["plannedHomePosition"];
     near("plan home", f(&home[0]), f(&home[1]), start);
     let items = plan["mission"]["items"].as_array().unwrap();
@@ -109,7 +110,7 @@ async fn exports_match_proj(s: &TestServer, file: &str, query: &str, csv: &str, 
     near("plan target", f(&end[4]), f(&end[5]), target);
 
     // WPL: the NAV_WAYPOINT rows, the first the start and the last the target.
-    let wpl = text(s, &format!("/v1/jobs/{id}/uavs/u1/mission.waypoints")).await;
+    let wpl = text(s, &format!("/v1/jobs/{id}/uavs/u1/mission.waypoints?force=true")).await;
     let rows: Vec<Vec<f64>> = wpl
         .lines()
         .skip(1)

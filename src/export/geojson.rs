@@ -21,17 +21,24 @@
 //! (`"coordination"`, or `"max_speed_coordination_infeasible"` when the arrival
 //! coordination found no plan and the UAV's maximum speed is used), `rank`,
 //! `window_s` `[earliest, latest]`, `coordination_state`, `cost` (`fuel`, `height`,
-//! `threat`, `total`), `length_m`, `constraints_ok`, `times_s` (one time per
-//! position, cumulative 3D distance over the speed; the last is the arrival time),
-//! `amsl_m` (the altitude of every position above mean sea level, the DEM's datum)
-//! and `agl_m` (its height above the DEM).
+//! `threat`, `total`), `length_m`, `constraints_ok`, `kind: "track"`, `times_s`
+//! (the `t_s` of every position: seconds from the mission's time zero, launch time
+//! and holding included; the last is the arrival time), `amsl_m` (the altitude of
+//! every position above mean sea level, the DEM's datum) and `agl_m` (its height
+//! above the DEM).
+//!
+//! # Holding orbits (both)
+//! A UAV that holds has a second feature, id `{uav_id}-holding`: a closed
+//! `LineString` ring on the orbit ([`holding_ring`], at the orbit's altitude) with
+//! properties `kind: "holding"`, `uav_id`, `radius_m`, `hold_s`, `start_t_s` and
+//! `at_point` (the track point where it leaves the track).
 
 use serde_json::{Value, json};
 
 use super::geoid::GeoidCache;
-use super::{ExportError, flight_timing, lat_lon, point_times};
+use super::{ExportError, flight_timing, holding_ring, lat_lon, lat_lon_at};
 use crate::planning::control::RunControl;
-use crate::planning::result::{PlanResult, Track};
+use crate::planning::result::{HoldingPattern, PlanResult, Track};
 use crate::terrain::grid::Georef;
 
 /// The tracks of a result as RFC 7946 GeoJSON (see the module doc).
@@ -60,6 +67,14 @@ pub fn tracks_geojson(result: &PlanResult, georef: &Georef, ctl: &RunControl) ->
             coords.push(json!([lon, lat, geoid.ellipsoidal_height_m(lat, lon, p.z)?]));
         }
         features.push(feature(result, t, coords));
+        if let Some(h) = &t.holding {
+            let mut ring = Vec::new();
+            for p in holding_ring(h) {
+                let (lat, lon) = lat_lon_at(georef, p)?;
+                ring.push(json!([lon, lat, geoid.ellipsoidal_height_m(lat, lon, h.z)?]));
+            }
+            features.push(holding_feature(t, h, ring));
+        }
     }
     Ok(json!({ "type": "FeatureCollection", "features": features }).to_string())
 }
@@ -68,11 +83,13 @@ pub fn tracks_geojson(result: &PlanResult, georef: &Georef, ctl: &RunControl) ->
 ///
 /// Complexity: O(track points).
 pub fn tracks_planar_json(result: &PlanResult, georef: &Georef) -> String {
-    let features: Vec<Value> = result
-        .tracks
-        .iter()
-        .map(|t| feature(result, t, t.points.iter().map(|p| json!([p.x, p.y, p.z])).collect()))
-        .collect();
+    let mut features: Vec<Value> = Vec::with_capacity(result.tracks.len());
+    for t in &result.tracks {
+        features.push(feature(result, t, t.points.iter().map(|p| json!([p.x, p.y, p.z])).collect()));
+        if let Some(h) = &t.holding {
+            features.push(holding_feature(t, h, holding_ring(h).iter().map(|p| json!([p.x, p.y, h.z])).collect()));
+        }
+    }
     let named = georef.crs.as_deref().map(|c| format!(" ({c})")).unwrap_or_default();
     let crs = format!("planar metres in the terrain's frame{named}, x east, y north, z on the DEM's vertical datum");
     json!({ "type": "FeatureCollection", "coordinates": "planar", "crs": crs, "features": features }).to_string()
@@ -87,14 +104,15 @@ fn feature(result: &PlanResult, t: &Track, coords: Vec<Value>) -> Value {
         "algorithm": t.algorithm.name(),
         "speed_mps": timing.speed_mps,
         "arrival_time_s": timing.arrival_time_s,
-        "speed_source": if timing.coordinated { "coordination" } else { "max_speed_coordination_infeasible" },
+        "speed_source": timing.speed_source(),
         "coordination_state": result.coordination.state,
         "rank": arrival.map(|a| a.rank),
         "window_s": arrival.map(|a| [a.window_s.min, a.window_s.max]),
         "cost": t.cost,
         "length_m": t.length_m,
         "constraints_ok": t.constraints.ok,
-        "times_s": point_times(&t.points, &timing),
+        "kind": "track",
+        "times_s": t.points.iter().map(|p| p.t_s).collect::<Vec<_>>(),
         "amsl_m": t.points.iter().map(|p| p.z).collect::<Vec<_>>(),
         "agl_m": t.points.iter().map(|p| p.agl_m).collect::<Vec<_>>(),
     });
@@ -103,5 +121,22 @@ fn feature(result: &PlanResult, t: &Track, coords: Vec<Value>) -> Value {
         "id": t.uav_id,
         "geometry": { "type": "LineString", "coordinates": coords },
         "properties": props,
+    })
+}
+
+/// The ring of one UAV's holding orbit with the given positions.
+fn holding_feature(t: &Track, h: &HoldingPattern, ring: Vec<Value>) -> Value {
+    json!({
+        "type": "Feature",
+        "id": format!("{}-holding", t.uav_id),
+        "geometry": { "type": "LineString", "coordinates": ring },
+        "properties": {
+            "kind": "holding",
+            "uav_id": t.uav_id,
+            "radius_m": h.radius_m,
+            "hold_s": h.hold_s,
+            "start_t_s": h.start_t_s,
+            "at_point": h.at_point,
+        },
     })
 }

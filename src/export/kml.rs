@@ -2,12 +2,16 @@
 //! `altitudeMode absolute` (altitudes above mean sea level: the planning surface on
 //! the DEM's vertical datum, written unchanged; see [`super`]), coordinates
 //! `lon,lat,alt` with the position from [`Georef::lat_lon_of`]. The placemark's
-//! `ExtendedData` carries the speed, arrival time and costs.
+//! `ExtendedData` carries the speed, arrival time, costs and `times_s` (the `t_s` of
+//! every coordinate, space-separated, seconds from the mission's time zero). A UAV
+//! that holds has a second placemark, id `{uav_id}-holding`: its orbit as a closed
+//! `LineString` ring at the orbit's altitude ([`holding_ring`]), with `hold_s`,
+//! `radius_m` and `start_t_s`.
 
 use std::fmt::Write;
 
 use super::render::track_colour;
-use super::{ExportError, flight_timing, lat_lon, xml_escape};
+use super::{ExportError, flight_timing, holding_ring, lat_lon, lat_lon_at, xml_escape};
 use crate::planning::result::PlanResult;
 use crate::terrain::grid::Georef;
 
@@ -61,16 +65,14 @@ pub fn tracks_kml(result: &PlanResult, georef: &Georef) -> Result<String, Export
             ("algorithm", t.algorithm.name().to_string()),
             ("speed_mps", timing.speed_mps.to_string()),
             ("arrival_time_s", timing.arrival_time_s.to_string()),
-            (
-                "speed_source",
-                if timing.coordinated { "coordination" } else { "max_speed_coordination_infeasible" }.into(),
-            ),
+            ("speed_source", timing.speed_source().into()),
             ("length_m", t.length_m.to_string()),
             ("cost_fuel", t.cost.fuel.to_string()),
             ("cost_height", t.cost.height.to_string()),
             ("cost_threat", t.cost.threat.to_string()),
             ("cost_total", t.cost.total.to_string()),
             ("constraints_ok", t.constraints.ok.to_string()),
+            ("times_s", t.points.iter().map(|p| p.t_s.to_string()).collect::<Vec<_>>().join(" ")),
         ];
         for (k, v) in data {
             let _ = writeln!(out, "<Data name=\"{k}\"><value>{}</value></Data>", xml_escape(&v));
@@ -80,7 +82,38 @@ pub fn tracks_kml(result: &PlanResult, georef: &Georef) -> Result<String, Export
             let _ = writeln!(out, "{lon},{lat},{}", p.z);
         }
         out.push_str("</coordinates>\n</LineString>\n</Placemark>\n");
+        if let Some(h) = &t.holding {
+            holding_placemark(&mut out, georef, &id, i, h)?;
+        }
     }
     out.push_str("</Document>\n</kml>\n");
     Ok(out)
+}
+
+/// The placemark of a holding orbit: a closed ring at the orbit's altitude.
+fn holding_placemark(
+    out: &mut String,
+    georef: &Georef,
+    id: &str,
+    style: usize,
+    h: &crate::planning::result::HoldingPattern,
+) -> Result<(), ExportError> {
+    let _ =
+        writeln!(out, "<Placemark id=\"{id}-holding\">\n<name>{id} holding</name>\n<styleUrl>#uav{style}</styleUrl>");
+    out.push_str("<ExtendedData>\n");
+    for (k, v) in [
+        ("kind", "holding".to_string()),
+        ("hold_s", h.hold_s.to_string()),
+        ("radius_m", h.radius_m.to_string()),
+        ("start_t_s", h.start_t_s.to_string()),
+    ] {
+        let _ = writeln!(out, "<Data name=\"{k}\"><value>{v}</value></Data>");
+    }
+    out.push_str("</ExtendedData>\n<LineString>\n<altitudeMode>absolute</altitudeMode>\n<coordinates>\n");
+    for p in holding_ring(h) {
+        let (lat, lon) = lat_lon_at(georef, p)?;
+        let _ = writeln!(out, "{lon},{lat},{}", h.z);
+    }
+    out.push_str("</coordinates>\n</LineString>\n</Placemark>\n");
+    Ok(())
 }

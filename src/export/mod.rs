@@ -7,10 +7,10 @@
 //!
 //! | module | what |
 //! |---|---|
-//! | [`geojson`] | `tracks.geojson`: RFC 7946, one `LineString` Z per UAV with per-point times |
+//! | [`geojson`] | `tracks.geojson`: RFC 7946, one `LineString` Z per UAV with per-point times, one ring per holding orbit |
 //! | [`geojson`] | `tracks.planar.json`: the same collection in the terrain's planar frame (not GeoJSON) |
-//! | [`kml`] | `tracks.kml`: one placemark per UAV, absolute altitudes |
-//! | [`qgc`] | QGroundControl `.plan` and `QGC WPL 110` waypoint lists per UAV |
+//! | [`kml`] | `tracks.kml`: one placemark per UAV (and per holding orbit), absolute altitudes |
+//! | [`qgc`] | QGroundControl `.plan` and `QGC WPL 110` waypoint lists per UAV: take-off, speed, the route, holding, end action, geofence |
 //! | [`geoid`] | the EGM96 geoid undulation, for GeoJSON's ellipsoidal heights |
 //! | [`layers`] | fused terrain, minimum threat surface, point threat field as ESRI ASCII |
 //! | [`render`] | the map as SVG (and PNG rendered from it) |
@@ -39,7 +39,7 @@ pub mod qgc;
 pub mod render;
 
 use crate::planning::coordination::CoordinationState;
-use crate::planning::result::{PlanResult, Track, TrackPoint};
+use crate::planning::result::{HoldingPattern, PlanResult, Track, TrackPoint};
 use crate::terrain::grid::{Georef, GridError, Point2};
 
 /// Why an export cannot be made.
@@ -53,6 +53,12 @@ pub enum ExportError {
     #[error("the result has no UAV {uav_id:?}")]
     UnknownUav {
         /// The id asked for.
+        uav_id: String,
+    },
+    /// The track has no points or no route (never for a planned result).
+    #[error("the track of UAV {uav_id:?} has no points or no route")]
+    EmptyTrack {
+        /// Whose track.
         uav_id: String,
     },
     /// A derived layer could not be built (never for a checked terrain).
@@ -85,13 +91,21 @@ pub fn lat_lon(georef: &Georef, p: &TrackPoint) -> Result<(f64, f64), ExportErro
 /// How fast a UAV flies its track in an export, and where that speed comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlightTiming {
-    /// The speed, m/s.
+    /// The speed, m/s: the track's `speed_mps`.
     pub speed_mps: f64,
-    /// The arrival time at the target, seconds after the common start.
+    /// When the UAV reaches the target, seconds from the mission's time zero: the
+    /// `t_s` of the track's last point (launch time and holding included).
     pub arrival_time_s: f64,
     /// `true` when the coordination set the speed; `false` when it was infeasible
-    /// and the UAV's maximum speed (`length / earliest arrival`) is used instead.
+    /// and the track flies at the UAV's maximum speed.
     pub coordinated: bool,
+}
+
+impl FlightTiming {
+    /// `"coordination"`, or `"max_speed_coordination_infeasible"`.
+    pub fn speed_source(&self) -> &'static str {
+        if self.coordinated { "coordination" } else { "max_speed_coordination_infeasible" }
+    }
 }
 
 /// The track of one UAV, or [`ExportError::UnknownUav`].
@@ -106,105 +120,37 @@ pub fn track_of<'r>(result: &'r PlanResult, uav_id: &str) -> Result<&'r Track, E
         .ok_or_else(|| ExportError::UnknownUav { uav_id: uav_id.to_string() })
 }
 
-/// The speed and arrival time of a track: the coordinated ones, or (infeasible or
-/// missing coordination) the UAV's maximum speed, read back from its window
-/// (`vmax = L / window.min`).
+/// The speed and arrival of a track as the fleet stage timed it: `track.speed_mps`
+/// and the last point's `t_s`; coordinated unless the coordination is infeasible or
+/// gives this UAV no speed.
 pub fn flight_timing(result: &PlanResult, track: &Track) -> FlightTiming {
     let arrival = result.coordination.arrivals.iter().find(|a| a.uav_id == track.uav_id);
-    if result.coordination.state != CoordinationState::Infeasible
-        && let Some(a) = arrival
-        && let (Some(t), Some(v)) = (a.arrival_time_s, a.speed_mps)
-    {
-        return FlightTiming { speed_mps: v, arrival_time_s: t, coordinated: true };
-    }
-    let earliest = arrival.map(|a| a.window_s.min).filter(|t| *t > 0.0);
-    // Without a window (never for a planned result) fall back to the default vmax.
-    let speed_mps = earliest.map_or(crate::planning::coordination::default_speed_range().max, |t| track.length_m / t);
-    FlightTiming { speed_mps, arrival_time_s: track.length_m / speed_mps, coordinated: false }
+    let coordinated = result.coordination.state != CoordinationState::Infeasible
+        && arrival.is_some_and(|a| a.speed_mps.is_some() && a.arrival_time_s.is_some());
+    let arrival_time_s = track.points.last().map_or(track.launch_time_s, |p| p.t_s);
+    FlightTiming { speed_mps: track.speed_mps, arrival_time_s, coordinated }
 }
 
-/// Cumulative 3D distance along the points, metres (`0` at the first).
-pub fn cumulative_length(points: &[TrackPoint]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(points.len());
-    let mut s = 0.0;
-    for (i, p) in points.iter().enumerate() {
-        if i > 0 {
-            let q = &points[i - 1];
-            s += ((p.x - q.x).powi(2) + (p.y - q.y).powi(2) + (p.z - q.z).powi(2)).sqrt();
-        }
-        out.push(s);
-    }
-    out
+/// Segments of the ring [`holding_ring`] draws.
+pub const HOLDING_RING_SEGMENTS: usize = 72;
+
+/// The orbit of a holding pattern as a closed planar ring: `HOLDING_RING_SEGMENTS + 1`
+/// points on the circle of `radius_m` around the centre, the first repeated last.
+pub fn holding_ring(h: &HoldingPattern) -> Vec<Point2> {
+    (0..=HOLDING_RING_SEGMENTS)
+        .map(|k| {
+            let a = std::f64::consts::TAU * (k % HOLDING_RING_SEGMENTS) as f64 / HOLDING_RING_SEGMENTS as f64;
+            Point2::new(h.center.x + h.radius_m * a.cos(), h.center.y + h.radius_m * a.sin())
+        })
+        .collect()
 }
 
-/// The time at every track point, seconds: cumulative 3D distance over the speed,
-/// scaled so the last point is reached exactly at `timing.arrival_time_s`.
+/// The WGS 84 `(lat_deg, lon_deg)` of a planar point.
 ///
-/// Strictly increasing when consecutive points differ (tracks never repeat a point).
-pub fn point_times(points: &[TrackPoint], timing: &FlightTiming) -> Vec<f64> {
-    let cum = cumulative_length(points);
-    let total = cum.last().copied().unwrap_or(0.0);
-    if total <= 0.0 {
-        return vec![0.0; points.len()];
-    }
-    cum.iter().map(|s| if *s == total { timing.arrival_time_s } else { s / total * timing.arrival_time_s }).collect()
-}
-
-/// Thins a dense grid track to the waypoints an autopilot flies straight between.
-///
-/// 1. Horizontal turn points: the first and last points and every interior point
-///    where the heading changes. A point is dropped when it lies on the straight
-///    line from the last kept point to the next point, going forward: the sine of
-///    the angle between the two horizontal legs is at most `1e-9` (the grid's
-///    exactly collinear runs) and they point the same way.
-/// 2. Altitude: on each straight horizontal leg the track still climbs and dives
-///    with the surface, so the vertices of the upper convex hull of the leg's
-///    altitude profile (altitude over distance along the leg) are kept too. Flying
-///    straight between consecutive kept points is then never lower than the
-///    planned track at any dropped point, and never steeper than its steepest
-///    segment (a hull chord's slope is an average of the slopes under it).
-///
-/// Complexity: O(points).
-pub fn turn_points(points: &[TrackPoint]) -> Vec<TrackPoint> {
-    const SIN_TOLERANCE: f64 = 1e-9;
-    if points.len() <= 2 {
-        return points.to_vec();
-    }
-    let h = |a: &TrackPoint, b: &TrackPoint| Point2::new(b.x - a.x, b.y - a.y);
-    let mut corners = vec![0usize];
-    for i in 1..points.len() - 1 {
-        let last = &points[corners[corners.len() - 1]];
-        let (u, w) = (h(last, &points[i]), h(&points[i], &points[i + 1]));
-        let scale = u.norm() * w.norm();
-        let straight = scale > 0.0 && (u.x * w.y - u.y * w.x).abs() <= SIN_TOLERANCE * scale && u.dot(&w) > 0.0;
-        if !straight {
-            corners.push(i);
-        }
-    }
-    corners.push(points.len() - 1);
-    let mut kept = vec![points[0]];
-    for leg in corners.windows(2) {
-        let (a, b) = (leg[0], leg[1]);
-        // Upper hull of (distance from the leg's start, z), monotone chain.
-        let mut hull: Vec<(f64, usize)> = Vec::new();
-        for (i, p) in points.iter().enumerate().take(b + 1).skip(a) {
-            let s = h(&points[a], p).norm();
-            while hull.len() >= 2 {
-                let (s1, i1) = hull[hull.len() - 2];
-                let (s2, i2) = hull[hull.len() - 1];
-                let (z1, z2) = (points[i1].z, points[i2].z);
-                // Drop the middle vertex when it is on or below the chord from 1 to p.
-                if (s2 - s1) * (p.z - z1) - (z2 - z1) * (s - s1) >= 0.0 {
-                    hull.pop();
-                } else {
-                    break;
-                }
-            }
-            hull.push((s, i));
-        }
-        kept.extend(hull.iter().skip(1).map(|&(_, i)| points[i]));
-    }
-    kept
+/// # Errors
+/// [`ExportError::NoGeodeticOrigin`] when the terrain has no position on Earth.
+pub fn lat_lon_at(georef: &Georef, p: Point2) -> Result<(f64, f64), ExportError> {
+    georef.lat_lon_of(p).ok_or(ExportError::NoGeodeticOrigin)
 }
 
 /// Escapes text for XML content and attribute values.
@@ -221,26 +167,4 @@ pub fn xml_escape(s: &str) -> String {
         }
     }
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn tp(x: f64, y: f64, z: f64) -> TrackPoint {
-        TrackPoint { x, y, z, lat: None, lon: None, agl_m: 0.0, t_s: 0.0 }
-    }
-
-    #[test]
-    fn turn_points_drop_exactly_collinear_points_only() {
-        let pts = [tp(0.0, 0.0, 0.0), tp(1.0, 0.0, 0.0), tp(2.0, 0.0, 0.0), tp(3.0, 1.0, 0.0), tp(4.0, 2.0, 1.0)];
-        let kept = turn_points(&pts);
-        assert_eq!(kept, vec![pts[0], pts[2], pts[4]]);
-        // a bump on a straight leg is kept, a dip is flown over
-        let bump = [tp(0.0, 0.0, 0.0), tp(1.0, 0.0, 5.0), tp(2.0, 0.0, 0.0), tp(3.0, 0.0, -5.0), tp(4.0, 0.0, 0.0)];
-        assert_eq!(turn_points(&bump), vec![bump[0], bump[1], bump[4]]);
-        // a reversal is a turn
-        let back = [tp(0.0, 0.0, 0.0), tp(2.0, 0.0, 0.0), tp(1.0, 0.0, 0.0)];
-        assert_eq!(turn_points(&back).len(), 3);
-    }
 }

@@ -70,13 +70,16 @@ pub enum Code {
     NoGeodeticOrigin,
     /// An export ran past the server's `--export-timeout`.
     ExportTimeout,
+    /// A flyable export of a track whose constraint report is not ok (without
+    /// `?force=true`); the problem's `violations` name them.
+    ConstraintViolation,
     /// Something went wrong on the server.
     Internal,
 }
 
 impl Code {
     /// Every code, for the documentation table.
-    pub const ALL: [Code; 30] = [
+    pub const ALL: [Code; 31] = [
         Code::MalformedJson,
         Code::BadRequest,
         Code::Unauthorized,
@@ -106,6 +109,7 @@ impl Code {
         Code::JobNotSucceeded,
         Code::NoGeodeticOrigin,
         Code::ExportTimeout,
+        Code::ConstraintViolation,
         Code::Internal,
     ];
 
@@ -146,6 +150,7 @@ impl Code {
             Code::JobNotSucceeded => (S::CONFLICT, "Job has no result", "job_not_succeeded"),
             Code::NoGeodeticOrigin => (S::UNPROCESSABLE_ENTITY, "No geodetic origin", "no_geodetic_origin"),
             Code::ExportTimeout => (S::UNPROCESSABLE_ENTITY, "Export timed out", "export_timeout"),
+            Code::ConstraintViolation => (S::CONFLICT, "Constraint violation", "constraint_violation"),
             Code::Internal => (S::INTERNAL_SERVER_ERROR, "Internal error", "internal"),
         }
     }
@@ -181,6 +186,26 @@ pub struct Problem {
     /// The configured limit that was hit, when there is one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub limit: Option<String>,
+    /// The broken constraints (`constraint_violation` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub violations: Option<Vec<ProblemViolation>>,
+}
+
+/// One broken constraint of a track, as a `constraint_violation` problem names it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ProblemViolation {
+    /// Which UAV's track.
+    pub uav_id: String,
+    /// Which constraint (as in the result's constraint report).
+    pub constraint: String,
+    /// The worst value along the track.
+    pub worst: f64,
+    /// The limit.
+    pub limit: f64,
+    /// How many points or segments break it.
+    pub count: usize,
+    /// Index of the track point where it is worst.
+    pub at_point: usize,
 }
 
 /// An error as the HTTP layer answers it.
@@ -196,12 +221,14 @@ pub struct ApiError {
     pub limit: Option<String>,
     /// Seconds for `Retry-After`.
     pub retry_after: Option<u64>,
+    /// The broken constraints (`constraint_violation`).
+    pub violations: Option<Vec<ProblemViolation>>,
 }
 
 impl ApiError {
     /// An error with a detail.
     pub fn new(code: Code, detail: impl Into<String>) -> ApiError {
-        ApiError { code, detail: detail.into(), field: None, limit: None, retry_after: None }
+        ApiError { code, detail: detail.into(), field: None, limit: None, retry_after: None, violations: None }
     }
 
     /// Names the field.
@@ -213,6 +240,12 @@ impl ApiError {
     /// Names the limit.
     pub fn limit(mut self, limit: impl Into<String>) -> ApiError {
         self.limit = Some(limit.into());
+        self
+    }
+
+    /// Names the broken constraints.
+    pub fn violations(mut self, violations: Vec<ProblemViolation>) -> ApiError {
+        self.violations = Some(violations);
         self
     }
 
@@ -244,6 +277,7 @@ impl ApiError {
             code: self.code,
             field: self.field.clone(),
             limit: self.limit.clone(),
+            violations: self.violations.clone(),
         }
     }
 }

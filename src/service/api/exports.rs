@@ -12,10 +12,12 @@ use axum::extract::{Path, State};
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
+use serde::Deserialize;
 
+use super::extract::ApiQuery;
 use crate::export::{ExportError, geojson, kml, layers, qgc, render};
 use crate::planning::{Grid, Mission, PlanError, PlanResult, PlanningSpace, RunControl, build_space_with};
-use crate::service::error::{ApiError, Code, Problem};
+use crate::service::error::{ApiError, Code, Problem, ProblemViolation};
 use crate::service::state::AppState;
 use crate::service::store::JobStatus;
 
@@ -48,7 +50,9 @@ fn export_error(e: ExportError) -> ApiError {
         ExportError::NoGeodeticOrigin => ApiError::new(Code::NoGeodeticOrigin, e.to_string()),
         ExportError::UnknownUav { ref uav_id } => ApiError::not_found("UAV", uav_id),
         ExportError::Canceled => timed_out(),
-        ExportError::Layer(_) | ExportError::Render(_) => ApiError::internal(e.to_string()),
+        ExportError::Layer(_) | ExportError::Render(_) | ExportError::EmptyTrack { .. } => {
+            ApiError::internal(e.to_string())
+        }
     }
 }
 
@@ -199,31 +203,87 @@ pub async fn tracks_kml(State(state): State<AppState>, Path(id): Path<String>) -
     Ok(body("application/vnd.google-earth.kml+xml", text))
 }
 
+/// Options of the flyable exports.
+#[derive(Debug, Default, Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct MissionQuery {
+    /// Write the mission even when the track's constraint report is not ok (its
+    /// `uav_planner` metadata then lists the violations). Default `false`:
+    /// `409 constraint_violation`.
+    pub force: Option<bool>,
+}
+
+/// The `409 constraint_violation` of a track whose report is not ok, naming every
+/// violation; `None` when the report is ok.
+fn refused(result: &PlanResult, uav_id: &str) -> Option<ApiError> {
+    let track = result.tracks.iter().find(|t| t.uav_id == uav_id)?;
+    if track.constraints.ok {
+        return None;
+    }
+    let violations: Vec<ProblemViolation> = track
+        .constraints
+        .violations
+        .iter()
+        .map(|v| ProblemViolation {
+            uav_id: uav_id.to_string(),
+            constraint: v.constraint.clone(),
+            worst: v.worst,
+            limit: v.limit,
+            count: v.count,
+            at_point: v.at_point,
+        })
+        .collect();
+    let named: Vec<String> = violations
+        .iter()
+        .map(|v| format!("{} (worst {}, limit {}, {} times)", v.constraint, v.worst, v.limit, v.count))
+        .collect();
+    let detail = format!(
+        "the track of UAV {uav_id:?} breaks its constraints: {}; add ?force=true to export it anyway",
+        named.join("; ")
+    );
+    Some(ApiError::new(Code::ConstraintViolation, detail).violations(violations))
+}
+
 /// One UAV's flyable mission: `mission.plan` (QGroundControl JSON) or
-/// `mission.waypoints` (QGC WPL 110).
+/// `mission.waypoints` (QGC WPL 110): take-off, ground speed, the route with pass
+/// radii, holding, end action (and the no-fly zones as geofence in `.plan`). A track
+/// whose constraint report is not ok is refused (`409 constraint_violation`, the
+/// problem's `violations` naming each) unless `?force=true`.
 #[utoipa::path(get, path = "/v1/jobs/{id}/uavs/{uav_id}/{file}", tag = "exports",
     params(("id" = String, Path, description = "Job id"), ("uav_id" = String, Path, description = "UAV id"),
-        ("file" = String, Path, description = "`mission.plan` or `mission.waypoints`")),
+        ("file" = String, Path, description = "`mission.plan` or `mission.waypoints`"), MissionQuery),
     responses(
         (status = 200, description = "The mission file", content_type = "text/plain", body = String),
+        (status = 400, description = "Malformed query (`bad_request`)", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job, UAV or file", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "The job has no result", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The job has no result (`job_not_succeeded`), or the track breaks its constraints and `force` is not set (`constraint_violation`, with `violations`)", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "The terrain has no geodetic origin, or past --export-timeout", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn uav_mission(
     State(state): State<AppState>,
     Path((id, uav_id, file)): Path<(String, String, String)>,
+    ApiQuery(query): ApiQuery<MissionQuery>,
 ) -> Result<Response, ApiError> {
     let plan = match file.as_str() {
         "mission.plan" => true,
         "mission.waypoints" => false,
         _ => return Err(ApiError::not_found("file", &file)),
     };
+    let force = query.force.unwrap_or(false);
     let text = with_job(&state, &id, move |f, _| {
         let g = &f.grid.georef;
-        if plan { qgc::mission_plan(&f.result, &uav_id, g) } else { qgc::mission_waypoints(&f.result, &uav_id, g) }
-            .map_err(export_error)
+        // Made first, so an export that cannot be made (no position, no UAV) says so.
+        let text = if plan {
+            qgc::mission_plan(&f.result, &uav_id, g, &f.mission.no_fly_zones)
+        } else {
+            qgc::mission_waypoints(&f.result, &uav_id, g)
+        }
+        .map_err(export_error)?;
+        match refused(&f.result, &uav_id) {
+            Some(e) if !force => Err(e),
+            _ => Ok(text),
+        }
     })
     .await?;
     Ok(body(if plan { "application/json" } else { "text/plain; charset=utf-8" }, text))

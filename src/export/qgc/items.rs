@@ -1,0 +1,154 @@
+//! The mission items of one UAV, in flight order: the one list both the `.plan`
+//! and the WPL text write (see [`super`] for what each item holds).
+
+use crate::export::{ExportError, lat_lon, lat_lon_at};
+use crate::planning::mission::EndAction;
+use crate::planning::result::{RoutePoint, Track};
+use crate::terrain::grid::{Georef, Point2};
+
+/// `MAV_CMD_NAV_WAYPOINT`.
+pub const NAV_WAYPOINT: u32 = 16;
+/// `MAV_CMD_NAV_LOITER_UNLIM`.
+pub const NAV_LOITER_UNLIM: u32 = 17;
+/// `MAV_CMD_NAV_LOITER_TIME`.
+pub const NAV_LOITER_TIME: u32 = 19;
+/// `MAV_CMD_NAV_RETURN_TO_LAUNCH`.
+pub const NAV_RETURN_TO_LAUNCH: u32 = 20;
+/// `MAV_CMD_NAV_LAND`.
+pub const NAV_LAND: u32 = 21;
+/// `MAV_CMD_NAV_TAKEOFF`.
+pub const NAV_TAKEOFF: u32 = 22;
+/// `MAV_CMD_DO_CHANGE_SPEED`.
+pub const DO_CHANGE_SPEED: u32 = 178;
+/// `MAV_FRAME_GLOBAL`: WGS 84 latitude and longitude, altitude above mean sea level.
+pub const FRAME_GLOBAL: u32 = 0;
+/// `MAV_FRAME_MISSION`: for commands that are not positions.
+pub const FRAME_MISSION: u32 = 2;
+/// `DO_CHANGE_SPEED` speed type 1: ground speed.
+pub const SPEED_TYPE_GROUND: f64 = 1.0;
+/// Take-off pitch written in `param1` of the take-off item, degrees (fixed wing).
+pub const TAKEOFF_PITCH_DEG: f64 = 15.0;
+
+/// One MAVLink mission item (`MISSION_ITEM_INT` without its sequence number).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissionItem {
+    /// `MAV_CMD`.
+    pub command: u32,
+    /// `MAV_FRAME`.
+    pub frame: u32,
+    /// `param1..param4`, latitude, longitude, altitude (`NaN` = unchanged/unset).
+    pub params: [f64; 7],
+}
+
+impl MissionItem {
+    /// Whether the item is a position (frame global).
+    pub fn is_position(&self) -> bool {
+        self.frame == FRAME_GLOBAL
+    }
+}
+
+/// Where the UAV is on the ground before take-off: `(lat, lon, alt)` of the first
+/// track point, `alt` the raw DEM height there (`z - agl_m`, above mean sea level).
+///
+/// # Errors
+/// [`ExportError::NoGeodeticOrigin`], [`ExportError::EmptyTrack`].
+pub fn home(track: &Track, georef: &Georef) -> Result<(f64, f64, f64), ExportError> {
+    let first = track.points.first().ok_or_else(|| ExportError::EmptyTrack { uav_id: track.uav_id.clone() })?;
+    let (lat, lon) = lat_lon(georef, first)?;
+    Ok((lat, lon, first.z - first.agl_m))
+}
+
+/// The signed pass radius of route point `i`: its `turn_radius_m`, positive for a
+/// clockwise (right) turn, negative for a counter-clockwise (left) one, as MAVLink
+/// defines `param3` of `NAV_WAYPOINT`; `0` at the ends and where it does not turn.
+pub fn pass_radius(route: &[RoutePoint], i: usize) -> f64 {
+    let Some(r) = route[i].turn_radius_m else { return 0.0 };
+    if i == 0 || i + 1 >= route.len() {
+        return 0.0;
+    }
+    let (a, b, c) = (&route[i - 1], &route[i], &route[i + 1]);
+    let cross = (b.x - a.x) * (c.y - b.y) - (b.y - a.y) * (c.x - b.x);
+    if cross < 0.0 {
+        r
+    } else if cross > 0.0 {
+        -r
+    } else {
+        0.0
+    }
+}
+
+fn at(georef: &Georef, x: f64, y: f64) -> Result<(f64, f64), ExportError> {
+    lat_lon_at(georef, Point2::new(x, y))
+}
+
+/// Every mission item of a track, in flight order: take-off, speed change, one
+/// waypoint per route point after the start with the loiter of the holding pattern
+/// inserted after the last route point at or before `holding.at_point`, the end
+/// action.
+///
+/// # Errors
+/// [`ExportError::NoGeodeticOrigin`], [`ExportError::EmptyTrack`].
+///
+/// Complexity: O(route points).
+pub fn mission_items(track: &Track, georef: &Georef) -> Result<Vec<MissionItem>, ExportError> {
+    let route = &track.route;
+    let (Some(start), Some(last)) = (route.first(), track.points.last()) else {
+        return Err(ExportError::EmptyTrack { uav_id: track.uav_id.clone() });
+    };
+    let (slat, slon) = at(georef, start.x, start.y)?;
+    let mut items = vec![
+        MissionItem {
+            command: NAV_TAKEOFF,
+            frame: FRAME_GLOBAL,
+            params: [TAKEOFF_PITCH_DEG, 0.0, 0.0, f64::NAN, slat, slon, start.z],
+        },
+        MissionItem {
+            command: DO_CHANGE_SPEED,
+            frame: FRAME_MISSION,
+            params: [SPEED_TYPE_GROUND, track.speed_mps, -1.0, 0.0, 0.0, 0.0, 0.0],
+        },
+    ];
+    let mut holding = track.holding;
+    for (i, p) in route.iter().enumerate().skip(1) {
+        if let Some(h) = holding.filter(|h| p.at_point > h.at_point) {
+            items.push(loiter_time(georef, &h)?);
+            holding = None;
+        }
+        let (lat, lon) = at(georef, p.x, p.y)?;
+        items.push(MissionItem {
+            command: NAV_WAYPOINT,
+            frame: FRAME_GLOBAL,
+            params: [0.0, 0.0, pass_radius(route, i), f64::NAN, lat, lon, p.z],
+        });
+    }
+    if let Some(h) = holding {
+        items.push(loiter_time(georef, &h)?);
+    }
+    let end = route.last().unwrap_or(start);
+    let (tlat, tlon) = at(georef, end.x, end.y)?;
+    items.push(match track.end {
+        EndAction::Rtl => MissionItem { command: NAV_RETURN_TO_LAUNCH, frame: FRAME_MISSION, params: [0.0; 7] },
+        EndAction::Land => MissionItem {
+            command: NAV_LAND,
+            frame: FRAME_GLOBAL,
+            params: [0.0, 0.0, 0.0, f64::NAN, tlat, tlon, last.z - last.agl_m],
+        },
+        EndAction::Loiter => MissionItem {
+            command: NAV_LOITER_UNLIM,
+            frame: FRAME_GLOBAL,
+            params: [0.0, 0.0, track.turn_radius_m, f64::NAN, tlat, tlon, end.z],
+        },
+    });
+    Ok(items)
+}
+
+/// `NAV_LOITER_TIME` at the holding centre: `param1` the hold, `param3` the radius
+/// (positive: clockwise), `param4 = 0` (leave from the circle's centre line).
+fn loiter_time(georef: &Georef, h: &crate::planning::result::HoldingPattern) -> Result<MissionItem, ExportError> {
+    let (lat, lon) = at(georef, h.center.x, h.center.y)?;
+    Ok(MissionItem {
+        command: NAV_LOITER_TIME,
+        frame: FRAME_GLOBAL,
+        params: [h.hold_s, 0.0, h.radius_m, 0.0, lat, lon, h.z],
+    })
+}
