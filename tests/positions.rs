@@ -175,7 +175,9 @@ async fn the_demo_terrain_is_placed_by_its_flag_and_its_flagship_plan_downloads(
     mission.as_object_mut().unwrap().remove("terrain_id");
     let id = s.submit(&mission).await;
     assert_eq!(s.wait_done(&id).await["status"], "succeeded");
-    let r = s.client.get(s.url(&format!("/v1/jobs/{id}/uavs/uav-1/mission.plan"))).send().await.unwrap();
+    // Forced: this test is about the demo's position, not the track's constraints
+    // (a report that is not ok is `409 constraint_violation` otherwise).
+    let r = s.client.get(s.url(&format!("/v1/jobs/{id}/uavs/uav-1/mission.plan?force=true"))).send().await.unwrap();
     assert_eq!(r.status(), StatusCode::OK);
     let plan: Value = r.json().await.unwrap();
     assert_eq!(plan["fileType"], "Plan");
