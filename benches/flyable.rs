@@ -37,7 +37,7 @@ fn assert_sane(t: &Track) {
 
 fn main() {
     let grid = generate(&paper_preset(), 1 << 30).expect("paper preset");
-    let options = PlanOptions { record_timings: true, ..PlanOptions::default() };
+    let options = PlanOptions { record_timings: true };
     let ctl = RunControl::unattended();
     let optimal = plan_mission(&grid, &mission(Algorithm::Optimal, 1), &options, &ctl).expect("optimal");
     let optimal_j = optimal.tracks[0].grid_cost.total;

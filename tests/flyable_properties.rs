@@ -99,8 +99,8 @@ fn check_route(m: &Mission, t: &Track, radius: f64) -> Result<(), TestCaseError>
         let (a, b) = (Point2::new(w[0].x, w[0].y), Point2::new(w[1].x, w[1].y));
         let d = b - a;
         prop_assert!((w[1].z - w[0].z).abs() <= slope * d.norm() * (1.0 + TOL) + TOL, "route chord too steep");
-        for k in w[0].at_point..=w[1].at_point {
-            let s = if d.norm() > 0.0 { ((p[k] - a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
+        for (k, q) in p.iter().enumerate().take(w[1].at_point + 1).skip(w[0].at_point) {
+            let s = if d.norm() > 0.0 { ((q - a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
             let chord = w[0].z + (w[1].z - w[0].z) * s;
             prop_assert!(chord >= t.points[k].z - TOL * chord.abs().max(1.0), "chord below point {k}");
         }

@@ -126,15 +126,15 @@ fn crossing(a: Point2, b: Point2, c: Point2, d: Point2) -> Option<Point2> {
 /// must be passable. Returns whether `c` changed.
 fn merge(space: &PlanningSpace, c: &mut Corners, k: usize, radius: f64) -> bool {
     let (p, n) = (&c.points, c.points.len());
-    if k >= 1 && k + 2 < n {
-        if let Some(q) = crossing(p[k - 1], p[k], p[k + 1], p[k + 2])
-            && clear(space, p[k - 1], q)
-            && clear(space, q, p[k + 2])
-        {
-            c.points.splice(k..k + 2, [q]);
-            c.radii.splice(k..k + 2, [radius]);
-            return true;
-        }
+    if k >= 1
+        && k + 2 < n
+        && let Some(q) = crossing(p[k - 1], p[k], p[k + 1], p[k + 2])
+        && clear(space, p[k - 1], q)
+        && clear(space, q, p[k + 2])
+    {
+        c.points.splice(k..k + 2, [q]);
+        c.radii.splice(k..k + 2, [radius]);
+        return true;
     }
     // Drop the corner with the smaller heading change first.
     let mut candidates: Vec<usize> = [k, k + 1].into_iter().filter(|&i| i >= 1 && i + 1 < n).collect();

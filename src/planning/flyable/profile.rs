@@ -48,19 +48,20 @@ fn push_leg(out: &mut Vec<Point2>, to: Point2, step: f64) {
 pub fn sample(space: &PlanningSpace, c: &Corners, ctl: &RunControl) -> Result<Sampled, Canceled> {
     let step = space.surface.fused.dx().min(space.surface.fused.dy());
     let p = &c.points;
-    let mut points = vec![p[0]];
+    let Some(&first) = p.first() else { return Ok(Sampled { points: Vec::new(), arcs: Vec::new() }) };
+    let mut points = vec![first];
     let mut arcs = Vec::new();
     for i in 1..p.len().saturating_sub(1) {
         ctl.checkpoint()?;
         let f = fillet(p[i - 1], p[i], p[i + 1], c.radii[i]);
         push_leg(&mut points, f.enter, step);
-        let first = points.len();
+        let arc_start = points.len();
         if c.radii[i] > 0.0 {
             points.extend(arc_points(&f, step));
         } else if points.last() != Some(&p[i]) {
             points.push(p[i]);
         }
-        let mid_index = (first - 1 + points.len() - 1) / 2;
+        let mid_index = (arc_start - 1 + points.len() - 1) / 2;
         arcs.push(ArcMark { corner: p[i], radius: c.radii[i], turn: f.turn.abs(), mid_index });
     }
     if let Some(&end) = p.last()
