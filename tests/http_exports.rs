@@ -212,6 +212,9 @@ async fn a_track_that_breaks_its_constraints_is_refused_unless_forced() {
     let mission = json!({
         "terrain_id": terrain["id"], "target": {"x": 2000.0, "y": 1800.0},
         "uavs": [{"id": "u1", "start": {"x": -2000.0, "y": -1500.0}}],
+        // A no-fly zone across the straight line makes the track turn; no turn of
+        // 100 km fits on the terrain.
+        "no_fly_zones": [{"center": {"x": 0.0, "y": 150.0}, "radius_m": 600.0}],
         "constraints": {"max_turn_deg": 1.0, "min_turn_radius_m": 100000.0},
         "planner": {"algorithm": "optimal"}
     });

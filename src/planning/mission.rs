@@ -261,19 +261,19 @@ pub struct CoordinationParams {
 }
 
 impl CoordinationParams {
-    /// The interval range used for `uavs`: the given one, or by default from the
-    /// separation: a UAV arriving `dt` after another is `v dt` along its track from
-    /// the target when the other arrives, so `dt >= horizontal_m / v` for the
-    /// slowest minimum speed `v` of the team; the upper end is the larger of 600 s
-    /// and that.
+    /// The interval range used for `uavs` (SPEC 9): a UAV arriving `dt` after
+    /// another is `v dt` along its track from the target when the other arrives, so
+    /// `dt >= horizontal_m / v` for the slowest minimum speed `v` of the team. By
+    /// default `[that, max(600, that)]`; a given range keeps its ends, with its
+    /// minimum raised to that bound (but not above the given maximum: the
+    /// separation check then finds what the interval cannot keep apart).
     pub fn interval_for<P>(&self, uavs: &[UavSpec<P>]) -> Interval {
-        if let Some(i) = self.interval_s {
-            return i;
-        }
         let slowest = uavs.iter().map(|u| u.speed_mps.min).fold(f64::INFINITY, f64::min);
-        let min = if slowest.is_finite() && slowest > 0.0 { self.separation.horizontal_m / slowest } else { 0.0 };
-        let max = default_interval().max.max(min);
-        Interval { min, max }
+        let bound = if slowest.is_finite() && slowest > 0.0 { self.separation.horizontal_m / slowest } else { 0.0 };
+        match self.interval_s {
+            Some(i) => Interval { min: i.min.max(bound.min(i.max)), max: i.max },
+            None => Interval { min: bound, max: default_interval().max.max(bound) },
+        }
     }
 }
 
