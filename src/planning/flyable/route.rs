@@ -1,5 +1,10 @@
-//! The route of a flown track: its ends and one corner per turn, with altitudes
-//! whose straight 3D chords stay above the flown track within the climb limit.
+//! The route of a flown track: its ends and one corner per turn, then altitude
+//! points on the straight legs where the profile rises above the chord between the
+//! route points around it (the point of the largest excess first, while the count
+//! allows), with altitudes whose straight 3D chords stay above the flown track
+//! within the climb limit. The altitude points let the exported route follow the
+//! terrain as the flown track does instead of flying each leg at the height of its
+//! highest ground.
 
 use super::RouteCorner;
 use super::profile::{ArcMark, Sampled, limit_slopes};
@@ -33,6 +38,46 @@ fn fewest_arcs(arcs: &[ArcMark], keep: usize) -> Vec<ArcMark> {
     arcs
 }
 
+/// Excess of the flown profile over a route chord below which no altitude point is
+/// added, metres.
+const ALTITUDE_POINT_MIN_EXCESS_M: f64 = 5.0;
+
+/// Whether sample `k` lies on a straight leg (its neighbours are collinear with it).
+fn on_straight_leg(points: &[Point2], k: usize) -> bool {
+    if k == 0 || k + 1 >= points.len() {
+        return false;
+    }
+    let (u, v) = (points[k] - points[k - 1], points[k + 1] - points[k]);
+    u.perp(&v).abs() <= 1e-9 * u.norm() * v.norm() && u.dot(&v) > 0.0
+}
+
+/// Adds altitude points (see the module doc) to `route` until it has `max` entries
+/// or no leg's profile rises [`ALTITUDE_POINT_MIN_EXCESS_M`] above its chord.
+fn add_altitude_points(
+    s: &Sampled,
+    z: &[f64],
+    route: &mut Vec<RouteCorner>,
+    max: usize,
+    ctl: &RunControl,
+) -> Result<(), Canceled> {
+    while route.len() < max {
+        ctl.checkpoint()?;
+        let mut best: Option<(f64, usize, usize)> = None;
+        for i in 0..route.len() - 1 {
+            let (a, b) = (route[i], route[i + 1]);
+            for k in a.point_index + 1..b.point_index {
+                let excess = z[k] - chord_altitude(a.at, a.z, b.at, b.z, s.points[k]);
+                if excess > best.map_or(ALTITUDE_POINT_MIN_EXCESS_M, |b| b.0) && on_straight_leg(&s.points, k) {
+                    best = Some((excess, i + 1, k));
+                }
+            }
+        }
+        let Some((_, at, k)) = best else { break };
+        route.insert(at, RouteCorner { at: s.points[k], z: z[k], turn_radius_m: None, point_index: k });
+    }
+    Ok(())
+}
+
 /// The route of the sampled track `s` with altitudes `z` (see the module doc of
 /// [`super`]). Polls `ctl` once per route leg.
 ///
@@ -61,6 +106,7 @@ pub fn route(
     if last > 0 {
         route.push(RouteCorner { at: end, z: z[last], turn_radius_m: None, point_index: last });
     }
+    add_altitude_points(s, z, &mut route, keep + 2, ctl)?;
     for i in 0..route.len().saturating_sub(1) {
         ctl.checkpoint()?;
         let (a, b) = (route[i], route[i + 1]);
