@@ -1,7 +1,8 @@
 //! The route of a flown track: its ends and one corner per turn, then altitude
-//! points on the straight legs where the profile rises above the chord between the
-//! route points around it (the point of the largest excess first, while the count
-//! allows), with altitudes whose straight 3D chords stay above the flown track
+//! points on the straight legs where the profile departs from the chord between the
+//! route points around it by more than 5 m, above or below (the point of the largest
+//! departure first, while the count allows: Douglas-Peucker on the profile), with
+//! altitudes whose straight 3D chords stay above the flown track
 //! within the climb limit. The altitude points let the exported route follow the
 //! terrain as the flown track does instead of flying each leg at the height of its
 //! highest ground.
@@ -38,8 +39,8 @@ fn fewest_arcs(arcs: &[ArcMark], keep: usize) -> Vec<ArcMark> {
     arcs
 }
 
-/// Excess of the flown profile over a route chord below which no altitude point is
-/// added, metres.
+/// Departure of the flown profile from a route chord (above or below) below which no
+/// altitude point is added, metres.
 const ALTITUDE_POINT_MIN_EXCESS_M: f64 = 5.0;
 
 /// Whether sample `k` lies on a straight leg (its neighbours are collinear with it).
@@ -52,7 +53,7 @@ fn on_straight_leg(points: &[Point2], k: usize) -> bool {
 }
 
 /// Adds altitude points (see the module doc) to `route` until it has `max` entries
-/// or no leg's profile rises [`ALTITUDE_POINT_MIN_EXCESS_M`] above its chord.
+/// or no leg's profile departs [`ALTITUDE_POINT_MIN_EXCESS_M`] from its chord.
 fn add_altitude_points(
     s: &Sampled,
     z: &[f64],
@@ -66,7 +67,7 @@ fn add_altitude_points(
         for i in 0..route.len() - 1 {
             let (a, b) = (route[i], route[i + 1]);
             for k in a.point_index + 1..b.point_index {
-                let excess = z[k] - chord_altitude(a.at, a.z, b.at, b.z, s.points[k]);
+                let excess = (z[k] - chord_altitude(a.at, a.z, b.at, b.z, s.points[k])).abs();
                 if excess > best.map_or(ALTITUDE_POINT_MIN_EXCESS_M, |b| b.0) && on_straight_leg(&s.points, k) {
                     best = Some((excess, i + 1, k));
                 }
@@ -123,4 +124,42 @@ pub fn route(
         c.z = h;
     }
     Ok(route)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The highest the route flies above the track: its chord over every sample
+    /// minus the sample's altitude.
+    fn overshoot(s: &Sampled, z: &[f64], route: &[RouteCorner]) -> f64 {
+        let mut worst: f64 = 0.0;
+        for w in route.windows(2) {
+            for k in w[0].point_index..=w[1].point_index {
+                let chord = chord_altitude(w[0].at, w[0].z, w[1].at, w[1].z, s.points[k]);
+                assert!(chord >= z[k] - 1e-9, "the chord dips below the track at sample {k}");
+                worst = worst.max(chord - z[k]);
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn a_straight_leg_over_a_hill_gets_altitude_points_instead_of_flying_at_the_hilltop() {
+        // 2 km straight east, a 200 m hill in the middle (gentle: 3 degrees at most).
+        let points: Vec<Point2> = (0..=200).map(|i| Point2::new(10.0 * i as f64, 0.0)).collect();
+        let z: Vec<f64> = points.iter().map(|p| 100.0 + 200.0 * (-((p.x - 1000.0) / 400.0).powi(2)).exp()).collect();
+        let s = Sampled { points, arcs: Vec::new() };
+        let limits = Limits { clearance_m: 50.0, max_climb_deg: 30.0, max_turn_deg: 60.0, min_turn_radius_m: None };
+        let route = route(&s, &z, 100.0, &limits, &RunControl::unattended()).unwrap();
+        // Without altitude points the one chord would fly 200 m above both ends.
+        assert!(route.len() > 2 && route.len() <= max_entries(2000.0, 100.0), "{} points", route.len());
+        assert!(route.iter().all(|c| c.turn_radius_m.is_none()));
+        let worst = overshoot(&s, &z, &route);
+        assert!(worst <= 2.0 * ALTITUDE_POINT_MIN_EXCESS_M, "the route flies {worst} m above the track");
+        // With room for the ends only, the chord is raised over the hill instead.
+        let tight = super::route(&s, &z, 2000.0, &limits, &RunControl::unattended()).unwrap();
+        assert_eq!(tight.len(), 2);
+        assert!(overshoot(&s, &z, &tight) >= 199.0);
+    }
 }
