@@ -51,12 +51,14 @@ pub fn waypoint(terrain: &Grid, p: Point2) -> Waypoint {
     Waypoint { x: p.x, y: p.y, lat: position.map(|l| l.0), lon: position.map(|l| l.1) }
 }
 
+/// The straight 3D distance between two track points, metres.
+pub fn distance_3d(a: &TrackPoint, b: &TrackPoint) -> f64 {
+    ((b.x - a.x).powi(2) + (b.y - a.y).powi(2) + (b.z - a.z).powi(2)).sqrt()
+}
+
 /// 3D length along track points, metres.
 pub fn length_3d(points: &[TrackPoint]) -> f64 {
-    points
-        .windows(2)
-        .map(|w| ((w[1].x - w[0].x).powi(2) + (w[1].y - w[0].y).powi(2) + (w[1].z - w[0].z).powi(2)).sqrt())
-        .sum()
+    points.windows(2).map(|w| distance_3d(&w[0], &w[1])).sum()
 }
 
 /// The limits of the mission for a UAV flying at `speed_mps`: its turn radius there
@@ -109,9 +111,12 @@ pub fn build_track(
     ctl.checkpoint()?;
     let grid = polyline(space, &plan.cells, start, goal);
     let grid_cost = space.track_cost(&grid);
-    let grid_points: Vec<TrackPoint> =
-        grid.iter().map(|p| track_point(terrain, *p, space.surface.height_at(*p))).collect();
-    let grid_length_m = length_3d(&grid_points);
+    // Its length needs only the planar points and their surface heights (no
+    // position on Earth, no ground height: those are for the flown track's points).
+    let grid_z: Vec<f64> = grid.iter().map(|p| space.surface.height_at(*p)).collect();
+    let grid_length_m: f64 = (grid.windows(2).zip(grid_z.windows(2)))
+        .map(|(p, z)| ((p[1].x - p[0].x).powi(2) + (p[1].y - p[0].y).powi(2) + (z[1] - z[0]).powi(2)).sqrt())
+        .sum();
     ctl.checkpoint()?;
     let limits = limits_at(mission, uav.speed_mps.max);
     let radius = limits.min_turn_radius_m.unwrap_or(0.0);

@@ -35,7 +35,7 @@ fn segment_flight_time(
     p: &crate::planning::result::TrackPoint,
     q: &crate::planning::result::TrackPoint,
 ) -> f64 {
-    ((q.x - p.x).powi(2) + (q.y - p.y).powi(2) + (q.z - p.z).powi(2)).sqrt() / track.speed_mps
+    crate::planning::track::distance_3d(p, q) / track.speed_mps
 }
 
 /// The fraction of the segment `a -> b` (by its parameter) strictly inside the

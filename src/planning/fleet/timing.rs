@@ -2,6 +2,7 @@
 //! holding included, and the position of a UAV at any instant.
 
 use crate::planning::result::{HoldingPattern, Track};
+use crate::planning::track::distance_3d;
 
 /// The 3D distance along the track from its start to every point, metres.
 pub fn arc_lengths(track: &Track) -> Vec<f64> {
@@ -9,8 +10,7 @@ pub fn arc_lengths(track: &Track) -> Vec<f64> {
     let mut acc = 0.0;
     for (i, q) in track.points.iter().enumerate() {
         if i > 0 {
-            let p = &track.points[i - 1];
-            acc += ((q.x - p.x).powi(2) + (q.y - p.y).powi(2) + (q.z - p.z).powi(2)).sqrt();
+            acc += distance_3d(&track.points[i - 1], q);
         }
         s.push(acc);
     }
