@@ -41,6 +41,14 @@ pub struct ServeArgs {
     /// Seconds running jobs get to finish on SIGTERM/SIGINT before they are requeued.
     #[arg(long, env = "UAV_DRAIN_BUDGET", default_value_t = 10.0)]
     pub drain_budget: f64,
+    /// PostgreSQL for jobs *and* terrains, shared by every replica
+    /// (`postgres://user:password@host/db`); without it, SQLite under `--data-dir`.
+    #[arg(long, env = "UAV_DATABASE_URL", hide_env_values = true)]
+    pub database_url: Option<String>,
+    /// This replica's stable id, the owner name of the leases it holds; unique among
+    /// live replicas (default: the host name, which differs per container).
+    #[arg(long, env = "UAV_REPLICA_ID")]
+    pub replica_id: Option<String>,
     /// Lease of a running job, seconds: renewed while it runs; an expired lease lets
     /// another replica take the job over.
     #[arg(long, env = "UAV_LEASE", default_value_t = 30.0)]
@@ -196,6 +204,8 @@ impl ServeArgs {
             api_keys: Vec::new(),
             json_logs: false,
             drain_budget: 10.0,
+            database_url: None,
+            replica_id: None,
             lease: 30.0,
             max_inflight: 1024,
             max_concurrent_uploads: 4,
@@ -230,9 +240,26 @@ impl ServeArgs {
         secs(self.retention)
     }
 
+    /// `--replica-id`, or the host name (`replica` when it has none).
+    pub fn replica_id(&self) -> String {
+        self.replica_id.clone().filter(|s| !s.trim().is_empty()).unwrap_or_else(host_name)
+    }
+
     /// `--lease` as a duration (at least one second).
     pub fn lease(&self) -> Duration {
         secs(self.lease.max(1.0))
+    }
+}
+
+/// The host name (`gethostname(2)`), or `replica`.
+fn host_name() -> String {
+    let mut buf = [0u8; 256];
+    // SAFETY: the buffer is valid for its length; gethostname writes at most that many bytes.
+    let rc = unsafe { libc::gethostname(buf.as_mut_ptr().cast(), buf.len()) };
+    let end = buf.iter().position(|&b| b == 0).unwrap_or(buf.len());
+    match std::str::from_utf8(&buf[..end]) {
+        Ok(name) if rc == 0 && !name.is_empty() => name.to_string(),
+        _ => "replica".to_string(),
     }
 }
 

@@ -109,7 +109,7 @@ pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running
         files: files.clone(),
         metrics: metrics.clone(),
         events,
-        owner: format!("{}-{}", std::process::id(), uuid::Uuid::new_v4().simple()),
+        owner: cfg.replica_id(),
         cfg: JobsConfig {
             workers: cfg.worker_count(),
             job_timeout: cfg.job_timeout(),

@@ -17,7 +17,7 @@ use serde::Serialize;
 use tokio::sync::broadcast;
 
 use crate::service::store::files::TerrainFiles;
-use crate::service::store::{JobStatus, Store};
+use crate::service::store::{JobStatus, Lease, Store};
 use crate::service::telemetry::Metrics;
 
 /// A change of a job, broadcast to SSE subscribers.
@@ -56,11 +56,16 @@ pub enum StopReason {
     Timeout = 2,
     /// The server is shutting down.
     Shutdown = 3,
+    /// This replica lost the job's lease (it stalled past it and another replica
+    /// took the job over): its outcome would be refused, so it stops at once.
+    LeaseLost = 4,
 }
 
 /// A job on a worker of this process.
 #[derive(Debug)]
 pub struct RunningJob {
+    /// The lease it runs under (the fencing token for progress and finish).
+    pub lease: Lease,
     /// Polled by the core.
     pub cancel: AtomicBool,
     reason: AtomicU8,
@@ -71,9 +76,15 @@ pub struct RunningJob {
 }
 
 impl RunningJob {
-    fn new(budget: Duration) -> RunningJob {
+    fn new(lease: Lease, budget: Duration) -> RunningJob {
         let now = Instant::now();
-        RunningJob { cancel: AtomicBool::new(false), reason: AtomicU8::new(0), deadline: now + budget, started: now }
+        RunningJob {
+            lease,
+            cancel: AtomicBool::new(false),
+            reason: AtomicU8::new(0),
+            deadline: now + budget,
+            started: now,
+        }
     }
 
     /// Sets the flag, keeping the first reason given.
@@ -88,6 +99,7 @@ impl RunningJob {
             1 => StopReason::Client,
             2 => StopReason::Timeout,
             3 => StopReason::Shutdown,
+            4 => StopReason::LeaseLost,
             _ => StopReason::None,
         }
     }
@@ -140,7 +152,7 @@ pub struct Jobs {
     pub metrics: Arc<Metrics>,
     /// Broadcast of job changes.
     pub events: broadcast::Sender<JobEvent>,
-    /// This process's lease owner name.
+    /// This replica's id (`--replica-id`), the lease owner name.
     pub owner: String,
     /// Settings.
     pub cfg: JobsConfig,

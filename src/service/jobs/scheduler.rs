@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use super::{Change, Jobs, RunningJob, StopReason, worker};
 use crate::service::error::{ApiError, Code};
-use crate::service::store::{Job, JobStatus, now_ms};
+use crate::service::store::{Job, JobStatus, Lease, Recover};
 
 /// How often the loop runs without a wake-up (deadline checks).
 const POLL: Duration = Duration::from_millis(50);
@@ -96,8 +96,7 @@ impl Loop {
         let purge_every = (jobs.cfg.retention / 4).clamp(Duration::from_millis(50), PURGE_EVERY);
         if self.last_purge.elapsed() >= purge_every {
             self.last_purge = Instant::now();
-            let before = now_ms() - jobs.cfg.retention.as_millis() as i64;
-            match jobs.store.purge_finished(before) {
+            match jobs.store.purge_finished(jobs.cfg.retention) {
                 Ok(0) => {}
                 Ok(n) => tracing::info!(purged = n, "deleted finished jobs past retention"),
                 Err(e) => tracing::error!(error = %e, "purge failed"),
@@ -111,8 +110,7 @@ impl Loop {
         if jobs.busy.load(Ordering::SeqCst) >= jobs.cfg.workers {
             return Tick::NoFreeWorker;
         }
-        let expires = now_ms() + jobs.cfg.lease.as_millis() as i64;
-        let job = match jobs.store.claim(&jobs.owner, expires) {
+        let job = match jobs.store.claim(&jobs.owner, jobs.cfg.lease) {
             Ok(Some(job)) => job,
             Ok(None) => return Tick::QueueEmpty,
             Err(e) => {
@@ -121,7 +119,7 @@ impl Loop {
             }
         };
         let budget = worker::budget(&job, jobs.cfg.job_timeout);
-        let handle = Arc::new(RunningJob::new(budget));
+        let handle = Arc::new(RunningJob::new(Lease::of(&jobs.owner, &job), budget));
         jobs.running.lock().unwrap_or_else(|p| p.into_inner()).insert(job.id.clone(), handle.clone());
         jobs.busy.fetch_add(1, Ordering::SeqCst);
         jobs.emit(&job.id, Change::Status(JobStatus::Running));
@@ -134,13 +132,22 @@ impl Loop {
 
     fn renew(&self) -> Result<(), ()> {
         let jobs = &self.jobs;
-        let ids: Vec<String> = jobs.running.lock().unwrap_or_else(|p| p.into_inner()).keys().cloned().collect();
-        let expires = now_ms() + jobs.cfg.lease.as_millis() as i64;
-        let canceled = jobs.store.renew(&jobs.owner, &ids, expires).map_err(|e| tracing::error!(error = %e))?;
-        for id in canceled {
+        let held: Vec<(String, Lease)> = jobs
+            .running
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .iter()
+            .map(|(id, j)| (id.clone(), j.lease.clone()))
+            .collect();
+        let renewal = jobs.store.renew(&held, jobs.cfg.lease).map_err(|e| tracing::error!(error = %e))?;
+        for id in renewal.canceled {
             jobs.stop(&id, StopReason::Client);
         }
-        match jobs.store.recover(now_ms(), false, MAX_ATTEMPTS, &abandoned_problem()) {
+        for id in renewal.lost {
+            tracing::warn!(job = %id, "lease lost (taken over by another replica); stopping the job here");
+            jobs.stop(&id, StopReason::LeaseLost);
+        }
+        match jobs.store.recover(&Recover::Expired, MAX_ATTEMPTS, &abandoned_problem()) {
             Ok((0, 0)) => {}
             Ok((requeued, failed)) => tracing::warn!(requeued, failed, "took over jobs with expired leases"),
             Err(e) => tracing::error!(error = %e, "lease recovery failed"),
@@ -150,13 +157,15 @@ impl Loop {
 }
 
 impl Scheduler {
-    /// Requeues what a previous run of this store left running, then starts the
+    /// Requeues what a previous run of this replica left running (and any expired
+    /// lease; never a live sibling's), then starts the
     /// scheduler thread and `cfg.workers` worker threads.
     ///
     /// # Errors
     /// When the store cannot be recovered or a thread cannot be spawned.
     pub fn start(jobs: Arc<Jobs>) -> Result<Scheduler, std::io::Error> {
-        match jobs.store.recover(now_ms(), true, MAX_ATTEMPTS, &abandoned_problem()) {
+        let which = Recover::ExpiredOrOwnedBy(jobs.owner.clone());
+        match jobs.store.recover(&which, MAX_ATTEMPTS, &abandoned_problem()) {
             Ok((0, 0)) => {}
             Ok((requeued, failed)) => tracing::warn!(requeued, failed, "recovered jobs left running"),
             Err(e) => return Err(std::io::Error::other(e.to_string())),

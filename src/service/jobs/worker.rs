@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use super::{Change, Jobs, RunningJob, StopReason};
 use crate::planning::{Mission, PlanError, PlanOptions, Progress, RunControl, plan_mission};
 use crate::service::error::{ApiError, Code};
-use crate::service::store::{Finish, Job, JobStatus};
+use crate::service::store::{Finish, Job, JobStatus, Lease};
 
 /// Progress is written to the store at most this often.
 const STORE_EVERY: Duration = Duration::from_millis(250);
@@ -41,6 +41,7 @@ fn problem_json(e: &ApiError) -> String {
 struct Reporter<'a> {
     jobs: &'a Jobs,
     id: &'a str,
+    lease: &'a Lease,
     state: Mutex<ReportState>,
 }
 
@@ -81,8 +82,12 @@ impl Reporter<'_> {
         if send {
             self.jobs.emit(self.id, Change::Progress { phase: phase.to_string(), fraction });
         }
-        if store && let Err(e) = self.jobs.store.progress(self.id, &self.jobs.owner, phase, fraction) {
-            tracing::warn!(job = self.id, error = %e, "progress not stored");
+        if store {
+            match self.jobs.store.progress(self.id, self.lease, phase, fraction) {
+                Ok(true) => {}
+                Ok(false) => tracing::debug!(job = self.id, "progress refused: the lease is lost"),
+                Err(e) => tracing::warn!(job = self.id, error = %e, "progress not stored"),
+            }
         }
     }
 
@@ -112,6 +117,7 @@ fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob
     let reporter = Reporter {
         jobs,
         id: &job.id,
+        lease: &handle.lease,
         state: Mutex::new(ReportState { stored: now, sent: now, phase: None, phase_started: now, fraction: 0.0 }),
     };
     let progress = |p: Progress| reporter.report(p);
@@ -131,7 +137,7 @@ fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob
         },
         Ok(Err(PlanError::Canceled)) => match handle.reason() {
             StopReason::Client => Finish::Canceled,
-            StopReason::Shutdown => Finish::Requeue,
+            StopReason::Shutdown | StopReason::LeaseLost => Finish::Requeue,
             StopReason::Timeout | StopReason::None => {
                 let secs = (handle.deadline - handle.started).as_secs_f64();
                 let e = ApiError::new(Code::JobTimeout, format!("the job ran out of its time budget of {secs} s"));
@@ -162,7 +168,7 @@ pub fn run(jobs: &Jobs, pool: &rayon::ThreadPool, job: Job, handle: &RunningJob)
         Finish::Canceled => JobStatus::Canceled,
         Finish::Requeue => JobStatus::Queued,
     };
-    match jobs.store.finish(&job.id, &jobs.owner, &finish) {
+    match jobs.store.finish(&job.id, &handle.lease, &finish) {
         Ok(true) => {}
         Ok(false) => tracing::warn!(job = %job.id, "lease lost before the job finished; outcome dropped"),
         Err(e) => tracing::error!(job = %job.id, error = %e, "outcome not stored"),

@@ -5,9 +5,22 @@
 //!
 //! Every method is blocking: the async layer calls them through
 //! `tokio::task::spawn_blocking`, the worker threads call them directly.
+//!
+//! **Clocks and fencing.** Lease expiry and retention are computed by the backend
+//! on *its* clock (`now() + lease` in the database), never from a replica's clock:
+//! callers pass durations. The attempt number a claim returns is the job's
+//! *fencing token*: `renew`, `progress` and `finish` succeed only for the current
+//! [`Lease`] (owner and attempt), so a replica that stalls past its lease and
+//! wakes up after another took the job cannot overwrite the new holder's work.
+//!
+//! **Atomicity of `claim`.** Two concurrent claims never return the same job: the
+//! SQLite backend has one writer; PostgreSQL takes the row `FOR UPDATE SKIP LOCKED`.
 
 pub mod files;
+pub mod postgres;
 pub mod sqlite;
+
+use std::time::Duration;
 
 use crate::planning::GeodeticAnchor;
 use serde::{Deserialize, Serialize};
@@ -23,9 +36,9 @@ pub fn now_ms() -> Millis {
 /// Why a store call failed.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
-    /// The database failed.
+    /// The backend (SQLite, PostgreSQL, its pool) failed.
     #[error("database: {0}")]
-    Db(#[from] rusqlite::Error),
+    Backend(Box<dyn std::error::Error + Send + Sync>),
     /// The file system failed.
     #[error("io: {0}")]
     Io(#[from] std::io::Error),
@@ -189,6 +202,44 @@ pub enum Finish {
     Requeue,
 }
 
+/// The holder of a running job's lease: the replica and the attempt it claimed
+/// (the fencing token). Only the current lease may renew, report or finish.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Lease {
+    /// The replica id (`--replica-id`).
+    pub owner: String,
+    /// [`Job::attempts`] when it was claimed.
+    pub attempt: u32,
+}
+
+impl Lease {
+    /// The lease a claim just gave `owner` on `job`.
+    pub fn of(owner: &str, job: &Job) -> Lease {
+        Lease { owner: owner.to_string(), attempt: job.attempts }
+    }
+}
+
+/// What renewing a replica's leases found.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Renewal {
+    /// Jobs still held whose cancel a client asked for.
+    pub canceled: Vec<String>,
+    /// Jobs whose lease this replica no longer holds (expired and taken over, or
+    /// ended elsewhere): their workers must stop, their outcome would be refused.
+    pub lost: Vec<String>,
+}
+
+/// Which running jobs [`JobStore::recover`] takes back.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Recover {
+    /// Those whose lease expired (on the backend's clock).
+    Expired,
+    /// Those whose lease expired, and those leased to this replica id (at start-up:
+    /// a replica that restarts under its id knows its old leases are dead). Replica
+    /// ids must be unique among live replicas.
+    ExpiredOrOwnedBy(String),
+}
+
 /// What a cancel request found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CancelOutcome {
@@ -223,28 +274,25 @@ pub trait JobStore: Send + Sync {
     fn get_job(&self, id: &str) -> Result<Option<Job>, StoreError>;
     /// Newest first.
     fn list_jobs(&self, filter: &JobFilter) -> Result<Vec<Job>, StoreError>;
-    /// Takes the oldest queued job: running, leased to `owner` until `expires`, attempts + 1.
-    fn claim(&self, owner: &str, expires: Millis) -> Result<Option<Job>, StoreError>;
-    /// Extends the leases `owner` holds on these jobs; returns the ids whose cancel was requested.
-    fn renew(&self, owner: &str, ids: &[String], expires: Millis) -> Result<Vec<String>, StoreError>;
-    /// Stores progress (only under the lease).
-    fn progress(&self, id: &str, owner: &str, phase: &str, fraction: f64) -> Result<(), StoreError>;
-    /// Ends a job (only under the lease); false when the lease was lost.
-    fn finish(&self, id: &str, owner: &str, how: &Finish) -> Result<bool, StoreError>;
+    /// Takes the oldest queued job: running, leased to `owner` for `lease` from the
+    /// backend's now, attempts + 1 (its new [`Lease`]). Concurrent claims never
+    /// return the same job.
+    fn claim(&self, owner: &str, lease: Duration) -> Result<Option<Job>, StoreError>;
+    /// Extends these leases by `lease` from the backend's now; reports which are
+    /// lost and which have a cancel request.
+    fn renew(&self, held: &[(String, Lease)], lease: Duration) -> Result<Renewal, StoreError>;
+    /// Stores progress (only under the current lease); false when the lease is lost.
+    fn progress(&self, id: &str, lease: &Lease, phase: &str, fraction: f64) -> Result<bool, StoreError>;
+    /// Ends a job (only under the current lease); false when the lease was lost.
+    fn finish(&self, id: &str, lease: &Lease, how: &Finish) -> Result<bool, StoreError>;
     /// Cancels a queued job, or flags a running one.
     fn cancel(&self, id: &str) -> Result<CancelOutcome, StoreError>;
-    /// Requeues running jobs whose lease expired before `now` or (`all_running`) every
-    /// running job; those started `max_attempts` times fail with `problem`.
+    /// Requeues the running jobs `which` names; those started `max_attempts` times
+    /// fail with `problem`; a requeued job with a cancel request ends canceled.
     /// Returns (requeued, failed).
-    fn recover(
-        &self,
-        now: Millis,
-        all_running: bool,
-        max_attempts: u32,
-        problem: &str,
-    ) -> Result<(usize, usize), StoreError>;
-    /// Deletes finished jobs that ended before `before`; returns how many.
-    fn purge_finished(&self, before: Millis) -> Result<usize, StoreError>;
+    fn recover(&self, which: &Recover, max_attempts: u32, problem: &str) -> Result<(usize, usize), StoreError>;
+    /// Deletes finished jobs that ended more than `retention` ago (backend's clock); returns how many.
+    fn purge_finished(&self, retention: Duration) -> Result<usize, StoreError>;
     /// Jobs per status.
     fn count_by_status(&self) -> Result<Vec<(JobStatus, u64)>, StoreError>;
     /// Whether the store answers.

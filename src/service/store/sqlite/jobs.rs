@@ -3,9 +3,17 @@
 use rusqlite::{Connection, OptionalExtension, Row, params};
 
 use super::SqliteStore;
+use std::time::Duration;
+
 use crate::service::store::{
-    CancelOutcome, Finish, Job, JobFilter, JobKind, JobStatus, JobStore, Millis, NewJob, StoreError, now_ms,
+    CancelOutcome, Finish, Job, JobFilter, JobKind, JobStatus, JobStore, Lease, NewJob, Recover, Renewal, StoreError,
+    now_ms,
 };
+
+/// The one SQLite process's clock is the backend's clock.
+fn ms(d: Duration) -> i64 {
+    i64::try_from(d.as_millis()).unwrap_or(i64::MAX)
+}
 
 const JOB_COLS: &str = "seq, id, kind, status, terrain_id, payload, created_at, started_at, finished_at, \
     progress_phase, progress_fraction, result, error, attempts, lease_owner, lease_expires_at, cancel_requested, \
@@ -95,17 +103,18 @@ impl JobStore for SqliteStore {
         })
     }
 
-    fn claim(&self, owner: &str, expires: Millis) -> Result<Option<Job>, StoreError> {
+    fn claim(&self, owner: &str, lease: Duration) -> Result<Option<Job>, StoreError> {
         self.write(|c| {
             let tx = c.transaction()?;
             let id: Option<String> = tx
                 .query_row("SELECT id FROM jobs WHERE status = 'queued' ORDER BY seq LIMIT 1", [], |r| r.get(0))
                 .optional()?;
             let Some(id) = id else { return Ok(None) };
+            let now = now_ms();
             tx.execute(
                 "UPDATE jobs SET status = 'running', started_at = ?2, lease_owner = ?3, lease_expires_at = ?4, \
                  attempts = attempts + 1, progress_phase = NULL, progress_fraction = 0 WHERE id = ?1",
-                params![id, now_ms(), owner, expires],
+                params![id, now, owner, now.saturating_add(ms(lease))],
             )?;
             let job = get_job_on(&tx, &id)?;
             tx.commit()?;
@@ -113,23 +122,29 @@ impl JobStore for SqliteStore {
         })
     }
 
-    fn renew(&self, owner: &str, ids: &[String], expires: Millis) -> Result<Vec<String>, StoreError> {
+    fn renew(&self, held: &[(String, Lease)], lease: Duration) -> Result<Renewal, StoreError> {
         self.write(|c| {
             let tx = c.transaction()?;
-            let mut canceled = Vec::new();
-            for id in ids {
-                tx.execute(
-                    "UPDATE jobs SET lease_expires_at = ?3 WHERE id = ?1 AND lease_owner = ?2 AND status = 'running'",
-                    params![id, owner, expires],
+            let mut out = Renewal::default();
+            let expires = now_ms().saturating_add(ms(lease));
+            for (id, l) in held {
+                let n = tx.execute(
+                    "UPDATE jobs SET lease_expires_at = ?4 \
+                     WHERE id = ?1 AND lease_owner = ?2 AND attempts = ?3 AND status = 'running'",
+                    params![id, l.owner, l.attempt, expires],
                 )?;
+                if n == 0 {
+                    out.lost.push(id.clone());
+                    continue;
+                }
                 let flag: Option<i64> =
                     tx.query_row("SELECT cancel_requested FROM jobs WHERE id = ?1", [id], |r| r.get(0)).optional()?;
                 if flag == Some(1) {
-                    canceled.push(id.clone());
+                    out.canceled.push(id.clone());
                 }
             }
             tx.commit()?;
-            Ok(canceled)
+            Ok(out)
         })
     }
 
@@ -137,53 +152,53 @@ impl JobStore for SqliteStore {
     /// with `synchronous=NORMAL`: appended to the WAL without waiting for the disk
     /// (durable with the next full commit; a crash loses at most the latest
     /// figures). A submit then never queues behind a progress `fsync`.
-    fn progress(&self, id: &str, owner: &str, phase: &str, fraction: f64) -> Result<(), StoreError> {
+    fn progress(&self, id: &str, lease: &Lease, phase: &str, fraction: f64) -> Result<bool, StoreError> {
         self.write(|c| {
             c.pragma_update(None, "synchronous", "NORMAL")?;
             let updated = c
                 .prepare_cached(
-                    "UPDATE jobs SET progress_phase = ?3, progress_fraction = ?4 \
-                     WHERE id = ?1 AND lease_owner = ?2 AND status = 'running'",
+                    "UPDATE jobs SET progress_phase = ?4, progress_fraction = ?5 \
+                     WHERE id = ?1 AND lease_owner = ?2 AND attempts = ?3 AND status = 'running'",
                 )
-                .and_then(|mut st| st.execute(params![id, owner, phase, fraction]));
+                .and_then(|mut st| st.execute(params![id, lease.owner, lease.attempt, phase, fraction]));
             c.pragma_update(None, "synchronous", "FULL")?;
-            updated?;
-            Ok(())
+            Ok(updated? == 1)
         })
     }
 
-    fn finish(&self, id: &str, owner: &str, how: &Finish) -> Result<bool, StoreError> {
+    fn finish(&self, id: &str, lease: &Lease, how: &Finish) -> Result<bool, StoreError> {
         self.write(|c| {
             let now = now_ms();
-            let cond = "WHERE id = ?1 AND lease_owner = ?2 AND status = 'running'";
+            let cond = "WHERE id = ?1 AND lease_owner = ?2 AND attempts = ?3 AND status = 'running'";
+            let (owner, attempt) = (&lease.owner, lease.attempt);
             let n = match how {
                 Finish::Succeeded(result) => c.execute(
                     &format!(
-                        "UPDATE jobs SET status = 'succeeded', result = ?3, finished_at = ?4, progress_fraction = 1, \
+                        "UPDATE jobs SET status = 'succeeded', result = ?4, finished_at = ?5, progress_fraction = 1, \
                          lease_owner = NULL, lease_expires_at = NULL {cond}"
                     ),
-                    params![id, owner, result, now],
+                    params![id, owner, attempt, result, now],
                 )?,
                 Finish::Failed(problem) => c.execute(
                     &format!(
-                        "UPDATE jobs SET status = 'failed', error = ?3, finished_at = ?4, \
+                        "UPDATE jobs SET status = 'failed', error = ?4, finished_at = ?5, \
                          lease_owner = NULL, lease_expires_at = NULL {cond}"
                     ),
-                    params![id, owner, problem, now],
+                    params![id, owner, attempt, problem, now],
                 )?,
                 Finish::Canceled => c.execute(
                     &format!(
-                        "UPDATE jobs SET status = 'canceled', finished_at = ?3, \
+                        "UPDATE jobs SET status = 'canceled', finished_at = ?4, \
                          lease_owner = NULL, lease_expires_at = NULL {cond}"
                     ),
-                    params![id, owner, now],
+                    params![id, owner, attempt, now],
                 )?,
                 Finish::Requeue => c.execute(
                     &format!(
                         "UPDATE jobs SET status = 'queued', started_at = NULL, progress_phase = NULL, \
                          progress_fraction = 0, lease_owner = NULL, lease_expires_at = NULL {cond}"
                     ),
-                    params![id, owner],
+                    params![id, owner, attempt],
                 )?,
             };
             Ok(n == 1)
@@ -217,22 +232,21 @@ impl JobStore for SqliteStore {
         })
     }
 
-    fn recover(
-        &self,
-        now: Millis,
-        all_running: bool,
-        max_attempts: u32,
-        problem: &str,
-    ) -> Result<(usize, usize), StoreError> {
+    fn recover(&self, which: &Recover, max_attempts: u32, problem: &str) -> Result<(usize, usize), StoreError> {
         self.write(|c| {
             let tx = c.transaction()?;
-            let stale = "status = 'running' AND (?1 OR lease_expires_at < ?2)";
+            let now = now_ms();
+            let owner = match which {
+                Recover::Expired => None,
+                Recover::ExpiredOrOwnedBy(o) => Some(o.as_str()),
+            };
+            let stale = "status = 'running' AND (lease_expires_at < ?2 OR lease_owner = ?1)";
             let failed = tx.execute(
                 &format!(
                     "UPDATE jobs SET status = 'failed', error = ?4, finished_at = ?2, lease_owner = NULL, \
                      lease_expires_at = NULL WHERE {stale} AND attempts >= ?3"
                 ),
-                params![all_running, now, max_attempts, problem],
+                params![owner, now, max_attempts, problem],
             )?;
             let requeued = tx.execute(
                 &format!(
@@ -241,18 +255,18 @@ impl JobStore for SqliteStore {
                      started_at = NULL, progress_phase = NULL, progress_fraction = 0, lease_owner = NULL, \
                      lease_expires_at = NULL WHERE {stale}"
                 ),
-                params![all_running, now],
+                params![owner, now],
             )?;
             tx.commit()?;
             Ok((requeued, failed))
         })
     }
 
-    fn purge_finished(&self, before: Millis) -> Result<usize, StoreError> {
+    fn purge_finished(&self, retention: Duration) -> Result<usize, StoreError> {
         self.write(|c| {
             Ok(c.execute(
                 "DELETE FROM jobs WHERE status IN ('succeeded', 'failed', 'canceled') AND finished_at < ?1",
-                [before],
+                [now_ms().saturating_sub(ms(retention))],
             )?)
         })
     }

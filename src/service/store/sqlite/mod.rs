@@ -61,6 +61,12 @@ const MIGRATIONS: &[&str] = &[
 
 const READERS: usize = 3;
 
+impl From<rusqlite::Error> for StoreError {
+    fn from(e: rusqlite::Error) -> StoreError {
+        StoreError::Backend(Box::new(e))
+    }
+}
+
 /// How often the background thread checkpoints the WAL into the database file.
 const CHECKPOINT_EVERY: std::time::Duration = std::time::Duration::from_millis(500);
 
@@ -205,8 +211,8 @@ mod tests {
             idempotency: None,
         };
         store.enqueue(job, 10).unwrap();
-        store.claim("w", i64::MAX).unwrap().expect("claimed");
-        store.progress("j", "w", "planning", 0.5).unwrap();
+        let claimed = store.claim("w", std::time::Duration::from_secs(60)).unwrap().expect("claimed");
+        assert!(store.progress("j", &crate::service::store::Lease::of("w", &claimed), "planning", 0.5).unwrap());
         let job = store.get_job("j").unwrap().unwrap();
         assert_eq!((job.progress_phase.as_deref(), job.progress_fraction), (Some("planning"), 0.5));
         assert_eq!(job.time_budget_s, Some(2.5));
