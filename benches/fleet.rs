@@ -16,7 +16,7 @@ use std::time::Instant;
 use uav_planner::planning::coordination::{CoordinationState, Interval};
 use uav_planner::planning::mission::{Holding, Mission, Xy};
 use uav_planner::planning::{Grid, PlanOptions, PlanResult, RunControl, plan_mission};
-use uav_planner::terrain::synthetic::{Base, SyntheticSpec, generate, paper_preset};
+use uav_planner::terrain::synthetic::{generate, paper_preset, rolling_preset};
 
 fn example(name: &str) -> Mission {
     let path = format!("{}/examples/{name}.json", env!("CARGO_MANIFEST_DIR"));
@@ -24,21 +24,7 @@ fn example(name: &str) -> Mission {
 }
 
 fn large() -> Grid {
-    let spec = SyntheticSpec {
-        cols: 2520,
-        rows: 2520,
-        cell_m: 30.0,
-        origin: Xy { x: 0.0, y: 0.0 },
-        base: Base::Fractal {
-            height_m: 0.0,
-            relief_m: 300.0,
-            wavelength_m: 12000.0,
-            octaves: 6,
-            persistence: 0.5,
-            seed: 7,
-        },
-        peaks: Vec::new(),
-    };
+    let spec = rolling_preset(2520, 7);
     generate(&spec, 1 << 30).expect("grid")
 }
 

@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use uav_planner::planning::mission::{Algorithm, Mission, UavSpec, Xy};
 use uav_planner::planning::{PlanOptions, RunControl, plan_mission};
-use uav_planner::terrain::synthetic::{Base, SyntheticSpec, generate, paper_preset};
+use uav_planner::terrain::synthetic::{generate, paper_preset, rolling_preset};
 
 fn example(name: &str) -> Mission {
     let path = format!("{}/examples/{name}.json", env!("CARGO_MANIFEST_DIR"));
@@ -74,21 +74,7 @@ fn quality() {
 
 fn scaling() {
     let max: usize = std::env::var("UAV_SCALING_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(16);
-    let spec = SyntheticSpec {
-        cols: 2000,
-        rows: 2000,
-        cell_m: 30.0,
-        origin: Xy { x: 0.0, y: 0.0 },
-        base: Base::Fractal {
-            height_m: 0.0,
-            relief_m: 300.0,
-            wavelength_m: 12000.0,
-            octaves: 6,
-            persistence: 0.5,
-            seed: 7,
-        },
-        peaks: Vec::new(),
-    };
+    let spec = rolling_preset(2000, 7);
     let t0 = Instant::now();
     let grid = generate(&spec, 1 << 30).expect("grid");
     println!("2000 x 2000 grid generated in {:.0} ms", t0.elapsed().as_secs_f64() * 1e3);

@@ -90,6 +90,27 @@ pub fn paper_preset() -> SyntheticSpec {
     }
 }
 
+/// The benchmarks' large terrain: `side` x `side` cells of 30 m from the origin, a
+/// seeded fractal base of 0-300 m relief at a 12 km wavelength (six octaves), no
+/// peaks: rolling hills on the scale of a mission of tens of kilometres.
+pub fn rolling_preset(side: usize, seed: u64) -> SyntheticSpec {
+    SyntheticSpec {
+        cols: side,
+        rows: side,
+        cell_m: 30.0,
+        origin: zero(),
+        base: Base::Fractal {
+            height_m: 0.0,
+            relief_m: 300.0,
+            wavelength_m: 12000.0,
+            octaves: 6,
+            persistence: 0.5,
+            seed,
+        },
+        peaks: Vec::new(),
+    }
+}
+
 /// Most columns or rows of a synthetic terrain.
 pub const MAX_SIDE: usize = 2000;
 /// Most octaves of a fractal base (each halves the wavelength: 16 take 100 km to 3 m).
