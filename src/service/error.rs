@@ -331,7 +331,7 @@ impl From<crate::service::store::StoreError> for ApiError {
                 ApiError::new(Code::UnknownTerrain, format!("no terrain with id {id:?}")).field("terrain_id")
             }
             E::Duplicate(id) => ApiError::internal(format!("duplicate id {id}")),
-            E::Backend(_) | E::Io(_) | E::Json(_) | E::Task(_) => ApiError::internal(e),
+            E::Backend(_) | E::Io(_) | E::Json(_) | E::Task(_) | E::UnknownStored { .. } => ApiError::internal(e),
         }
     }
 }

@@ -33,6 +33,7 @@ use jobs::scheduler::Scheduler;
 use jobs::{Jobs, JobsConfig, Wake};
 use state::AppState;
 use store::files::{AnchorPoint, AnchorRequest, TerrainFiles};
+use store::postgres::PgStore;
 use store::sqlite::SqliteStore;
 use store::{Store, StoreError, TerrainStore};
 use telemetry::Metrics;
@@ -81,6 +82,31 @@ fn register_demo(store: &dyn TerrainStore, files: &TerrainFiles, position: DemoP
     Ok(())
 }
 
+/// Connections the PostgreSQL pool may open beyond one per worker: the scheduler's
+/// claims, the lease renewals, recovery and purge, and the HTTP handlers' reads.
+pub const POOL_EXTRA_CONNECTIONS: usize = 4;
+
+/// The store `cfg` names: PostgreSQL when `--database-url` is set (jobs and
+/// terrains shared by every replica, a pool of `--workers` +
+/// [`POOL_EXTRA_CONNECTIONS`]), else SQLite under `--data-dir`.
+///
+/// # Errors
+/// When the database cannot be reached, opened or migrated.
+pub fn open_store(cfg: &ServeArgs) -> Result<Arc<dyn Store>> {
+    match cfg.database_url.as_deref().filter(|u| !u.trim().is_empty()) {
+        Some(url) => {
+            let pool = u32::try_from(cfg.worker_count() + POOL_EXTRA_CONNECTIONS).unwrap_or(u32::MAX);
+            let store = PgStore::open(url, pool).context("opening the PostgreSQL store (--database-url)")?;
+            tracing::info!(pool, "jobs and terrains on PostgreSQL");
+            Ok(Arc::new(store))
+        }
+        None => {
+            let path = cfg.data_dir.join("uav-planner.sqlite3");
+            Ok(Arc::new(SqliteStore::open(&path).context("opening the store")?))
+        }
+    }
+}
+
 /// Opens the store, recovers jobs, starts the workers and binds the listener.
 ///
 /// `panic_on_seed` is a fault-injection point for tests (see [`JobsConfig`]).
@@ -93,12 +119,12 @@ pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running
     let open_files = server::raise_open_file_limit();
     std::fs::create_dir_all(&cfg.data_dir).with_context(|| format!("data dir {}", cfg.data_dir.display()))?;
     let (store, files) = {
-        let (dir, demo_position) = (cfg.data_dir.clone(), cfg.demo_position);
+        let (dir, demo_position, store_cfg) = (cfg.data_dir.clone(), cfg.demo_position, cfg.clone());
         tokio::task::spawn_blocking(move || -> Result<(Arc<dyn Store>, Arc<TerrainFiles>)> {
-            let store = SqliteStore::open(&dir.join("uav-planner.sqlite3")).context("opening the store")?;
+            let store = open_store(&store_cfg)?;
             let files = TerrainFiles::open(&dir).context("terrain directory")?;
-            register_demo(&store, &files, demo_position)?;
-            Ok((Arc::new(store), Arc::new(files)))
+            register_demo(&*store, &files, demo_position)?;
+            Ok((store, Arc::new(files)))
         })
         .await??
     };

@@ -16,6 +16,8 @@
 //! **Atomicity of `claim`.** Two concurrent claims never return the same job: the
 //! SQLite backend has one writer; PostgreSQL takes the row `FOR UPDATE SKIP LOCKED`.
 
+#[doc(hidden)]
+pub mod contract;
 pub mod files;
 pub mod postgres;
 pub mod sqlite;
@@ -66,6 +68,15 @@ pub enum StoreError {
     /// The id exists already.
     #[error("duplicate id {0}")]
     Duplicate(String),
+    /// A stored column holds a value this build does not know (a job status or kind
+    /// written by a newer build, or a damaged row): an error, never a guess.
+    #[error("unknown stored {column} {value:?}")]
+    UnknownStored {
+        /// The column (`status`, `kind`).
+        column: &'static str,
+        /// What it holds.
+        value: String,
+    },
 }
 
 /// The closed set of job states.
@@ -105,6 +116,11 @@ impl JobStatus {
         JobStatus::ALL.into_iter().find(|x| x.name() == s)
     }
 
+    /// Parses the stored `status` column: an unknown name is [`StoreError::UnknownStored`].
+    pub fn from_stored(s: &str) -> Result<JobStatus, StoreError> {
+        JobStatus::parse(s).ok_or_else(|| StoreError::UnknownStored { column: "status", value: s.to_string() })
+    }
+
     /// Whether the job has ended.
     pub fn is_finished(self) -> bool {
         match self {
@@ -123,11 +139,22 @@ pub enum JobKind {
 }
 
 impl JobKind {
+    /// Every kind.
+    pub const ALL: [JobKind; 1] = [JobKind::Plan];
+
     /// The stored name.
     pub fn name(self) -> &'static str {
         match self {
             JobKind::Plan => "plan",
         }
+    }
+
+    /// Parses the stored `kind` column: an unknown name is [`StoreError::UnknownStored`].
+    pub fn from_stored(s: &str) -> Result<JobKind, StoreError> {
+        JobKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| StoreError::UnknownStored { column: "kind", value: s.to_string() })
     }
 }
 

@@ -7,7 +7,12 @@
 //!   timestamps are stored as milliseconds since the epoch computed there
 //!   ([`NOW_MS`]), so replicas with skewed clocks agree.
 //! - The schema is versioned ([`MIGRATIONS`]) and applied at start-up under an
-//!   advisory lock, so replicas starting together migrate once.
+//!   advisory lock, so replicas starting together migrate once ([`migrate`]).
+//! - [`jobs`] and [`terrains`] implement the two store traits on [`PgStore`].
+
+mod jobs;
+pub mod migrate;
+mod terrains;
 
 use std::time::Duration;
 
@@ -63,12 +68,52 @@ impl From<r2d2::Error> for StoreError {
     }
 }
 
-/// Opens a pool of at most `max_size` connections to `url`.
+/// Opens a pool of at most `max_size` connections to `url` (one opened at once, the
+/// others when needed).
 ///
 /// # Errors
 /// When the URL does not parse or the database does not answer within 10 s.
 pub fn connect(url: &str, max_size: u32) -> Result<PgPool, StoreError> {
     let config: postgres::Config = url.parse()?;
     let manager = PostgresConnectionManager::new(config, NoTls);
-    Ok(r2d2::Pool::builder().max_size(max_size.max(1)).connection_timeout(Duration::from_secs(10)).build(manager)?)
+    Ok(r2d2::Pool::builder()
+        .max_size(max_size.max(1))
+        .min_idle(Some(1))
+        .connection_timeout(Duration::from_secs(10))
+        .build(manager)?)
+}
+
+/// A connection taken from a [`PgPool`].
+pub type PgConnection = r2d2::PooledConnection<PostgresConnectionManager<NoTls>>;
+
+/// Lease and retention durations in the milliseconds the columns hold.
+fn ms(d: Duration) -> i64 {
+    i64::try_from(d.as_millis()).unwrap_or(i64::MAX)
+}
+
+/// The PostgreSQL store: jobs and terrains shared by every replica.
+pub struct PgStore {
+    pool: PgPool,
+}
+
+impl PgStore {
+    /// Connects (a pool of at most `max_connections`) and brings the schema up to
+    /// date ([`migrate::migrate`] with [`MIGRATIONS`]).
+    ///
+    /// # Errors
+    /// When the database does not answer or a migration fails.
+    pub fn open(url: &str, max_connections: u32) -> Result<PgStore, StoreError> {
+        let pool = connect(url, max_connections)?;
+        migrate::migrate(&mut *pool.get()?, MIGRATIONS)?;
+        Ok(PgStore { pool })
+    }
+
+    /// The pool, for the other PostgreSQL ports (events, terrain bytes) to share.
+    pub fn pool(&self) -> &PgPool {
+        &self.pool
+    }
+
+    fn conn(&self) -> Result<PgConnection, StoreError> {
+        Ok(self.pool.get()?)
+    }
 }

@@ -19,13 +19,18 @@ const JOB_COLS: &str = "seq, id, kind, status, terrain_id, payload, created_at, 
     progress_phase, progress_fraction, result, error, attempts, lease_owner, lease_expires_at, cancel_requested, \
     time_budget_s";
 
+/// A [`StoreError`] from reading a column, carried through rusqlite's row mapping
+/// (and unwrapped again by `From<rusqlite::Error> for StoreError`).
+fn stored<T>(column: usize, parsed: Result<T, StoreError>) -> rusqlite::Result<T> {
+    parsed.map_err(|e| rusqlite::Error::FromSqlConversionFailure(column, rusqlite::types::Type::Text, Box::new(e)))
+}
+
 fn job_from_row(r: &Row) -> rusqlite::Result<Job> {
-    let status: String = r.get(3)?;
     Ok(Job {
         seq: r.get(0)?,
         id: r.get(1)?,
-        kind: JobKind::Plan,
-        status: JobStatus::parse(&status).unwrap_or(JobStatus::Failed),
+        kind: stored(2, JobKind::from_stored(&r.get::<_, String>(2)?))?,
+        status: stored(3, JobStatus::from_stored(&r.get::<_, String>(3)?))?,
         terrain_id: r.get(4)?,
         payload: r.get(5)?,
         created_at: r.get(6)?,
@@ -210,7 +215,7 @@ impl JobStore for SqliteStore {
             let tx = c.transaction()?;
             let status: Option<String> =
                 tx.query_row("SELECT status FROM jobs WHERE id = ?1", [id], |r| r.get(0)).optional()?;
-            let outcome = match status.as_deref().and_then(JobStatus::parse) {
+            let outcome = match status.as_deref().map(JobStatus::from_stored).transpose()? {
                 None => CancelOutcome::NotFound,
                 Some(JobStatus::Queued) => {
                     tx.execute(
@@ -278,7 +283,8 @@ impl JobStore for SqliteStore {
             let mut counts: Vec<(JobStatus, u64)> = JobStatus::ALL.iter().map(|s| (*s, 0)).collect();
             for row in rows {
                 let (s, n) = row?;
-                if let Some(slot) = counts.iter_mut().find(|(k, _)| k.name() == s) {
+                let status = JobStatus::from_stored(&s)?;
+                if let Some(slot) = counts.iter_mut().find(|(k, _)| *k == status) {
                     slot.1 = n;
                 }
             }

@@ -62,8 +62,17 @@ const MIGRATIONS: &[&str] = &[
 const READERS: usize = 3;
 
 impl From<rusqlite::Error> for StoreError {
+    /// A backend error, except a [`StoreError`] a row mapping raised itself.
     fn from(e: rusqlite::Error) -> StoreError {
-        StoreError::Backend(Box::new(e))
+        match e {
+            rusqlite::Error::FromSqlConversionFailure(column, kind, inner) => match inner.downcast::<StoreError>() {
+                Ok(own) => *own,
+                Err(inner) => {
+                    StoreError::Backend(Box::new(rusqlite::Error::FromSqlConversionFailure(column, kind, inner)))
+                }
+            },
+            other => StoreError::Backend(Box::new(other)),
+        }
     }
 }
 
