@@ -123,11 +123,10 @@ async fn handover(admin: &str, lease_s: f64, signal: i32) -> f64 {
     let died = db.now_ms();
     a.signal(signal);
     a.wait_exit(Duration::from_secs(30)).await;
-    let restarted = eventually("both running on B", Duration::from_secs(120), async || {
+    // Restarted: claimed again (attempt 2) by B, the only replica left.
+    let restarted = eventually("both restarted on B", Duration::from_secs(120), async || {
         let rows: Vec<_> = ids.iter().map(|id| db.job(id)).collect();
-        rows.iter()
-            .all(|r| r.lease_owner.as_deref() == Some("B"))
-            .then(|| rows.iter().filter_map(|r| r.started_at).max())
+        rows.iter().all(|r| r.attempts == 2).then(|| rows.iter().filter_map(|r| r.started_at).max())
     })
     .await;
     (restarted.unwrap_or(died) - died) as f64

@@ -173,12 +173,9 @@ fn a_stalled_holder_is_fenced_and_the_stored_result_is_the_new_holders() {
 
         a.signal(libc::SIGSTOP);
         let limit = Duration::from_secs(300);
-        eventually("B takes the job over", limit, async || {
-            (db.job(&id).lease_owner.as_deref() == Some("B")).then_some(())
-        })
-        .await;
-        let by_b = eventually("B finishes it", limit, async || Some(db.job(&id)).filter(finished)).await;
-        assert_eq!((by_b.status.as_str(), by_b.attempts), ("succeeded", 2), "{by_b:?}");
+        let by_b =
+            eventually("B takes the job over and ends it", limit, async || Some(db.job(&id)).filter(finished)).await;
+        assert_eq!((by_b.status.as_str(), by_b.attempts), ("succeeded", 2), "{by_b:?}\n{}", b.log_text());
 
         a.signal(libc::SIGCONT);
         eventually("A learns that its lease is lost", Duration::from_secs(60), async || {
