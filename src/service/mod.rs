@@ -21,17 +21,20 @@ pub mod telemetry;
 
 use std::net::SocketAddr;
 use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result};
-use tokio::sync::{Semaphore, broadcast, oneshot};
+use tokio::sync::{Semaphore, oneshot};
 
 use crate::planning::GeodeticAnchor;
 use crate::terrain::synthetic::paper_preset;
 use config::{DemoPosition, ServeArgs};
+use jobs::queue::JobQueue;
 use jobs::scheduler::Scheduler;
-use jobs::{Jobs, JobsConfig, Wake};
+use jobs::{Jobs, JobsConfig, POLL_LOCAL, POLL_SHARED};
 use state::AppState;
+use store::blobs::{BlobStore, FsBlobs};
+use store::events::{JobEvents, LocalEvents};
+use store::files::TerrainError;
 use store::files::{AnchorPoint, AnchorRequest, TerrainFiles};
 use store::sqlite::SqliteStore;
 use store::{Store, StoreError, TerrainStore};
@@ -61,7 +64,7 @@ fn register_demo(store: &dyn TerrainStore, files: &TerrainFiles, position: DemoP
             return Ok(());
         }
         match store.delete_terrain("demo") {
-            Ok(Some(old)) => files.forget(&old),
+            Ok(Some(old)) => files.forget(store, &old),
             Ok(None) => {}
             Err(StoreError::TerrainInUse(_)) => {
                 tracing::warn!(
@@ -74,11 +77,35 @@ fn register_demo(store: &dyn TerrainStore, files: &TerrainFiles, position: DemoP
         }
     }
     let anchor = AnchorRequest { lat_deg: position.lat_deg, lon_deg: position.lon_deg, at: AnchorPoint::Center };
-    files
-        .register_synthetic(store, Some("demo"), "demo (paper preset)", &spec, Some(anchor), u64::MAX)
-        .context("demo terrain")?;
+    match files.register_synthetic(store, Some("demo"), "demo (paper preset)", &spec, Some(anchor), u64::MAX) {
+        Ok(_) => {}
+        // A sibling replica starting at the same time registered it first.
+        Err(TerrainError::Store(StoreError::Duplicate(_))) => return Ok(()),
+        Err(e) => return Err(e).context("demo terrain"),
+    }
     tracing::info!(lat = position.lat_deg, lon = position.lon_deg, "registered the demo terrain");
     Ok(())
+}
+
+/// The events port: `LISTEN/NOTIFY` on `--database-url` (every replica hears every
+/// signal), else in-process. Blocking.
+fn open_events(cfg: &ServeArgs) -> Result<Arc<dyn JobEvents>> {
+    Ok(match &cfg.database_url {
+        Some(url) => Arc::new(store::postgres::events::PgEvents::open(url).context("listening for job signals")?),
+        None => Arc::new(LocalEvents::default()),
+    })
+}
+
+/// Where terrain bytes are kept: chunks in the shared database on
+/// `--database-url`, else the terrain directory under `--data-dir`. Blocking.
+fn open_blobs(cfg: &ServeArgs) -> Result<Arc<dyn BlobStore>> {
+    Ok(match &cfg.database_url {
+        Some(url) => {
+            let pool = store::postgres::connect(url, 4).context("terrain bytes database")?;
+            Arc::new(store::postgres::blobs::PgBlobs::new(pool))
+        }
+        None => Arc::new(FsBlobs::new(&TerrainFiles::dir_in(&cfg.data_dir))),
+    })
 }
 
 /// Opens the store, recovers jobs, starts the workers and binds the listener.
@@ -92,36 +119,28 @@ pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running
     // Every connection is a file descriptor: let the process have all it may.
     let open_files = server::raise_open_file_limit();
     std::fs::create_dir_all(&cfg.data_dir).with_context(|| format!("data dir {}", cfg.data_dir.display()))?;
-    let (store, files) = {
-        let (dir, demo_position) = (cfg.data_dir.clone(), cfg.demo_position);
-        tokio::task::spawn_blocking(move || -> Result<(Arc<dyn Store>, Arc<TerrainFiles>)> {
+    let (store, files, events) = {
+        let cfg = cfg.clone();
+        type Opened = (Arc<dyn Store>, Arc<TerrainFiles>, Arc<dyn JobEvents>);
+        tokio::task::spawn_blocking(move || -> Result<Opened> {
+            let dir = &cfg.data_dir;
             let store = SqliteStore::open(&dir.join("uav-planner.sqlite3")).context("opening the store")?;
-            let files = TerrainFiles::open(&dir).context("terrain directory")?;
-            register_demo(&store, &files, demo_position)?;
-            Ok((Arc::new(store), Arc::new(files)))
+            let files = TerrainFiles::open(dir, open_blobs(&cfg)?).context("terrain directory")?;
+            register_demo(&store, &files, cfg.demo_position)?;
+            Ok((Arc::new(store), Arc::new(files), open_events(&cfg)?))
         })
         .await??
     };
     let metrics = Arc::new(Metrics::default());
-    let (events, _) = broadcast::channel(1024);
-    let jobs = Arc::new(Jobs {
-        store: store.clone(),
-        files: files.clone(),
-        metrics: metrics.clone(),
-        events,
-        owner: cfg.replica_id(),
-        cfg: JobsConfig {
-            workers: cfg.worker_count(),
-            job_timeout: cfg.job_timeout(),
-            lease: cfg.lease(),
-            retention: cfg.retention(),
-            panic_on_seed,
-        },
-        wake: Wake::default(),
-        running: Default::default(),
-        draining: AtomicBool::new(false),
-        busy: Default::default(),
-    });
+    let jobs_cfg = JobsConfig {
+        workers: cfg.worker_count(),
+        job_timeout: cfg.job_timeout(),
+        lease: cfg.lease(),
+        retention: cfg.retention(),
+        panic_on_seed,
+        poll: if cfg.database_url.is_some() { POLL_SHARED } else { POLL_LOCAL },
+    };
+    let jobs = Arc::new(Jobs::new(store.clone(), files.clone(), metrics.clone(), events, cfg.replica_id(), jobs_cfg));
     let scheduler = {
         let jobs = jobs.clone();
         tokio::task::spawn_blocking(move || Scheduler::start(jobs)).await??
@@ -133,7 +152,7 @@ pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running
         cfg: cfg.clone(),
         store,
         files,
-        jobs,
+        queue: JobQueue::new(jobs),
         metrics,
     };
     let listener =
@@ -145,7 +164,7 @@ pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running
     let server = tokio::spawn(server::run(listener, app, timeouts, async move {
         let _ = stopped.await;
     }));
-    tracing::info!(%addr, workers = state.jobs.cfg.workers, open_files, "listening");
+    tracing::info!(%addr, workers = state.queue.workers(), open_files, "listening");
     Ok(Running { addr, state, stop: Some(stop), server, scheduler: Some(scheduler) })
 }
 

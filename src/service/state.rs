@@ -1,14 +1,13 @@
 //! The one cloneable application state handed to every handler.
 
 use std::sync::Arc;
-use std::sync::atomic::Ordering;
 
 use tokio::sync::Semaphore;
 
 use crate::service::budget::DecodeBudget;
 use crate::service::config::ServeArgs;
 use crate::service::error::ApiError;
-use crate::service::jobs::Jobs;
+use crate::service::jobs::queue::JobQueue;
 use crate::service::store::Store;
 use crate::service::store::files::TerrainFiles;
 use crate::service::telemetry::Metrics;
@@ -22,8 +21,8 @@ pub struct AppState {
     pub store: Arc<dyn Store>,
     /// Terrain files and grid cache.
     pub files: Arc<TerrainFiles>,
-    /// Execution state (draining flag, running jobs, events).
-    pub jobs: Arc<Jobs>,
+    /// The job queue: submit, cancel, follow (and the draining flag).
+    pub queue: JobQueue,
     /// Metrics.
     pub metrics: Arc<Metrics>,
     /// Bounds the requests handled at once (`--max-inflight`).
@@ -37,7 +36,7 @@ pub struct AppState {
 impl AppState {
     /// Whether the server is shutting down.
     pub fn draining(&self) -> bool {
-        self.jobs.draining.load(Ordering::SeqCst)
+        self.queue.draining()
     }
 
     /// Runs a blocking store or file call off the async threads.

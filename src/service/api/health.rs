@@ -56,6 +56,6 @@ pub async fn readyz(State(state): State<AppState>) -> Response {
     ))]
 pub async fn metrics(State(state): State<AppState>) -> Response {
     let counts = state.blocking(|s| s.store.count_by_status()).await.unwrap_or_default();
-    let text = state.metrics.render(&counts, state.jobs.running_count(), state.draining());
+    let text = state.metrics.render(&counts, state.queue.running_count(), state.draining());
     ([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], text).into_response()
 }

@@ -16,8 +16,8 @@ use tokio::sync::broadcast;
 use super::extract::ApiQuery;
 use super::views::{JobList, JobSummary, JobView, ProgressView};
 use crate::service::error::{ApiError, Code, Problem};
-use crate::service::jobs::{Change, JobEvent, StopReason};
 use crate::service::state::AppState;
+use crate::service::store::events::Signal;
 use crate::service::store::{CancelOutcome, Job, JobFilter, JobStatus};
 
 /// The routes.
@@ -109,16 +109,13 @@ pub async fn cancel_job(
     Path(id): Path<String>,
 ) -> Result<(axum::http::StatusCode, axum::Json<JobView>), ApiError> {
     let key = id.clone();
-    let outcome = state.blocking(move |s| s.store.cancel(&key)).await?;
+    let outcome = state.blocking(move |s| s.queue.cancel(&key)).await?;
     match outcome {
         CancelOutcome::NotFound => return Err(ApiError::not_found("job", &id)),
         CancelOutcome::AlreadyFinished(s) => {
             return Err(ApiError::new(Code::JobFinished, format!("job {id:?} has already {}", s.name())));
         }
-        CancelOutcome::Canceled => state.jobs.emit(&id, Change::Status(JobStatus::Canceled)),
-        CancelOutcome::Requested => {
-            state.jobs.stop(&id, StopReason::Client);
-        }
+        CancelOutcome::Canceled | CancelOutcome::Requested => {}
     }
     Ok((axum::http::StatusCode::ACCEPTED, axum::Json(JobView::from(&load(&state, &id).await?))))
 }
@@ -161,7 +158,7 @@ pub async fn job_events(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, ApiError> {
-    let rx = state.jobs.events.subscribe();
+    let rx = state.queue.subscribe();
     let job = load(&state, &id).await?;
     let stream = futures_util::stream::unfold((Sub::Start(Box::new(job)), rx, state), move |(sub, mut rx, state)| {
         let id = id.clone();
@@ -182,22 +179,30 @@ pub async fn job_events(
     Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
 }
 
-/// Waits for the job's next change; `None` ends the stream.
-async fn next_event(state: &AppState, id: &str, rx: &mut broadcast::Receiver<JobEvent>) -> Option<(Event, bool)> {
+/// Waits for the job's next change, wherever it runs (the signals of every
+/// replica); `None` ends the stream.
+async fn next_event(state: &AppState, id: &str, rx: &mut broadcast::Receiver<Signal>) -> Option<(Event, bool)> {
     loop {
         tokio::select! {
             msg = rx.recv() => match msg {
-                Ok(JobEvent { job_id, change }) if job_id == id => match change {
-                    Change::Progress { phase, fraction } => {
-                        return Some((progress_event(&ProgressView { phase: Some(phase), fraction }), false));
+                Ok(Signal::Progress { job_id, phase, fraction }) if job_id == id => {
+                    return Some((progress_event(&ProgressView { phase: Some(phase), fraction }), false));
+                }
+                Ok(Signal::Status { job_id, status: JobStatus::Queued }) if job_id == id && state.draining() => {
+                    return Some((requeued_event(id), true));
+                }
+                Ok(Signal::Status { job_id, .. }) if job_id == id => {
+                    let job = load(state, id).await.ok()?;
+                    return Some((status_event(&job), job.status.is_finished()));
+                }
+                // Signals may have been missed: the job may have ended meanwhile.
+                Ok(Signal::Resync) | Err(broadcast::error::RecvError::Lagged(_)) => {
+                    let job = load(state, id).await.ok()?;
+                    if job.status.is_finished() {
+                        return Some((status_event(&job), true));
                     }
-                    Change::Status(JobStatus::Queued) if state.draining() => return Some((requeued_event(id), true)),
-                    Change::Status(_) => {
-                        let job = load(state, id).await.ok()?;
-                        return Some((status_event(&job), job.status.is_finished()));
-                    }
-                },
-                Ok(_) | Err(broadcast::error::RecvError::Lagged(_)) => {}
+                }
+                Ok(_) => {}
                 Err(broadcast::error::RecvError::Closed) => return None,
             },
             () = tokio::time::sleep(Duration::from_secs(1)) => {

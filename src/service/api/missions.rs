@@ -184,7 +184,7 @@ pub async fn create_mission(
     let terrain_id = request.terrain_id.clone().unwrap_or_else(|| DEFAULT_TERRAIN.to_string());
     let digest = hex::encode(Sha256::digest(&body.raw));
     let max_queued = state.cfg.max_queued;
-    let (job, new) = state
+    let submitted = state
         .blocking(move |s| {
             let terrain = s.store.get_terrain(&terrain_id)?.ok_or_else(|| {
                 ApiError::new(Code::UnknownTerrain, format!("no terrain with id {terrain_id:?}")).field("terrain_id")
@@ -210,16 +210,13 @@ pub async fn create_mission(
                 payload: serde_json::to_string(&resolved.mission).map_err(ApiError::internal)?,
                 idempotency: key.map(|k| (k, digest)),
             };
-            Ok::<_, ApiError>(s.store.enqueue(job, max_queued)?)
+            Ok::<_, ApiError>(s.queue.submit(job, max_queued)?)
         })
         .await?;
-    if new {
-        state.jobs.wake.notify();
-    }
-    let receipt = JobReceipt::from(&job);
+    let receipt = JobReceipt::from(&submitted.job);
     let mut resp =
         (StatusCode::ACCEPTED, [(header::LOCATION, receipt.location.clone())], axum::Json(receipt)).into_response();
-    if !new {
+    if submitted.replayed {
         resp.headers_mut().insert("idempotent-replayed", header::HeaderValue::from_static("true"));
     }
     Ok(resp)

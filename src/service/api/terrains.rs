@@ -320,7 +320,7 @@ pub async fn delete_terrain(State(state): State<AppState>, Path(id): Path<String
         .blocking(move |s| {
             let row = s.store.delete_terrain(&key)?;
             if let Some(r) = &row {
-                s.files.forget(r);
+                s.files.forget(s.store.as_ref(), r);
             }
             Ok::<_, crate::service::store::StoreError>(row)
         })

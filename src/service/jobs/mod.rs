@@ -5,6 +5,8 @@
 //! stopped ([`StopReason`]) decides what is stored: canceled, failed with
 //! `job_timeout`, or back to queued on shutdown.
 
+pub mod failure;
+pub mod queue;
 pub mod scheduler;
 pub mod worker;
 
@@ -13,36 +15,10 @@ use std::sync::atomic::{AtomicBool, AtomicU8, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-use serde::Serialize;
-use tokio::sync::broadcast;
-
+use crate::service::store::events::{JobEvents, Signal};
 use crate::service::store::files::TerrainFiles;
 use crate::service::store::{JobStatus, Lease, Store};
 use crate::service::telemetry::Metrics;
-
-/// A change of a job, broadcast to SSE subscribers.
-#[derive(Debug, Clone, Serialize)]
-pub struct JobEvent {
-    /// Which job.
-    pub job_id: String,
-    /// What changed.
-    pub change: Change,
-}
-
-/// The change in a [`JobEvent`].
-#[derive(Debug, Clone, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Change {
-    /// New progress.
-    Progress {
-        /// Phase name.
-        phase: String,
-        /// Fraction done.
-        fraction: f64,
-    },
-    /// New status.
-    Status(JobStatus),
-}
 
 /// Why a running job's cancel flag was set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -118,7 +94,16 @@ pub struct JobsConfig {
     pub retention: Duration,
     /// Fault injection for tests: a job whose `planner.seed` equals this panics.
     pub panic_on_seed: Option<u64>,
+    /// How often the scheduler looks at the store without a wake-up (deadlines,
+    /// and jobs whose signal was lost): [`POLL_LOCAL`] or [`POLL_SHARED`].
+    pub poll: Duration,
 }
+
+/// The scheduler's poll interval on the embedded store: every wake-up is local.
+pub const POLL_LOCAL: Duration = Duration::from_millis(50);
+/// The scheduler's poll interval on a shared database: `NOTIFY` wakes it when a
+/// job is queued anywhere, so the poll is only the fallback for a lost signal.
+pub const POLL_SHARED: Duration = Duration::from_secs(1);
 
 /// A wake-up signal for the scheduler.
 #[derive(Debug, Default)]
@@ -142,34 +127,62 @@ impl Wake {
     }
 }
 
-/// The shared execution state (scheduler, workers, handlers).
+/// The shared execution state of the scheduler, the workers and the [`queue::JobQueue`].
 pub struct Jobs {
-    /// The store.
-    pub store: Arc<dyn Store>,
-    /// Terrain files.
-    pub files: Arc<TerrainFiles>,
-    /// Metrics.
-    pub metrics: Arc<Metrics>,
-    /// Broadcast of job changes.
-    pub events: broadcast::Sender<JobEvent>,
+    store: Arc<dyn Store>,
+    files: Arc<TerrainFiles>,
+    metrics: Arc<Metrics>,
+    events: Arc<dyn JobEvents>,
     /// This replica's id (`--replica-id`), the lease owner name.
-    pub owner: String,
-    /// Settings.
-    pub cfg: JobsConfig,
+    owner: String,
+    cfg: JobsConfig,
     /// Wakes the scheduler.
-    pub wake: Wake,
+    wake: Wake,
     /// Jobs on this process's workers.
-    pub running: Mutex<HashMap<String, Arc<RunningJob>>>,
+    running: Mutex<HashMap<String, Arc<RunningJob>>>,
     /// No new jobs are taken.
-    pub draining: AtomicBool,
+    draining: AtomicBool,
     /// Workers busy.
-    pub busy: AtomicUsize,
+    busy: AtomicUsize,
 }
 
 impl Jobs {
-    /// Sends an event (no subscribers is fine).
-    pub fn emit(&self, job_id: &str, change: Change) {
-        let _ = self.events.send(JobEvent { job_id: job_id.to_string(), change });
+    /// The execution state of replica `owner`.
+    pub fn new(
+        store: Arc<dyn Store>,
+        files: Arc<TerrainFiles>,
+        metrics: Arc<Metrics>,
+        events: Arc<dyn JobEvents>,
+        owner: String,
+        cfg: JobsConfig,
+    ) -> Jobs {
+        Jobs {
+            store,
+            files,
+            metrics,
+            events,
+            owner,
+            cfg,
+            wake: Wake::default(),
+            running: Mutex::default(),
+            draining: AtomicBool::new(false),
+            busy: AtomicUsize::new(0),
+        }
+    }
+
+    /// The settings.
+    pub fn cfg(&self) -> &JobsConfig {
+        &self.cfg
+    }
+
+    /// Whether the replica is shutting down (takes no new jobs).
+    pub fn draining(&self) -> bool {
+        self.draining.load(Ordering::SeqCst)
+    }
+
+    /// Tells every replica that a job's status changed.
+    fn signal_status(&self, job_id: &str, status: JobStatus) {
+        self.events.publish(Signal::Status { job_id: job_id.to_string(), status });
     }
 
     /// Stops a job if it runs here.

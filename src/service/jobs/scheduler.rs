@@ -7,12 +7,14 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use super::{Change, Jobs, RunningJob, StopReason, worker};
-use crate::service::error::{ApiError, Code};
+use tokio::sync::broadcast::error::RecvError;
+
+use super::failure::JobFailure;
+use super::{Jobs, RunningJob, StopReason, worker};
+use crate::service::error::Code;
+use crate::service::store::events::Signal;
 use crate::service::store::{Job, JobStatus, Lease, Recover};
 
-/// How often the loop runs without a wake-up (deadline checks).
-const POLL: Duration = Duration::from_millis(50);
 /// Longest gap between purges of finished jobs past retention (shorter when the
 /// retention itself is short: a quarter of it, at least 50 ms).
 const PURGE_EVERY: Duration = Duration::from_secs(30);
@@ -65,13 +67,36 @@ pub struct Scheduler {
     jobs: Arc<Jobs>,
     threads: Vec<JoinHandle<()>>,
     stop: Arc<std::sync::atomic::AtomicBool>,
+    signals: Option<tokio::task::AbortHandle>,
 }
 
 /// The problem stored on a job abandoned after [`MAX_ATTEMPTS`] starts.
 pub fn abandoned_problem() -> String {
-    let p = ApiError::new(Code::JobAbandoned, format!("the job was started {MAX_ATTEMPTS} times without finishing"))
-        .problem();
-    serde_json::to_string(&p).unwrap_or_default()
+    JobFailure::new(Code::JobAbandoned, format!("the job was started {MAX_ATTEMPTS} times without finishing")).to_json()
+}
+
+/// Follows the signals of every replica on the runtime: a job queued anywhere (or
+/// a resync after lost signals) wakes the loop; a cancel stops the job if it runs
+/// here. `None` without a runtime (the poll still finds queued jobs).
+fn follow_signals(jobs: &Arc<Jobs>) -> Option<tokio::task::AbortHandle> {
+    let runtime = tokio::runtime::Handle::try_current().ok()?;
+    let mut rx = jobs.events.subscribe();
+    let jobs = jobs.clone();
+    let task = runtime.spawn(async move {
+        loop {
+            match rx.recv().await {
+                Ok(Signal::Queued | Signal::Resync) | Err(RecvError::Lagged(_)) => jobs.wake.notify(),
+                Ok(Signal::Cancel { job_id }) => {
+                    if jobs.stop(&job_id, StopReason::Client) {
+                        tracing::info!(job = %job_id, "cancel signal: stopping the job");
+                    }
+                }
+                Ok(Signal::Progress { .. } | Signal::Status { .. }) => {}
+                Err(RecvError::Closed) => break,
+            }
+        }
+    });
+    Some(task.abort_handle())
 }
 
 impl Loop {
@@ -122,7 +147,7 @@ impl Loop {
         let handle = Arc::new(RunningJob::new(Lease::of(&jobs.owner, &job), budget));
         jobs.running.lock().unwrap_or_else(|p| p.into_inner()).insert(job.id.clone(), handle.clone());
         jobs.busy.fetch_add(1, Ordering::SeqCst);
-        jobs.emit(&job.id, Change::Status(JobStatus::Running));
+        jobs.signal_status(&job.id, JobStatus::Running);
         let id = job.id.clone();
         if self.to_workers.send((job, handle)).is_err() {
             return Tick::StoreFailed;
@@ -203,12 +228,13 @@ impl Scheduler {
                 match lp.tick() {
                     Tick::Dispatched(id) => tracing::debug!(job = %id, "dispatched"),
                     Tick::NoFreeWorker | Tick::QueueEmpty | Tick::Draining | Tick::StoreFailed => {
-                        lp.jobs.wake.wait(POLL);
+                        lp.jobs.wake.wait(lp.jobs.cfg.poll);
                     }
                 }
             }
         })?);
-        Ok(Scheduler { jobs, threads, stop })
+        let signals = follow_signals(&jobs);
+        Ok(Scheduler { jobs, threads, stop, signals })
     }
 
     /// Graceful stop: take no new jobs, give running ones `budget` to finish, then
@@ -229,6 +255,9 @@ impl Scheduler {
             tracing::info!(jobs = left.len(), "drain budget spent; requeuing running jobs");
         }
         self.stop.store(true, Ordering::SeqCst);
+        if let Some(signals) = &self.signals {
+            signals.abort();
+        }
         jobs.wake.notify();
         // Dropping the loop's sender (when the scheduler thread ends) ends the workers.
         for t in self.threads {

@@ -5,9 +5,11 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use super::{Change, Jobs, RunningJob, StopReason};
+use super::failure::JobFailure;
+use super::{Jobs, RunningJob, StopReason};
 use crate::planning::{Mission, PlanError, PlanOptions, Progress, RunControl, plan_mission};
-use crate::service::error::{ApiError, Code};
+use crate::service::error::Code;
+use crate::service::store::events::Signal;
 use crate::service::store::{Finish, Job, JobStatus, Lease};
 
 /// Progress is written to the store at most this often.
@@ -23,19 +25,8 @@ pub fn budget(job: &Job, server: Duration) -> Duration {
     }
 }
 
-/// The problem body of a core failure (the same as a synchronous 422).
-pub fn plan_error(e: &PlanError) -> ApiError {
-    match e {
-        PlanError::Invalid(f) => ApiError::new(Code::InvalidField, f.to_string()).field(&f.field),
-        PlanError::OffTerrain(f) => ApiError::new(Code::OutOfBounds, f.to_string()).field(&f.field),
-        PlanError::Unreachable(f) => ApiError::new(Code::Unreachable, f.to_string()).field(&f.field),
-        PlanError::Canceled => ApiError::new(Code::Internal, "canceled"),
-        PlanError::Terrain(g) => ApiError::new(Code::InvalidTerrain, g.to_string()),
-    }
-}
-
-fn problem_json(e: &ApiError) -> String {
-    serde_json::to_string(&e.problem()).unwrap_or_default()
+fn failed(f: &JobFailure) -> Finish {
+    Finish::Failed(f.to_json())
 }
 
 struct Reporter<'a> {
@@ -80,7 +71,8 @@ impl Reporter<'_> {
         }
         drop(s);
         if send {
-            self.jobs.emit(self.id, Change::Progress { phase: phase.to_string(), fraction });
+            let job_id = self.id.to_string();
+            self.jobs.events.publish(Signal::Progress { job_id, phase: phase.to_string(), fraction });
         }
         if store {
             match self.jobs.store.progress(self.id, self.lease, phase, fraction) {
@@ -102,16 +94,16 @@ impl Reporter<'_> {
 fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob) -> Finish {
     let mission: Mission = match serde_json::from_str(&job.payload) {
         Ok(m) => m,
-        Err(e) => return Finish::Failed(problem_json(&ApiError::internal(format!("stored mission: {e}")))),
+        Err(e) => return failed(&JobFailure::internal(format!("stored mission: {e}"))),
     };
     let grid = match jobs.store.get_terrain(&job.terrain_id).map(|r| r.map(|r| jobs.files.load(&r))) {
         Ok(Some(Ok(g))) => g,
         Ok(None) => {
-            let e = ApiError::new(Code::UnknownTerrain, format!("terrain {:?} no longer exists", job.terrain_id));
-            return Finish::Failed(problem_json(&e.field("terrain_id")));
+            let e = JobFailure::new(Code::UnknownTerrain, format!("terrain {:?} no longer exists", job.terrain_id));
+            return failed(&e.field("terrain_id"));
         }
-        Ok(Some(Err(e))) => return Finish::Failed(problem_json(&ApiError::internal(format!("terrain: {e}")))),
-        Err(e) => return Finish::Failed(problem_json(&ApiError::internal(e))),
+        Ok(Some(Err(e))) => return failed(&JobFailure::internal(format!("terrain: {e}"))),
+        Err(e) => return failed(&JobFailure::internal(e)),
     };
     let now = Instant::now();
     let reporter = Reporter {
@@ -133,18 +125,18 @@ fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob
     match outcome {
         Ok(Ok(result)) => match serde_json::to_string(&result) {
             Ok(json) => Finish::Succeeded(json),
-            Err(e) => Finish::Failed(problem_json(&ApiError::internal(e))),
+            Err(e) => failed(&JobFailure::internal(e)),
         },
         Ok(Err(PlanError::Canceled)) => match handle.reason() {
             StopReason::Client => Finish::Canceled,
             StopReason::Shutdown | StopReason::LeaseLost => Finish::Requeue,
             StopReason::Timeout | StopReason::None => {
                 let secs = (handle.deadline - handle.started).as_secs_f64();
-                let e = ApiError::new(Code::JobTimeout, format!("the job ran out of its time budget of {secs} s"));
-                Finish::Failed(problem_json(&e.limit("job_timeout")))
+                let e = JobFailure::new(Code::JobTimeout, format!("the job ran out of its time budget of {secs} s"));
+                failed(&e.limit("job_timeout"))
             }
         },
-        Ok(Err(e)) => Finish::Failed(problem_json(&plan_error(&e))),
+        Ok(Err(e)) => failed(&JobFailure::of_plan(&e)),
         Err(panic) => {
             let msg = panic
                 .downcast_ref::<&str>()
@@ -152,8 +144,7 @@ fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_default();
             tracing::error!(job = %job.id, panic = %msg, "job panicked");
-            let e = ApiError::new(Code::JobPanicked, "the planner failed on this job; it was logged");
-            Finish::Failed(problem_json(&e))
+            failed(&JobFailure::new(Code::JobPanicked, "the planner failed on this job; it was logged"))
         }
     }
 }
@@ -168,16 +159,28 @@ pub fn run(jobs: &Jobs, pool: &rayon::ThreadPool, job: Job, handle: &RunningJob)
         Finish::Canceled => JobStatus::Canceled,
         Finish::Requeue => JobStatus::Queued,
     };
-    match jobs.store.finish(&job.id, &handle.lease, &finish) {
-        Ok(true) => {}
-        Ok(false) => tracing::warn!(job = %job.id, "lease lost before the job finished; outcome dropped"),
-        Err(e) => tracing::error!(job = %job.id, error = %e, "outcome not stored"),
-    }
+    // Stored only under the lease: a lost lease means another replica owns the job
+    // now, and only the owner tells the job's status.
+    let stored = match jobs.store.finish(&job.id, &handle.lease, &finish) {
+        Ok(true) => handle.reason() != StopReason::LeaseLost,
+        Ok(false) => {
+            tracing::warn!(job = %job.id, "lease lost before the job finished; outcome dropped");
+            false
+        }
+        Err(e) => {
+            tracing::error!(job = %job.id, error = %e, "outcome not stored");
+            false
+        }
+    };
     jobs.running.lock().unwrap_or_else(|p| p.into_inner()).remove(&job.id);
     let secs = t0.elapsed().as_secs_f64();
+    if !stored {
+        tracing::info!(job = %job.id, secs, attempts = job.attempts, "job stopped here; its outcome is not ours");
+        return;
+    }
     if status.is_finished() {
         jobs.metrics.job_finished(status, secs);
     }
     tracing::info!(job = %job.id, status = status.name(), secs, attempts = job.attempts, "job ended");
-    jobs.emit(&job.id, Change::Status(status));
+    jobs.signal_status(&job.id, status);
 }

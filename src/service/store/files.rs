@@ -1,6 +1,10 @@
-//! Terrain files under `{data_dir}/terrains`, their registration and a cache of
-//! parsed grids. Everything here is blocking (call it from `spawn_blocking` or a
-//! worker thread).
+//! Terrains: their registration, their bytes and a cache of parsed grids.
+//!
+//! The bytes are stored by digest in a [`BlobStore`] every replica reads (the
+//! terrain directory itself, or the shared database); each replica keeps a local
+//! copy under `{data_dir}/terrains/{sha256}` and a cache of parsed grids keyed by
+//! the digest and the placement of the row. Everything here is blocking (call it
+//! from `spawn_blocking` or a worker thread).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -8,11 +12,15 @@ use std::sync::{Arc, Mutex};
 
 use sha2::{Digest, Sha256};
 
+use super::blobs::{BlobStore, is_digest, place_durably};
+use super::placement::{anchor_grid, stored_crs};
 use super::{StoreError, TerrainRecord, TerrainStore, now_ms};
-use crate::planning::{Georef, Grid, GridError, Point2};
-use crate::terrain::crs::{CrsError, TerrainCrs};
+use crate::planning::{Georef, Grid, GridError};
+use crate::terrain::crs::CrsError;
 use crate::terrain::formats::{FormatError, ReadLimits, read_terrain_in};
 use crate::terrain::synthetic::{SyntheticSpec, generate};
+
+pub use super::placement::{AnchorPoint, AnchorRequest, Position};
 
 /// How many parsed grids stay in memory.
 const CACHE_ENTRIES: usize = 8;
@@ -45,65 +53,12 @@ pub enum TerrainError {
     Store(#[from] StoreError),
 }
 
-/// Which point of a terrain a geodetic position given at upload is for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, utoipa::ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum AnchorPoint {
-    /// The lower-left corner of the lower-left cell (the terrain's `origin`).
-    #[default]
-    LowerLeft,
-    /// The centre of the terrain's extent (the transverse Mercator is exact there, so its error grows least).
-    Center,
-}
-
-/// The WGS 84 position of a point of the terrain, given at upload.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AnchorRequest {
-    /// Latitude, degrees north.
-    pub lat_deg: f64,
-    /// Longitude, degrees east.
-    pub lon_deg: f64,
-    /// Which point it is.
-    pub at: AnchorPoint,
-}
-
-/// Ties the grid to the position given at upload: its frame becomes a transverse
-/// Mercator about that point (see [`Georef::anchored`]).
-///
-/// # Errors
-/// [`TerrainError::Invalid`] when the grid already has a position (a CRS, from the
-/// file or given) or the terrain would reach past a pole.
-fn anchor_grid(grid: &mut Grid, req: Option<AnchorRequest>) -> Result<Option<String>, TerrainError> {
-    if grid.georef.frame.is_some() {
-        let crs = grid.georef.crs.clone().unwrap_or_default();
-        return match req {
-            Some(_) => {
-                Err(TerrainError::Invalid(format!("the terrain's CRS ({crs}) places it exactly; drop lat and lon")))
-            }
-            None => Ok(Some("crs".into())),
-        };
-    }
-    let Some(req) = req else { return Ok(None) };
-    let (lo, hi) = (grid.origin(), grid.far_corner());
-    let at = match req.at {
-        AnchorPoint::LowerLeft => lo,
-        AnchorPoint::Center => Point2::new((lo.x + hi.x) / 2.0, (lo.y + hi.y) / 2.0),
-    };
-    let georef = Georef::anchored(at, req.lat_deg, req.lon_deg);
-    let lat = |p: Point2| georef.lat_lon_of(p).map_or(f64::NAN, |(lat, _)| lat);
-    let (lat_lo, lat_hi) = (lat(lo), lat(hi));
-    if !(-89.0..=89.0).contains(&lat_lo) || !(-89.0..=89.0).contains(&lat_hi) {
-        return Err(TerrainError::Invalid(format!(
-            "placed there the terrain spans latitudes {lat_lo:.3} to {lat_hi:.3}; it must stay within -89 to 89"
-        )));
-    }
-    grid.georef = georef;
-    Ok(Some("upload".into()))
-}
-
-/// The terrain directory and grid cache.
+/// Terrain bytes (shared), their local copies and the grid cache (per replica).
 pub struct TerrainFiles {
+    /// `{data_dir}/terrains`: local copies named by digest, uploads being received,
+    /// and the files of rows from before the bytes were content-addressed.
     dir: PathBuf,
+    blobs: Arc<dyn BlobStore>,
     cache: Mutex<HashMap<String, Arc<Grid>>>,
 }
 
@@ -134,7 +89,9 @@ fn sha256_hex(bytes: &[u8]) -> String {
     hex::encode(Sha256::digest(bytes))
 }
 
-fn record(id: &str, name: &str, format: &str, grid: &Grid, sha256: String, file: String) -> TerrainRecord {
+/// The row of a new terrain; its bytes are stored under `sha256`, which is also
+/// the name of its local copy.
+fn record(id: &str, name: &str, format: &str, grid: &Grid, sha256: String) -> TerrainRecord {
     let (lo, hi) = (grid.origin(), grid.far_corner());
     let (z_min, z_max) = grid.z_range();
     TerrainRecord {
@@ -158,8 +115,8 @@ fn record(id: &str, name: &str, format: &str, grid: &Grid, sha256: String, file:
         planning_frame: grid.georef.frame.as_ref().map(|f| f.proj4().to_string()),
         geodetic_anchor: grid.georef.geodetic_anchor,
         anchor_source: None,
+        file: sha256.clone(),
         sha256,
-        file,
         created_at: now_ms(),
     }
 }
@@ -185,14 +142,21 @@ fn grid_error(e: &GridError, message: String) -> TerrainError {
     }
 }
 
+/// What a cached grid is keyed by: the bytes' digest and everything of the row
+/// that places the grid (the same bytes may be stored twice, placed differently).
+fn cache_key(rec: &TerrainRecord) -> String {
+    format!("{}|{}|{:?}|{:?}|{:?}", rec.sha256, rec.format, rec.crs, rec.vertical_crs, rec.geodetic_anchor)
+}
+
 impl TerrainFiles {
-    /// Uses (creating) `{data_dir}/terrains` and removes the temporary files a crash
-    /// left there (and the `{data_dir}/tmp` of earlier versions), logging how many.
+    /// Uses (creating) `{data_dir}/terrains` for local copies and removes the
+    /// temporary files a crash left there (and the `{data_dir}/tmp` of earlier
+    /// versions), logging how many; the bytes themselves are kept in `blobs`.
     ///
     /// # Errors
     /// When the directory cannot be created or swept.
-    pub fn open(data_dir: &Path) -> Result<TerrainFiles, StoreError> {
-        let dir = data_dir.join("terrains");
+    pub fn open(data_dir: &Path, blobs: Arc<dyn BlobStore>) -> Result<TerrainFiles, StoreError> {
+        let dir = TerrainFiles::dir_in(data_dir);
         std::fs::create_dir_all(&dir)?;
         let mut removed = sweep_temp_files(&dir)?;
         let legacy = data_dir.join("tmp");
@@ -203,7 +167,12 @@ impl TerrainFiles {
         if removed > 0 {
             tracing::info!(removed, dir = %dir.display(), "removed temporary files left by an interrupted upload");
         }
-        Ok(TerrainFiles { dir, cache: Mutex::new(HashMap::new()) })
+        Ok(TerrainFiles { dir, blobs, cache: Mutex::new(HashMap::new()) })
+    }
+
+    /// The terrain directory under `data_dir` (the filesystem blob store's too).
+    pub fn dir_in(data_dir: &Path) -> PathBuf {
+        data_dir.join("terrains")
     }
 
     /// A fresh temporary path in the terrain directory, for an upload being received.
@@ -211,9 +180,9 @@ impl TerrainFiles {
         self.dir.join(format!(".{}{TEMP_SUFFIX}", uuid::Uuid::new_v4().simple()))
     }
 
-    /// Parses an upload (`bytes`, the contents of the temporary file `temp`), syncs
-    /// and renames the file to its final name under a new id and inserts its row.
-    /// On any failure the temporary file and anything written are deleted.
+    /// Parses an upload (`bytes`, the contents of the temporary file `temp`), stores
+    /// the bytes under their digest and inserts its row under a new id. On any
+    /// failure the temporary file and anything written are deleted.
     ///
     /// # Errors
     /// [`TerrainError`].
@@ -249,12 +218,9 @@ impl TerrainFiles {
         let (mut grid, format) = read_terrain_in(&bytes, &limits, crs.as_ref()).map_err(format_error)?;
         let source = anchor_grid(&mut grid, anchor)?;
         let id = format!("t_{}", uuid::Uuid::now_v7().simple());
-        let file = format!("{id}.{}", format.name());
         let name = name.unwrap_or_else(|| id.clone());
-        let rec = TerrainRecord {
-            anchor_source: source,
-            ..record(&id, &name, format.name(), &grid, sha256_hex(&bytes), file)
-        };
+        let digest = sha256_hex(&bytes);
+        let rec = TerrainRecord { anchor_source: source, ..record(&id, &name, format.name(), &grid, digest) };
         drop(bytes);
         self.commit(store, &rec, Content::File(temp), grid)
     }
@@ -277,13 +243,12 @@ impl TerrainFiles {
         let source = anchor_grid(&mut grid, anchor)?;
         let bytes = serde_json::to_vec(spec).map_err(StoreError::from)?;
         let id = id.map_or_else(|| format!("t_{}", uuid::Uuid::now_v7().simple()), str::to_string);
-        let file = format!("{id}.synthetic.json");
-        let rec =
-            TerrainRecord { anchor_source: source, ..record(&id, name, "synthetic", &grid, sha256_hex(&bytes), file) };
+        let rec = TerrainRecord { anchor_source: source, ..record(&id, name, "synthetic", &grid, sha256_hex(&bytes)) };
         self.commit(store, &rec, Content::Bytes(&bytes), grid)
     }
 
-    /// Puts the file in place under its final name (durably), then inserts the row.
+    /// Puts the bytes in place locally (durably) and in the blob store, then
+    /// inserts the row; on failure releases the bytes unless another row uses them.
     fn commit(
         &self,
         store: &dyn TerrainStore,
@@ -291,39 +256,57 @@ impl TerrainFiles {
         content: Content<'_>,
         grid: Grid,
     ) -> Result<TerrainRecord, TerrainError> {
-        let path = self.dir.join(&rec.file);
+        let local = self.dir.join(&rec.file);
         let placed = match content {
-            Content::File(temp) => place_durably(temp, &path),
-            Content::Bytes(bytes) => self.write_durably(&path, bytes),
+            _ if local.is_file() => Ok(()),
+            Content::File(temp) => place_durably(temp, &local),
+            Content::Bytes(bytes) => self.write_durably(&local, bytes),
         };
-        let written = placed.and_then(|()| store.insert_terrain(rec));
+        let written =
+            placed.and_then(|()| self.blobs.put(&rec.sha256, &local)).and_then(|()| store.insert_terrain(rec));
         if let Err(e) = written {
-            let _ = std::fs::remove_file(&path);
+            self.release_unused(store, &rec.sha256);
             return Err(e.into());
         }
-        self.remember(&rec.id, Arc::new(grid));
+        self.remember(cache_key(rec), Arc::new(grid));
         Ok(rec.clone())
     }
 
-    fn remember(&self, id: &str, grid: Arc<Grid>) {
+    fn remember(&self, key: String, grid: Arc<Grid>) {
         let mut cache = self.cache.lock().unwrap_or_else(|p| p.into_inner());
         if cache.len() >= CACHE_ENTRIES
             && let Some(k) = cache.keys().next().cloned()
         {
             cache.remove(&k);
         }
-        cache.insert(id.to_string(), grid);
+        cache.insert(key, grid);
+    }
+
+    /// The bytes of a stored terrain: the local copy, fetched from the blob store
+    /// first when this replica has none.
+    fn bytes_of(&self, rec: &TerrainRecord) -> Result<Vec<u8>, StoreError> {
+        let local = self.dir.join(&rec.file);
+        if !local.is_file() && is_digest(&rec.sha256) {
+            let temp = self.temp_path();
+            let fetched = self.blobs.fetch(&rec.sha256, &temp).and_then(|()| Ok(std::fs::rename(&temp, &local)?));
+            if fetched.is_err() {
+                let _ = std::fs::remove_file(&temp);
+            }
+            fetched?;
+        }
+        Ok(std::fs::read(local)?)
     }
 
     /// The parsed grid of a stored terrain (cached).
     ///
     /// # Errors
-    /// When the file is gone or does not parse any more.
+    /// When the bytes are gone or do not parse any more.
     pub fn load(&self, rec: &TerrainRecord) -> Result<Arc<Grid>, TerrainError> {
-        if let Some(g) = self.cache.lock().unwrap_or_else(|p| p.into_inner()).get(&rec.id) {
+        let key = cache_key(rec);
+        if let Some(g) = self.cache.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
             return Ok(g.clone());
         }
-        let bytes = std::fs::read(self.dir.join(&rec.file)).map_err(StoreError::from)?;
+        let bytes = self.bytes_of(rec)?;
         let mut grid = if rec.format == "synthetic" {
             let spec: SyntheticSpec = serde_json::from_slice(&bytes).map_err(StoreError::from)?;
             generate(&spec, u64::MAX).map_err(|e| TerrainError::Invalid(e.to_string()))?
@@ -338,38 +321,38 @@ impl TerrainFiles {
             grid.georef = Georef::anchored(a.planar(), a.lat_deg, a.lon_deg);
         }
         let grid = Arc::new(grid);
-        self.remember(&rec.id, grid.clone());
+        self.remember(key, grid.clone());
         Ok(grid)
     }
 
-    /// Deletes a terrain's file and cache entry (after its row is gone).
-    pub fn forget(&self, rec: &TerrainRecord) {
-        self.cache.lock().unwrap_or_else(|p| p.into_inner()).remove(&rec.id);
-        let _ = std::fs::remove_file(self.dir.join(&rec.file));
+    /// After a terrain's row is gone: drops its cached grid, and its bytes (the
+    /// blob and the local copy) unless another terrain row has the same digest.
+    pub fn forget(&self, store: &dyn TerrainStore, rec: &TerrainRecord) {
+        self.cache.lock().unwrap_or_else(|p| p.into_inner()).remove(&cache_key(rec));
+        self.release_unused(store, &rec.sha256);
+        if rec.file != rec.sha256 {
+            // a row from before the bytes were content-addressed
+            let _ = std::fs::remove_file(self.dir.join(&rec.file));
+        }
     }
-}
 
-/// The CRS a stored terrain was placed in (`crs` + `vertical_crs` of its row):
-/// given at upload for a format that names none, or the GeoTIFF's own.
-fn stored_crs(rec: &TerrainRecord) -> Result<Option<TerrainCrs>, TerrainError> {
-    let Some(h) = &rec.crs else { return Ok(None) };
-    let name = match rec.vertical_crs.as_deref().and_then(|v| v.strip_prefix("EPSG:")) {
-        Some(v) => format!("{h}+{v}"),
-        None => h.clone(),
-    };
-    TerrainCrs::parse(&name).map(Some).map_err(|e| TerrainError::Crs(e.to_string()))
-}
-
-/// How an upload is placed on Earth.
-#[derive(Debug, Clone, Default)]
-pub enum Position {
-    /// Not at all (or by the file's own CRS, if it names one).
-    #[default]
-    None,
-    /// In a CRS given at upload (`?crs=`); a GeoTIFF's own must match.
-    Crs(TerrainCrs),
-    /// By a point of an unknown local frame (`?lat=&lon=&anchor=`), approximately.
-    Anchor(AnchorRequest),
+    /// Deletes the bytes of `digest` unless a terrain row uses them.
+    fn release_unused(&self, store: &dyn TerrainStore, digest: &str) {
+        let in_use = match store.list_terrains() {
+            Ok(rows) => rows.iter().any(|r| r.sha256 == digest),
+            Err(e) => {
+                tracing::warn!(error = %e, digest, "terrain bytes kept: the catalogue did not answer");
+                true
+            }
+        };
+        if in_use || !is_digest(digest) {
+            return;
+        }
+        if let Err(e) = self.blobs.delete(digest) {
+            tracing::warn!(error = %e, digest, "terrain bytes not deleted");
+        }
+        let _ = std::fs::remove_file(self.dir.join(digest));
+    }
 }
 
 /// What [`TerrainFiles::commit`] puts in place: a received temporary file, or bytes.
@@ -392,15 +375,4 @@ impl TerrainFiles {
         }
         written
     }
-}
-
-/// Syncs a complete temporary file, renames it to `path` and syncs the directory,
-/// so that after a crash `path` is either absent or whole.
-fn place_durably(temp: &Path, path: &Path) -> Result<(), StoreError> {
-    std::fs::File::open(temp)?.sync_all()?;
-    std::fs::rename(temp, path)?;
-    if let Some(dir) = path.parent() {
-        std::fs::File::open(dir)?.sync_all()?;
-    }
-    Ok(())
 }

@@ -16,7 +16,10 @@
 //! **Atomicity of `claim`.** Two concurrent claims never return the same job: the
 //! SQLite backend has one writer; PostgreSQL takes the row `FOR UPDATE SKIP LOCKED`.
 
+pub mod blobs;
+pub mod events;
 pub mod files;
+pub mod placement;
 pub mod postgres;
 pub mod sqlite;
 

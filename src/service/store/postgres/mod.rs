@@ -9,6 +9,9 @@
 //! - The schema is versioned ([`MIGRATIONS`]) and applied at start-up under an
 //!   advisory lock, so replicas starting together migrate once.
 
+pub mod blobs;
+pub mod events;
+
 use std::time::Duration;
 
 use postgres::NoTls;
