@@ -16,9 +16,12 @@
 //! **Atomicity of `claim`.** Two concurrent claims never return the same job: the
 //! SQLite backend has one writer; PostgreSQL takes the row `FOR UPDATE SKIP LOCKED`.
 
+pub mod blobs;
 #[doc(hidden)]
 pub mod contract;
+pub mod events;
 pub mod files;
+pub mod placement;
 pub mod postgres;
 pub mod sqlite;
 

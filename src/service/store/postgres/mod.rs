@@ -14,6 +14,9 @@ mod jobs;
 pub mod migrate;
 mod terrains;
 
+pub mod blobs;
+pub mod events;
+
 use std::time::Duration;
 
 use postgres::NoTls;
