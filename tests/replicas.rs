@@ -4,10 +4,10 @@
 //! database on the server of `UAV_TEST_DATABASE_URL`; without it they pass after
 //! printing `skipped: replicas (set UAV_TEST_DATABASE_URL)`.
 //!
-//! "Ran to completion" is read from the replicas' JSON logs (they survive a
-//! SIGKILL): the worker's `job ended` line with `status` `succeeded`, less its
-//! `outcome dropped` warning when the store refused that finish ([`cluster::completions`]).
-//! Lease owners and attempts are read from the `jobs` table.
+//! Completions are read from the replicas' JSON logs (they survive a SIGKILL): the
+//! worker logs `job ended` with `status` `succeeded` once the store accepted the
+//! finish, and `outcome dropped` when it refused one ([`cluster::completions`]).
+//! Lease owners, attempts and claim times are read from the `jobs` table.
 
 #[path = "replicas/cluster.rs"]
 mod cluster;
@@ -16,7 +16,9 @@ mod support;
 use std::collections::{HashMap, HashSet};
 use std::time::Duration;
 
-use cluster::{JobRow, LEASE_S, Replica, ScratchDb, completions, database_url, eventually, get, submit};
+use cluster::{
+    JobRow, LEASE_S, Replica, ScratchDb, completions, database_url, eventually, get, refused_finishes, submit,
+};
 use futures_util::StreamExt;
 use reqwest::StatusCode;
 use serde_json::{Value, json};
@@ -111,6 +113,8 @@ fn two_replicas_one_killed_every_job_succeeds_once_as_on_a_single_node() {
         a.wait_exit(Duration::from_secs(10)).await;
         let held_at_kill = running_on(db.jobs(), "A");
         assert!(!held_at_kill.is_empty(), "A held no lease when it died: nothing to take over");
+        let done_at_kill = db.jobs().values().filter(|r| r.status == "succeeded").count();
+        eprintln!("A killed holding {} jobs, {done_at_kill} of {} done", held_at_kill.len(), ids.len());
 
         let rows = eventually("every job ends", Duration::from_secs(600), async || {
             let rows = db.jobs();
@@ -132,8 +136,11 @@ fn two_replicas_one_killed_every_job_succeeds_once_as_on_a_single_node() {
         for id in ids.iter().filter(|id| !held_at_kill.contains_key(*id)) {
             assert_eq!(rows[id].attempts, 1, "job {id} was started twice: {:?}", rows[id]);
         }
-        // None ran to completion twice; each once, but for at most A's two workers'
-        // jobs whose finish was stored in the instant before the kill, before its log line.
+        // None ran to completion twice: no run was refused its finish (none ran under
+        // a lost lease), and each job's finish was accepted once, but for at most A's two
+        // workers' jobs whose finish was stored in the instant before the kill, before
+        // its log line.
+        assert_eq!(refused_finishes(&[&a, &b]), Vec::<Value>::new());
         let done = completions(&[&a, &b]);
         assert!(done.values().all(|n| *n <= 1), "completed twice: {done:?}");
         let unlogged: HashSet<&String> = ids.iter().filter(|id| done.get(*id).copied().unwrap_or(0) == 0).collect();
@@ -180,6 +187,11 @@ fn a_stalled_holder_is_fenced_and_the_stored_result_is_the_new_holders() {
         a.signal(libc::SIGCONT);
         eventually("A learns that its lease is lost", Duration::from_secs(60), async || {
             (!a.log_about(&id, "lease lost").is_empty()).then_some(())
+        })
+        .await;
+        // A's worker ends the run without storing it ("job stopped here").
+        eventually("A stops the job", Duration::from_secs(60), async || {
+            (!a.log_about(&id, "job stopped here").is_empty()).then_some(())
         })
         .await;
         // Give A a lease period to (try to) store anything, then the row is still B's.

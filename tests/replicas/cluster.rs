@@ -263,22 +263,25 @@ impl Drop for Replica {
     }
 }
 
-/// Accepted completions of each job across `replicas`' logs: a `job ended` line
-/// with `status` `succeeded`, less the worker's `outcome dropped` warnings (a run
-/// that got to the end under a lease lost meanwhile: its finish was refused).
+/// Accepted completions of each job across `replicas`' logs: the worker's `job
+/// ended` line with `status` `succeeded`, logged only once the store accepted that
+/// finish under the run's lease (a run under a lost lease logs `job stopped here`).
 pub fn completions(replicas: &[&Replica]) -> HashMap<String, i64> {
     let mut n: HashMap<String, i64> = HashMap::new();
     for r in replicas {
         for line in r.log_lines() {
-            let (Some(job), Some(message)) = (line["job"].as_str(), line["message"].as_str()) else { continue };
-            if message == "job ended" && line["status"] == "succeeded" {
-                *n.entry(job.to_string()).or_default() += 1;
-            } else if message.contains("outcome dropped") {
-                *n.entry(job.to_string()).or_default() -= 1;
+            if line["message"] == "job ended" && line["status"] == "succeeded" {
+                *n.entry(line["job"].as_str().unwrap_or_default().to_string()).or_default() += 1;
             }
         }
     }
     n
+}
+
+/// The log lines of `replicas` where a worker's finish was refused (its lease was lost).
+pub fn refused_finishes(replicas: &[&Replica]) -> Vec<Value> {
+    let refused = |v: &Value| v["message"].as_str().is_some_and(|m| m.contains("outcome dropped"));
+    replicas.iter().flat_map(|r| r.log_lines()).filter(refused).collect()
 }
 
 /// Submits a mission to `base`; returns the job id.
