@@ -140,19 +140,24 @@ impl JobStore for PgStore {
             "UPDATE jobs AS j SET lease_expires_at = {NOW_MS} + $4 \
              FROM unnest($1::text[], $2::text[], $3::int[]) AS h(id, owner, attempt) \
              WHERE j.id = h.id AND j.lease_owner = h.owner AND j.attempts = h.attempt AND j.status = 'running' \
-             RETURNING j.id, j.cancel_requested"
+             RETURNING j.id, j.cancel_requested, h.owner, h.attempt"
         );
         let rows = self.conn()?.query(&sql, &[&ids, &owners, &attempts, &ms(lease)])?;
-        let mut renewed = Vec::with_capacity(rows.len());
+        let mut renewed: Vec<(String, String, i32)> = Vec::with_capacity(rows.len());
         let mut out = Renewal::default();
         for row in &rows {
             let id: String = row.try_get(0)?;
             if row.try_get::<_, bool>(1)? {
                 out.canceled.push(id.clone());
             }
-            renewed.push(id);
+            renewed.push((id, row.try_get(2)?, row.try_get(3)?));
         }
-        out.lost = held.iter().map(|(id, _)| id).filter(|id| !renewed.contains(id)).cloned().collect();
+        let held_now = |id: &String, l: &Lease| {
+            renewed
+                .iter()
+                .any(|(r, owner, attempt)| r == id && *owner == l.owner && *attempt == attempt_param(l.attempt))
+        };
+        out.lost = held.iter().filter(|(id, l)| !held_now(id, l)).map(|(id, _)| id.clone()).collect();
         Ok(out)
     }
 

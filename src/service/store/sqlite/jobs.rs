@@ -81,11 +81,17 @@ impl JobStore for SqliteStore {
                 return Err(StoreError::QueueFull { max: max_queued });
             }
             let (key, digest) = job.idempotency.clone().unzip();
-            tx.execute(
+            let inserted = tx.execute(
                 "INSERT INTO jobs (id, kind, status, terrain_id, payload, idempotency_key, body_sha256, created_at, \
                  time_budget_s) VALUES (?1, ?2, 'queued', ?3, ?4, ?5, ?6, ?7, ?8)",
                 params![job.id, job.kind.name(), job.terrain_id, job.payload, key, digest, now_ms(), job.time_budget_s],
-            )?;
+            );
+            match inserted {
+                Err(rusqlite::Error::SqliteFailure(e, _)) if e.code == rusqlite::ErrorCode::ConstraintViolation => {
+                    return Err(StoreError::Duplicate(job.id.clone()));
+                }
+                other => other?,
+            };
             let stored = get_job_on(&tx, &job.id)?.ok_or_else(|| StoreError::Duplicate(job.id.clone()))?;
             tx.commit()?;
             Ok((stored, true))
