@@ -176,7 +176,7 @@ fn track_strategy(g: &Grid) -> impl Strategy<Value = (Vec<Point2>, Vec<f64>)> + 
 
 fn limits_strategy() -> impl Strategy<Value = Limits> {
     (0.0f64..150.0, 1.0f64..89.0, 0.0f64..180.0, prop::option::of(0.0f64..400.0)).prop_map(|(c, climb, turn, r)| {
-        Limits { clearance_m: c, max_climb_deg: climb, max_turn_deg: turn, min_turn_radius_m: r }
+        Limits { clearance_m: c, max_climb_deg: climb, max_turn_deg: turn, min_turn_radius_m: r, max_altitude_m: None }
     })
 }
 
@@ -216,7 +216,13 @@ proptest! {
 // ---- Tracks built to break each limit by a small margin (and to hold by it) ----
 
 /// Limits that only the constraint under test can break on the built tracks.
-const LOOSE: Limits = Limits { clearance_m: 0.0, max_climb_deg: 89.0, max_turn_deg: 180.0, min_turn_radius_m: None };
+const LOOSE: Limits = Limits {
+    clearance_m: 0.0,
+    max_climb_deg: 89.0,
+    max_turn_deg: 180.0,
+    min_turn_radius_m: None,
+    max_altitude_m: None,
+};
 
 /// A flat grid at height 0: `n x n` cells of 100 m.
 fn flat(n: usize) -> Grid {

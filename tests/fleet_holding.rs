@@ -5,6 +5,7 @@
 
 use serde_json::{Value, json};
 use uav_planner::planning::coordination::{CoordinationState, ResolutionAction};
+use uav_planner::planning::fleet::timing::Flight;
 use uav_planner::planning::mission::{Mission, turn_radius_m};
 use uav_planner::planning::result::{PlanResult, Track};
 use uav_planner::planning::{Grid, PlanOptions, Point2, RunControl, plan_mission};
@@ -158,4 +159,82 @@ fn dense_exposure(t: &Track, c: Point2, radius: f64) -> f64 {
         }
     }
     inside
+}
+
+/// Horizontal and vertical gap between two positions.
+fn gap(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// The holding mission flown at 25-35 m/s (turn radius 110 m at 25 m/s: laps of 28 s).
+fn slow_mission() -> Mission {
+    let mut m = mission("allow", threats());
+    for u in &mut m.uavs {
+        (u.speed_mps.min, u.speed_mps.max) = (25.0, 35.0);
+    }
+    m
+}
+
+/// The holding track of `m`'s first UAV: its orbit ends at the holding point and the
+/// position is continuous in time at the orbit's entry and exit; after the hold
+/// it flies on along its track from the holding point.
+fn assert_orbit_exit_is_continuous(m: &Mission) -> Track {
+    let r = plan(m);
+    let t = r.tracks[0].clone();
+    let h = t.holding.expect("the early UAV holds");
+    let f = Flight::of(&t);
+    let (start, end) = (h.start_t_s, h.start_t_s + h.hold_s);
+    let p = &t.points[h.at_point];
+    let exit = f.position(end).unwrap();
+    assert!(gap(exit, [p.x, p.y, h.z]) < 1e-6, "leaves the orbit at {exit:?}, entered at ({}, {})", p.x, p.y);
+    // No step larger than the distance flown at a few times the top speed in the
+    // time step (plus the orbit's altitude above the track's, where it was raised).
+    let dt = 1e-3;
+    let step_bound = 3.0 * m.uavs[0].speed_mps.max * dt + (h.z - p.z).abs();
+    for at in [start, end] {
+        let (before, after) = (f.position(at - dt).unwrap(), f.position(at + dt).unwrap());
+        assert!(gap(before, after) <= step_bound, "jump of {} m at t = {at}", gap(before, after));
+    }
+    // Half way through the next segment's flight time it is half way along it.
+    let q = &t.points[h.at_point + 1];
+    let mid = f.position((end + q.t_s) / 2.0).unwrap();
+    let half = [(p.x + q.x) / 2.0, (p.y + q.y) / 2.0, (p.z + q.z) / 2.0];
+    assert!(gap(mid, half) < 1e-6, "{mid:?} is not half way to the next point {half:?}");
+    t
+}
+
+#[test]
+fn the_orbit_ends_where_it_began_and_the_track_goes_on_from_there() {
+    // At 25-35 m/s the common arrival waits for whole laps at the slowest speed.
+    let m = slow_mission();
+    let t = assert_orbit_exit_is_continuous(&m);
+    let h = t.holding.unwrap();
+    assert_eq!(t.speed_mps, m.uavs[0].speed_mps.min);
+    let lap_s = std::f64::consts::TAU * h.radius_m / t.speed_mps;
+    let laps = (h.hold_s / lap_s).round();
+    assert!(laps >= 1.0 && (h.hold_s / lap_s - laps).abs() < 1e-6, "{} s of holding on laps of {lap_s} s", h.hold_s);
+    assert_eq!(uav_planner::planning::fleet::timing::orbit_laps(h.hold_s, t.speed_mps, h.radius_m), laps);
+    // At the default 100-150 m/s (laps of 111 s, longer than the hold) the exit is
+    // continuous too: one lap, flown faster.
+    assert_orbit_exit_is_continuous(&mission("allow", threats()));
+}
+
+#[test]
+fn the_holding_step_reports_the_final_hold() {
+    // At 100-150 m/s the laps never line up: the hold is planned for the earliest
+    // common arrival, and the far UAV's altitude layer then moves every arrival later,
+    // so the near UAV holds longer than planned.
+    let m = mission("allow", threats());
+    let r = plan(&m);
+    let earliest = r.coordination.arrivals.iter().map(|a| a.window_s.min).fold(f64::MIN, f64::max);
+    let planned = earliest - r.coordination.arrivals[0].window_s.max;
+    let held = r.tracks[0].holding.unwrap().hold_s;
+    assert!((held - planned).abs() > 1e-3, "the case no longer re-times the hold ({planned} s planned, {held} s held)");
+    for step in r.coordination.resolution.iter().filter(|s| s.action == ResolutionAction::Holding) {
+        let i = m.uavs.iter().position(|u| u.id == step.uav_id).unwrap();
+        let h = r.tracks[i].holding.unwrap();
+        assert_eq!(step.amount, h.hold_s, "{step:?}");
+        assert_eq!(r.coordination.arrivals[i].hold_s, h.hold_s);
+        assert!(step.detail.starts_with(&format!("holds {:.1} s", h.hold_s)), "{}", step.detail);
+    }
 }

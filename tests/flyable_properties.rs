@@ -215,3 +215,33 @@ fn flown_tracks_hold_every_limit_at_every_point_or_name_it() {
     assert!(planned.get() >= 30, "only {} cases planned", planned.get());
     assert!(unflyable.get() * 10 <= planned.get(), "{} of {} tracks unflyable", unflyable.get(), planned.get());
 }
+
+/// Plans one UAV 1,200 m east across a one-cell ridge (400 m on flat 100 m ground,
+/// cell centres at x = 915 m) with `max_altitude_m` just above the ridge plus
+/// clearance (the highest the surface goes): every cell is passable. The straight
+/// leg is sampled every 30 m from `start_x`; from 311.25 m a chord's clearance
+/// sub-sample falls on the ridge's crest, and the lift that keeps clearance there
+/// raises the profile above the limit.
+fn over_the_ridge(start_x: f64) -> (Mission, Track) {
+    let (n, cell) = (60usize, 30.0);
+    let heights = (0..n * n).map(|i| if i % n == 30 { 400.0 } else { 100.0 }).collect();
+    let grid = Grid::new(n, n, cell, cell, Point2::new(0.0, 0.0), heights).unwrap();
+    let mut m = mission_json((start_x, 905.0), (start_x + 1200.0, 905.0), &[], &[], 30.0);
+    m.constraints.max_altitude_m = Some(400.0 + m.constraints.clearance_m + 0.01);
+    let r = plan_mission(&grid, &m, &PlanOptions::default(), &RunControl::unattended()).unwrap();
+    (m, r.tracks[0].clone())
+}
+
+#[test]
+fn a_profile_raised_above_max_altitude_is_reported() {
+    let (m, t) = over_the_ridge(311.25);
+    let top = m.constraints.max_altitude_m.unwrap();
+    let (at, highest) =
+        t.points.iter().enumerate().map(|(i, p)| (i, p.z)).fold((0, f64::MIN), |a, b| if b.1 > a.1 { b } else { a });
+    assert!(highest > top + 1e-3, "the case no longer rises above the limit: highest {highest} m, limit {top} m");
+    let check = t.constraints.checks.iter().find(|c| c.constraint == "altitude").expect("an altitude check");
+    assert_eq!((check.value, check.limit, check.holds), (Some(highest), Some(top), false));
+    let v = t.constraints.violations.iter().find(|v| v.constraint == "altitude").expect("an altitude violation");
+    assert_eq!((v.worst, v.at_point), (highest, at));
+    assert!(v.count >= 1 && !t.constraints.ok);
+}

@@ -6,9 +6,10 @@
 //! and turn radius there: the horizontal circumradius of the point and its two
 //! neighbours, `r = |AB| |BC| |CA| / (4 area(ABC))` (exact for points sampled on a
 //! circular arc, so the radius is measured everywhere on a densely sampled track;
-//! collinear triples do not turn, a reversal has radius 0). A limit holds when the measured
+//! collinear triples do not turn, a reversal has radius 0), and the altitude of every
+//! point (against `max_altitude_m`). A limit holds when the measured
 //! value is within it up to `1e-6 * max(|limit|, 1)` (rounding). A violation counts
-//! the segments (clearance, climb, dive) or interior points (turn, turn radius) that
+//! the segments (clearance, climb, dive) or points (turn, turn radius, altitude) that
 //! break the limit.
 
 use serde::{Deserialize, Serialize};
@@ -30,12 +31,14 @@ pub struct Limits {
     pub max_turn_deg: f64,
     /// Minimum turn radius, metres (unchecked when `None`).
     pub min_turn_radius_m: Option<f64>,
+    /// Highest altitude a track point may fly at, metres (unchecked when `None`).
+    pub max_altitude_m: Option<f64>,
 }
 
 /// One checked quantity.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Check {
-    /// `clearance`, `climb`, `dive`, `turn` or `turn_radius`.
+    /// `clearance`, `climb`, `dive`, `turn`, `turn_radius` or `altitude`.
     pub constraint: String,
     /// The worst measured value.
     pub value: Option<f64>,
@@ -184,12 +187,17 @@ pub fn check_track(
             radius.see(r, i, limits.min_turn_radius_m, false);
         }
     }
+    let mut altitude = Worst::default();
+    for (i, &h) in z.iter().enumerate() {
+        altitude.see(h, i, limits.max_altitude_m, true);
+    }
     let entries = [
         ("clearance", clearance, Some(limits.clearance_m)),
         ("climb", climb, Some(limits.max_climb_deg)),
         ("dive", dive, Some(limits.max_climb_deg)),
         ("turn", turn, Some(limits.max_turn_deg)),
         ("turn_radius", radius, limits.min_turn_radius_m),
+        ("altitude", altitude, limits.max_altitude_m),
     ];
     let mut checks = Vec::new();
     let mut violations = Vec::new();
@@ -232,8 +240,13 @@ mod tests {
         (grid, vec![Point2::new(0.5, 0.01), Point2::new(19_999.5, 0.01)], vec![100.0, 100.0])
     }
 
-    const LIMITS: Limits =
-        Limits { clearance_m: 10.0, max_climb_deg: 30.0, max_turn_deg: 60.0, min_turn_radius_m: None };
+    const LIMITS: Limits = Limits {
+        clearance_m: 10.0,
+        max_climb_deg: 30.0,
+        max_turn_deg: 60.0,
+        min_turn_radius_m: None,
+        max_altitude_m: None,
+    };
 
     #[test]
     fn a_set_cancel_flag_stops_the_check_of_a_long_track() {
@@ -245,5 +258,25 @@ mod tests {
         let report = check_track(&points, &z, &grid, &LIMITS, &RunControl::unattended()).unwrap();
         assert_eq!(report.min_clearance_m, 100.0);
         assert!(report.ok);
+    }
+
+    #[test]
+    fn points_above_max_altitude_are_a_violation_at_the_highest() {
+        let loose = Limits { max_climb_deg: 89.0, ..LIMITS };
+        let grid = Grid::new(10, 2, 100.0, 100.0, Point2::new(0.0, 0.0), vec![0.0; 20]).unwrap();
+        let points: Vec<Point2> = (0..5).map(|i| Point2::new(50.0 + 200.0 * i as f64, 50.0)).collect();
+        let z = [300.0, 330.0, 360.0, 300.0 + 1e-7, 280.0];
+        let limits = Limits { max_altitude_m: Some(300.0), ..loose };
+        let r = check_track(&points, &z, &grid, &limits, &RunControl::unattended()).unwrap();
+        let check = r.checks.iter().find(|c| c.constraint == "altitude").unwrap();
+        assert_eq!((check.value, check.limit, check.holds), (Some(360.0), Some(300.0), false));
+        let v = r.violations.iter().find(|v| v.constraint == "altitude").unwrap();
+        assert_eq!((v.worst, v.at_point, v.count), (360.0, 2, 2));
+        assert!(!r.ok);
+        // Unchecked without a limit; within it up to rounding.
+        let free = check_track(&points, &z, &grid, &loose, &RunControl::unattended()).unwrap();
+        assert!(free.ok && free.checks.iter().any(|c| c.constraint == "altitude" && c.limit.is_none()));
+        let at_top = [300.0, 300.0 + 1e-7, 300.0, 290.0, 280.0];
+        assert!(check_track(&points, &at_top, &grid, &limits, &RunControl::unattended()).unwrap().ok);
     }
 }

@@ -70,6 +70,7 @@ pub fn limits_at(mission: &Mission, speed_mps: f64) -> Limits {
         max_climb_deg: c.max_climb_deg,
         max_turn_deg: c.max_turn_deg,
         min_turn_radius_m: Some(turn_radius_m(speed_mps, c.max_bank_deg, c.min_turn_radius_m)),
+        max_altitude_m: c.max_altitude_m,
     }
 }
 

@@ -60,12 +60,15 @@ pub fn fly_fleet(
         ctl.checkpoint()?;
         t.threat_exposure_s = exposure::threat_exposure(t, &threats);
     }
+    holding::report_final_holds(mission, tracks, &mut coordination);
     Ok(coordination)
 }
 
-/// Makes the arrival simultaneous at `t* = max_i E_i` by holding: every UAV whose
+/// Makes the arrival simultaneous at `t* >= max_i E_i` by holding: every UAV whose
 /// window ends before `t*` flies its slowest speed and orbits at the first
-/// holding site back from the target ([`holding::find_site`]) for the rest. When
+/// holding site back from the target ([`holding::find_site`]) for the rest; `t*`
+/// is the earliest time at which those holds are whole laps, when there is one
+/// ([`holding::whole_lap_arrival`]). When
 /// one of them has no site, nothing changes but a conflict naming it.
 ///
 /// # Errors
@@ -79,8 +82,15 @@ pub fn fleet_holding(
     coordination: &mut Coordination,
     ctl: &RunControl,
 ) -> Result<(), PlanError> {
-    let t_star = coordination.arrivals.iter().map(|a| a.window_s.min).fold(f64::NEG_INFINITY, f64::max);
+    let earliest = coordination.arrivals.iter().map(|a| a.window_s.min).fold(f64::NEG_INFINITY, f64::max);
     let c = &mission.constraints;
+    let latest: Vec<f64> = coordination.arrivals.iter().map(|a| a.window_s.max).collect();
+    let laps: Vec<f64> = mission
+        .uavs
+        .iter()
+        .map(|u| holding::lap_s(turn_radius_m(u.speed_mps.min, c.max_bank_deg, c.min_turn_radius_m), u.speed_mps.min))
+        .collect();
+    let t_star = holding::whole_lap_arrival(earliest, &latest, &laps);
     let mut patterns = vec![None; tracks.len()];
     for (i, (t, a)) in tracks.iter().zip(&coordination.arrivals).enumerate() {
         if a.window_s.max >= t_star {
@@ -89,7 +99,7 @@ pub fn fleet_holding(
         let u = &mission.uavs[i];
         let radius = turn_radius_m(u.speed_mps.min, c.max_bank_deg, c.min_turn_radius_m);
         let Some(site) = holding::find_site(space, mission, threats, t, radius, ctl)? else {
-            let last = coordination.arrivals.iter().position(|x| x.window_s.min == t_star).unwrap_or(0);
+            let last = coordination.arrivals.iter().position(|x| x.window_s.min == earliest).unwrap_or(0);
             coordination.conflicts.push(Conflict {
                 uav_ids: vec![u.id.clone(), mission.uavs[last].id.clone()],
                 kind: ConflictKind::DisjointWindows,

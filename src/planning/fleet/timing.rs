@@ -61,7 +61,8 @@ struct Orbit {
     end: f64,
     center: [f64; 2],
     z: f64,
-    /// Angular speed, radians per second, signed (positive: counter-clockwise).
+    /// Angular speed, radians per second, signed (positive: counter-clockwise):
+    /// whole laps in the hold.
     omega: f64,
 }
 
@@ -89,8 +90,9 @@ impl Flight {
         &self.times
     }
 
-    /// Position at `t` (linear between points, on the orbit while holding); `None`
-    /// before launch and after arrival (not in the air). O(log n).
+    /// Position at `t` (linear between points, on the orbit while holding, the leg
+    /// after the holding point flown from the end of the hold); `None` before launch
+    /// and after arrival (not in the air). O(log n).
     pub fn position(&self, t: f64) -> Option<[f64; 3]> {
         if self.times.is_empty() || t < self.start() || t > self.end() {
             return None;
@@ -109,22 +111,39 @@ impl Flight {
         if self.times.len() == 1 {
             return Some(self.points[0]);
         }
-        let (t0, t1) = (self.times[i - 1], self.times[i]);
+        // The leg after the holding point is flown from the end of the hold.
+        let t0 = match self.holding {
+            Some(o) if o.at_point == i - 1 => o.end,
+            _ => self.times[i - 1],
+        };
+        let t1 = self.times[i];
         let (p, q) = (self.points[i - 1], self.points[i]);
         let u = if t1 > t0 { ((t - t0) / (t1 - t0)).clamp(0.0, 1.0) } else { 1.0 };
         Some([p[0] + u * (q[0] - p[0]), p[1] + u * (q[1] - p[1]), p[2] + u * (q[2] - p[2])])
     }
 }
 
-/// The orbit of a holding pattern: it starts and ends at the holding point,
-/// turning towards the centre's side of the track.
+/// Whole laps of a hold of `hold_s` seconds on an orbit of radius `radius_m`: the
+/// number of laps at `speed_mps` nearest to it, at least one (0 without a hold).
+pub fn orbit_laps(hold_s: f64, speed_mps: f64, radius_m: f64) -> f64 {
+    if hold_s.is_nan() || hold_s <= 0.0 {
+        return 0.0;
+    }
+    (hold_s * speed_mps / (std::f64::consts::TAU * radius_m)).round().max(1.0)
+}
+
+/// The orbit of a holding pattern: it starts and ends at the holding point after
+/// whole laps ([`orbit_laps`], so the leg after it goes on from where the orbit
+/// ends), turning towards the centre's side of the track.
 fn orbit_of(track: &Track, h: &HoldingPattern) -> Orbit {
     let p = &track.points[h.at_point];
     let q = track.points.get(h.at_point + 1).unwrap_or(p);
     let (dx, dy) = (q.x - p.x, q.y - p.y);
     let (cx, cy) = (h.center.x - p.x, h.center.y - p.y);
     let left = dx * cy - dy * cx >= 0.0;
-    let omega = track.speed_mps / h.radius_m * if left { 1.0 } else { -1.0 };
+    let laps = orbit_laps(h.hold_s, track.speed_mps, h.radius_m);
+    let rate = if laps > 0.0 { std::f64::consts::TAU * laps / h.hold_s } else { 0.0 };
+    let omega = rate * if left { 1.0 } else { -1.0 };
     Orbit {
         at_point: h.at_point,
         start: h.start_t_s,

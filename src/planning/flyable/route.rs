@@ -150,7 +150,13 @@ mod tests {
         let points: Vec<Point2> = (0..=200).map(|i| Point2::new(10.0 * i as f64, 0.0)).collect();
         let z: Vec<f64> = points.iter().map(|p| 100.0 + 200.0 * (-((p.x - 1000.0) / 400.0).powi(2)).exp()).collect();
         let s = Sampled { points, arcs: Vec::new() };
-        let limits = Limits { clearance_m: 50.0, max_climb_deg: 30.0, max_turn_deg: 60.0, min_turn_radius_m: None };
+        let limits = Limits {
+            clearance_m: 50.0,
+            max_climb_deg: 30.0,
+            max_turn_deg: 60.0,
+            min_turn_radius_m: None,
+            max_altitude_m: None,
+        };
         let route = route(&s, &z, 100.0, &limits, &RunControl::unattended()).unwrap();
         // Without altitude points the one chord would fly 200 m above both ends.
         assert!(route.len() > 2 && route.len() <= max_entries(2000.0, 100.0), "{} points", route.len());
