@@ -6,13 +6,17 @@
 //! ([`coordinate_tracks`]); holding when the windows do not meet and
 //! `coordination.holding` allows it ([`fleet_holding`]); the tracks timed at their
 //! speeds ([`timing`]); the separation check and its resolution ([`deconflict`]);
-//! the threat exposure of the final timed tracks ([`exposure`]).
+//! the threat exposure of the final timed tracks ([`exposure`]); every track's
+//! constraint report checked again at the speed it flies.
 
 mod deconflict;
 pub mod exposure;
 pub mod holding;
+pub mod replan;
 mod resolve;
 pub mod separation;
+#[cfg(test)]
+mod testkit;
 pub mod timing;
 
 use super::control::RunControl;
@@ -25,12 +29,15 @@ use super::plan::PlanError;
 use super::result::Track;
 use super::space::PlanningSpace;
 use super::threat::Threat;
+use super::track::{check_points, limits_at};
 use super::validate::FieldError;
 use crate::terrain::grid::Grid;
 
 /// Coordinates the fleet's flown tracks and times them: sets every track's
 /// `speed_mps`, every point's and route point's `t_s`, the holding and threat
-/// exposure, and returns the coordination with the separation facts.
+/// exposure, checks every constraint report again at the track's final speed (the
+/// turn radius limit of that speed), and returns the coordination with the
+/// separation facts.
 ///
 /// # Errors
 /// [`PlanError::Invalid`] naming a mission field the coordination cannot use;
@@ -55,10 +62,12 @@ pub fn fly_fleet(
             a.speed_mps.filter(|_| coordination.state != CoordinationState::Infeasible).unwrap_or(u.speed_mps.max);
         timing::time_track(t);
     }
-    deconflict::deconflict(space, mission, tracks, &mut coordination, ctl)?;
+    deconflict::deconflict(terrain, space, mission, tracks, &mut coordination, ctl)?;
     for t in tracks.iter_mut() {
         ctl.checkpoint()?;
         t.threat_exposure_s = exposure::threat_exposure(t, &threats);
+        // The turn radius limit is the one of the speed flown (SPEC 8).
+        t.constraints = check_points(space, &t.points, &limits_at(mission, t.speed_mps), ctl)?;
     }
     Ok(coordination)
 }

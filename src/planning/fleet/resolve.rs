@@ -1,10 +1,12 @@
 //! The resolution steps for a loss of separation, tried in order on the
 //! later-ranked UAV of the pair: (a) a launch delay within its window (arrival time
 //! unchanged, flown faster or held less), (b) an altitude layer over the
-//! conflicting stretch with ramps at the climb limit.
+//! conflicting stretch with ramps at the climb limit (one layer per pair, over the
+//! union of its conflicting stretches, however often the pair is layered). Step
+//! (c), re-planning, is in [`super::replan`].
 
-use super::separation::{SAMPLE_STEP_S, check_pair, encounter};
-use super::timing::{Flight, arrival_time, time_track};
+use super::separation::{Flights, SAMPLE_STEP_S, check_flights, encounter};
+use super::timing::{arrival_time, time_track};
 use crate::planning::control::{Canceled, RunControl};
 use crate::planning::mission::{Mission, UavSpec};
 use crate::planning::result::{Track, TrackPoint};
@@ -38,6 +40,31 @@ pub fn retime(track: &mut Track, uav: &UavSpec, arrival: f64, launch: f64) -> Op
     Some(())
 }
 
+/// The first other UAV `candidate` (as UAV `k`) is in conflict with, and when:
+/// the first and last instants of conflict (track points and route chords).
+///
+/// # Errors
+/// [`Canceled`].
+pub fn first_conflict(
+    tracks: &[Track],
+    k: usize,
+    candidate: &Track,
+    mission: &Mission,
+    ctl: &RunControl,
+) -> Result<Option<(usize, (f64, f64))>, Canceled> {
+    let f = Flights::of(candidate);
+    for (j, other) in tracks.iter().enumerate() {
+        if j == k {
+            continue;
+        }
+        let check = check_flights(&f, &Flights::of(other), &mission.coordination.separation, ctl)?;
+        if let Some((first, last)) = check.conflict {
+            return Ok(Some((j, (first.t_s, last.t_s))));
+        }
+    }
+    Ok(None)
+}
+
 /// Whether `track` (as UAV `k`) is separated from every other track.
 fn separated_from_all(
     tracks: &[Track],
@@ -46,13 +73,7 @@ fn separated_from_all(
     mission: &Mission,
     ctl: &RunControl,
 ) -> Result<bool, Canceled> {
-    let f = Flight::of(candidate);
-    for (j, other) in tracks.iter().enumerate() {
-        if j != k && check_pair(&f, &Flight::of(other), &mission.coordination.separation, ctl)?.conflict.is_some() {
-            return Ok(false);
-        }
-    }
-    Ok(true)
+    Ok(first_conflict(tracks, k, candidate, mission, ctl)?.is_none())
 }
 
 /// (a) The smallest of [`DELAY_STEPS`] launch delays of UAV `k` (up to the
@@ -85,20 +106,21 @@ pub fn launch_delay(
     Ok(None)
 }
 
-/// The points of UAV `k`'s track (and whether its holding orbit) that are within
-/// the horizontal separation of UAV `o` at some sampled instant, and the largest
-/// height of `o` above `k` there.
+/// The points of UAV `k`'s track that are within the horizontal separation of
+/// UAV `o` at some sampled instant, along the track points or along the route
+/// chords (then the points flown at that instant), and the largest height of `o`
+/// above `k` there.
 fn conflicting_stretch(
-    k: &Flight,
+    k: &Flights,
     track: &Track,
-    o: &Flight,
+    o: &Flights,
     horizontal_m: f64,
     ctl: &RunControl,
 ) -> Result<(Vec<bool>, f64), Canceled> {
     let n = track.points.len();
     let mut marked = vec![false; n];
     let mut above = f64::NEG_INFINITY;
-    let times = k.times();
+    let times = k.points.times();
     for i in 0..n.saturating_sub(1) {
         if i % 1024 == 0 {
             ctl.checkpoint()?;
@@ -107,11 +129,13 @@ fn conflicting_stretch(
         let steps = ((t1 - t0) / SAMPLE_STEP_S).ceil().max(1.0) as usize;
         for s in 0..=steps {
             let t = t0 + (t1 - t0) * s as f64 / steps as f64;
-            let (Some(e), Some(q)) = (encounter(k, o, t), o.position(t)) else { continue };
-            if e.horizontal_m < horizontal_m {
-                marked[i] = true;
-                marked[i + 1] = true;
-                above = above.max(q[2] - e.at[2]);
+            for (kf, of) in [(&k.points, &o.points), (&k.route, &o.route)] {
+                let (Some(e), Some(q)) = (encounter(kf, of, t), of.position(t)) else { continue };
+                if e.horizontal_m < horizontal_m {
+                    marked[i] = true;
+                    marked[i + 1] = true;
+                    above = above.max(q[2] - e.at[2]);
+                }
             }
         }
     }
@@ -147,11 +171,65 @@ fn raise_route(track: &mut Track, old_z: &[f64]) {
     }
 }
 
+/// The layers of one UAV: its track before any layer, and per other UAV the union
+/// of the stretches layered against it (per track point) and the raise there, so
+/// that a pair layered again gets one layer over the union of its stretches (the
+/// largest raise needed), not a layer stacked on a layer.
+#[derive(Debug, Clone)]
+pub struct LayerMemory {
+    base: Track,
+    pairs: Vec<(usize, Vec<bool>, f64)>,
+}
+
+impl LayerMemory {
+    /// The memory of a track not layered yet.
+    pub fn new(base: &Track) -> LayerMemory {
+        LayerMemory { base: base.clone(), pairs: Vec::new() }
+    }
+
+    /// Whether it describes `current` (the same points, only higher): not after a
+    /// re-planning.
+    pub fn fits(&self, current: &Track) -> bool {
+        self.base.points.len() == current.points.len() && self.base.route.len() == current.route.len()
+    }
+
+    /// `current` with the altitudes of the base track (its timing kept).
+    fn unlayered(&self, current: &Track) -> Track {
+        let mut b = current.clone();
+        for (p, q) in b.points.iter_mut().zip(&self.base.points) {
+            p.z = q.z;
+            p.agl_m = q.agl_m;
+        }
+        for (r, q) in b.route.iter_mut().zip(&self.base.route) {
+            r.z = q.z;
+        }
+        if let (Some(h), Some(q)) = (b.holding.as_mut(), self.base.holding) {
+            h.z = q.z;
+        }
+        b
+    }
+
+    /// The raise of every point: the largest of the pairs' raises over their stretches.
+    fn raises(&self) -> Vec<f64> {
+        let mut out = vec![0.0; self.base.points.len()];
+        for (_, marked, amount) in &self.pairs {
+            for (r, m) in out.iter_mut().zip(marked) {
+                if *m {
+                    *r = f64::max(*r, *amount);
+                }
+            }
+        }
+        out
+    }
+}
+
 /// (b) UAV `k` raised over the stretch where it comes within the horizontal
 /// separation of UAV `o`, by the vertical separation (plus [`LAYER_MARGIN_M`])
 /// above `o` there and at least the vertical separation, with ramps at the climb
-/// limit, and the raise; the track is not re-timed ([`retime_layered`]). `None`
-/// when nothing conflicts horizontally or the raise breaks `max_altitude_m`.
+/// limit; a pair layered before (in `memory`) is raised over the union of its
+/// stretches by the larger raise, from the track before any layer. The layered
+/// track (not re-timed: [`retime_layered`]), the pair's raise and the memory.
+/// `None` when nothing conflicts horizontally or the raise breaks `max_altitude_m`.
 ///
 /// # Errors
 /// [`Canceled`].
@@ -159,25 +237,39 @@ pub fn altitude_layer(
     tracks: &[Track],
     (k, o): (usize, usize),
     mission: &Mission,
+    memory: &LayerMemory,
     ctl: &RunControl,
-) -> Result<Option<(Track, f64)>, Canceled> {
-    let (t, sep) = (&tracks[k], &mission.coordination.separation);
-    let (fk, fo) = (Flight::of(t), Flight::of(&tracks[o]));
-    let (marked, above) = conflicting_stretch(&fk, t, &fo, sep.horizontal_m, ctl)?;
+) -> Result<Option<(Track, f64, LayerMemory)>, Canceled> {
+    let sep = &mission.coordination.separation;
+    let base = memory.unlayered(&tracks[k]);
+    let (fk, fo) = (Flights::of(&base), Flights::of(&tracks[o]));
+    let (marked, above) = conflicting_stretch(&fk, &base, &fo, sep.horizontal_m, ctl)?;
     if !marked.iter().any(|m| *m) {
         return Ok(None);
     }
+    let mut memory = memory.clone();
     let amount = above.max(0.0) + sep.vertical_m + LAYER_MARGIN_M;
-    let old_z: Vec<f64> = t.points.iter().map(|p| p.z).collect();
-    let raised: Vec<f64> = old_z.iter().zip(&marked).map(|(z, m)| if *m { z + amount } else { *z }).collect();
+    let amount = match memory.pairs.iter_mut().find(|p| p.0 == o) {
+        Some((_, union, raise)) => {
+            union.iter_mut().zip(&marked).for_each(|(u, m)| *u |= *m);
+            *raise = raise.max(amount);
+            *raise
+        }
+        None => {
+            memory.pairs.push((o, marked, amount));
+            amount
+        }
+    };
+    let old_z: Vec<f64> = base.points.iter().map(|p| p.z).collect();
+    let raised: Vec<f64> = old_z.iter().zip(memory.raises()).map(|(z, r)| z + r).collect();
     let tan_limit = (mission.constraints.max_climb_deg * RAMP_SHARE).to_radians().tan();
-    let z = ramped(&t.points, &raised, tan_limit);
+    let z = ramped(&base.points, &raised, tan_limit);
     if let Some(top) = mission.constraints.max_altitude_m
         && z.iter().any(|z| *z > top)
     {
         return Ok(None);
     }
-    let mut c = t.clone();
+    let mut c = base;
     for (p, z) in c.points.iter_mut().zip(&z) {
         p.agl_m += z - p.z;
         p.z = *z;
@@ -187,7 +279,7 @@ pub fn altitude_layer(
         h.z += z[h.at_point] - old_z[h.at_point];
     }
     c.length_m = super::timing::arc_lengths(&c).last().copied().unwrap_or(0.0);
-    Ok(Some((c, amount)))
+    Ok(Some((c, amount, memory)))
 }
 
 /// Puts the layered track `layered` of UAV `k` into `tracks`, re-timed to keep its
@@ -223,6 +315,53 @@ pub fn retime_layered(tracks: &mut [Track], k: usize, layered: Track, mission: &
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::planning::fleet::testkit::{line, track};
+
+    fn mission() -> Mission {
+        serde_json::from_value(serde_json::json!({
+            "target": {"x": 4000.0, "y": 0.0},
+            "uavs": [{"id": "k", "start": {"x": 0.0, "y": 0.0}}, {"id": "o", "start": {"x": 4000.0, "y": 10.0}}]
+        }))
+        .unwrap()
+    }
+
+    #[test]
+    fn a_pair_layered_twice_gets_one_layer_over_both_stretches() {
+        // k flies east, o head-on west at the same altitude: they meet at x = 2000,
+        // and at x = 2500 when o launches 10 s later.
+        let m = mission();
+        let (k0, o0) =
+            (track(&line(0.0, 4000.0, 0.0, 100.0, 50.0), &[0, 80], 100.0, 0.0), line(4000.0, 0.0, 10.0, 100.0, 50.0));
+        let ctl = RunControl::unattended();
+        let mut tracks = vec![k0.clone(), track(&o0, &[0, 80], 100.0, 0.0)];
+        let memory = LayerMemory::new(&tracks[0]);
+        let (first, raise, memory) = altitude_layer(&tracks, (0, 1), &m, &memory, &ctl).unwrap().unwrap();
+        assert!((raise - 101.0).abs() < 1e-9, "{raise}");
+        let z_at = |t: &Track, x: f64| t.points.iter().find(|p| (p.x - x).abs() < 1.0).unwrap().z;
+        assert!((z_at(&first, 2000.0) - 201.0).abs() < 1e-9);
+        assert!(z_at(&first, 2600.0) < 201.0 - 1.0, "the first layer is local");
+        tracks[0] = first;
+        time_track(&mut tracks[0]);
+        tracks[1] = track(&o0, &[0, 80], 100.0, 10.0);
+        assert!(memory.fits(&tracks[0]));
+        let (second, raise, memory) = altitude_layer(&tracks, (0, 1), &m, &memory, &ctl).unwrap().unwrap();
+        assert!((raise - 101.0).abs() < 1e-9, "{raise}");
+        // One layer of 101 m over both stretches, not one stacked on the other.
+        assert!((z_at(&second, 2000.0) - 201.0).abs() < 1e-9);
+        assert!((z_at(&second, 2500.0) - 201.0).abs() < 1e-9);
+        let top = second.points.iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
+        assert!((top - 201.0).abs() < 1e-9, "{top}");
+        assert_eq!(second.points.len(), k0.points.len());
+        assert!(second.route.iter().all(|r| r.z <= 201.0 + 1e-9));
+        assert_eq!(memory.pairs.len(), 1);
+        assert_eq!(
+            memory.raises().iter().filter(|r| **r > 0.0).count(),
+            memory.pairs[0].1.iter().filter(|m| **m).count()
+        );
+        // A re-planned track (other points) is not described by the memory.
+        let other = track(&line(0.0, 4000.0, 0.0, 100.0, 100.0), &[0, 40], 100.0, 0.0);
+        assert!(!memory.fits(&other));
+    }
 
     #[test]
     fn the_envelope_keeps_the_slope_and_the_raise() {

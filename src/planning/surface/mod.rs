@@ -86,6 +86,22 @@ impl Surface {
         Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope })
     }
 
+    /// This surface with the cells whose centres lie in `zones` also impassable:
+    /// what [`Surface::build_with`] gives with `zones` added to its no-fly zones
+    /// (the zones change no height), without rebuilding it. O(cells) for the copy
+    /// plus the zones' bounding boxes; polls `ctl` once per row of every zone.
+    ///
+    /// # Errors
+    /// [`Canceled`] when the flag is set.
+    pub fn with_no_fly(&self, zones: &[NoFlyZone], ctl: &RunControl) -> Result<Surface, Canceled> {
+        let mut s = self.clone();
+        for zone in zones {
+            mark_zone(&s.fused, zone, &mut s.passable, ctl)?;
+        }
+        s.any_impassable = s.passable.iter().any(|p| !p);
+        Ok(s)
+    }
+
     /// Surface height at every cell centre, row-major (row 0 south).
     pub fn values(&self) -> &[f64] {
         &self.values

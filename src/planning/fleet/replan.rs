@@ -1,0 +1,207 @@
+//! (c) of the resolution: UAV `k` planned again around the track of the UAV it
+//! conflicts with, when neither a launch delay nor an altitude layer separated
+//! them (SPEC 9).
+//!
+//! The other UAV's track is a moving obstacle; it is approximated by a static one:
+//! discs of radius `horizontal_m` plus [`margin_m`] around its positions (along
+//! its track points and its route chords) over the conflicting stretch of time,
+//! padded by one sample step on either side. That is conservative: the discs
+//! block the place for the whole stretch, not only while the other UAV is there,
+//! and whatever the altitudes. The discs are extra no-fly zones of a copy of the
+//! planning surface ([`Surface::with_no_fly`]): the surface heights do not change,
+//! only the impassable mask, so the copy costs O(cells) without rebuilding the
+//! surface or fusing the threats again, and the whole flyable stage (shortcuts and
+//! fillets check the mask) keeps the detour. A penalty or mask in the A* alone
+//! would not do: the shortcut of the flyable stage would cut straight through the
+//! obstacle again.
+//!
+//! The new track is planned with the mission's planner, made flyable, re-timed to
+//! the UAV's coordinated arrival from its launch ([`retime`]) and accepted only
+//! when it is separated from every other UAV; when it conflicts again the
+//! positions of that conflict are added to the obstacles, up to
+//! [`REPLAN_ATTEMPTS`] plans. The start and the common target cannot be blocked:
+//! a conflict whose obstacle covers either is not re-planned, and the reason says
+//! so.
+
+use super::resolve::{first_conflict, retime};
+use super::separation::{Flights, SAMPLE_STEP_S};
+use super::timing::arrival_time;
+use crate::planning::control::{Canceled, RunControl};
+use crate::planning::mission::{Mission, NoFlyZone, Xy};
+use crate::planning::planners::{PlannerFailure, plan_uav};
+use crate::planning::result::Track;
+use crate::planning::space::PlanningSpace;
+use crate::planning::track::build_track;
+use crate::terrain::grid::{Grid, Point2};
+
+/// Plans tried, each with the obstacles of every conflict so far.
+pub const REPLAN_ATTEMPTS: usize = 3;
+/// Share of `horizontal_m` added to the obstacle radius (besides a cell diagonal).
+const MARGIN_SHARE: f64 = 0.1;
+
+/// A re-planned track and what was done.
+#[derive(Debug, Clone)]
+pub struct Replanned {
+    /// The new track, timed.
+    pub track: Track,
+    /// How much longer it is than the old one, metres.
+    pub added_m: f64,
+    /// Obstacle discs in the last plan.
+    pub discs: usize,
+    /// Plans made.
+    pub attempts: usize,
+}
+
+/// The margin on top of `horizontal_m` of the obstacle discs: a tenth of it, plus
+/// a cell diagonal (a cell is blocked only when its centre is inside a disc).
+pub fn margin_m(space: &PlanningSpace, horizontal_m: f64) -> f64 {
+    let g = &space.surface.fused;
+    MARGIN_SHARE * horizontal_m + g.dx().hypot(g.dy())
+}
+
+/// The obstacle discs of `o`'s flights between `from` and `to` (seconds, padded by
+/// [`SAMPLE_STEP_S`]): its positions at most `margin / 2` apart (so the union of
+/// the discs covers a band of at least `horizontal_m` around its path), radius
+/// `horizontal_m + margin`.
+pub fn obstacle_discs(o: &Flights, (from, to): (f64, f64), horizontal_m: f64, margin: f64) -> Vec<NoFlyZone> {
+    let (from, to) = (from - SAMPLE_STEP_S, to + SAMPLE_STEP_S);
+    let radius = horizontal_m + margin;
+    let mut out: Vec<NoFlyZone> = Vec::new();
+    for f in [&o.points, &o.route] {
+        let mut last: Option<[f64; 3]> = None;
+        let mut t = from.max(f.start());
+        let to = to.min(f.end());
+        // At most 10 samples a second: finer than any UAV needs at margin / 2.
+        let dt = 0.1;
+        while t <= to + 1e-9 {
+            if let Some(p) = f.position(t.min(to))
+                && last.is_none_or(|q| (p[0] - q[0]).hypot(p[1] - q[1]) >= margin / 2.0)
+            {
+                out.push(disc(p, radius));
+                last = Some(p);
+            }
+            t += dt;
+        }
+        if let Some(p) = f.position(to) {
+            out.push(disc(p, radius));
+        }
+    }
+    out
+}
+
+fn disc(p: [f64; 3], radius_m: f64) -> NoFlyZone {
+    NoFlyZone { id: None, center: Xy { x: p[0], y: p[1] }, radius_m }
+}
+
+/// Re-plans UAV `k` around UAV `o` (conflicting from `when.0` to `when.1`), see
+/// the module doc. `Ok(Err(reason))` when it cannot: the obstacle covers the
+/// start or the target, no track avoids it, or the detour cannot be flown by the
+/// arrival time, or every attempt still conflicts.
+///
+/// # Errors
+/// [`Canceled`].
+pub fn replan_around(
+    terrain: &Grid,
+    space: &PlanningSpace,
+    mission: &Mission,
+    tracks: &[Track],
+    (k, o): (usize, usize),
+    when: (f64, f64),
+    ctl: &RunControl,
+) -> Result<Result<Replanned, String>, Canceled> {
+    let (old, uav) = (&tracks[k], &mission.uavs[k]);
+    let horizontal = mission.coordination.separation.horizontal_m;
+    let margin = margin_m(space, horizontal);
+    let (start, goal) = (old.points[0].planar(), mission.target.point());
+    let mut discs: Vec<NoFlyZone> = Vec::new();
+    let mut against = (o, when);
+    for attempt in 1..=REPLAN_ATTEMPTS {
+        let (j, span) = against;
+        let more = obstacle_discs(&Flights::of(&tracks[j]), span, horizontal, margin);
+        if let Some(why) = blocks_an_end(&more, (start, goal), &mission.uavs[j].id) {
+            return Ok(Err(why));
+        }
+        discs.extend(more);
+        let Some(mut c) = plan_around(terrain, space, mission, k, &discs, (start, goal), ctl)? else {
+            return Ok(Err(format!(
+                "no track from the start to the target avoids {} m around the track of '{}'",
+                horizontal.round(),
+                mission.uavs[j].id
+            )));
+        };
+        c.launch_time_s = old.launch_time_s;
+        let arrival = arrival_time(old);
+        if retime(&mut c, uav, arrival, old.launch_time_s).is_none() {
+            return Ok(Err(format!(
+                "the detour ({:.0} m instead of {:.0} m) cannot reach the target at {arrival:.1} s within {} to {} m/s",
+                c.length_m, old.length_m, uav.speed_mps.min, uav.speed_mps.max
+            )));
+        }
+        match first_conflict(tracks, k, &c, mission, ctl)? {
+            None => {
+                let added_m = c.length_m - old.length_m;
+                return Ok(Ok(Replanned { track: c, added_m, discs: discs.len(), attempts: attempt }));
+            }
+            Some(next) => against = next,
+        }
+    }
+    Ok(Err(format!(
+        "{REPLAN_ATTEMPTS} re-planned tracks around the other UAVs' positions still came closer than the separation"
+    )))
+}
+
+/// Why obstacle discs of UAV `other` cannot be used: one covers the start or the
+/// target (a conflict at the common target needs a layer or a delay, not a detour).
+fn blocks_an_end(discs: &[NoFlyZone], (start, goal): (Point2, Point2), other: &str) -> Option<String> {
+    if discs.iter().any(|d| d.covers(goal)) {
+        return Some(format!(
+            "the conflict reaches the common target: '{other}' is within the separation of it, and re-planning \
+             cannot move the target"
+        ));
+    }
+    discs.iter().any(|d| d.covers(start)).then(|| {
+        format!("the conflict reaches the start: '{other}' passes within the separation of it while it is in the air")
+    })
+}
+
+/// UAV `k` planned from `start` to `goal` with `discs` as extra no-fly zones and
+/// made flyable (not timed); `None` when no track avoids them.
+fn plan_around(
+    terrain: &Grid,
+    space: &PlanningSpace,
+    mission: &Mission,
+    k: usize,
+    discs: &[NoFlyZone],
+    (start, goal): (Point2, Point2),
+    ctl: &RunControl,
+) -> Result<Option<Track>, Canceled> {
+    let surface = space.surface.with_no_fly(discs, ctl)?;
+    let blocked = PlanningSpace::new(surface, space.threats.clone(), space.beta);
+    let cell = |p: Point2| {
+        let g = &blocked.surface.fused;
+        let (c, r) = g.cell_of(p);
+        g.index(c, r)
+    };
+    let plan =
+        match plan_uav(&blocked, (cell(start), start), (cell(goal), goal), &mission.planner, k as u64, ctl, &|| {}) {
+            Ok(plan) => plan,
+            Err(PlannerFailure::Canceled) => return Err(Canceled),
+            Err(PlannerFailure::Unreachable | PlannerFailure::BadWaypointBounds { .. }) => return Ok(None),
+        };
+    let t = build_track(terrain, &blocked, mission, &mission.uavs[k], plan, (start, goal), false, ctl)?;
+    Ok(Some(t))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_ends_are_never_blocked() {
+        let d = [disc([0.0, 0.0, 0.0], 100.0)];
+        let (near, far) = (Point2::new(50.0, 0.0), Point2::new(500.0, 0.0));
+        assert!(blocks_an_end(&d, (far, near), "o").unwrap().contains("common target"));
+        assert!(blocks_an_end(&d, (near, far), "o").unwrap().contains("start"));
+        assert_eq!(blocks_an_end(&d, (far, far), "o"), None);
+    }
+}
