@@ -20,14 +20,25 @@ struct Flown {
     points: Vec<[f64; 4]>,
 }
 
+fn xyzt(points: &Value) -> Vec<[f64; 4]> {
+    points.as_array().unwrap().iter().map(|p| ["x", "y", "z", "t_s"].map(|k| p[k].as_f64().unwrap())).collect()
+}
+
 fn flown(track: &Value) -> Flown {
-    let points = track["points"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| ["x", "y", "z", "t_s"].map(|k| p[k].as_f64().unwrap()))
-        .collect();
-    Flown { id: track["uav_id"].as_str().unwrap().to_string(), points }
+    Flown { id: track["uav_id"].as_str().unwrap().to_string(), points: xyzt(&track["points"]) }
+}
+
+/// The route as the exports fly it: straight chords between the route points,
+/// timed by their `t_s`. A UAV that holds is cut at its holding leg (the orbit is
+/// checked along the points): the flights before and after it.
+fn route_flights(track: &Value) -> Vec<Flown> {
+    let id = track["uav_id"].as_str().unwrap().to_string();
+    let route = xyzt(&track["route"]);
+    let Some(start) = track["holding"]["start_t_s"].as_f64() else { return vec![Flown { id, points: route }] };
+    let end = start + track["holding"]["hold_s"].as_f64().unwrap();
+    let before: Vec<[f64; 4]> = route.iter().copied().filter(|p| p[3] <= start).collect();
+    let after: Vec<[f64; 4]> = route.iter().copied().filter(|p| p[3] >= end).collect();
+    [before, after].into_iter().filter(|p| p.len() >= 2).map(|points| Flown { id: id.clone(), points }).collect()
 }
 
 /// The horizontal circumradius of three points (infinite when collinear).
@@ -101,6 +112,7 @@ async fn three_uavs_on_the_ridge_fly_separated_flyable_tracks_with_their_qgc_pla
     let tracks = result["tracks"].as_array().unwrap();
     assert_eq!(tracks.len(), 3);
     let mut fleet = Vec::new();
+    let chords: Vec<Flown> = tracks.iter().flat_map(route_flights).collect();
     for t in tracks {
         let f = flown(t);
         let speed = t["speed_mps"].as_f64().unwrap();
@@ -126,10 +138,27 @@ async fn three_uavs_on_the_ridge_fly_separated_flyable_tracks_with_their_qgc_pla
     }
 
     // Every pair separated (300 m horizontally or 100 m vertically) at every second
-    // and at every track point's time of either UAV, while both are in the air.
+    // and at every track point's time of either UAV, while both are in the air,
+    // along the track points and along the route chords.
     let mut closest = f64::INFINITY;
-    for (i, a) in fleet.iter().enumerate() {
-        for b in &fleet[i + 1..] {
+    for flights in [&fleet, &chords] {
+        closest = closest.min(closest_separated(flights));
+    }
+    let approach = &result["coordination"]["closest_approach"];
+    let reported =
+        (approach["horizontal_m"].as_f64().unwrap() / 300.0).max(approach["vertical_m"].as_f64().unwrap() / 100.0);
+    // The server samples at other instants (and its route flight waits at the
+    // holding point): the same closest approach within 5 %, never a loss.
+    assert!(reported >= 1.0 - 1e-6 && (reported - closest).abs() <= 0.05 * closest.max(1.0), "{approach} vs {closest}");
+    s.stop().await;
+}
+
+/// The least separation ratio `max(h / 300, v / 100)` over every pair of
+/// `flights` of different UAVs, asserting every pair separated.
+fn closest_separated(flights: &[Flown]) -> f64 {
+    let mut closest = f64::INFINITY;
+    for (i, a) in flights.iter().enumerate() {
+        for b in flights[i + 1..].iter().filter(|b| b.id != a.id) {
             let mut times: Vec<f64> = a.points.iter().chain(&b.points).map(|p| p[3]).collect();
             let end = times.iter().copied().fold(0.0, f64::max);
             times.extend((0..=end.ceil() as usize).map(|s| s as f64));
@@ -141,9 +170,5 @@ async fn three_uavs_on_the_ridge_fly_separated_flyable_tracks_with_their_qgc_pla
             }
         }
     }
-    let approach = &result["coordination"]["closest_approach"];
-    let reported =
-        (approach["horizontal_m"].as_f64().unwrap() / 300.0).max(approach["vertical_m"].as_f64().unwrap() / 100.0);
-    assert!(reported >= 1.0 - 1e-6 && (reported - closest).abs() <= 0.05 * closest.max(1.0), "{approach} vs {closest}");
-    s.stop().await;
+    closest
 }

@@ -183,8 +183,9 @@ async fn an_upload_leaves_only_its_final_file() {
     let asc = b"ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 30\n1 2\n3 4\n".to_vec();
     let (status, _, body) = upload(&s, asc.clone()).await;
     assert_eq!(status, StatusCode::CREATED, "{body}");
-    let id = body["id"].as_str().unwrap();
-    assert_eq!(std::fs::read(terrains.join(format!("{id}.esri_ascii"))).unwrap(), asc);
+    // The bytes are kept under their SHA-256 (the terrain-bytes port's name).
+    let digest = body["sha256"].as_str().unwrap();
+    assert_eq!(std::fs::read(terrains.join(digest)).unwrap(), asc);
     let (status, _, body) = upload(&s, b"DSAA\n3 3\n0 1000\n0 0.000000001\n0 10\n1 2 3\n4 5 6\n7 8 9\n".to_vec()).await;
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
     let spec = json!({"synthetic": {"cols": 10, "rows": 10, "cell_m": 30.0, "base": {"kind": "flat", "height_m": 0}}});

@@ -5,7 +5,7 @@
 //! union of its conflicting stretches, however often the pair is layered). Step
 //! (c), re-planning, is in [`super::replan`].
 
-use super::separation::{Flights, SAMPLE_STEP_S, check_flights, encounter};
+use super::separation::{Flights, SAMPLE_STEP_S, check_flights, encounter, sample_times};
 use super::timing::{arrival_time, time_track};
 use crate::planning::control::{Canceled, RunControl};
 use crate::planning::mission::{Mission, UavSpec};
@@ -109,7 +109,9 @@ pub fn launch_delay(
 /// The points of UAV `k`'s track that are within the horizontal separation of
 /// UAV `o` at some sampled instant, along the track points or along the route
 /// chords (then the points flown at that instant), and the largest height of `o`
-/// above `k` there.
+/// above `k` there. The instants are those of the separation check
+/// ([`sample_times`] of either pair of flights) and [`SAMPLE_STEP_S`] steps
+/// within every segment of `k`, so the raise covers every instant the check tests.
 fn conflicting_stretch(
     k: &Flights,
     track: &Track,
@@ -121,25 +123,39 @@ fn conflicting_stretch(
     let mut marked = vec![false; n];
     let mut above = f64::NEG_INFINITY;
     let times = k.points.times();
-    for i in 0..n.saturating_sub(1) {
-        if i % 1024 == 0 {
+    for (j, t) in stretch_instants(k, o).into_iter().enumerate() {
+        if j % 4096 == 0 {
             ctl.checkpoint()?;
         }
-        let (t0, t1) = (times[i], times[i + 1]);
-        let steps = ((t1 - t0) / SAMPLE_STEP_S).ceil().max(1.0) as usize;
-        for s in 0..=steps {
-            let t = t0 + (t1 - t0) * s as f64 / steps as f64;
-            for (kf, of) in [(&k.points, &o.points), (&k.route, &o.route)] {
-                let (Some(e), Some(q)) = (encounter(kf, of, t), of.position(t)) else { continue };
-                if e.horizontal_m < horizontal_m {
-                    marked[i] = true;
-                    marked[i + 1] = true;
-                    above = above.max(q[2] - e.at[2]);
-                }
+        // The segment of k's points flown at t (the last one at its end).
+        let i = times.partition_point(|s| *s <= t).clamp(1, n.max(2) - 1) - 1;
+        for (kf, of) in [(&k.points, &o.points), (&k.route, &o.route)] {
+            let (Some(e), Some(q)) = (encounter(kf, of, t), of.position(t)) else { continue };
+            if e.horizontal_m < horizontal_m && i + 1 < n {
+                marked[i] = true;
+                marked[i + 1] = true;
+                above = above.max(q[2] - e.at[2]);
             }
         }
     }
     Ok((marked, above))
+}
+
+/// The instants [`conflicting_stretch`] looks at, sorted: the check's own
+/// ([`sample_times`] of the points and of the route chords) and [`SAMPLE_STEP_S`]
+/// steps within every segment of `k`'s points.
+fn stretch_instants(k: &Flights, o: &Flights) -> Vec<f64> {
+    let times = k.points.times();
+    let mut ts = sample_times(&k.points, &o.points);
+    ts.extend(sample_times(&k.route, &o.route));
+    for w in times.windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        let steps = ((t1 - t0) / SAMPLE_STEP_S).ceil().max(1.0) as usize;
+        ts.extend((0..=steps).map(|s| t0 + (t1 - t0) * s as f64 / steps as f64));
+    }
+    ts.sort_by(f64::total_cmp);
+    ts.dedup();
+    ts
 }
 
 /// The lowest altitudes at or above `raised` whose slope between consecutive
