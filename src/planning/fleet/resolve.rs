@@ -342,6 +342,27 @@ mod tests {
     }
 
     #[test]
+    fn a_layer_clears_the_other_at_every_instant_the_check_tests() {
+        // k flies east at 100 m in two 10 s segments; o flies alongside 100 m north,
+        // launched 0.5 s later, at 100 m but for a 30 m spike at x = 1000, which it
+        // passes at 10.5 s: between k's own 1 s samples, at an instant of o's points
+        // (one the separation check tests).
+        let m = mission();
+        let k = track(&line(0.0, 2000.0, 0.0, 100.0, 1000.0), &[0, 2], 100.0, 0.0);
+        let mut o_points = line(0.0, 2000.0, 100.0, 100.0, 50.0);
+        o_points[20].2 = 130.0;
+        let o = track(&o_points, &[0, 40], 100.0, 0.5);
+        let ctl = RunControl::unattended();
+        let sep = m.coordination.separation;
+        let tracks = vec![k.clone(), o.clone()];
+        assert!(check_flights(&Flights::of(&k), &Flights::of(&o), &sep, &ctl).unwrap().conflict.is_some());
+        let (layered, raise, _) = altitude_layer(&tracks, (0, 1), &m, &LayerMemory::new(&k), &ctl).unwrap().unwrap();
+        assert!((raise - (30.0 + sep.vertical_m + LAYER_MARGIN_M)).abs() < 1e-9, "{raise}");
+        let check = check_flights(&Flights::of(&layered), &Flights::of(&o), &sep, &ctl).unwrap();
+        assert_eq!(check.conflict, None, "{:?}", check.closest);
+    }
+
+    #[test]
     fn a_pair_layered_twice_gets_one_layer_over_both_stretches() {
         // k flies east, o head-on west at the same altitude: they meet at x = 2000,
         // and at x = 2500 when o launches 10 s later.
