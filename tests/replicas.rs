@@ -164,14 +164,7 @@ fn a_stalled_holder_is_fenced_and_the_stored_result_is_the_new_holders() {
     let _one = cluster::one_cluster_at_a_time();
     let db = ScratchDb::create(&admin);
     runtime().block_on(async {
-        let a = Replica::start("A", &db.url, 1).await;
-        let client = reqwest::Client::new();
-        let terrain = register_terrain(&client, &a.base).await;
-        let id = submit(&client, &a.base, &mission(&terrain, 7, 1000, 200)).await;
-        eventually("the job running on A", Duration::from_secs(60), async || {
-            (db.job(&id).lease_owner.as_deref() == Some("A")).then_some(())
-        })
-        .await;
+        let (a, client, id) = job_running_on_a(&db, &mission_on_terrain(7, 1000, 200)).await;
         // B starts while A's lease is live: it must not take the job at start-up.
         let b = Replica::start("B", &db.url, 1).await;
         tokio::time::sleep(Duration::from_secs_f64(LEASE_S)).await;
@@ -205,6 +198,26 @@ fn a_stalled_holder_is_fenced_and_the_stored_result_is_the_new_holders() {
     });
 }
 
+/// A mission with `seed`, `iterations` and `runs` (its terrain filled in by
+/// [`job_running_on_a`]).
+fn mission_on_terrain(seed: u64, iterations: u64, runs: u64) -> impl Fn(&str) -> Value {
+    move |terrain: &str| mission(terrain, seed, iterations, runs)
+}
+
+/// Replica A (1 worker) on `db` with a terrain and the mission `make` gives for it,
+/// once the job runs on A: A, the client and the job id.
+async fn job_running_on_a(db: &ScratchDb, make: &impl Fn(&str) -> Value) -> (Replica, reqwest::Client, String) {
+    let a = Replica::start("A", &db.url, 1).await;
+    let client = reqwest::Client::new();
+    let terrain = register_terrain(&client, &a.base).await;
+    let id = submit(&client, &a.base, &make(&terrain)).await;
+    eventually("the job running on A", Duration::from_secs(60), async || {
+        (db.job(&id).lease_owner.as_deref() == Some("A")).then_some(())
+    })
+    .await;
+    (a, client, id)
+}
+
 /// The `(event, data)` pairs of an SSE body.
 fn sse_events(text: &str) -> Vec<(String, Value)> {
     text.split("\n\n")
@@ -222,14 +235,7 @@ fn events_on_b_follow_a_job_running_on_a() {
     let _one = cluster::one_cluster_at_a_time();
     let db = ScratchDb::create(&admin);
     runtime().block_on(async {
-        let a = Replica::start("A", &db.url, 1).await;
-        let client = reqwest::Client::new();
-        let terrain = register_terrain(&client, &a.base).await;
-        let id = submit(&client, &a.base, &mission(&terrain, 11, 1000, 80)).await;
-        eventually("the job running on A", Duration::from_secs(60), async || {
-            (db.job(&id).lease_owner.as_deref() == Some("A")).then_some(())
-        })
-        .await;
+        let (a, client, id) = job_running_on_a(&db, &mission_on_terrain(11, 1000, 80)).await;
         let b = Replica::start("B", &db.url, 1).await;
         let r = client.get(b.url(&format!("/v1/jobs/{id}/events"))).send().await.unwrap();
         assert_eq!(r.status(), StatusCode::OK);

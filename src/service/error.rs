@@ -191,6 +191,24 @@ pub struct Problem {
     pub violations: Option<Vec<ProblemViolation>>,
 }
 
+impl Problem {
+    /// The problem of `code` (its status, title and type from the error-code
+    /// table) with this case's `detail`, `field` and `limit`, and no violations.
+    pub fn of(code: Code, detail: &str, field: &Option<String>, limit: &Option<String>) -> Problem {
+        let (status, title, _) = code.spec();
+        Problem {
+            type_uri: code.type_uri(),
+            title: title.to_string(),
+            status: status.as_u16(),
+            detail: detail.to_string(),
+            code,
+            field: field.clone(),
+            limit: limit.clone(),
+            violations: None,
+        }
+    }
+}
+
 /// One broken constraint of a track, as a `constraint_violation` problem names it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct ProblemViolation {
@@ -268,16 +286,9 @@ impl ApiError {
 
     /// The problem body.
     pub fn problem(&self) -> Problem {
-        let (status, title, _) = self.code.spec();
         Problem {
-            type_uri: self.code.type_uri(),
-            title: title.to_string(),
-            status: status.as_u16(),
-            detail: self.detail.clone(),
-            code: self.code,
-            field: self.field.clone(),
-            limit: self.limit.clone(),
             violations: self.violations.clone(),
+            ..Problem::of(self.code, &self.detail, &self.field, &self.limit)
         }
     }
 }

@@ -56,17 +56,7 @@ impl JobFailure {
 
     /// The problem body.
     pub fn problem(&self) -> Problem {
-        let (status, title, _) = self.code.spec();
-        Problem {
-            type_uri: self.code.type_uri(),
-            title: title.to_string(),
-            status: status.as_u16(),
-            detail: self.detail.clone(),
-            code: self.code,
-            field: self.field.clone(),
-            limit: self.limit.clone(),
-            violations: None,
-        }
+        Problem::of(self.code, &self.detail, &self.field, &self.limit)
     }
 
     /// The problem JSON stored on the job.
