@@ -247,6 +247,25 @@ fn a_conflict_at_the_common_target_is_not_replanned_and_is_named() {
 }
 
 #[test]
+fn every_pair_given_up_at_the_common_target_is_tried_and_named() {
+    // Three UAVs arriving together from west, south and east under a ceiling no
+    // layer fits below: each pair meets at the target, none can be separated, and
+    // each must have been tried (a pair given up does not stop the others'), so
+    // each conflict says why, not only that it is "not resolved".
+    let extra = json!({"constraints": {"max_altitude_m": 180.0}});
+    let uavs = json!([uav("w", 1000.0, 5000.0), uav("s", 5000.0, 1000.0), uav("e", 9000.0, 5000.0)]);
+    let m = mission(uavs, extra);
+    let r = plan(&m);
+    assert_eq!(r.coordination.state, CoordinationState::Infeasible, "{:#?}", r.coordination);
+    assert_separated_or_named(&r, &m);
+    let lost: Vec<_> = r.coordination.conflicts.iter().filter(|c| c.kind == ConflictKind::LossOfSeparation).collect();
+    assert_eq!(lost.len(), 3, "{:?}", r.coordination.conflicts);
+    for c in lost {
+        assert!(c.detail.contains("common target"), "{:?}: {}", c.uav_ids, c.detail);
+    }
+}
+
+#[test]
 fn every_report_has_the_radius_limit_of_the_speed_flown() {
     // Sequential from opposite sides: no conflict, so no layer; the speeds flown
     // differ from the maximum the tracks were smoothed at.

@@ -167,13 +167,6 @@ fn layer(
     let (id, from) = (mission.uavs[k].id.clone(), Some(mission.uavs[o].id.clone()));
     let memory = layers[k].clone().filter(|m| m.fits(&tracks[k])).unwrap_or_else(|| LayerMemory::new(&tracks[k]));
     let Some((t, raise, memory)) = altitude_layer(tracks, (k, o), mission, &memory, ctl)? else { return Ok(None) };
-    // The same layer again (its stretch and raise already flown) would not progress.
-    let same_z = |a: f64, b: f64| (a - b).abs() < 1e-9;
-    if t.points.iter().zip(&tracks[k].points).all(|(a, b)| same_z(a.z, b.z))
-        && t.route.iter().zip(&tracks[k].route).all(|(a, b)| same_z(a.z, b.z))
-    {
-        return Ok(None);
-    }
     let Some(shift) = retime_layered(tracks, k, t, mission) else { return Ok(None) };
     layers[k] = Some(memory);
     let later = if shift > 0.0 { format!("; every arrival moves {shift:.2} s later") } else { String::new() };
