@@ -5,7 +5,7 @@
 //! union of its conflicting stretches, however often the pair is layered). Step
 //! (c), re-planning, is in [`super::replan`].
 
-use super::separation::{Flights, SAMPLE_STEP_S, check_flights, encounter, sample_times};
+use super::separation::{Flights, check_flights, encounter, sample_times};
 use super::timing::{arrival_time, time_track};
 use crate::planning::control::{Canceled, RunControl};
 use crate::planning::mission::{Mission, UavSpec};
@@ -107,11 +107,12 @@ pub fn launch_delay(
 }
 
 /// The points of UAV `k`'s track that are within the horizontal separation of
-/// UAV `o` at some sampled instant, along the track points or along the route
-/// chords (then the points flown at that instant), and the largest height of `o`
-/// above `k` there. The instants are those of the separation check
-/// ([`sample_times`] of either pair of flights) and [`SAMPLE_STEP_S`] steps
-/// within every segment of `k`, so the raise covers every instant the check tests.
+/// UAV `o` at some instant the separation check tests ([`sample_times`] of either
+/// pair of flights: every point time of either UAV and every second), along the
+/// track points or along the route chords (then the points flown at that
+/// instant), and the largest height of `o` above `k` there. Every such instant
+/// marks both ends of the segment of `k` it falls in, so a raise of the marked
+/// points raises `k` at every instant of the stretch.
 fn conflicting_stretch(
     k: &Flights,
     track: &Track,
@@ -122,16 +123,21 @@ fn conflicting_stretch(
     let n = track.points.len();
     let mut marked = vec![false; n];
     let mut above = f64::NEG_INFINITY;
+    if n < 2 {
+        return Ok((marked, above));
+    }
     let times = k.points.times();
-    for (j, t) in stretch_instants(k, o).into_iter().enumerate() {
+    let mut instants = sample_times(&k.points, &o.points);
+    instants.extend(sample_times(&k.route, &o.route));
+    for (j, t) in instants.into_iter().enumerate() {
         if j % 4096 == 0 {
             ctl.checkpoint()?;
         }
         // The segment of k's points flown at t (the last one at its end).
-        let i = times.partition_point(|s| *s <= t).clamp(1, n.max(2) - 1) - 1;
+        let i = times.partition_point(|s| *s <= t).clamp(1, n - 1) - 1;
         for (kf, of) in [(&k.points, &o.points), (&k.route, &o.route)] {
             let (Some(e), Some(q)) = (encounter(kf, of, t), of.position(t)) else { continue };
-            if e.horizontal_m < horizontal_m && i + 1 < n {
+            if e.horizontal_m < horizontal_m {
                 marked[i] = true;
                 marked[i + 1] = true;
                 above = above.max(q[2] - e.at[2]);
@@ -139,23 +145,6 @@ fn conflicting_stretch(
         }
     }
     Ok((marked, above))
-}
-
-/// The instants [`conflicting_stretch`] looks at, sorted: the check's own
-/// ([`sample_times`] of the points and of the route chords) and [`SAMPLE_STEP_S`]
-/// steps within every segment of `k`'s points.
-fn stretch_instants(k: &Flights, o: &Flights) -> Vec<f64> {
-    let times = k.points.times();
-    let mut ts = sample_times(&k.points, &o.points);
-    ts.extend(sample_times(&k.route, &o.route));
-    for w in times.windows(2) {
-        let (t0, t1) = (w[0], w[1]);
-        let steps = ((t1 - t0) / SAMPLE_STEP_S).ceil().max(1.0) as usize;
-        ts.extend((0..=steps).map(|s| t0 + (t1 - t0) * s as f64 / steps as f64));
-    }
-    ts.sort_by(f64::total_cmp);
-    ts.dedup();
-    ts
 }
 
 /// The lowest altitudes at or above `raised` whose slope between consecutive
@@ -360,6 +349,17 @@ mod tests {
         assert!((raise - (30.0 + sep.vertical_m + LAYER_MARGIN_M)).abs() < 1e-9, "{raise}");
         let check = check_flights(&Flights::of(&layered), &Flights::of(&o), &sep, &ctl).unwrap();
         assert_eq!(check.conflict, None, "{:?}", check.closest);
+    }
+
+    #[test]
+    fn a_canceled_layer_stops() {
+        let m = mission();
+        let k = track(&line(0.0, 4000.0, 0.0, 100.0, 50.0), &[0, 80], 100.0, 0.0);
+        let o = track(&line(4000.0, 0.0, 10.0, 100.0, 50.0), &[0, 80], 100.0, 0.0);
+        let flag = std::sync::atomic::AtomicBool::new(true);
+        let ctl = RunControl::new(&flag, &|_| {});
+        let layered = altitude_layer(&[k.clone(), o], (0, 1), &m, &LayerMemory::new(&k), &ctl);
+        assert!(matches!(layered, Err(Canceled)));
     }
 
     #[test]
