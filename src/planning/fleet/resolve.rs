@@ -352,6 +352,24 @@ mod tests {
     }
 
     #[test]
+    fn a_track_of_one_leg_is_layered_and_of_one_point_is_not() {
+        // k is one 4 km leg (two points) east, o flies it head-on west: the leg is raised.
+        let m = mission();
+        let k = track(&line(0.0, 4000.0, 0.0, 100.0, 4000.0), &[0, 1], 100.0, 0.0);
+        let o = track(&line(4000.0, 0.0, 10.0, 100.0, 50.0), &[0, 80], 100.0, 0.0);
+        let ctl = RunControl::unattended();
+        let tracks = vec![k.clone(), o.clone()];
+        let (layered, raise, _) = altitude_layer(&tracks, (0, 1), &m, &LayerMemory::new(&k), &ctl).unwrap().unwrap();
+        assert!((raise - 101.0).abs() < 1e-9, "{raise}");
+        assert!(layered.points.iter().all(|p| (p.z - 201.0).abs() < 1e-9));
+        let sep = m.coordination.separation;
+        assert_eq!(check_flights(&Flights::of(&layered), &Flights::of(&o), &sep, &ctl).unwrap().conflict, None);
+        // A track of one point has no stretch to raise.
+        let one = track(&[(2000.0, 0.0, 100.0)], &[0], 100.0, 0.0);
+        assert!(altitude_layer(&[one.clone(), o], (0, 1), &m, &LayerMemory::new(&one), &ctl).unwrap().is_none());
+    }
+
+    #[test]
     fn a_canceled_layer_stops() {
         let m = mission();
         let k = track(&line(0.0, 4000.0, 0.0, 100.0, 50.0), &[0, 80], 100.0, 0.0);
