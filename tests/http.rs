@@ -219,14 +219,7 @@ async fn sse_streams_progress_and_ends_with_the_final_status() {
         }
     });
     read.await.expect("the stream ends when the job ends");
-    let events: Vec<(&str, Value)> = text
-        .split("\n\n")
-        .filter_map(|block| {
-            let event = block.lines().find_map(|l| l.strip_prefix("event: "))?;
-            let data = block.lines().find_map(|l| l.strip_prefix("data: "))?;
-            Some((event, serde_json::from_str(data).unwrap()))
-        })
-        .collect();
+    let events = support::sse_events(&text);
     let progress: Vec<f64> =
         events.iter().filter(|(e, _)| *e == "progress").map(|(_, d)| d["fraction"].as_f64().unwrap()).collect();
     assert!(!progress.is_empty(), "{text}");

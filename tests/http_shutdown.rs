@@ -9,7 +9,6 @@ use std::time::Duration;
 
 use futures_util::StreamExt;
 use reqwest::StatusCode;
-use serde_json::Value;
 use support::{TestServer, long_mission};
 use uav_planner::service::api::jobs::RESUME_NOTE;
 
@@ -25,16 +24,6 @@ async fn healthcheck(addr: String) -> bool {
     })
     .await
     .unwrap()
-}
-
-fn events(text: &str) -> Vec<(String, Value)> {
-    text.split("\n\n")
-        .filter_map(|block| {
-            let event = block.lines().find_map(|l| l.strip_prefix("event: "))?;
-            let data = block.lines().find_map(|l| l.strip_prefix("data: "))?;
-            Some((event.to_string(), serde_json::from_str(data).unwrap()))
-        })
-        .collect()
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -62,7 +51,7 @@ async fn a_drained_job_ends_its_stream_with_queued_and_the_health_check_stays_up
     assert!(healthcheck(addr.clone()).await, "a draining server is alive: the container must not restart it");
 
     let text = tokio::time::timeout(Duration::from_secs(30), reader).await.expect("the stream ends").unwrap();
-    let events = events(&text);
+    let events = support::sse_events(&text);
     let (last, data) = events.last().unwrap_or_else(|| panic!("no events: {text}"));
     assert_eq!(last, "status", "{text}");
     assert_eq!(data["status"], "queued", "{text}");

@@ -218,17 +218,6 @@ async fn job_running_on_a(db: &ScratchDb, make: &impl Fn(&str) -> Value) -> (Rep
     (a, client, id)
 }
 
-/// The `(event, data)` pairs of an SSE body.
-fn sse_events(text: &str) -> Vec<(String, Value)> {
-    text.split("\n\n")
-        .filter_map(|block| {
-            let event = block.lines().find_map(|l| l.strip_prefix("event: "))?;
-            let data = block.lines().find_map(|l| l.strip_prefix("data: "))?;
-            Some((event.to_string(), serde_json::from_str(data).unwrap()))
-        })
-        .collect()
-}
-
 #[test]
 fn events_on_b_follow_a_job_running_on_a() {
     let Some(admin) = database_url(SUITE) else { return };
@@ -248,7 +237,7 @@ fn events_on_b_follow_a_job_running_on_a() {
             text
         };
         let text = tokio::time::timeout(Duration::from_secs(300), read).await.expect("the stream ends");
-        let events = sse_events(&text);
+        let events = support::sse_events(&text);
         assert!(events.iter().any(|(e, d)| e == "progress" && d["fraction"].as_f64() > Some(0.0)), "{text}");
         let (last, data) = events.last().unwrap_or_else(|| panic!("no events: {text}"));
         assert_eq!((last.as_str(), &data["status"]), ("status", &json!("succeeded")), "{text}");

@@ -141,3 +141,14 @@ pub fn long_mission(runs: u64, iterations: u64) -> Value {
     m["planner"]["iterations"] = json!(iterations);
     m
 }
+
+/// The `(event, data)` pairs of an SSE body, in order.
+pub fn sse_events(text: &str) -> Vec<(String, Value)> {
+    text.split("\n\n")
+        .filter_map(|block| {
+            let event = block.lines().find_map(|l| l.strip_prefix("event: "))?;
+            let data = block.lines().find_map(|l| l.strip_prefix("data: "))?;
+            Some((event.to_string(), serde_json::from_str(data).unwrap()))
+        })
+        .collect()
+}
