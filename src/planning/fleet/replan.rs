@@ -195,6 +195,76 @@ fn plan_around(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::planning::fleet::testkit::{line, track};
+    use crate::planning::surface::{Surface, SurfaceParams};
+    use crate::planning::threat::ThreatField;
+
+    /// A flat 110 x 110 grid of 30 m cells, no zones.
+    fn flat(cells: usize) -> PlanningSpace {
+        let grid = Grid::new(cells, cells, 30.0, 30.0, Point2::new(0.0, 0.0), vec![100.0; cells * cells]).unwrap();
+        let params = SurfaceParams { clearance: 50.0, max_climb: 0.5, smoothing_cells: 0, max_altitude: None };
+        PlanningSpace::new(Surface::build(grid, &params, &[]), ThreatField::new(&[], 30.0), 0.5)
+    }
+
+    /// An L-shaped track east then north at 30 m/s whose route is its two ends only,
+    /// so its route chord (the diagonal) is far from its points at the corner.
+    fn ell() -> Flights {
+        let mut pts = line(300.0, 2700.0, 300.0, 200.0, 30.0);
+        pts.extend(line(300.0, 2700.0, 0.0, 200.0, 30.0).into_iter().skip(1).map(|(y, _, z)| (2700.0, y, z)));
+        let last = pts.len() - 1;
+        Flights::of(&track(&pts, &[0, last], 30.0, 0.0))
+    }
+
+    /// The least horizontal distance from `q` to either flight of `o` at 0.01 s steps over `span`.
+    fn distance_to(o: &Flights, (from, to): (f64, f64), q: Point2) -> f64 {
+        let steps = ((to - from) / 0.01).round() as usize;
+        (0..=steps)
+            .map(|i| from + (to - from) * i as f64 / steps as f64)
+            .flat_map(|t| [o.points.position(t), o.route.position(t)])
+            .flatten()
+            .map(|p| (p[0] - q.x).hypot(p[1] - q.y))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn the_margin_is_a_tenth_of_the_separation_and_a_cell_diagonal() {
+        let space = flat(10);
+        assert!((margin_m(&space, 300.0) - (30.0 + 30.0 * 2f64.sqrt())).abs() < 1e-9);
+        assert!((margin_m(&space, 1000.0) - (100.0 + 30.0 * 2f64.sqrt())).abs() < 1e-9);
+    }
+
+    /// The blocked cells are exactly what the module doc promises: every cell whose
+    /// centre is within `horizontal_m` (plus half a cell diagonal, so every point
+    /// within `horizontal_m` lies in a blocked cell) of the other UAV's points or
+    /// route chords over the conflicting stretch padded by a sample step, and no
+    /// cell farther than `horizontal_m + margin` from them.
+    #[test]
+    fn the_discs_block_the_band_around_both_flights_over_the_padded_stretch_and_nothing_else() {
+        let space = flat(110);
+        let o = ell();
+        let (horizontal, when) = (300.0, (60.0, 110.0));
+        let margin = margin_m(&space, horizontal);
+        let discs = obstacle_discs(&o, when, horizontal, margin);
+        let blocked = space.surface.with_no_fly(&discs, &RunControl::unattended()).unwrap();
+        let g = &blocked.fused;
+        let padded = (when.0 - SAMPLE_STEP_S, when.1 + SAMPLE_STEP_S);
+        let half_diagonal = g.dx().hypot(g.dy()) / 2.0;
+        let (mut inside, mut outside) = (0, 0);
+        for row in 0..g.rows() {
+            for col in 0..g.cols() {
+                let d = distance_to(&o, padded, g.cell_center(col, row));
+                let is_blocked = !blocked.is_passable(g.index(col, row));
+                if d <= horizontal + half_diagonal {
+                    inside += 1;
+                    assert!(is_blocked, "cell ({col}, {row}) {d:.1} m from the path is not blocked");
+                } else if d > horizontal + margin + 0.5 {
+                    outside += 1;
+                    assert!(!is_blocked, "cell ({col}, {row}) {d:.1} m from the path is blocked");
+                }
+            }
+        }
+        assert!(inside > 500 && outside > 5000, "{inside} cells inside the band, {outside} outside");
+    }
 
     #[test]
     fn the_ends_are_never_blocked() {
