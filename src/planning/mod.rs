@@ -26,6 +26,7 @@ pub mod search;
 pub mod space;
 pub mod surface;
 pub mod threat;
+pub mod tiles;
 pub mod track;
 pub mod validate;
 

@@ -7,6 +7,7 @@ use std::collections::BinaryHeap;
 
 use super::control::{Canceled, RunControl};
 use super::surface::{MOVES, Surface};
+use super::tiles::TiledCells;
 use crate::terrain::grid::Point2;
 
 /// How often (in expansions) a search polls the cancel flag. An expansion costs up
@@ -97,7 +98,8 @@ pub fn lattice_distance(surface: &Surface, p: Point2, q: Point2) -> f64 {
 /// Returns `Ok(None)` when the goal cannot be reached, `Err(Canceled)` when the cancel
 /// flag was set (polled every [`CANCEL_POLL_EXPANSIONS`] expansions).
 ///
-/// Complexity: O(cells log cells) time, O(cells) memory.
+/// Complexity: O(n log n) time for the `n` cells reached, and O(n) memory: the
+/// search state is kept in [`TiledCells`], allocated around the cells it reaches.
 pub fn astar_grid(
     surface: &Surface,
     start: usize,
@@ -106,55 +108,74 @@ pub fn astar_grid(
     heuristic: impl Fn(Point2) -> f64,
     ctl: &RunControl,
 ) -> Result<Option<GridPath>, Canceled> {
-    let n = surface.cols() * surface.rows();
     if !surface.is_passable(start) || !surface.is_passable(goal) {
         return Ok(None);
     }
-    let mut g = vec![f64::INFINITY; n];
-    let mut parent = vec![u32::MAX; n];
-    let mut closed = vec![false; n];
+    let g = &surface.fused;
+    let mut nodes = TiledCells::new(g.cols(), g.rows(), Node::UNREACHED);
     let mut open = BinaryHeap::new();
-    g[start] = 0.0;
-    open.push(Open::new(heuristic(surface.center(start)), start as u32));
+    let (c0, r0) = g.col_row(start);
+    nodes.get_mut(c0, r0).g = 0.0;
+    open.push(Open::new(heuristic(g.cell_center(c0, r0)), start as u32));
     let mut expanded = 0usize;
     while let Some(Open { cell, .. }) = open.pop() {
         let i = cell as usize;
-        if closed[i] {
+        let (c, r) = g.col_row(i);
+        let here = nodes.get_mut(c, r);
+        if here.closed {
             continue;
         }
-        closed[i] = true;
+        here.closed = true;
+        let g_here = here.g;
         expanded += 1;
         if expanded.is_multiple_of(CANCEL_POLL_EXPANSIONS) {
             ctl.checkpoint()?;
         }
         if i == goal {
-            return Ok(Some(GridPath { cells: walk_back(&parent, goal), cost: g[goal], expanded }));
+            return Ok(Some(GridPath { cells: walk_back(&nodes, g.cols(), goal), cost: g_here, expanded }));
         }
-        let (c, r) = surface.fused.col_row(i);
-        let here = surface.fused.cell_center(c, r);
-        let (dx, dy) = (surface.fused.dx(), surface.fused.dy());
+        let centre = g.cell_center(c, r);
         for (d, &(dc, dr)) in MOVES.iter().enumerate() {
             let Some(j) = surface.step_from(i, c, r, d) else { continue };
-            if closed[j] {
+            let (nc, nr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
+            let there = nodes.get_mut(nc, nr);
+            if there.closed {
                 continue;
             }
-            let candidate = g[i] + edge(i, d, j);
-            if candidate < g[j] {
-                g[j] = candidate;
-                parent[j] = cell;
-                let there = here + Point2::new(dc as f64 * dx, dr as f64 * dy);
-                open.push(Open::new(candidate + heuristic(there), j as u32));
+            let candidate = g_here + edge(i, d, j);
+            if candidate < there.g {
+                there.g = candidate;
+                there.parent = cell;
+                let p = centre + Point2::new(dc as f64 * g.dx(), dr as f64 * g.dy());
+                open.push(Open::new(candidate + heuristic(p), j as u32));
             }
         }
     }
     Ok(None)
 }
 
-fn walk_back(parent: &[u32], goal: usize) -> Vec<usize> {
+/// A cell's search state: best cost so far, the cell it came from, whether it was
+/// expanded.
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    g: f64,
+    parent: u32,
+    closed: bool,
+}
+
+impl Node {
+    const UNREACHED: Node = Node { g: f64::INFINITY, parent: u32::MAX, closed: false };
+}
+
+fn walk_back(nodes: &TiledCells<Node>, cols: usize, goal: usize) -> Vec<usize> {
     let mut cells = vec![goal];
     let mut at = goal;
-    while parent[at] != u32::MAX {
-        at = parent[at] as usize;
+    loop {
+        let parent = nodes.get(at % cols, at / cols).parent;
+        if parent == u32::MAX {
+            break;
+        }
+        at = parent as usize;
         cells.push(at);
     }
     cells.reverse();

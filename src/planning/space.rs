@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::surface::Surface;
 use super::threat::ThreatField;
+use super::tiles::SharedTiles;
 use crate::terrain::grid::Point2;
 
 /// The four numbers every track reports (SPEC 4).
@@ -33,16 +34,20 @@ pub struct PlanningSpace {
     pub threats: ThreatField,
     /// `beta`, the threat weight.
     pub beta: f64,
-    edge_threat: Vec<AtomicU64>,
+    /// The four edges out of a cell (moves 0-3; moves 4-7 are their reverses), in
+    /// tiles allocated where a search first prices an edge: 32 bytes a cell only
+    /// around the cells searched, not over the whole terrain.
+    edge_threat: Option<SharedTiles<AtomicU64, 4>>,
 }
 
 const UNSET: u64 = u64::MAX;
 
 impl PlanningSpace {
-    /// Builds the space. O(cells) memory for the edge cache (4 edges per cell).
+    /// Builds the space. The edge cache takes no memory until a search prices an
+    /// edge (then 128 KiB per 64 x 64-cell tile it reaches).
     pub fn new(surface: Surface, threats: ThreatField, beta: f64) -> PlanningSpace {
-        let n = if threats.is_empty() { 0 } else { surface.cols() * surface.rows() * 4 };
-        let edge_threat = (0..n).map(|_| AtomicU64::new(UNSET)).collect();
+        let edge_threat =
+            (!threats.is_empty()).then(|| SharedTiles::new(surface.cols(), surface.rows(), || AtomicU64::new(UNSET)));
         PlanningSpace { surface, threats, beta, edge_threat }
     }
 
@@ -50,18 +55,22 @@ impl PlanningSpace {
     /// equal to `threats.segment_cost` between the two centres (computed once).
     #[inline]
     pub fn edge_threat(&self, from: usize, d: usize, to: usize) -> f64 {
-        if self.edge_threat.is_empty() {
-            return 0.0;
-        }
+        let Some(cache) = &self.edge_threat else { return 0.0 };
         let (lo, dir, hi) = if d < 4 { (from, d, to) } else { (to, d - 4, from) };
-        let slot = &self.edge_threat[lo * 4 + dir];
+        let (c, r) = self.surface.fused.col_row(lo);
+        let slot = cache.get_or_alloc(c, r, dir);
         let bits = slot.load(Ordering::Relaxed);
         if bits != UNSET {
             return f64::from_bits(bits);
         }
-        let v = self.threats.segment_cost(self.surface.center(lo), self.surface.center(hi));
+        let v = self.threats.segment_cost(self.surface.fused.cell_center(c, r), self.surface.center(hi));
         slot.store(v.to_bits(), Ordering::Relaxed);
         v
+    }
+
+    /// Tiles of the edge cache allocated so far (each 128 KiB).
+    pub fn edge_cache_tiles(&self) -> usize {
+        self.edge_threat.as_ref().map_or(0, SharedTiles::allocated_tiles)
     }
 
     /// Fuel + half height of a grid edge: the baseline A*'s edge cost.

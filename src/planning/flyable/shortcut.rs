@@ -51,7 +51,7 @@ pub fn acceptable(space: &PlanningSpace, a: Point2, b: Point2, sub_cost: f64) ->
 /// samples). O(cells crossed).
 pub fn passable_line(space: &PlanningSpace, a: Point2, b: Point2) -> bool {
     let s = &space.surface;
-    if s.passable().iter().all(|&p| p) {
+    if !s.any_impassable() {
         return true;
     }
     let g = &s.fused;

@@ -115,6 +115,11 @@ impl Surface {
     pub fn passable(&self) -> &[bool] {
         &self.passable
     }
+    /// Whether any cell is impassable (kept when the mask is built: O(1)).
+    #[inline]
+    pub fn any_impassable(&self) -> bool {
+        self.any_impassable
+    }
     /// `tan(max_climb)`.
     pub fn slope_limit(&self) -> f64 {
         self.slope

@@ -10,13 +10,12 @@ use crate::terrain::grid::Grid;
 ///
 /// Complexity: O(cells).
 pub fn base_surface(fused: &Grid, params: &SurfaceParams) -> Vec<f64> {
-    let smooth = smooth_terrain(fused, params.smoothing_cells);
-    fused
-        .heights()
-        .iter()
-        .zip(&smooth)
-        .map(|(&z, &s)| if z.is_nan() { f64::NEG_INFINITY } else { z.max(s) + params.clearance })
-        .collect()
+    // In place over the smoothed heights: one full-size buffer, not two.
+    let mut values = smooth_terrain(fused, params.smoothing_cells);
+    for (v, &z) in values.iter_mut().zip(fused.heights()) {
+        *v = if z.is_nan() { f64::NEG_INFINITY } else { z.max(*v) + params.clearance };
+    }
+    values
 }
 
 /// The smoothing operator of `S0 = max(smooth(z), z) + clearance`: the larger of
@@ -66,42 +65,79 @@ pub fn smooth_terrain(g: &Grid, k: usize) -> Vec<f64> {
 }
 
 /// Mean of the valid heights in the `(2k+1)^2` window around each cell (clipped at
-/// the edges), by a summed-area table. O(cells).
+/// the edges), by a summed-area table. O(cells) time; the table is kept as a ring
+/// of the `2k + 2` rows a window spans (O(k * cols) memory, not two full-size
+/// tables), each row computed exactly as the full table's would be.
 fn box_mean(g: &Grid, k: usize) -> Vec<f64> {
     let (cols, rows) = (g.cols(), g.rows());
     if k == 0 {
         return g.heights().to_vec();
     }
-    let w = cols + 1;
-    let mut sum = vec![0.0f64; w * (rows + 1)];
-    let mut cnt = vec![0u32; w * (rows + 1)];
-    // Each row's running sum plus the table's row below: one addition on the
-    // loop-carried chain per cell.
-    for r in 0..rows {
-        let (mut run_sum, mut run_cnt) = (0.0, 0u32);
-        for c in 0..cols {
-            let z = g.heights()[r * cols + c];
-            let (zs, zc) = if z.is_nan() { (0.0, 0) } else { (z, 1) };
-            run_sum += zs;
-            run_cnt += zc;
-            let i = (r + 1) * w + c + 1;
-            sum[i] = sum[i - w] + run_sum;
-            cnt[i] = cnt[i - w] + run_cnt;
-        }
-    }
+    let mut table = SummedRows::new(cols, 2 * k + 2);
     let mut out = vec![f64::NAN; cols * rows];
     for r in 0..rows {
         let (r0, r1) = (r.saturating_sub(k), (r + k + 1).min(rows));
+        table.extend_to(g, r1);
+        let (sum0, cnt0) = table.row(r0);
+        let (sum1, cnt1) = table.row(r1);
         for c in 0..cols {
             let (c0, c1) = (c.saturating_sub(k), (c + k + 1).min(cols));
-            let s = sum[r1 * w + c1] - sum[r0 * w + c1] - sum[r1 * w + c0] + sum[r0 * w + c0];
-            let n = cnt[r1 * w + c1] + cnt[r0 * w + c0] - cnt[r0 * w + c1] - cnt[r1 * w + c0];
+            let s = sum1[c1] - sum0[c1] - sum1[c0] + sum0[c0];
+            let n = cnt1[c1] + cnt0[c0] - cnt0[c1] - cnt1[c0];
             if n > 0 {
                 out[r * cols + c] = s / n as f64;
             }
         }
     }
     out
+}
+
+/// The rows of a summed-area table of valid heights and their counts, row `t`
+/// holding the sums over rows `0..t` and columns `0..c` at `c` (`cols + 1` values),
+/// kept in a ring of `span` rows.
+struct SummedRows {
+    width: usize,
+    span: usize,
+    sum: Vec<f64>,
+    cnt: Vec<u32>,
+    /// Rows `0..done` have been computed.
+    done: usize,
+}
+
+impl SummedRows {
+    fn new(cols: usize, span: usize) -> SummedRows {
+        let width = cols + 1;
+        // Row 0 (all zeros) is in slot 0.
+        SummedRows { width, span, sum: vec![0.0; width * span], cnt: vec![0; width * span], done: 1 }
+    }
+
+    /// Computes rows up to `t` (each from the one below it: one addition on the
+    /// loop-carried chain per cell).
+    fn extend_to(&mut self, g: &Grid, t: usize) {
+        let (w, cols) = (self.width, g.cols());
+        while self.done <= t {
+            let (below, here) = (((self.done - 1) % self.span) * w, (self.done % self.span) * w);
+            let heights = &g.heights()[(self.done - 1) * cols..self.done * cols];
+            let (mut run_sum, mut run_cnt) = (0.0, 0u32);
+            self.sum[here] = 0.0;
+            self.cnt[here] = 0;
+            for (c, &z) in heights.iter().enumerate() {
+                let (zs, zc) = if z.is_nan() { (0.0, 0) } else { (z, 1) };
+                run_sum += zs;
+                run_cnt += zc;
+                self.sum[here + c + 1] = self.sum[below + c + 1] + run_sum;
+                self.cnt[here + c + 1] = self.cnt[below + c + 1] + run_cnt;
+            }
+            self.done += 1;
+        }
+    }
+
+    /// Row `t` (computed, and not yet overwritten: within `span` of the last).
+    fn row(&self, t: usize) -> (&[f64], &[u32]) {
+        debug_assert!(t < self.done && t + self.span >= self.done, "row {t} of {}", self.done);
+        let at = (t % self.span) * self.width;
+        (&self.sum[at..at + self.width], &self.cnt[at..at + self.width])
+    }
 }
 
 /// Raises `values` to the smallest surface whose slope between 8-neighbours is at
