@@ -1061,6 +1061,40 @@ components:
           type: number
           format: double
           description: North edge.
+    CoarseToFine:
+      type: object
+      description: How a `hybrid` track was planned coarse to fine (README "Large terrains").
+      required:
+      - factor
+      - corridor_cells
+      - widenings
+      properties:
+        factor:
+          type: integer
+          format: int64
+          description: Coarse cells are `factor` x `factor` terrain cells.
+          minimum: 0
+        corridor_cells:
+          type: integer
+          format: int64
+          description: |-
+            Terrain cells of the last corridor searched (all of them when the search
+            took the whole terrain).
+          minimum: 0
+        margin_cells:
+          type: integer
+          format: int64
+          description: |-
+            The last corridor's margin around the coarse track, terrain cells; absent
+            when the search took the whole terrain.
+          minimum: 0
+        widenings:
+          type: integer
+          format: int64
+          description: |-
+            Times the corridor was widened because the track came within a cell of
+            its edge.
+          minimum: 0
     Code:
       type: string
       description: A stable machine error code (serialised snake_case in `code`).
@@ -1728,6 +1762,19 @@ components:
           description: Scout limit, 1 to 1e6; default food sources x waypoints.
           maximum: 1000000
           minimum: 1
+        coarsening:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: |-
+            Coarse-to-fine factor of `hybrid`, 1 to 32: 1 plans at full resolution (the
+            method exactly); `k` plans on `k` x `k`-cell blocks first, then searches the
+            exact optimum at full resolution in a corridor around that track (README
+            "Large terrains"). Default: 1 on terrains up to 8 M cells, else the smallest
+            `k` that brings the terrain to 8 M cells or fewer.
+          maximum: 32
+          minimum: 1
     Point:
       oneOf:
       - $ref: '#/components/schemas/Xy'
@@ -2386,6 +2433,9 @@ components:
           format: int64
           description: Grid nodes the searches expanded.
           minimum: 0
+        coarse_to_fine:
+          $ref: '#/components/schemas/CoarseToFine'
+          description: What the coarse-to-fine search did (only when `hybrid` planned coarse to fine).
         timings_ms:
           type: object
           description: Wall-clock time per stage, milliseconds (only when asked for).

@@ -38,6 +38,8 @@ pub const WAYPOINTS: [usize; 2] = [1, 1000];
 pub const RUNS: [usize; 2] = [1, 10_000];
 /// Range of `planner.abc_limit`.
 pub const ABC_LIMIT: [usize; 2] = [1, 1_000_000];
+/// `planner.coarsening`.
+pub const COARSENING: [usize; 2] = [1, super::coarse::MAX_FACTOR];
 /// Longest id of a UAV, threat or zone.
 pub const ID_MAX_LEN: usize = 64;
 /// The id pattern, as in the OpenAPI schema: it becomes a path segment of

@@ -140,6 +140,12 @@ pub struct PlannerParams {
     /// Failed trials before a scout replaces a food source; default
     /// `food sources * waypoints` (Karaboga's rule `SN * D`).
     pub abc_limit: Option<usize>,
+    /// Coarse-to-fine factor of `hybrid` ([`super::coarse`]): 1 plans at full
+    /// resolution (the method exactly), `k` in [2, 32] plans on `k` x `k`-cell
+    /// blocks first; unset, 1 on grids up to 8 M cells and the smallest `k` that
+    /// brings the grid to 8 M cells or fewer above that.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coarsening: Option<usize>,
 }
 
 impl Default for PlannerParams {
@@ -152,6 +158,7 @@ impl Default for PlannerParams {
             runs: 10,
             seed: 1,
             abc_limit: None,
+            coarsening: None,
         }
     }
 }

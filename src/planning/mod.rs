@@ -10,6 +10,7 @@
 
 pub mod abc;
 pub mod bounds;
+pub mod coarse;
 pub mod constraints;
 pub mod control;
 pub mod coordination;

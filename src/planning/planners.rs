@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use super::abc::AbcError;
+use super::coarse::{self, CoarseToFine};
 use super::control::{Canceled, RunControl};
 use super::hybrid::{HybridParams, RunStats, WaypointFrame, abc_waypoints, optimal_search, refine};
 use super::mission::{Algorithm, PlannerParams};
@@ -12,7 +13,7 @@ use super::space::PlanningSpace;
 use crate::terrain::grid::Point2;
 
 /// What a planner found for one UAV.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct UavPlan {
     /// Cell path, start cell first.
     pub cells: Vec<usize>,
@@ -26,6 +27,8 @@ pub struct UavPlan {
     pub expanded: usize,
     /// Stage timings, ms.
     pub timings_ms: BTreeMap<&'static str, f64>,
+    /// What coarse to fine did (hybrid on large grids).
+    pub coarse: Option<CoarseToFine>,
 }
 
 /// Why a UAV has no track.
@@ -83,14 +86,7 @@ pub fn plan_uav(
     tick: &(dyn Fn() + Sync),
 ) -> Result<UavPlan, PlannerFailure> {
     let t0 = Instant::now();
-    let mut plan = UavPlan {
-        cells: Vec::new(),
-        waypoints: Vec::new(),
-        convergence: Vec::new(),
-        stats: None,
-        expanded: 0,
-        timings_ms: BTreeMap::new(),
-    };
+    let mut plan = UavPlan::default();
     match params.algorithm {
         Algorithm::Astar => {
             let goal_c = space.surface.center(goal);
@@ -112,34 +108,96 @@ pub fn plan_uav(
             plan.timings_ms.insert("search", ms(t0));
         }
         Algorithm::Hybrid => {
-            let g = &space.surface.fused;
-            let lo = g.cell_center(0, 0);
-            let hi = g.cell_center(g.cols() - 1, g.rows() - 1);
-            let frame = WaypointFrame::new(start_p, goal_p, params.waypoints, lo, hi);
-            let hp = HybridParams {
-                population: params.population,
-                iterations: params.iterations,
-                waypoints: params.waypoints,
-                runs: params.runs,
-                limit: params.abc_limit,
-                seed: params.seed,
-                stream,
-            };
-            let (run, stats) = abc_waypoints(space, &frame, &hp, ctl, tick)?;
-            plan.timings_ms.insert("abc", ms(t0));
-            let t1 = Instant::now();
-            plan.waypoints = frame.waypoints(&run.best);
-            let mut anchors = vec![start];
-            anchors.extend(plan.waypoints.iter().map(|w| {
-                let (c, r) = g.cell_of(*w);
-                g.index(c, r)
-            }));
-            anchors.push(goal);
-            plan.cells = refine(space, &anchors, ctl)?.ok_or(PlannerFailure::Unreachable)?;
-            plan.timings_ms.insert("refine", ms(t1));
-            plan.convergence = run.convergence;
-            plan.stats = Some(stats);
+            let factor = coarse::factor_for(params.coarsening, space.surface.cols() * space.surface.rows());
+            match coarse_to_fine(space, (start, start_p), (goal, goal_p), params, factor, stream, ctl, tick)? {
+                Some(p) => plan = p,
+                None => hybrid(space, (start, start_p), (goal, goal_p), params, stream, ctl, tick, &mut plan)?,
+            }
         }
     }
     Ok(plan)
+}
+
+/// The method (SPEC 5): ABC waypoints, then A* legs on the full cost, into `plan`.
+#[allow(clippy::too_many_arguments)]
+fn hybrid(
+    space: &PlanningSpace,
+    (start, start_p): (usize, Point2),
+    (goal, goal_p): (usize, Point2),
+    params: &PlannerParams,
+    stream: u64,
+    ctl: &RunControl,
+    tick: &(dyn Fn() + Sync),
+    plan: &mut UavPlan,
+) -> Result<(), PlannerFailure> {
+    let t0 = Instant::now();
+    let g = &space.surface.fused;
+    let lo = g.cell_center(0, 0);
+    let hi = g.cell_center(g.cols() - 1, g.rows() - 1);
+    let frame = WaypointFrame::new(start_p, goal_p, params.waypoints, lo, hi);
+    let hp = HybridParams {
+        population: params.population,
+        iterations: params.iterations,
+        waypoints: params.waypoints,
+        runs: params.runs,
+        limit: params.abc_limit,
+        seed: params.seed,
+        stream,
+    };
+    let (run, stats) = abc_waypoints(space, &frame, &hp, ctl, tick)?;
+    plan.timings_ms.insert("abc", ms(t0));
+    let t1 = Instant::now();
+    plan.waypoints = frame.waypoints(&run.best);
+    let mut anchors = vec![start];
+    anchors.extend(plan.waypoints.iter().map(|w| {
+        let (c, r) = g.cell_of(*w);
+        g.index(c, r)
+    }));
+    anchors.push(goal);
+    plan.cells = refine(space, &anchors, ctl)?.ok_or(PlannerFailure::Unreachable)?;
+    plan.timings_ms.insert("refine", ms(t1));
+    plan.convergence = run.convergence;
+    plan.stats = Some(stats);
+    Ok(())
+}
+
+/// The method on the surface max-pooled by `factor`, then the fine track in a
+/// corridor around it ([`coarse`]). `None` when `factor` is 1, or when the coarse
+/// grid has no track (its blocks are more often impassable than the fine cells):
+/// then the method runs at full resolution.
+#[allow(clippy::too_many_arguments)]
+fn coarse_to_fine(
+    space: &PlanningSpace,
+    (start, start_p): (usize, Point2),
+    (goal, goal_p): (usize, Point2),
+    params: &PlannerParams,
+    factor: usize,
+    stream: u64,
+    ctl: &RunControl,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Option<UavPlan>, PlannerFailure> {
+    if factor <= 1 {
+        return Ok(None);
+    }
+    let t0 = Instant::now();
+    let Ok(coarse) = coarse::coarse_space(space, factor) else { return Ok(None) };
+    let cg = &coarse.surface.fused;
+    let cell = |p: Point2| {
+        let (c, r) = cg.cell_of(p);
+        cg.index(c, r)
+    };
+    let mut plan = UavPlan::default();
+    plan.timings_ms.insert("coarsen", ms(t0));
+    match hybrid(&coarse, (cell(start_p), start_p), (cell(goal_p), goal_p), params, stream, ctl, tick, &mut plan) {
+        Ok(()) => {}
+        Err(PlannerFailure::Unreachable) => return Ok(None),
+        Err(e) => return Err(e),
+    }
+    let t1 = Instant::now();
+    let found = coarse::refine_in_corridor(space, (start, goal), (&plan.cells, cg.cols()), factor, ctl)?;
+    let (cells, report) = found.ok_or(PlannerFailure::Unreachable)?;
+    plan.timings_ms.insert("corridor", ms(t1));
+    plan.cells = cells;
+    plan.coarse = Some(report);
+    Ok(Some(plan))
 }

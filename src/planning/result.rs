@@ -166,6 +166,10 @@ pub struct Track {
     pub stats: Option<RunStats>,
     /// Grid nodes the searches expanded.
     pub expanded_nodes: usize,
+    /// What the coarse-to-fine search did, when the hybrid planned coarse to fine
+    /// (README "Large terrains").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coarse_to_fine: Option<super::coarse::CoarseToFine>,
     /// Wall-clock time per stage, milliseconds (only when asked for: it is the one
     /// part of a result that differs between identical runs).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]

@@ -166,6 +166,7 @@ pub fn build_track(
         convergence: plan.convergence,
         stats: plan.stats,
         expanded_nodes: plan.expanded,
+        coarse_to_fine: plan.coarse,
         timings_ms,
     })
 }

@@ -113,6 +113,9 @@ fn validate_settings<P>(m: &Mission<P>) -> Check {
     if let Some(l) = p.abc_limit {
         count_in("planner.abc_limit", l, b::ABC_LIMIT)?;
     }
+    if let Some(k) = p.coarsening {
+        count_in("planner.coarsening", k, b::COARSENING)?;
+    }
     in_range("cost.threat_weight", m.cost.threat_weight, [0.0, 1.0])?;
     let c = &m.constraints;
     in_range("constraints.clearance_m", c.clearance_m, [0.0, 1e5])?;

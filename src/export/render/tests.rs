@@ -83,6 +83,7 @@ fn track(uav_id: &str, points: Vec<TrackPoint>, route: Vec<RoutePoint>, holding:
         convergence: Vec::new(),
         stats: None,
         expanded_nodes: 0,
+        coarse_to_fine: None,
         timings_ms: BTreeMap::new(),
     }
 }

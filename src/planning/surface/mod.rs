@@ -6,7 +6,7 @@ pub use shaping::{base_surface, limit_slope, smooth_terrain};
 
 use super::control::{Canceled, RunControl};
 use super::mission::NoFlyZone;
-use crate::terrain::grid::{Grid, Point2, bilinear};
+use crate::terrain::grid::{Grid, GridError, Point2, bilinear};
 
 /// The eight moves, counter-clockwise from east: `(dcol, drow)`. Move `d + 4` is the
 /// reverse of move `d`.
@@ -100,6 +100,43 @@ impl Surface {
         }
         s.any_impassable = s.passable.iter().any(|p| !p);
         Ok(s)
+    }
+
+    /// This surface max-pooled over blocks of `factor` x `factor` cells (the last
+    /// blocks of a row or column partial), on a grid of cells `factor` times larger
+    /// from the same origin: each coarse height is the highest surface height of
+    /// its block, each coarse cell passable only when its whole block is, and the
+    /// fused terrain max-pooled likewise (no-data only where the whole block is).
+    /// O(cells).
+    ///
+    /// # Errors
+    /// [`GridError`] for a factor of 0 (or a grid the coarse cell size makes invalid).
+    pub fn max_pooled(&self, factor: usize) -> Result<Surface, GridError> {
+        let g = &self.fused;
+        if factor == 0 {
+            return Err(GridError::Empty { cols: 0, rows: 0 });
+        }
+        let (cols, rows) = (g.cols().div_ceil(factor), g.rows().div_ceil(factor));
+        let mut heights = vec![f64::NAN; cols * rows];
+        let mut values = vec![f64::NEG_INFINITY; cols * rows];
+        let mut passable = vec![true; cols * rows];
+        for r in 0..g.rows() {
+            let (row, out_row) = (r * g.cols(), (r / factor) * cols);
+            for c in 0..g.cols() {
+                let (i, o) = (row + c, out_row + c / factor);
+                heights[o] = heights[o].max(g.heights()[i]);
+                values[o] = values[o].max(self.values[i]);
+                passable[o] &= self.passable[i];
+            }
+        }
+        let (dx, dy) = (g.dx() * factor as f64, g.dy() * factor as f64);
+        let fused = Grid::new(cols, rows, dx, dy, g.origin(), heights)?;
+        let any_impassable = passable.iter().any(|p| !p);
+        let move_lengths = MOVES.map(|(dc, dr)| {
+            let (dx, dy) = (dx * dc as f64, dy * dr as f64);
+            (dx * dx + dy * dy).sqrt()
+        });
+        Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope: self.slope })
     }
 
     /// Surface height at every cell centre, row-major (row 0 south).

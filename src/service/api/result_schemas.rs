@@ -153,9 +153,30 @@ pub struct TrackDoc {
     stats: Option<serde_json::Value>,
     /// Grid nodes the searches expanded.
     expanded_nodes: u64,
+    /// What the coarse-to-fine search did (only when `hybrid` planned coarse to fine).
+    #[schema(required = false, nullable = false)]
+    coarse_to_fine: Option<CoarseToFineDoc>,
     /// Wall-clock time per stage, milliseconds (only when asked for).
     #[schema(required = false)]
     timings_ms: BTreeMap<String, f64>,
+}
+
+/// How a `hybrid` track was planned coarse to fine (README "Large terrains").
+#[derive(ToSchema)]
+#[schema(as = CoarseToFine)]
+pub struct CoarseToFineDoc {
+    /// Coarse cells are `factor` x `factor` terrain cells.
+    factor: u64,
+    /// Terrain cells of the last corridor searched (all of them when the search
+    /// took the whole terrain).
+    corridor_cells: u64,
+    /// The last corridor's margin around the coarse track, terrain cells; absent
+    /// when the search took the whole terrain.
+    #[schema(required = false, nullable = false)]
+    margin_cells: Option<u64>,
+    /// Times the corridor was widened because the track came within a cell of
+    /// its edge.
+    widenings: u64,
 }
 
 /// Facts about the surface the tracks were planned on.

@@ -223,6 +223,13 @@ pub struct PlannerDoc {
     /// Scout limit, 1 to 1e6; default food sources x waypoints.
     #[schema(minimum = 1, maximum = 1000000)]
     abc_limit: Option<u64>,
+    /// Coarse-to-fine factor of `hybrid`, 1 to 32: 1 plans at full resolution (the
+    /// method exactly); `k` plans on `k` x `k`-cell blocks first, then searches the
+    /// exact optimum at full resolution in a corridor around that track (README
+    /// "Large terrains"). Default: 1 on terrains up to 8 M cells, else the smallest
+    /// `k` that brings the terrain to 8 M cells or fewer.
+    #[schema(minimum = 1, maximum = 32)]
+    coarsening: Option<u64>,
 }
 
 /// Cost weights.
