@@ -123,7 +123,7 @@ pub struct PlanArgs {
     #[command(flatten)]
     pub output: JsonOutput,
     /// Largest terrain accepted, in cells.
-    #[arg(long, default_value_t = 25_000_000)]
+    #[arg(long, default_value_t = crate::terrain::DEFAULT_MAX_CELLS)]
     pub max_cells: u64,
 }
 

@@ -294,7 +294,7 @@ fn a_huge_declared_size_is_refused_before_allocating() {
     for (what, bytes) in huge_headers() {
         match grid_err(read(&bytes)) {
             GridError::TooManyCells { cells, limit } => {
-                assert!(cells > limit && limit == 25_000_000, "{what}: {cells} {limit}")
+                assert!(cells > limit && limit == uav_planner::terrain::DEFAULT_MAX_CELLS, "{what}: {cells} {limit}")
             }
             e => panic!("{what}: {e}"),
         }

@@ -7,6 +7,8 @@ use std::time::Duration;
 
 use clap::Args;
 
+use crate::terrain::DEFAULT_MAX_CELLS;
+
 /// Arguments of `serve` (also the default without a subcommand).
 #[derive(Debug, Clone, Args)]
 pub struct ServeArgs {
@@ -101,18 +103,25 @@ impl DemoPosition {
     }
 }
 
+/// Default `--max-upload-bytes`: 1 GiB, a float32 GeoTIFF of [`DEFAULT_MAX_CELLS`]
+/// cells (480 MB) or a float64 one of 100 M (800 MB).
+pub const DEFAULT_MAX_UPLOAD_BYTES: u64 = 1 << 30;
+/// Default `--max-decode-bytes`: 3 GiB, one float64 GeoTIFF of 100 M cells
+/// (its 800 MB body plus 16 bytes a cell), or two float32 ones of 60 M cells.
+pub const DEFAULT_MAX_DECODE_BYTES: u64 = 3 << 30;
+
 /// Input limits; each is named in the 413/422 problem when it is hit.
 #[derive(Debug, Clone, Args)]
 pub struct Limits {
     /// Largest terrain upload, bytes.
-    #[arg(long, env = "UAV_MAX_UPLOAD_BYTES", default_value_t = 256 * 1024 * 1024)]
+    #[arg(long, env = "UAV_MAX_UPLOAD_BYTES", default_value_t = DEFAULT_MAX_UPLOAD_BYTES)]
     pub max_upload_bytes: u64,
     /// Largest terrain, cells (uploaded or synthetic).
-    #[arg(long, env = "UAV_MAX_TERRAIN_CELLS", default_value_t = 25_000_000)]
+    #[arg(long, env = "UAV_MAX_TERRAIN_CELLS", default_value_t = DEFAULT_MAX_CELLS)]
     pub max_terrain_cells: u64,
     /// Memory, bytes, that terrain uploads being decoded may hold at once (each
     /// reserves its body plus its decoded grid; beyond it uploads get 503).
-    #[arg(long, env = "UAV_MAX_DECODE_BYTES", default_value_t = 1024 * 1024 * 1024)]
+    #[arg(long, env = "UAV_MAX_DECODE_BYTES", default_value_t = DEFAULT_MAX_DECODE_BYTES)]
     pub max_decode_bytes: u64,
     /// Largest JSON request body, bytes.
     #[arg(long, env = "UAV_MAX_JSON_BYTES", default_value_t = 1024 * 1024)]
@@ -177,9 +186,9 @@ impl Timeouts {
 impl Default for Limits {
     fn default() -> Self {
         Limits {
-            max_upload_bytes: 256 * 1024 * 1024,
-            max_terrain_cells: 25_000_000,
-            max_decode_bytes: 1024 * 1024 * 1024,
+            max_upload_bytes: DEFAULT_MAX_UPLOAD_BYTES,
+            max_terrain_cells: DEFAULT_MAX_CELLS,
+            max_decode_bytes: DEFAULT_MAX_DECODE_BYTES,
             max_json_bytes: 1024 * 1024,
             max_uavs: 64,
             max_population: 1000,

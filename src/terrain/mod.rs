@@ -14,6 +14,8 @@ pub mod grid;
 pub mod peaks;
 pub mod synthetic;
 
-pub use formats::{FormatError, ReadLimits, TerrainFormat, decode_footprint, detect_format, read_terrain};
+pub use formats::{
+    DEFAULT_MAX_CELLS, FormatError, ReadLimits, TerrainFormat, decode_footprint, detect_format, read_terrain,
+};
 pub use geo::vincenty_distance_m;
 pub use grid::{CellGeometryError, GeodeticAnchor, Georef, Grid, GridError, Point2, Projection, Xy};

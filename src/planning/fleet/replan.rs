@@ -206,13 +206,13 @@ mod tests {
         PlanningSpace::new(Surface::build(grid, &params, &[]), ThreatField::new(&[], 30.0), 0.5)
     }
 
-    /// An L-shaped track east then north at 30 m/s whose route is its two ends only,
-    /// so its route chord (the diagonal) is far from its points at the corner.
-    fn ell() -> Flights {
+    /// An L-shaped track east then north at `speed` whose route is its two ends
+    /// only, so its route chord (the diagonal) is far from its points at the corner.
+    fn ell(speed: f64) -> Flights {
         let mut pts = line(300.0, 2700.0, 300.0, 200.0, 30.0);
         pts.extend(line(300.0, 2700.0, 0.0, 200.0, 30.0).into_iter().skip(1).map(|(y, _, z)| (2700.0, y, z)));
         let last = pts.len() - 1;
-        Flights::of(&track(&pts, &[0, last], 30.0, 0.0))
+        Flights::of(&track(&pts, &[0, last], speed, 0.0))
     }
 
     /// The least horizontal distance from `q` to either flight of `o` at 0.01 s steps over `span`.
@@ -238,11 +238,20 @@ mod tests {
     /// within `horizontal_m` lies in a blocked cell) of the other UAV's points or
     /// route chords over the conflicting stretch padded by a sample step, and no
     /// cell farther than `horizontal_m + margin` from them.
+    /// At 30 m/s (a sample step's padding within the margin) and at 150 m/s (the
+    /// padding 150 m, beyond it).
     #[test]
     fn the_discs_block_the_band_around_both_flights_over_the_padded_stretch_and_nothing_else() {
+        for speed in [30.0, 150.0] {
+            discs_block_the_band(speed);
+        }
+    }
+
+    fn discs_block_the_band(speed: f64) {
         let space = flat(110);
-        let o = ell();
-        let (horizontal, when) = (300.0, (60.0, 110.0));
+        let o = ell(speed);
+        let duration = 4800.0 / speed;
+        let (horizontal, when) = (300.0, (0.375 * duration, 0.6875 * duration));
         let margin = margin_m(&space, horizontal);
         let discs = obstacle_discs(&o, when, horizontal, margin);
         let blocked = space.surface.with_no_fly(&discs, &RunControl::unattended()).unwrap();
@@ -256,10 +265,10 @@ mod tests {
                 let is_blocked = !blocked.is_passable(g.index(col, row));
                 if d <= horizontal + half_diagonal {
                     inside += 1;
-                    assert!(is_blocked, "cell ({col}, {row}) {d:.1} m from the path is not blocked");
+                    assert!(is_blocked, "{speed} m/s: cell ({col}, {row}) {d:.1} m from the path is not blocked");
                 } else if d > horizontal + margin + 0.5 {
                     outside += 1;
-                    assert!(!is_blocked, "cell ({col}, {row}) {d:.1} m from the path is blocked");
+                    assert!(!is_blocked, "{speed} m/s: cell ({col}, {row}) {d:.1} m from the path is blocked");
                 }
             }
         }

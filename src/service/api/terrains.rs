@@ -16,7 +16,7 @@ use crate::service::budget::DecodeReservation;
 use crate::service::error::{ApiError, Code, Problem};
 use crate::service::state::AppState;
 use crate::service::store::TerrainRecord;
-use crate::service::store::files::{AnchorPoint, AnchorRequest, Position, TerrainError};
+use crate::service::store::files::{AnchorPoint, AnchorRequest, Position, TerrainError, map_file};
 use crate::terrain::crs::{CrsError, TerrainCrs};
 use crate::terrain::formats::{ReadLimits, decode_footprint};
 use crate::terrain::synthetic::{SyntheticSpec, generate_footprint, validate_spec};
@@ -242,19 +242,16 @@ async fn receive_and_register(
     stream_to_file(body, temp, limit).await?;
     let max = state.cfg.limits.max_terrain_cells;
     let path = temp.to_path_buf();
-    let (bytes, footprint) = state
+    let footprint = state
         .blocking(move |_| {
-            let bytes = std::fs::read(&path).map_err(ApiError::internal)?;
-            let footprint = bytes.len() as u64 + decode_footprint(&bytes, &ReadLimits { max_cells: max });
-            Ok::<_, ApiError>((bytes, footprint))
+            let bytes = map_file(&path).map_err(ApiError::internal)?;
+            Ok::<_, ApiError>(bytes.len() as u64 + decode_footprint(&bytes, &ReadLimits { max_cells: max }))
         })
         .await?;
     state.decode_budget.reserve(held, footprint, Code::LimitExceeded).await?;
     let path = temp.to_path_buf();
     state
-        .blocking(move |s| {
-            s.files.register_upload(s.store.as_ref(), &path, bytes, name, position, max).map_err(terrain_error)
-        })
+        .blocking(move |s| s.files.register_upload(s.store.as_ref(), &path, name, position, max).map_err(terrain_error))
         .await
 }
 

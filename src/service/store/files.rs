@@ -10,6 +10,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
+use memmap2::Mmap;
 use sha2::{Digest, Sha256};
 
 use super::blobs::{BlobStore, is_digest, place_durably};
@@ -22,8 +23,11 @@ use crate::terrain::synthetic::{SyntheticSpec, generate};
 
 pub use super::placement::{AnchorPoint, AnchorRequest, Position};
 
-/// How many parsed grids stay in memory.
+/// How many parsed grids stay in memory at most.
 const CACHE_ENTRIES: usize = 8;
+/// How many bytes of heights the cached grids hold at most besides the newest
+/// (one 100 M-cell grid is 800 MB: eight of them would be 6.4 GB).
+const CACHE_BYTES: usize = 1 << 31;
 
 /// Why a terrain could not be registered or loaded.
 #[derive(Debug, thiserror::Error)]
@@ -83,6 +87,22 @@ fn sweep_temp_files(dir: &Path) -> std::io::Result<usize> {
         }
     }
     Ok(removed)
+}
+
+/// A stored or uploaded terrain file mapped into memory: parsed and hashed without
+/// a heap copy of its bytes (a 100 M-cell float32 GeoTIFF is 400 MB), the pages
+/// read from the page cache as the parser reaches them.
+///
+/// # Errors
+/// When the file cannot be opened or mapped.
+pub fn map_file(path: &Path) -> std::io::Result<Mmap> {
+    let file = std::fs::File::open(path)?;
+    // SAFETY: the files mapped are this service's own: an upload's temporary file
+    // (written completely before it is mapped, and renamed, never rewritten, after)
+    // and the files stored by digest, which are written once under a temporary
+    // name, renamed into place and never modified; they are removed only when no
+    // row uses them, and a removed file stays mapped until the map is dropped.
+    unsafe { Mmap::map(&file) }
 }
 
 fn sha256_hex(bytes: &[u8]) -> String {
@@ -180,7 +200,7 @@ impl TerrainFiles {
         self.dir.join(format!(".{}{TEMP_SUFFIX}", uuid::Uuid::new_v4().simple()))
     }
 
-    /// Parses an upload (`bytes`, the contents of the temporary file `temp`), stores
+    /// Parses an upload (the temporary file `temp`, memory-mapped), stores
     /// the bytes under their digest and inserts its row under a new id. On any
     /// failure the temporary file and anything written are deleted.
     ///
@@ -190,12 +210,13 @@ impl TerrainFiles {
         &self,
         store: &dyn TerrainStore,
         temp: &Path,
-        bytes: Vec<u8>,
         name: Option<String>,
         position: Position,
         max_cells: u64,
     ) -> Result<TerrainRecord, TerrainError> {
-        let outcome = self.register_upload_inner(store, temp, bytes, name, position, max_cells);
+        let outcome = map_file(temp)
+            .map_err(|e| TerrainError::Store(e.into()))
+            .and_then(|bytes| self.register_upload_inner(store, temp, bytes, name, position, max_cells));
         let _ = std::fs::remove_file(temp);
         outcome
     }
@@ -204,7 +225,7 @@ impl TerrainFiles {
         &self,
         store: &dyn TerrainStore,
         temp: &Path,
-        bytes: Vec<u8>,
+        bytes: Mmap,
         name: Option<String>,
         position: Position,
         max_cells: u64,
@@ -272,19 +293,25 @@ impl TerrainFiles {
         Ok(rec.clone())
     }
 
+    /// Caches a grid, dropping others (any) while there are [`CACHE_ENTRIES`] or
+    /// they and it hold more than [`CACHE_BYTES`] of heights.
     fn remember(&self, key: String, grid: Arc<Grid>) {
         let mut cache = self.cache.lock().unwrap_or_else(|p| p.into_inner());
-        if cache.len() >= CACHE_ENTRIES
-            && let Some(k) = cache.keys().next().cloned()
-        {
-            cache.remove(&k);
+        cache.remove(&key);
+        let bytes = |g: &Grid| g.len() * std::mem::size_of::<f64>();
+        let mut held: usize = cache.values().map(|g| bytes(g)).sum::<usize>() + bytes(&grid);
+        while cache.len() >= CACHE_ENTRIES || (held > CACHE_BYTES && !cache.is_empty()) {
+            let Some(k) = cache.keys().next().cloned() else { break };
+            if let Some(g) = cache.remove(&k) {
+                held -= bytes(&g);
+            }
         }
         cache.insert(key, grid);
     }
 
     /// The bytes of a stored terrain: the local copy, fetched from the blob store
     /// first when this replica has none.
-    fn bytes_of(&self, rec: &TerrainRecord) -> Result<Vec<u8>, StoreError> {
+    fn bytes_of(&self, rec: &TerrainRecord) -> Result<Mmap, StoreError> {
         let local = self.dir.join(&rec.file);
         if !local.is_file() && is_digest(&rec.sha256) {
             let temp = self.temp_path();
@@ -294,7 +321,7 @@ impl TerrainFiles {
             }
             fetched?;
         }
-        Ok(std::fs::read(local)?)
+        Ok(map_file(&local)?)
     }
 
     /// The parsed grid of a stored terrain (cached).
@@ -374,5 +401,50 @@ impl TerrainFiles {
             let _ = std::fs::remove_file(&temp);
         }
         written
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planning::Point2;
+    use crate::service::store::blobs::FsBlobs;
+
+    fn grid(cells: usize) -> Arc<Grid> {
+        Arc::new(Grid::new(cells, 1, 1.0, 1.0, Point2::new(0.0, 0.0), vec![0.0; cells]).unwrap())
+    }
+
+    #[test]
+    fn the_grid_cache_holds_its_bytes_or_its_entries_at_most_besides_the_newest() {
+        let dir = tempfile::tempdir().unwrap();
+        let blobs = Arc::new(FsBlobs::new(&TerrainFiles::dir_in(dir.path())));
+        let files = TerrainFiles::open(dir.path(), blobs).unwrap();
+        let held = || {
+            let cache = files.cache.lock().unwrap();
+            (cache.len(), cache.values().map(|g| g.len() * 8).sum::<usize>())
+        };
+        for k in 0..20 {
+            files.remember(format!("small {k}"), grid(10));
+        }
+        assert_eq!(held(), (CACHE_ENTRIES, CACHE_ENTRIES * 80));
+        // A grid of 3/4 of the bytes: the small ones stay.
+        let big = CACHE_BYTES / 8 * 3 / 4;
+        files.remember("big".into(), grid(big));
+        assert_eq!(held().0, CACHE_ENTRIES);
+        // A second one: together over the budget, so the first goes (and any small
+        // ones picked before it).
+        files.remember("bigger".into(), grid(big));
+        let (entries, bytes) = held();
+        assert!(
+            bytes <= CACHE_BYTES && bytes >= big * 8 && entries <= CACHE_ENTRIES,
+            "{entries} entries, {bytes} bytes"
+        );
+        assert!(files.cache.lock().unwrap().contains_key("bigger") && !files.cache.lock().unwrap().contains_key("big"));
+        // One larger than the whole budget is kept alone.
+        files.remember("huge".into(), grid(CACHE_BYTES / 8 + 1));
+        assert_eq!(held(), (1, CACHE_BYTES + 8));
+        // The same key again replaces itself.
+        files.remember("huge".into(), grid(5));
+        assert_eq!(held(), (1, 40));
     }
 }

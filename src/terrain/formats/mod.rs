@@ -103,13 +103,18 @@ impl fmt::Display for TerrainFormat {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ReadLimits {
     /// The largest number of cells (`cols * rows`) accepted; a file declaring more
-    /// is refused before anything is allocated. Default 25 000 000.
+    /// is refused before anything is allocated. Default [`DEFAULT_MAX_CELLS`].
     pub max_cells: u64,
 }
 
+/// The default largest terrain, cells: 120 M, room for a 10 km square at 1 m (100 M
+/// cells) or a 10,080-cell square (README "Large terrains": planned in under 10 s
+/// and 4 GiB on 2 cores).
+pub const DEFAULT_MAX_CELLS: u64 = 120_000_000;
+
 impl Default for ReadLimits {
     fn default() -> ReadLimits {
-        ReadLimits { max_cells: 25_000_000 }
+        ReadLimits { max_cells: DEFAULT_MAX_CELLS }
     }
 }
 
@@ -365,16 +370,19 @@ fn surfer_blank(v: f64) -> bool {
     v.is_nan() || (v.is_finite() && v >= SURFER_BLANK_MIN)
 }
 
-/// Rows in a file stored north first, flipped to the crate's south-first order.
-fn flip_rows(values: Vec<f64>, cols: usize) -> Vec<f64> {
+/// Rows in a file stored north first, flipped to the crate's south-first order,
+/// in place (no second full-size buffer).
+fn flip_rows(mut values: Vec<f64>, cols: usize) -> Vec<f64> {
     if cols == 0 {
         return values;
     }
-    let mut out = Vec::with_capacity(values.len());
-    for row in values.chunks(cols).rev() {
-        out.extend_from_slice(row);
+    let rows = values.len() / cols;
+    let (south, north) = values.split_at_mut(rows / 2 * cols);
+    let north = &mut north[(rows % 2) * cols..];
+    for (a, b) in south.chunks_exact_mut(cols).zip(north.chunks_exact_mut(cols).rev()) {
+        a.swap_with_slice(b);
     }
-    out
+    values
 }
 
 #[cfg(test)]
