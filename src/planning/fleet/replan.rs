@@ -257,6 +257,11 @@ mod tests {
         let blocked = space.surface.with_no_fly(&discs, &RunControl::unattended()).unwrap();
         let g = &blocked.fused;
         let padded = (when.0 - SAMPLE_STEP_S, when.1 + SAMPLE_STEP_S);
+        // Discs every margin / 2 along each flight, not every sample: the points fly
+        // speed * padded span, the route chord (the diagonal) 1 / sqrt(2) of that.
+        let flown = speed * (padded.1 - padded.0);
+        let most = (flown / (margin / 2.0)).ceil() * (1.0 + 0.5f64.sqrt()) + 4.0;
+        assert!(discs.len() as f64 <= most, "{speed} m/s: {} discs, at most {most:.0}", discs.len());
         let half_diagonal = g.dx().hypot(g.dy()) / 2.0;
         let (mut inside, mut outside) = (0, 0);
         for row in 0..g.rows() {
