@@ -257,9 +257,31 @@ async fn result_schemas_match_the_core() {
     assert!(undocumented.is_empty(), "result fields not in the schema: {undocumented:?}");
     // Fields this job cannot have: timings (not asked for), a holding pattern (one
     // UAV never holds), the turn radius of route[0] (the start is not a turn).
+    // ... nor coarse to fine (a terrain of 3,723 cells), checked below on one that is.
     let optional = |d: &str| {
-        d.ends_with("timings_ms") || d.starts_with("tracks[0].holding") || d == "tracks[0].route[0].turn_radius_m"
+        d.ends_with("timings_ms")
+            || d.starts_with("tracks[0].holding")
+            || d == "tracks[0].route[0].turn_radius_m"
+            || d.starts_with("tracks[0].coarse_to_fine")
     };
     let extra: Vec<&String> = documented.difference(&real).filter(|d| !optional(d)).collect();
     assert!(extra.is_empty(), "documented fields the result does not have: {extra:?}");
+    let grid =
+        uav_planner::terrain::synthetic::generate(&uav_planner::terrain::synthetic::paper_preset(), 1 << 30).unwrap();
+    let mut m: uav_planner::planning::Mission = serde_json::from_slice(
+        &std::fs::read(format!("{}/examples/paper-mission.json", env!("CARGO_MANIFEST_DIR"))).unwrap(),
+    )
+    .unwrap();
+    m.planner.coarsening = Some(3);
+    let ctl = uav_planner::planning::RunControl::unattended();
+    let r = uav_planner::planning::plan_mission(&grid, &m, &Default::default(), &ctl).unwrap();
+    let mut coarse = BTreeSet::new();
+    paths(&serde_json::json!({ "tracks": [serde_json::to_value(&r.tracks[0]).unwrap()] }), "", &mut coarse);
+    let coarse: BTreeSet<&String> = coarse.iter().filter(|p| p.starts_with("tracks[0].coarse_to_fine")).collect();
+    let documented: BTreeSet<&String> =
+        documented.iter().filter(|p| p.starts_with("tracks[0].coarse_to_fine")).collect();
+    assert!(coarse.len() >= 4, "{coarse:?}");
+    assert!(coarse.is_subset(&documented), "coarse_to_fine fields not in the schema: {coarse:?} vs {documented:?}");
+    let always: BTreeSet<&String> = documented.into_iter().filter(|d| !d.ends_with("margin_cells")).collect();
+    assert!(always.is_subset(&coarse), "documented coarse_to_fine fields missing: {always:?} vs {coarse:?}");
 }
