@@ -26,7 +26,6 @@ use super::hybrid::optimal_search;
 use super::search::{astar_grid, lattice_distance};
 use super::space::PlanningSpace;
 use super::surface::Surface;
-use crate::terrain::grid::GridError;
 
 /// Grids up to this many cells are planned at full resolution when the mission
 /// leaves `planner.coarsening` unset; larger ones are coarsened to at most this.
@@ -62,13 +61,15 @@ pub struct CoarseToFine {
 }
 
 /// The planning space over the surface max-pooled by `factor` (step 1 of the
-/// module doc), with the same threats and `beta`. O(cells).
+/// module doc), with the same threats and `beta`; `None` when the coarse grid is
+/// not a valid grid (never for a valid fine grid and a factor of at least 1).
+/// O(cells), polling `ctl` once per row.
 ///
 /// # Errors
-/// [`GridError`] when the coarse grid is not a valid grid (never for a valid fine
-/// grid and a factor of at least 1).
-pub fn coarse_space(space: &PlanningSpace, factor: usize) -> Result<PlanningSpace, GridError> {
-    Ok(PlanningSpace::new(space.surface.max_pooled(factor)?, space.threats.clone(), space.beta))
+/// [`Canceled`].
+pub fn coarse_space(space: &PlanningSpace, factor: usize, ctl: &RunControl) -> Result<Option<PlanningSpace>, Canceled> {
+    let pooled = space.surface.max_pooled(factor, ctl)?;
+    Ok(pooled.ok().map(|s| PlanningSpace::new(s, space.threats.clone(), space.beta)))
 }
 
 /// The fine cells allowed to the search: the blocks of the coarse cells within
@@ -251,7 +252,7 @@ mod tests {
         let fine = random_surface(23, 17, 5, &[zone]);
         let g = &fine.fused;
         for factor in [1, 2, 3, 5, 23, 40] {
-            let coarse = fine.max_pooled(factor).unwrap();
+            let coarse = fine.max_pooled(factor, &RunControl::unattended()).unwrap().unwrap();
             let cg = &coarse.fused;
             assert_eq!((cg.cols(), cg.rows()), (23usize.div_ceil(factor), 17usize.div_ceil(factor)));
             assert_eq!((cg.dx(), cg.dy(), cg.origin()), (30.0 * factor as f64, 20.0 * factor as f64, g.origin()));
@@ -270,7 +271,7 @@ mod tests {
             }
             assert_eq!(coarse.any_impassable(), coarse.passable().iter().any(|p| !p));
         }
-        assert!(fine.max_pooled(0).is_err());
+        assert!(fine.max_pooled(0, &RunControl::unattended()).unwrap().is_err());
     }
 
     /// Against the brute force: a fine cell is inside when its block is within

@@ -180,7 +180,7 @@ fn coarse_to_fine(
         return Ok(None);
     }
     let t0 = Instant::now();
-    let Ok(coarse) = coarse::coarse_space(space, factor) else { return Ok(None) };
+    let Some(coarse) = coarse::coarse_space(space, factor, ctl)? else { return Ok(None) };
     let cg = &coarse.surface.fused;
     let cell = |p: Point2| {
         let (c, r) = cg.cell_of(p);

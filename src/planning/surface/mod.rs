@@ -107,20 +107,22 @@ impl Surface {
     /// from the same origin: each coarse height is the highest surface height of
     /// its block, each coarse cell passable only when its whole block is, and the
     /// fused terrain max-pooled likewise (no-data only where the whole block is).
-    /// O(cells).
+    /// O(cells); polls `ctl` once per row.
     ///
     /// # Errors
-    /// [`GridError`] for a factor of 0 (or a grid the coarse cell size makes invalid).
-    pub fn max_pooled(&self, factor: usize) -> Result<Surface, GridError> {
+    /// `Ok(Err(_))`: [`GridError`] for a factor of 0 (or a grid the coarse cell size
+    /// makes invalid); `Err(Canceled)` when the flag is set.
+    pub fn max_pooled(&self, factor: usize, ctl: &RunControl) -> Result<Result<Surface, GridError>, Canceled> {
         let g = &self.fused;
         if factor == 0 {
-            return Err(GridError::Empty { cols: 0, rows: 0 });
+            return Ok(Err(GridError::Empty { cols: 0, rows: 0 }));
         }
         let (cols, rows) = (g.cols().div_ceil(factor), g.rows().div_ceil(factor));
         let mut heights = vec![f64::NAN; cols * rows];
         let mut values = vec![f64::NEG_INFINITY; cols * rows];
         let mut passable = vec![true; cols * rows];
         for r in 0..g.rows() {
+            ctl.checkpoint()?;
             let (row, out_row) = (r * g.cols(), (r / factor) * cols);
             for c in 0..g.cols() {
                 let (i, o) = (row + c, out_row + c / factor);
@@ -130,13 +132,16 @@ impl Surface {
             }
         }
         let (dx, dy) = (g.dx() * factor as f64, g.dy() * factor as f64);
-        let fused = Grid::new(cols, rows, dx, dy, g.origin(), heights)?;
+        let fused = match Grid::new(cols, rows, dx, dy, g.origin(), heights) {
+            Ok(fused) => fused,
+            Err(e) => return Ok(Err(e)),
+        };
         let any_impassable = passable.iter().any(|p| !p);
         let move_lengths = MOVES.map(|(dc, dr)| {
             let (dx, dy) = (dx * dc as f64, dy * dr as f64);
             (dx * dx + dy * dy).sqrt()
         });
-        Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope: self.slope })
+        Ok(Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope: self.slope }))
     }
 
     /// Surface height at every cell centre, row-major (row 0 south).
