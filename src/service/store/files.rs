@@ -415,6 +415,18 @@ mod tests {
     }
 
     #[test]
+    fn an_empty_file_maps_to_no_bytes_and_a_missing_one_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let empty = dir.path().join("empty");
+        std::fs::write(&empty, b"").unwrap();
+        assert!(map_file(&empty).unwrap().is_empty());
+        let some = dir.path().join("some");
+        std::fs::write(&some, b"ncols 1").unwrap();
+        assert_eq!(&map_file(&some).unwrap()[..], b"ncols 1");
+        assert!(map_file(&dir.path().join("missing")).is_err());
+    }
+
+    #[test]
     fn the_grid_cache_holds_its_bytes_or_its_entries_at_most_besides_the_newest() {
         let dir = tempfile::tempdir().unwrap();
         let blobs = Arc::new(FsBlobs::new(&TerrainFiles::dir_in(dir.path())));
