@@ -6,14 +6,14 @@
 //! the digest and the placement of the row. Everything here is blocking (call it
 //! from `spawn_blocking` or a worker thread).
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use memmap2::Mmap;
 use sha2::{Digest, Sha256};
 
 use super::blobs::{BlobStore, is_digest, place_durably};
+use super::grid_cache::GridCache;
 use super::placement::{anchor_grid, stored_crs};
 use super::{StoreError, TerrainRecord, TerrainStore, now_ms};
 use crate::planning::{Georef, Grid, GridError};
@@ -22,12 +22,6 @@ use crate::terrain::formats::{FormatError, ReadLimits, read_terrain_in};
 use crate::terrain::synthetic::{SyntheticSpec, generate};
 
 pub use super::placement::{AnchorPoint, AnchorRequest, Position};
-
-/// How many parsed grids stay in memory at most.
-const CACHE_ENTRIES: usize = 8;
-/// How many bytes of heights the cached grids hold at most besides the newest
-/// (one 100 M-cell grid is 800 MB: eight of them would be 6.4 GB).
-const CACHE_BYTES: usize = 1 << 31;
 
 /// Why a terrain could not be registered or loaded.
 #[derive(Debug, thiserror::Error)]
@@ -63,7 +57,7 @@ pub struct TerrainFiles {
     /// and the files of rows from before the bytes were content-addressed.
     dir: PathBuf,
     blobs: Arc<dyn BlobStore>,
-    cache: Mutex<HashMap<String, Arc<Grid>>>,
+    cache: GridCache,
 }
 
 /// How the name of a file being written into the terrain directory ends: such a
@@ -187,7 +181,7 @@ impl TerrainFiles {
         if removed > 0 {
             tracing::info!(removed, dir = %dir.display(), "removed temporary files left by an interrupted upload");
         }
-        Ok(TerrainFiles { dir, blobs, cache: Mutex::new(HashMap::new()) })
+        Ok(TerrainFiles { dir, blobs, cache: GridCache::default() })
     }
 
     /// The terrain directory under `data_dir` (the filesystem blob store's too).
@@ -289,24 +283,8 @@ impl TerrainFiles {
             self.release_unused(store, &rec.sha256);
             return Err(e.into());
         }
-        self.remember(cache_key(rec), Arc::new(grid));
+        self.cache.insert(cache_key(rec), Arc::new(grid));
         Ok(rec.clone())
-    }
-
-    /// Caches a grid, dropping others (any) while there are [`CACHE_ENTRIES`] or
-    /// they and it hold more than [`CACHE_BYTES`] of heights.
-    fn remember(&self, key: String, grid: Arc<Grid>) {
-        let mut cache = self.cache.lock().unwrap_or_else(|p| p.into_inner());
-        cache.remove(&key);
-        let bytes = |g: &Grid| g.len() * std::mem::size_of::<f64>();
-        let mut held: usize = cache.values().map(|g| bytes(g)).sum::<usize>() + bytes(&grid);
-        while cache.len() >= CACHE_ENTRIES || (held > CACHE_BYTES && !cache.is_empty()) {
-            let Some(k) = cache.keys().next().cloned() else { break };
-            if let Some(g) = cache.remove(&k) {
-                held -= bytes(&g);
-            }
-        }
-        cache.insert(key, grid);
     }
 
     /// The bytes of a stored terrain: the local copy, fetched from the blob store
@@ -330,8 +308,8 @@ impl TerrainFiles {
     /// When the bytes are gone or do not parse any more.
     pub fn load(&self, rec: &TerrainRecord) -> Result<Arc<Grid>, TerrainError> {
         let key = cache_key(rec);
-        if let Some(g) = self.cache.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
-            return Ok(g.clone());
+        if let Some(g) = self.cache.get(&key) {
+            return Ok(g);
         }
         let bytes = self.bytes_of(rec)?;
         let mut grid = if rec.format == "synthetic" {
@@ -348,14 +326,14 @@ impl TerrainFiles {
             grid.georef = Georef::anchored(a.planar(), a.lat_deg, a.lon_deg);
         }
         let grid = Arc::new(grid);
-        self.remember(key, grid.clone());
+        self.cache.insert(key, grid.clone());
         Ok(grid)
     }
 
     /// After a terrain's row is gone: drops its cached grid, and its bytes (the
     /// blob and the local copy) unless another terrain row has the same digest.
     pub fn forget(&self, store: &dyn TerrainStore, rec: &TerrainRecord) {
-        self.cache.lock().unwrap_or_else(|p| p.into_inner()).remove(&cache_key(rec));
+        self.cache.remove(&cache_key(rec));
         self.release_unused(store, &rec.sha256);
         if rec.file != rec.sha256 {
             // a row from before the bytes were content-addressed
@@ -407,12 +385,6 @@ impl TerrainFiles {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planning::Point2;
-    use crate::service::store::blobs::FsBlobs;
-
-    fn grid(cells: usize) -> Arc<Grid> {
-        Arc::new(Grid::new(cells, 1, 1.0, 1.0, Point2::new(0.0, 0.0), vec![0.0; cells]).unwrap())
-    }
 
     #[test]
     fn an_empty_file_maps_to_no_bytes_and_a_missing_one_is_an_error() {
@@ -424,39 +396,5 @@ mod tests {
         std::fs::write(&some, b"ncols 1").unwrap();
         assert_eq!(&map_file(&some).unwrap()[..], b"ncols 1");
         assert!(map_file(&dir.path().join("missing")).is_err());
-    }
-
-    #[test]
-    fn the_grid_cache_holds_its_bytes_or_its_entries_at_most_besides_the_newest() {
-        let dir = tempfile::tempdir().unwrap();
-        let blobs = Arc::new(FsBlobs::new(&TerrainFiles::dir_in(dir.path())));
-        let files = TerrainFiles::open(dir.path(), blobs).unwrap();
-        let held = || {
-            let cache = files.cache.lock().unwrap();
-            (cache.len(), cache.values().map(|g| g.len() * 8).sum::<usize>())
-        };
-        for k in 0..20 {
-            files.remember(format!("small {k}"), grid(10));
-        }
-        assert_eq!(held(), (CACHE_ENTRIES, CACHE_ENTRIES * 80));
-        // A grid of 3/4 of the bytes: the small ones stay.
-        let big = CACHE_BYTES / 8 * 3 / 4;
-        files.remember("big".into(), grid(big));
-        assert_eq!(held().0, CACHE_ENTRIES);
-        // A second one: together over the budget, so the first goes (and any small
-        // ones picked before it).
-        files.remember("bigger".into(), grid(big));
-        let (entries, bytes) = held();
-        assert!(
-            bytes <= CACHE_BYTES && bytes >= big * 8 && entries <= CACHE_ENTRIES,
-            "{entries} entries, {bytes} bytes"
-        );
-        assert!(files.cache.lock().unwrap().contains_key("bigger") && !files.cache.lock().unwrap().contains_key("big"));
-        // One larger than the whole budget is kept alone.
-        files.remember("huge".into(), grid(CACHE_BYTES / 8 + 1));
-        assert_eq!(held(), (1, CACHE_BYTES + 8));
-        // The same key again replaces itself.
-        files.remember("huge".into(), grid(5));
-        assert_eq!(held(), (1, 40));
     }
 }

@@ -21,6 +21,7 @@ pub mod blobs;
 pub mod contract;
 pub mod events;
 pub mod files;
+pub mod grid_cache;
 pub mod placement;
 pub mod postgres;
 pub mod sqlite;
