@@ -7,7 +7,7 @@
 use serde_json::json;
 use uav_planner::planning::mission::{Algorithm, Mission};
 use uav_planner::planning::result::PlanResult;
-use uav_planner::planning::{Grid, PlanOptions, RunControl, plan_mission};
+use uav_planner::planning::{Grid, Phase, PlanOptions, RunControl, plan_mission};
 use uav_planner::terrain::synthetic::{generate, rolling_preset};
 
 /// The bound the README states for coarse to fine against `optimal`.
@@ -101,7 +101,15 @@ fn a_passage_narrower_than_a_block_falls_back_to_full_resolution() {
         .map(|y| json!({ "center": { "x": 1800.0, "y": y }, "radius_m": 44.0 }))
         .collect();
     m.no_fly_zones = serde_json::from_value(json!(zones)).expect("zones");
-    let r = plan(&grid, &m);
+    // ABC runs on the coarse grid, then again at full resolution: the planning phase
+    // still reports within its band (0.05 to 0.9; coordinating comes after).
+    let reports = std::sync::Mutex::new(Vec::new());
+    let record = |p: uav_planner::planning::Progress| reports.lock().unwrap().push(p);
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let r = plan_mission(&grid, &m, &PlanOptions::default(), &RunControl::new(&never, &record)).expect("plan");
+    let reports = reports.into_inner().unwrap();
+    let planning: Vec<f64> = reports.iter().filter(|p| p.phase == Phase::Planning).map(|p| p.fraction).collect();
+    assert!(planning.len() > 8 && planning.iter().all(|f| (0.05..=0.9).contains(f)), "{planning:?}");
     let t = &r.tracks[0];
     assert_eq!(t.coarse_to_fine, None, "the coarse grid is walled off: full resolution");
     let crossing =

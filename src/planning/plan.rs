@@ -138,9 +138,10 @@ pub fn plan_mission(
     let units_per_uav = if p.algorithm == Algorithm::Hybrid { p.runs * p.iterations } else { 1 };
     let total_units = (units_per_uav * mission.uavs.len()).max(1) as f64;
     let done = AtomicUsize::new(0);
+    // Clamped: a coarse-to-fine plan that falls back to full resolution runs ABC twice.
     let tick = || {
         let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-        ctl.report(Phase::Planning, 0.05 + 0.85 * d as f64 / total_units);
+        ctl.report(Phase::Planning, 0.05 + 0.85 * (d as f64 / total_units).min(1.0));
     };
     ctl.report(Phase::Planning, 0.05);
     // Collect every outcome before looking for errors, so that the error reported
