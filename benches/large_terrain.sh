@@ -21,7 +21,7 @@ cargo build --release --bin uav-planner --example large_terrain
 bin=target/release/uav-planner
 echo "machine: $(nproc) cores, $(awk '/MemTotal/ {printf "%.0f GiB", $2 / 1048576}' /proc/meminfo), $(date -u +%FT%TZ)"
 
-# plan SIDE NAME: prints "wall_s|rss_gib|J_grid|J_flown|ok|how|state" of one run.
+# plan SIDE NAME: prints "wall_s|rss_gib|J_grid|J_flown|ok|how|state|window" of one run.
 plan() {
     local side=$1 name=$2
     /usr/bin/time -f '%e %M' -o "$out/time-$side-$name" \
@@ -36,7 +36,9 @@ flown = sum(t["cost"]["total"] for t in r["tracks"])
 ok = all(t["constraints"]["ok"] for t in r["tracks"])
 c2f = r["tracks"][0].get("coarse_to_fine")
 how = f"k = {c2f['factor']}, {c2f['widenings']} widenings" if c2f else "full resolution"
-print(wall, f"{int(rss_kb) / 1048576:.2f}", f"{grid:.0f}", f"{flown:.0f}", ok, how, r["coordination"]["state"], sep="|")
+w = r["surface"].get("window")
+window = f"window {w['cols']} x {w['rows']} cells, {w['attempts']} attempt(s)" if w else "whole terrain"
+print(wall, f"{int(rss_kb) / 1048576:.2f}", f"{grid:.0f}", f"{flown:.0f}", ok, how, r["coordination"]["state"], window, sep="|")
 EOF
 }
 
@@ -57,6 +59,18 @@ done
 last=${sides[-1]}
 IFS='|' read -r w rss g f ok how state < <(plan "$last" 3uav)
 echo "| $((last * last)) | hybrid, 3 UAVs | $w | $rss | $g (sum) | - | $f | $ok | $how; $state |"
+
+# A mission on a part of the terrain: cropped to it (the default above 8 M cells)
+# and on the whole terrain. The exact planner must find the same optimum both ways.
+for name in local-optimal-whole local-optimal local-whole local; do
+    IFS='|' read -r w rss g f ok how state window < <(plan "$last" "$name")
+    echo "| $((last * last)) | $name, 3 UAVs | $w | $rss | $g (sum) | - | $f | $ok | $window; $how; $state |"
+    case $name in
+        local-optimal-whole) exact_whole=$g ;;
+        local-optimal) python3 -c "import sys; sys.exit(0 if abs($g - $exact_whole) <= 1 + 1e-6 * $exact_whole else 1)" \
+            || { echo "cropping changed the optimum: $g against $exact_whole" >&2; exit 1; } ;;
+    esac
+done
 
 # The service: upload the largest file and plan it over HTTP.
 data=$(mktemp -d)

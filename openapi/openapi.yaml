@@ -1715,6 +1715,43 @@ components:
             format: double
           propertyNames:
             type: string
+    PlannedWindow:
+      type: object
+      description: The window of the terrain a cropped mission was planned on.
+      required:
+      - col
+      - row
+      - cols
+      - rows
+      - attempts
+      properties:
+        col:
+          type: integer
+          format: int64
+          description: First column of the terrain in the window.
+          minimum: 0
+        row:
+          type: integer
+          format: int64
+          description: First row (row 0 south).
+          minimum: 0
+        cols:
+          type: integer
+          format: int64
+          description: Columns.
+          minimum: 0
+        rows:
+          type: integer
+          format: int64
+          description: Rows.
+          minimum: 0
+        attempts:
+          type: integer
+          format: int64
+          description: |-
+            Windows planned on: more than 1 when the first did not hold every path
+            cheaper than the tracks found and was grown.
+          minimum: 1
     Planner:
       type: object
       description: |-
@@ -1775,6 +1812,14 @@ components:
             `k` that brings the terrain to 8 M cells or fewer.
           maximum: 32
           minimum: 1
+        crop_to_mission:
+          type:
+          - boolean
+          - 'null'
+          description: |-
+            Plan on the window of the terrain the mission can use, grown until it holds
+            every path cheaper than the tracks found (README "Large terrains"): `true`
+            always, `false` never. Default: on terrains above 8 M cells.
     Point:
       oneOf:
       - $ref: '#/components/schemas/Xy'
@@ -2032,6 +2077,13 @@ components:
           type: number
           format: double
           description: '`tan(max_climb)` used for the slope limit.'
+        window:
+          oneOf:
+          - $ref: '#/components/schemas/PlannedWindow'
+            description: |-
+              The window of the terrain the tracks were planned on, when the mission was
+              cropped (`planner.crop_to_mission`); the figures above are the window's.
+          - type: 'null'
     SyntheticBase:
       oneOf:
       - type: object

@@ -248,6 +248,7 @@ async fn result_schemas_match_the_core() {
     let mut documented = Vec::new();
     documented_fields(&defs["PlanResult"], defs, "", &mut documented);
     let documented: BTreeSet<String> = documented.into_iter().collect();
+    let real_documented = documented.clone();
     let described = |p: &str| p.is_empty() || documented.iter().any(|d| parent(d) == p);
     let mut real = BTreeSet::new();
     paths(&job["result"], "", &mut real);
@@ -257,9 +258,11 @@ async fn result_schemas_match_the_core() {
     assert!(undocumented.is_empty(), "result fields not in the schema: {undocumented:?}");
     // Fields this job cannot have: timings (not asked for), a holding pattern (one
     // UAV never holds), the turn radius of route[0] (the start is not a turn).
-    // ... nor coarse to fine (a terrain of 3,723 cells), checked below on one that is.
+    // ... nor coarse to fine or a crop (a terrain of 3,723 cells), checked below on
+    // a mission that has both.
     let optional = |d: &str| {
         d.ends_with("timings_ms")
+            || d.starts_with("surface.window")
             || d.starts_with("tracks[0].holding")
             || d == "tracks[0].route[0].turn_radius_m"
             || d.starts_with("tracks[0].coarse_to_fine")
@@ -273,6 +276,7 @@ async fn result_schemas_match_the_core() {
     )
     .unwrap();
     m.planner.coarsening = Some(3);
+    m.planner.crop_to_mission = Some(true);
     let ctl = uav_planner::planning::RunControl::unattended();
     let r = uav_planner::planning::plan_mission(&grid, &m, &Default::default(), &ctl).unwrap();
     let mut coarse = BTreeSet::new();
@@ -284,4 +288,10 @@ async fn result_schemas_match_the_core() {
     assert!(coarse.is_subset(&documented), "coarse_to_fine fields not in the schema: {coarse:?} vs {documented:?}");
     let always: BTreeSet<&String> = documented.into_iter().filter(|d| !d.ends_with("margin_cells")).collect();
     assert!(always.is_subset(&coarse), "documented coarse_to_fine fields missing: {always:?} vs {coarse:?}");
+    let mut cropped = BTreeSet::new();
+    paths(&serde_json::json!({ "surface": serde_json::to_value(&r.surface).unwrap() }), "", &mut cropped);
+    let cropped: BTreeSet<&String> = cropped.iter().filter(|p| p.starts_with("surface.window")).collect();
+    let documented: BTreeSet<&String> = real_documented.iter().filter(|p| p.starts_with("surface.window")).collect();
+    assert_eq!(cropped.len(), 6, "{cropped:?}");
+    assert_eq!(cropped, documented, "surface.window fields and the schema's differ");
 }

@@ -146,6 +146,10 @@ pub struct PlannerParams {
     /// brings the grid to 8 M cells or fewer above that.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub coarsening: Option<usize>,
+    /// Plan on the window of the terrain the mission can use ([`super::crop`]):
+    /// `true` always, `false` never; unset, on terrains above 8 M cells.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crop_to_mission: Option<bool>,
 }
 
 impl Default for PlannerParams {
@@ -159,6 +163,7 @@ impl Default for PlannerParams {
             seed: 1,
             abc_limit: None,
             coarsening: None,
+            crop_to_mission: None,
         }
     }
 }

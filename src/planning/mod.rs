@@ -14,6 +14,7 @@ pub mod coarse;
 pub mod constraints;
 pub mod control;
 pub mod coordination;
+pub mod crop;
 pub mod endpoints;
 pub mod fleet;
 pub mod flyable;

@@ -8,11 +8,12 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::control::{Canceled, Phase, RunControl};
+use super::crop::{self, Window};
 use super::endpoints::{self, check_endpoints};
 use super::fleet::fly_fleet;
 use super::mission::{Algorithm, Mission, Xy};
 use super::planners::{PlannerFailure, UavPlan, plan_uav};
-use super::result::{PlanResult, SurfaceSummary, Track};
+use super::result::{PlanResult, PlannedWindow, SurfaceSummary, Track};
 use super::space::PlanningSpace;
 use super::surface::{Surface, SurfaceParams};
 use super::threat::{Threat, ThreatField, fused_heights};
@@ -71,6 +72,16 @@ pub fn build_space(terrain: &Grid, mission: &Mission) -> Result<PlanningSpace, P
 /// # Errors
 /// [`PlanError::Terrain`] (never for a checked grid), [`PlanError::Canceled`].
 pub fn build_space_with(terrain: &Grid, mission: &Mission, ctl: &RunControl) -> Result<PlanningSpace, PlanError> {
+    build_space_cut(terrain, mission, None, ctl)
+}
+
+/// [`build_space_with`], the surface cut to `cut` (cells of `terrain`) when given.
+fn build_space_cut(
+    terrain: &Grid,
+    mission: &Mission,
+    cut: Option<Window>,
+    ctl: &RunControl,
+) -> Result<PlanningSpace, PlanError> {
     let threats: Vec<Threat> = mission.threats.iter().enumerate().map(|(i, t)| Threat::from_spec(i, t)).collect();
     let fused = terrain.with_values(fused_heights(terrain, &threats, ctl)?)?;
     let c = &mission.constraints;
@@ -81,8 +92,29 @@ pub fn build_space_with(terrain: &Grid, mission: &Mission, ctl: &RunControl) -> 
         max_altitude: c.max_altitude_m,
     };
     let field = ThreatField::new(&threats, fused.dx().min(fused.dy()));
-    let surface = Surface::build_with(fused, &params, &mission.no_fly_zones, ctl)?;
+    let mut surface = Surface::build_with(fused, &params, &mission.no_fly_zones, ctl)?;
+    if let Some(w) = cut {
+        surface = surface.window((w.col, w.row), (w.cols, w.rows))?;
+    }
     Ok(PlanningSpace::new(surface, field, mission.cost.threat_weight))
+}
+
+/// The space over `window` of `terrain` ([`crop`]): built on the window grown by
+/// `margin` cells, then cut back to it, so that its surface is the whole terrain's.
+fn build_space_in(
+    terrain: &Grid,
+    mission: &Mission,
+    window: Window,
+    margin: usize,
+    ctl: &RunControl,
+) -> Result<PlanningSpace, PlanError> {
+    if window.is_whole(terrain) {
+        return build_space_with(terrain, mission, ctl);
+    }
+    let built = window.grown(margin, terrain);
+    let part = crop::cells_of(terrain, built)?;
+    let cut = Window { col: window.col - built.col, row: window.row - built.row, ..window };
+    build_space_cut(&part, mission, Some(cut), ctl)
 }
 
 /// The cell index of a target or start on the built surface ([`endpoints::locate`]).
@@ -124,49 +156,17 @@ pub fn plan_mission(
         return Err(PlanError::Invalid(FieldError::new("terrain_id", reason)));
     }
     ctl.report(Phase::Surface, 0.0);
-    let space = build_space_with(terrain, mission, ctl)?;
-    let surface_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let goal = locate(&space, mission.target, "target".into())?;
-    let starts = mission
-        .uavs
-        .iter()
-        .enumerate()
-        .map(|(i, u)| locate(&space, u.start, format!("uavs[{i}].start")))
-        .collect::<Result<Vec<_>, _>>()?;
-    ctl.checkpoint().map_err(|_| PlanError::Canceled)?;
     let p = &mission.planner;
     let units_per_uav = if p.algorithm == Algorithm::Hybrid { p.runs * p.iterations } else { 1 };
     let total_units = (units_per_uav * mission.uavs.len()).max(1) as f64;
     let done = AtomicUsize::new(0);
-    // Clamped: a coarse-to-fine plan that falls back to full resolution runs ABC twice.
+    // Clamped: a coarse-to-fine plan that falls back to full resolution, or a
+    // cropped one whose window grows, runs ABC more than once.
     let tick = || {
         let d = done.fetch_add(1, Ordering::Relaxed) + 1;
         ctl.report(Phase::Planning, 0.05 + 0.85 * (d as f64 / total_units).min(1.0));
     };
-    ctl.report(Phase::Planning, 0.05);
-    // Collect every outcome before looking for errors, so that the error reported
-    // is the first UAV's in mission order whatever the threads did.
-    let outcomes: Vec<Result<UavPlan, PlanError>> = starts
-        .par_iter()
-        .enumerate()
-        .map(|(i, &start)| {
-            let plan = plan_uav(&space, start, goal, p, i as u64, ctl, &tick);
-            if p.algorithm != Algorithm::Hybrid {
-                tick();
-            }
-            plan.map_err(|e| match e {
-                PlannerFailure::Canceled => PlanError::Canceled,
-                PlannerFailure::BadWaypointBounds { .. } => {
-                    PlanError::Invalid(FieldError::new("terrain_id", format!("uavs[{i}]: {e}")))
-                }
-                PlannerFailure::Unreachable => PlanError::Unreachable(FieldError::new(
-                    "target",
-                    format!("cannot be reached from uavs[{i}].start over passable terrain"),
-                )),
-            })
-        })
-        .collect();
-    let plans = outcomes.into_iter().collect::<Result<Vec<UavPlan>, PlanError>>()?;
+    let Planned { space, goal, starts, plans, window, surface_ms } = plan_in_windows(terrain, mission, ctl, &tick, t0)?;
     let planned_ms = t0.elapsed().as_secs_f64() * 1e3;
     ctl.report(Phase::Coordinating, 0.9);
     let tracks: Vec<Track> = plans
@@ -192,10 +192,112 @@ pub fn plan_mission(
         timings_ms.insert("total".to_string(), t0.elapsed().as_secs_f64() * 1e3);
     }
     ctl.report(Phase::Coordinating, 1.0);
-    Ok(PlanResult { tracks, coordination, surface: summarize(&space), seed: p.seed, timings_ms })
+    Ok(PlanResult { tracks, coordination, surface: summarize(&space, window), seed: p.seed, timings_ms })
 }
 
-fn summarize(space: &PlanningSpace) -> SurfaceSummary {
+/// The UAVs' plans and the space they were planned on.
+struct Planned {
+    space: PlanningSpace,
+    goal: (usize, Point2),
+    starts: Vec<(usize, Point2)>,
+    plans: Vec<UavPlan>,
+    window: Option<PlannedWindow>,
+    surface_ms: f64,
+}
+
+/// Plans every UAV on the whole terrain or, when the mission is cropped
+/// ([`crop::crops`]), on windows of it from [`crop::first_window`], grown by
+/// [`crop::window_needed`] until one holds every path cheaper than the tracks found
+/// (or a target unreachable in a window is looked for on the whole terrain).
+fn plan_in_windows(
+    terrain: &Grid,
+    mission: &Mission,
+    ctl: &RunControl,
+    tick: &(dyn Fn() + Sync),
+    t0: Instant,
+) -> Result<Planned, PlanError> {
+    let cropped = crop::crops(terrain, mission);
+    let mut window = if cropped { crop::first_window(terrain, mission) } else { Window::whole(terrain) };
+    let margin = if window.is_whole(terrain) { 0 } else { crop::surface_margin_cells(terrain, mission) };
+    let (mut attempts, mut surface_ms) = (0, t0.elapsed().as_secs_f64() * 1e3);
+    loop {
+        attempts += 1;
+        let built = Instant::now();
+        let space = build_space_in(terrain, mission, window, margin, ctl)?;
+        surface_ms += built.elapsed().as_secs_f64() * 1e3;
+        let goal = locate(&space, mission.target, "target".into())?;
+        let starts = mission
+            .uavs
+            .iter()
+            .enumerate()
+            .map(|(i, u)| locate(&space, u.start, format!("uavs[{i}].start")))
+            .collect::<Result<Vec<_>, _>>()?;
+        ctl.checkpoint().map_err(|_| PlanError::Canceled)?;
+        if attempts == 1 {
+            ctl.report(Phase::Planning, 0.05);
+        }
+        let next = match plan_uavs(&space, goal, &starts, mission, ctl, tick) {
+            Err(PlanError::Unreachable(_)) if !window.is_whole(terrain) => Window::whole(terrain),
+            Err(e) => return Err(e),
+            Ok(plans) => {
+                let a = mission.planner.algorithm;
+                let at = |cell: usize| space.surface.center(cell);
+                let ellipses: Vec<_> =
+                    plans.iter().zip(&starts).map(|(p, s)| (at(s.0), at(goal.0), crop::reach(&space, a, p))).collect();
+                let next = crop::window_needed(terrain, window, &ellipses);
+                if next == window || window.is_whole(terrain) {
+                    let w = window;
+                    let window = cropped.then_some(PlannedWindow {
+                        col: w.col,
+                        row: w.row,
+                        cols: w.cols,
+                        rows: w.rows,
+                        attempts,
+                    });
+                    return Ok(Planned { space, goal, starts, plans, window, surface_ms });
+                }
+                next
+            }
+        };
+        window = next;
+    }
+}
+
+/// Plans every UAV on `space` (in parallel), reporting the first failure in
+/// mission order whatever the threads did.
+fn plan_uavs(
+    space: &PlanningSpace,
+    goal: (usize, Point2),
+    starts: &[(usize, Point2)],
+    mission: &Mission,
+    ctl: &RunControl,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<UavPlan>, PlanError> {
+    let p = &mission.planner;
+    let outcomes: Vec<Result<UavPlan, PlanError>> = starts
+        .par_iter()
+        .enumerate()
+        .map(|(i, &start)| {
+            let plan = plan_uav(space, start, goal, p, i as u64, ctl, tick);
+            if p.algorithm != Algorithm::Hybrid {
+                tick();
+            }
+            plan.map_err(|e| match e {
+                PlannerFailure::Canceled => PlanError::Canceled,
+                PlannerFailure::BadWaypointBounds { .. } => {
+                    PlanError::Invalid(FieldError::new("terrain_id", format!("uavs[{i}]: {e}")))
+                }
+                PlannerFailure::Unreachable => PlanError::Unreachable(FieldError::new(
+                    "target",
+                    format!("cannot be reached from uavs[{i}].start over passable terrain"),
+                )),
+            })
+        })
+        .collect();
+    outcomes.into_iter().collect()
+}
+
+fn summarize(space: &PlanningSpace, window: Option<PlannedWindow>) -> SurfaceSummary {
     let v = space.surface.values();
     let (min_m, max_m) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     SurfaceSummary {
@@ -203,6 +305,7 @@ fn summarize(space: &PlanningSpace) -> SurfaceSummary {
         max_m,
         impassable_cells: space.surface.passable().iter().filter(|p| !**p).count(),
         slope_limit: space.surface.slope_limit(),
+        window,
     }
 }
 

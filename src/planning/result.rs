@@ -187,6 +187,27 @@ pub struct SurfaceSummary {
     pub impassable_cells: usize,
     /// `tan(max_climb)` used for the slope limit.
     pub slope_limit: f64,
+    /// The window of the terrain the tracks were planned on, when the mission was
+    /// cropped to it (`planner.crop_to_mission`); the figures above are the window's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window: Option<PlannedWindow>,
+}
+
+/// The window of the terrain a cropped mission was planned on
+/// ([`crate::planning::crop`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PlannedWindow {
+    /// First column of the terrain in the window.
+    pub col: usize,
+    /// First row (row 0 south).
+    pub row: usize,
+    /// Columns.
+    pub cols: usize,
+    /// Rows.
+    pub rows: usize,
+    /// Windows planned on: more than 1 when the first did not hold every path
+    /// cheaper than the tracks found and was grown.
+    pub attempts: usize,
 }
 
 /// The whole answer to a mission.

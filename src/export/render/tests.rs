@@ -124,7 +124,7 @@ fn plan() -> PlanResult {
             closest_approach: None,
             resolution: Vec::new(),
         },
-        surface: SurfaceSummary { min_m: 0.0, max_m: 500.0, impassable_cells: 0, slope_limit: 1.0 },
+        surface: SurfaceSummary { min_m: 0.0, max_m: 500.0, impassable_cells: 0, slope_limit: 1.0, window: None },
         seed: 1,
         timings_ms: BTreeMap::new(),
     }

@@ -191,6 +191,28 @@ pub struct SurfaceSummaryDoc {
     impassable_cells: u64,
     /// `tan(max_climb)` used for the slope limit.
     slope_limit: f64,
+    /// The window of the terrain the tracks were planned on, when the mission was
+    /// cropped (`planner.crop_to_mission`); the figures above are the window's.
+    #[schema(required = false)]
+    window: Option<PlannedWindowDoc>,
+}
+
+/// The window of the terrain a cropped mission was planned on.
+#[derive(ToSchema)]
+#[schema(as = PlannedWindow)]
+pub struct PlannedWindowDoc {
+    /// First column of the terrain in the window.
+    col: u64,
+    /// First row (row 0 south).
+    row: u64,
+    /// Columns.
+    cols: u64,
+    /// Rows.
+    rows: u64,
+    /// Windows planned on: more than 1 when the first did not hold every path
+    /// cheaper than the tracks found and was grown.
+    #[schema(minimum = 1)]
+    attempts: u64,
 }
 
 /// The result of a succeeded mission job.

@@ -230,6 +230,10 @@ pub struct PlannerDoc {
     /// `k` that brings the terrain to 8 M cells or fewer.
     #[schema(minimum = 1, maximum = 32)]
     coarsening: Option<u64>,
+    /// Plan on the window of the terrain the mission can use, grown until it holds
+    /// every path cheaper than the tracks found (README "Large terrains"): `true`
+    /// always, `false` never. Default: on terrains above 8 M cells.
+    crop_to_mission: Option<bool>,
 }
 
 /// Cost weights.
