@@ -57,7 +57,7 @@ for side in "${sides[@]}"; do
         || { echo "hybrid on $side: J $hg over 1.05 x $og, or constraints broken" >&2; exit 1; }
 done
 last=${sides[-1]}
-IFS='|' read -r w rss g f ok how state < <(plan "$last" 3uav)
+IFS="|" read -r w rss g f ok how state _ < <(plan "$last" 3uav)
 echo "| $((last * last)) | hybrid, 3 UAVs | $w | $rss | $g (sum) | - | $f | $ok | $how; $state |"
 
 # A mission on a part of the terrain: cropped to it (the default above 8 M cells)

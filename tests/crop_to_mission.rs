@@ -8,7 +8,7 @@ use serde_json::json;
 use uav_planner::planning::crop::{self, Window};
 use uav_planner::planning::mission::{Algorithm, Mission};
 use uav_planner::planning::result::PlanResult;
-use uav_planner::planning::{Grid, PlanOptions, RunControl, build_space, plan_mission};
+use uav_planner::planning::{Grid, PlanOptions, Point2, RunControl, build_space, plan_mission};
 use uav_planner::terrain::synthetic::{generate, rolling_preset};
 
 const SIDE: usize = 320;
@@ -94,6 +94,7 @@ fn cropping_never_changes_the_optimum() {
             smaller += usize::from(w.cols * w.rows < SIDE * SIDE);
         }
     }
+    println!("windows smaller than the terrain: {smaller} of {planned}");
     assert!(planned >= 16, "only {planned} of 20 missions planned");
     assert!(smaller * 4 >= planned * 3, "the window was smaller than the terrain in only {smaller} of {planned}");
 }
@@ -171,5 +172,22 @@ fn unset_crops_only_terrains_above_the_automatic_size() {
     assert!(!crop::crops(&grid, &m), "{} cells", grid.len());
     m.planner.crop_to_mission = Some(true);
     assert!(crop::crops(&grid, &m));
-    assert!(crop::AUTO_MIN_CELLS >= 1_000_000);
+    // At the automatic size (8 M cells) and one row beyond it, flat: only the count matters.
+    let flat = |rows: usize| {
+        let cols = 4000;
+        Grid::new(cols, rows, CELL, CELL, Point2::new(0.0, 0.0), vec![0.0; cols * rows]).expect("grid")
+    };
+    m.planner.crop_to_mission = None;
+    assert!(!crop::crops(&flat(crop::AUTO_MIN_CELLS / 4000), &m));
+    assert!(crop::crops(&flat(crop::AUTO_MIN_CELLS / 4000 + 1), &m));
+    // beta = 1: length bounds no cheaper path, so `optimal` is never cropped; the
+    // `astar` objective is all length.
+    m.planner.crop_to_mission = Some(true);
+    m.cost.threat_weight = 1.0;
+    assert!(!crop::crops(&grid, &m));
+    m.planner.algorithm = Algorithm::Astar;
+    assert!(crop::crops(&grid, &m));
+    m.cost.threat_weight = 0.999;
+    m.planner.algorithm = Algorithm::Hybrid;
+    assert!(crop::crops(&grid, &m));
 }

@@ -114,9 +114,11 @@ pub fn surface_margin_cells(terrain: &Grid, mission: &Mission) -> usize {
 }
 
 /// Whether `mission` is planned on a window of `terrain` (`planner.crop_to_mission`,
-/// unset: on terrains above [`AUTO_MIN_CELLS`] cells).
+/// unset: on terrains above [`AUTO_MIN_CELLS`] cells). Never when its objective puts
+/// no weight on length (`beta = 1` for `optimal` and `hybrid`): no window would hold.
 pub fn crops(terrain: &Grid, mission: &Mission) -> bool {
-    mission.planner.crop_to_mission.unwrap_or(terrain.len() > AUTO_MIN_CELLS)
+    let bounded = mission.planner.algorithm == Algorithm::Astar || mission.cost.threat_weight < 1.0;
+    bounded && mission.planner.crop_to_mission.unwrap_or(terrain.len() > AUTO_MIN_CELLS)
 }
 
 /// The first window: the box of the target and the starts, grown on every side by

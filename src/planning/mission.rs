@@ -147,7 +147,8 @@ pub struct PlannerParams {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub coarsening: Option<usize>,
     /// Plan on the window of the terrain the mission can use ([`super::crop`]):
-    /// `true` always, `false` never; unset, on terrains above 8 M cells.
+    /// `true` always, `false` never; unset, on terrains above 8 M cells (never
+    /// when the objective puts no weight on length: [`super::crop::crops`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub crop_to_mission: Option<bool>,
 }

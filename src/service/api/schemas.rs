@@ -232,7 +232,8 @@ pub struct PlannerDoc {
     coarsening: Option<u64>,
     /// Plan on the window of the terrain the mission can use, grown until it holds
     /// every path cheaper than the tracks found (README "Large terrains"): `true`
-    /// always, `false` never. Default: on terrains above 8 M cells.
+    /// always, `false` never. Default: on terrains above 8 M cells. Never with
+    /// `threat_weight` 1 for `optimal` and `hybrid` (length then bounds nothing).
     crop_to_mission: Option<bool>,
 }
 
