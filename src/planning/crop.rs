@@ -107,9 +107,8 @@ pub fn surface_margin_cells(terrain: &Grid, mission: &Mission) -> usize {
     let peaks: f64 = mission.threats.iter().filter_map(|t| t.peak).map(|p| p.height_m.max(0.0)).sum();
     let relief = hi.max(peaks) - lo;
     let per_cell = mission.constraints.max_climb_deg.to_radians().tan() * terrain.dx().min(terrain.dy());
-    let slope_cells = (relief / per_cell).floor();
-    let slope_cells =
-        if slope_cells.is_finite() && slope_cells < usize::MAX as f64 { slope_cells as usize } else { usize::MAX };
+    // `as` saturates: a margin too large for `usize` is the whole terrain.
+    let slope_cells = (relief / per_cell).floor() as usize;
     slope_cells.saturating_add(mission.constraints.smoothing_cells.max(1)).saturating_add(1)
 }
 
@@ -156,12 +155,9 @@ pub fn reach(space: &PlanningSpace, algorithm: Algorithm, plan: &UavPlan) -> f64
             match (MOVES.iter().position(|&m| m == step), algorithm) {
                 (Some(d), Algorithm::Astar) => space.edge_distance_cost(w[0], d, w[1]),
                 (Some(d), _) => space.edge_cost(w[0], d, w[1]),
-                // Not neighbours (never on a planner's path): the straight segment.
-                (None, _) => {
-                    let c = space.segment(space.surface.center(w[0]), space.surface.center(w[1]));
-                    let j = space.combine(c.fuel, c.height, c.threat);
-                    if algorithm == Algorithm::Astar { c.fuel + c.height / 2.0 } else { j }
-                }
+                // Not neighbours (no planner's path has such a step): no bound, so
+                // the window grows to the whole terrain.
+                (None, _) => f64::INFINITY,
             }
         })
         .sum();
@@ -299,8 +295,35 @@ mod tests {
     }
 
     #[test]
+    fn the_first_window_pads_the_box_of_the_points_by_the_largest_of_its_three_terms() {
+        // 15 x 12.5 km of 10 x 5 m cells: 64 cells are 640 m (the larger side).
+        let g = Grid::new(1500, 2500, 10.0, 5.0, Point2::new(0.0, 0.0), vec![0.0; 1500 * 2500]).unwrap();
+        let mission = |start_x: f64, speed: f64| -> Mission {
+            serde_json::from_value(serde_json::json!({
+                "target": { "x": 5000.0, "y": 5000.0 },
+                "uavs": [{ "id": "a", "start": { "x": start_x, "y": 5000.0 }, "speed_mps": { "min": 5.0, "max": speed } },
+                         { "id": "b", "start": { "x": 4900.0, "y": 5200.0 }, "speed_mps": { "min": 5.0, "max": 5.0 } }]
+            }))
+            .unwrap()
+        };
+        let boxed = |lo_x: f64, hi_x: f64, pad: f64| {
+            Window::covering(&g, Point2::new(lo_x - pad, 5000.0 - pad), Point2::new(hi_x + pad, 5200.0 + pad))
+        };
+        // A quarter of the longest leg (4 km) beats two turn radii (318 m) and 64 cells.
+        assert_eq!(first_window(&g, &mission(9000.0, 30.0)), boxed(4900.0, 9000.0, 1000.0));
+        // Two turn radii of the fastest UAV (1,765 m at 100 m/s and 30 degrees).
+        let m = mission(9000.0, 100.0);
+        let turns = 2.0 * super::super::mission::turn_radius_m(100.0, 30.0, None);
+        assert!(turns > 3500.0, "{turns}");
+        assert_eq!(first_window(&g, &m), boxed(4900.0, 9000.0, turns));
+        // Points close together, slow: 64 of the larger cell side.
+        assert_eq!(first_window(&g, &mission(5100.0, 10.0)), boxed(4900.0, 5100.0, 640.0));
+    }
+
+    #[test]
     fn the_surface_margin_is_the_relief_over_the_climb_per_cell_plus_the_smoothing() {
-        let heights: Vec<f64> = (0..100).map(|i| if i == 55 { 300.0 } else { 0.0 }).collect();
+        // The relief is the range, not the highest height: the terrain stands at 1000 m.
+        let heights: Vec<f64> = (0..100).map(|i| if i == 55 { 1300.0 } else { 1000.0 }).collect();
         let g = Grid::new(10, 10, 10.0, 20.0, Point2::new(0.0, 0.0), heights).unwrap();
         let mut m: Mission = serde_json::from_value(serde_json::json!({
             "target": { "x": 5.0, "y": 5.0 }, "uavs": [{ "id": "a", "start": { "x": 95.0, "y": 95.0 } }]
@@ -316,6 +339,8 @@ mod tests {
             { "center": { "x": 0.0, "y": 0.0 }, "peak": { "height_m": 500.0, "spread_m": { "x": 10.0, "y": 10.0 } } }
         ]))
         .unwrap();
+        assert_eq!(surface_margin_cells(&g, &m), 35, "a peak lower than the terrain's top adds nothing");
+        m.threats[0].peak.as_mut().unwrap().height_m = 1500.0;
         assert_eq!(surface_margin_cells(&g, &m), 55, "the peak raises the relief to 500 m");
     }
 }
