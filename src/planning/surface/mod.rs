@@ -150,12 +150,9 @@ impl Surface {
     pub fn window(&self, (col, row): (usize, usize), (cols, rows): (usize, usize)) -> Result<Surface, GridError> {
         let g = &self.fused;
         let pick = |r: usize| (row + r) * g.cols() + col..(row + r) * g.cols() + col + cols;
-        let heights: Vec<f64> = (0..rows).flat_map(|r| g.heights()[pick(r)].iter().copied()).collect();
         let values: Vec<f64> = (0..rows).flat_map(|r| self.values[pick(r)].iter().copied()).collect();
         let passable: Vec<bool> = (0..rows).flat_map(|r| self.passable[pick(r)].iter().copied()).collect();
-        let origin = g.origin() + Point2::new(col as f64 * g.dx(), row as f64 * g.dy());
-        let mut fused = Grid::new(cols, rows, g.dx(), g.dy(), origin, heights)?;
-        fused.georef = g.georef.clone();
+        let fused = super::crop::cells_of(g, super::crop::Window { col, row, cols, rows })?;
         let any_impassable = passable.iter().any(|p| !p);
         Ok(Surface { fused, values, passable, any_impassable, move_lengths: self.move_lengths, slope: self.slope })
     }
