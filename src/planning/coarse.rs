@@ -9,9 +9,15 @@
 //! 3. At full resolution, the exact grid optimum of `J` is searched inside a
 //!    corridor: the blocks within `margin` coarse cells of the coarse track
 //!    ([`Corridor`]). When the fine track comes within a cell of the corridor's
-//!    edge (so the corridor, not the cost, shaped it there), the margin is doubled
-//!    and the search repeated, at most [`WIDENINGS`] times; after that the search
-//!    runs on the whole grid, which is the `optimal` planner's answer.
+//!    edge (so the corridor, not the cost, shaped it there), the margin grows
+//!    [`GROWTH`] times and the search is repeated, at most [`WIDENINGS`] times;
+//!    after that the search runs on the whole grid, which is the `optimal`
+//!    planner's answer. Growing 4-fold rather than doubling reaches the same
+//!    largest corridor (64 coarse cells) in 3 searches instead of 5: on the
+//!    corner-to-corner missions of `benches/large_terrain.sh`, which end there,
+//!    that is a third less searching (README "Large terrains"), and the track is
+//!    never costlier, since each corridor it is searched in holds the one the
+//!    doubling would have stopped at.
 //!
 //! The fine track is therefore the optimum over every grid path inside the last
 //! corridor, and no path it was kept from touches the corridor; it is not proven
@@ -34,8 +40,11 @@ pub const AUTO_MAX_CELLS: usize = 8_000_000;
 pub const MAX_FACTOR: usize = 32;
 /// The first corridor's margin, coarse cells around the coarse track.
 pub const FIRST_MARGIN: usize = 4;
-/// Times the corridor's margin is doubled before the search takes the whole grid.
-pub const WIDENINGS: usize = 4;
+/// The factor the corridor's margin grows by at each widening.
+pub const GROWTH: usize = 4;
+/// Times the corridor's margin grows before the search takes the whole grid: the
+/// last corridor's margin is `FIRST_MARGIN * GROWTH^WIDENINGS` = 64 coarse cells.
+pub const WIDENINGS: usize = 2;
 
 /// The coarsening factor of a mission's `planner.coarsening` on a grid of `cells`:
 /// the factor given, or with none the smallest `k` for which `cells / k^2` is at
@@ -205,7 +214,7 @@ pub fn refine_in_corridor(
                 }
             }
         }
-        margin *= 2;
+        margin *= GROWTH;
     }
     let whole = CoarseToFine { factor, corridor_cells: size.0 * size.1, margin_cells: None, widenings: WIDENINGS + 1 };
     Ok(optimal_search(space, from, to, ctl)?.map(|path| (path, whole)))
@@ -350,5 +359,57 @@ mod tests {
         assert_eq!((p[0], p[p.len() - 1]), (from, to));
         let narrow = Corridor::around(&diagonal, (10, 8), 4, 1, (40, 30));
         assert_eq!(corridor_search(&space, (from, to), &narrow, &ctl).unwrap(), None, "the goal is outside");
+    }
+
+    /// A coarse track `offset` coarse rows beside the straight line from the
+    /// coarse cell (5, 50) to (95, 50), joined to both ends by vertical legs.
+    fn offset_track(offset: usize) -> Vec<usize> {
+        let (row, cols) = (50 + offset, 100);
+        let down = (50..row).map(|r| r * cols + 5);
+        let along = (5..=95).map(|c| row * cols + c);
+        let up = (50..row).rev().map(|r| r * cols + 95);
+        down.chain(along).chain(up).collect()
+    }
+
+    /// Against the loop's definition, on coarse tracks ever farther from the
+    /// optimum: the margin is `FIRST_MARGIN` grown `GROWTH`-fold per widening, the
+    /// track is the corridor search's in the last corridor and clear of its edge,
+    /// the corridor one widening narrower had no such track, and past `WIDENINGS`
+    /// the whole grid is searched.
+    #[test]
+    fn the_refinement_widens_until_the_track_is_clear_of_the_corridors_edge() {
+        let (factor, size) = (2, (200, 200));
+        let s = random_surface(size.0, size.1, 9, &[]);
+        let space = PlanningSpace::new(s, ThreatField::new(&[], 30.0), 0.5);
+        let (from, to) = (space.surface.fused.index(11, 101), space.surface.fused.index(191, 101));
+        let ctl = RunControl::unattended();
+        let clear_in = |margin: usize, track: &[usize]| {
+            let corridor = Corridor::around(track, (100, 100), factor, margin, size);
+            corridor_search(&space, (from, to), &corridor, &ctl)
+                .unwrap()
+                .filter(|p| !touches_edge(&space.surface, &corridor, p))
+        };
+        let mut seen = Vec::new();
+        for offset in [0, 3, 10, 30, 45] {
+            let track = offset_track(offset);
+            let (path, report) = refine_in_corridor(&space, (from, to), (&track, 100), factor, &ctl).unwrap().unwrap();
+            assert_eq!(report.factor, factor);
+            seen.push(report.widenings);
+            if let Some(margin_cells) = report.margin_cells {
+                let margin = FIRST_MARGIN * GROWTH.pow(report.widenings as u32);
+                assert_eq!(margin_cells, margin * factor, "offset {offset}: {report:?}");
+                assert_eq!(clear_in(margin, &track).as_ref(), Some(&path), "offset {offset}");
+                if report.widenings > 0 {
+                    assert_eq!(clear_in(margin / GROWTH, &track), None, "offset {offset}: widened for nothing");
+                }
+            } else {
+                assert_eq!(report.widenings, WIDENINGS + 1);
+                assert_eq!(report.corridor_cells, size.0 * size.1);
+                assert_eq!(clear_in(FIRST_MARGIN * GROWTH.pow(WIDENINGS as u32), &track), None, "offset {offset}");
+                assert_eq!(Some(path), optimal_search(&space, from, to, &ctl).unwrap());
+            }
+        }
+        assert!((0..=WIDENINGS).all(|w| seen.contains(&w)), "widenings seen {seen:?}");
+        println!("widenings at offsets 0, 3, 10, 30, 45: {seen:?}");
     }
 }
