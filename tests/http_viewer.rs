@@ -16,6 +16,9 @@ async fn page_and_assets_are_embedded() {
         ("/viewer/flight.js", "text/javascript", "positionAt"),
         ("/viewer/fleet.js", "text/javascript", "drawSeparation"),
         ("/viewer/plots.js", "text/javascript", "draw3d"),
+        ("/viewer/form.js", "text/javascript", "showProblem"),
+        ("/viewer/exports.js", "text/javascript", "drawDownloads"),
+        ("/viewer/map.js", "text/javascript", "missionHandles"),
         ("/viewer/style.css", "text/css", "#controls"),
         ("/viewer/plotly.min.js", "text/javascript", "plotly"),
         ("/viewer/examples/paper-3uav-sequential.json", "application/json", "uav-3"),
@@ -29,6 +32,25 @@ async fn page_and_assets_are_embedded() {
     let (status, body) = s.get("/viewer/examples/nope.json").await;
     assert_eq!(status, StatusCode::NOT_FOUND);
     assert_eq!(body["status"], 404);
+    s.stop().await;
+}
+
+/// The page's track colours are the renders' and the KML's: `/viewer/colours.js`
+/// lists the render palette in order.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_page_colours_the_uavs_as_the_exports_do() {
+    let s = TestServer::start(|_| {}).await;
+    let r = s.client.get(s.url("/viewer/colours.js")).send().await.unwrap();
+    assert_eq!(r.status(), StatusCode::OK);
+    assert!(r.headers()["content-type"].to_str().unwrap().starts_with("text/javascript"));
+    let js = r.text().await.unwrap();
+    let list = js.split_once("const COLOURS = [").and_then(|(_, rest)| rest.split_once("];")).expect("COLOURS").0;
+    let colours: Vec<&str> = list.split(", ").map(|c| c.trim_matches('"')).collect();
+    let palette: Vec<&str> = (0..8).map(uav_planner::export::render::track_colour).collect();
+    assert_eq!(colours, palette);
+    let page = s.client.get(s.url("/")).send().await.unwrap().text().await.unwrap();
+    let (colours_at, app_at) = (page.find("/viewer/colours.js").unwrap(), page.find("/viewer/app.js").unwrap());
+    assert!(colours_at < app_at, "colours.js loads before the scripts that use it");
     s.stop().await;
 }
 

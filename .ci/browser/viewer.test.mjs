@@ -2,7 +2,9 @@
 // open the page, load the three-UAV sequential example, plan it, wait for the
 // tracks, and assert on the page state, the time slider, the separation figure and
 // the flight table (fleet-checks.mjs); save a screenshot ($SCREENSHOT); then
-// upload a DEM with its position on Earth. Then: open the job rewritten with a
+// check the downloads, colours and fused layer, drag and click on the map, clear
+// the results by loading an example and be told of a rejected field
+// (planning-checks.mjs); upload a DEM with its position on Earth. Then: open the job rewritten with a
 // holding pattern and resolution steps and check they are drawn and flown; the job with markup in its
 // UAV ids (the job's JSON rewritten on its way to the page, whatever the server
 // accepts) and check it shows as text and runs nothing; open /docs under its
@@ -11,6 +13,7 @@
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
 import { holdingChecks, separationChecks, sliderChecks, tableChecks, withHolding } from "./fleet-checks.mjs";
+import { clearingChecks, downloadChecks, editChecks, layoutChecks } from "./planning-checks.mjs";
 
 const base = process.env.BASE_URL || "http://127.0.0.1:8080";
 const shot = process.env.SCREENSHOT || "viewer.png";
@@ -60,6 +63,9 @@ try {
   await sliderChecks(page, check, result);
   await page.locator("#time-slider").fill(String(0.4 * Number(await page.locator("#time-slider").getAttribute("max"))));
   await page.screenshot({ path: shot, fullPage: true });
+  await downloadChecks(page, check, base, jobId, result);
+  await editChecks(page, check);
+  await clearingChecks(page, check);
   // Upload a projected DEM with its position on Earth.
   await page.click("#upload-position summary");
   await page.fill("#upload-lat", "36.68038");
@@ -69,11 +75,15 @@ try {
   await page.waitForFunction(() => document.getElementById("terrain-info").textContent.includes("73 x 51"), null, { timeout: 20000 });
   const info = await page.locator("#terrain-info").textContent();
   check(info.includes("at 36.68038, -88.11921"), `the uploaded terrain has its position (${info})`);
-  check(consoleErrors.length === 0, `no console errors (${consoleErrors.join(" | ")})`);
+  // The one 422 is the rejected population of clearingChecks (the browser logs it).
+  const rejected = consoleErrors.filter((e) => /status of 422/.test(e));
+  const other = consoleErrors.filter((e) => !/status of 422/.test(e));
+  check(other.length === 0 && rejected.length === 1, `no console errors but the one rejected submit (${consoleErrors.join(" | ")})`);
   check(elsewhere.length === 0, `no request leaves the server's origin (${elsewhere.join(" | ")})`);
   await holdingJob(jobId);
   await hostileJob(jobId);
   await docsPage();
+  await layoutChecks(browser, check, base);
   if (keyedBase) await keyedViewer();
 } finally {
   await browser.close();

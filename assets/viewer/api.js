@@ -5,6 +5,10 @@
 "use strict";
 
 const KEY_ITEM = "uav-planner.api-key";
+// Every plot's Plotly config: no cloud button (Plotly 4 shows "send to cloud" by
+// default), no logo linking out; the page works offline.
+const PLOT_CONFIG = Object.freeze({ responsive: true, displaylogo: false, showSendToCloud: false,
+  showEditInChartStudio: false, modeBarButtonsToRemove: ["sendChartToCloud", "sendDataToCloud"] });
 let keyPrompt = null;
 
 function withKey(headers = {}) {
@@ -66,7 +70,9 @@ async function api(path, options = {}) {
   const body = type.includes("json") ? await res.json() : await res.text();
   if (!res.ok) {
     const detail = body && body.detail ? `${body.title}: ${body.detail}` : `${res.status} ${res.statusText}`;
-    throw new Error(detail + (body && body.field ? ` (field ${body.field})` : ""));
+    const error = new Error(detail + (body && body.field ? ` (field ${body.field})` : ""));
+    if (body && typeof body === "object") error.problem = body; // its field goes beside its control
+    throw error;
   }
   return body;
 }

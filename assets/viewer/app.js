@@ -4,64 +4,25 @@
 // Data from the server is never parsed as HTML: text goes in with textContent and
 // elements are built with the DOM (the page's CSP allows no inline script either).
 // The API calls, the API key and the event stream are in api.js, loaded first; the
-// fleet in time in flight.js (timing) and fleet.js (slider, separation, flight
-// table); the profile, convergence and 3D plots in plots.js.
+// tracks' colours in colours.js (served from the render palette); the form and
+// field errors in form.js; the downloads in exports.js; the fleet in time in
+// flight.js (timing) and fleet.js (slider, separation, flight table); the
+// profile, convergence and 3D plots in plots.js.
 "use strict";
 
 const $ = (id) => document.getElementById(id);
-const COLOURS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#e377c2", "#8c564b"];
 const state = {
-  terrain: null, heights: null, mission: null, job: null, events: null, result: null,
+  terrain: null, heights: null, fused: null, mission: null, job: null, events: null, result: null,
   fleet: null, time: 0, player: null, // the timed tracks (flight.js), the slider's t, the play timer
 };
 
+// The page's error line, and the problem's field beside its control (form.js).
 function showError(e) {
   $("error").textContent = e ? String(e.message || e) : "";
+  showProblem(e ? e.problem || (e.field ? e : null) : null);
 }
 
-// ---------- mission state <-> form ----------
-
-function defaultMission() {
-  return { target: { x: 0, y: 0 }, uavs: [], threats: [] };
-}
-
-function readForm(m) {
-  const num = (id) => Number($(id).value);
-  m.planner = Object.assign({}, m.planner, {
-    algorithm: $("p-algorithm").value, population: num("p-population"), iterations: num("p-iterations"),
-    waypoints: num("p-waypoints"), runs: num("p-runs"), seed: num("p-seed"),
-  });
-  m.cost = { threat_weight: num("p-beta") };
-  m.constraints = Object.assign({}, m.constraints, {
-    clearance_m: num("p-clearance"), max_climb_deg: num("p-climb"), max_turn_deg: num("p-turn"),
-    max_bank_deg: num("p-bank"),
-  });
-  const c = Object.assign({}, m.coordination, {
-    separation: { horizontal_m: num("p-sep-h"), vertical_m: num("p-sep-v") }, holding: $("p-holding").value,
-  });
-  // Both interval fields empty: the server's default (from the separation and speeds).
-  if ($("p-dtmin").value === "" && $("p-dtmax").value === "") delete c.interval_s;
-  else c.interval_s = { min: num("p-dtmin"), max: num("p-dtmax") };
-  m.coordination = c;
-  return m;
-}
-
-function writeForm(m) {
-  const p = m.planner || {}, c = m.constraints || {}, co = m.coordination || {}, k = co.interval_s || {};
-  const set = (id, v) => { if (v !== undefined && v !== null) $(id).value = v; };
-  set("p-algorithm", p.algorithm); set("p-population", p.population); set("p-iterations", p.iterations);
-  set("p-waypoints", p.waypoints); set("p-runs", p.runs); set("p-seed", p.seed);
-  set("p-beta", (m.cost || {}).threat_weight); set("p-clearance", c.clearance_m);
-  set("p-climb", c.max_climb_deg); set("p-turn", c.max_turn_deg); set("p-bank", c.max_bank_deg);
-  $("p-dtmin").value = k.min ?? ""; $("p-dtmax").value = k.max ?? "";
-  const sep = co.separation || {};
-  set("p-sep-h", sep.horizontal_m); set("p-sep-v", sep.vertical_m); set("p-holding", co.holding);
-}
-
-function missionFromEditor() {
-  const text = $("mission-json").value.trim();
-  return text ? JSON.parse(text) : defaultMission();
-}
+// ---------- the mission ----------
 
 function setMission(m) {
   state.mission = m;
@@ -71,7 +32,7 @@ function setMission(m) {
 
 // ---------- terrains ----------
 
-async function loadTerrains(select) {
+async function loadTerrains(select, keepResult = false) {
   const list = await api("/v1/terrains");
   const sel = $("terrain-select");
   sel.replaceChildren();
@@ -82,35 +43,55 @@ async function loadTerrains(select) {
     sel.appendChild(o);
   }
   if (select) sel.value = select;
-  await chooseTerrain(sel.value);
+  await chooseTerrain(sel.value, keepResult);
 }
 
-async function chooseTerrain(id) {
+// Shows a terrain. A mission with a point outside it (it was made for another
+// terrain) is replaced by the terrain's default one, keeping its planner settings.
+// A job shown on another terrain is cleared (keepResult: the job being opened).
+async function chooseTerrain(id, keepResult = false) {
   if (!id) return;
+  if (!keepResult) clearResults();
   state.terrain = await api(`/v1/terrains/${encodeURIComponent(id)}`);
   state.heights = await api(`/v1/terrains/${encodeURIComponent(id)}/heights?max_cells=40000`);
   const t = state.terrain;
   $("terrain-info").textContent =
     `${t.format}, ${t.cols} x ${t.rows} cells of ${t.cell_size_m.x.toFixed(1)} x ${t.cell_size_m.y.toFixed(1)} m, ` +
-    `heights ${t.z_min.toFixed(0)}-${t.z_max.toFixed(0)} m` +
+    `heights ${t.z_min.toFixed(0)}-${t.z_max.toFixed(0)} m` + (t.crs ? `, ${t.crs}` : "") +
     (t.geodetic_anchor
-      ? `; at ${t.geodetic_anchor.lat_deg.toFixed(5)}, ${t.geodetic_anchor.lon_deg.toFixed(5)}` +
-        positionNote(t.geodetic_anchor)
+      ? `; at ${t.geodetic_anchor.lat_deg.toFixed(5)}, ${t.geodetic_anchor.lon_deg.toFixed(5)}` + positionNote(t.position)
       : "; no position on Earth (GeoJSON, KML and QGC exports need one)");
-  drawMap();
+  let m;
+  try { m = readForm(missionFromEditor()); } catch (e) { m = readForm(defaultMission(t)); }
+  if (!keepResult && !missionHandles(m).every((h) => insideTerrain(t, h.at))) {
+    m = Object.assign(defaultMission(t), { planner: m.planner, cost: m.cost, constraints: m.constraints,
+      coordination: m.coordination });
+  }
+  setMission(m);
+}
+
+function insideTerrain(t, p) {
+  const box = terrainBox(t);
+  return p && p.x >= box.lo.x && p.x <= box.hi.x && p.y >= box.lo.y && p.y <= box.hi.y;
 }
 
 // What the terrain view reports about its position's accuracy, when it reports it.
-function positionNote(anchor) {
-  const error = anchor.tangent_plane_max_error_m;
-  return typeof error === "number" ? ` (conversion error up to ${error.toFixed(2)} m)` : "";
+function positionNote(position) {
+  if (!position) return "";
+  const error = position.max_position_error_m;
+  if (position.accuracy === "exact") return " (exact, from its CRS)";
+  const off = typeof error === "number" && error >= 0.005 ? `, up to ${error.toFixed(2)} m off at its edges` : "";
+  return ` (placed about one point, its frame taken as true-scale and north-up${off})`;
 }
 
 // Hover text of a track point: planar, its position on Earth as the result gives
-// it (the viewer never converts), altitude and height above the DEM.
-function pointHover(p) {
+// it (the viewer never converts), altitude AMSL and above ground, time and speed.
+function pointHover(track, p) {
   const where = p.lat !== undefined && p.lon !== undefined ? `<br>${p.lat.toFixed(6)}, ${p.lon.toFixed(6)}` : "";
-  return `x ${p.x.toFixed(0)} m, y ${p.y.toFixed(0)} m${where}<br>z ${p.z.toFixed(1)} m, ${p.agl_m.toFixed(1)} m above ground`;
+  const when = typeof p.t_s === "number" ? `<br>t ${p.t_s.toFixed(1)} s` : "";
+  const speed = typeof track.speed_mps === "number" ? `, ${track.speed_mps.toFixed(1)} m/s` : "";
+  return `${plotText(track.uav_id)}: x ${p.x.toFixed(0)} m, y ${p.y.toFixed(0)} m${where}` +
+    `<br>${p.z.toFixed(1)} m AMSL, ${p.agl_m.toFixed(1)} m AGL${when}${speed}`;
 }
 
 async function uploadTerrain(file) {
@@ -128,93 +109,6 @@ async function uploadTerrain(file) {
   await loadTerrains(t.id);
 }
 
-// ---------- the map ----------
-
-function threatShapes(m) {
-  const shapes = [];
-  for (const t of m.threats || []) {
-    const r = t.radius_m || (t.peak ? Math.max(t.peak.spread_m.x, t.peak.spread_m.y) : 0);
-    shapes.push({ type: "circle", xref: "x", yref: "y", x0: t.center.x - r, x1: t.center.x + r,
-      y0: t.center.y - r, y1: t.center.y + r, line: { color: t.peak ? "#8c2d04" : "#b00020", width: 2, dash: "dot" } });
-  }
-  for (const z of m.no_fly_zones || []) {
-    shapes.push({ type: "circle", xref: "x", yref: "y", x0: z.center.x - z.radius_m, x1: z.center.x + z.radius_m,
-      y0: z.center.y - z.radius_m, y1: z.center.y + z.radius_m, fillcolor: "rgba(0,0,0,0.25)", line: { color: "#000" } });
-  }
-  return shapes;
-}
-
-function drawMap() {
-  const h = state.heights, m = state.mission || defaultMission();
-  if (!h) return;
-  const traces = [{ type: "heatmap", x: h.x, y: h.y, z: h.z, colorscale: "Earth", colorbar: { title: { text: "m" } },
-    hovertemplate: "x %{x:.0f} m<br>y %{y:.0f} m<br>z %{z:.0f} m<extra></extra>" }];
-  const result = state.result;
-  const annotations = [];
-  if (result) {
-    result.tracks.forEach((t, i) => traces.push({
-      type: "scatter", mode: "lines", name: plotText(t.uav_id), x: t.points.map((p) => p.x), y: t.points.map((p) => p.y),
-      line: { color: COLOURS[i % COLOURS.length], width: 3 }, meta: "track", legendgroup: `uav-${i}`,
-      text: t.points.map(pointHover), hovertemplate: "%{text}<extra></extra>",
-    }));
-    result.tracks.forEach((t, i) => traces.push(...flightTraces(t, i, annotations)));
-  }
-  traces.push({ type: "scatter", mode: "markers+text", name: "starts", text: m.uavs.map((u) => plotText(u.id)),
-    textposition: "top center", x: m.uavs.map((u) => u.start.x), y: m.uavs.map((u) => u.start.y),
-    marker: { symbol: "triangle-up", size: 12, color: "#fff", line: { color: "#000", width: 1.5 } } });
-  traces.push({ type: "scatter", mode: "markers", name: "target", x: [m.target.x], y: [m.target.y],
-    marker: { symbol: "star", size: 18, color: "#ffd700", line: { color: "#000", width: 1.5 } } });
-  if (result) traces.push(positionsTrace(state.fleet, state.time));
-  const layout = { title: { text: state.terrain ? plotText(state.terrain.name) : "" }, shapes: threatShapes(m), annotations,
-    xaxis: { title: { text: "x (m)" } }, yaxis: { title: { text: "y (m)" }, scaleanchor: "x" },
-    margin: { t: 40, r: 10, b: 40, l: 60 }, legend: { orientation: "h" } };
-  Plotly.react("map", traces, layout, { responsive: true });
-  const div = $("map");
-  div.dataset.trackCount = result ? String(result.tracks.length) : "0";
-  if (!div.dataset.clickBound) {
-    div.dataset.clickBound = "1";
-    div.on("plotly_click", (ev) => placePoint(ev.points[0].x, ev.points[0].y));
-  }
-}
-
-// A track's route points (hover: the turn radius) and its holding orbit (dashed,
-// labelled with hold_s); pushes the orbit's label onto `annotations`.
-function flightTraces(t, i, annotations) {
-  const colour = COLOURS[i % COLOURS.length], name = plotText(t.uav_id), out = [];
-  const route = t.route || [];
-  if (route.length) {
-    out.push({ type: "scatter", mode: "markers", name: `${name} route`, meta: "route", legendgroup: `uav-${i}`,
-      showlegend: false, x: route.map((r) => r.x), y: route.map((r) => r.y),
-      marker: { symbol: "circle", size: 7, color: "#fff", line: { color: colour, width: 2 } },
-      text: route.map((r) => `${name} route point<br>` +
-        (typeof r.turn_radius_m === "number" ? `turn radius ${r.turn_radius_m.toFixed(0)} m` : "no turn") +
-        (typeof r.t_s === "number" ? `<br>t ${r.t_s.toFixed(1)} s` : "")),
-      hovertemplate: "%{text}<extra></extra>" });
-  }
-  const h = t.holding;
-  if (h && h.center && h.radius_m > 0) {
-    const n = 72, a = Array.from({ length: n + 1 }, (_, k) => (2 * Math.PI * k) / n);
-    out.push({ type: "scatter", mode: "lines", name: `${name} holding`, meta: "holding", legendgroup: `uav-${i}`,
-      x: a.map((v) => h.center.x + h.radius_m * Math.cos(v)), y: a.map((v) => h.center.y + h.radius_m * Math.sin(v)),
-      line: { color: colour, dash: "dash", width: 2 }, hoverinfo: "skip" });
-    annotations.push({ x: h.center.x, y: h.center.y + h.radius_m, xref: "x", yref: "y", yanchor: "bottom",
-      text: `${name} hold ${Number(h.hold_s).toFixed(0)} s`, showarrow: false, font: { color: colour },
-      bgcolor: "rgba(255,255,255,0.7)" });
-  }
-  return out;
-}
-
-function placePoint(x, y) {
-  const m = readForm(missionFromEditor());
-  const mode = document.querySelector("input[name=click-mode]:checked").value;
-  if (mode === "target") {
-    m.target = { x, y };
-  } else {
-    m.uavs.push({ id: `uav-${m.uavs.length + 1}`, start: { x, y } });
-  }
-  setMission(m);
-}
-
 // ---------- jobs ----------
 
 async function submit() {
@@ -227,6 +121,7 @@ async function submit() {
   }
   m.terrain_id = $("terrain-select").value;
   setMission(m);
+  clearResults();
   try {
     const receipt = await api("/v1/missions", {
       method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(m),
@@ -280,14 +175,18 @@ async function openJob(id) {
     $("job-status").textContent = `job ${id}: ${job.status}`;
     if (job.mission) {
       writeForm(job.mission);
-      if ($("terrain-select").value !== job.terrain_id) await loadTerrains(job.terrain_id);
+      if ($("terrain-select").value !== job.terrain_id || !state.terrain) await loadTerrains(job.terrain_id, true);
       setMission(job.mission);
     }
     if (job.status === "queued" || job.status === "running") return watch(id);
     $("cancel").disabled = true;
     $("progress").value = job.status === "succeeded" ? 1 : $("progress").value;
-    if (job.error) showError(`${job.error.title}: ${job.error.detail}`);
-    if (job.result) showResult(job.result);
+    if (job.error) {
+      const e = new Error(`${job.error.title}: ${job.error.detail}`);
+      e.problem = job.error;
+      showError(e);
+    }
+    if (job.result) await showResult(job.result);
     refreshJobs();
   } catch (e) {
     showError(e);
@@ -323,10 +222,37 @@ async function refreshJobs() {
 
 // ---------- results ----------
 
-function showResult(result) {
+// Everything drawn from a job, gone: a new submit, another terrain or an example
+// must not leave the previous job's tracks, coordination or tables on screen.
+function clearResults() {
+  state.result = null;
+  state.fleet = null;
+  state.fused = null;
+  stopPlaying();
+  for (const id of ["timeline", "separation", "profiles", "convergence", "surface3d"]) {
+    if ($(id).data) Plotly.purge($(id));
+    delete $(id).dataset.pairs;
+  }
+  for (const id of ["tables", "coordination-detail", "closest-approach", "closest-sampled", "resolution-list"]) {
+    $(id).replaceChildren();
+  }
+  $("coordination-state").textContent = "-";
+  $("coordination-state").dataset.state = "";
+  $("time-slider").max = "0";
+  $("time-slider").value = "0";
+  $("time-slider").disabled = true;
+  $("play").disabled = true;
+  drawDownloads(null, null);
+  $("views").classList.add("no-result"); // the result's panels are hidden, not left empty
+  drawMap();
+}
+
+async function showResult(result) {
+  $("views").classList.remove("no-result");
   state.result = result;
   state.fleet = timedFleet(result);
   state.time = 0;
+  state.fused = await fusedLayer(state.job);
   drawMap();
   setupSlider(state.fleet);
   drawCoordination(result.coordination);
@@ -335,6 +261,18 @@ function showResult(result) {
   drawProfiles(result);
   drawConvergence(result);
   draw3d(result);
+  drawDownloads(state.job, result);
+}
+
+// The job's fused terrain (DEM with the threat mountains, what the tracks fly
+// over), decimated for drawing; null when it cannot be had.
+async function fusedLayer(job) {
+  try {
+    const res = await keyedFetch(jobPath(job, "/layers/fused.asc"));
+    return res.ok ? parseAsc(await res.text()) : null;
+  } catch (e) {
+    return null;
+  }
 }
 
 function drawCoordination(c) {
@@ -350,10 +288,16 @@ function drawCoordination(c) {
     x: order.map((a) => a.window_s.max - a.window_s.min), base: order.map((a) => a.window_s.min),
     marker: { color: "rgba(31,119,180,0.3)" } },
   { type: "scatter", mode: "markers", name: "arrival", y: order.map((a) => plotText(a.uav_id)),
-    x: order.map((a) => a.arrival_time_s), marker: { symbol: "diamond", size: 12, color: "#d62728" },
+    x: order.map((a) => a.arrival_time_s), marker: { symbol: "diamond", size: 12, color: order.map((a) => uavColour(a.uav_id)) },
     text: order.map((a) => (a.speed_mps ? `${a.speed_mps.toFixed(1)} m/s` : "")) }];
   Plotly.react("timeline", traces, { title: { text: `arrival timeline: ${c.state}` }, barmode: "overlay",
-    xaxis: { title: { text: "time (s)" } }, margin: { t: 40, r: 10, b: 40, l: 80 } }, { responsive: true });
+    xaxis: { title: { text: "time (s)" } }, margin: { t: 40, r: 10, b: 40, l: 80 } }, PLOT_CONFIG);
+}
+
+// A UAV's colour: its track's place in the result, as in the renders and the KML.
+function uavColour(id) {
+  const i = state.result ? state.result.tracks.findIndex((t) => t.uav_id === id) : -1;
+  return i < 0 ? "#666" : COLOURS[i % COLOURS.length];
 }
 
 function cell(v, digits = 1) {
@@ -396,7 +340,8 @@ async function loadExample(name) {
   if (!name) return;
   const m = await api(`/viewer/examples/${encodeURIComponent(name)}.json`);
   writeForm(m);
-  if ($("terrain-select").value !== "demo") await loadTerrains("demo");
+  clearResults();
+  if ($("terrain-select").value !== "demo") await loadTerrains("demo", true);
   setMission(m);
 }
 
@@ -405,7 +350,9 @@ function bind() {
   $("terrain-file").addEventListener("change", (ev) => ev.target.files[0] && uploadTerrain(ev.target.files[0]).catch(showError));
   $("example-select").addEventListener("change", (ev) => loadExample(ev.target.value).catch(showError));
   $("clear-uavs").addEventListener("click", () => { const m = missionFromEditor(); m.uavs = []; setMission(m); });
-  $("mission-json").addEventListener("change", () => { try { setMission(missionFromEditor()); showError(null); } catch (e) { showError(e); } });
+  $("mission-json").addEventListener("change", () => {
+    try { const m = missionFromEditor(); writeForm(m); setMission(m); showError(null); } catch (e) { showError(e); }
+  });
   for (const input of document.querySelectorAll("#params input, #params select")) {
     input.addEventListener("change", () => { try { setMission(readForm(missionFromEditor())); } catch (e) { showError(e); } });
   }
@@ -415,8 +362,7 @@ function bind() {
 }
 
 async function start() {
-  bind();
-  setMission(readForm(defaultMission()));
+  bind(); // the mission is the chosen terrain's default one (its target at the centre)
   try {
     await loadTerrains("demo");
     const health = await api("/readyz");

@@ -149,7 +149,7 @@ function drawSeparation(fleet) {
     shapes: [line(minima.horizontal_m, "y"), line(minima.vertical_m, "y2")],
     legend: { orientation: "h" },
   };
-  Plotly.react(div, traces, layout, { responsive: true });
+  Plotly.react(div, traces, layout, PLOT_CONFIG);
   div.dataset.pairs = String(pairs.length);
   div.dataset.samples = String(times.length);
   div.dataset.horizontalM = String(minima.horizontal_m);

@@ -20,14 +20,15 @@ function drawProfiles(result) {
       line: { color: colour, dash: "dash", width: 1 }, visible: "legendonly" });
   });
   Plotly.react("profiles", traces, { title: { text: "altitude profiles" }, xaxis: { title: { text: "distance (m)" } },
-    yaxis: { title: { text: "altitude (m)" } }, margin: { t: 40, r: 10, b: 40, l: 60 } }, { responsive: true });
+    yaxis: { title: { text: "altitude (m)" } }, margin: { t: 40, r: 10, b: 40, l: 60 } }, PLOT_CONFIG);
 }
 
 function drawConvergence(result) {
-  const traces = result.tracks.filter((t) => t.convergence.length).map((t, i) => ({
-    y: t.convergence, name: plotText(t.uav_id), line: { color: COLOURS[i % COLOURS.length] } }));
+  const traces = result.tracks.map((t, i) => ({
+    y: t.convergence, name: plotText(t.uav_id), line: { color: COLOURS[i % COLOURS.length] } }))
+    .filter((tr) => tr.y.length);
   Plotly.react("convergence", traces, { title: { text: "ABC convergence (best-so-far J)" },
-    xaxis: { title: { text: "iteration" } }, margin: { t: 40, r: 10, b: 40, l: 70 } }, { responsive: true });
+    xaxis: { title: { text: "iteration" } }, margin: { t: 40, r: 10, b: 40, l: 70 } }, PLOT_CONFIG);
 }
 
 // Parses an ESRI ASCII grid (first data row north) into plot axes, keeping every
@@ -62,20 +63,15 @@ function parseAsc(text) {
   return { x, y, z };
 }
 
-async function draw3d(result) {
-  let h = state.heights;
-  try {
-    // The fused terrain (DEM with the threat mountains) is what the tracks fly over.
-    const res = await keyedFetch(jobPath(state.job, "/layers/fused.asc"));
-    if (res.ok) h = parseAsc(await res.text());
-  } catch (e) {
-    // keep the plain DEM
-  }
+// The fused terrain (DEM with the threat mountains) is what the tracks fly over
+// (app.js fetches it once per job); the plain DEM when it could not be had.
+function draw3d(result) {
+  const h = state.fused || state.heights;
   if (!h) return;
   const traces = [{ type: "surface", x: h.x, y: h.y, z: h.z, colorscale: "Earth", showscale: false, opacity: 0.9 }];
   result.tracks.forEach((t, i) => traces.push({ type: "scatter3d", mode: "lines", name: plotText(t.uav_id),
     x: t.points.map((p) => p.x), y: t.points.map((p) => p.y), z: t.points.map((p) => p.z),
     line: { color: COLOURS[i % COLOURS.length], width: 6 } }));
   Plotly.react("surface3d", traces, { title: { text: "3D view (fused terrain)" }, margin: { t: 40, r: 0, b: 0, l: 0 },
-    scene: { aspectmode: "manual", aspectratio: { x: 1, y: 1, z: 0.3 } } }, { responsive: true });
+    scene: { aspectmode: "manual", aspectratio: { x: 1, y: 1, z: 0.3 } } }, PLOT_CONFIG);
 }

@@ -45,10 +45,14 @@ pub const MAP_PX: f64 = 760.0;
 const LEGEND_PX: f64 = 250.0;
 const MARGIN: f64 = 20.0;
 
-/// Colour of the `i`-th track (Okabe-Ito palette, colour-blind safe; repeats after 8).
+/// The tracks' colours in order (Okabe-Ito, colour-blind safe): the SVG and PNG
+/// renders, the KML and the viewer (served as `/viewer/colours.js`) all use it.
+pub const TRACK_PALETTE: [&str; 8] =
+    ["#0072b2", "#d55e00", "#009e73", "#cc79a7", "#e69f00", "#56b4e9", "#000000", "#f0e442"];
+
+/// Colour of the `i`-th track of a result ([`TRACK_PALETTE`]; repeats after 8).
 pub fn track_colour(i: usize) -> &'static str {
-    const PALETTE: [&str; 8] = ["#0072b2", "#d55e00", "#009e73", "#cc79a7", "#e69f00", "#56b4e9", "#000000", "#f0e442"];
-    PALETTE[i % PALETTE.len()]
+    TRACK_PALETTE[i % TRACK_PALETTE.len()]
 }
 
 /// The map's pixel geometry: planar metres to SVG pixels (y down).

@@ -9,6 +9,7 @@ use axum::routing::get;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
+use crate::export::render::TRACK_PALETTE;
 use crate::service::error::{ApiError, Code, Problem};
 use crate::service::state::AppState;
 
@@ -18,6 +19,9 @@ const API_JS: &str = include_str!("../../../assets/viewer/api.js");
 const FLIGHT_JS: &str = include_str!("../../../assets/viewer/flight.js");
 const FLEET_JS: &str = include_str!("../../../assets/viewer/fleet.js");
 const PLOTS_JS: &str = include_str!("../../../assets/viewer/plots.js");
+const FORM_JS: &str = include_str!("../../../assets/viewer/form.js");
+const EXPORTS_JS: &str = include_str!("../../../assets/viewer/exports.js");
+const MAP_JS: &str = include_str!("../../../assets/viewer/map.js");
 const STYLE: &str = include_str!("../../../assets/viewer/style.css");
 /// plotly.js-dist-min 4.1.2 (MIT), vendored from the npm registry.
 const PLOTLY: &str = include_str!("../../../assets/vendor/plotly-4.1.2.min.js");
@@ -38,6 +42,10 @@ pub fn static_router() -> Router<AppState> {
         .route("/viewer/flight.js", get(|| async { file("text/javascript; charset=utf-8", FLIGHT_JS) }))
         .route("/viewer/fleet.js", get(|| async { file("text/javascript; charset=utf-8", FLEET_JS) }))
         .route("/viewer/plots.js", get(|| async { file("text/javascript; charset=utf-8", PLOTS_JS) }))
+        .route("/viewer/form.js", get(|| async { file("text/javascript; charset=utf-8", FORM_JS) }))
+        .route("/viewer/exports.js", get(|| async { file("text/javascript; charset=utf-8", EXPORTS_JS) }))
+        .route("/viewer/map.js", get(|| async { file("text/javascript; charset=utf-8", MAP_JS) }))
+        .route("/viewer/colours.js", get(|| async { colours_js() }))
         .route("/viewer/style.css", get(|| async { file("text/css; charset=utf-8", STYLE) }))
         .route("/viewer/plotly.min.js", get(|| async { file("text/javascript; charset=utf-8", PLOTLY) }))
         .route("/viewer/examples/{name}", get(example))
@@ -47,6 +55,17 @@ pub fn static_router() -> Router<AppState> {
 /// The heights route (under `/v1`, behind the API key like the rest).
 pub fn api_router() -> Router<AppState> {
     Router::new().route("/v1/terrains/{id}/heights", get(terrain_heights))
+}
+
+/// `COLOURS`, the tracks' colours of the renders and the KML, so that a UAV has one
+/// colour on the page and in every export.
+fn colours_js() -> Response {
+    let list = TRACK_PALETTE.map(|c| format!("\"{c}\"")).join(", ");
+    let body = format!(
+        "// The tracks' colours, from the server's render palette.\n\"use strict\";\nconst COLOURS = [{list}];\n"
+    );
+    ([(header::CONTENT_TYPE, "text/javascript; charset=utf-8"), (header::CACHE_CONTROL, "public, max-age=300")], body)
+        .into_response()
 }
 
 fn file(content_type: &'static str, body: &'static str) -> Response {

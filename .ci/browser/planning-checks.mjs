@@ -1,0 +1,168 @@
+// The viewer as a planning tool (issue 13), against the real server: handles
+// dragged and clicks placed on the map change the mission JSON by what the mouse
+// did (converted to metres here, from the axes); every export of a finished job
+// downloads from its button with the right bytes; the page, the renders and the
+// KML give a UAV one colour; the map shows the job's fused terrain; another
+// example or a failed submit clears the old results, and a rejected field is
+// named beside its control; the layout fits 390 px without horizontal scroll and
+// has Plan above the fold at 1600 x 1000; Plotly's cloud button is gone.
+import { readFile } from "node:fs/promises";
+
+// Page pixels of a map point (x, y metres), from the map's axes.
+async function pixelOf(page, x, y) {
+  return page.evaluate(([x, y]) => {
+    const gd = document.getElementById("map"), r = gd.querySelector(".nsewdrag").getBoundingClientRect();
+    const xa = gd._fullLayout.xaxis, ya = gd._fullLayout.yaxis;
+    return [r.left + xa.l2p(x), r.top + ya.l2p(y)];
+  }, [x, y]);
+}
+
+// Metres of a page pixel, the inverse.
+async function metresOf(page, px, py) {
+  return page.evaluate(([px, py]) => {
+    const gd = document.getElementById("map"), r = gd.querySelector(".nsewdrag").getBoundingClientRect();
+    return { x: gd._fullLayout.xaxis.p2l(px - r.left), y: gd._fullLayout.yaxis.p2l(py - r.top) };
+  }, [px, py]);
+}
+
+const mission = async (page) => JSON.parse(await page.locator("#mission-json").inputValue());
+
+// Drags the annotation handle labelled `label` by (dx, dy) pixels; returns the
+// metres the pointer ended at.
+async function dragHandle(page, label, dx, dy) {
+  const handle = page.locator("#map .annotation", { hasText: label }).first();
+  const box = await handle.boundingBox();
+  const [x0, y0] = [box.x + box.width / 2, box.y + box.height / 2];
+  await page.mouse.move(x0, y0);
+  await page.mouse.down();
+  for (let k = 1; k <= 5; k++) await page.mouse.move(x0 + (dx * k) / 5, y0 + (dy * k) / 5);
+  await page.mouse.up();
+  const at = await metresOf(page, x0 + dx, y0 + dy);
+  const start = await metresOf(page, x0, y0);
+  return { dx: at.x - start.x, dy: at.y - start.y };
+}
+
+const within = (a, b, tol) => Math.abs(a - b) <= tol;
+
+// Drag and click on the map: the JSON follows. `before` is the mission loaded.
+export async function editChecks(page, check) {
+  const before = await mission(page);
+  const metresPerPx = await page.evaluate(() => {
+    const xa = document.getElementById("map")._fullLayout.xaxis;
+    return Math.abs(xa.p2l(1) - xa.p2l(0));
+  });
+  const tol = 3 * metresPerPx;
+  const moved = await dragHandle(page, before.threats[0].id, 60, -40);
+  const after = await mission(page);
+  const c0 = before.threats[0].center, c1 = after.threats[0].center;
+  check(within(c1.x - c0.x, moved.dx, tol) && within(c1.y - c0.y, moved.dy, tol),
+    `dragging threat ${before.threats[0].id} moves its centre in the JSON by the drag ` +
+    `(${(c1.x - c0.x).toFixed(0)}, ${(c1.y - c0.y).toFixed(0)} m; dragged ${moved.dx.toFixed(0)}, ${moved.dy.toFixed(0)} m)`);
+  const t0 = after.target;
+  const tMoved = await dragHandle(page, "target", -50, 30);
+  const t1 = (await mission(page)).target;
+  check(within(t1.x - t0.x, tMoved.dx, tol) && within(t1.y - t0.y, tMoved.dy, tol), "dragging the target moves it in the JSON");
+  // A click in "no-fly zone" mode adds one where the click was, with a radius handle.
+  await page.check("input[name=click-mode][value=zone]");
+  const box = await page.locator("#map .nsewdrag").boundingBox();
+  const [px, py] = [box.x + box.width * 0.3, box.y + box.height * 0.7];
+  const want = await metresOf(page, px, py);
+  await page.mouse.click(px, py);
+  const zones = (await mission(page)).no_fly_zones || [];
+  const z = zones[zones.length - 1];
+  check(zones.length === (before.no_fly_zones || []).length + 1 && within(z.center.x, want.x, tol) && within(z.center.y, want.y, tol),
+    `a click adds a no-fly zone where it was (${JSON.stringify(z)} vs ${want.x.toFixed(0)}, ${want.y.toFixed(0)})`);
+  const r0 = z.radius_m;
+  await dragHandle(page, "\u2194", 40, 0);
+  const r1 = ((await mission(page)).no_fly_zones || []).slice(-1)[0].radius_m;
+  check(within(r1 - r0, 40 * metresPerPx, tol), `the radius handle widens the zone by the drag (${r0} -> ${r1} m)`);
+  await page.check("input[name=click-mode][value=target]");
+  // JSON -> form: an edit of the JSON shows in the form.
+  const m = await mission(page);
+  m.planner.population = 37;
+  await page.fill("#mission-json", JSON.stringify(m, null, 2));
+  await page.locator("#mission-json").dispatchEvent("change");
+  check(await page.locator("#p-population").inputValue() === "37", "an edit of the JSON shows in the form");
+}
+
+// What a downloaded file must start with or hold.
+const EXPECTED = {
+  "render.svg": (b) => b.toString().includes("<svg"),
+  "render.png": (b) => b.subarray(0, 8).equals(Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a])),
+  "tracks.geojson": (b) => JSON.parse(b).type === "FeatureCollection",
+  "tracks.kml": (b) => b.toString().includes("<kml"),
+  "tracks.planar.json": (b) => Array.isArray(JSON.parse(b).features || JSON.parse(b).tracks),
+  "fused.asc": (b) => /^ncols/i.test(b.toString()),
+  "surface.asc": (b) => /^ncols/i.test(b.toString()),
+  "threat.asc": (b) => /^ncols/i.test(b.toString()),
+  "mission.plan": (b) => JSON.parse(b).fileType === "Plan",
+  "mission.waypoints": (b) => b.toString().startsWith("QGC WPL 110"),
+};
+
+// Every download button of the finished job saves the export's bytes.
+export async function downloadChecks(page, check, base, jobId, result) {
+  const buttons = await page.locator("#download-buttons button").evaluateAll((bs) => bs.map((b) => b.dataset.file));
+  check(buttons.length === 8 + 2 * result.tracks.length, `one button per export (${buttons.length})`);
+  for (const name of buttons) {
+    const kind = Object.keys(EXPECTED).find((k) => name.endsWith(k));
+    const [download] = await Promise.all([
+      page.waitForEvent("download", { timeout: 20000 }).catch(() => null),
+      page.click(`#download-buttons button[data-file="${name}"]`),
+    ]);
+    let ok = false;
+    if (download) {
+      const bytes = await readFile(await download.path());
+      ok = download.suggestedFilename() === name && EXPECTED[kind](bytes);
+    }
+    check(ok, `the ${name} button downloads a ${kind} file`);
+  }
+  const palette = await page.evaluate(() => COLOURS);
+  const drawn = await page.evaluate(() => document.getElementById("map").data.filter((t) => t.meta === "track").map((t) => t.line.color));
+  const svg = await (await fetch(`${base}/v1/jobs/${encodeURIComponent(jobId)}/render.svg`)).text();
+  const kml = await (await fetch(`${base}/v1/jobs/${encodeURIComponent(jobId)}/tracks.kml`)).text();
+  const kmlColour = (hex) => `ff${hex.slice(5, 7)}${hex.slice(3, 5)}${hex.slice(1, 3)}`; // aabbggrr
+  check(drawn.every((c, i) => c === palette[i] && svg.includes(`stroke="${c}"`) && kml.toLowerCase().includes(kmlColour(c))),
+    `each UAV has one colour on the map, in render.svg and in the KML (${drawn.join(", ")})`);
+  check(await page.locator("#map").getAttribute("data-layer") === "fused", "the map shows the job's fused terrain");
+  check(await page.locator(".modebar-btn[data-title*='Cloud' i], .modebar-btn--logo").count() === 0,
+    "no Plotly cloud button or logo link");
+}
+
+// Stale results are cleared and a rejected field is shown beside its control.
+export async function clearingChecks(page, check) {
+  await page.selectOption("#example-select", "paper-mission");
+  await page.waitForFunction(() => document.getElementById("mission-json").value.includes("uav"), null, { timeout: 10000 });
+  const cleared = await page.evaluate(() => ({
+    tracks: document.getElementById("map").dataset.trackCount, tables: document.querySelectorAll("#tables table").length,
+    state: document.getElementById("coordination-state").textContent, downloads: document.getElementById("downloads").hidden,
+  }));
+  check(cleared.tracks === "0" && cleared.tables === 0 && cleared.state === "-" && cleared.downloads,
+    `loading an example clears the old results (${JSON.stringify(cleared)})`);
+  await page.fill("#p-population", "1");
+  await page.locator("#p-population").dispatchEvent("change");
+  await page.click("#submit");
+  const note = page.locator('.field-error[data-field="planner.population"]');
+  const shown = await note.waitFor({ timeout: 10000 }).then(() => true, () => false);
+  const beside = shown && await page.evaluate(() => {
+    const n = document.querySelector(".field-error"), input = document.getElementById("p-population");
+    return n.previousElementSibling === input.closest("label") && input.getAttribute("aria-invalid") === "true";
+  });
+  check(beside, "a rejected population is named beside its control");
+  await page.fill("#p-population", "50");
+  await page.locator("#p-population").dispatchEvent("change");
+}
+
+// 390 px: no horizontal scroll; 1600 x 1000: Plan above the fold; a screenshot of each.
+export async function layoutChecks(browser, check, base) {
+  for (const [width, height, name] of [[390, 844, "viewer-390.png"], [1600, 1000, "viewer-1600.png"]]) {
+    const page = await browser.newPage({ viewport: { width, height } });
+    await page.goto(base + "/", { waitUntil: "load" });
+    await page.waitForSelector("#map .main-svg", { timeout: 20000 });
+    const wide = await page.evaluate(() => document.documentElement.scrollWidth);
+    check(wide <= width, `at ${width} px the page is ${wide} px wide (no horizontal scroll)`);
+    const plan = await page.locator("#submit").boundingBox();
+    if (width === 1600) check(plan && plan.y + plan.height <= height, `at ${width} x ${height} Plan is above the fold (${plan && plan.y})`);
+    await page.screenshot({ path: `target/${name}`, fullPage: true });
+    await page.close();
+  }
+}

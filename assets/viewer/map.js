@@ -1,0 +1,200 @@
+// uav-planner viewer: the 2D map. The terrain (the job's fused terrain once a job
+// has run, the DEM before), the tracks, route points and holding orbits, and the
+// mission's points as handles to drag: the target, each start, each threat's and
+// no-fly zone's centre, and a radius handle on the east edge of each circle given
+// by a radius. A click on the map places what the click mode says. Every edit goes
+// through setMission, so the JSON box follows. Uses app.js's `state` and helpers.
+"use strict";
+
+// The handles, in the order of the map's first annotations: what each one moves.
+function missionHandles(m) {
+  const handles = [{ kind: "target", at: m.target, label: "\u2605 target" }];
+  (m.uavs || []).forEach((u, i) => handles.push({ kind: "start", i, at: u.start, label: `\u25b2 ${u.id}` }));
+  (m.threats || []).forEach((t, i) => {
+    const name = t.id || `T${i + 1}`;
+    handles.push({ kind: "threat", i, at: t.center, label: `\u271b ${name}` });
+    if (typeof t.radius_m === "number") {
+      handles.push({ kind: "threat-radius", i, at: { x: t.center.x + t.radius_m, y: t.center.y }, label: "\u2194" });
+    }
+  });
+  (m.no_fly_zones || []).forEach((z, i) => {
+    const name = z.id || `Z${i + 1}`;
+    handles.push({ kind: "zone", i, at: z.center, label: `\u26d4 ${name}` });
+    handles.push({ kind: "zone-radius", i, at: { x: z.center.x + z.radius_m, y: z.center.y }, label: "\u2194" });
+  });
+  return handles;
+}
+
+function handleAnnotation(h, k) {
+  return { x: h.at.x, y: h.at.y, xref: "x", yref: "y", text: plotText(h.label), showarrow: false,
+    font: { size: h.kind === "target" ? 16 : 13, color: "#000" }, bgcolor: "rgba(255,255,255,0.8)",
+    bordercolor: "#000", borderwidth: 1, borderpad: 2, captureevents: true, name: `handle-${k}`,
+    hovertext: `${plotText(h.label)}: x ${h.at.x.toFixed(0)} m, y ${h.at.y.toFixed(0)} m (drag to move)` };
+}
+
+// Applies a dragged handle's new position (x, y) to the mission.
+function moveHandle(m, h, x, y) {
+  const at = { x: Math.round(x), y: Math.round(y) };
+  const radius = (c) => Math.max(1, Math.round(Math.hypot(at.x - c.x, at.y - c.y)));
+  if (h.kind === "target") m.target = at;
+  if (h.kind === "start") m.uavs[h.i].start = at;
+  if (h.kind === "threat") m.threats[h.i].center = at;
+  if (h.kind === "threat-radius") m.threats[h.i].radius_m = radius(m.threats[h.i].center);
+  if (h.kind === "zone") m.no_fly_zones[h.i].center = at;
+  if (h.kind === "zone-radius") m.no_fly_zones[h.i].radius_m = radius(m.no_fly_zones[h.i].center);
+  return m;
+}
+
+function threatShapes(m) {
+  const shapes = [];
+  for (const t of m.threats || []) {
+    const r = t.radius_m || (t.peak ? Math.max(t.peak.spread_m.x, t.peak.spread_m.y) : 0);
+    shapes.push({ type: "circle", xref: "x", yref: "y", x0: t.center.x - r, x1: t.center.x + r,
+      y0: t.center.y - r, y1: t.center.y + r, line: { color: t.peak ? "#8c2d04" : "#b00020", width: 2, dash: "dot" } });
+  }
+  for (const z of m.no_fly_zones || []) {
+    shapes.push({ type: "circle", xref: "x", yref: "y", x0: z.center.x - z.radius_m, x1: z.center.x + z.radius_m,
+      y0: z.center.y - z.radius_m, y1: z.center.y + z.radius_m, fillcolor: "rgba(0,0,0,0.25)", line: { color: "#000" } });
+  }
+  return shapes;
+}
+
+// The axes' ranges: the terrain's extent, grown to hold every point of the mission.
+function mapRanges(m) {
+  const box = terrainBox(state.terrain);
+  const xs = [box.lo.x, box.hi.x], ys = [box.lo.y, box.hi.y];
+  for (const h of missionHandles(m)) { xs.push(h.at.x); ys.push(h.at.y); }
+  const pad = 0.02 * Math.max(box.hi.x - box.lo.x, box.hi.y - box.lo.y);
+  return { x: [Math.min(...xs) - pad, Math.max(...xs) + pad], y: [Math.min(...ys) - pad, Math.max(...ys) + pad] };
+}
+
+function drawMap() {
+  const m = state.mission || defaultMission(state.terrain);
+  const fused = state.result && state.fused, h = fused || state.heights;
+  if (!h || !state.terrain) return;
+  const traces = [{ type: "heatmap", x: h.x, y: h.y, z: h.z, colorscale: "Earth", colorbar: { title: { text: "m" } },
+    meta: fused ? "fused" : "dem", hovertemplate: "x %{x:.0f} m<br>y %{y:.0f} m<br>z %{z:.0f} m<extra></extra>" }];
+  const result = state.result;
+  const handles = missionHandles(m);
+  const annotations = handles.map(handleAnnotation);
+  if (result) {
+    result.tracks.forEach((t, i) => traces.push({
+      type: "scatter", mode: "lines", name: plotText(t.uav_id), x: t.points.map((p) => p.x), y: t.points.map((p) => p.y),
+      line: { color: COLOURS[i % COLOURS.length], width: 3 }, meta: "track", legendgroup: `uav-${i}`,
+      text: t.points.map((p) => pointHover(t, p)), hovertemplate: "%{text}<extra></extra>",
+    }));
+    result.tracks.forEach((t, i) => traces.push(...flightTraces(t, i, annotations)));
+    traces.push(positionsTrace(state.fleet, state.time));
+  }
+  const ranges = mapRanges(m);
+  const what = fused ? "fused terrain (DEM and threat mountains)" : "DEM";
+  const layout = { title: { text: `${plotText(state.terrain.name)}: ${what}` }, shapes: threatShapes(m), annotations,
+    xaxis: { title: { text: "x (m)" }, range: ranges.x }, yaxis: { title: { text: "y (m)" }, range: ranges.y, scaleanchor: "x" },
+    margin: { t: 40, r: 10, b: 40, l: 60 }, legend: { orientation: "h" },
+    // Zoom and pan survive redraws of one terrain; a dragged handle never outlives
+    // the draw that follows (the mission says where the handles are).
+    uirevision: state.terrain.id, editrevision: (drawMap.count = (drawMap.count || 0) + 1) };
+  Plotly.react("map", traces, layout, Object.assign({}, PLOT_CONFIG, { edits: { annotationPosition: true } }));
+  const div = $("map");
+  div.dataset.trackCount = result ? String(result.tracks.length) : "0";
+  div.dataset.layer = traces[0].meta;
+  if (!div.dataset.bound) {
+    div.dataset.bound = "1";
+    div.on("plotly_click", (ev) => placePoint(clickedAt(div, ev)));
+    div.on("plotly_relayout", (ev) => dragged(ev));
+  }
+}
+
+// Where a click landed, in metres: from the mouse position on the axes (so not
+// snapped to the heatmap's decimated cells), else the clicked point's.
+function clickedAt(div, ev) {
+  const fl = div._fullLayout, e = ev.event;
+  if (fl && fl.xaxis && fl.yaxis && e && typeof fl.xaxis.p2l === "function") {
+    const box = div.querySelector(".nsewdrag") || div.querySelector(".draglayer rect");
+    if (box) {
+      const r = box.getBoundingClientRect();
+      return { x: fl.xaxis.p2l(e.clientX - r.left), y: fl.yaxis.p2l(e.clientY - r.top) };
+    }
+  }
+  return { x: ev.points[0].x, y: ev.points[0].y };
+}
+
+// A handle was dragged: Plotly reports "annotations[k].x" and ".y".
+function dragged(ev) {
+  const moved = new Map();
+  for (const [key, v] of Object.entries(ev)) {
+    const hit = /^annotations\[(\d+)\]\.([xy])$/.exec(key);
+    if (hit) moved.set(Number(hit[1]), Object.assign(moved.get(Number(hit[1])) || {}, { [hit[2]]: v }));
+  }
+  if (!moved.size) return;
+  try {
+    const m = readForm(missionFromEditor());
+    const handles = missionHandles(m);
+    for (const [k, at] of moved) {
+      const h = handles[k];
+      if (!h) continue; // a holding label: not a handle
+      moveHandle(m, h, at.x ?? h.at.x, at.y ?? h.at.y);
+    }
+    setMission(m);
+  } catch (e) {
+    showError(e);
+  }
+}
+
+// A click: the target, a new UAV start, a new threat (radar) or no-fly zone there.
+function placePoint(at) {
+  if (!(Number.isFinite(at.x) && Number.isFinite(at.y))) return;
+  const m = readForm(missionFromEditor());
+  const p = { x: Math.round(at.x), y: Math.round(at.y) };
+  const box = terrainBox(state.terrain), size = Math.max(box.hi.x - box.lo.x, box.hi.y - box.lo.y);
+  const mode = document.querySelector("input[name=click-mode]:checked").value;
+  if (mode === "target") m.target = p;
+  if (mode === "uav") {
+    m.uavs = m.uavs || [];
+    m.uavs.push({ id: freeId(m.uavs, "uav-"), start: p });
+  }
+  if (mode === "threat") {
+    m.threats = m.threats || [];
+    m.threats.push({ id: freeId(m.threats, "T"), center: p, radius_m: Math.round(size / 10) });
+  }
+  if (mode === "zone") {
+    m.no_fly_zones = m.no_fly_zones || [];
+    m.no_fly_zones.push({ id: freeId(m.no_fly_zones, "Z"), center: p, radius_m: Math.round(size / 20) });
+  }
+  setMission(m);
+}
+
+// The first `${prefix}${n}` no item of `list` is named.
+function freeId(list, prefix) {
+  const taken = new Set(list.map((x) => x.id));
+  let n = list.length + 1;
+  while (taken.has(`${prefix}${n}`)) n++;
+  return `${prefix}${n}`;
+}
+
+// A track's route points (hover: the turn radius) and its holding orbit (dashed,
+// labelled with hold_s); pushes the orbit's label onto `annotations`.
+function flightTraces(t, i, annotations) {
+  const colour = COLOURS[i % COLOURS.length], name = plotText(t.uav_id), out = [];
+  const route = t.route || [];
+  if (route.length) {
+    out.push({ type: "scatter", mode: "markers", name: `${name} route`, meta: "route", legendgroup: `uav-${i}`,
+      showlegend: false, x: route.map((r) => r.x), y: route.map((r) => r.y),
+      marker: { symbol: "circle", size: 7, color: "#fff", line: { color: colour, width: 2 } },
+      text: route.map((r) => `${name} route point<br>` +
+        (typeof r.turn_radius_m === "number" ? `turn radius ${r.turn_radius_m.toFixed(0)} m` : "no turn") +
+        (typeof r.t_s === "number" ? `<br>t ${r.t_s.toFixed(1)} s` : "")),
+      hovertemplate: "%{text}<extra></extra>" });
+  }
+  const h = t.holding;
+  if (h && h.center && h.radius_m > 0) {
+    const n = 72, a = Array.from({ length: n + 1 }, (_, k) => (2 * Math.PI * k) / n);
+    out.push({ type: "scatter", mode: "lines", name: `${name} holding`, meta: "holding", legendgroup: `uav-${i}`,
+      x: a.map((v) => h.center.x + h.radius_m * Math.cos(v)), y: a.map((v) => h.center.y + h.radius_m * Math.sin(v)),
+      line: { color: colour, dash: "dash", width: 2 }, hoverinfo: "skip" });
+    annotations.push({ x: h.center.x, y: h.center.y + h.radius_m, xref: "x", yref: "y", yanchor: "bottom",
+      text: `${name} hold ${Number(h.hold_s).toFixed(0)} s`, showarrow: false, font: { color: colour },
+      bgcolor: "rgba(255,255,255,0.7)" });
+  }
+  return out;
+}
