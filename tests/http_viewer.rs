@@ -19,6 +19,8 @@ async fn page_and_assets_are_embedded() {
         ("/viewer/form.js", "text/javascript", "showProblem"),
         ("/viewer/exports.js", "text/javascript", "drawDownloads"),
         ("/viewer/map.js", "text/javascript", "missionHandles"),
+        ("/viewer/points.js", "text/javascript", "drawPoints"),
+        ("/viewer/infeasible.js", "text/javascript", "drawInfeasible"),
         ("/viewer/style.css", "text/css", "#controls"),
         ("/viewer/plotly.min.js", "text/javascript", "plotly"),
         ("/viewer/examples/paper-3uav-sequential.json", "application/json", "uav-3"),

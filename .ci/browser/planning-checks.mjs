@@ -77,12 +77,40 @@ export async function editChecks(page, check) {
   const r1 = ((await mission(page)).no_fly_zones || []).slice(-1)[0].radius_m;
   check(within(r1 - r0, 40 * metresPerPx, tol), `the radius handle widens the zone by the drag (${r0} -> ${r1} m)`);
   await page.check("input[name=click-mode][value=target]");
+  await pointsFormChecks(page, check);
   // JSON -> form: an edit of the JSON shows in the form.
   const m = await mission(page);
   m.planner.population = 37;
   await page.fill("#mission-json", JSON.stringify(m, null, 2));
   await page.locator("#mission-json").dispatchEvent("change");
   check(await page.locator("#p-population").inputValue() === "37", "an edit of the JSON shows in the form");
+}
+
+// The points form: speeds typed with the keyboard reach the JSON (and the focus
+// moves on to the next field), "+ UAV" adds one at the terrain's centre, "remove"
+// removes a zone.
+async function pointsFormChecks(page, check) {
+  const uav = page.locator("#points fieldset.point", { hasText: "UAV uav-1" });
+  await uav.getByLabel("speed min m/s").fill("25");
+  await page.keyboard.press("Tab");
+  const focused = await page.evaluate(() => document.activeElement.closest("label")?.textContent.trim());
+  await page.keyboard.type("35");
+  await page.keyboard.press("Tab");
+  const speed = (await mission(page)).uavs[0].speed_mps;
+  check(focused === "max" && speed.min === 25 && speed.max === 35,
+    `speeds typed in the points form reach the JSON (${JSON.stringify(speed)}; focus on "${focused}")`);
+  const before = await mission(page);
+  await page.click("#points button[data-add=uav]");
+  const added = (await mission(page)).uavs.slice(-1)[0];
+  const centre = await page.evaluate(() => terrainBox(state.terrain).centre);
+  check((await mission(page)).uavs.length === before.uavs.length + 1 &&
+    within(added.start.x, centre.x, 1) && within(added.start.y, centre.y, 1), `"+ UAV" adds ${added.id} at the terrain's centre`);
+  await page.locator("#points fieldset.point", { hasText: `UAV ${added.id}` }).getByRole("button", { name: /remove/ }).click();
+  const zones = (before.no_fly_zones || []).length;
+  await page.locator("#points fieldset.point", { hasText: "no-fly zone" }).last().getByRole("button", { name: /remove/ }).click();
+  const after = await mission(page);
+  check(after.uavs.length === before.uavs.length && (after.no_fly_zones || []).length === zones - 1,
+    "the remove buttons remove the UAV and the zone");
 }
 
 // What a downloaded file must start with or hold.
@@ -165,4 +193,50 @@ export async function layoutChecks(browser, check, base) {
     await page.screenshot({ path: `target/${name}`, fullPage: true });
     await page.close();
   }
+}
+
+// Plans `mission` through the API and returns the finished job.
+async function planned(base, mission) {
+  const post = await fetch(`${base}/v1/missions`, {
+    method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(mission),
+  });
+  const { id } = await post.json();
+  for (let k = 0; k < 600; k++) {
+    const job = await (await fetch(`${base}/v1/jobs/${encodeURIComponent(id)}`)).json();
+    if (["succeeded", "failed", "canceled"].includes(job.status)) return job;
+    await new Promise((r) => setTimeout(r, 200));
+  }
+  throw new Error(`job ${id} did not finish`);
+}
+
+// Two UAVs at 30 to 31 m/s, no holding, sequential arrivals 1 to 2 s apart: their
+// arrival windows are far apart, so the coordination is infeasible. The page shows the windows as a table
+// and the fixes; applying the launch fix, or the speed fix, makes it feasible.
+export async function infeasibleChecks(browser, check, base) {
+  const example = await (await fetch(`${base}/viewer/examples/paper-3uav-simultaneous.json`)).json();
+  const mission = Object.assign(example, { terrain_id: "demo" });
+  mission.uavs = mission.uavs.slice(0, 2).map((u) => Object.assign(u, { speed_mps: { min: 30, max: 31 } }));
+  mission.planner = Object.assign({}, mission.planner, { runs: 2, iterations: 20 });
+  mission.coordination = Object.assign({}, mission.coordination, { holding: "none", interval_s: { min: 1, max: 2 } });
+  const job = await planned(base, mission);
+  const page = await browser.newPage({ viewport: { width: 1400, height: 1800 } });
+  await page.goto(`${base}/?job=${encodeURIComponent(job.id)}`, { waitUntil: "load" });
+  await page.waitForFunction(() => document.getElementById("coordination-state").dataset.state !== "", null, { timeout: 20000 });
+  const rows = await page.locator("#window-table tr").count();
+  check(job.result.coordination.state === "infeasible" && rows === 3, `an infeasible job shows its windows as a table (${rows - 1} UAVs)`);
+  const fixes = await page.locator("#infeasible .fixes li").allTextContents();
+  check(fixes.length >= 3, `the page lists the fixes (${fixes.join(" | ")})`);
+  const launch = fixes.map((f) => /^launch (\S+) [\d.]+ s later \(launch_time_s ([\d.]+)\)$/.exec(f)).find(Boolean);
+  const speed = fixes.map((f) => /^lower (\S+)'s minimum speed to ([\d.]+) m\/s/.exec(f)).find(Boolean);
+  for (const [name, fix, apply] of [
+    ["a later launch", launch, (m, f) => { m.uavs.find((u) => u.id === f[1]).launch_time_s = Number(f[2]) + 0.1; }],
+    ["a lower minimum speed", speed, (m, f) => { m.uavs.find((u) => u.id === f[1]).speed_mps.min = Number(f[2]) - 0.1; }],
+  ]) {
+    if (!fix) { check(false, `the fixes include ${name}`); continue; }
+    const fixed = JSON.parse(JSON.stringify(mission));
+    apply(fixed, fix);
+    const state = (await planned(base, fixed)).result?.coordination?.state;
+    check(state === "simultaneous" || state === "sequential", `${name} as the page says makes it feasible (${state})`);
+  }
+  await page.close();
 }

@@ -13,7 +13,7 @@
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
 import { holdingChecks, separationChecks, sliderChecks, tableChecks, withHolding } from "./fleet-checks.mjs";
-import { clearingChecks, downloadChecks, editChecks, layoutChecks } from "./planning-checks.mjs";
+import { clearingChecks, downloadChecks, editChecks, infeasibleChecks, layoutChecks } from "./planning-checks.mjs";
 
 const base = process.env.BASE_URL || "http://127.0.0.1:8080";
 const shot = process.env.SCREENSHOT || "viewer.png";
@@ -84,6 +84,7 @@ try {
   await hostileJob(jobId);
   await docsPage();
   await layoutChecks(browser, check, base);
+  await infeasibleChecks(browser, check, base);
   if (keyedBase) await keyedViewer();
 } finally {
   await browser.close();

@@ -24,10 +24,13 @@ function showError(e) {
 
 // ---------- the mission ----------
 
-function setMission(m) {
+// The mission, shown in the JSON box, on the map and in the points form
+// (keepPoints: the edit came from that form, which already shows it).
+function setMission(m, keepPoints = false) {
   state.mission = m;
   $("mission-json").value = JSON.stringify(m, null, 2);
   drawMap();
+  if (!keepPoints) drawPoints(m);
 }
 
 // ---------- terrains ----------
@@ -233,7 +236,7 @@ function clearResults() {
     if ($(id).data) Plotly.purge($(id));
     delete $(id).dataset.pairs;
   }
-  for (const id of ["tables", "coordination-detail", "closest-approach", "closest-sampled", "resolution-list"]) {
+  for (const id of ["tables", "coordination-detail", "infeasible", "closest-approach", "closest-sampled", "resolution-list"]) {
     $(id).replaceChildren();
   }
   $("coordination-state").textContent = "-";
@@ -281,8 +284,8 @@ function drawCoordination(c) {
   el.dataset.state = c.state;
   let detail = "";
   if (c.state === "sequential") detail = `interval ${c.interval_s.toFixed(1)} s`;
-  if (c.state === "infeasible") detail = c.conflicts.map((k) => k.detail).join("; ");
   $("coordination-detail").textContent = detail;
+  drawInfeasible(c); // infeasible.js: the windows and the changes that would fix it
   const order = [...c.arrivals].sort((a, b) => a.rank - b.rank);
   const traces = [{ type: "bar", orientation: "h", name: "arrival window", y: order.map((a) => plotText(a.uav_id)),
     x: order.map((a) => a.window_s.max - a.window_s.min), base: order.map((a) => a.window_s.min),

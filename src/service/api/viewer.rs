@@ -22,6 +22,8 @@ const PLOTS_JS: &str = include_str!("../../../assets/viewer/plots.js");
 const FORM_JS: &str = include_str!("../../../assets/viewer/form.js");
 const EXPORTS_JS: &str = include_str!("../../../assets/viewer/exports.js");
 const MAP_JS: &str = include_str!("../../../assets/viewer/map.js");
+const POINTS_JS: &str = include_str!("../../../assets/viewer/points.js");
+const INFEASIBLE_JS: &str = include_str!("../../../assets/viewer/infeasible.js");
 const STYLE: &str = include_str!("../../../assets/viewer/style.css");
 /// plotly.js-dist-min 4.1.2 (MIT), vendored from the npm registry.
 const PLOTLY: &str = include_str!("../../../assets/vendor/plotly-4.1.2.min.js");
@@ -45,6 +47,8 @@ pub fn static_router() -> Router<AppState> {
         .route("/viewer/form.js", get(|| async { file("text/javascript; charset=utf-8", FORM_JS) }))
         .route("/viewer/exports.js", get(|| async { file("text/javascript; charset=utf-8", EXPORTS_JS) }))
         .route("/viewer/map.js", get(|| async { file("text/javascript; charset=utf-8", MAP_JS) }))
+        .route("/viewer/points.js", get(|| async { file("text/javascript; charset=utf-8", POINTS_JS) }))
+        .route("/viewer/infeasible.js", get(|| async { file("text/javascript; charset=utf-8", INFEASIBLE_JS) }))
         .route("/viewer/colours.js", get(|| async { colours_js() }))
         .route("/viewer/style.css", get(|| async { file("text/css; charset=utf-8", STYLE) }))
         .route("/viewer/plotly.min.js", get(|| async { file("text/javascript; charset=utf-8", PLOTLY) }))
