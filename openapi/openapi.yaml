@@ -1027,6 +1027,67 @@ paths:
       security:
       - {}
       - bearer: []
+  /v1/terrains/{id}/position:
+    get:
+      tags:
+      - terrains
+      summary: The WGS 84 position of a planar point of a terrain.
+      operationId: terrain_position
+      parameters:
+      - name: id
+        in: path
+        description: Terrain id
+        required: true
+        schema:
+          type: string
+      - name: x
+        in: query
+        description: Planar x of the point, metres east (the terrain's frame).
+        required: true
+        schema:
+          type: number
+          format: double
+      - name: y
+        in: query
+        description: Planar y of the point, metres north.
+        required: true
+        schema:
+          type: number
+          format: double
+      responses:
+        '200':
+          description: The point's position
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PointPosition'
+        '400':
+          description: Malformed query
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such terrain
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: x or y not finite, or the terrain has no position on Earth (no_geodetic_origin)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
 components:
   schemas:
     Algorithm:
@@ -1831,6 +1892,44 @@ components:
         A mission point: planar metres `{x, y}` or WGS 84 degrees `{lat, lon}`, exactly
         one of the two shapes (mixed or partial keys: 422 naming the point). Lat/lon is
         converted to the terrain's frame when the mission is submitted.
+    PointPosition:
+      type: object
+      description: A planar point of a terrain and its position on Earth.
+      required:
+      - x_m
+      - y_m
+      - lat_deg
+      - lon_deg
+      - accuracy
+      properties:
+        x_m:
+          type: number
+          format: double
+          description: Planar x, metres.
+        y_m:
+          type: number
+          format: double
+          description: Planar y, metres.
+        lat_deg:
+          type: number
+          format: double
+          description: Latitude, WGS 84 degrees north.
+        lon_deg:
+          type: number
+          format: double
+          description: Longitude, WGS 84 degrees east.
+        crs:
+          type:
+          - string
+          - 'null'
+          description: |-
+            The terrain's horizontal CRS (e.g. `EPSG:32633`); null for a terrain placed by
+            `?lat=&lon=` at upload.
+        accuracy:
+          type: string
+          description: |-
+            `exact` (the terrain's CRS) or `approximate` (placed by `?lat=&lon=`), as in
+            the terrain's `position.accuracy`.
     PositionView:
       type: object
       description: How a terrain's planar points convert to WGS 84 and back.

@@ -133,3 +133,57 @@ async fn exports_of_terrains_with_a_crs_put_the_points_where_proj_does() {
     exports_match_proj(&s, "ridge-ncspcs-ftus.tif", "", "ridge-ncspcs-ftus.csv", (6, 6), (66, 42)).await;
     s.stop().await;
 }
+
+/// `GET /v1/terrains/{id}/position`, the viewer's cursor readout: every reference
+/// point of each CRS fixture (all of its CSV rows) is where PROJ puts it, within 1 mm;
+/// a terrain with no position, a non-number and a non-finite x are refused by name.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_terrains_position_route_puts_every_point_where_proj_does() {
+    let s = TestServer::start(|_| {}).await;
+    for (file, csv) in [
+        ("ridge-utm.tif", "ridge-utm.csv"),
+        ("ridge-utm33s.tif", "ridge-utm33s.csv"),
+        ("ridge-ncspcs-ftus.tif", "ridge-ncspcs-ftus.csv"),
+    ] {
+        let bytes = std::fs::read(root().join("tests/fixtures/dem").join(file)).unwrap();
+        let r = s.client.post(s.url("/v1/terrains?name=t")).body(bytes).send().await.unwrap();
+        assert_eq!(r.status(), StatusCode::CREATED, "{file}");
+        let terrain: Value = r.json().await.unwrap();
+        let id = terrain["id"].as_str().unwrap();
+        let text = std::fs::read_to_string(root().join("tests/fixtures/crs").join(csv)).unwrap();
+        let mut checked = 0;
+        for line in text.lines().skip(1) {
+            let v: Vec<&str> = line.split(',').collect();
+            let (col, row) = (v[0].parse::<u32>().unwrap(), v[1].parse::<u32>().unwrap());
+            let want = reference(csv, col, row);
+            let (status, p) = s.get(&format!("/v1/terrains/{id}/position?x={}&y={}", want.x_m, want.y_m)).await;
+            assert_eq!(status, StatusCode::OK, "{file}: {p}");
+            let d = metres_apart(f(&p["lat_deg"]), f(&p["lon_deg"]), want.lat, want.lon);
+            assert!(d < MM, "{file} ({col}, {row}): {p} is {d} m from PROJ's ({}, {})", want.lat, want.lon);
+            assert_eq!(p["accuracy"], "exact");
+            assert_eq!(p["crs"], terrain["crs"]);
+            checked += 1;
+        }
+        assert!(checked > 10, "{csv}: {checked} points");
+    }
+    // The demo terrain is placed by lat/lon: approximate, and its anchor is exact.
+    let (_, demo) = s.get("/v1/terrains/demo").await;
+    let anchor = &demo["geodetic_anchor"];
+    let (status, p) = s.get(&format!("/v1/terrains/demo/position?x={}&y={}", anchor["x_m"], anchor["y_m"])).await;
+    assert_eq!(status, StatusCode::OK, "{p}");
+    assert_eq!(p["accuracy"], "approximate");
+    assert!(metres_apart(f(&p["lat_deg"]), f(&p["lon_deg"]), f(&anchor["lat_deg"]), f(&anchor["lon_deg"])) < MM);
+    // Refusals, each named.
+    let bytes = std::fs::read(root().join("tests/fixtures/dem/ridge-utm.asc")).unwrap();
+    let r = s.client.post(s.url("/v1/terrains?name=unplaced")).body(bytes).send().await.unwrap();
+    let unplaced: Value = r.json().await.unwrap();
+    let (status, p) = s.get(&format!("/v1/terrains/{}/position?x=1&y=2", unplaced["id"].as_str().unwrap())).await;
+    assert_eq!((status, p["code"].as_str()), (StatusCode::UNPROCESSABLE_ENTITY, Some("no_geodetic_origin")), "{p}");
+    let (status, p) = s.get("/v1/terrains/demo/position?x=inf&y=2").await;
+    assert_eq!((status, p["field"].as_str()), (StatusCode::UNPROCESSABLE_ENTITY, Some("x")), "{p}");
+    let (status, _) = s.get("/v1/terrains/demo/position?x=east&y=2").await;
+    assert_eq!(status, StatusCode::BAD_REQUEST);
+    let (status, _) = s.get("/v1/terrains/nope/position?x=1&y=2").await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+    s.stop().await;
+}

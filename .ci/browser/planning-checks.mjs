@@ -77,6 +77,7 @@ export async function editChecks(page, check) {
   const r1 = ((await mission(page)).no_fly_zones || []).slice(-1)[0].radius_m;
   check(within(r1 - r0, 40 * metresPerPx, tol), `the radius handle widens the zone by the drag (${r0} -> ${r1} m)`);
   await page.check("input[name=click-mode][value=target]");
+  await cursorChecks(page, check);
   await pointsFormChecks(page, check);
   // JSON -> form: an edit of the JSON shows in the form.
   const m = await mission(page);
@@ -84,6 +85,22 @@ export async function editChecks(page, check) {
   await page.fill("#mission-json", JSON.stringify(m, null, 2));
   await page.locator("#mission-json").dispatchEvent("change");
   check(await page.locator("#p-population").inputValue() === "37", "an edit of the JSON shows in the form");
+}
+
+// The cursor's lat/lon under the map is the server's position of the point the
+// axes put under the mouse.
+async function cursorChecks(page, check) {
+  const box = await page.locator("#map .nsewdrag").boundingBox();
+  const [px, py] = [Math.round(box.x + box.width * 0.6), Math.round(box.y + box.height * 0.4)];
+  await page.mouse.move(px, py);
+  const at = await metresOf(page, px, py);
+  await page.waitForFunction((x) => document.getElementById("cursor-readout").dataset.x === x, at.x.toFixed(2), { timeout: 10000 });
+  const shown = await page.evaluate(() => document.getElementById("cursor-readout").dataset);
+  const base = new URL(page.url()).origin;
+  const want = await (await fetch(`${base}/v1/terrains/demo/position?x=${shown.x}&y=${shown.y}`)).json();
+  const text = await page.locator("#cursor-readout").textContent();
+  check(shown.y === at.y.toFixed(2) && Math.abs(Number(shown.lat) - want.lat_deg) < 1e-9 && Math.abs(Number(shown.lon) - want.lon_deg) < 1e-9 &&
+    text.includes(want.lat_deg.toFixed(6)), `the cursor shows its lat/lon (${text})`);
 }
 
 // The points form: speeds typed with the keyboard reach the JSON (and the focus

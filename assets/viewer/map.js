@@ -102,6 +102,7 @@ function drawMap() {
     div.dataset.bound = "1";
     div.on("plotly_click", (ev) => placePoint(clickedAt(div, ev)));
     div.on("plotly_relayout", (ev) => dragged(ev));
+    bindCursor(div);
   }
 }
 
@@ -197,4 +198,49 @@ function flightTraces(t, i, annotations) {
       bgcolor: "rgba(255,255,255,0.7)" });
   }
   return out;
+}
+
+// ---------- the cursor's position ----------
+
+// Under the map: the cursor's planar x, y and (from the server, the transform the
+// tracks and exports use) its latitude and longitude, with the CRS's name. One
+// request at a time; the latest position wins.
+const cursor = { pending: null, busy: false };
+
+function bindCursor(div) {
+  div.addEventListener("mousemove", (ev) => {
+    const fl = div._fullLayout, box = div.querySelector(".nsewdrag");
+    if (!fl || !fl.xaxis || !box || !state.terrain) return;
+    const r = box.getBoundingClientRect();
+    if (ev.clientX < r.left || ev.clientX > r.right || ev.clientY < r.top || ev.clientY > r.bottom) return;
+    cursor.pending = { x: fl.xaxis.p2l(ev.clientX - r.left), y: fl.yaxis.p2l(ev.clientY - r.top) };
+    showCursor();
+  });
+}
+
+async function showCursor() {
+  if (cursor.busy || !cursor.pending) return;
+  const at = cursor.pending, t = state.terrain;
+  cursor.pending = null;
+  const planar = `x ${at.x.toFixed(0)} m, y ${at.y.toFixed(0)} m`;
+  if (!t.position) {
+    $("cursor-readout").textContent = `${planar} (the terrain has no position on Earth)`;
+    return showCursor();
+  }
+  cursor.busy = true;
+  try {
+    const query = new URLSearchParams({ x: at.x.toFixed(2), y: at.y.toFixed(2) });
+    const p = await api(`/v1/terrains/${encodeURIComponent(t.id)}/position?${query}`);
+    const crs = p.crs ? `from ${p.crs}` : "placed by lat/lon";
+    $("cursor-readout").textContent = `${planar} = ${p.lat_deg.toFixed(6)}, ${p.lon_deg.toFixed(6)} ` +
+      `(WGS 84; ${crs}, ${p.accuracy})`;
+    Object.assign($("cursor-readout").dataset, { x: query.get("x"), y: query.get("y") });
+    $("cursor-readout").dataset.lat = String(p.lat_deg);
+    $("cursor-readout").dataset.lon = String(p.lon_deg);
+  } catch (e) {
+    $("cursor-readout").textContent = `${planar} (${e.message || e})`;
+  } finally {
+    cursor.busy = false;
+  }
+  showCursor();
 }

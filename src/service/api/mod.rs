@@ -7,6 +7,7 @@ pub mod guards;
 pub mod health;
 pub mod jobs;
 pub mod missions;
+pub mod position;
 pub mod result_schemas;
 pub mod schemas;
 pub mod shape;
@@ -40,7 +41,7 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
         (`application/problem+json`) with a stable `code`."),
     paths(
         terrains::create_terrain, terrains::list_terrains, terrains::get_terrain, terrains::delete_terrain,
-        viewer::terrain_heights,
+        viewer::terrain_heights, position::terrain_position,
         exports::render_svg, exports::render_png, exports::tracks_geojson, exports::tracks_planar,
         exports::tracks_kml,
         exports::uav_mission, exports::layer,
@@ -199,6 +200,7 @@ pub fn app(state: AppState) -> Router {
         .merge(jobs::router())
         .merge(coordination::router())
         .merge(viewer::api_router())
+        .merge(position::router())
         .merge(exports::router())
         .route_layer(key());
     let trace = TraceLayer::new_for_http()
