@@ -257,3 +257,44 @@ export async function infeasibleChecks(browser, check, base) {
   }
   await page.close();
 }
+
+// Another terrain clears the job shown; its mission starts at the new terrain's
+// centre (not at (0, 0), which zoomed the map out of the terrain) and the map fits it.
+export async function terrainChangeChecks(browser, check, base, jobId, demPath) {
+  const page = await browser.newPage({ viewport: { width: 1400, height: 1800 } });
+  await page.goto(`${base}/?job=${encodeURIComponent(jobId)}`, { waitUntil: "load" });
+  await page.waitForFunction(() => document.querySelectorAll("#cost-table tr").length > 1, null, { timeout: 20000 });
+  await page.setInputFiles("#terrain-file", demPath);
+  await page.waitForFunction(() => document.getElementById("terrain-info").textContent.includes("73 x 51"), null, { timeout: 20000 });
+  const seen = await page.evaluate(() => {
+    const gd = document.getElementById("map"), box = terrainBox(state.terrain);
+    return { tracks: gd.dataset.trackCount, tables: document.querySelectorAll("#tables table").length, box,
+      x: gd._fullLayout.xaxis.range, y: gd._fullLayout.yaxis.range, target: state.mission.target };
+  });
+  const inside = (p) => p.x >= seen.box.lo.x && p.x <= seen.box.hi.x && p.y >= seen.box.lo.y && p.y <= seen.box.hi.y;
+  const width = seen.box.hi.x - seen.box.lo.x;
+  const fits = seen.x[0] <= seen.box.lo.x && seen.x[1] >= seen.box.hi.x && seen.x[1] - seen.x[0] < 2 * width;
+  check(seen.tracks === "0" && seen.tables === 0, `another terrain clears the job shown (${seen.tracks} tracks)`);
+  check(inside(seen.target) && fits, `the new terrain's mission is on it and the map fits it (${JSON.stringify(seen)})`);
+  await page.close();
+}
+
+// A failed job shows its problem beside the control of its field (the job as the
+// server sends it, rewritten to have failed on planner.runs).
+export async function failedJobChecks(browser, check, base, jobId) {
+  const page = await browser.newPage({ viewport: { width: 1400, height: 1800 } });
+  await page.route(/\/v1\/jobs\/[^/?]+(\?.*)?$/, async (route) => {
+    const response = await route.fetch();
+    const job = await response.json();
+    Object.assign(job, { status: "failed", result: undefined, error: { type: "about:blank", title: "Invalid field",
+      status: 422, code: "invalid_field", detail: "runs must be 1 to 1000", field: "planner.runs" } });
+    await route.fulfill({ response, json: job });
+  });
+  await page.goto(`${base}/?job=${encodeURIComponent(jobId)}`, { waitUntil: "load" });
+  const note = page.locator('.field-error[data-field="planner.runs"]');
+  const shown = await note.waitFor({ timeout: 20000 }).then(() => true, () => false);
+  const beside = shown && await page.evaluate(() =>
+    document.querySelector(".field-error").previousElementSibling === document.getElementById("p-runs").closest("label"));
+  check(beside && (await note.textContent()).includes("runs must be 1 to 1000"), "a failed job's problem is shown beside its control");
+  await page.close();
+}

@@ -13,7 +13,8 @@
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
 import { holdingChecks, separationChecks, sliderChecks, tableChecks, withHolding } from "./fleet-checks.mjs";
-import { clearingChecks, downloadChecks, editChecks, infeasibleChecks, layoutChecks } from "./planning-checks.mjs";
+import { clearingChecks, downloadChecks, editChecks, failedJobChecks, infeasibleChecks, layoutChecks, terrainChangeChecks }
+  from "./planning-checks.mjs";
 
 const base = process.env.BASE_URL || "http://127.0.0.1:8080";
 const shot = process.env.SCREENSHOT || "viewer.png";
@@ -84,6 +85,8 @@ try {
   await hostileJob(jobId);
   await docsPage();
   await layoutChecks(browser, check, base);
+  await terrainChangeChecks(browser, check, base, jobId, dem);
+  await failedJobChecks(browser, check, base, jobId);
   await infeasibleChecks(browser, check, base);
   if (keyedBase) await keyedViewer();
 } finally {
