@@ -8,9 +8,10 @@ use crate::service::budget::DecodeBudget;
 use crate::service::config::ServeArgs;
 use crate::service::error::ApiError;
 use crate::service::jobs::queue::JobQueue;
-use crate::service::store::Store;
 use crate::service::store::files::TerrainFiles;
+use crate::service::store::{Store, TerrainRecord};
 use crate::service::telemetry::Metrics;
+use crate::terrain::grid::Grid;
 
 /// Shared state: configuration, store, files, execution, metrics.
 #[derive(Clone)]
@@ -37,6 +38,19 @@ impl AppState {
     /// Whether the server is shutting down.
     pub fn draining(&self) -> bool {
         self.queue.draining()
+    }
+
+    /// A stored terrain's record and its parsed grid (from the grid cache when it is
+    /// there); `None` when there is no terrain `id`. Blocking: call it inside
+    /// [`AppState::blocking`].
+    ///
+    /// # Errors
+    /// The store's error, or an internal error when the stored file does not load.
+    pub fn load_terrain(&self, id: &str) -> Result<Option<(TerrainRecord, Arc<Grid>)>, ApiError> {
+        let Some(rec) = self.store.get_terrain(id)? else { return Ok(None) };
+        let grid =
+            self.files.load(&rec).map_err(|e| ApiError::internal(format!("stored terrain does not load: {e}")))?;
+        Ok(Some((rec, grid)))
     }
 
     /// Runs a blocking store or file call off the async threads.

@@ -93,10 +93,8 @@ async fn with_job<T: Send + 'static>(
             };
             let result: PlanResult = serde_json::from_str(result).map_err(ApiError::internal)?;
             let mission: Mission = serde_json::from_str(&job.payload).map_err(ApiError::internal)?;
-            let rec =
-                s.store.get_terrain(&job.terrain_id)?.ok_or_else(|| ApiError::not_found("terrain", &job.terrain_id))?;
-            let grid =
-                s.files.load(&rec).map_err(|e| ApiError::internal(format!("stored terrain does not load: {e}")))?;
+            let (_, grid) =
+                s.load_terrain(&job.terrain_id)?.ok_or_else(|| ApiError::not_found("terrain", &job.terrain_id))?;
             // Loading took the whole time (or there was none): stop before the work.
             if std::time::Instant::now() >= ends {
                 return Err(timed_out());

@@ -71,15 +71,8 @@ pub async fn terrain_position(
         }
     }
     let key = id.clone();
-    let (anchor_source, grid) = state
-        .blocking(move |s| {
-            let Some(rec) = s.store.get_terrain(&key)? else { return Ok(None) };
-            let grid =
-                s.files.load(&rec).map_err(|e| ApiError::internal(format!("stored terrain does not load: {e}")))?;
-            Ok::<_, ApiError>(Some((rec.anchor_source, grid)))
-        })
-        .await?
-        .ok_or_else(|| ApiError::not_found("terrain", &id))?;
+    let (rec, grid) =
+        state.blocking(move |s| s.load_terrain(&key)).await?.ok_or_else(|| ApiError::not_found("terrain", &id))?;
     let Some((lat_deg, lon_deg)) = grid.georef.lat_lon_of(Point2::new(q.x, q.y)) else {
         let why = if grid.georef.geodetic_anchor.is_none() && grid.georef.crs.is_none() {
             "the terrain has no position on Earth (upload it with its CRS, ?crs=, or ?lat=&lon=)"
@@ -88,7 +81,7 @@ pub async fn terrain_position(
         };
         return Err(ApiError::new(Code::NoGeodeticOrigin, why));
     };
-    let accuracy = if anchor_source.as_deref() == Some("crs") { "exact" } else { "approximate" };
+    let accuracy = if rec.anchor_source.as_deref() == Some("crs") { "exact" } else { "approximate" };
     Ok(axum::Json(PointPosition {
         x_m: q.x,
         y_m: q.y,

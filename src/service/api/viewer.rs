@@ -128,13 +128,8 @@ pub async fn terrain_heights(
         return Err(ApiError::new(Code::InvalidField, "max_cells must be 1 to 1000000").field("max_cells"));
     }
     let key = id.clone();
-    let grid = state
-        .blocking(move |s| {
-            let Some(rec) = s.store.get_terrain(&key)? else { return Ok(None) };
-            s.files.load(&rec).map(Some).map_err(|e| ApiError::internal(format!("stored terrain does not load: {e}")))
-        })
-        .await?
-        .ok_or_else(|| ApiError::not_found("terrain", &id))?;
+    let (_, grid) =
+        state.blocking(move |s| s.load_terrain(&key)).await?.ok_or_else(|| ApiError::not_found("terrain", &id))?;
     let mut s = ((grid.len() as f64 / max_cells as f64).sqrt().floor() as usize).max(1);
     while (grid.cols().div_ceil(s) * grid.rows().div_ceil(s)) as u64 > max_cells {
         s += 1;
