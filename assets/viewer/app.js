@@ -5,9 +5,11 @@
 // elements are built with the DOM (the page's CSP allows no inline script either).
 // The API calls, the API key and the event stream are in api.js, loaded first; the
 // tracks' colours in colours.js (served from the render palette); the form and
-// field errors in form.js; the downloads in exports.js; the fleet in time in
-// flight.js (timing) and fleet.js (slider, separation, flight table); the
-// profile, convergence and 3D plots in plots.js.
+// field errors in form.js; the map, its handles and the cursor in map.js; the
+// points form in points.js; an infeasible coordination in infeasible.js; the
+// downloads in exports.js; the fleet in time in flight.js (timing) and fleet.js
+// (slider, separation, flight table); the profile, convergence and 3D plots in
+// plots.js.
 "use strict";
 
 const $ = (id) => document.getElementById(id);
@@ -184,6 +186,7 @@ async function openJob(id) {
     if (job.status === "queued" || job.status === "running") return watch(id);
     $("cancel").disabled = true;
     $("progress").value = job.status === "succeeded" ? 1 : $("progress").value;
+    if (!job.result) clearResults(); // a failed or canceled job leaves nothing of another on screen
     if (job.error) {
       const e = new Error(`${job.error.title}: ${job.error.detail}`);
       e.problem = job.error;
