@@ -18,6 +18,9 @@ const FIELD_CONTROLS = {
   "coordination.interval_s": "p-dtmin",
 };
 
+// The mission schema's default `uavs[].speed_mps`, m/s.
+const DEFAULT_SPEED = Object.freeze({ min: 100, max: 150 });
+
 // The mission a terrain starts with: the target at its centre, no UAVs yet.
 function defaultMission(terrain) {
   const centre = terrain ? terrainBox(terrain).centre : { x: 0, y: 0 };

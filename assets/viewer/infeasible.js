@@ -6,8 +6,6 @@
 // would close it. Uses app.js's `state`, `table` and `cell`.
 "use strict";
 
-const DEFAULT_SPEED = { min: 100, max: 150 }; // the mission schema's default speed_mps
-
 function missionUav(id) {
   return ((state.mission || {}).uavs || []).find((u) => u.id === id) || {};
 }

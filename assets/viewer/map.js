@@ -106,18 +106,19 @@ function drawMap() {
   }
 }
 
+// The metres under a mouse position on the map's axes; null outside the plot area.
+function axesPoint(div, clientX, clientY) {
+  const fl = div._fullLayout, box = div.querySelector(".nsewdrag");
+  if (!fl || !fl.xaxis || !fl.yaxis || !box) return null;
+  const r = box.getBoundingClientRect();
+  if (clientX < r.left || clientX > r.right || clientY < r.top || clientY > r.bottom) return null;
+  return { x: fl.xaxis.p2l(clientX - r.left), y: fl.yaxis.p2l(clientY - r.top) };
+}
+
 // Where a click landed, in metres: from the mouse position on the axes (so not
 // snapped to the heatmap's decimated cells), else the clicked point's.
 function clickedAt(div, ev) {
-  const fl = div._fullLayout, e = ev.event;
-  if (fl && fl.xaxis && fl.yaxis && e && typeof fl.xaxis.p2l === "function") {
-    const box = div.querySelector(".nsewdrag") || div.querySelector(".draglayer rect");
-    if (box) {
-      const r = box.getBoundingClientRect();
-      return { x: fl.xaxis.p2l(e.clientX - r.left), y: fl.yaxis.p2l(e.clientY - r.top) };
-    }
-  }
-  return { x: ev.points[0].x, y: ev.points[0].y };
+  return (ev.event && axesPoint(div, ev.event.clientX, ev.event.clientY)) || { x: ev.points[0].x, y: ev.points[0].y };
 }
 
 // A handle was dragged: Plotly reports "annotations[k].x" and ".y".
@@ -142,13 +143,13 @@ function dragged(ev) {
   }
 }
 
-// A click: the target, a new UAV start, a new threat (radar) or no-fly zone there.
-function placePoint(at) {
+// A click: the target, a new UAV start, a new threat (radar) or no-fly zone there,
+// as `mode` says (by default the "A click places" choice).
+function placePoint(at, mode = document.querySelector("input[name=click-mode]:checked").value) {
   if (!(Number.isFinite(at.x) && Number.isFinite(at.y))) return;
   const m = readForm(missionFromEditor());
   const p = { x: Math.round(at.x), y: Math.round(at.y) };
   const box = terrainBox(state.terrain), size = Math.max(box.hi.x - box.lo.x, box.hi.y - box.lo.y);
-  const mode = document.querySelector("input[name=click-mode]:checked").value;
   if (mode === "target") m.target = p;
   if (mode === "uav") {
     m.uavs = m.uavs || [];
@@ -209,11 +210,9 @@ const cursor = { pending: null, busy: false };
 
 function bindCursor(div) {
   div.addEventListener("mousemove", (ev) => {
-    const fl = div._fullLayout, box = div.querySelector(".nsewdrag");
-    if (!fl || !fl.xaxis || !box || !state.terrain) return;
-    const r = box.getBoundingClientRect();
-    if (ev.clientX < r.left || ev.clientX > r.right || ev.clientY < r.top || ev.clientY > r.bottom) return;
-    cursor.pending = { x: fl.xaxis.p2l(ev.clientX - r.left), y: fl.yaxis.p2l(ev.clientY - r.top) };
+    const at = state.terrain && axesPoint(div, ev.clientX, ev.clientY);
+    if (!at) return;
+    cursor.pending = at;
     showCursor();
   });
 }

@@ -49,8 +49,8 @@ function uavGroup(u, i) {
   return pointGroup(`UAV ${u.id}`,
     pointInput("x", u.start.x, (m, v) => { m.uavs[i].start.x = v; }),
     pointInput("y", u.start.y, (m, v) => { m.uavs[i].start.y = v; }),
-    pointInput("speed min m/s", speed.min, (m, v) => { m.uavs[i].speed_mps = Object.assign({ min: 100, max: 150 }, m.uavs[i].speed_mps, { min: v }); }, { min: 0 }),
-    pointInput("max", speed.max, (m, v) => { m.uavs[i].speed_mps = Object.assign({ min: 100, max: 150 }, m.uavs[i].speed_mps, { max: v }); }, { min: 0 }),
+    pointInput("speed min m/s", speed.min, (m, v) => { m.uavs[i].speed_mps = Object.assign({}, DEFAULT_SPEED, m.uavs[i].speed_mps, { min: v }); }, { min: 0 }),
+    pointInput("max", speed.max, (m, v) => { m.uavs[i].speed_mps = Object.assign({}, DEFAULT_SPEED, m.uavs[i].speed_mps, { max: v }); }, { min: 0 }),
     pointInput("launch s", u.launch_time_s ?? 0, (m, v) => { m.uavs[i].launch_time_s = v ?? 0; }, { min: 0 }),
     endLabel, removeButton(`UAV ${u.id}`, (m) => m.uavs.splice(i, 1)));
 }
@@ -80,13 +80,7 @@ function zoneGroup(z, i) {
 // click there in that mode would place it.
 function addButton(label, mode) {
   const b = el("button", label, { type: "button", "data-add": mode });
-  b.addEventListener("click", () => {
-    const c = terrainBox(state.terrain).centre;
-    const previous = document.querySelector("input[name=click-mode]:checked").value;
-    document.querySelector(`input[name=click-mode][value=${mode}]`).checked = true;
-    placePoint(c);
-    document.querySelector(`input[name=click-mode][value=${previous}]`).checked = true;
-  });
+  b.addEventListener("click", () => placePoint(terrainBox(state.terrain).centre, mode));
   return b;
 }
 
