@@ -176,7 +176,9 @@ export async function downloadChecks(page, check, base, jobId, result) {
 // Stale results are cleared and a rejected field is shown beside its control.
 export async function clearingChecks(page, check) {
   await page.selectOption("#example-select", "paper-mission");
-  await page.waitForFunction(() => document.getElementById("mission-json").value.includes("uav"), null, { timeout: 10000 });
+  // Loaded when the JSON holds its one UAV (the 3-UAV mission before it also says "uav").
+  await page.waitForFunction(() => JSON.parse(document.getElementById("mission-json").value).uavs.length === 1, null,
+    { timeout: 10000 });
   const cleared = await page.evaluate(() => ({
     tracks: document.getElementById("map").dataset.trackCount, tables: document.querySelectorAll("#tables table").length,
     state: document.getElementById("coordination-state").textContent, downloads: document.getElementById("downloads").hidden,
