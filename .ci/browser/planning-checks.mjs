@@ -161,6 +161,7 @@ export async function downloadChecks(page, check, base, jobId, result) {
     }
     check(ok, `the ${name} button downloads a ${kind} file`);
   }
+  await refusedPlanChecks(page, check, result);
   const palette = await page.evaluate(() => COLOURS);
   const drawn = await page.evaluate(() => document.getElementById("map").data.filter((t) => t.meta === "track").map((t) => t.line.color));
   const svg = await (await fetch(`${base}/v1/jobs/${encodeURIComponent(jobId)}/render.svg`)).text();
@@ -171,6 +172,26 @@ export async function downloadChecks(page, check, base, jobId, result) {
   check(await page.locator("#map").getAttribute("data-layer") === "fused", "the map shows the job's fused terrain");
   check(await page.locator(".modebar-btn[data-title*='Cloud' i], .modebar-btn--logo").count() === 0,
     "no Plotly cloud button or logo link");
+}
+
+// A plan the server refuses (409 constraint_violation, here the real answer
+// rewritten, since the example's tracks hold their constraints) is named under the
+// buttons with "download anyway", which fetches it with ?force=true.
+async function refusedPlanChecks(page, check, result) {
+  const id = result.tracks[0].uav_id, name = `${id}.mission.plan`;
+  const refused = /\/uavs\/[^/]+\/mission\.plan$/;
+  await page.route(refused, (route) => route.fulfill({ status: 409, contentType: "application/problem+json",
+    body: JSON.stringify({ type: "about:blank", title: "Constraint violation", status: 409, code: "constraint_violation",
+      detail: "uav-1: clearance 12.0 m below 50.0 m" }) }));
+  await page.click(`#download-buttons button[data-file="${name}"]`);
+  const again = page.locator("#download-status button", { hasText: "download anyway" });
+  const offered = await again.waitFor({ timeout: 10000 }).then(() => true, () => false);
+  const said = await page.locator("#download-status").textContent();
+  const [download] = offered ? await Promise.all([page.waitForEvent("download", { timeout: 20000 }).catch(() => null), again.click()]) : [null];
+  await page.unroute(refused);
+  const ok = download && JSON.parse(await readFile(await download.path())).fileType === "Plan";
+  check(offered && said.includes("clearance 12.0 m") && ok,
+    `a refused plan is named and "download anyway" fetches it with force (${said})`);
 }
 
 // Stale results are cleared and a rejected field is shown beside its control.

@@ -76,10 +76,13 @@ try {
   await page.waitForFunction(() => document.getElementById("terrain-info").textContent.includes("73 x 51"), null, { timeout: 20000 });
   const info = await page.locator("#terrain-info").textContent();
   check(info.includes("at 36.68038, -88.11921"), `the uploaded terrain has its position (${info})`);
-  // The one 422 is the rejected population of clearingChecks (the browser logs it).
+  // The browser logs the one 422 (the rejected population of clearingChecks) and the
+  // one 409 (the refused plan of downloadChecks); nothing else.
   const rejected = consoleErrors.filter((e) => /status of 422/.test(e));
-  const other = consoleErrors.filter((e) => !/status of 422/.test(e));
-  check(other.length === 0 && rejected.length === 1, `no console errors but the one rejected submit (${consoleErrors.join(" | ")})`);
+  const refused = consoleErrors.filter((e) => /status of 409/.test(e));
+  const other = consoleErrors.filter((e) => !/status of 4(22|09)/.test(e));
+  check(other.length === 0 && rejected.length === 1 && refused.length === 1,
+    `no console errors but the rejected submit and the refused plan (${consoleErrors.join(" | ")})`);
   check(elsewhere.length === 0, `no request leaves the server's origin (${elsewhere.join(" | ")})`);
   await holdingJob(jobId);
   await hostileJob(jobId);
