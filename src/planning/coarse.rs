@@ -25,6 +25,8 @@
 //! far away). The gap against `optimal` is measured by `tests/coarse_to_fine.rs`
 //! on seeded random terrains and by `benches/large_terrain.sh` (README).
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use serde::{Deserialize, Serialize};
 
 use super::control::{Canceled, RunControl};
@@ -87,8 +89,11 @@ pub fn coarse_space(space: &PlanningSpace, factor: usize, ctl: &RunControl) -> R
 pub struct Corridor {
     /// Per coarse cell, row-major.
     inside: Vec<bool>,
-    coarse_cols: usize,
-    factor: usize,
+    /// Per fine column, its coarse column; per fine row, the index of its coarse
+    /// row's first cell: [`Corridor::contains`] is two lookups, not two divisions
+    /// (it runs for every edge a search prices).
+    coarse_col: Vec<usize>,
+    coarse_row_start: Vec<usize>,
     cells: usize,
 }
 
@@ -114,13 +119,15 @@ impl Corridor {
             .filter(|&k| inside[k])
             .map(|k| block(k % coarse_cols, cols) * block(k / coarse_cols, rows))
             .sum();
-        Corridor { inside, coarse_cols, factor, cells }
+        let coarse_col = (0..cols).map(|c| c / factor).collect();
+        let coarse_row_start = (0..rows).map(|r| r / factor * coarse_cols).collect();
+        Corridor { inside, coarse_col, coarse_row_start, cells }
     }
 
     /// Whether a fine cell is inside.
     #[inline]
     pub fn contains(&self, col: usize, row: usize) -> bool {
-        self.inside[(row / self.factor) * self.coarse_cols + col / self.factor]
+        self.inside[self.coarse_row_start[row] + self.coarse_col[col]]
     }
 
     /// Fine cells inside.
@@ -191,6 +198,13 @@ pub fn corridor_search(
 /// track `coarse` (cells of `coarse_space(space, factor)`), and what was done.
 /// `None` when no grid path joins them at all.
 ///
+/// The corridors' searches are speculative: each wider one is offered to another
+/// rayon thread ([`rayon::join`]) while the narrower ones run, and is stopped as
+/// soon as a narrower one is found clear of its edge. The answer is the narrowest
+/// clear corridor's, whatever the threads did: what the searches in order would
+/// give. With no idle thread, each runs after the narrower ones, and not at all
+/// once one of them is clear.
+///
 /// # Errors
 /// [`Canceled`].
 pub fn refine_in_corridor(
@@ -201,23 +215,74 @@ pub fn refine_in_corridor(
     ctl: &RunControl,
 ) -> Result<Option<(Vec<usize>, CoarseToFine)>, Canceled> {
     let size = (space.surface.cols(), space.surface.rows());
-    let coarse_size = (coarse_cols, size.1.div_ceil(factor));
-    let mut margin = FIRST_MARGIN;
-    for widenings in 0..=WIDENINGS {
-        let corridor = Corridor::around(coarse, coarse_size, factor, margin, size);
-        let margin_cells = Some(margin * factor);
-        let report = CoarseToFine { factor, corridor_cells: corridor.cells(), margin_cells, widenings };
-        if corridor.contains(from % size.0, from / size.0) && corridor.contains(to % size.0, to / size.0) {
-            if let Some(path) = corridor_search(space, (from, to), &corridor, ctl)? {
-                if !touches_edge(&space.surface, &corridor, &path) {
-                    return Ok(Some((path, report)));
-                }
-            }
-        }
-        margin *= GROWTH;
+    let refinement = Refinement {
+        space,
+        ends: (from, to),
+        coarse,
+        coarse_size: (coarse_cols, size.1.div_ceil(factor)),
+        factor,
+        stops: std::array::from_fn(|_| AtomicBool::new(false)),
+        ctl,
+    };
+    let clear = refinement.first_clear(0);
+    ctl.checkpoint()?;
+    if let Some(found) = clear {
+        return Ok(Some(found));
     }
     let whole = CoarseToFine { factor, corridor_cells: size.0 * size.1, margin_cells: None, widenings: WIDENINGS + 1 };
     Ok(optimal_search(space, from, to, ctl)?.map(|path| (path, whole)))
+}
+
+/// The corridor searches of one refinement: search `w` has the margin
+/// `FIRST_MARGIN * GROWTH^w` and stops when `stops[w]` is set.
+struct Refinement<'a> {
+    space: &'a PlanningSpace,
+    ends: (usize, usize),
+    coarse: &'a [usize],
+    coarse_size: (usize, usize),
+    factor: usize,
+    stops: [AtomicBool; WIDENINGS + 1],
+    ctl: &'a RunControl<'a>,
+}
+
+impl Refinement<'_> {
+    /// The narrowest clear corridor's track among searches `w..=WIDENINGS`, `None`
+    /// when none is (or when stopped: then a narrower one was clear, or the plan
+    /// was canceled, and the caller looks at that).
+    fn first_clear(&self, w: usize) -> Option<(Vec<usize>, CoarseToFine)> {
+        if w > WIDENINGS || self.stops[w].load(Ordering::Relaxed) {
+            return None;
+        }
+        let (here, wider) = rayon::join(|| self.search(w), || self.first_clear(w + 1));
+        here.or(wider)
+    }
+
+    /// Search `w`: its track when it is clear of the corridor's edge (the wider
+    /// searches are then stopped).
+    fn search(&self, w: usize) -> Option<(Vec<usize>, CoarseToFine)> {
+        let (space, (from, to), factor) = (self.space, self.ends, self.factor);
+        let size = (space.surface.cols(), space.surface.rows());
+        let margin = FIRST_MARGIN * GROWTH.pow(w as u32);
+        let corridor = Corridor::around(self.coarse, self.coarse_size, factor, margin, size);
+        if !corridor.contains(from % size.0, from / size.0) || !corridor.contains(to % size.0, to / size.0) {
+            return None;
+        }
+        let ctl = self.ctl.stopped_also_by(&self.stops[w]);
+        let path = corridor_search(space, (from, to), &corridor, &ctl).ok()??;
+        if touches_edge(&space.surface, &corridor, &path) {
+            return None;
+        }
+        for stop in &self.stops[w + 1..] {
+            stop.store(true, Ordering::Relaxed);
+        }
+        let report = CoarseToFine {
+            factor,
+            corridor_cells: corridor.cells(),
+            margin_cells: Some(margin * factor),
+            widenings: w,
+        };
+        Some((path, report))
+    }
 }
 
 #[cfg(test)]
@@ -411,5 +476,28 @@ mod tests {
         }
         assert!((0..=WIDENINGS).all(|w| seen.contains(&w)), "widenings seen {seen:?}");
         println!("widenings at offsets 0, 3, 10, 30, 45: {seen:?}");
+    }
+
+    /// The speculative searches give what the searches in order give, on one
+    /// thread or several, and a canceled plan is canceled.
+    #[test]
+    fn the_refinement_is_the_same_on_one_thread_or_three_and_stops_when_canceled() {
+        let (factor, size) = (2, (200, 200));
+        let space = PlanningSpace::new(random_surface(size.0, size.1, 9, &[]), ThreatField::new(&[], 30.0), 0.5);
+        let (from, to) = (space.surface.fused.index(11, 101), space.surface.fused.index(191, 101));
+        let refine = |threads: usize, track: &[usize], ctl: &RunControl| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| refine_in_corridor(&space, (from, to), (track, 100), factor, ctl))
+        };
+        let ctl = RunControl::unattended();
+        for offset in [0, 10, 30, 45] {
+            let track = offset_track(offset);
+            let one = refine(1, &track, &ctl).unwrap();
+            assert!(one.is_some());
+            assert_eq!(refine(3, &track, &ctl).unwrap(), one, "offset {offset}");
+        }
+        let flag = AtomicBool::new(true);
+        let canceled = RunControl::new(&flag, &|_| {});
+        assert_eq!(refine(3, &offset_track(30), &canceled), Err(Canceled));
     }
 }

@@ -55,10 +55,12 @@ pub struct Progress {
     pub fraction: f64,
 }
 
-/// A cancel flag and a progress callback, borrowed for one plan.
+/// A cancel flag and a progress callback, borrowed for one plan; optionally a
+/// second flag that stops one piece of it ([`RunControl::stopped_also_by`]).
 #[derive(Clone, Copy)]
 pub struct RunControl<'a> {
     cancel: &'a AtomicBool,
+    stop: Option<&'a AtomicBool>,
     progress: &'a (dyn Fn(Progress) + Sync),
 }
 
@@ -75,17 +77,27 @@ fn ignore(_: Progress) {}
 impl<'a> RunControl<'a> {
     /// Steers a plan with this flag and callback.
     pub fn new(cancel: &'a AtomicBool, progress: &'a (dyn Fn(Progress) + Sync)) -> RunControl<'a> {
-        RunControl { cancel, progress }
+        RunControl { cancel, stop: None, progress }
     }
 
     /// Never canceled, reports nowhere (tests, benches, the command line).
     pub fn unattended() -> RunControl<'static> {
-        RunControl { cancel: &NEVER, progress: &ignore }
+        RunControl { cancel: &NEVER, stop: None, progress: &ignore }
     }
 
-    /// Whether the flag is set.
+    /// This control, also stopped by `stop`: for work that the caller may find
+    /// unneeded before it ends (a speculative search). Its reports go to the same
+    /// callback. Replaces a stop flag `self` already had.
+    pub fn stopped_also_by<'b>(&self, stop: &'b AtomicBool) -> RunControl<'b>
+    where
+        'a: 'b,
+    {
+        RunControl { cancel: self.cancel, stop: Some(stop), progress: self.progress }
+    }
+
+    /// Whether the flag (or the stop flag) is set.
     pub fn is_canceled(&self) -> bool {
-        self.cancel.load(Ordering::Relaxed)
+        self.cancel.load(Ordering::Relaxed) || self.stop.is_some_and(|s| s.load(Ordering::Relaxed))
     }
 
     /// `Err(Canceled)` once the flag is set.
@@ -100,5 +112,23 @@ impl<'a> RunControl<'a> {
     /// Reports progress.
     pub fn report(&self, phase: Phase, fraction: f64) {
         (self.progress)(Progress { phase, fraction: fraction.clamp(0.0, 1.0) });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stopped_control_is_canceled_and_its_parent_is_not() {
+        let (cancel, stop) = (AtomicBool::new(false), AtomicBool::new(false));
+        let parent = RunControl::new(&cancel, &ignore);
+        let child = parent.stopped_also_by(&stop);
+        assert_eq!((parent.checkpoint(), child.checkpoint()), (Ok(()), Ok(())));
+        stop.store(true, Ordering::Relaxed);
+        assert_eq!((parent.checkpoint(), child.checkpoint()), (Ok(()), Err(Canceled)));
+        stop.store(false, Ordering::Relaxed);
+        cancel.store(true, Ordering::Relaxed);
+        assert_eq!((parent.checkpoint(), child.checkpoint()), (Err(Canceled), Err(Canceled)));
     }
 }

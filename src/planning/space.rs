@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::surface::Surface;
 use super::threat::ThreatField;
-use super::tiles::SharedTiles;
+use super::tiles::{SharedTiles, TILE, TileLayout};
 use crate::terrain::grid::Point2;
 
 /// The four numbers every track reports (SPEC 4).
@@ -38,6 +38,11 @@ pub struct PlanningSpace {
     /// tiles allocated where a search first prices an edge: 32 bytes a cell only
     /// around the cells searched, not over the whole terrain.
     edge_threat: Option<SharedTiles<AtomicU64, 4>>,
+    /// Per tile of the cache's layout: no threat's range reaches within a cell of
+    /// it, so every edge out of its cells costs exactly 0 and is neither computed
+    /// nor cached (most of a large terrain, far from the threats).
+    threat_free: Vec<bool>,
+    layout: TileLayout,
 }
 
 const UNSET: u64 = u64::MAX;
@@ -46,9 +51,11 @@ impl PlanningSpace {
     /// Builds the space. The edge cache takes no memory until a search prices an
     /// edge (then 128 KiB per 64 x 64-cell tile it reaches).
     pub fn new(surface: Surface, threats: ThreatField, beta: f64) -> PlanningSpace {
-        let edge_threat =
-            (!threats.is_empty()).then(|| SharedTiles::new(surface.cols(), surface.rows(), || AtomicU64::new(UNSET)));
-        PlanningSpace { surface, threats, beta, edge_threat }
+        let (cols, rows) = (surface.cols(), surface.rows());
+        let edge_threat = (!threats.is_empty()).then(|| SharedTiles::new(cols, rows, || AtomicU64::new(UNSET)));
+        let layout = TileLayout::new(cols, rows);
+        let threat_free = threat_free_tiles(&surface, &threats, layout);
+        PlanningSpace { surface, threats, beta, edge_threat, threat_free, layout }
     }
 
     /// Threat cost of the grid edge from cell `from` by move `d` to cell `to`,
@@ -58,6 +65,9 @@ impl PlanningSpace {
         let Some(cache) = &self.edge_threat else { return 0.0 };
         let (lo, dir, hi) = if d < 4 { (from, d, to) } else { (to, d - 4, from) };
         let (c, r) = self.surface.fused.col_row(lo);
+        if self.threat_free[self.layout.locate(c, r).0] {
+            return 0.0;
+        }
         let slot = cache.get_or_alloc(c, r, dir);
         let bits = slot.load(Ordering::Relaxed);
         if bits != UNSET {
@@ -126,6 +136,25 @@ impl PlanningSpace {
     }
 }
 
+/// Per tile of `layout`, whether no threat of `threats` reaches the box of its
+/// cells' centres grown by one cell each way: the box holds every grid edge out of
+/// its cells, and [`ThreatField::segment_cost`] of a segment in such a box is 0.
+/// O(tiles * threats).
+fn threat_free_tiles(surface: &Surface, threats: &ThreatField, layout: TileLayout) -> Vec<bool> {
+    let g = &surface.fused;
+    let (cols, rows) = (g.cols(), g.rows());
+    let mut free = vec![true; layout.tiles()];
+    for r0 in (0..rows).step_by(TILE) {
+        for c0 in (0..cols).step_by(TILE) {
+            let (c1, r1) = ((c0 + TILE).min(cols) - 1, (r0 + TILE).min(rows) - 1);
+            let step = Point2::new(g.dx(), g.dy());
+            let (lo, hi) = (g.cell_center(c0, r0) - step, g.cell_center(c1, r1) + step);
+            free[layout.locate(c0, r0).0] = !threats.reaches_box(lo, hi);
+        }
+    }
+    free
+}
+
 /// The parts of one segment's cost, kept per segment so that ABC can re-evaluate
 /// only the segments a move changed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -138,4 +167,43 @@ pub struct SegmentCost {
     pub threat: f64,
     /// Samples on impassable cells.
     pub blocked: usize,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planning::surface::SurfaceParams;
+    use crate::planning::threat::Threat;
+    use crate::terrain::grid::Grid;
+
+    fn space_with(threats: &[Threat]) -> PlanningSpace {
+        let (cols, rows) = (200, 150);
+        let heights = (0..cols * rows).map(|i| ((i % 37) as f64).sin() * 20.0 + 100.0).collect();
+        let grid = Grid::new(cols, rows, 30.0, 25.0, Point2::new(-1000.0, 500.0), heights).unwrap();
+        let params = SurfaceParams { clearance: 50.0, max_climb: 0.5, smoothing_cells: 1, max_altitude: None };
+        PlanningSpace::new(Surface::build(grid, &params, &[]), ThreatField::new(threats, 25.0), 0.5)
+    }
+
+    fn radar(x: f64, y: f64, radius: f64) -> Threat {
+        Threat { id: "r".into(), center: Point2::new(x, y), radius, weight: 1.0, peak: None }
+    }
+
+    #[test]
+    fn every_cached_edge_is_the_segment_cost_and_tiles_far_from_the_threats_are_skipped() {
+        // Ranges that end inside tiles, on a tile's edge and across several tiles.
+        let space = space_with(&[radar(700.0, 2100.0, 1250.0), radar(4500.0, 3300.0, 310.0)]);
+        let s = &space.surface;
+        for from in 0..s.cols() * s.rows() {
+            let (c, r) = s.fused.col_row(from);
+            for d in 0..8 {
+                let Some(to) = s.step_from(from, c, r, d) else { continue };
+                let (lo, hi) = if d < 4 { (from, to) } else { (to, from) };
+                let expect = space.threats.segment_cost(s.center(lo), s.center(hi));
+                assert_eq!(space.edge_threat(from, d, to).to_bits(), expect.to_bits(), "cell {from}, move {d}");
+            }
+        }
+        let (free, tiles) = (space.threat_free.iter().filter(|f| **f).count(), space.layout.tiles());
+        assert!(free > 0 && free < tiles, "{free} of {tiles} tiles free");
+        assert_eq!(space.edge_cache_tiles(), tiles - free, "only tiles a threat reaches are cached");
+    }
 }

@@ -122,6 +122,19 @@ impl ThreatField {
         f
     }
 
+    /// Whether some threat's range reaches the box `lo..=hi` (corners, `lo <= hi`).
+    /// When not, [`point_cost`](Self::point_cost) is 0 at every point of the box,
+    /// so [`segment_cost`](Self::segment_cost) is 0 for every segment in it. The
+    /// ranges are grown by a margin (a millionth of `R^2`, and 1 m^2) far above the
+    /// rounding of the sample positions. O(threats).
+    pub fn reaches_box(&self, lo: Point2, hi: Point2) -> bool {
+        self.terms.iter().any(|t| {
+            let ex = (lo.x - t.cx).max(t.cx - hi.x).max(0.0);
+            let ey = (lo.y - t.cy).max(t.cy - hi.y).max(0.0);
+            ex * ex + ey * ey <= t.r2 * (1.0 + 1e-6) + 1.0
+        })
+    }
+
     /// Segment threat cost: `(L / 5) * sum of f` at 1/10, 3/10, ..., 9/10 of the
     /// segment (the method's 5-sample rule). The same for `(a, b)` and `(b, a)` up to
     /// rounding. O(threats).
@@ -164,6 +177,19 @@ mod tests {
         assert!((f.segment_cost(a, b) - expect).abs() < 1e-9);
         assert!((f.segment_cost(a, b) - f.segment_cost(b, a)).abs() < 1e-9);
         assert_eq!(f.segment_cost(Point2::new(500.0, 0.0), Point2::new(600.0, 0.0)), 0.0);
+    }
+
+    #[test]
+    fn a_box_is_reached_when_a_range_comes_within_it() {
+        let f = ThreatField::new(&[threat(0.0, 0.0, 100.0, 1.0)], 1.0);
+        let reaches = |x0: f64, y0: f64, x1: f64, y1: f64| f.reaches_box(Point2::new(x0, y0), Point2::new(x1, y1));
+        assert!(reaches(-10.0, -10.0, 10.0, 10.0), "around the centre");
+        assert!(reaches(99.0, -5.0, 150.0, 5.0) && reaches(-150.0, -5.0, -99.0, 5.0), "east and west");
+        assert!(reaches(-5.0, 99.0, 5.0, 150.0) && reaches(-5.0, -150.0, 5.0, -99.0), "north and south");
+        assert!(reaches(70.0, 70.0, 80.0, 80.0), "a corner at 99 m");
+        assert!(!reaches(72.0, 72.0, 80.0, 80.0), "a corner at 101.8 m");
+        assert!(!reaches(101.0, -5.0, 150.0, 5.0) && !reaches(-5.0, -150.0, 5.0, -101.0));
+        assert!(!ThreatField::new(&[], 1.0).reaches_box(Point2::new(-1.0, -1.0), Point2::new(1.0, 1.0)));
     }
 
     #[test]

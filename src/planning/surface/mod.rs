@@ -4,6 +4,8 @@ mod shaping;
 
 pub use shaping::{base_surface, limit_slope, smooth_terrain};
 
+use rayon::prelude::*;
+
 use super::control::{Canceled, RunControl};
 use super::mission::NoFlyZone;
 use crate::terrain::grid::{Grid, GridError, Point2, bilinear};
@@ -69,16 +71,14 @@ impl Surface {
         ctl.checkpoint()?;
         let slope = params.max_climb.tan();
         limit_slope(&mut values, (fused.cols(), fused.rows()), (fused.dx(), fused.dy()), slope, ctl)?;
-        let mut passable: Vec<bool> = fused.heights().iter().map(|z| !z.is_nan()).collect();
+        let mut passable: Vec<bool> = fused.heights().par_iter().map(|z| !z.is_nan()).collect();
         if let Some(top) = params.max_altitude {
-            for (p, v) in passable.iter_mut().zip(&values) {
-                *p &= *v <= top;
-            }
+            passable.par_iter_mut().zip(values.par_iter()).for_each(|(p, v)| *p &= *v <= top);
         }
         for zone in no_fly {
             mark_zone(&fused, zone, &mut passable, ctl)?;
         }
-        let any_impassable = passable.iter().any(|p| !p);
+        let any_impassable = passable.par_iter().any(|p| !p);
         let move_lengths = MOVES.map(|(dc, dr)| {
             let (dx, dy) = (fused.dx() * dc as f64, fused.dy() * dr as f64);
             (dx * dx + dy * dy).sqrt()
@@ -121,16 +121,23 @@ impl Surface {
         let mut heights = vec![f64::NAN; cols * rows];
         let mut values = vec![f64::NEG_INFINITY; cols * rows];
         let mut passable = vec![true; cols * rows];
-        for r in 0..g.rows() {
-            ctl.checkpoint()?;
-            let (row, out_row) = (r * g.cols(), (r / factor) * cols);
-            for c in 0..g.cols() {
-                let (i, o) = (row + c, out_row + c / factor);
-                heights[o] = heights[o].max(g.heights()[i]);
-                values[o] = values[o].max(self.values[i]);
-                passable[o] &= self.passable[i];
+        // Each coarse row from its block of fine rows, in the same order as one
+        // thread would: the coarse rows go to rayon's threads.
+        let coarse_rows =
+            heights.par_chunks_mut(cols).zip(values.par_chunks_mut(cols)).zip(passable.par_chunks_mut(cols));
+        coarse_rows.enumerate().try_for_each(|(coarse_row, ((heights, values), passable))| {
+            for r in coarse_row * factor..((coarse_row + 1) * factor).min(g.rows()) {
+                ctl.checkpoint()?;
+                let row = r * g.cols();
+                for c in 0..g.cols() {
+                    let (i, o) = (row + c, c / factor);
+                    heights[o] = heights[o].max(g.heights()[i]);
+                    values[o] = values[o].max(self.values[i]);
+                    passable[o] &= self.passable[i];
+                }
             }
-        }
+            Ok(())
+        })?;
         let (dx, dy) = (g.dx() * factor as f64, g.dy() * factor as f64);
         let fused = match Grid::new(cols, rows, dx, dy, g.origin(), heights) {
             Ok(fused) => fused,

@@ -1,6 +1,8 @@
 //! The surface's shaping steps (SPEC 3): the base surface `S0` over the smoothed
 //! terrain, and the slope limit that raises it.
 
+use rayon::prelude::*;
+
 use super::SurfaceParams;
 use crate::planning::control::{Canceled, RunControl};
 use crate::terrain::grid::Grid;
@@ -10,11 +12,12 @@ use crate::terrain::grid::Grid;
 ///
 /// Complexity: O(cells).
 pub fn base_surface(fused: &Grid, params: &SurfaceParams) -> Vec<f64> {
-    // In place over the smoothed heights: one full-size buffer, not two.
+    // In place over the smoothed heights: one full-size buffer, not two. Each cell
+    // alone: the rows go to rayon's threads, with the same bytes as one thread.
     let mut values = smooth_terrain(fused, params.smoothing_cells);
-    for (v, &z) in values.iter_mut().zip(fused.heights()) {
+    values.par_iter_mut().zip(fused.heights().par_iter()).for_each(|(v, &z)| {
         *v = if z.is_nan() { f64::NEG_INFINITY } else { z.max(*v) + params.clearance };
-    }
+    });
     values
 }
 
@@ -28,11 +31,21 @@ pub fn base_surface(fused: &Grid, params: &SurfaceParams) -> Vec<f64> {
 pub fn smooth_terrain(g: &Grid, k: usize) -> Vec<f64> {
     let mut out = box_mean(g, k);
     let (cols, rows) = (g.cols(), g.rows());
-    let z = g.heights();
+    // Each row reads the heights only: the rows go to rayon's threads, with the same
+    // bytes as one thread.
+    out.par_chunks_mut(cols)
+        .enumerate()
+        .for_each(|(r, line)| raise_by_chord_guards(line, g.heights(), (cols, rows), r));
+    out
+}
+
+/// Row `r` of [`smooth_terrain`]'s output (`line`, the box means) raised by the
+/// diagonal chord guards over the heights `z`.
+fn raise_by_chord_guards(line: &mut [f64], z: &[f64], (cols, rows): (usize, usize), r: usize) {
     // Orthogonal pairs beside the diagonals NE, NW, SW, SE.
     const PAIRS: [((isize, isize), (isize, isize)); 4] =
         [((1, 0), (0, 1)), ((0, 1), (-1, 0)), ((-1, 0), (0, -1)), ((0, -1), (1, 0))];
-    let at = |c: usize, r: usize, (dc, dr): (isize, isize)| {
+    let at = |c: usize, (dc, dr): (isize, isize)| {
         let (nc, nr) = (c as isize + dc, r as isize + dr);
         if nc < 0 || nr < 0 || nc as usize >= cols || nr as usize >= rows {
             return f64::NAN;
@@ -44,24 +57,21 @@ pub fn smooth_terrain(g: &Grid, k: usize) -> Vec<f64> {
             *o = guard;
         }
     };
-    for r in 0..rows {
-        let interior_row = r > 0 && r + 1 < rows;
-        for c in 0..cols {
-            let i = r * cols + c;
-            if interior_row && c > 0 && c + 1 < cols {
-                // All four neighbours exist: read them directly (the same pairs, in order).
-                let (e, n, w, s) = (z[i + 1], z[i + cols], z[i - 1], z[i - cols]);
-                for guard in [(e + n) / 2.0, (n + w) / 2.0, (w + s) / 2.0, (s + e) / 2.0] {
-                    raise(&mut out[i], guard);
-                }
-                continue;
+    let interior_row = r > 0 && r + 1 < rows;
+    for (c, o) in line.iter_mut().enumerate() {
+        let i = r * cols + c;
+        if interior_row && c > 0 && c + 1 < cols {
+            // All four neighbours exist: read them directly (the same pairs, in order).
+            let (e, n, w, s) = (z[i + 1], z[i + cols], z[i - 1], z[i - cols]);
+            for guard in [(e + n) / 2.0, (n + w) / 2.0, (w + s) / 2.0, (s + e) / 2.0] {
+                raise(o, guard);
             }
-            for &(p, q) in &PAIRS {
-                raise(&mut out[i], (at(c, r, p) + at(c, r, q)) / 2.0);
-            }
+            continue;
+        }
+        for &(p, q) in &PAIRS {
+            raise(o, (at(c, p) + at(c, q)) / 2.0);
         }
     }
-    out
 }
 
 /// Mean of the valid heights in the `(2k+1)^2` window around each cell (clipped at
@@ -145,6 +155,12 @@ impl SummedRows {
 /// raster passes until a pass pair changes nothing. The cancel flag of `ctl` is
 /// polled once per row of every pass (how many passes depends on the terrain).
 ///
+/// The passes are chains (each row reads the one before it), but whether the next
+/// pair would change anything is a question each row answers alone ([`settled`]):
+/// after each pair that raised a value, that is checked on rayon's threads, and the
+/// pair is run only when some cell would rise. The values are those of the passes
+/// run until nothing changes, bit for bit.
+///
 /// # Errors
 /// [`Canceled`] when the flag is set; `values` are then partly raised.
 pub fn limit_slope(
@@ -166,10 +182,49 @@ pub fn limit_slope(
             ctl.checkpoint()?;
             changed |= relax_row(values, cols, r, (r + 1 < rows).then_some(r + 1), &drop, &mut candidates, true);
         }
-        if !changed {
+        if !changed || settled(values, (cols, rows), &drop, ctl)? {
             return Ok(());
         }
     }
+}
+
+/// Whether a forward and a backward pass of [`relax_row`] would raise no value:
+/// no cell is below a neighbour's value minus the drop to it (computed as the
+/// passes compute it). Each row is checked alone, on rayon's threads; `ctl` is
+/// polled once per row.
+///
+/// # Errors
+/// [`Canceled`] when the flag is set.
+fn settled(
+    values: &[f64],
+    (cols, rows): (usize, usize),
+    drop: &SlopeDrops,
+    ctl: &RunControl,
+) -> Result<bool, Canceled> {
+    let row = |r: usize| &values[r * cols..(r + 1) * cols];
+    let settled = (0..rows).into_par_iter().all(|r| {
+        if ctl.is_canceled() {
+            return true;
+        }
+        let here = row(r);
+        let below = r.checked_sub(1).map(row);
+        let above = (r + 1 < rows).then(|| row(r + 1));
+        [below, above].into_iter().flatten().all(|other| !rises_from(here, other, drop))
+            && here.windows(2).all(|w| w[0] - drop.along <= w[1] && w[1] - drop.along <= w[0])
+    });
+    ctl.checkpoint()?;
+    Ok(settled)
+}
+
+/// Whether a cell of the row `here` is below the value of a cell of the adjacent
+/// row `other` (straight across or diagonal) minus the drop to it.
+fn rises_from(here: &[f64], other: &[f64], drop: &SlopeDrops) -> bool {
+    let cols = here.len();
+    (0..cols).any(|c| {
+        other[c] - drop.across > here[c]
+            || c > 0 && other[c - 1] - drop.diagonal > here[c]
+            || c + 1 < cols && other[c + 1] - drop.diagonal > here[c]
+    })
 }
 
 /// The surface's drop per move: east-west, diagonal, north-south.
@@ -230,4 +285,90 @@ fn relax_row(
         }
     }
     changed
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+
+    const DROPS: SlopeDrops = SlopeDrops { along: 10.0, diagonal: 22.360679774997898, across: 20.0 };
+
+    /// A 2 x 2 grid whose corner `high` is at `h` and the corner opposite it at 0;
+    /// each of the other two is `h` less the drop from `high` to it. Below
+    /// `along + across`, only the diagonal from `high` can be steeper than its drop.
+    fn corners(high: usize, h: f64) -> Vec<f64> {
+        let (hc, hr) = (high % 2, high / 2);
+        (0..4)
+            .map(|i| match ((i % 2 == hc), (i / 2 == hr)) {
+                (true, true) => h,
+                (false, false) => 0.0,
+                (false, true) => h - DROPS.along,
+                (true, false) => h - DROPS.across,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn settled_sees_a_diagonal_from_every_corner() {
+        let ctl = RunControl::unattended();
+        for high in 0..4 {
+            assert!(!settled(&corners(high, 22.5), (2, 2), &DROPS, &ctl).unwrap(), "corner {high}, above the drop");
+            assert!(settled(&corners(high, 22.3), (2, 2), &DROPS, &ctl).unwrap(), "corner {high}, within the drop");
+        }
+    }
+
+    #[test]
+    fn settled_sees_along_and_across_both_ways() {
+        let ctl = RunControl::unattended();
+        for (size, drop) in [((2, 1), DROPS.along), ((1, 2), DROPS.across)] {
+            for (a, b) in [(0.0, drop + 0.01), (drop + 0.01, 0.0)] {
+                assert!(!settled(&[a, b], size, &DROPS, &ctl).unwrap(), "{size:?}: {a} beside {b}");
+            }
+            assert!(
+                settled(&[0.0, drop], size, &DROPS, &ctl).unwrap()
+                    && settled(&[drop, 0.0], size, &DROPS, &ctl).unwrap()
+            );
+        }
+    }
+
+    #[test]
+    fn the_slope_limit_is_the_passes_run_until_nothing_changes_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        for case in 0..40 {
+            let (cols, rows) = (rng.random_range(1..40), rng.random_range(1..40));
+            let mut values: Vec<f64> = (0..cols * rows)
+                .map(|_| if rng.random_range(0..20) == 0 { f64::NEG_INFINITY } else { rng.random_range(-50.0..900.0) })
+                .collect();
+            let (dx, dy, slope) =
+                (rng.random_range(1.0..60.0), rng.random_range(1.0..60.0), rng.random_range(0.05..2.0));
+            let mut passes = values.clone();
+            let drop =
+                SlopeDrops { along: slope * dx, diagonal: slope * (dx * dx + dy * dy).sqrt(), across: slope * dy };
+            let mut candidates = vec![0.0; cols];
+            let mut changed = true;
+            while changed {
+                changed = false;
+                for r in 0..rows {
+                    changed |= relax_row(&mut passes, cols, r, r.checked_sub(1), &drop, &mut candidates, false);
+                }
+                for r in (0..rows).rev() {
+                    let done = (r + 1 < rows).then_some(r + 1);
+                    changed |= relax_row(&mut passes, cols, r, done, &drop, &mut candidates, true);
+                }
+            }
+            limit_slope(&mut values, (cols, rows), (dx, dy), slope, &RunControl::unattended()).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&values), bits(&passes), "case {case}: {cols} x {rows}");
+        }
+    }
+
+    #[test]
+    fn a_set_cancel_flag_stops_the_settled_check() {
+        let flag = std::sync::atomic::AtomicBool::new(true);
+        let ctl = RunControl::new(&flag, &|_| {});
+        assert_eq!(settled(&[0.0; 4], (2, 2), &DROPS, &ctl), Err(Canceled));
+    }
 }

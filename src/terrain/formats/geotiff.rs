@@ -17,6 +17,8 @@ use tiff::decoder::{Decoder, DecodingResult, Limits};
 use tiff::tags::Tag;
 use tiff::{ColorType, TiffError};
 
+use rayon::prelude::*;
+
 use super::{FormatError, ReadLimits, TerrainFormat, flip_rows};
 use crate::terrain::crs::{CrsError, LengthUnit, TerrainCrs};
 use crate::terrain::grid::{Grid, Point2};
@@ -27,7 +29,8 @@ const FORMAT: TerrainFormat = TerrainFormat::GeoTiff;
 struct Raw {
     width: usize,
     height: usize,
-    values: Vec<f64>,
+    /// The samples as decoded, north row first.
+    image: DecodingResult,
     float32: bool,
     pixel_scale: Option<Vec<f64>>,
     tiepoint: Option<Vec<f64>>,
@@ -111,20 +114,56 @@ pub(super) fn declared_cells(bytes: &[u8]) -> Option<u64> {
     Some(by_decoder.max(by_prescan))
 }
 
-/// Converts any decoded sample type to `f64`.
-fn to_f64(r: DecodingResult) -> Vec<f64> {
+/// How many samples were decoded.
+fn samples(r: &DecodingResult) -> usize {
     match r {
-        DecodingResult::U8(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::U16(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::U32(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::U64(v) => v.into_iter().map(|x| x as f64).collect(),
-        DecodingResult::I8(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::I16(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::I32(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::I64(v) => v.into_iter().map(|x| x as f64).collect(),
-        DecodingResult::F16(v) => v.into_iter().map(|x| x.to_f64()).collect(),
-        DecodingResult::F32(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::F64(v) => v,
+        DecodingResult::U8(v) => v.len(),
+        DecodingResult::U16(v) => v.len(),
+        DecodingResult::U32(v) => v.len(),
+        DecodingResult::U64(v) => v.len(),
+        DecodingResult::I8(v) => v.len(),
+        DecodingResult::I16(v) => v.len(),
+        DecodingResult::I32(v) => v.len(),
+        DecodingResult::I64(v) => v.len(),
+        DecodingResult::F16(v) => v.len(),
+        DecodingResult::F32(v) => v.len(),
+        DecodingResult::F64(v) => v.len(),
+    }
+}
+
+/// The decoded samples (rows of `width`, north first) as `f64` heights, south row
+/// first, `NaN` where a height equals `nodata`. One pass, its rows on rayon's
+/// threads; an `f64` raster is converted in place (no second full-size buffer).
+fn south_first(image: DecodingResult, width: usize, nodata: Option<f64>) -> Vec<f64> {
+    fn rows_of<T: Copy + Sync>(v: &[T], width: usize, nodata: Option<f64>, f: impl Fn(T) -> f64 + Sync) -> Vec<f64> {
+        let mut out = vec![0.0; v.len()];
+        let rows = v.len().checked_div(width).unwrap_or(0);
+        out.par_chunks_mut(width.max(1)).enumerate().for_each(|(r, line)| {
+            let north = &v[(rows - 1 - r) * width..(rows - r) * width];
+            for (z, &x) in line.iter_mut().zip(north) {
+                let h = f(x);
+                *z = if Some(h) == nodata { f64::NAN } else { h };
+            }
+        });
+        out
+    }
+    match image {
+        DecodingResult::U8(v) => rows_of(&v, width, nodata, f64::from),
+        DecodingResult::U16(v) => rows_of(&v, width, nodata, f64::from),
+        DecodingResult::U32(v) => rows_of(&v, width, nodata, f64::from),
+        DecodingResult::U64(v) => rows_of(&v, width, nodata, |x| x as f64),
+        DecodingResult::I8(v) => rows_of(&v, width, nodata, f64::from),
+        DecodingResult::I16(v) => rows_of(&v, width, nodata, f64::from),
+        DecodingResult::I32(v) => rows_of(&v, width, nodata, f64::from),
+        DecodingResult::I64(v) => rows_of(&v, width, nodata, |x| x as f64),
+        DecodingResult::F16(v) => rows_of(&v, width, nodata, |x| x.to_f64()),
+        DecodingResult::F32(v) => rows_of(&v, width, nodata, f64::from),
+        DecodingResult::F64(mut v) => {
+            if let Some(nd) = nodata {
+                v.par_iter_mut().filter(|z| **z == nd).for_each(|z| *z = f64::NAN);
+            }
+            flip_rows(v, width)
+        }
     }
 }
 
@@ -164,15 +203,14 @@ fn decode(bytes: &[u8], limits: &ReadLimits) -> Result<Raw, FormatError> {
     };
     let image = d.read_image().map_err(tiff_error)?;
     let float32 = matches!(image, DecodingResult::F32(_));
-    let values = to_f64(image);
     let (width, height) = (w as usize, h as usize);
-    if values.len() != width.saturating_mul(height) {
+    if samples(&image) != width.saturating_mul(height) {
         return Err(FormatError::Malformed {
             format: FORMAT,
-            message: format!("decoded {} samples for a {width} x {height} image", values.len()),
+            message: format!("decoded {} samples for a {width} x {height} image", samples(&image)),
         });
     }
-    Ok(Raw { width, height, values, float32, pixel_scale, tiepoint, transform, geokeys, nodata })
+    Ok(Raw { width, height, image, float32, pixel_scale, tiepoint, transform, geokeys, nodata })
 }
 
 /// A short GeoKey's value (keys stored in other tags are not needed here).
@@ -272,11 +310,7 @@ fn heights(raw: Raw) -> Result<Vec<f64>, FormatError> {
         Some(s) => Some(s.parse::<f64>().map_err(|_| bad("GDAL_NODATA", format!("`{s}` is not a number")))?),
     };
     let nodata = nodata.map(|v| if raw.float32 { f64::from(v as f32) } else { v });
-    let mut values = raw.values;
-    if let Some(nd) = nodata {
-        values.iter_mut().filter(|v| **v == nd).for_each(|v| *v = f64::NAN);
-    }
-    Ok(flip_rows(values, raw.width))
+    Ok(south_first(raw.image, raw.width, nodata))
 }
 
 /// Reads a single-band GeoTIFF, in the file's own coordinates and units, with the
@@ -307,6 +341,25 @@ pub(super) fn read(bytes: &[u8], limits: &ReadLimits) -> Result<(Grid, Option<Te
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn samples_become_south_first_heights_with_no_data_as_nan() {
+        // 3 x 2 samples, north row first: 1 2 3 / 4 5 6, with 5 as no-data.
+        let expect = [4.0, f64::NAN, 6.0, 1.0, 2.0, 3.0];
+        let same = |v: Vec<f64>| v.len() == 6 && v.iter().zip(&expect).all(|(a, b)| a == b || a.is_nan() && b.is_nan());
+        assert!(same(south_first(DecodingResult::I16(vec![1, 2, 3, 4, 5, 6]), 3, Some(5.0))));
+        assert!(same(south_first(DecodingResult::U8(vec![1, 2, 3, 4, 5, 6]), 3, Some(5.0))));
+        assert!(same(south_first(DecodingResult::F32(vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]), 3, Some(5.0))));
+        assert!(same(south_first(DecodingResult::F64(vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]), 3, Some(5.0))));
+        let plain = vec![4.0, 5.0, 6.0, 1.0, 2.0, 3.0];
+        assert_eq!(south_first(DecodingResult::U16(vec![1, 2, 3, 4, 5, 6]), 3, None), plain);
+        assert_eq!(south_first(DecodingResult::F64(vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]), 3, None), plain);
+        assert_eq!(
+            south_first(DecodingResult::I32(vec![1, 2, 3, 4, 5, 6]), 2, None),
+            vec![5.0, 6.0, 3.0, 4.0, 1.0, 2.0]
+        );
+        assert!(south_first(DecodingResult::F32(vec![]), 0, None).is_empty());
+    }
 
     /// A GeoKey directory of short keys.
     fn keys(entries: &[(u16, u16)]) -> Vec<u16> {
