@@ -49,8 +49,9 @@ pub fn fused_heights<E: Send>(
     poll_samples: usize,
     checkpoint: impl Fn() -> Result<(), E> + Sync,
 ) -> Result<Vec<f64>, E> {
+    // The copies are made on rayon's threads, which also first touch their pages.
     if peaks.is_empty() {
-        return Ok(dem.heights().to_vec());
+        return Ok(dem.heights().par_iter().copied().collect());
     }
     let (cols, rows) = (dem.cols(), dem.rows());
     // Per peak: h exp(-u^2) per column, exp(-v^2) per row.
@@ -63,16 +64,20 @@ pub fn fused_heights<E: Send>(
         along.push((0..rows).map(|r| peak_factor(dem.cell_center(0, r).y - p0.y, pk.sy)).collect::<Vec<_>>());
     }
     let cells_per_poll = (poll_samples / peaks.len()).max(1);
-    let mut values = dem.heights().to_vec();
-    values.par_chunks_mut(cols).enumerate().try_for_each(|(row, line)| {
-        for (chunk, part) in line.chunks_mut(cells_per_poll).enumerate() {
+    let mut values = vec![0.0; dem.len()];
+    let lines = values.par_chunks_mut(cols).zip(dem.heights().par_chunks(cols));
+    lines.enumerate().try_for_each(|(row, (line, dem_line))| {
+        let parts = line.chunks_mut(cells_per_poll).zip(dem_line.chunks(cells_per_poll));
+        for (chunk, (part, dem_part)) in parts.enumerate() {
             checkpoint()?;
-            for (k, z) in part.iter_mut().enumerate() {
+            for (k, (z, &z_dem)) in part.iter_mut().zip(dem_part).enumerate() {
                 let col = chunk * cells_per_poll + k;
-                if !z.is_nan() {
+                *z = if z_dem.is_nan() {
+                    z_dem
+                } else {
                     let z_peaks: f64 = across.iter().zip(&along).map(|(a, b)| a[col] * b[row]).sum();
-                    *z = z.max(z_peaks);
-                }
+                    z_dem.max(z_peaks)
+                };
             }
         }
         Ok(())

@@ -74,30 +74,40 @@ fn raise_by_chord_guards(line: &mut [f64], z: &[f64], (cols, rows): (usize, usiz
     }
 }
 
+/// Rows of [`box_mean`]'s output computed from one stretch of its table.
+const BAND: usize = 128;
+
 /// Mean of the valid heights in the `(2k+1)^2` window around each cell (clipped at
 /// the edges), by a summed-area table. O(cells) time; the table is kept as a ring
-/// of the `2k + 2` rows a window spans (O(k * cols) memory, not two full-size
-/// tables), each row computed exactly as the full table's would be.
+/// of the rows a band of [`BAND`] output rows spans (O((BAND + k) * cols) memory,
+/// not two full-size tables), each row computed exactly as the full table's would
+/// be. The rows of a band, and the row sums the table is built from, go to rayon's
+/// threads; only the table's running sum down the rows is one chain.
 fn box_mean(g: &Grid, k: usize) -> Vec<f64> {
     let (cols, rows) = (g.cols(), g.rows());
     if k == 0 {
-        return g.heights().to_vec();
+        return g.heights().par_iter().copied().collect();
     }
-    let mut table = SummedRows::new(cols, 2 * k + 2);
-    let mut out = vec![f64::NAN; cols * rows];
-    for r in 0..rows {
-        let (r0, r1) = (r.saturating_sub(k), (r + k + 1).min(rows));
-        table.extend_to(g, r1);
-        let (sum0, cnt0) = table.row(r0);
-        let (sum1, cnt1) = table.row(r1);
-        for c in 0..cols {
-            let (c0, c1) = (c.saturating_sub(k), (c + k + 1).min(cols));
-            let s = sum1[c1] - sum0[c1] - sum1[c0] + sum0[c0];
-            let n = cnt1[c1] + cnt0[c0] - cnt0[c1] - cnt1[c0];
-            if n > 0 {
-                out[r * cols + c] = s / n as f64;
+    let mut table = SummedRows::new(cols, BAND + 2 * k + 2);
+    // Zeroed, so its pages are first touched by the threads that write the rows.
+    let mut out = vec![0.0; cols * rows];
+    for (band, lines) in out.chunks_mut(BAND * cols).enumerate() {
+        let first = band * BAND;
+        let last = first + lines.len() / cols - 1;
+        table.extend_to(g, (last + k + 1).min(rows));
+        let table = &table;
+        lines.par_chunks_mut(cols).enumerate().for_each(|(i, line)| {
+            let r = first + i;
+            let (r0, r1) = (r.saturating_sub(k), (r + k + 1).min(rows));
+            let (sum0, cnt0) = table.row(r0);
+            let (sum1, cnt1) = table.row(r1);
+            for (c, mean) in line.iter_mut().enumerate() {
+                let (c0, c1) = (c.saturating_sub(k), (c + k + 1).min(cols));
+                let s = sum1[c1] - sum0[c1] - sum1[c0] + sum0[c0];
+                let n = cnt1[c1] + cnt0[c0] - cnt0[c1] - cnt1[c0];
+                *mean = if n > 0 { s / n as f64 } else { f64::NAN };
             }
-        }
+        });
     }
     out
 }
@@ -112,31 +122,50 @@ struct SummedRows {
     cnt: Vec<u32>,
     /// Rows `0..done` have been computed.
     done: usize,
+    /// Running sums along the height rows the next table rows are built from.
+    row_sums: Vec<f64>,
+    row_cnts: Vec<u32>,
 }
 
 impl SummedRows {
     fn new(cols: usize, span: usize) -> SummedRows {
         let width = cols + 1;
         // Row 0 (all zeros) is in slot 0.
-        SummedRows { width, span, sum: vec![0.0; width * span], cnt: vec![0; width * span], done: 1 }
+        let (sum, cnt) = (vec![0.0; width * span], vec![0; width * span]);
+        SummedRows { width, span, sum, cnt, done: 1, row_sums: Vec::new(), row_cnts: Vec::new() }
     }
 
-    /// Computes rows up to `t` (each from the one below it: one addition on the
-    /// loop-carried chain per cell).
+    /// Computes rows up to `t` (at most `span - 1` new ones): table row `j` is row
+    /// `j - 1` plus the running sum along height row `j - 1`. The running sums are
+    /// each one row's chain, computed on rayon's threads; adding them down the
+    /// table is one addition per cell.
     fn extend_to(&mut self, g: &Grid, t: usize) {
         let (w, cols) = (self.width, g.cols());
-        while self.done <= t {
-            let (below, here) = (((self.done - 1) % self.span) * w, (self.done % self.span) * w);
-            let heights = &g.heights()[(self.done - 1) * cols..self.done * cols];
+        if t < self.done {
+            return;
+        }
+        let new = t + 1 - self.done;
+        debug_assert!(new < self.span, "{new} new rows in a ring of {}", self.span);
+        self.row_sums.resize(new * cols, 0.0);
+        self.row_cnts.resize(new * cols, 0);
+        let heights = &g.heights()[(self.done - 1) * cols..t * cols];
+        let runs = self.row_sums.par_chunks_mut(cols).zip(self.row_cnts.par_chunks_mut(cols));
+        runs.zip(heights.par_chunks(cols)).for_each(|((sums, cnts), line)| {
             let (mut run_sum, mut run_cnt) = (0.0, 0u32);
-            self.sum[here] = 0.0;
-            self.cnt[here] = 0;
-            for (c, &z) in heights.iter().enumerate() {
+            for ((s, n), &z) in sums.iter_mut().zip(cnts.iter_mut()).zip(line) {
                 let (zs, zc) = if z.is_nan() { (0.0, 0) } else { (z, 1) };
                 run_sum += zs;
                 run_cnt += zc;
-                self.sum[here + c + 1] = self.sum[below + c + 1] + run_sum;
-                self.cnt[here + c + 1] = self.cnt[below + c + 1] + run_cnt;
+                (*s, *n) = (run_sum, run_cnt);
+            }
+        });
+        for j in 0..new {
+            let (below, here) = (((self.done - 1) % self.span) * w, (self.done % self.span) * w);
+            self.sum[here] = 0.0;
+            self.cnt[here] = 0;
+            for c in 0..cols {
+                self.sum[here + c + 1] = self.sum[below + c + 1] + self.row_sums[j * cols + c];
+                self.cnt[here + c + 1] = self.cnt[below + c + 1] + self.row_cnts[j * cols + c];
             }
             self.done += 1;
         }
@@ -362,6 +391,53 @@ mod tests {
             limit_slope(&mut values, (cols, rows), (dx, dy), slope, &RunControl::unattended()).unwrap();
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&values), bits(&passes), "case {case}: {cols} x {rows}");
+        }
+    }
+
+    /// Against the full summed-area table, built row by row in one thread: the
+    /// banded, threaded table gives the same means bit for bit, across bands.
+    #[test]
+    fn the_box_mean_is_the_full_tables_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for (cols, rows, k) in [(37, 300, 1), (5, 2 * BAND + 1, 3), (20, BAND, 50), (1, 1, 2), (9, BAND + 1, 0)] {
+            let heights: Vec<f64> = (0..cols * rows)
+                .map(|i| if i > 0 && rng.random_range(0..9) == 0 { f64::NAN } else { rng.random_range(-30.0..2500.0) })
+                .collect();
+            let g = Grid::new(cols, rows, 10.0, 10.0, crate::terrain::grid::Point2::new(0.0, 0.0), heights).unwrap();
+            let (w, z) = (cols + 1, g.heights());
+            let (mut sum, mut cnt) = (vec![0.0; w * (rows + 1)], vec![0u32; w * (rows + 1)]);
+            for t in 1..=rows {
+                let (mut run_sum, mut run_cnt) = (0.0, 0);
+                for c in 0..cols {
+                    let v = z[(t - 1) * cols + c];
+                    if !v.is_nan() {
+                        (run_sum, run_cnt) = (run_sum + v, run_cnt + 1);
+                    } else {
+                        run_sum += 0.0;
+                    }
+                    sum[t * w + c + 1] = sum[(t - 1) * w + c + 1] + run_sum;
+                    cnt[t * w + c + 1] = cnt[(t - 1) * w + c + 1] + run_cnt;
+                }
+            }
+            let expect: Vec<u64> = (0..cols * rows)
+                .map(|i| {
+                    let (c, r) = (i % cols, i / cols);
+                    let (r0, r1) = (r.saturating_sub(k), (r + k + 1).min(rows));
+                    let (c0, c1) = (c.saturating_sub(k), (c + k + 1).min(cols));
+                    let s = sum[r1 * w + c1] - sum[r0 * w + c1] - sum[r1 * w + c0] + sum[r0 * w + c0];
+                    let n = cnt[r1 * w + c1] + cnt[r0 * w + c0] - cnt[r0 * w + c1] - cnt[r1 * w + c0];
+                    if k == 0 {
+                        z[i]
+                    } else if n > 0 {
+                        s / n as f64
+                    } else {
+                        f64::NAN
+                    }
+                    .to_bits()
+                })
+                .collect();
+            let got: Vec<u64> = box_mean(&g, k).iter().map(|v| v.to_bits()).collect();
+            assert_eq!(got, expect, "{cols} x {rows}, k = {k}");
         }
     }
 
