@@ -1,8 +1,10 @@
 //! The minimum threat surface (SPEC 3) and the 8-neighbour lattice planners search.
 
 mod shaping;
+mod smoothing;
 
-pub use shaping::{base_surface, limit_slope, smooth_terrain};
+pub use shaping::{base_surface, limit_slope};
+pub use smoothing::smooth_terrain;
 
 use rayon::prelude::*;
 
