@@ -94,6 +94,8 @@ pub struct Corridor {
     /// (it runs for every edge a search prices).
     coarse_col: Vec<usize>,
     coarse_row_start: Vec<usize>,
+    /// Fine columns.
+    cols: usize,
     cells: usize,
 }
 
@@ -121,13 +123,18 @@ impl Corridor {
             .sum();
         let coarse_col = (0..cols).map(|c| c / factor).collect();
         let coarse_row_start = (0..rows).map(|r| r / factor * coarse_cols).collect();
-        Corridor { inside, coarse_col, coarse_row_start, cells }
+        Corridor { inside, coarse_col, coarse_row_start, cols, cells }
     }
 
     /// Whether a fine cell is inside.
     #[inline]
     pub fn contains(&self, col: usize, row: usize) -> bool {
         self.inside[self.coarse_row_start[row] + self.coarse_col[col]]
+    }
+
+    /// Whether a fine cell, by its row-major index, is inside.
+    pub fn contains_index(&self, index: usize) -> bool {
+        self.contains(index % self.cols, index / self.cols)
     }
 
     /// Fine cells inside.
@@ -264,7 +271,7 @@ impl Refinement<'_> {
         let size = (space.surface.cols(), space.surface.rows());
         let margin = FIRST_MARGIN * GROWTH.pow(w as u32);
         let corridor = Corridor::around(self.coarse, self.coarse_size, factor, margin, size);
-        if !corridor.contains(from % size.0, from / size.0) || !corridor.contains(to % size.0, to / size.0) {
+        if ![from, to].into_iter().all(|end| corridor.contains_index(end)) {
             return None;
         }
         let ctl = self.ctl.stopped_also_by(&self.stops[w]);
@@ -272,7 +279,8 @@ impl Refinement<'_> {
         if touches_edge(&space.surface, &corridor, &path) {
             return None;
         }
-        for stop in &self.stops[w + 1..] {
+        // This search's own flag too: it is done, and that stops nothing.
+        for stop in &self.stops[w..] {
             stop.store(true, Ordering::Relaxed);
         }
         let report = CoarseToFine {

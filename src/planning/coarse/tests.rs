@@ -80,6 +80,7 @@ fn the_corridor_is_every_block_within_the_margin_of_the_track() {
                     (c / factor).abs_diff(tc) <= margin && (r / factor).abs_diff(tr) <= margin
                 });
                 assert_eq!(corridor.contains(c, r), near, "margin {margin}, ({c}, {r})");
+                assert_eq!(corridor.contains_index(r * cols + c), near);
                 count += usize::from(near);
             }
         }
