@@ -191,7 +191,13 @@ mod tests {
     #[test]
     fn every_cached_edge_is_the_segment_cost_and_tiles_far_from_the_threats_are_skipped() {
         // Ranges that end inside tiles, on a tile's edge and across several tiles.
-        let space = space_with(&[radar(700.0, 2100.0, 1250.0), radar(4500.0, 3300.0, 310.0)]);
+        every_edge_is_the_segment_cost(&space_with(&[radar(700.0, 2100.0, 1250.0), radar(4500.0, 3300.0, 310.0)]));
+        // A range that ends half a cell west of the first column of the second
+        // column of tiles (x = 935 m), reached only by edges to the north-west.
+        every_edge_is_the_segment_cost(&space_with(&[radar(600.0, 2500.0, 320.0)]));
+    }
+
+    fn every_edge_is_the_segment_cost(space: &PlanningSpace) {
         let s = &space.surface;
         for from in 0..s.cols() * s.rows() {
             let (c, r) = s.fused.col_row(from);
