@@ -188,7 +188,8 @@ mod tests {
         assert!(reaches(-5.0, 99.0, 5.0, 150.0) && reaches(-5.0, -150.0, 5.0, -99.0), "north and south");
         assert!(reaches(70.0, 70.0, 80.0, 80.0), "a corner at 99 m");
         assert!(!reaches(72.0, 72.0, 80.0, 80.0), "a corner at 101.8 m");
-        assert!(!reaches(101.0, -5.0, 150.0, 5.0) && !reaches(-5.0, -150.0, 5.0, -101.0));
+        assert!(!reaches(101.0, -5.0, 150.0, 5.0) && !reaches(-150.0, -5.0, -101.0, 5.0), "101 m east and west");
+        assert!(!reaches(-5.0, 101.0, 5.0, 150.0) && !reaches(-5.0, -150.0, 5.0, -101.0), "101 m north and south");
         assert!(!ThreatField::new(&[], 1.0).reaches_box(Point2::new(-1.0, -1.0), Point2::new(1.0, 1.0)));
     }
 
