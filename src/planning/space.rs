@@ -195,6 +195,9 @@ mod tests {
         // A range that ends half a cell west of the first column of the second
         // column of tiles (x = 935 m), reached only by edges to the north-west.
         every_edge_is_the_segment_cost(&space_with(&[radar(600.0, 2500.0, 320.0)]));
+        // And one that ends half a cell east of the first tile's last column
+        // (x = 905 m), reached only by its edges to the east and north-east.
+        every_edge_is_the_segment_cost(&space_with(&[radar(1240.0, 2500.0, 320.0)]));
     }
 
     fn every_edge_is_the_segment_cost(space: &PlanningSpace) {
