@@ -144,10 +144,10 @@ fn threat_free_tiles(surface: &Surface, threats: &ThreatField, layout: TileLayou
     let g = &surface.fused;
     let (cols, rows) = (g.cols(), g.rows());
     let mut free = vec![true; layout.tiles()];
+    let step = Point2::new(g.dx(), g.dy());
     for r0 in (0..rows).step_by(TILE) {
         for c0 in (0..cols).step_by(TILE) {
             let (c1, r1) = ((c0 + TILE).min(cols) - 1, (r0 + TILE).min(rows) - 1);
-            let step = Point2::new(g.dx(), g.dy());
             let (lo, hi) = (g.cell_center(c0, r0) - step, g.cell_center(c1, r1) + step);
             free[layout.locate(c0, r0).0] = !threats.reaches_box(lo, hi);
         }
