@@ -7,6 +7,7 @@ pub mod guards;
 pub mod health;
 pub mod jobs;
 pub mod missions;
+pub mod planner_schemas;
 pub mod position;
 pub mod result_schemas;
 pub mod schemas;
