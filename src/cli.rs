@@ -136,6 +136,24 @@ fn read_input(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))
 }
 
+/// A DEM file's bytes: a regular, non-empty file is mapped (no heap copy and no
+/// zeroed buffer for a 400 MB GeoTIFF; README "Large terrains"), anything else
+/// (`-` for stdin, a pipe) is read. The file must not be changed while it is read:
+/// like other tools that map their input, a file truncated under the reader ends
+/// the process (SIGBUS).
+fn terrain_bytes(path: &Path) -> Result<Box<dyn std::ops::Deref<Target = [u8]>>> {
+    let regular = path != Path::new("-") && std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() > 0);
+    if regular && let Ok(file) = std::fs::File::open(path) {
+        // SAFETY: the map is only read, by the terrain parser, before this function's
+        // caller returns; the file is the user's input, which the doc comment asks
+        // not to be modified meanwhile (as `rg` and GDAL do with theirs).
+        if let Ok(map) = unsafe { memmap2::Mmap::map(&file) } {
+            return Ok(Box::new(map));
+        }
+    }
+    Ok(Box::new(read_input(path)?))
+}
+
 /// Loads a terrain argument: `paper` or a DEM file.
 ///
 /// # Errors
@@ -154,7 +172,7 @@ pub fn load_terrain_in(arg: &str, max_cells: u64, crs: Option<&str>) -> Result<G
         anyhow::ensure!(crs.is_none(), "--crs is for a DEM file, not the synthetic `paper` terrain");
         return Ok(generate(&paper_preset(), max_cells)?);
     }
-    let bytes = read_input(Path::new(arg))?;
+    let bytes = terrain_bytes(Path::new(arg))?;
     let limits = ReadLimits { max_cells };
     let (grid, _) = read_terrain_in(&bytes, &limits, crs.as_ref()).with_context(|| format!("terrain {arg}"))?;
     Ok(grid)
