@@ -4,22 +4,23 @@
 use rayon::prelude::*;
 
 use super::SurfaceParams;
-use super::smoothing::smooth_terrain;
+use super::smoothing::smoothed_rows;
 use crate::planning::control::{Canceled, RunControl};
 use crate::terrain::grid::Grid;
 
 /// `S0 = max(smooth(z), z) + clearance` at every cell, `-inf` under no-data (SPEC 3
-/// step 1; see [`smooth_terrain`] for the smoothing operator).
+/// step 1; see [`smooth_terrain`](super::smooth_terrain) for the smoothing operator).
 ///
 /// Complexity: O(cells).
 pub fn base_surface(fused: &Grid, params: &SurfaceParams) -> Vec<f64> {
-    // In place over the smoothed heights: one full-size buffer, not two. Each cell
-    // alone: the rows go to rayon's threads, with the same bytes as one thread.
-    let mut values = smooth_terrain(fused, params.smoothing_cells);
-    values.par_iter_mut().zip(fused.heights().par_iter()).for_each(|(v, &z)| {
-        *v = if z.is_nan() { f64::NEG_INFINITY } else { z.max(*v) + params.clearance };
-    });
-    values
+    // In place over the smoothed heights, each row as soon as it is smoothed: one
+    // full-size buffer and one pass over it, not two of each.
+    let cols = fused.cols();
+    smoothed_rows(fused, params.smoothing_cells, |line, r| {
+        for (v, &z) in line.iter_mut().zip(&fused.heights()[r * cols..(r + 1) * cols]) {
+            *v = if z.is_nan() { f64::NEG_INFINITY } else { z.max(*v) + params.clearance };
+        }
+    })
 }
 
 /// Raises `values` to the smallest surface whose slope between 8-neighbours is at
@@ -29,9 +30,9 @@ pub fn base_surface(fused: &Grid, params: &SurfaceParams) -> Vec<f64> {
 ///
 /// The passes are chains (each row reads the one before it), but whether the next
 /// pair would change anything is a question each row answers alone ([`settled`]):
-/// after each pair that raised a value, that is checked on rayon's threads, and the
-/// pair is run only when some cell would rise. The values are those of the passes
-/// run until nothing changes, bit for bit.
+/// before the first pair and after each pair that raised a value, that is checked
+/// on rayon's threads, and the pair is run only when some cell would rise. The
+/// values are those of the passes run until nothing changes, bit for bit.
 ///
 /// # Errors
 /// [`Canceled`] when the flag is set; `values` are then partly raised.
@@ -43,6 +44,12 @@ pub fn limit_slope(
     ctl: &RunControl,
 ) -> Result<(), Canceled> {
     let drop = SlopeDrops { along: slope * dx, diagonal: slope * (dx * dx + dy * dy).sqrt(), across: slope * dy };
+    // On real terrain at the usual climb limits, the smoothed surface often needs no
+    // raising at all: then one parallel check replaces a pass pair that changes
+    // nothing.
+    if settled(values, (cols, rows), &drop, ctl)? {
+        return Ok(());
+    }
     let mut candidates = vec![0.0; cols];
     loop {
         let mut changed = false;
@@ -206,35 +213,67 @@ mod tests {
         }
     }
 
+    /// The definition: whole-grid raster passes, one cell at a time (each the max of
+    /// itself and its four neighbours already passed, each less its drop), forward
+    /// then backward, until a pair raises nothing.
+    fn passes_until_nothing_changes(v: &mut [f64], (cols, rows): (usize, usize), drop: &SlopeDrops) {
+        let at = |v: &[f64], c: isize, r: isize| {
+            let inside = c >= 0 && r >= 0 && (c as usize) < cols && (r as usize) < rows;
+            if inside { v[r as usize * cols + c as usize] } else { f64::NEG_INFINITY }
+        };
+        let mut changed = true;
+        while changed {
+            changed = false;
+            for backward in [false, true] {
+                let s: isize = if backward { -1 } else { 1 };
+                for k in 0..rows * cols {
+                    let k = if backward { rows * cols - 1 - k } else { k };
+                    let (c, r) = ((k % cols) as isize, (k / cols) as isize);
+                    let best = [
+                        at(v, c, r - s) - drop.across,
+                        at(v, c - 1, r - s) - drop.diagonal,
+                        at(v, c + 1, r - s) - drop.diagonal,
+                        at(v, c - s, r) - drop.along,
+                    ]
+                    .into_iter()
+                    .fold(v[k], f64::max);
+                    if best > v[k] {
+                        (v[k], changed) = (best, true);
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn the_slope_limit_is_the_passes_run_until_nothing_changes_bit_for_bit() {
         let mut rng = ChaCha8Rng::seed_from_u64(12);
-        for case in 0..40 {
+        let mut already_settled = 0;
+        for case in 0..60 {
             let (cols, rows) = (rng.random_range(1..40), rng.random_range(1..40));
-            let mut values: Vec<f64> = (0..cols * rows)
-                .map(|_| if rng.random_range(0..20) == 0 { f64::NEG_INFINITY } else { rng.random_range(-50.0..900.0) })
-                .collect();
             let (dx, dy, slope) =
                 (rng.random_range(1.0..60.0), rng.random_range(1.0..60.0), rng.random_range(0.05..2.0));
-            let mut passes = values.clone();
             let drop =
                 SlopeDrops { along: slope * dx, diagonal: slope * (dx * dx + dy * dy).sqrt(), across: slope * dy };
-            let mut candidates = vec![0.0; cols];
-            let mut changed = true;
-            while changed {
-                changed = false;
-                for r in 0..rows {
-                    changed |= relax_row(&mut passes, cols, r, r.checked_sub(1), &drop, &mut candidates, false);
-                }
-                for r in (0..rows).rev() {
-                    let done = (r + 1 < rows).then_some(r + 1);
-                    changed |= relax_row(&mut passes, cols, r, done, &drop, &mut candidates, true);
-                }
-            }
-            limit_slope(&mut values, (cols, rows), (dx, dy), slope, &RunControl::unattended()).unwrap();
+            // Every fourth grid is gentle (its relief below the least drop, no
+            // no-data): nothing to raise, so no pass runs at all.
+            let gentle = case % 4 == 0;
+            let relief = if gentle { drop.along.min(drop.across) } else { 950.0 };
+            let mut values: Vec<f64> = (0..cols * rows)
+                .map(|_| match gentle || rng.random_range(0..20) != 0 {
+                    true => rng.random_range(0.0..relief),
+                    false => f64::NEG_INFINITY,
+                })
+                .collect();
+            let mut passes = values.clone();
+            passes_until_nothing_changes(&mut passes, (cols, rows), &drop);
+            let ctl = RunControl::unattended();
+            already_settled += usize::from(settled(&values, (cols, rows), &drop, &ctl).unwrap());
+            limit_slope(&mut values, (cols, rows), (dx, dy), slope, &ctl).unwrap();
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&values), bits(&passes), "case {case}: {cols} x {rows}");
         }
+        assert!((15..45).contains(&already_settled), "{already_settled} of 60 grids needed no raising");
     }
 
     #[test]

@@ -13,14 +13,19 @@ use crate::terrain::grid::Grid;
 /// minus the terrain along the diagonal is
 /// `(A - z_a)(1-t)^2 + (D - z_d)t^2 + (A + D - z_b - z_c)t(1-t)`, each term >= 0).
 pub fn smooth_terrain(g: &Grid, k: usize) -> Vec<f64> {
-    let mut out = box_mean(g, k);
+    smoothed_rows(g, k, |_, _| {})
+}
+
+/// [`smooth_terrain`], each row then passed to `finish` with its row index, in the
+/// same pass (a 100 M-cell grid is 800 MB a pass: one pass, not three, over the
+/// output). Each row reads the heights only: the rows go to rayon's threads, with
+/// the same bytes as one thread.
+pub(super) fn smoothed_rows(g: &Grid, k: usize, finish: impl Fn(&mut [f64], usize) + Sync) -> Vec<f64> {
     let (cols, rows) = (g.cols(), g.rows());
-    // Each row reads the heights only: the rows go to rayon's threads, with the same
-    // bytes as one thread.
-    out.par_chunks_mut(cols)
-        .enumerate()
-        .for_each(|(r, line)| raise_by_chord_guards(line, g.heights(), (cols, rows), r));
-    out
+    box_mean(g, k, |line, r| {
+        raise_by_chord_guards(line, g.heights(), (cols, rows), r);
+        finish(line, r);
+    })
 }
 
 /// Row `r` of [`smooth_terrain`]'s output (`line`, the box means) raised by the
@@ -66,11 +71,14 @@ const BAND: usize = 128;
 /// of the rows a band of [`BAND`] output rows spans (O((BAND + k) * cols) memory,
 /// not two full-size tables), each row computed exactly as the full table's would
 /// be. The rows of a band, and the row sums the table is built from, go to rayon's
-/// threads; only the table's running sum down the rows is one chain.
-fn box_mean(g: &Grid, k: usize) -> Vec<f64> {
+/// threads; only the table's running sum down the rows is one chain. Each output
+/// row is passed to `finish` (with its index) as soon as its means are in.
+fn box_mean(g: &Grid, k: usize, finish: impl Fn(&mut [f64], usize) + Sync) -> Vec<f64> {
     let (cols, rows) = (g.cols(), g.rows());
     if k == 0 {
-        return g.heights().par_iter().copied().collect();
+        let mut out: Vec<f64> = g.heights().par_iter().copied().collect();
+        out.par_chunks_mut(cols).enumerate().for_each(|(r, line)| finish(line, r));
+        return out;
     }
     let mut table = SummedRows::new(cols, BAND + 2 * k + 2);
     // Zeroed, so its pages are first touched by the threads that write the rows.
@@ -91,6 +99,7 @@ fn box_mean(g: &Grid, k: usize) -> Vec<f64> {
                 let n = cnt1[c1] + cnt0[c0] - cnt0[c1] - cnt1[c0];
                 *mean = if n > 0 { s / n as f64 } else { f64::NAN };
             }
+            finish(line, r);
         });
     }
     out
@@ -212,7 +221,7 @@ mod tests {
                     .to_bits()
                 })
                 .collect();
-            let got: Vec<u64> = box_mean(&g, k).iter().map(|v| v.to_bits()).collect();
+            let got: Vec<u64> = box_mean(&g, k, |_, _| {}).iter().map(|v| v.to_bits()).collect();
             assert_eq!(got, expect, "{cols} x {rows}, k = {k}");
         }
     }
