@@ -195,7 +195,23 @@ async function refusedPlanChecks(page, check, result) {
 }
 
 // Stale results are cleared and a rejected field is shown beside its control.
-export async function clearingChecks(page, check) {
+export async function clearingChecks(page, check, jobId) {
+  // The job's result drawn, then drawn again and cleared while its fused layer
+  // loads: the late draw must not bring it back.
+  const raced = await page.evaluate(async (id) => {
+    state.job = id;
+    const { result } = await api(jobPath(id));
+    await showResult(result);
+    await new Promise((done) => setTimeout(done, 1500)); // Plotly's own work after a draw
+    const before = document.querySelectorAll("#tables table").length;
+    const drawing = showResult(result);
+    clearResults();
+    await drawing;
+    return { before, result: state.result, hidden: document.getElementById("views").classList.contains("no-result"),
+      tables: document.querySelectorAll("#tables table").length, tracks: document.getElementById("map").dataset.trackCount };
+  }, jobId);
+  check(raced.before > 0 && raced.result === null && raced.hidden && raced.tables === 0 && raced.tracks === "0",
+    `a result cleared while its fused layer loads is not drawn (${JSON.stringify(raced)})`);
   await page.selectOption("#example-select", "paper-mission");
   // Loaded when the JSON holds its one UAV (the 3-UAV mission before it also says "uav").
   await page.waitForFunction(() => JSON.parse(document.getElementById("mission-json").value).uavs.length === 1, null,

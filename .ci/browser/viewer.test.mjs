@@ -66,7 +66,7 @@ try {
   await page.screenshot({ path: shot, fullPage: true });
   await downloadChecks(page, check, base, jobId, result);
   await editChecks(page, check);
-  await clearingChecks(page, check);
+  await clearingChecks(page, check, jobId);
   // Upload a projected DEM with its position on Earth.
   await page.click("#upload-position summary");
   await page.fill("#upload-lat", "36.68038");

@@ -16,6 +16,7 @@ const $ = (id) => document.getElementById(id);
 const state = {
   terrain: null, heights: null, fused: null, mission: null, job: null, events: null, result: null,
   fleet: null, time: 0, player: null, // the timed tracks (flight.js), the slider's t, the play timer
+  shown: 0, // counts clears and results: a result whose turn has passed is not drawn
 };
 
 // The page's error line, and the problem's field beside its control (form.js).
@@ -231,6 +232,7 @@ async function refreshJobs() {
 // Everything drawn from a job, gone: a new submit, another terrain or an example
 // must not leave the previous job's tracks, coordination or tables on screen.
 function clearResults() {
+  state.shown += 1; // a result still loading its fused layer is not drawn after this
   state.result = null;
   state.fleet = null;
   state.fused = null;
@@ -254,11 +256,16 @@ function clearResults() {
 }
 
 async function showResult(result) {
+  const turn = (state.shown += 1);
+  const fused = await fusedLayer(state.job);
+  // Cleared (a submit, an example, another terrain) or overtaken by another result
+  // while the layer loaded: what is on screen now is not this result's to change.
+  if (turn !== state.shown) return;
   $("views").classList.remove("no-result");
   state.result = result;
   state.fleet = timedFleet(result);
   state.time = 0;
-  state.fused = await fusedLayer(state.job);
+  state.fused = fused;
   drawMap();
   setupSlider(state.fleet);
   drawCoordination(result.coordination);
