@@ -262,6 +262,17 @@ mod tests {
         let flown = speed * (padded.1 - padded.0);
         let most = (flown / (margin / 2.0)).ceil() * (1.0 + 0.5f64.sqrt()) + 4.0;
         assert!(discs.len() as f64 <= most, "{speed} m/s: {} discs, at most {most:.0}", discs.len());
+        // And at most margin / 2 apart, as the doc says: each disc's nearest other one
+        // is within margin / 2 plus one 0.1 s sample step of flight.
+        let apart = |a: &NoFlyZone, b: &NoFlyZone| (a.center.x - b.center.x).hypot(a.center.y - b.center.y);
+        for (i, a) in discs.iter().enumerate() {
+            let nearest =
+                discs.iter().enumerate().filter(|&(j, _)| j != i).map(|(_, b)| apart(a, b)).fold(f64::MAX, f64::min);
+            assert!(
+                nearest <= margin / 2.0 + speed * 0.1 + 1e-6,
+                "{speed} m/s: disc {i} is {nearest:.1} m from the next"
+            );
+        }
         let half_diagonal = g.dx().hypot(g.dy()) / 2.0;
         let (mut inside, mut outside) = (0, 0);
         for row in 0..g.rows() {
