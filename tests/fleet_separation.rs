@@ -224,7 +224,18 @@ fn a_detour_separates_uavs_that_neither_a_delay_nor_a_layer_can() {
     let b = &r.tracks[1];
     let off = b.points.iter().map(|p| (p.y - 5000.0).abs()).fold(0.0, f64::max);
     assert!(off >= m.coordination.separation.horizontal_m, "b strays {off} m from a's line");
-    assert!(replans[0].amount > 0.0 && (b.length_m - 5000.0) >= replans[0].amount - 1e-6);
+    // The amount is what the detour added to b's first track, which is b's track
+    // planned alone (the grid A* is deterministic and plans each UAV on its own).
+    let mut alone = m.clone();
+    alone.uavs.retain(|u| u.id == "b");
+    let first = &plan(&alone).tracks[0];
+    assert!(first.length_m >= 5000.0 - 1e-6 && b.length_m > first.length_m);
+    assert!(
+        (replans[0].amount - (b.length_m - first.length_m)).abs() < 1e-6,
+        "{} vs {}",
+        replans[0].amount,
+        b.length_m - first.length_m
+    );
     let arrival = b.points.last().unwrap().t_s;
     let (lo, hi) = (b.length_m / 35.0, b.length_m / 30.0);
     assert!(arrival >= b.launch_time_s + lo - 1e-6 && arrival <= b.launch_time_s + hi + 1e-6, "{arrival}");

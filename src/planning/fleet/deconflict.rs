@@ -138,7 +138,7 @@ fn resolve_pair(
     tracks[k] = r.track;
     layers[k] = None;
     let detail = format!(
-        "planned again around the track of '{}' ({} discs of {:.0} m around its positions while they conflicted,          {} plan(s)): {:.0} m longer, at {:.2} m/s, keeping its arrival time",
+        "planned again around the track of '{}' ({} discs of {:.0} m around its positions while they conflicted, {} plan(s)): {:.0} m longer, at {:.2} m/s, keeping its arrival time",
         mission.uavs[o].id,
         r.discs,
         mission.coordination.separation.horizontal_m
