@@ -1146,8 +1146,9 @@ components:
           type: integer
           format: int64
           description: |-
-            The last corridor's margin around the coarse track, terrain cells; absent
-            when the search took the whole terrain.
+            The widest margin of the last corridor, terrain cells: around the coarse
+            track before any widening, around the places the track touched the
+            corridor's edge after; absent when the search took the whole terrain.
           minimum: 0
         widenings:
           type: integer

@@ -55,12 +55,10 @@ pub struct Progress {
     pub fraction: f64,
 }
 
-/// A cancel flag and a progress callback, borrowed for one plan; optionally a
-/// second flag that stops one piece of it ([`RunControl::stopped_also_by`]).
+/// A cancel flag and a progress callback, borrowed for one plan.
 #[derive(Clone, Copy)]
 pub struct RunControl<'a> {
     cancel: &'a AtomicBool,
-    stop: Option<&'a AtomicBool>,
     progress: &'a (dyn Fn(Progress) + Sync),
 }
 
@@ -77,27 +75,17 @@ fn ignore(_: Progress) {}
 impl<'a> RunControl<'a> {
     /// Steers a plan with this flag and callback.
     pub fn new(cancel: &'a AtomicBool, progress: &'a (dyn Fn(Progress) + Sync)) -> RunControl<'a> {
-        RunControl { cancel, stop: None, progress }
+        RunControl { cancel, progress }
     }
 
     /// Never canceled, reports nowhere (tests, benches, the command line).
     pub fn unattended() -> RunControl<'static> {
-        RunControl { cancel: &NEVER, stop: None, progress: &ignore }
+        RunControl { cancel: &NEVER, progress: &ignore }
     }
 
-    /// This control, also stopped by `stop`: for work that the caller may find
-    /// unneeded before it ends (a speculative search). Its reports go to the same
-    /// callback. Replaces a stop flag `self` already had.
-    pub fn stopped_also_by<'b>(&self, stop: &'b AtomicBool) -> RunControl<'b>
-    where
-        'a: 'b,
-    {
-        RunControl { cancel: self.cancel, stop: Some(stop), progress: self.progress }
-    }
-
-    /// Whether the flag (or the stop flag) is set.
+    /// Whether the flag is set.
     pub fn is_canceled(&self) -> bool {
-        self.cancel.load(Ordering::Relaxed) || self.stop.is_some_and(|s| s.load(Ordering::Relaxed))
+        self.cancel.load(Ordering::Relaxed)
     }
 
     /// `Err(Canceled)` once the flag is set.
@@ -120,15 +108,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_stopped_control_is_canceled_and_its_parent_is_not() {
-        let (cancel, stop) = (AtomicBool::new(false), AtomicBool::new(false));
-        let parent = RunControl::new(&cancel, &ignore);
-        let child = parent.stopped_also_by(&stop);
-        assert_eq!((parent.checkpoint(), child.checkpoint()), (Ok(()), Ok(())));
-        stop.store(true, Ordering::Relaxed);
-        assert_eq!((parent.checkpoint(), child.checkpoint()), (Ok(()), Err(Canceled)));
-        stop.store(false, Ordering::Relaxed);
+    fn a_control_is_canceled_once_its_flag_is_set() {
+        let cancel = AtomicBool::new(false);
+        let ctl = RunControl::new(&cancel, &ignore);
+        assert_eq!(ctl.checkpoint(), Ok(()));
         cancel.store(true, Ordering::Relaxed);
-        assert_eq!((parent.checkpoint(), child.checkpoint()), (Err(Canceled), Err(Canceled)));
+        assert_eq!(ctl.checkpoint(), Err(Canceled));
+        assert_eq!(RunControl::unattended().checkpoint(), Ok(()));
     }
 }

@@ -7,25 +7,27 @@
 //!    or more open than what lies under it.
 //! 2. The method runs there unchanged (ABC waypoints, A* legs on the full cost).
 //! 3. At full resolution, the exact grid optimum of `J` is searched inside a
-//!    corridor: the blocks within `margin` coarse cells of the coarse track
-//!    ([`Corridor`]). When the fine track comes within a cell of the corridor's
-//!    edge (so the corridor, not the cost, shaped it there), the margin grows
-//!    [`GROWTH`] times and the search is repeated, at most [`WIDENINGS`] times;
-//!    after that the search runs on the whole grid, which is the `optimal`
-//!    planner's answer. Growing 4-fold rather than doubling reaches the same
-//!    largest corridor (64 coarse cells) in 3 searches instead of 5: on the
-//!    corner-to-corner missions of `benches/large_terrain.sh`, which end there,
-//!    that is a third less searching (README "Large terrains"), and the track is
-//!    never costlier, since each corridor it is searched in holds the one the
-//!    doubling would have stopped at.
+//!    corridor: at first the blocks within [`FIRST_MARGIN`] coarse cells of the
+//!    coarse track ([`Corridor`]). Where the fine track comes within a cell of the
+//!    corridor's edge (so the corridor, not the cost, shaped it there), the
+//!    corridor gains the blocks within a wider margin of those places only, and
+//!    the search is repeated: the margin grows [`GROWTH`] times a widening up to
+//!    [`MAX_MARGIN`], and stays there. When a corridor holds no track at all, it
+//!    gains the wider margin along the whole coarse track instead. After
+//!    [`WIDENINGS`] widenings, or when a widening would add nothing, the search
+//!    runs on the whole grid, which is the `optimal` planner's answer.
+//!
+//! Widening only where the track touched keeps the corridor narrow where the
+//! coarse track was already right: on the corner-to-corner mission of
+//! `benches/large_terrain.sh` at 100 M cells the last corridor is 2.4 M cells,
+//! where widening the whole corridor to the same margin gave 8.7 M, for the same
+//! cost within 0.001 % (README "Large terrains").
 //!
 //! The fine track is therefore the optimum over every grid path inside the last
 //! corridor, and no path it was kept from touches the corridor; it is not proven
 //! to be the global optimum (a better path may leave the corridor and come back
 //! far away). The gap against `optimal` is measured by `tests/coarse_to_fine.rs`
 //! on seeded random terrains and by `benches/large_terrain.sh` (README).
-
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde::{Deserialize, Serialize};
 
@@ -42,11 +44,19 @@ pub const AUTO_MAX_CELLS: usize = 8_000_000;
 pub const MAX_FACTOR: usize = 32;
 /// The first corridor's margin, coarse cells around the coarse track.
 pub const FIRST_MARGIN: usize = 4;
-/// The factor the corridor's margin grows by at each widening.
+/// The factor the margin of a widening grows by, up to [`MAX_MARGIN`].
 pub const GROWTH: usize = 4;
-/// Times the corridor's margin grows before the search takes the whole grid: the
-/// last corridor's margin is `FIRST_MARGIN * GROWTH^WIDENINGS` = 64 coarse cells.
-pub const WIDENINGS: usize = 2;
+/// The widest margin a widening adds, coarse cells around the places the track
+/// touched: `FIRST_MARGIN * GROWTH^2`.
+pub const MAX_MARGIN: usize = FIRST_MARGIN * GROWTH * GROWTH;
+/// Widenings before the search takes the whole grid.
+pub const WIDENINGS: usize = 6;
+
+/// The margin of the corridor after `widenings` widenings: the first one grown
+/// `GROWTH`-fold per widening, up to [`MAX_MARGIN`].
+pub fn margin_after(widenings: usize) -> usize {
+    (0..widenings).fold(FIRST_MARGIN, |m, _| (m * GROWTH).min(MAX_MARGIN))
+}
 
 /// The coarsening factor of a mission's `planner.coarsening` on a grid of `cells`:
 /// the factor given, or with none the smallest `k` for which `cells / k^2` is at
@@ -62,12 +72,14 @@ pub struct CoarseToFine {
     pub factor: usize,
     /// Fine cells of the last corridor searched (every cell when the whole grid was).
     pub corridor_cells: usize,
-    /// The last corridor's margin in fine cells (its margin in coarse cells times
-    /// `factor`) around the coarse track's blocks;
+    /// The widest margin of the last corridor in fine cells (coarse cells times
+    /// `factor`): [`margin_after`] its widenings, around the coarse track's blocks
+    /// before any widening and around the places the track touched after;
     /// `None` when the search took the whole grid.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margin_cells: Option<usize>,
-    /// Times the corridor was widened.
+    /// Times the corridor was widened; the search on the whole grid, when it came
+    /// to that, counts as one more.
     pub widenings: usize,
 }
 
@@ -83,8 +95,9 @@ pub fn coarse_space(space: &PlanningSpace, factor: usize, ctl: &RunControl) -> R
     Ok(pooled.ok().map(|s| PlanningSpace::new(s, space.threats.clone(), space.beta)))
 }
 
-/// The fine cells allowed to the search: the blocks of the coarse cells within
-/// `margin` coarse cells (Chebyshev) of the coarse track.
+/// The fine cells allowed to the search: blocks of coarse cells, at first those
+/// within a margin of the coarse track ([`Corridor::around`]), then also those
+/// within a wider margin of where a search touched the edge ([`Corridor::widen_around`]).
 #[derive(Debug)]
 pub struct Corridor {
     /// Per coarse cell, row-major.
@@ -94,36 +107,74 @@ pub struct Corridor {
     /// (it runs for every edge a search prices).
     coarse_col: Vec<usize>,
     coarse_row_start: Vec<usize>,
-    /// Fine columns.
-    cols: usize,
+    /// Coarse columns and rows.
+    coarse_size: (usize, usize),
+    factor: usize,
+    /// Fine columns and rows.
+    size: (usize, usize),
     cells: usize,
 }
 
 impl Corridor {
     /// The corridor around the coarse track `coarse` (cell indices of the grid
-    /// `coarse_size` = (columns, rows)) over a fine grid of `fine_size`. O(coarse
-    /// cells): the track's cells dilated by two separable passes.
+    /// `coarse_size` = (columns, rows)) over a fine grid of `size`: the blocks
+    /// within `margin` coarse cells (Chebyshev) of a cell of the track.
+    /// O(coarse cells): the track's cells dilated by two separable passes.
     pub fn around(
         coarse: &[usize],
-        (coarse_cols, coarse_rows): (usize, usize),
+        coarse_size: (usize, usize),
         factor: usize,
         margin: usize,
-        (cols, rows): (usize, usize),
+        size: (usize, usize),
     ) -> Corridor {
-        let mut inside = vec![false; coarse_cols * coarse_rows];
-        for &k in coarse {
-            inside[k] = true;
+        let (cols, rows) = size;
+        let mut corridor = Corridor {
+            inside: vec![false; coarse_size.0 * coarse_size.1],
+            coarse_col: (0..cols).map(|c| c / factor).collect(),
+            coarse_row_start: (0..rows).map(|r| r / factor * coarse_size.0).collect(),
+            coarse_size,
+            factor,
+            size,
+            cells: 0,
+        };
+        corridor.add_within(coarse.iter().copied(), margin);
+        corridor
+    }
+
+    /// Adds the blocks within `margin` coarse cells (Chebyshev) of the blocks of
+    /// the fine cells `at`. O(coarse cells).
+    /// Returns the fine cells added.
+    pub fn widen_around(&mut self, at: &[usize], margin: usize) -> usize {
+        let blocks: Vec<usize> = at.iter().map(|&i| self.block_of(i)).collect();
+        self.add_within(blocks.into_iter(), margin)
+    }
+
+    /// Adds the coarse cells within `margin` of the coarse cells `marked`, and
+    /// returns the fine cells added.
+    fn add_within(&mut self, marked: impl Iterator<Item = usize>, margin: usize) -> usize {
+        let (coarse_cols, coarse_rows) = self.coarse_size;
+        let mut near = vec![false; self.inside.len()];
+        for k in marked {
+            near[k] = true;
         }
-        dilate(&mut inside, coarse_rows, 1, coarse_cols, margin);
-        dilate(&mut inside, coarse_cols, coarse_cols, 1, margin);
+        dilate(&mut near, coarse_rows, 1, coarse_cols, margin);
+        dilate(&mut near, coarse_cols, coarse_cols, 1, margin);
+        let (factor, (cols, rows)) = (self.factor, self.size);
         let block = |i: usize, n: usize| factor.min(n - i * factor);
-        let cells = (0..inside.len())
-            .filter(|&k| inside[k])
-            .map(|k| block(k % coarse_cols, cols) * block(k / coarse_cols, rows))
-            .sum();
-        let coarse_col = (0..cols).map(|c| c / factor).collect();
-        let coarse_row_start = (0..rows).map(|r| r / factor * coarse_cols).collect();
-        Corridor { inside, coarse_col, coarse_row_start, cols, cells }
+        let before = self.cells;
+        for (k, (inside, near)) in self.inside.iter_mut().zip(near).enumerate() {
+            if near && !*inside {
+                *inside = true;
+                self.cells += block(k % coarse_cols, cols) * block(k / coarse_cols, rows);
+            }
+        }
+        self.cells - before
+    }
+
+    /// The coarse cell of a fine cell, by its row-major index.
+    fn block_of(&self, index: usize) -> usize {
+        let cols = self.size.0;
+        self.coarse_row_start[index / cols] + self.coarse_col[index % cols]
     }
 
     /// Whether a fine cell is inside.
@@ -134,7 +185,7 @@ impl Corridor {
 
     /// Whether a fine cell, by its row-major index, is inside.
     pub fn contains_index(&self, index: usize) -> bool {
-        self.contains(index % self.cols, index / self.cols)
+        self.inside[self.block_of(index)]
     }
 
     /// Fine cells inside.
@@ -164,11 +215,11 @@ fn dilate(mask: &mut [bool], lines: usize, step: usize, stride: usize, margin: u
     }
 }
 
-/// Whether a track in `corridor` comes within one cell of its edge: a cell of it
-/// has a passable 8-neighbour outside the corridor.
-pub fn touches_edge(surface: &Surface, corridor: &Corridor, path: &[usize]) -> bool {
+/// The cells of a track in `corridor` within one cell of its edge: those with a
+/// passable 8-neighbour outside the corridor.
+pub fn cells_at_the_edge(surface: &Surface, corridor: &Corridor, path: &[usize]) -> Vec<usize> {
     let g = &surface.fused;
-    path.iter().any(|&i| {
+    let at_the_edge = |i: usize| {
         let (c, r) = g.col_row(i);
         (0..8).any(|d| {
             surface.step_from(i, c, r, d).is_some_and(|j| {
@@ -176,7 +227,8 @@ pub fn touches_edge(surface: &Surface, corridor: &Corridor, path: &[usize]) -> b
                 !corridor.contains(nc, nr)
             })
         })
-    })
+    };
+    path.iter().copied().filter(|&i| at_the_edge(i)).collect()
 }
 
 /// The exact optimum of `J` from `from` to `to` inside `corridor`: [`optimal_search`]
@@ -205,12 +257,10 @@ pub fn corridor_search(
 /// track `coarse` (cells of `coarse_space(space, factor)`), and what was done.
 /// `None` when no grid path joins them at all.
 ///
-/// The corridors' searches are speculative: each wider one is offered to another
-/// rayon thread ([`rayon::join`]) while the narrower ones run, and is stopped as
-/// soon as a narrower one is found clear of its edge. The answer is the narrowest
-/// clear corridor's, whatever the threads did: what the searches in order would
-/// give. With no idle thread, each runs after the narrower ones, and not at all
-/// once one of them is clear.
+/// The searches run one after the other, each in the corridor the last one left:
+/// a widening adds the blocks within the next margin of the blocks where the track
+/// touched the edge, or, when the corridor held no track from `from` to `to`, of
+/// the whole coarse track.
 ///
 /// # Errors
 /// [`Canceled`].
@@ -221,76 +271,49 @@ pub fn refine_in_corridor(
     factor: usize,
     ctl: &RunControl,
 ) -> Result<Option<(Vec<usize>, CoarseToFine)>, Canceled> {
+    refine_widening_at_most(space, (from, to), (coarse, coarse_cols), (factor, WIDENINGS), ctl)
+}
+
+/// [`refine_in_corridor`] with at most `most` widenings before the whole grid.
+fn refine_widening_at_most(
+    space: &PlanningSpace,
+    (from, to): (usize, usize),
+    (coarse, coarse_cols): (&[usize], usize),
+    (factor, most): (usize, usize),
+    ctl: &RunControl,
+) -> Result<Option<(Vec<usize>, CoarseToFine)>, Canceled> {
     let size = (space.surface.cols(), space.surface.rows());
-    let refinement = Refinement {
-        space,
-        ends: (from, to),
-        coarse,
-        coarse_size: (coarse_cols, size.1.div_ceil(factor)),
-        factor,
-        stops: std::array::from_fn(|_| AtomicBool::new(false)),
-        ctl,
-    };
-    let clear = refinement.first_clear(0);
-    ctl.checkpoint()?;
-    if let Some(found) = clear {
-        return Ok(Some(found));
-    }
-    let whole = CoarseToFine { factor, corridor_cells: size.0 * size.1, margin_cells: None, widenings: WIDENINGS + 1 };
-    Ok(optimal_search(space, from, to, ctl)?.map(|path| (path, whole)))
-}
-
-/// The corridor searches of one refinement: search `w` has the margin
-/// `FIRST_MARGIN * GROWTH^w` and stops when `stops[w]` is set.
-struct Refinement<'a> {
-    space: &'a PlanningSpace,
-    ends: (usize, usize),
-    coarse: &'a [usize],
-    coarse_size: (usize, usize),
-    factor: usize,
-    stops: [AtomicBool; WIDENINGS + 1],
-    ctl: &'a RunControl<'a>,
-}
-
-impl Refinement<'_> {
-    /// The narrowest clear corridor's track among searches `w..=WIDENINGS`, `None`
-    /// when none is (or when stopped: then a narrower one was clear, or the plan
-    /// was canceled, and the caller looks at that).
-    fn first_clear(&self, w: usize) -> Option<(Vec<usize>, CoarseToFine)> {
-        if w > WIDENINGS || self.stops[w].load(Ordering::Relaxed) {
-            return None;
+    let coarse_size = (coarse_cols, size.1.div_ceil(factor));
+    let mut corridor = Corridor::around(coarse, coarse_size, factor, FIRST_MARGIN, size);
+    let mut widenings = 0;
+    loop {
+        let ends_inside = corridor.contains_index(from) && corridor.contains_index(to);
+        let path = if ends_inside { corridor_search(space, (from, to), &corridor, ctl)? } else { None };
+        let at_the_edge = path.as_ref().map(|p| cells_at_the_edge(&space.surface, &corridor, p));
+        if let (Some(path), Some(true)) = (path, at_the_edge.as_ref().map(Vec::is_empty)) {
+            let margin_cells = Some(margin_after(widenings) * factor);
+            return Ok(Some((
+                path,
+                CoarseToFine { factor, corridor_cells: corridor.cells(), margin_cells, widenings },
+            )));
         }
-        let (here, wider) = rayon::join(|| self.search(w), || self.first_clear(w + 1));
-        here.or(wider)
-    }
-
-    /// Search `w`: its track when it is clear of the corridor's edge (the wider
-    /// searches are then stopped).
-    fn search(&self, w: usize) -> Option<(Vec<usize>, CoarseToFine)> {
-        let (space, (from, to), factor) = (self.space, self.ends, self.factor);
-        let size = (space.surface.cols(), space.surface.rows());
-        let margin = FIRST_MARGIN * GROWTH.pow(w as u32);
-        let corridor = Corridor::around(self.coarse, self.coarse_size, factor, margin, size);
-        if ![from, to].into_iter().all(|end| corridor.contains_index(end)) {
-            return None;
+        widenings += 1;
+        if widenings > most {
+            break;
         }
-        let ctl = self.ctl.stopped_also_by(&self.stops[w]);
-        let path = corridor_search(space, (from, to), &corridor, &ctl).ok()??;
-        if touches_edge(&space.surface, &corridor, &path) {
-            return None;
-        }
-        // This search's own flag too: it is done, and that stops nothing.
-        for stop in &self.stops[w..] {
-            stop.store(true, Ordering::Relaxed);
-        }
-        let report = CoarseToFine {
-            factor,
-            corridor_cells: corridor.cells(),
-            margin_cells: Some(margin * factor),
-            widenings: w,
+        let wider = margin_after(widenings);
+        let added = match at_the_edge {
+            Some(cells) => corridor.widen_around(&cells, wider),
+            None => corridor.add_within(coarse.iter().copied(), wider),
         };
-        Some((path, report))
+        // Only a corridor without a track can stop growing (a track at the edge
+        // has a passable neighbour outside): the next search would be this one.
+        if added == 0 {
+            break;
+        }
     }
+    let whole = CoarseToFine { factor, corridor_cells: size.0 * size.1, margin_cells: None, widenings };
+    Ok(optimal_search(space, from, to, ctl)?.map(|path| (path, whole)))
 }
 
 #[cfg(test)]

@@ -1,6 +1,8 @@
 //! Tests of coarse to fine: the factor, the max-pooling, the corridor and the
 //! refinement's widening, each against its definition or a brute force.
 
+use std::sync::atomic::AtomicBool;
+
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -85,11 +87,35 @@ fn the_corridor_is_every_block_within_the_margin_of_the_track() {
             }
         }
         assert_eq!(corridor.cells(), count);
+        widened_by_brute_force(corridor, &track, (margin, margin + 2), &mut rng);
     }
 }
 
+/// `corridor` (the blocks within `margins.0` of `track`) widened by `margins.1`
+/// around a few random fine cells, against the brute force.
+fn widened_by_brute_force(mut corridor: Corridor, track: &[usize], margins: (usize, usize), rng: &mut ChaCha8Rng) {
+    let (cols, rows, factor) = (corridor.size.0, corridor.size.1, corridor.factor);
+    let coarse_cols = corridor.coarse_size.0;
+    let at: Vec<usize> = (0..3).map(|_| rng.random_range(0..cols * rows)).collect();
+    corridor.widen_around(&at, margins.1);
+    let mut count = 0;
+    for r in 0..rows {
+        for c in 0..cols {
+            let within = |k: usize, m: usize| {
+                let (tc, tr) = (k % coarse_cols, k / coarse_cols);
+                (c / factor).abs_diff(tc) <= m && (r / factor).abs_diff(tr) <= m
+            };
+            let near_track = track.iter().any(|&k| within(k, margins.0));
+            let near_at = at.iter().any(|&i| within((i / cols / factor) * coarse_cols + i % cols / factor, margins.1));
+            assert_eq!(corridor.contains(c, r), near_track || near_at, "margins {margins:?}, ({c}, {r}) around {at:?}");
+            count += usize::from(near_track || near_at);
+        }
+    }
+    assert_eq!(corridor.cells(), count, "each block is counted once");
+}
+
 #[test]
-fn a_track_touches_the_edge_when_a_passable_neighbour_is_outside() {
+fn a_track_is_at_the_edge_where_a_passable_neighbour_is_outside() {
     let s = random_surface(12, 12, 2, &[]);
     let inside: Vec<usize> = (0..3).flat_map(|r| (0..3).map(move |c| r * 4 + c)).collect();
     // Coarse 4 x 4 blocks of 3 cells: the corridor is the south-west 9 x 9 cells.
@@ -98,9 +124,13 @@ fn a_track_touches_the_edge_when_a_passable_neighbour_is_outside() {
         let (c, r) = (i % 12, i / 12);
         (0..8).any(|d| s.step_from(i, c, r, d).is_some_and(|j| j % 12 >= 9 || j / 12 >= 9))
     };
-    for i in (0..144).filter(|&i| i % 12 < 9 && i / 12 < 9) {
-        assert_eq!(touches_edge(&s, &corridor, &[i]), passable_ring(i), "cell {i}");
+    let inside: Vec<usize> = (0..144).filter(|&i| i % 12 < 9 && i / 12 < 9).collect();
+    for &i in &inside {
+        assert_eq!(cells_at_the_edge(&s, &corridor, &[i]), if passable_ring(i) { vec![i] } else { vec![] }, "cell {i}");
     }
+    let ring: Vec<usize> = inside.iter().copied().filter(|&i| passable_ring(i)).collect();
+    assert!(!ring.is_empty() && ring.len() < inside.len());
+    assert_eq!(cells_at_the_edge(&s, &corridor, &inside), ring, "in the track's order, each once");
 }
 
 /// The corridor search is the exact optimum when the corridor is the whole grid,
@@ -148,67 +178,134 @@ fn offset_track(offset: usize) -> Vec<usize> {
     down.chain(along).chain(up).collect()
 }
 
-/// Against the loop's definition, on coarse tracks ever farther from the
-/// optimum: the margin is `FIRST_MARGIN` grown `GROWTH`-fold per widening, the
-/// track is the corridor search's in the last corridor and clear of its edge,
-/// the corridor one widening narrower had no such track, and past `WIDENINGS`
-/// the whole grid is searched.
-#[test]
-fn the_refinement_widens_until_the_track_is_clear_of_the_corridors_edge() {
-    let (factor, size) = (2, (200, 200));
-    let s = random_surface(size.0, size.1, 9, &[]);
-    let space = PlanningSpace::new(s, ThreatField::new(&[], 30.0), 0.5);
-    let (from, to) = (space.surface.fused.index(11, 101), space.surface.fused.index(191, 101));
-    let ctl = RunControl::unattended();
-    let clear_in = |margin: usize, track: &[usize]| {
-        let corridor = Corridor::around(track, (100, 100), factor, margin, size);
-        corridor_search(&space, (from, to), &corridor, &ctl)
-            .unwrap()
-            .filter(|p| !touches_edge(&space.surface, &corridor, p))
+/// The refinement by its definition, by brute force: the corridor as a set of
+/// coarse cells grown by Chebyshev distance, the edge found by looking at every
+/// neighbour; each corridor searched with `corridor_search`. Returns the track, the
+/// widenings and the last corridor's cells (`None` for the whole grid).
+fn refined_by_definition(
+    space: &PlanningSpace,
+    (from, to): (usize, usize),
+    track: &[usize],
+    (factor, most): (usize, usize),
+) -> (Vec<usize>, usize, Option<usize>) {
+    let (cols, rows) = (space.surface.cols(), space.surface.rows());
+    let (coarse_cols, coarse_rows) = (cols.div_ceil(factor), rows.div_ceil(factor));
+    let block = |i: usize| (i % cols / factor, i / cols / factor);
+    let mut inside = vec![false; coarse_cols * coarse_rows];
+    let grow = |inside: &mut Vec<bool>, around: &[(usize, usize)], margin: usize| {
+        for (k, cell) in inside.iter_mut().enumerate() {
+            let (c, r) = (k % coarse_cols, k / coarse_cols);
+            *cell |= around.iter().any(|&(ac, ar)| c.abs_diff(ac) <= margin && r.abs_diff(ar) <= margin);
+        }
     };
-    let mut seen = Vec::new();
-    for offset in [0, 3, 10, 30, 45] {
-        let track = offset_track(offset);
-        let (path, report) = refine_in_corridor(&space, (from, to), (&track, 100), factor, &ctl).unwrap().unwrap();
-        assert_eq!(report.factor, factor);
-        seen.push(report.widenings);
-        if let Some(margin_cells) = report.margin_cells {
-            let margin = FIRST_MARGIN * GROWTH.pow(report.widenings as u32);
-            assert_eq!(margin_cells, margin * factor, "offset {offset}: {report:?}");
-            assert_eq!(clear_in(margin, &track).as_ref(), Some(&path), "offset {offset}");
-            if report.widenings > 0 {
-                assert_eq!(clear_in(margin / GROWTH, &track), None, "offset {offset}: widened for nothing");
-            }
-        } else {
-            assert_eq!(report.widenings, WIDENINGS + 1);
-            assert_eq!(report.corridor_cells, size.0 * size.1);
-            assert_eq!(clear_in(FIRST_MARGIN * GROWTH.pow(WIDENINGS as u32), &track), None, "offset {offset}");
-            assert_eq!(Some(path), optimal_search(&space, from, to, &ctl).unwrap());
+    let coarse: Vec<(usize, usize)> = track.iter().map(|&k| (k % coarse_cols, k / coarse_cols)).collect();
+    grow(&mut inside, &coarse, 4);
+    let ctl = RunControl::unattended();
+    let mut widenings = 0;
+    loop {
+        let kept: Vec<usize> = (0..inside.len()).filter(|&k| inside[k]).collect();
+        let corridor = Corridor::around(&kept, (coarse_cols, coarse_rows), factor, 0, (cols, rows));
+        let is_in = |i: usize| inside[block(i).1 * coarse_cols + block(i).0];
+        let path =
+            if is_in(from) && is_in(to) { corridor_search(space, (from, to), &corridor, &ctl).unwrap() } else { None };
+        let touched: Vec<(usize, usize)> = path
+            .iter()
+            .flatten()
+            .filter(|&&i| (0..8).any(|d| space.surface.step(i, d).is_some_and(|j| !is_in(j))))
+            .map(|&i| block(i))
+            .collect();
+        if let (Some(path), true) = (&path, touched.is_empty()) {
+            let cells = (0..cols * rows).filter(|&i| is_in(i)).count();
+            return (path.clone(), widenings, Some(cells));
+        }
+        widenings += 1;
+        if widenings > most {
+            break;
+        }
+        let before = inside.clone();
+        grow(&mut inside, if path.is_none() { &coarse } else { &touched }, [4, 16, 64, 64, 64, 64, 64][widenings]);
+        if inside == before {
+            break;
         }
     }
-    assert!((0..=WIDENINGS).all(|w| seen.contains(&w)), "widenings seen {seen:?}");
-    println!("widenings at offsets 0, 3, 10, 30, 45: {seen:?}");
+    (optimal_search(space, from, to, &ctl).unwrap().unwrap(), widenings, None)
 }
 
-/// The speculative searches give what the searches in order give, on one
-/// thread or several, and a canceled plan is canceled.
+/// `random_surface` with a wall of impassable cells across every row below `end`
+/// at column `col`.
+fn walled_surface(cols: usize, rows: usize, (col, end): (usize, usize)) -> Surface {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let heights = (0..cols * rows)
+        .map(|i| if i % cols == col && i / cols < end { f64::NAN } else { rng.random_range(0.0..300.0) })
+        .collect();
+    let grid = Grid::new(cols, rows, 30.0, 20.0, Point2::new(-100.0, 50.0), heights).unwrap();
+    Surface::build(
+        grid,
+        &SurfaceParams { clearance: 40.0, max_climb: 0.6, smoothing_cells: 1, max_altitude: None },
+        &[],
+    )
+}
+
+/// Against the definition: on coarse tracks ever farther from the optimum (one
+/// with fewer widenings allowed than it needs), one that misses the start, and
+/// around walls that end within the widest margin, at its edge, and past it.
 #[test]
-fn the_refinement_is_the_same_on_one_thread_or_three_and_stops_when_canceled() {
+fn the_refinement_widens_where_the_track_touched_until_it_is_clear_of_the_edge() {
+    assert_eq!((0..=WIDENINGS).map(margin_after).collect::<Vec<_>>(), [4, 16, 64, 64, 64, 64, 64]);
+    let factor = 2;
+    let ctl = RunControl::unattended();
+    let mut seen = Vec::new();
+    let mut check = |space: &PlanningSpace, (from, to): (usize, usize), track: &[usize], most: usize, case: &str| {
+        let coarse_cols = space.surface.cols().div_ceil(factor);
+        let refined = if most == WIDENINGS {
+            refine_in_corridor(space, (from, to), (track, coarse_cols), factor, &ctl)
+        } else {
+            refine_widening_at_most(space, (from, to), (track, coarse_cols), (factor, most), &ctl)
+        };
+        let (path, report) = refined.unwrap().unwrap();
+        let (expected, widenings, cells) = refined_by_definition(space, (from, to), track, (factor, most));
+        assert_eq!(path, expected, "{case}");
+        assert_eq!(report.factor, factor);
+        assert_eq!(report.widenings, widenings, "{case}");
+        assert_eq!(report.corridor_cells, cells.unwrap_or(space.surface.cols() * space.surface.rows()), "{case}");
+        assert_eq!(report.margin_cells, cells.map(|_| margin_after(widenings) * factor), "{case}");
+        if cells.is_none() {
+            assert_eq!(Some(path), optimal_search(space, from, to, &ctl).unwrap());
+        }
+        seen.push((case.to_string(), report.widenings, cells.is_none()));
+    };
+    let space = PlanningSpace::new(random_surface(200, 200, 9, &[]), ThreatField::new(&[], 30.0), 0.5);
+    let (from, to) = (space.surface.fused.index(11, 101), space.surface.fused.index(191, 101));
+    for offset in [0, 3, 5, 7, 10, 30, 45] {
+        check(&space, (from, to), &offset_track(offset), WIDENINGS, &format!("offset {offset}"));
+    }
+    check(&space, (from, to), &offset_track(10), 1, "offset 10, at most one widening");
+    check(&space, (from, to), &offset_track(10), 2, "offset 10, at most two widenings");
+    check(&space, (from, to), &(20..=95).map(|c| 90 * 100 + c).collect::<Vec<_>>(), WIDENINGS, "misses the start");
+    // 100 x 400 cells; from (5, 10) to (95, 10) along coarse row 5, past a wall at
+    // column 50 that ends at row `end`. The widest margin reaches row 139: the
+    // track goes round the wall's end clear of the edge, at the edge (once more,
+    // around that place), or finds no way (the corridor stops growing).
+    for end in [100, 130, 139, 140, 150, 380] {
+        let space = PlanningSpace::new(walled_surface(100, 400, (50, end)), ThreatField::new(&[], 30.0), 0.5);
+        let (from, to) = (space.surface.fused.index(5, 10), space.surface.fused.index(95, 10));
+        let track: Vec<usize> = (2..=47).map(|c| 5 * 50 + c).collect();
+        check(&space, (from, to), &track, WIDENINGS, &format!("wall to row {end}"));
+    }
+    println!("widenings: {seen:?}");
+    let clear: Vec<usize> = seen.iter().filter(|(_, _, whole)| !whole).map(|(_, w, _)| *w).collect();
+    assert!((0..=3).all(|w| clear.contains(&w)), "clear after 0 to 3 widenings: {seen:?}");
+    let whole: Vec<&str> = seen.iter().filter(|(_, _, whole)| *whole).map(|(case, _, _)| case.as_str()).collect();
+    assert!(whole.contains(&"offset 10, at most one widening") && whole.contains(&"wall to row 140"), "{seen:?}");
+}
+
+/// A canceled plan is canceled.
+#[test]
+fn the_refinement_stops_when_canceled() {
     let (factor, size) = (2, (200, 200));
     let space = PlanningSpace::new(random_surface(size.0, size.1, 9, &[]), ThreatField::new(&[], 30.0), 0.5);
     let (from, to) = (space.surface.fused.index(11, 101), space.surface.fused.index(191, 101));
-    let refine = |threads: usize, track: &[usize], ctl: &RunControl| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| refine_in_corridor(&space, (from, to), (track, 100), factor, ctl))
-    };
-    let ctl = RunControl::unattended();
-    for offset in [0, 10, 30, 45] {
-        let track = offset_track(offset);
-        let one = refine(1, &track, &ctl).unwrap();
-        assert!(one.is_some());
-        assert_eq!(refine(3, &track, &ctl).unwrap(), one, "offset {offset}");
-    }
     let flag = AtomicBool::new(true);
     let canceled = RunControl::new(&flag, &|_| {});
-    assert_eq!(refine(3, &offset_track(30), &canceled), Err(Canceled));
+    assert_eq!(refine_in_corridor(&space, (from, to), (&offset_track(30), 100), factor, &canceled), Err(Canceled));
 }

@@ -170,8 +170,9 @@ pub struct CoarseToFineDoc {
     /// Terrain cells of the last corridor searched (all of them when the search
     /// took the whole terrain).
     corridor_cells: u64,
-    /// The last corridor's margin around the coarse track, terrain cells; absent
-    /// when the search took the whole terrain.
+    /// The widest margin of the last corridor, terrain cells: around the coarse
+    /// track before any widening, around the places the track touched the
+    /// corridor's edge after; absent when the search took the whole terrain.
     #[schema(required = false, nullable = false)]
     margin_cells: Option<u64>,
     /// Times the corridor was widened because the track came within a cell of
