@@ -1871,7 +1871,7 @@ components:
             method exactly); `k` plans on `k` x `k`-cell blocks first, then searches the
             exact optimum at full resolution in a corridor around that track (README
             "Large terrains"). Default: 1 on terrains up to 8 M cells, else the smallest
-            `k` that brings the terrain to 8 M cells or fewer.
+            `k` that brings the terrain to 2 M cells or fewer.
           maximum: 32
           minimum: 1
         crop_to_mission:

@@ -143,7 +143,7 @@ pub struct PlannerParams {
     /// Coarse-to-fine factor of `hybrid` ([`super::coarse`]): 1 plans at full
     /// resolution (the method exactly), `k` in [2, 32] plans on `k` x `k`-cell
     /// blocks first; unset, 1 on grids up to 8 M cells and the smallest `k` that
-    /// brings the grid to 8 M cells or fewer above that.
+    /// brings the grid to 2 M cells or fewer above that.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub coarsening: Option<usize>,
     /// Plan on the window of the terrain the mission can use ([`super::crop`]):

@@ -19,9 +19,9 @@
 //!
 //! Widening only where the track touched keeps the corridor narrow where the
 //! coarse track was already right: on the corner-to-corner mission of
-//! `benches/large_terrain.sh` at 100 M cells the last corridor is 2.4 M cells,
-//! where widening the whole corridor to the same margin gave 8.7 M, for the same
-//! cost within 0.001 % (README "Large terrains").
+//! `benches/large_terrain.sh` at 100 M cells and `k` = 4, the last corridor is
+//! 2.4 M cells, where widening the whole corridor to the same margin gave 8.7 M,
+//! for the same cost within 0.001 % (README "Large terrains").
 //!
 //! The fine track is therefore the optimum over every grid path inside the last
 //! corridor, and no path it was kept from touches the corridor; it is not proven
@@ -38,8 +38,17 @@ use super::space::PlanningSpace;
 use super::surface::Surface;
 
 /// Grids up to this many cells are planned at full resolution when the mission
-/// leaves `planner.coarsening` unset; larger ones are coarsened to at most this.
+/// leaves `planner.coarsening` unset; larger ones are coarsened to at most
+/// [`AUTO_COARSE_CELLS`].
 pub const AUTO_MAX_CELLS: usize = 8_000_000;
+/// The most cells of a coarse grid when the mission leaves `planner.coarsening`
+/// unset: 2 M, a quarter of what is planned at full resolution. The method on
+/// the coarse grid only has to find the corridor; the exact search in it finds the
+/// track. On the 100 M-cell benchmark (README "Large terrains"), `k` = 8 took 2.8
+/// to 3.2 s in the planners where `k` = 4 (at most 8 M coarse cells) took 5.5 to
+/// 6.8 s, for the same track; `k` = 12 and 16 were slower again, their corridors
+/// (whose margins are coarse cells) being wider.
+pub const AUTO_COARSE_CELLS: usize = 2_000_000;
 /// Largest coarsening factor a mission may ask for.
 pub const MAX_FACTOR: usize = 32;
 /// The first corridor's margin, coarse cells around the coarse track.
@@ -59,10 +68,15 @@ pub fn margin_after(widenings: usize) -> usize {
 }
 
 /// The coarsening factor of a mission's `planner.coarsening` on a grid of `cells`:
-/// the factor given, or with none the smallest `k` for which `cells / k^2` is at
-/// most [`AUTO_MAX_CELLS`] (1 on grids up to that size).
+/// the factor given; with none, 1 on grids up to [`AUTO_MAX_CELLS`] and above that
+/// the smallest `k` for which `cells / k^2` is at most [`AUTO_COARSE_CELLS`].
 pub fn factor_for(setting: Option<usize>, cells: usize) -> usize {
-    setting.unwrap_or_else(|| (1..=MAX_FACTOR).find(|k| cells.div_ceil(k * k) <= AUTO_MAX_CELLS).unwrap_or(MAX_FACTOR))
+    setting.unwrap_or_else(|| {
+        if cells <= AUTO_MAX_CELLS {
+            return 1;
+        }
+        (2..=MAX_FACTOR).find(|k| cells.div_ceil(k * k) <= AUTO_COARSE_CELLS).unwrap_or(MAX_FACTOR)
+    })
 }
 
 /// What the coarse-to-fine search did, reported with the track.

@@ -22,14 +22,18 @@ fn random_surface(cols: usize, rows: usize, seed: u64, zones: &[NoFlyZone]) -> S
 }
 
 #[test]
-fn the_factor_is_the_given_one_or_the_least_that_brings_the_grid_to_8_m_cells() {
+fn the_factor_is_the_given_one_or_one_up_to_8_m_cells_or_the_least_that_brings_the_grid_to_2_m() {
+    assert_eq!((AUTO_MAX_CELLS, AUTO_COARSE_CELLS), (8_000_000, 2_000_000));
     assert_eq!(factor_for(Some(3), 10), 3);
+    assert_eq!(factor_for(Some(1), 100 * AUTO_MAX_CELLS), 1);
+    assert_eq!(factor_for(None, 10), 1);
     assert_eq!(factor_for(None, AUTO_MAX_CELLS), 1);
-    assert_eq!(factor_for(None, AUTO_MAX_CELLS + 1), 2);
-    assert_eq!(factor_for(None, 5040 * 5040), 2);
-    assert_eq!(factor_for(None, 10_080 * 10_080), 4);
-    assert_eq!(factor_for(None, 4 * AUTO_MAX_CELLS), 2);
-    assert_eq!(factor_for(None, 4 * AUTO_MAX_CELLS + 1), 3);
+    // 8 M + 1 cells: 2 leaves 2,000,001, over 2 M.
+    assert_eq!(factor_for(None, AUTO_MAX_CELLS + 1), 3);
+    assert_eq!(factor_for(None, 9 * AUTO_COARSE_CELLS), 3);
+    assert_eq!(factor_for(None, 9 * AUTO_COARSE_CELLS + 1), 4);
+    assert_eq!(factor_for(None, 5040 * 5040), 4);
+    assert_eq!(factor_for(None, 10_080 * 10_080), 8);
     assert_eq!(factor_for(None, usize::MAX / 2), MAX_FACTOR);
 }
 

@@ -47,7 +47,7 @@ pub struct PlannerDoc {
     /// method exactly); `k` plans on `k` x `k`-cell blocks first, then searches the
     /// exact optimum at full resolution in a corridor around that track (README
     /// "Large terrains"). Default: 1 on terrains up to 8 M cells, else the smallest
-    /// `k` that brings the terrain to 8 M cells or fewer.
+    /// `k` that brings the terrain to 2 M cells or fewer.
     #[schema(minimum = 1, maximum = 32)]
     coarsening: Option<u64>,
     /// Plan on the window of the terrain the mission can use, grown until it holds
