@@ -45,9 +45,9 @@ pub const AUTO_MAX_CELLS: usize = 8_000_000;
 /// unset: 2 M, a quarter of what is planned at full resolution. The method on
 /// the coarse grid only has to find the corridor; the exact search in it finds the
 /// track. On the 100 M-cell benchmark (README "Large terrains"), `k` = 8 took 2.8
-/// to 3.2 s in the planners where `k` = 4 (at most 8 M coarse cells) took 5.5 to
-/// 6.8 s, for the same track; `k` = 12 and 16 were slower again, their corridors
-/// (whose margins are coarse cells) being wider.
+/// to 3.6 s in the planners where `k` = 4 (at most 8 M coarse cells) took 5.5 to
+/// 6.8 s, for a track of the same cost; `k` = 12 and 16 were slower again, their
+/// corridors (whose margins are coarse cells) being wider.
 pub const AUTO_COARSE_CELLS: usize = 2_000_000;
 /// Largest coarsening factor a mission may ask for.
 pub const MAX_FACTOR: usize = 32;
