@@ -185,16 +185,22 @@ impl Corridor {
         self.cells - before
     }
 
+    /// The coarse cell of the fine cell at (`col`, `row`).
+    #[inline]
+    fn block_at(&self, col: usize, row: usize) -> usize {
+        self.coarse_row_start[row] + self.coarse_col[col]
+    }
+
     /// The coarse cell of a fine cell, by its row-major index.
     fn block_of(&self, index: usize) -> usize {
         let cols = self.size.0;
-        self.coarse_row_start[index / cols] + self.coarse_col[index % cols]
+        self.block_at(index % cols, index / cols)
     }
 
     /// Whether a fine cell is inside.
     #[inline]
     pub fn contains(&self, col: usize, row: usize) -> bool {
-        self.inside[self.coarse_row_start[row] + self.coarse_col[col]]
+        self.inside[self.block_at(col, row)]
     }
 
     /// Whether a fine cell, by its row-major index, is inside.

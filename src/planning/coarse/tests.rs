@@ -101,7 +101,8 @@ fn widened_by_brute_force(mut corridor: Corridor, track: &[usize], margins: (usi
     let (cols, rows, factor) = (corridor.size.0, corridor.size.1, corridor.factor);
     let coarse_cols = corridor.coarse_size.0;
     let at: Vec<usize> = (0..3).map(|_| rng.random_range(0..cols * rows)).collect();
-    corridor.widen_around(&at, margins.1);
+    let before = corridor.cells();
+    let added = corridor.widen_around(&at, margins.1);
     let mut count = 0;
     for r in 0..rows {
         for c in 0..cols {
@@ -116,6 +117,7 @@ fn widened_by_brute_force(mut corridor: Corridor, track: &[usize], margins: (usi
         }
     }
     assert_eq!(corridor.cells(), count, "each block is counted once");
+    assert_eq!(added, count - before, "the cells added");
 }
 
 #[test]
