@@ -288,6 +288,10 @@ fn the_refinement_widens_where_the_track_touched_until_it_is_clear_of_the_edge()
     check(&space, (from, to), &offset_track(10), 1, "offset 10, at most one widening");
     check(&space, (from, to), &offset_track(10), 2, "offset 10, at most two widenings");
     check(&space, (from, to), &(20..=95).map(|c| 90 * 100 + c).collect::<Vec<_>>(), WIDENINGS, "misses the start");
+    // The corridor stops one block short of the start, at fine column 12: a search
+    // from outside could step in, but is not run while an end is outside.
+    let short = (10..=95).map(|c| 50 * 100 + c).collect::<Vec<_>>();
+    check(&space, (from, to), &short, WIDENINGS, "one block short of the start");
     // 100 x 400 cells; from (5, 10) to (95, 10) along coarse row 5, past a wall at
     // column 50 that ends at row `end`. The widest margin reaches row 139: the
     // track goes round the wall's end clear of the edge, at the edge (once more,
