@@ -40,6 +40,9 @@ pub fn retime(track: &mut Track, uav: &UavSpec, arrival: f64, launch: f64) -> Op
     Some(())
 }
 
+/// Another UAV, by its index, and the first and last instants of conflict with it.
+pub type ConflictWith = (usize, (f64, f64));
+
 /// The first other UAV `candidate` (as UAV `k`) is in conflict with, and when:
 /// the first and last instants of conflict (track points and route chords).
 ///
@@ -51,7 +54,7 @@ pub fn first_conflict(
     candidate: &Track,
     mission: &Mission,
     ctl: &RunControl,
-) -> Result<Option<(usize, (f64, f64))>, Canceled> {
+) -> Result<Option<ConflictWith>, Canceled> {
     let f = Flights::of(candidate);
     for (j, other) in tracks.iter().enumerate() {
         if j == k {

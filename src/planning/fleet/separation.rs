@@ -118,7 +118,8 @@ impl Flights {
 /// (its position, altitude and `t_s`), and the holding point where the exports fly
 /// the loiter (after the last route point at or before it), twice: when the hold
 /// starts and when it ends, so the chord after the orbit starts at the orbit's end.
-/// An empty route gives the track itself.
+/// An empty route gives the track itself. The result has no route of its own: a
+/// route point's `at_point` indexes the first track's points, not these.
 pub fn route_track(track: &Track) -> Track {
     let mut out = Track { points: Vec::with_capacity(track.route.len() + 2), route: Vec::new(), ..track.clone() };
     if track.route.is_empty() {
@@ -137,9 +138,9 @@ pub fn route_track(track: &Track) -> Track {
     let mut hold = track.holding;
     for r in &track.route {
         if let Some(h) = hold.filter(|h| h.at_point <= r.at_point) {
-            let mut p = if h.at_point == r.at_point { at(r) } else { track.points[h.at_point].clone() };
+            let mut p = if h.at_point == r.at_point { at(r) } else { track.points[h.at_point] };
             p.t_s = h.start_t_s;
-            out.points.push(p.clone());
+            out.points.push(p);
             p.t_s += h.hold_s;
             out.points.push(p);
             if let Some(o) = out.holding.as_mut() {
@@ -159,7 +160,8 @@ pub fn route_track(track: &Track) -> Track {
 pub type PairResult = ((usize, usize), PairCheck);
 
 /// Two checks of one pair as one: the closest instant of either (least ratio,
-/// the first on a tie), the conflict from the first to the last instant of either.
+/// the first on a tie), the conflict from the first to the last instant of either
+/// (the first's encounter where both have that instant).
 pub fn merge(x: PairCheck, y: PairCheck, sep: &Separation) -> PairCheck {
     let closest = match (x.closest, y.closest) {
         (Some(a), Some(b)) => Some(if b.ratio(sep) < a.ratio(sep) { b } else { a }),
@@ -259,6 +261,8 @@ mod tests {
         // A tie keeps the first.
         let z = PairCheck { closest: Some(at(7.0, 100.0)), conflict: None };
         assert_eq!(merge(x, z, &SEP).closest, x.closest);
+        let w = PairCheck { closest: None, conflict: Some((at(4.0, 250.0), at(6.0, 250.0))) };
+        assert_eq!(merge(x, w, &SEP).conflict, x.conflict);
     }
 
     #[test]
@@ -273,6 +277,7 @@ mod tests {
         let xs: Vec<f64> = r.points.iter().map(|p| p.x).collect();
         assert_eq!(xs, vec![0.0, 300.0, 300.0, 500.0, 1000.0]);
         assert_eq!(r.holding.unwrap().at_point, 2);
+        assert!(r.route.is_empty(), "a route indexing the first track's points: {:?}", r.route);
         let (f, g) = (Flight::of(&t), Flight::of(&r));
         for s in [10.0, 30.0, 45.0, 60.0, 89.0, 100.0, 130.0, 160.0] {
             let (p, q) = (f.position(s).unwrap(), g.position(s).unwrap());

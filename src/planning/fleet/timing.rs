@@ -143,7 +143,7 @@ fn orbit_of(track: &Track, h: &HoldingPattern) -> Orbit {
     let left = dx * cy - dy * cx >= 0.0;
     let laps = orbit_laps(h.hold_s, track.speed_mps, h.radius_m);
     let rate = if laps > 0.0 { std::f64::consts::TAU * laps / h.hold_s } else { 0.0 };
-    let omega = rate * if left { 1.0 } else { -1.0 };
+    let omega = if left { rate } else { -rate };
     Orbit {
         at_point: h.at_point,
         start: h.start_t_s,
@@ -151,5 +151,71 @@ fn orbit_of(track: &Track, h: &HoldingPattern) -> Orbit {
         center: [h.center.x, h.center.y],
         z: h.z,
         omega,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Flight, orbit_laps, time_track};
+    use crate::planning::fleet::testkit::track;
+    use crate::planning::result::{HoldingPattern, Waypoint};
+
+    /// Straight at 10 m/s in several directions, holding one lap at the fourth
+    /// point (300 m out) on an orbit of 200 m centred on either side: the orbit
+    /// goes on in the track's direction and turns towards its centre.
+    #[test]
+    fn the_orbit_goes_on_from_the_track_towards_its_centre() {
+        for heading in [0.0, 0.3, 1.2, 2.5, 3.1, 4.0, 5.5_f64] {
+            let (ux, uy) = (heading.cos(), heading.sin());
+            let points: Vec<(f64, f64, f64)> =
+                (0..=10).map(|i| (100.0 * i as f64 * ux, 100.0 * i as f64 * uy, 50.0)).collect();
+            for side in [1.0, -1.0] {
+                let mut t = track(&points, &[], 10.0, 0.0);
+                let center = Waypoint {
+                    x: 300.0 * ux - 200.0 * side * uy,
+                    y: 300.0 * uy + 200.0 * side * ux,
+                    lat: None,
+                    lon: None,
+                };
+                let hold_s = std::f64::consts::TAU * 200.0 / 10.0;
+                t.holding =
+                    Some(HoldingPattern { center, z: 50.0, radius_m: 200.0, at_point: 3, start_t_s: 0.0, hold_s });
+                time_track(&mut t);
+                // 2 s into the orbit: 0.1 rad round it, 19.97 m on and 1.00 m across.
+                let p = Flight::of(&t).position(32.0).unwrap();
+                let (dx, dy) = (p[0] - 300.0 * ux, p[1] - 300.0 * uy);
+                let (on, across) = (dx * ux + dy * uy, dy * ux - dx * uy);
+                assert!((on - 19.97).abs() < 0.01, "{heading} {side}: on along the track, {on}");
+                assert!((across * side - 1.0).abs() < 0.01, "{heading} {side}: towards the centre's side, {across}");
+                // A centre ahead or behind on that side: still turning towards it
+                // (counter-clockwise round a centre on the left).
+                for phi in [0.5, 2.6_f64] {
+                    let (along, off) = (200.0 * phi.cos(), 200.0 * side * phi.sin());
+                    let c = [300.0 * ux + along * ux - off * uy, 300.0 * uy + along * uy + off * ux];
+                    let h = t.holding.as_mut().unwrap();
+                    (h.center.x, h.center.y) = (c[0], c[1]);
+                    let q = Flight::of(&t).position(32.0).unwrap();
+                    let (a, b) = ([300.0 * ux - c[0], 300.0 * uy - c[1]], [q[0] - 300.0 * ux, q[1] - 300.0 * uy]);
+                    assert!((a[0] * b[1] - a[1] * b[0]) * side > 0.0, "{heading} {side} {phi}: {q:?}");
+                }
+                // A hold of no time is no orbit: the holding point at its instant.
+                t.holding.as_mut().unwrap().hold_s = 0.0;
+                time_track(&mut t);
+                let q = Flight::of(&t).position(30.0).unwrap();
+                assert!((q[0] - points[3].0).abs() < 1e-9 && (q[1] - points[3].1).abs() < 1e-9, "{q:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_hold_flies_the_nearest_whole_laps_and_at_least_one() {
+        // One lap of radius 100 m at 10 m/s: 2 pi 100 / 10 = 62.83 s.
+        let lap_s = std::f64::consts::TAU * 100.0 / 10.0;
+        assert_eq!(orbit_laps(2.4 * lap_s, 10.0, 100.0), 2.0);
+        assert_eq!(orbit_laps(2.6 * lap_s, 10.0, 100.0), 3.0);
+        assert_eq!(orbit_laps(0.1, 10.0, 100.0), 1.0);
+        for none in [0.0, -5.0, f64::NAN] {
+            assert_eq!(orbit_laps(none, 10.0, 100.0), 0.0, "no hold: {none}");
+        }
     }
 }

@@ -54,6 +54,7 @@ fn on_straight_leg(points: &[Point2], k: usize) -> bool {
 
 /// Adds altitude points (see the module doc) to `route` until it has `max` entries
 /// or no leg's profile departs [`ALTITUDE_POINT_MIN_EXCESS_M`] from its chord.
+#[allow(clippy::needless_range_loop)] // `k` indexes the altitudes and the samples alike
 fn add_altitude_points(
     s: &Sampled,
     z: &[f64],
@@ -132,6 +133,7 @@ mod tests {
 
     /// The highest the route flies above the track: its chord over every sample
     /// minus the sample's altitude.
+    #[allow(clippy::needless_range_loop)] // `k` indexes the altitudes and the samples alike
     fn overshoot(s: &Sampled, z: &[f64], route: &[RouteCorner]) -> f64 {
         let mut worst: f64 = 0.0;
         for w in route.windows(2) {
