@@ -10,8 +10,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use uav_planner::planning::abc::{AbcParams, run_abc};
 use uav_planner::planning::coordination::CoordinationState;
-use uav_planner::planning::hybrid::{StraightTrackObjective, WaypointFrame, optimal_search};
+use uav_planner::planning::hybrid::{StraightTrackObjective, WaypointFrame};
 use uav_planner::planning::mission::Mission;
+use uav_planner::planning::search::optimal::optimal_search;
 use uav_planner::planning::{Grid, PlanOptions, RunControl, build_space, plan_mission};
 use uav_planner::terrain::synthetic::{generate, paper_preset};
 

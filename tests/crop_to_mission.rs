@@ -5,10 +5,11 @@
 //! not hold every cheaper path grows until it does.
 
 use serde_json::json;
-use uav_planner::planning::crop::{self, Window};
+use uav_planner::planning::crop;
 use uav_planner::planning::mission::{Algorithm, Mission};
 use uav_planner::planning::result::PlanResult;
 use uav_planner::planning::{Grid, PlanOptions, Point2, RunControl, build_space, plan_mission};
+use uav_planner::terrain::grid::window::{Window, cells_of};
 use uav_planner::terrain::synthetic::{generate, rolling_preset};
 
 const SIDE: usize = 320;
@@ -110,7 +111,7 @@ fn the_surface_in_a_window_is_the_whole_terrains() {
         let margin = crop::surface_margin_cells(&grid, &m);
         let in_window = |margin: usize| {
             let built = window.grown(margin, &grid);
-            let part = crop::cells_of(&grid, built).expect("cells");
+            let part = cells_of(&grid, built).expect("cells");
             let at = (window.col - built.col, window.row - built.row);
             build_space(&part, &m).expect("space").surface.window(at, (70, 90)).expect("window")
         };

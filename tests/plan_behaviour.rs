@@ -177,9 +177,9 @@ fn the_first_failing_uav_in_mission_order_is_the_one_reported() {
 
 mod endpoint_checks {
     use proptest::prelude::*;
+    use uav_planner::planning::build_space;
     use uav_planner::planning::endpoints::{check_endpoints, endpoints};
     use uav_planner::planning::mission::{Mission, NoFlyZone, Xy};
-    use uav_planner::planning::plan::build_space;
     use uav_planner::planning::{Grid, Point2};
 
     /// A random terrain with no-data cells, a mountain, no-fly zones and a ceiling.

@@ -7,9 +7,9 @@ use std::collections::BinaryHeap;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use uav_planner::planning::hybrid::optimal_search;
 use uav_planner::planning::mission::{Algorithm, Mission};
-use uav_planner::planning::search::{OrdF64, astar_grid, lattice_distance};
+use uav_planner::planning::search::astar::{OrdF64, astar_grid, lattice_distance};
+use uav_planner::planning::search::optimal::optimal_search;
 use uav_planner::planning::surface::{Surface, SurfaceParams};
 use uav_planner::planning::threat::{Threat, ThreatField};
 use uav_planner::planning::{PlanOptions, PlanningSpace, RunControl, plan_mission};

@@ -41,36 +41,14 @@
 //!
 //! Pure and deterministic: no I/O, no randomness, no global state.
 
-mod error;
 mod solve;
+mod validate;
 
 use serde::{Deserialize, Serialize};
 
-pub use error::CoordinationError;
+pub use validate::CoordinationError;
 
-/// A closed range `[min, max]` (seconds or m/s, depending on the field).
-#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct Interval {
-    /// Lower end (inclusive).
-    pub min: f64,
-    /// Upper end (inclusive).
-    pub max: f64,
-}
-
-/// The default speed range of a UAV: `[100, 150]` m/s.
-///
-/// Returns the range used when [`CoordinationUav::speed_mps`] is omitted.
-pub fn default_speed_range() -> Interval {
-    Interval { min: 100.0, max: 150.0 }
-}
-
-/// The default range of the sequential arrival interval: `[0, 600]` s.
-///
-/// Returns the range used when [`CoordinationRequest::interval_s`] is omitted.
-pub fn default_interval() -> Interval {
-    Interval { min: 0.0, max: 600.0 }
-}
+pub use crate::planning::model::mission::{Interval, default_interval, default_speed_range};
 
 /// What to coordinate: the UAVs and the allowed sequential interval.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
@@ -253,7 +231,7 @@ pub struct ResolutionStep {
 /// O(n^2) time for n UAVs (n anchors, O(n) constraints each), O(n) memory and
 /// output (at most `2n` conflicts of bounded size; window pairs are counted).
 pub fn coordinate(request: &CoordinationRequest) -> Result<Coordination, CoordinationError> {
-    error::validate(request)?;
+    validate::validate(request)?;
     Ok(solve::solve(request, &[]))
 }
 
@@ -265,7 +243,7 @@ pub fn coordinate(request: &CoordinationRequest) -> Result<Coordination, Coordin
 /// # Errors
 /// As [`coordinate`].
 pub fn coordinate_launched(request: &CoordinationRequest, launch_s: &[f64]) -> Result<Coordination, CoordinationError> {
-    error::validate(request)?;
+    validate::validate(request)?;
     Ok(solve::solve(request, launch_s))
 }
 

@@ -1,6 +1,7 @@
 //! The exact solver behind [`coordinate`](super::coordinate); input is validated.
 
-use super::{Arrival, Conflict, ConflictKind, Coordination, CoordinationRequest, CoordinationState, Interval};
+use super::{Arrival, Conflict, ConflictKind, Coordination, CoordinationRequest, CoordinationState};
+use crate::planning::model::mission::Interval;
 
 /// Relative rounding allowance for window comparisons (see the module doc).
 pub(super) const REL_TOL: f64 = 1e-12;

@@ -6,12 +6,12 @@ use super::replan::replan_around;
 use super::resolve::{LayerMemory, altitude_layer, launch_delay, retime_layered};
 use super::separation::{Encounter, Flights, PairCheck, PairResult, check_all};
 use super::timing::arrival_time;
-use crate::planning::control::{Canceled, RunControl};
 use crate::planning::coordination::{
     ClosestApproach, Conflict, ConflictKind, Coordination, CoordinationState, ResolutionAction, ResolutionStep,
 };
-use crate::planning::mission::Mission;
-use crate::planning::result::Track;
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::model::mission::Mission;
+use crate::planning::model::track::Track;
 use crate::planning::space::PlanningSpace;
 use crate::terrain::grid::Grid;
 
@@ -188,7 +188,7 @@ fn layer(
 fn closest(
     mission: &Mission,
     checks: &[PairResult],
-    sep: &crate::planning::mission::Separation,
+    sep: &crate::planning::model::mission::Separation,
 ) -> Option<ClosestApproach> {
     let best = checks
         .iter()

@@ -1,8 +1,8 @@
 //! Threat exposure: the time a timed track spends inside each threat's range
 //! (horizontal distance below the range radius), integrated exactly.
 
-use crate::planning::result::{ThreatExposure, Track};
-use crate::planning::threat::Threat;
+use crate::planning::model::track::{ThreatExposure, Track};
+use crate::planning::space::threat::Threat;
 use crate::terrain::grid::Point2;
 
 /// Seconds inside each threat's range, in threat order: along every segment the
@@ -32,10 +32,10 @@ fn exposure_to(track: &Track, threat: &Threat) -> f64 {
 /// The flight time of one segment at the track's speed (its 3D length over the speed).
 fn segment_flight_time(
     track: &Track,
-    p: &crate::planning::result::TrackPoint,
-    q: &crate::planning::result::TrackPoint,
+    p: &crate::planning::model::track::TrackPoint,
+    q: &crate::planning::model::track::TrackPoint,
 ) -> f64 {
-    crate::planning::track::distance_3d(p, q) / track.speed_mps
+    crate::planning::model::track::distance_3d(p, q) / track.speed_mps
 }
 
 /// The fraction of the segment `a -> b` (by its parameter) strictly inside the

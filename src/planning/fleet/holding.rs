@@ -2,13 +2,12 @@
 //! arrival time, and the orbit it flies there.
 
 use super::timing::arrival_time;
-use crate::planning::control::{Canceled, RunControl};
 use crate::planning::coordination::{Coordination, ResolutionAction};
-use crate::planning::mission::Mission;
-use crate::planning::result::{HoldingPattern, Track};
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::model::mission::Mission;
+use crate::planning::model::track::{HoldingPattern, Track, waypoint};
 use crate::planning::space::PlanningSpace;
-use crate::planning::threat::Threat;
-use crate::planning::track::waypoint;
+use crate::planning::space::threat::Threat;
 use crate::terrain::grid::{Grid, Point2};
 
 /// An orbit that works at one track point.

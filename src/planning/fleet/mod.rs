@@ -19,18 +19,18 @@ pub mod separation;
 mod testkit;
 pub mod timing;
 
-use super::control::RunControl;
-use super::coordination::{
+use crate::planning::coordination::{
     Conflict, ConflictKind, Coordination, CoordinationRequest, CoordinationState, CoordinationUav, ResolutionAction,
     ResolutionStep, coordinate_launched,
 };
-use super::mission::{Holding, Mission, turn_radius_m};
-use super::plan::PlanError;
-use super::result::Track;
-use super::space::PlanningSpace;
-use super::threat::Threat;
-use super::track::{check_points, limits_at};
-use super::validate::FieldError;
+use crate::planning::flyable::track::{check_points, limits_at};
+use crate::planning::model::control::RunControl;
+use crate::planning::model::error::PlanError;
+use crate::planning::model::mission::{Holding, Mission, turn_radius_m};
+use crate::planning::model::track::Track;
+use crate::planning::model::validate::FieldError;
+use crate::planning::space::PlanningSpace;
+use crate::planning::space::threat::Threat;
 use crate::terrain::grid::Grid;
 
 /// Coordinates the fleet's flown tracks and times them: sets every track's

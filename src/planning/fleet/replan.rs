@@ -26,12 +26,12 @@
 use super::resolve::{first_conflict, retime};
 use super::separation::{Flights, SAMPLE_STEP_S};
 use super::timing::arrival_time;
-use crate::planning::control::{Canceled, RunControl};
-use crate::planning::mission::{Mission, NoFlyZone, Xy};
+use crate::planning::flyable::track::build_track;
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::model::mission::{Mission, NoFlyZone, Xy};
+use crate::planning::model::track::Track;
 use crate::planning::planners::{PlannerFailure, plan_uav};
-use crate::planning::result::Track;
 use crate::planning::space::PlanningSpace;
-use crate::planning::track::build_track;
 use crate::terrain::grid::{Grid, Point2};
 
 /// Plans tried, each with the obstacles of every conflict so far.
@@ -196,8 +196,8 @@ fn plan_around(
 mod tests {
     use super::*;
     use crate::planning::fleet::testkit::{line, track};
-    use crate::planning::surface::{Surface, SurfaceParams};
-    use crate::planning::threat::ThreatField;
+    use crate::planning::space::surface::{Surface, SurfaceParams};
+    use crate::planning::space::threat::ThreatField;
 
     /// A flat 110 x 110 grid of 30 m cells, no zones.
     fn flat(cells: usize) -> PlanningSpace {

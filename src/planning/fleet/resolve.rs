@@ -7,9 +7,9 @@
 
 use super::separation::{Flights, check_flights, encounter, sample_times};
 use super::timing::{arrival_time, time_track};
-use crate::planning::control::{Canceled, RunControl};
-use crate::planning::mission::{Mission, UavSpec};
-use crate::planning::result::{Track, TrackPoint};
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::model::mission::{Mission, UavSpec};
+use crate::planning::model::track::{Track, TrackPoint};
 
 /// Launch delays tried, as fractions of the largest one the window allows.
 const DELAY_STEPS: usize = 8;

@@ -5,9 +5,9 @@
 //! conflict over both.
 
 use super::timing::Flight;
-use crate::planning::control::{Canceled, RunControl};
-use crate::planning::mission::Separation;
-use crate::planning::result::{Track, TrackPoint};
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::model::mission::Separation;
+use crate::planning::model::track::{Track, TrackPoint};
 
 /// Sampling step of the check, seconds (besides every track point time).
 pub const SAMPLE_STEP_S: f64 = 1.0;
@@ -126,7 +126,7 @@ pub fn route_track(track: &Track) -> Track {
         out.points.clone_from(&track.points);
         return out;
     }
-    let at = |r: &crate::planning::result::RoutePoint| TrackPoint {
+    let at = |r: &crate::planning::model::track::RoutePoint| TrackPoint {
         x: r.x,
         y: r.y,
         z: r.z,
@@ -205,7 +205,7 @@ pub fn check_all(flights: &[Flights], sep: &Separation, ctl: &RunControl) -> Res
 mod tests {
     use super::*;
     use crate::planning::fleet::testkit::track;
-    use crate::planning::result::HoldingPattern;
+    use crate::planning::model::track::HoldingPattern;
 
     const SEP: Separation = Separation { horizontal_m: 300.0, vertical_m: 100.0 };
 
@@ -269,10 +269,10 @@ mod tests {
     fn the_route_track_keeps_the_holding_where_the_exports_fly_it() {
         let pts: Vec<(f64, f64, f64)> = (0..=10).map(|i| (i as f64 * 100.0, 0.0, 50.0)).collect();
         let mut t = track(&pts, &[0, 5, 10], 10.0, 0.0);
-        let center = crate::planning::result::Waypoint { x: 300.0, y: 200.0, lat: None, lon: None };
+        let center = crate::planning::model::track::Waypoint { x: 300.0, y: 200.0, lat: None, lon: None };
         t.holding =
             Some(HoldingPattern { center, z: 50.0, radius_m: 200.0, at_point: 3, start_t_s: 0.0, hold_s: 60.0 });
-        super::super::timing::time_track(&mut t);
+        crate::planning::fleet::timing::time_track(&mut t);
         let r = route_track(&t);
         let xs: Vec<f64> = r.points.iter().map(|p| p.x).collect();
         assert_eq!(xs, vec![0.0, 300.0, 300.0, 500.0, 1000.0]);
@@ -285,7 +285,7 @@ mod tests {
         }
         // A holding point that is a route point is not inserted again.
         t.holding.as_mut().unwrap().at_point = 5;
-        super::super::timing::time_track(&mut t);
+        crate::planning::fleet::timing::time_track(&mut t);
         let r = route_track(&t);
         let xs: Vec<f64> = r.points.iter().map(|p| p.x).collect();
         assert_eq!(xs, vec![0.0, 500.0, 500.0, 1000.0]);

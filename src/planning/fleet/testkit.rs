@@ -3,10 +3,9 @@
 use std::collections::BTreeMap;
 
 use super::timing::time_track;
-use crate::planning::constraints::ConstraintReport;
-use crate::planning::mission::{Algorithm, EndAction};
-use crate::planning::result::{RoutePoint, Track, TrackPoint};
-use crate::planning::space::TrackCost;
+use crate::planning::model::mission::{Algorithm, EndAction};
+use crate::planning::model::report::{ConstraintReport, TrackCost};
+use crate::planning::model::track::{RoutePoint, Track, TrackPoint};
 
 /// A track through `points` (x, y, z) flown at `speed` from `launch`, with route
 /// points at the point indices `route`, timed.

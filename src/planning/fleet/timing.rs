@@ -1,8 +1,7 @@
 //! Timed tracks: every point's `t_s` at constant speed from the launch time, the
 //! holding included, and the position of a UAV at any instant.
 
-use crate::planning::result::{HoldingPattern, Track};
-use crate::planning::track::distance_3d;
+use crate::planning::model::track::{HoldingPattern, Track, distance_3d};
 
 /// The 3D distance along the track from its start to every point, metres.
 pub fn arc_lengths(track: &Track) -> Vec<f64> {
@@ -158,7 +157,7 @@ fn orbit_of(track: &Track, h: &HoldingPattern) -> Orbit {
 mod tests {
     use super::{Flight, orbit_laps, time_track};
     use crate::planning::fleet::testkit::track;
-    use crate::planning::result::{HoldingPattern, Waypoint};
+    use crate::planning::model::track::{HoldingPattern, Waypoint};
 
     /// Straight at 10 m/s in several directions, holding one lap at the fourth
     /// point (300 m out) on an orbit of 200 m centred on either side: the orbit

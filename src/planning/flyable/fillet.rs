@@ -2,7 +2,7 @@
 //! of neighbouring corners whose tangent lengths overlap on a leg.
 
 use super::shortcut::passable_line;
-use crate::planning::control::{Canceled, RunControl};
+use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::space::PlanningSpace;
 use crate::terrain::grid::Point2;
 
@@ -230,7 +230,7 @@ pub fn fit_corners(
 mod tests {
     use super::*;
     use crate::planning::flyable::shortcut::tests::{flat_space, zoned_space};
-    use crate::planning::mission::NoFlyZone;
+    use crate::planning::model::mission::NoFlyZone;
     use crate::terrain::grid::Xy;
 
     fn close(a: f64, b: f64) -> bool {

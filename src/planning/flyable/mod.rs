@@ -32,14 +32,16 @@
 //!
 //! Every loop over the input polls the [`RunControl`].
 
+pub mod constraints;
 pub mod fillet;
 pub mod profile;
 pub mod route;
 pub mod shortcut;
+pub mod track;
 
-use super::constraints::Limits;
-use super::control::{Canceled, RunControl};
-use super::space::PlanningSpace;
+use crate::planning::flyable::constraints::Limits;
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::space::PlanningSpace;
 use crate::terrain::grid::Point2;
 
 /// A corner (or end) of the flown track that the exports fly to.

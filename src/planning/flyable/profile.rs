@@ -1,8 +1,8 @@
 //! Sampling of the filleted track and its altitude profile on the surface.
 
 use super::fillet::{Corners, arc_points, fillet};
-use crate::planning::constraints::Limits;
-use crate::planning::control::{CANCEL_POLL_SAMPLES, Canceled, RunControl};
+use crate::planning::flyable::constraints::Limits;
+use crate::planning::model::control::{CANCEL_POLL_SAMPLES, Canceled, RunControl};
 use crate::planning::space::PlanningSpace;
 use crate::terrain::grid::Point2;
 

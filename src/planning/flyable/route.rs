@@ -9,8 +9,8 @@
 
 use super::RouteCorner;
 use super::profile::{ArcMark, Sampled, limit_slopes};
-use crate::planning::constraints::Limits;
-use crate::planning::control::{Canceled, RunControl};
+use crate::planning::flyable::constraints::Limits;
+use crate::planning::model::control::{Canceled, RunControl};
 use crate::terrain::grid::Point2;
 
 /// The most route entries a flown track of horizontal length `length` may have at

@@ -1,6 +1,6 @@
 //! Greedy line-of-sight shortcut of a grid polyline on the planning surface.
 
-use crate::planning::control::{Canceled, RunControl};
+use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::space::{PlanningSpace, SegmentCost};
 use crate::terrain::grid::Point2;
 
@@ -130,9 +130,9 @@ pub fn shortcut(space: &PlanningSpace, grid: &[Point2], ctl: &RunControl) -> Res
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::planning::mission::NoFlyZone;
-    use crate::planning::surface::{Surface, SurfaceParams};
-    use crate::planning::threat::{Threat, ThreatField};
+    use crate::planning::model::mission::NoFlyZone;
+    use crate::planning::space::surface::{Surface, SurfaceParams};
+    use crate::planning::space::threat::{Threat, ThreatField};
     use crate::terrain::grid::Grid;
 
     /// A flat 40 x 40 grid of 30 m cells with the given threats, `beta` 0.5.

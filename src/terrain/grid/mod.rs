@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 use super::crs::{LengthUnit, PlanningFrame};
 
 mod geometry;
+pub mod window;
 
 pub use geometry::{CellGeometryError, MAX_CELL_ASPECT, MAX_CELL_M, MAX_EXTENT_M, MIN_CELL_M, check_cell_geometry};
 

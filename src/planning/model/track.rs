@@ -4,11 +4,10 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::constraints::ConstraintReport;
-use super::coordination::Coordination;
-use super::hybrid::RunStats;
+use crate::terrain::grid::{Grid, Point2};
+
 use super::mission::Algorithm;
-use super::space::TrackCost;
+use crate::planning::model::report::{ConstraintReport, RunStats, TrackCost};
 
 /// A 3D track point: on the minimum threat surface, with its position on Earth
 /// (when the terrain has one) and its height above the ground.
@@ -169,59 +168,42 @@ pub struct Track {
     /// What the coarse-to-fine search did, when the hybrid planned coarse to fine
     /// (README "Large terrains").
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub coarse_to_fine: Option<super::coarse::CoarseToFine>,
+    pub coarse_to_fine: Option<crate::planning::model::report::CoarseToFine>,
     /// Wall-clock time per stage, milliseconds (only when asked for: it is the one
     /// part of a result that differs between identical runs).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub timings_ms: BTreeMap<String, f64>,
 }
 
-/// Facts about the surface the tracks were planned on.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SurfaceSummary {
-    /// Lowest surface height, metres.
-    pub min_m: f64,
-    /// Highest surface height, metres.
-    pub max_m: f64,
-    /// Cells no track may cross (no-data, no-fly, above the altitude limit).
-    pub impassable_cells: usize,
-    /// `tan(max_climb)` used for the slope limit.
-    pub slope_limit: f64,
-    /// The window of the terrain the tracks were planned on, when the mission was
-    /// cropped to it (`planner.crop_to_mission`); the figures above are the window's.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub window: Option<PlannedWindow>,
+/// A track point at `p` with altitude `z`: its position on Earth through the
+/// terrain's [`Georef::lat_lon_of`](crate::terrain::grid::Georef::lat_lon_of) and its height
+/// above the raw DEM `terrain` (bilinear). Its time is set by the fleet stage.
+pub fn track_point(terrain: &Grid, p: Point2, z: f64) -> TrackPoint {
+    let position = terrain.georef.lat_lon_of(p);
+    let ground = terrain.sample(p).unwrap_or(z);
+    TrackPoint {
+        x: p.x,
+        y: p.y,
+        z,
+        lat: position.map(|l| l.0),
+        lon: position.map(|l| l.1),
+        agl_m: z - ground,
+        t_s: 0.0,
+    }
 }
 
-/// The window of the terrain a cropped mission was planned on
-/// ([`crate::planning::crop`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct PlannedWindow {
-    /// First column of the terrain in the window.
-    pub col: usize,
-    /// First row (row 0 south).
-    pub row: usize,
-    /// Columns.
-    pub cols: usize,
-    /// Rows.
-    pub rows: usize,
-    /// Windows planned on: more than 1 when the first did not hold every path
-    /// cheaper than the tracks found and was grown.
-    pub attempts: usize,
+/// A planar point with its position on Earth (when the terrain has one).
+pub fn waypoint(terrain: &Grid, p: Point2) -> Waypoint {
+    let position = terrain.georef.lat_lon_of(p);
+    Waypoint { x: p.x, y: p.y, lat: position.map(|l| l.0), lon: position.map(|l| l.1) }
 }
 
-/// The whole answer to a mission.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PlanResult {
-    /// One track per UAV, in mission order.
-    pub tracks: Vec<Track>,
-    /// Arrival coordination over the tracks' lengths.
-    pub coordination: Coordination,
-    /// The surface.
-    pub surface: SurfaceSummary,
-    /// The seed every stochastic step drew from.
-    pub seed: u64,
-    /// Wall-clock time per stage of the whole plan, milliseconds (when asked for).
-    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
-    pub timings_ms: BTreeMap<String, f64>,
+/// The straight 3D distance between two track points, metres.
+pub fn distance_3d(a: &TrackPoint, b: &TrackPoint) -> f64 {
+    ((b.x - a.x).powi(2) + (b.y - a.y).powi(2) + (b.z - a.z).powi(2)).sqrt()
+}
+
+/// 3D length along track points, metres.
+pub fn length_3d(points: &[TrackPoint]) -> f64 {
+    points.windows(2).map(|w| distance_3d(&w[0], &w[1])).sum()
 }

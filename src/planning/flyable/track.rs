@@ -1,16 +1,18 @@
 //! One UAV's track from its planner's output: the grid track, its flyable form
-//! ([`super::flyable`]), positions on Earth, costs and the constraint report.
+//! ([`crate::planning::flyable`]), positions on Earth, costs and the constraint report.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-use super::constraints::{ConstraintReport, Limits, check_track};
-use super::control::{Canceled, RunControl};
-use super::flyable::{FlownTrack, make_flyable};
-use super::mission::{Mission, UavSpec, turn_radius_m};
-use super::planners::UavPlan;
-use super::result::{RoutePoint, Track, TrackPoint, Waypoint};
-use super::space::PlanningSpace;
+use super::constraints::{Limits, check_track};
+use crate::planning::flyable::{FlownTrack, make_flyable};
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::model::mission::{Mission, UavSpec, turn_radius_m};
+use crate::planning::model::report::ConstraintReport;
+use crate::planning::model::track::{RoutePoint, Track, TrackPoint};
+use crate::planning::model::track::{length_3d, track_point, waypoint};
+use crate::planning::planners::UavPlan;
+use crate::planning::space::PlanningSpace;
 use crate::terrain::grid::{Grid, Point2};
 
 /// The polyline of a cell path: the exact start, the cell centres between, and the
@@ -26,39 +28,6 @@ pub fn polyline(space: &PlanningSpace, cells: &[usize], start: Point2, goal: Poi
     }
     pts.dedup();
     pts
-}
-
-/// A track point at `p` with altitude `z`: its position on Earth through the
-/// terrain's [`Georef::lat_lon_of`](crate::terrain::grid::Georef::lat_lon_of) and its height
-/// above the raw DEM `terrain` (bilinear). Its time is set by the fleet stage.
-pub fn track_point(terrain: &Grid, p: Point2, z: f64) -> TrackPoint {
-    let position = terrain.georef.lat_lon_of(p);
-    let ground = terrain.sample(p).unwrap_or(z);
-    TrackPoint {
-        x: p.x,
-        y: p.y,
-        z,
-        lat: position.map(|l| l.0),
-        lon: position.map(|l| l.1),
-        agl_m: z - ground,
-        t_s: 0.0,
-    }
-}
-
-/// A planar point with its position on Earth (when the terrain has one).
-pub fn waypoint(terrain: &Grid, p: Point2) -> Waypoint {
-    let position = terrain.georef.lat_lon_of(p);
-    Waypoint { x: p.x, y: p.y, lat: position.map(|l| l.0), lon: position.map(|l| l.1) }
-}
-
-/// The straight 3D distance between two track points, metres.
-pub fn distance_3d(a: &TrackPoint, b: &TrackPoint) -> f64 {
-    ((b.x - a.x).powi(2) + (b.y - a.y).powi(2) + (b.z - a.z).powi(2)).sqrt()
-}
-
-/// 3D length along track points, metres.
-pub fn length_3d(points: &[TrackPoint]) -> f64 {
-    points.windows(2).map(|w| distance_3d(&w[0], &w[1])).sum()
 }
 
 /// The limits of the mission for a UAV flying at `speed_mps`: its turn radius there
@@ -93,7 +62,7 @@ pub fn check_points(
 /// with its cost, its grid track's cost and its constraint report (at that speed);
 /// polls `ctl` between its passes. `terrain` is the raw DEM (positions on Earth and
 /// heights above ground come from it). Times, speed and holding are set by
-/// [`super::fleet::fly_fleet`].
+/// [`crate::planning::fleet::fly_fleet`].
 ///
 /// # Errors
 /// [`Canceled`].

@@ -29,13 +29,14 @@
 //! far away). The gap against `optimal` is measured by `tests/coarse_to_fine.rs`
 //! on seeded random terrains and by `benches/large_terrain.sh` (README).
 
-use serde::{Deserialize, Serialize};
+use crate::planning::model::bounds::MAX_COARSENING as MAX_FACTOR;
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::search::astar::{astar_grid, lattice_distance};
+use crate::planning::search::optimal::optimal_search;
+use crate::planning::space::PlanningSpace;
+use crate::planning::space::surface::Surface;
 
-use super::control::{Canceled, RunControl};
-use super::hybrid::optimal_search;
-use super::search::{astar_grid, lattice_distance};
-use super::space::PlanningSpace;
-use super::surface::Surface;
+pub use crate::planning::model::report::CoarseToFine;
 
 /// Grids up to this many cells are planned at full resolution when the mission
 /// leaves `planner.coarsening` unset; larger ones are coarsened to at most
@@ -49,8 +50,6 @@ pub const AUTO_MAX_CELLS: usize = 8_000_000;
 /// 6.8 s, for a track of the same cost; `k` = 12 and 16 were slower again, their
 /// corridors (whose margins are coarse cells) being wider.
 pub const AUTO_COARSE_CELLS: usize = 2_000_000;
-/// Largest coarsening factor a mission may ask for.
-pub const MAX_FACTOR: usize = 32;
 /// The first corridor's margin, coarse cells around the coarse track.
 pub const FIRST_MARGIN: usize = 4;
 /// The factor the margin of a widening grows by, up to [`MAX_MARGIN`].
@@ -77,24 +76,6 @@ pub fn factor_for(setting: Option<usize>, cells: usize) -> usize {
         }
         (2..=MAX_FACTOR).find(|k| cells.div_ceil(k * k) <= AUTO_COARSE_CELLS).unwrap_or(MAX_FACTOR)
     })
-}
-
-/// What the coarse-to-fine search did, reported with the track.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct CoarseToFine {
-    /// Coarse cells are `factor` x `factor` fine cells.
-    pub factor: usize,
-    /// Fine cells of the last corridor searched (every cell when the whole grid was).
-    pub corridor_cells: usize,
-    /// The widest margin of the last corridor in fine cells (coarse cells times
-    /// `factor`): [`margin_after`] its widenings, around the coarse track's blocks
-    /// before any widening and around the places the track touched after;
-    /// `None` when the search took the whole grid.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub margin_cells: Option<usize>,
-    /// Times the corridor was widened; the search on the whole grid, when it came
-    /// to that, counts as one more.
-    pub widenings: usize,
 }
 
 /// The planning space over the surface max-pooled by `factor` (step 1 of the

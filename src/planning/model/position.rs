@@ -3,8 +3,8 @@
 //! a [`MissionInput`] into the planar [`Mission`] the planner works on, converting
 //! through the terrain's georeference ([`Georef::planar_of`]).
 
-use serde::de::{self, Deserializer};
-use serde::{Deserialize, Serialize};
+use serde::de::Deserializer;
+use serde::{Deserialize, Serialize, de};
 
 use super::bounds::{in_range, point};
 use super::mission::{Mission, Xy};

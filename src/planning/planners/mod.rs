@@ -1,15 +1,21 @@
+//! Floor 4: the planners.
+//!
 //! One UAV, one planner: start and goal in, a cell path (and its ABC story) out.
+
+pub mod coarse;
+pub mod hybrid;
 
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-use super::abc::AbcError;
-use super::coarse::{self, CoarseToFine};
-use super::control::{Canceled, RunControl};
-use super::hybrid::{HybridParams, RunStats, WaypointFrame, abc_waypoints, optimal_search, refine};
-use super::mission::{Algorithm, PlannerParams};
-use super::search::{astar_grid, lattice_distance};
-use super::space::PlanningSpace;
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::model::mission::{Algorithm, PlannerParams};
+use crate::planning::model::report::{CoarseToFine, RunStats};
+use crate::planning::planners::hybrid::{HybridParams, WaypointFrame, abc_waypoints, refine};
+use crate::planning::search::abc::AbcError;
+use crate::planning::search::astar::{astar_grid, lattice_distance};
+use crate::planning::search::optimal::optimal_search;
+use crate::planning::space::PlanningSpace;
 use crate::terrain::grid::Point2;
 
 /// What a planner found for one UAV.

@@ -6,7 +6,7 @@
 //! have server limits (`--max-population`, ...); the caps here are the absolute ones
 //! the command line, which has no limits, is held to.
 
-use super::coordination::Interval;
+use crate::planning::model::mission::Interval;
 pub use crate::terrain::fields::{
     COORD_M, Check, FieldError, HEIGHT_M, MAX_FEATURES, MAX_SEED, RADIUS_M, at_most, count_in, finite, height,
     in_range, point, seed,
@@ -38,8 +38,10 @@ pub const WAYPOINTS: [usize; 2] = [1, 1000];
 pub const RUNS: [usize; 2] = [1, 10_000];
 /// Range of `planner.abc_limit`.
 pub const ABC_LIMIT: [usize; 2] = [1, 1_000_000];
+/// Largest coarsening factor a mission may ask for (`planner.coarsening`).
+pub const MAX_COARSENING: usize = 32;
 /// `planner.coarsening`.
-pub const COARSENING: [usize; 2] = [1, super::coarse::MAX_FACTOR];
+pub const COARSENING: [usize; 2] = [1, MAX_COARSENING];
 /// Longest id of a UAV, threat or zone.
 pub const ID_MAX_LEN: usize = 64;
 /// The id pattern, as in the OpenAPI schema: it becomes a path segment of

@@ -1,5 +1,11 @@
+//! Floor 7: the plan.
+//!
 //! The one entry point the service and the command line call: mission in, tracks
 //! and coordination out.
+
+pub mod crop;
+pub mod on_terrain;
+pub mod result;
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -7,47 +13,22 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::control::{Canceled, Phase, RunControl};
-use super::crop::{self, Window};
-use super::endpoints::{self, check_endpoints};
-use super::fleet::fly_fleet;
-use super::mission::{Algorithm, Mission, Xy};
-use super::planners::{PlannerFailure, UavPlan, plan_uav};
-use super::result::{PlanResult, PlannedWindow, SurfaceSummary, Track};
-use super::space::PlanningSpace;
-use super::surface::{Surface, SurfaceParams};
-use super::threat::{Threat, ThreatField, fused_heights};
-use super::track::build_track;
-pub use super::track::polyline;
-use super::validate::{FieldError, validate_mission};
-use crate::terrain::grid::{Grid, GridError, Point2};
+use crate::planning::fleet::fly_fleet;
+use crate::planning::flyable::track::build_track;
+use crate::planning::model::control::{Canceled, Phase, RunControl};
+use crate::planning::model::error::PlanError;
+use crate::planning::model::mission::{Algorithm, Mission, Xy};
+use crate::planning::model::track::Track;
+use crate::planning::model::validate::{FieldError, validate_mission};
+use crate::planning::plan::on_terrain::check_endpoints;
+use crate::planning::plan::result::{PlanResult, PlannedWindow, SurfaceSummary};
+use crate::planning::planners::{PlannerFailure, UavPlan, plan_uav};
+use crate::planning::space::PlanningSpace;
+use crate::planning::space::build::build_space_in;
+use crate::terrain::grid::window::Window;
+use crate::terrain::grid::{Grid, Point2};
 
-/// Why a mission has no result.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum PlanError {
-    /// A field of the mission is wrong.
-    #[error("invalid mission: {0}")]
-    Invalid(FieldError),
-    /// The target or a start lies outside the terrain or on impassable cells
-    /// (see [`super::endpoints::locate`]).
-    #[error("not on passable terrain: {0}")]
-    OffTerrain(FieldError),
-    /// A UAV's target cannot be reached over passable terrain.
-    #[error("unreachable: {0}")]
-    Unreachable(FieldError),
-    /// The caller's cancel flag was set.
-    #[error("canceled")]
-    Canceled,
-    /// The terrain could not be fused (never for a checked grid).
-    #[error("terrain: {0}")]
-    Terrain(#[from] GridError),
-}
-
-impl From<Canceled> for PlanError {
-    fn from(_: Canceled) -> Self {
-        PlanError::Canceled
-    }
-}
+pub use crate::planning::flyable::track::polyline;
 
 /// Options that do not change the plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -56,68 +37,7 @@ pub struct PlanOptions {
     pub record_timings: bool,
 }
 
-/// Fuses the mission's threat mountains into the terrain and builds the minimum
-/// threat surface, the threat field and the cost model (SPEC 2-4).
-///
-/// # Errors
-/// [`PlanError::Terrain`] (never for a checked grid).
-///
-/// Complexity: O(cells * (threats + passes)).
-pub fn build_space(terrain: &Grid, mission: &Mission) -> Result<PlanningSpace, PlanError> {
-    build_space_with(terrain, mission, &RunControl::unattended())
-}
-
-/// [`build_space`], polling the cancel flag of `ctl` in every pass over the cells.
-///
-/// # Errors
-/// [`PlanError::Terrain`] (never for a checked grid), [`PlanError::Canceled`].
-pub fn build_space_with(terrain: &Grid, mission: &Mission, ctl: &RunControl) -> Result<PlanningSpace, PlanError> {
-    build_space_cut(terrain, mission, None, ctl)
-}
-
-/// [`build_space_with`], the surface cut to `cut` (cells of `terrain`) when given.
-fn build_space_cut(
-    terrain: &Grid,
-    mission: &Mission,
-    cut: Option<Window>,
-    ctl: &RunControl,
-) -> Result<PlanningSpace, PlanError> {
-    let threats: Vec<Threat> = mission.threats.iter().enumerate().map(|(i, t)| Threat::from_spec(i, t)).collect();
-    let fused = terrain.with_values(fused_heights(terrain, &threats, ctl)?)?;
-    let c = &mission.constraints;
-    let params = SurfaceParams {
-        clearance: c.clearance_m,
-        max_climb: c.max_climb_deg.to_radians(),
-        smoothing_cells: c.smoothing_cells,
-        max_altitude: c.max_altitude_m,
-    };
-    let field = ThreatField::new(&threats, fused.dx().min(fused.dy()));
-    let mut surface = Surface::build_with(fused, &params, &mission.no_fly_zones, ctl)?;
-    if let Some(w) = cut {
-        surface = surface.window((w.col, w.row), (w.cols, w.rows))?;
-    }
-    Ok(PlanningSpace::new(surface, field, mission.cost.threat_weight))
-}
-
-/// The space over `window` of `terrain` ([`crop`]): built on the window grown by
-/// `margin` cells, then cut back to it, so that its surface is the whole terrain's.
-fn build_space_in(
-    terrain: &Grid,
-    mission: &Mission,
-    window: Window,
-    margin: usize,
-    ctl: &RunControl,
-) -> Result<PlanningSpace, PlanError> {
-    if window.is_whole(terrain) {
-        return build_space_with(terrain, mission, ctl);
-    }
-    let built = window.grown(margin, terrain);
-    let part = crop::cells_of(terrain, built)?;
-    let cut = Window { col: window.col - built.col, row: window.row - built.row, ..window };
-    build_space_cut(&part, mission, Some(cut), ctl)
-}
-
-/// The cell index of a target or start on the built surface ([`endpoints::locate`]).
+/// The cell index of a target or start on the built surface ([`on_terrain::locate`]).
 fn locate(space: &PlanningSpace, p: Xy, field: String) -> Result<(usize, Point2), PlanError> {
     let g = &space.surface.fused;
     let impassable = |c, r| {
@@ -128,7 +48,7 @@ fn locate(space: &PlanningSpace, p: Xy, field: String) -> Result<(usize, Point2)
         })
     };
     let (c, r) =
-        endpoints::locate(g, p, impassable).map_err(|why| PlanError::OffTerrain(FieldError::new(field, why)))?;
+        on_terrain::locate(g, p, impassable).map_err(|why| PlanError::OffTerrain(FieldError::new(field, why)))?;
     Ok((g.index(c, r), p.point()))
 }
 

@@ -12,10 +12,10 @@
 //! the segments (clearance, climb, dive) or points (turn, turn radius, altitude) that
 //! break the limit.
 
-use serde::{Deserialize, Serialize};
-
-use super::control::{CANCEL_POLL_SAMPLES, Canceled, RunControl};
+use crate::planning::model::control::{CANCEL_POLL_SAMPLES, Canceled, RunControl};
 use crate::terrain::grid::{Grid, Point2};
+
+pub use crate::planning::model::report::{Check, ConstraintReport, Violation};
 
 /// Rounding allowance when comparing a measured value with its limit.
 pub const TOLERANCE: f64 = 1e-6;
@@ -33,55 +33,6 @@ pub struct Limits {
     pub min_turn_radius_m: Option<f64>,
     /// Highest altitude a track point may fly at, metres (unchecked when `None`).
     pub max_altitude_m: Option<f64>,
-}
-
-/// One checked quantity.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Check {
-    /// `clearance`, `climb`, `dive`, `turn`, `turn_radius` or `altitude`.
-    pub constraint: String,
-    /// The worst measured value.
-    pub value: Option<f64>,
-    /// The limit (`None`: reported, not enforced).
-    pub limit: Option<f64>,
-    /// Whether the limit holds.
-    pub holds: bool,
-}
-
-/// A broken limit: how often, how badly, and where it is worst.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Violation {
-    /// Which constraint.
-    pub constraint: String,
-    /// The limit.
-    pub limit: f64,
-    /// The worst value.
-    pub worst: f64,
-    /// Index of the track point where it is worst (segment start for per-segment ones).
-    pub at_point: usize,
-    /// How many points or segments break it.
-    pub count: usize,
-}
-
-/// The report returned with every track.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ConstraintReport {
-    /// Lowest clearance above the fused terrain along the track, metres.
-    pub min_clearance_m: f64,
-    /// Steepest climb, degrees (0 when never climbing).
-    pub max_climb_deg: f64,
-    /// Steepest dive, degrees, as a positive angle.
-    pub max_dive_deg: f64,
-    /// Largest heading change, degrees.
-    pub max_turn_deg: f64,
-    /// Tightest turn radius, metres (`None` when the track never turns).
-    pub min_turn_radius_m: Option<f64>,
-    /// Every check, with its limit.
-    pub checks: Vec<Check>,
-    /// Whether every limit holds.
-    pub ok: bool,
-    /// The limits that do not.
-    pub violations: Vec<Violation>,
 }
 
 #[derive(Default)]

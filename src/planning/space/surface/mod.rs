@@ -3,14 +3,14 @@
 mod shaping;
 mod smoothing;
 
-pub use shaping::{base_surface, limit_slope};
-pub use smoothing::smooth_terrain;
-
 use rayon::prelude::*;
 
-use super::control::{Canceled, RunControl};
-use super::mission::NoFlyZone;
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::model::mission::NoFlyZone;
 use crate::terrain::grid::{Grid, GridError, Point2, bilinear};
+
+pub use shaping::{base_surface, limit_slope};
+pub use smoothing::smooth_terrain;
 
 /// The eight moves, counter-clockwise from east: `(dcol, drow)`. Move `d + 4` is the
 /// reverse of move `d`.
@@ -161,7 +161,8 @@ impl Surface {
         let pick = |r: usize| (row + r) * g.cols() + col..(row + r) * g.cols() + col + cols;
         let values: Vec<f64> = (0..rows).flat_map(|r| self.values[pick(r)].iter().copied()).collect();
         let passable: Vec<bool> = (0..rows).flat_map(|r| self.passable[pick(r)].iter().copied()).collect();
-        let fused = super::crop::cells_of(g, super::crop::Window { col, row, cols, rows })?;
+        let fused =
+            crate::terrain::grid::window::cells_of(g, crate::terrain::grid::window::Window { col, row, cols, rows })?;
         let any_impassable = passable.iter().any(|p| !p);
         Ok(Surface { fused, values, passable, any_impassable, move_lengths: self.move_lengths, slope: self.slope })
     }

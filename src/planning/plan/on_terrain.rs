@@ -10,11 +10,11 @@
 //! impassable after smoothing and slope limiting have raised the surface; that is
 //! only known once the surface is built, and [`plan_mission`] reports it then.
 //!
-//! [`plan_mission`]: super::plan::plan_mission
+//! [`plan_mission`]: crate::planning::plan::plan_mission
 
-use super::mission::{Mission, Xy};
-use super::threat::{Threat, fused_height};
-use super::validate::FieldError;
+use crate::planning::model::mission::{Mission, Xy};
+use crate::planning::model::validate::FieldError;
+use crate::planning::space::threat::{Threat, fused_height};
 use crate::terrain::grid::Grid;
 
 /// The mission's points with the field names errors use: `target`, `uavs[i].start`
@@ -33,7 +33,7 @@ pub fn endpoints(mission: &Mission) -> impl Iterator<Item = (String, Xy)> + '_ {
 /// `"(x, y) lies outside the terrain (x .. to .., y .. to ..)"` or
 /// `"(x, y) lies on impassable terrain: <why>"`.
 ///
-/// [`plan_mission`]: super::plan::plan_mission
+/// [`plan_mission`]: crate::planning::plan::plan_mission
 pub fn locate(
     terrain: &Grid,
     p: Xy,

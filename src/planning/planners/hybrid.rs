@@ -9,13 +9,14 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
-use super::abc::{AbcError, AbcParams, AbcRun, Objective, run_abc};
-use super::control::{Canceled, RunControl};
-use super::search::{astar_grid, lattice_distance};
-use super::space::{PlanningSpace, SegmentCost};
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::search::abc::{AbcError, AbcParams, AbcRun, Objective, run_abc};
+use crate::planning::search::optimal::optimal_search;
+use crate::planning::space::{PlanningSpace, SegmentCost};
 use crate::terrain::grid::Point2;
+
+pub use crate::planning::model::report::RunStats;
 
 /// Added to `J` per impassable sample of a straight track, so any passable
 /// candidate beats any blocked one while blocked ones still rank by how much.
@@ -38,19 +39,6 @@ pub struct HybridParams {
     pub seed: u64,
     /// Which stream of the seed (the UAV's position in the mission).
     pub stream: u64,
-}
-
-/// Spread of the kept objective over the runs.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct RunStats {
-    /// Number of runs.
-    pub runs: usize,
-    /// Lowest straight-track `J` of any run (the kept run's).
-    pub best: f64,
-    /// Mean over runs.
-    pub mean: f64,
-    /// Highest.
-    pub worst: f64,
 }
 
 /// The straight-line frame waypoints live in.
@@ -239,28 +227,4 @@ fn refine_in_order(space: &PlanningSpace, anchors: &[usize], ctl: &RunControl) -
         }
     }
     Ok(Some(cells))
-}
-
-/// A* with the full `J` per edge and `h = (1 - beta) * distance`: the exact grid
-/// optimum of `J` between two cells (SPEC 5, `optimal`).
-///
-/// # Errors
-/// [`Canceled`].
-pub fn optimal_search(
-    space: &PlanningSpace,
-    from: usize,
-    to: usize,
-    ctl: &RunControl,
-) -> Result<Option<Vec<usize>>, Canceled> {
-    let goal = space.surface.center(to);
-    let k = 1.0 - space.beta;
-    let path = astar_grid(
-        &space.surface,
-        from,
-        to,
-        |a, d, b| space.edge_cost(a, d, b),
-        |c| k * lattice_distance(&space.surface, c, goal),
-        ctl,
-    )?;
-    Ok(path.map(|p| p.cells))
 }

@@ -1,8 +1,8 @@
 //! Input validation for [`coordinate`](super::coordinate).
 
 use super::CoordinationRequest;
-use crate::planning::bounds as b;
-use crate::planning::validate::FieldError;
+use crate::planning::model::bounds as b;
+use crate::planning::model::validate::FieldError;
 
 /// Why a [`CoordinationRequest`] was rejected: one field and the reason.
 ///
@@ -33,8 +33,8 @@ impl From<FieldError> for CoordinationError {
 /// Checks every field of `request`, in document order, and returns the first
 /// problem found.
 ///
-/// Rules (the ranges of [`crate::planning::bounds`]): at least one UAV; ids
-/// matching [`ID_PATTERN`](crate::planning::bounds::ID_PATTERN) and unique;
+/// Rules (the ranges of [`crate::planning::model::bounds`]): at least one UAV; ids
+/// matching [`ID_PATTERN`](crate::planning::model::bounds::ID_PATTERN) and unique;
 /// `track_length_m` in `[1, 1e8]`; `speed_mps` ends in `[0.1, 1000]` with
 /// `min <= max`; `interval_s` ends in `[0, 86400]` with `min <= max`. These keep
 /// every arrival window finite and > 0.

@@ -3,7 +3,8 @@
 
 use std::collections::HashSet;
 
-use super::bounds::{self as b, at_most, count_in, height, in_range, interval, point};
+use super::bounds as b;
+use super::bounds::{at_most, count_in, height, in_range, interval, point};
 use super::mission::{Mission, Xy};
 
 pub use crate::terrain::fields::FieldError;

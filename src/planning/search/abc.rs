@@ -8,7 +8,7 @@
 
 use rand::{Rng, RngExt};
 
-use super::control::{Canceled, RunControl};
+use crate::planning::model::control::{Canceled, RunControl};
 
 /// Colony settings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -237,9 +237,10 @@ pub fn run_abc<R: Rng, O: Objective>(
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+
+    use super::*;
 
     fn sphere(x: &[f64]) -> f64 {
         x.iter().map(|v| (v - 1.5) * (v - 1.5)).sum()

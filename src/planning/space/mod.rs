@@ -1,27 +1,21 @@
+//! Floor 2: the cost world of one mission.
+//!
 //! The planning space of one mission: surface, threats, weights, and the cost
 //! model every planner and the final report share (SPEC 4).
 
+pub mod build;
+pub mod surface;
+pub mod threat;
+pub mod tiles;
+
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use serde::{Deserialize, Serialize};
-
-use super::surface::Surface;
-use super::threat::ThreatField;
-use super::tiles::{SharedTiles, TILE, TileLayout};
+use crate::planning::space::surface::Surface;
+use crate::planning::space::threat::ThreatField;
+use crate::planning::space::tiles::{SharedTiles, TILE, TileLayout};
 use crate::terrain::grid::Point2;
 
-/// The four numbers every track reports (SPEC 4).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct TrackCost {
-    /// Total horizontal length, metres.
-    pub fuel: f64,
-    /// Total climb plus descent on the surface, metres.
-    pub height: f64,
-    /// Sum of segment threat costs.
-    pub threat: f64,
-    /// `J = (1 - beta)(fuel + height / 2) + beta * threat`.
-    pub total: f64,
-}
+pub use crate::planning::model::report::TrackCost;
 
 /// Surface, threat field and `beta` of one mission, with a lazily filled cache of
 /// grid-edge threat costs shared by every search (safe to share across threads:
@@ -172,8 +166,8 @@ pub struct SegmentCost {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planning::surface::SurfaceParams;
-    use crate::planning::threat::Threat;
+    use crate::planning::space::surface::SurfaceParams;
+    use crate::planning::space::threat::Threat;
     use crate::terrain::grid::Grid;
 
     fn space_with(threats: &[Threat]) -> PlanningSpace {

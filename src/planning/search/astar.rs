@@ -5,9 +5,9 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use super::control::{Canceled, RunControl};
-use super::surface::{MOVES, Surface};
-use super::tiles::TiledCells;
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::space::surface::{MOVES, Surface};
+use crate::planning::space::tiles::TiledCells;
 use crate::terrain::grid::Point2;
 
 /// How often (in expansions) a search polls the cancel flag. An expansion costs up

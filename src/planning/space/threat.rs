@@ -1,10 +1,12 @@
 //! Threats, the fused terrain and the threat cost (SPEC 2).
 
-use super::control::{CANCEL_POLL_SAMPLES, Canceled, RunControl};
-use super::mission::ThreatSpec;
+use crate::planning::model::control::{CANCEL_POLL_SAMPLES, Canceled, RunControl};
+use crate::planning::model::mission::ThreatSpec;
 use crate::terrain::grid::{Grid, GridError, Point2};
+use crate::terrain::peaks;
+use crate::terrain::peaks::PlacedPeak;
+
 pub use crate::terrain::peaks::Peak;
-use crate::terrain::peaks::{self, PlacedPeak};
 
 /// A resolved threat: every default applied.
 #[derive(Debug, Clone, PartialEq)]

@@ -7,9 +7,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::*;
-use crate::planning::mission::{NoFlyZone, Xy};
-use crate::planning::surface::SurfaceParams;
-use crate::planning::threat::ThreatField;
+use crate::planning::model::mission::{NoFlyZone, Xy};
+use crate::planning::space::surface::SurfaceParams;
+use crate::planning::space::threat::ThreatField;
 use crate::terrain::grid::{Grid, Point2};
 
 fn random_surface(cols: usize, rows: usize, seed: u64, zones: &[NoFlyZone]) -> Surface {

@@ -19,84 +19,16 @@
 //! `tan(max_climb)` times their distance, so never from beyond the terrain's
 //! relief over `tan(max_climb)`. (Equal to rounding: sums start at other cells.)
 
-use super::mission::{Algorithm, Mission};
-use super::planners::UavPlan;
-use super::space::PlanningSpace;
-use super::surface::MOVES;
-use crate::terrain::grid::{Grid, GridError, Point2};
+use crate::planning::model::mission::{Algorithm, Mission};
+use crate::planning::planners::UavPlan;
+use crate::planning::space::PlanningSpace;
+use crate::planning::space::surface::MOVES;
+use crate::terrain::grid::window::Window;
+use crate::terrain::grid::{Grid, Point2};
 
 /// Terrains above this many cells are cropped when the mission leaves
 /// `planner.crop_to_mission` unset (the size above which coarse to fine starts).
-pub const AUTO_MIN_CELLS: usize = super::coarse::AUTO_MAX_CELLS;
-
-/// A rectangle of cells: `cols` x `rows` from cell (`col`, `row`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Window {
-    /// First column.
-    pub col: usize,
-    /// First row.
-    pub row: usize,
-    /// Columns.
-    pub cols: usize,
-    /// Rows.
-    pub rows: usize,
-}
-
-impl Window {
-    /// Every cell of `g`.
-    pub fn whole(g: &Grid) -> Window {
-        Window { col: 0, row: 0, cols: g.cols(), rows: g.rows() }
-    }
-
-    /// Whether this window is every cell of `g`.
-    pub fn is_whole(&self, g: &Grid) -> bool {
-        *self == Window::whole(g)
-    }
-
-    /// The cells whose centres lie in the box `lo`..`hi` of `g`, with the cells
-    /// holding `lo` and `hi` (so never empty).
-    pub fn covering(g: &Grid, lo: Point2, hi: Point2) -> Window {
-        let (c0, r0) = g.cell_of(lo);
-        let (c1, r1) = g.cell_of(hi);
-        Window { col: c0, row: r0, cols: c1 + 1 - c0, rows: r1 + 1 - r0 }
-    }
-
-    /// This window and `other`'s cells, in the smallest window holding both.
-    pub fn union(&self, other: &Window) -> Window {
-        let (c0, r0) = (self.col.min(other.col), self.row.min(other.row));
-        let c1 = (self.col + self.cols).max(other.col + other.cols);
-        let r1 = (self.row + self.rows).max(other.row + other.rows);
-        Window { col: c0, row: r0, cols: c1 - c0, rows: r1 - r0 }
-    }
-
-    /// This window grown by `cells` on every side, clipped to `g`.
-    pub fn grown(&self, cells: usize, g: &Grid) -> Window {
-        let (c0, r0) = (self.col.saturating_sub(cells), self.row.saturating_sub(cells));
-        let c1 = (self.col + self.cols).saturating_add(cells).min(g.cols());
-        let r1 = (self.row + self.rows).saturating_add(cells).min(g.rows());
-        Window { col: c0, row: r0, cols: c1 - c0, rows: r1 - r0 }
-    }
-
-    /// Cells.
-    pub fn cells(&self) -> usize {
-        self.cols * self.rows
-    }
-}
-
-/// The cells of `terrain` in `w` as a grid of their own (same cell size and
-/// georeference, its origin at the window's corner). O(window cells).
-///
-/// # Errors
-/// [`GridError::AllNoData`] when every cell of the window is no-data.
-pub fn cells_of(terrain: &Grid, w: Window) -> Result<Grid, GridError> {
-    let z = terrain.heights();
-    let heights: Vec<f64> =
-        (w.row..w.row + w.rows).flat_map(|r| z[r * terrain.cols() + w.col..][..w.cols].iter().copied()).collect();
-    let origin = terrain.origin() + Point2::new(w.col as f64 * terrain.dx(), w.row as f64 * terrain.dy());
-    let mut g = Grid::new(w.cols, w.rows, terrain.dx(), terrain.dy(), origin, heights)?;
-    g.georef = terrain.georef.clone();
-    Ok(g)
-}
+pub const AUTO_MIN_CELLS: usize = crate::planning::planners::coarse::AUTO_MAX_CELLS;
 
 /// Cells around a window whose surface the window's depends on (module doc): the
 /// smoothing reach plus the terrain's relief over `tan(max_climb)` in cells, plus
@@ -134,7 +66,7 @@ pub fn first_window(terrain: &Grid, mission: &Mission) -> Window {
     }
     let c = &mission.constraints;
     let fastest = mission.uavs.iter().map(|u| u.speed_mps.max).fold(0.0, f64::max);
-    let turns = 2.0 * super::mission::turn_radius_m(fastest, c.max_bank_deg, c.min_turn_radius_m);
+    let turns = 2.0 * crate::planning::model::mission::turn_radius_m(fastest, c.max_bank_deg, c.min_turn_radius_m);
     let pad = (0.25 * longest).max(turns).max(64.0 * terrain.dx().max(terrain.dy()));
     let pad = Point2::new(pad, pad);
     Window::covering(terrain, lo - pad, hi + pad)
@@ -216,6 +148,7 @@ pub fn ellipse_box(s: Point2, t: Point2, reach: f64) -> (Point2, Point2) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::terrain::grid::window::cells_of;
 
     fn grid(cols: usize, rows: usize) -> Grid {
         Grid::new(cols, rows, 10.0, 20.0, Point2::new(100.0, -50.0), vec![0.0; cols * rows]).unwrap()
@@ -313,7 +246,7 @@ mod tests {
         assert_eq!(first_window(&g, &mission(9000.0, 30.0)), boxed(4900.0, 9000.0, 1000.0));
         // Two turn radii of the fastest UAV (1,765 m at 100 m/s and 30 degrees).
         let m = mission(9000.0, 100.0);
-        let turns = 2.0 * super::super::mission::turn_radius_m(100.0, 30.0, None);
+        let turns = 2.0 * crate::planning::model::mission::turn_radius_m(100.0, 30.0, None);
         assert!(turns > 3500.0, "{turns}");
         assert_eq!(first_window(&g, &m), boxed(4900.0, 9000.0, turns));
         // Points close together, slow: 64 of the larger cell side.

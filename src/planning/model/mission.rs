@@ -11,7 +11,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::coordination::{Interval, default_interval, default_speed_range};
 use crate::terrain::grid::Point2;
 
 pub use crate::terrain::grid::Xy;
@@ -140,15 +139,15 @@ pub struct PlannerParams {
     /// Failed trials before a scout replaces a food source; default
     /// `food sources * waypoints` (Karaboga's rule `SN * D`).
     pub abc_limit: Option<usize>,
-    /// Coarse-to-fine factor of `hybrid` ([`super::coarse`]): 1 plans at full
+    /// Coarse-to-fine factor of `hybrid` ([`crate::planning::planners::coarse`]): 1 plans at full
     /// resolution (the method exactly), `k` in [2, 32] plans on `k` x `k`-cell
     /// blocks first; unset, 1 on grids up to 8 M cells and the smallest `k` that
     /// brings the grid to 2 M cells or fewer above that.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub coarsening: Option<usize>,
-    /// Plan on the window of the terrain the mission can use ([`super::crop`]):
+    /// Plan on the window of the terrain the mission can use ([`crate::planning::plan::crop`]):
     /// `true` always, `false` never; unset, on terrains above 8 M cells (never
-    /// when the objective puts no weight on length: [`super::crop::crops`]).
+    /// when the objective puts no weight on length: [`crate::planning::plan::crop::crops`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub crop_to_mission: Option<bool>,
 }
@@ -361,4 +360,28 @@ impl<P> Mission<P> {
 
 fn one() -> f64 {
     1.0
+}
+
+/// A closed range `[min, max]` (seconds or m/s, depending on the field).
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Interval {
+    /// Lower end (inclusive).
+    pub min: f64,
+    /// Upper end (inclusive).
+    pub max: f64,
+}
+
+/// The default speed range of a UAV: `[100, 150]` m/s.
+///
+/// Returns the range used when [`CoordinationUav::speed_mps`] is omitted.
+pub fn default_speed_range() -> Interval {
+    Interval { min: 100.0, max: 150.0 }
+}
+
+/// The default range of the sequential arrival interval: `[0, 600]` s.
+///
+/// Returns the range used when [`CoordinationRequest::interval_s`] is omitted.
+pub fn default_interval() -> Interval {
+    Interval { min: 0.0, max: 600.0 }
 }

@@ -5,7 +5,7 @@ use rayon::prelude::*;
 
 use super::SurfaceParams;
 use super::smoothing::smoothed_rows;
-use crate::planning::control::{Canceled, RunControl};
+use crate::planning::model::control::{Canceled, RunControl};
 use crate::terrain::grid::Grid;
 
 /// `S0 = max(smooth(z), z) + clearance` at every cell, `-inf` under no-data (SPEC 3
