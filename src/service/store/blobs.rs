@@ -9,6 +9,11 @@ use sha2::{Digest, Sha256};
 
 use super::StoreError;
 
+/// How the name of a file being written into the terrain directory ends: such a
+/// file is renamed to its final name once complete and synced, so one left over
+/// is from a crash and is removed at start-up.
+pub const TEMP_SUFFIX: &str = ".part";
+
 /// Content-addressed bytes.
 pub trait BlobStore: Send + Sync {
     /// Stores the file at `src` under `digest` (its SHA-256, lowercase hex); a
@@ -93,7 +98,7 @@ impl BlobStore for FsBlobs {
         if path.is_file() || same_file(src, &path) {
             return Ok(());
         }
-        let temp = self.dir.join(format!(".{}{}", uuid::Uuid::new_v4().simple(), super::files::TEMP_SUFFIX));
+        let temp = self.dir.join(format!(".{}{}", uuid::Uuid::new_v4().simple(), TEMP_SUFFIX));
         let copied = std::fs::copy(src, &temp).map_err(StoreError::from).and_then(|_| place_durably(&temp, &path));
         if copied.is_err() {
             let _ = std::fs::remove_file(&temp);

@@ -12,7 +12,7 @@ use std::sync::Arc;
 use memmap2::Mmap;
 use sha2::{Digest, Sha256};
 
-use super::blobs::{BlobStore, is_digest, place_durably};
+use super::blobs::{BlobStore, TEMP_SUFFIX, is_digest, place_durably};
 use super::grid_cache::GridCache;
 use super::placement::{anchor_grid, stored_crs};
 use super::{StoreError, TerrainRecord, TerrainStore, now_ms};
@@ -22,34 +22,7 @@ use crate::terrain::formats::{FormatError, ReadLimits, read_terrain_in};
 use crate::terrain::synthetic::{SyntheticSpec, generate};
 
 pub use super::placement::{AnchorPoint, AnchorRequest, Position};
-
-/// Why a terrain could not be registered or loaded.
-#[derive(Debug, thiserror::Error)]
-pub enum TerrainError {
-    /// The bytes are in no known format.
-    #[error("{0}")]
-    UnknownFormat(FormatError),
-    /// The file or spec is invalid.
-    #[error("{0}")]
-    Invalid(String),
-    /// The CRS (named by the file or given) is unknown or unsupported.
-    #[error("{0}")]
-    Crs(String),
-    /// The grid has more cells than allowed.
-    #[error("{0}")]
-    TooLarge(String),
-    /// The grid breaks a cell-geometry bound (named by `bound`, e.g. `min_cell_m`).
-    #[error("{message}")]
-    Degenerate {
-        /// What is wrong, naming the bound.
-        message: String,
-        /// The bound's snake_case name (see `CellGeometryError::bound`).
-        bound: &'static str,
-    },
-    /// Storage failed.
-    #[error(transparent)]
-    Store(#[from] StoreError),
-}
+pub use super::terrain_error::TerrainError;
 
 /// Terrain bytes (shared), their local copies and the grid cache (per replica).
 pub struct TerrainFiles {
@@ -59,11 +32,6 @@ pub struct TerrainFiles {
     blobs: Arc<dyn BlobStore>,
     cache: GridCache,
 }
-
-/// How the name of a file being written into the terrain directory ends: such a
-/// file is renamed to its final name once complete and synced, so one left over
-/// is from a crash and is removed at start-up.
-pub const TEMP_SUFFIX: &str = ".part";
 
 /// Whether a terrain-directory entry is a temporary file (`.{anything}.part`).
 fn is_temp_name(name: &std::ffi::OsStr) -> bool {

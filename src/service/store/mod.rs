@@ -25,6 +25,7 @@ pub mod grid_cache;
 pub mod placement;
 pub mod postgres;
 pub mod sqlite;
+pub mod terrain_error;
 
 use std::time::Duration;
 

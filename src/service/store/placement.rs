@@ -2,7 +2,7 @@
 //! point's latitude and longitude) and the CRS a stored row was placed in.
 
 use super::TerrainRecord;
-use super::files::TerrainError;
+use super::terrain_error::TerrainError;
 use crate::planning::{Georef, Grid, Point2};
 use crate::terrain::crs::TerrainCrs;
 
