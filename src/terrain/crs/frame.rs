@@ -8,8 +8,10 @@ use proj4rs::transform::transform;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use super::CrsError;
-use crate::terrain::geo::vincenty_distance_m;
-use crate::terrain::grid::Point2;
+use crate::terrain::geodesy::vincenty_distance_m;
+
+/// A planar point of the frame, metres (the same type as [`crate::terrain::grid::Point2`]).
+type Point2 = nalgebra::Vector2<f64>;
 
 /// WGS 84 longitude/latitude, the other end of every conversion.
 pub const WGS84_LONLAT: &str = "+proj=longlat +datum=WGS84 +no_defs";
@@ -82,7 +84,7 @@ impl PlanningFrame {
 
     /// Converts a planar point to another CRS's coordinates (degrees for a geographic
     /// one, its own units otherwise).
-    pub(super) fn planar_to_crs(&self, dst: &Proj, p: Point2) -> Option<(f64, f64)> {
+    pub(crate) fn planar_to_crs(&self, dst: &Proj, p: Point2) -> Option<(f64, f64)> {
         let mut pt = (p.x, p.y, 0.0);
         transform(&self.proj, dst, &mut pt).ok()?;
         let out = if dst.is_latlong() { (pt.0.to_degrees(), pt.1.to_degrees()) } else { (pt.0, pt.1) };
@@ -90,7 +92,7 @@ impl PlanningFrame {
     }
 
     /// Converts another CRS's coordinates (degrees for a geographic one) to planar.
-    pub(super) fn planar_from_crs(&self, src: &Proj, xy: (f64, f64)) -> Option<Point2> {
+    pub(crate) fn planar_from_crs(&self, src: &Proj, xy: (f64, f64)) -> Option<Point2> {
         let mut pt = if src.is_latlong() { (xy.0.to_radians(), xy.1.to_radians(), 0.0) } else { (xy.0, xy.1, 0.0) };
         transform(src, &self.proj, &mut pt).ok()?;
         (pt.0.is_finite() && pt.1.is_finite()).then(|| Point2::new(pt.0, pt.1))

@@ -8,7 +8,7 @@
 //! half a cell, as GDAL does). TIFF row 0 is north and is flipped. `GDAL_NODATA`
 //! (42113) marks no-data. The CRS comes from the GeoKeys (see [`file_crs`]); the
 //! grid is returned in the file's units and placed in metres by
-//! [`crate::terrain::crs::place`].
+//! [`crate::terrain::place`].
 
 use std::io::Cursor;
 use std::panic::{AssertUnwindSafe, catch_unwind};

@@ -31,8 +31,9 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
-use super::crs::{CrsError, TerrainCrs, place};
+use super::crs::{CrsError, TerrainCrs};
 use super::grid::{Grid, GridError};
+use super::place::place;
 
 pub use dsaa::write_dsaa;
 pub use dsbb::write_dsbb;

@@ -75,7 +75,7 @@ pub enum GridError {
 }
 
 /// How a grid given in geographic coordinates was brought into metres (see
-/// [`crate::terrain::crs::place`]).
+/// [`crate::terrain::place`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Projection {
     /// Always `"transverse_mercator"` (scale 1 about the centre of the extent).

@@ -2,7 +2,7 @@
 
 use proj4rs::Proj;
 
-use super::{CrsError, PlanningFrame, TerrainCrs};
+use super::crs::{CrsError, PlanningFrame, TerrainCrs};
 use crate::terrain::grid::{GeodeticAnchor, Georef, Grid, Point2, Projection, bilinear};
 
 /// Boundary points per edge used to find a geographic grid's extent in its frame.
