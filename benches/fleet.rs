@@ -1,4 +1,4 @@
-//! Whole-mission figures of issue 10 for the README (a plain harness: one timed run
+//! Whole-mission figures of the fleet for docs/performance.md (a plain harness: one timed run
 //! per case, results checked): planning, smoothing and deconfliction of a 3-UAV
 //! mission, with the wall time and the share of each stage.
 //!

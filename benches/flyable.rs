@@ -1,6 +1,6 @@
 //! Smoothed-track `J` against the grid optimum: the paper mission (one UAV, paper
 //! terrain) at 25-35 m/s with the hybrid planner over seeds 1-10, beside the
-//! `optimal` planner's grid `J`. Prints a Markdown table (README, "Flyable tracks").
+//! `optimal` planner's grid `J`. Prints a Markdown table (docs/performance.md).
 //!
 //! `cargo bench --bench flyable` (or `--profile dev` for a quicker build)
 

@@ -1,4 +1,4 @@
-//! Load benchmark of the HTTP service (the README's three figures).
+//! Load benchmark of the HTTP service (its figures in docs/performance.md).
 //!
 //! `cargo bench --bench http_load` starts the service in-process on a loopback
 //! port with 2 workers and a temp data dir, then measures:

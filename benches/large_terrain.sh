@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Large terrains (issue 12, README "Large terrains"): wall time, peak RSS and J of
+# Large terrains (docs/large-terrains.md): wall time, peak RSS and J of
 # one UAV's plan on 25 M and 100 M cells, hybrid (coarse to fine by default) against
 # the exact `optimal`, a three-UAV mission on 100 M cells, and the service
 # accepting and planning the 100 M-cell file over HTTP. Not part of `cargo test`.

@@ -1,4 +1,4 @@
-//! Replicas on one PostgreSQL (the README's "Scaling out" figures). Needs a server
+//! Replicas on one PostgreSQL (the "Scaling out" figures in docs/performance.md). Needs a server
 //! whose URL in `UAV_TEST_DATABASE_URL` may create databases (each measurement
 //! makes and drops its own); `bash benches/replicas.sh` provides one. Measures, on
 //! the release binary as child processes:

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The README's "Scaling out" figures: replicas on one PostgreSQL (benches/replicas.rs),
+# The "Scaling out" figures in docs/performance.md: replicas on one PostgreSQL (benches/replicas.rs),
 # on a throwaway database of a local PostgreSQL (.ci/postgres-env starts one).
 set -euo pipefail
 cd "$(dirname "$0")/.."

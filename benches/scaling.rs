@@ -1,4 +1,4 @@
-//! Quality and scaling figures for the README (a plain harness: one timed run per
+//! Quality and scaling figures for docs/performance.md (a plain harness: one timed run per
 //! case, results checked).
 //!
 //! `cargo bench --bench scaling` prints two Markdown tables:

@@ -1,4 +1,4 @@
-//! Writes the large-terrain benchmark's inputs (issue 12), not committed: a
+//! Writes the large-terrain benchmark's inputs (docs/large-terrains.md), not committed: a
 //! float32 GeoTIFF of the benchmarks' rolling terrain (`rolling_preset(side, 7)`,
 //! 30 m cells) and missions on it: the paper mission scaled by `side / 420` (one
 //! UAV corner to corner past the paper's three threat mountains and a fourth, a
@@ -47,7 +47,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
 /// Three small UAVs (25 to 35 m/s) within 30 km of a target near the middle of a
 /// terrain `extent` metres a side, past a radar and a mountain: a mission on a part
-/// of the terrain (crop to the mission, README "Large terrains"); `crop` sets
+/// of the terrain (crop to the mission, docs/large-terrains.md); `crop` sets
 /// `planner.crop_to_mission`.
 fn local_mission(extent: f64, algorithm: &str, crop: Option<bool>) -> Value {
     let (cx, cy) = (0.55 * extent, 0.5 * extent);

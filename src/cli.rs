@@ -137,7 +137,7 @@ fn read_input(path: &Path) -> Result<Vec<u8>> {
 }
 
 /// A DEM file's bytes: a regular, non-empty file is mapped (no heap copy and no
-/// zeroed buffer for a 400 MB GeoTIFF; README "Large terrains"), anything else
+/// zeroed buffer for a 400 MB GeoTIFF; docs/large-terrains.md), anything else
 /// (`-` for stdin, a pipe) is read. The file must not be changed while it is read:
 /// like other tools that map their input, a file truncated under the reader ends
 /// the process (SIGBUS).

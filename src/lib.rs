@@ -17,6 +17,11 @@
 //!   and the rendered map; pure as well.
 //! - `service` (the HTTP shell) stores terrains and jobs, runs the core on a worker
 //!   pool, and serves the REST API.
+//!
+//! The code cites the specification it implements as `docs/spec.md §n`: section `n`
+//! of `docs/spec.md` in the repository, which restates the method of Bai et al.
+//! (hybrid ABC + A* multi-UAV 3D track planning, CCC 2019) and what this project
+//! adds to it.
 
 pub mod cli;
 pub mod export;

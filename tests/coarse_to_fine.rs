@@ -1,6 +1,6 @@
-//! Coarse to fine (`planner.coarsening`, README "Large terrains") against the exact
+//! Coarse to fine (`planner.coarsening`, docs/large-terrains.md) against the exact
 //! `optimal` planner on seeded random terrains: never better than the optimum
-//! (it is a grid track), never worse than the bound the README states (1.05 x),
+//! (it is a grid track), never worse than the bound docs/large-terrains.md states (1.05 x),
 //! and the measured gap printed; a terrain whose only passage is narrower than a
 //! block falls back to the method at full resolution.
 
@@ -10,7 +10,7 @@ use uav_planner::planning::result::PlanResult;
 use uav_planner::planning::{Grid, Phase, PlanOptions, RunControl, plan_mission};
 use uav_planner::terrain::synthetic::{generate, rolling_preset};
 
-/// The bound the README states for coarse to fine against `optimal`.
+/// The bound docs/large-terrains.md states for coarse to fine against `optimal`.
 const BOUND: f64 = 1.05;
 
 fn plan(grid: &Grid, mission: &Mission) -> PlanResult {

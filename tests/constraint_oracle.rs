@@ -1,4 +1,4 @@
-//! The constraint report (SPEC 6, `planning::constraints`) against a brute-force
+//! The constraint report (docs/spec.md §6, `planning::constraints`) against a brute-force
 //! oracle, both ways: on random tracks over random terrains every reported extreme,
 //! count and worst point equals an independent computation; tracks built to break
 //! each limit by a small margin are reported as breaking it, and the same tracks

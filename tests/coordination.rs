@@ -1,4 +1,4 @@
-//! Integration tests for arrival-time coordination (SPEC section 7): each state,
+//! Integration tests for arrival-time coordination (docs/spec.md §7): each state,
 //! interval bounds, heterogeneous speeds, many UAVs, JSON, and a brute-force
 //! oracle on random small cases.
 

@@ -1,4 +1,4 @@
-//! Crop to the mission (`planner.crop_to_mission`, README "Large terrains") on
+//! Crop to the mission (`planner.crop_to_mission`, docs/large-terrains.md) on
 //! seeded random terrains: cropping never changes the optimum (the exact `optimal`
 //! and `astar` planners find the same cost as on the whole terrain, the oracle),
 //! the surface inside a window equals the whole terrain's, and a window that does

@@ -1,4 +1,4 @@
-//! Holding and timed tracks (issue 10, items 4 and 6): a fleet whose windows do
+//! Holding and timed tracks (docs/spec.md §9): a fleet whose windows do
 //! not meet arrives together when holding is allowed, on an orbit that keeps the
 //! turn radius, clearance and distance from threats; with `holding: none` the
 //! paper's state is kept; threat exposure matches an independent integration.

@@ -1,4 +1,4 @@
-//! Separation of the fleet along the timed tracks (issue 10, item 5): every pair
+//! Separation of the fleet along the timed tracks (docs/spec.md §9): every pair
 //! is separated at every instant (checked here independently, every second and at
 //! every track point), or the state is infeasible naming the pair; sequential
 //! arrivals keep the interval minimum; launch delays, altitude layers and

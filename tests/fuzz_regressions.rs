@@ -1,4 +1,4 @@
-//! Every minimised input the fuzz targets (fuzz/, see the README) failed on,
+//! Every minimised input the fuzz targets (fuzz/, see docs/testing.md) failed on,
 //! committed under tests/fixtures/fuzz/TARGET/, replayed through the target's
 //! code path: each must give a typed error or a valid result, never a panic.
 

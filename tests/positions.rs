@@ -124,7 +124,7 @@ async fn lat_lon_points_are_refused_naming_the_field() {
 /// envelope wrote them: the service fields inside the payload, no budget column.
 fn store_old_jobs(dir: &std::path::Path, jobs: &[(&str, Value)]) {
     let c = rusqlite::Connection::open(dir.join("uav-planner.sqlite3")).unwrap();
-    // As the build before issue 9 left it: schema version 1, without the terrains'
+    // As the builds before positions on Earth left it: schema version 1, without the terrains'
     // CRS columns (migration 2) and the jobs' budget column (migration 3).
     c.execute_batch(
         "ALTER TABLE jobs DROP COLUMN time_budget_s;

@@ -1,4 +1,4 @@
-//! SPEC 3 properties of the minimum threat surface on seeded random terrains,
+//! docs/spec.md §3 properties of the minimum threat surface on seeded random terrains,
 //! against a brute-force oracle `S(p) = max_q (S0(q) - tan(climb) * dist(p, q))`
 //! with `dist` the 8-neighbour path length (the metric the slope limit is defined on).
 

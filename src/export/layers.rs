@@ -2,9 +2,9 @@
 //! lattice and georeference (written by [`write_esri_ascii`], so they read back
 //! bit for bit).
 //!
-//! - `fused`: the DEM with the threat mountains fused in (SPEC 2).
-//! - `surface`: the minimum threat surface `S` (SPEC 3).
-//! - `threat`: the point threat cost `f` at every cell centre (SPEC 2),
+//! - `fused`: the DEM with the threat mountains fused in (docs/spec.md §2).
+//! - `surface`: the minimum threat surface `S` (docs/spec.md §3).
+//! - `threat`: the point threat cost `f` at every cell centre (docs/spec.md §2),
 //!   dimensionless, `0` outside every threat's range.
 //!
 //! In every layer the DEM's no-data cells are written as the file's

@@ -1,4 +1,4 @@
-//! The pure planning core, the method ([spec](../../docs/spec.md) sections 2-9): threats
+//! The pure planning core, the method (docs/spec.md §2-9): threats
 //! and the fused terrain, the minimum threat surface, the cost, the planners, the
 //! flown tracks, the constraint report, arrival coordination and the fleet in time.
 //! It stands on [`crate::terrain`] and nothing above it: [`crate::export`] and the

@@ -1,4 +1,4 @@
-//! Peaks fused into a terrain by `max` (SPEC 2): the threat mountains of a mission
+//! Peaks fused into a terrain by `max` (docs/spec.md §2): the threat mountains of a mission
 //! and the peaks of a synthetic terrain.
 
 use rayon::prelude::*;
@@ -19,7 +19,7 @@ pub struct Peak {
 /// A peak and its centre, planar metres.
 pub type PlacedPeak = (Point2, Peak);
 
-/// `z(x,y) = max(z_dem(x,y), sum_i peak_i(x,y))` at every cell centre (SPEC 2);
+/// `z(x,y) = max(z_dem(x,y), sum_i peak_i(x,y))` at every cell centre (docs/spec.md §2);
 /// no-data cells stay no-data.
 ///
 /// Complexity: O(cells * peaks + (cols + rows) * peaks), rows in parallel.

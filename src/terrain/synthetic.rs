@@ -116,7 +116,7 @@ pub const MAX_SIDE: usize = 2000;
 /// Most octaves of a fractal base (each halves the wavelength: 16 take 100 km to 3 m).
 pub const MAX_OCTAVES: u32 = 16;
 
-/// Checks every field of a spec against its documented range (README, OpenAPI),
+/// Checks every field of a spec against its documented range (docs/api.md, OpenAPI),
 /// naming it under `prefix` (e.g. `synthetic.base.octaves`). Bounds the work of
 /// [`generate`]: cells times (octaves + peaks).
 ///

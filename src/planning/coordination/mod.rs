@@ -1,4 +1,4 @@
-//! Multi-UAV arrival-time coordination (SPEC section 7).
+//! Multi-UAV arrival-time coordination (docs/spec.md §7).
 //!
 //! Each UAV `i` flies a track of length `L_i` at a constant speed chosen from
 //! `[vmin_i, vmax_i]`, so it can arrive at any time in its *arrival window*
@@ -209,7 +209,7 @@ pub struct ResolutionStep {
     pub detail: String,
 }
 
-/// Coordinates the arrival times of the UAVs in `request` (SPEC section 7).
+/// Coordinates the arrival times of the UAVs in `request` (docs/spec.md §7).
 ///
 /// # Arguments
 /// - `request`: the UAVs (track length and speed range) and the allowed

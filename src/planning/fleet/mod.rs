@@ -1,4 +1,4 @@
-//! The fleet in time (issue 10): arrival coordination with launch times and
+//! The fleet in time (docs/spec.md §9): arrival coordination with launch times and
 //! holding, timed tracks, threat exposure, and separation between every pair of
 //! UAVs, with the steps taken to resolve conflicts.
 //!
@@ -66,7 +66,7 @@ pub fn fly_fleet(
     for t in tracks.iter_mut() {
         ctl.checkpoint()?;
         t.threat_exposure_s = exposure::threat_exposure(t, &threats);
-        // The turn radius limit is the one of the speed flown (SPEC 8).
+        // The turn radius limit is the one of the speed flown (docs/spec.md §8).
         t.constraints = check_points(space, &t.points, &limits_at(mission, t.speed_mps), ctl)?;
     }
     holding::report_final_holds(mission, tracks, &mut coordination);

@@ -1,6 +1,6 @@
 //! (c) of the resolution: UAV `k` planned again around the track of the UAV it
 //! conflicts with, when neither a launch delay nor an altitude layer separated
-//! them (SPEC 9).
+//! them (docs/spec.md §9).
 //!
 //! The other UAV's track is a moving obstacle; it is approximated by a static one:
 //! discs of radius `horizontal_m` plus [`margin_m`] around its positions (along

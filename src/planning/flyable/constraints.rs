@@ -1,4 +1,4 @@
-//! The flight-constraint report of a final 3D track (SPEC 6).
+//! The flight-constraint report of a final 3D track (docs/spec.md §6).
 //!
 //! Measured quantities: ground clearance along every segment (the straight 3D chord
 //! between track points, sampled at most one cell apart, against the fused terrain),

@@ -1,5 +1,5 @@
 //! Flyable tracks: the planner's grid track made into one a fixed-wing aircraft
-//! can fly (issue 10, SPEC 8), in four steps:
+//! can fly (docs/spec.md §8), in four steps:
 //!
 //! 1. **Shortcut** ([`shortcut`]): greedily from each kept point, the farthest later
 //!    grid point reachable by a straight horizontal segment is kept next, when that

@@ -1,5 +1,5 @@
-//! The documented range of every numeric field and id of a request (README mission
-//! table, OpenAPI schema), and the checks that enforce them: each failure is a
+//! The documented range of every numeric field and id of a request (docs/model.md,
+//! the mission JSON; the OpenAPI schema), and the checks that enforce them: each failure is a
 //! [`FieldError`] naming the field.
 //!
 //! The planner's counts (`population`, `iterations`, `waypoints`, `runs`, UAVs) also

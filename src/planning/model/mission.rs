@@ -2,7 +2,7 @@
 //! inside its request envelope).
 //!
 //! Everything but `target` and `uavs` has a default, documented on its field and in
-//! the README. Unknown fields are rejected by name (`deny_unknown_fields`).
+//! docs/model.md. Unknown fields are rejected by name (`deny_unknown_fields`).
 //!
 //! The mission's points have a type parameter: the planner works on [`Mission`]
 //! (`Mission<Xy>`, planar metres); a caller's input may give points in other forms
@@ -47,7 +47,7 @@ pub enum EndAction {
     Loiter,
 }
 
-/// A threat mountain: a Gaussian peak fused into the terrain (SPEC 2).
+/// A threat mountain: a Gaussian peak fused into the terrain (docs/spec.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PeakSpec {
@@ -97,7 +97,7 @@ impl NoFlyZone {
     }
 }
 
-/// Which planner to run (SPEC 5).
+/// Which planner to run (docs/spec.md §5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Algorithm {
@@ -168,7 +168,7 @@ impl Default for PlannerParams {
     }
 }
 
-/// Cost weights (SPEC 4).
+/// Cost weights (docs/spec.md §4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CostParams {
@@ -182,7 +182,7 @@ impl Default for CostParams {
     }
 }
 
-/// Flight constraints and the surface they shape (SPEC 3 and 6).
+/// Flight constraints and the surface they shape (docs/spec.md §3 and 6).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ConstraintParams {
@@ -258,7 +258,7 @@ pub enum Holding {
     None,
 }
 
-/// Arrival coordination settings (SPEC 7), separation and holding.
+/// Arrival coordination settings (docs/spec.md §7), separation and holding.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct CoordinationParams {
@@ -273,7 +273,7 @@ pub struct CoordinationParams {
 }
 
 impl CoordinationParams {
-    /// The interval range used for `uavs` (SPEC 9): a UAV arriving `dt` after
+    /// The interval range used for `uavs` (docs/spec.md §9): a UAV arriving `dt` after
     /// another is `v dt` along its track from the target when the other arrives, so
     /// `dt >= horizontal_m / v` for the slowest minimum speed `v` of the team. By
     /// default `[that, max(600, that)]`; a given range keeps its ends, with its

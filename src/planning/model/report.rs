@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The four numbers every track reports (SPEC 4).
+/// The four numbers every track reports (docs/spec.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TrackCost {
     /// Total horizontal length, metres.

@@ -134,9 +134,9 @@ pub struct Track {
     pub waypoints: Vec<Waypoint>,
     /// 3D length along the points, metres (the arrival coordination uses it).
     pub length_m: f64,
-    /// SPEC 4 cost of the flown track.
+    /// docs/spec.md §4 cost of the flown track.
     pub cost: TrackCost,
-    /// SPEC 4 cost of the planner's grid track (the method's output before
+    /// docs/spec.md §4 cost of the planner's grid track (the method's output before
     /// smoothing), so quality against the grid optimum stays visible.
     pub grid_cost: TrackCost,
     /// 3D length of the planner's grid track, metres.
@@ -156,7 +156,7 @@ pub struct Track {
     pub threat_exposure_s: Vec<ThreatExposure>,
     /// What the UAV does at the target.
     pub end: super::mission::EndAction,
-    /// SPEC 6 report.
+    /// docs/spec.md §6 report.
     pub constraints: ConstraintReport,
     /// Best-so-far straight-track `J` per ABC iteration of the kept run (hybrid only).
     pub convergence: Vec<f64>,
@@ -166,7 +166,7 @@ pub struct Track {
     /// Grid nodes the searches expanded.
     pub expanded_nodes: usize,
     /// What the coarse-to-fine search did, when the hybrid planned coarse to fine
-    /// (README "Large terrains").
+    /// (docs/large-terrains.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coarse_to_fine: Option<crate::planning::model::report::CoarseToFine>,
     /// Wall-clock time per stage, milliseconds (only when asked for: it is the one

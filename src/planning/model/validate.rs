@@ -1,5 +1,5 @@
 //! Checks a mission before any planning: every problem names the JSON field and why.
-//! The ranges are those of [`super::bounds`] (README mission table, OpenAPI schema).
+//! The ranges are those of [`super::bounds`] (docs/model.md, the mission JSON, OpenAPI schema).
 
 use std::collections::HashSet;
 

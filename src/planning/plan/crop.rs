@@ -1,4 +1,4 @@
-//! Crop to the mission (issue 12; beyond the method, README "Large terrains"):
+//! Crop to the mission (beyond the method, docs/large-terrains.md):
 //! on a large terrain, plan on the window of it the mission can use.
 //!
 //! **Why the window loses nothing.** Every cost is at least its length term: a grid

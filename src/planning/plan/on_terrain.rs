@@ -5,7 +5,7 @@
 //! A point is refused when it lies outside the terrain, on a no-data cell, in a
 //! no-fly zone (its cell's centre, as the surface marks cells), or where even the
 //! lowest surface the planner could build is above `max_altitude_m`: the surface is
-//! never below the fused terrain plus the clearance (SPEC 3), so
+//! never below the fused terrain plus the clearance (docs/spec.md §3), so
 //! `fused + clearance > max_altitude_m` is impassable for sure. A point can still be
 //! impassable after smoothing and slope limiting have raised the surface; that is
 //! only known once the surface is built, and [`plan_mission`] reports it then.

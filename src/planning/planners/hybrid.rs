@@ -1,4 +1,4 @@
-//! The method: ABC places waypoints, A* on the full cost joins them (SPEC 5).
+//! The method: ABC places waypoints, A* on the full cost joins them (docs/spec.md §5).
 //!
 //! Waypoint encoding (Duan/Xu's ABC path planning frame): the start-target line is
 //! cut into `waypoints + 1` equal parts; waypoint `k` sits on the perpendicular

@@ -124,7 +124,7 @@ pub fn plan_uav(
     Ok(plan)
 }
 
-/// The method (SPEC 5): ABC waypoints, then A* legs on the full cost, into `plan`.
+/// The method (docs/spec.md §5): ABC waypoints, then A* legs on the full cost, into `plan`.
 #[allow(clippy::too_many_arguments)]
 fn hybrid(
     space: &PlanningSpace,

@@ -5,7 +5,7 @@ use crate::planning::search::astar::{astar_grid, lattice_distance};
 use crate::planning::space::PlanningSpace;
 
 /// A* with the full `J` per edge and `h = (1 - beta) * distance`: the exact grid
-/// optimum of `J` between two cells (SPEC 5, `optimal`).
+/// optimum of `J` between two cells (docs/spec.md §5, `optimal`).
 ///
 /// # Errors
 /// [`Canceled`].

@@ -11,7 +11,7 @@ use crate::terrain::grid::Grid;
 use crate::terrain::grid::window::{Window, cells_of};
 
 /// Fuses the mission's threat mountains into the terrain and builds the minimum
-/// threat surface, the threat field and the cost model (SPEC 2-4).
+/// threat surface, the threat field and the cost model (docs/spec.md §2-4).
 ///
 /// # Errors
 /// [`PlanError::Terrain`] (never for a checked grid).

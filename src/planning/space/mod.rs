@@ -1,7 +1,7 @@
 //! Floor 2: the cost world of one mission.
 //!
 //! The planning space of one mission: surface, threats, weights, and the cost
-//! model every planner and the final report share (SPEC 4).
+//! model every planner and the final report share (docs/spec.md §4).
 
 pub mod build;
 pub mod surface;
@@ -96,7 +96,7 @@ impl PlanningSpace {
         (1.0 - self.beta) * (fuel + height / 2.0) + self.beta * threat
     }
 
-    /// The parts of one straight segment's cost (SPEC 4).
+    /// The parts of one straight segment's cost (docs/spec.md §4).
     /// O(length / cell + threats).
     #[inline]
     pub fn segment(&self, a: Point2, b: Point2) -> SegmentCost {
@@ -116,7 +116,7 @@ impl PlanningSpace {
         (TrackCost { fuel, height, threat, total: self.combine(fuel, height, threat) }, blocked)
     }
 
-    /// The cost of a polyline (SPEC 4): the one function every planner's final
+    /// The cost of a polyline (docs/spec.md §4): the one function every planner's final
     /// track is measured with. Also returns the number of impassable samples.
     /// O(length / cell + points * threats).
     pub fn polyline_cost(&self, points: &[Point2]) -> (TrackCost, usize) {

@@ -1,4 +1,4 @@
-//! Threats, the fused terrain and the threat cost (SPEC 2).
+//! Threats, the fused terrain and the threat cost (docs/spec.md §2).
 
 use crate::planning::model::control::{CANCEL_POLL_SAMPLES, Canceled, RunControl};
 use crate::planning::model::mission::ThreatSpec;
@@ -44,7 +44,7 @@ fn placed_peaks(threats: &[Threat]) -> impl Iterator<Item = PlacedPeak> + '_ {
     threats.iter().filter_map(|t| t.peak.map(|p| (t.center, p)))
 }
 
-/// The DEM with the threat mountains fused in (SPEC 2), see [`peaks::fuse_peaks`].
+/// The DEM with the threat mountains fused in (docs/spec.md §2), see [`peaks::fuse_peaks`].
 ///
 /// # Errors
 /// Only if the DEM itself was invalid (never for a checked grid).
@@ -77,7 +77,7 @@ struct Term {
     weight: f64,
 }
 
-/// The point and segment threat cost of a set of threats (SPEC 2).
+/// The point and segment threat cost of a set of threats (docs/spec.md §2).
 ///
 /// `f(p) = sum over threats with d <= R of w (R / max(d, d_min))^4`, `d_min` one
 /// cell size (the smaller of `dx`, `dy`), so `f = w` at the range boundary.

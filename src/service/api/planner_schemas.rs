@@ -45,13 +45,13 @@ pub struct PlannerDoc {
     abc_limit: Option<u64>,
     /// Coarse-to-fine factor of `hybrid`, 1 to 32: 1 plans at full resolution (the
     /// method exactly); `k` plans on `k` x `k`-cell blocks first, then searches the
-    /// exact optimum at full resolution in a corridor around that track (README
-    /// "Large terrains"). Default: 1 on terrains up to 8 M cells, else the smallest
+    /// exact optimum at full resolution in a corridor around that track
+    /// (docs/large-terrains.md). Default: 1 on terrains up to 8 M cells, else the smallest
     /// `k` that brings the terrain to 2 M cells or fewer.
     #[schema(minimum = 1, maximum = 32)]
     coarsening: Option<u64>,
     /// Plan on the window of the terrain the mission can use, grown until it holds
-    /// every path cheaper than the tracks found (README "Large terrains"): `true`
+    /// every path cheaper than the tracks found (docs/large-terrains.md): `true`
     /// always, `false` never. Default: on terrains above 8 M cells. Never with
     /// `threat_weight` 1 for `optimal` and `hybrid` (length then bounds nothing).
     crop_to_mission: Option<bool>,

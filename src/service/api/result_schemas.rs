@@ -161,7 +161,7 @@ pub struct TrackDoc {
     timings_ms: BTreeMap<String, f64>,
 }
 
-/// How a `hybrid` track was planned coarse to fine (README "Large terrains").
+/// How a `hybrid` track was planned coarse to fine (docs/large-terrains.md).
 #[derive(ToSchema)]
 #[schema(as = CoarseToFine)]
 pub struct CoarseToFineDoc {

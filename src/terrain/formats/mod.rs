@@ -109,7 +109,7 @@ pub struct ReadLimits {
 }
 
 /// The default largest terrain, cells: 120 M, room for a 10 km square at 1 m (100 M
-/// cells) or a 10,080-cell square (README "Large terrains": planned in under 10 s
+/// cells) or a 10,080-cell square (docs/large-terrains.md: planned in under 10 s
 /// and 4 GiB on 2 cores).
 pub const DEFAULT_MAX_CELLS: u64 = 120_000_000;
 

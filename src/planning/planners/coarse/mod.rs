@@ -1,5 +1,5 @@
-//! Coarse to fine, the `hybrid` planner on large terrains (issue 12; beyond the
-//! method, README "Large terrains").
+//! Coarse to fine, the `hybrid` planner on large terrains (beyond the
+//! method, docs/large-terrains.md).
 //!
 //! 1. The surface is max-pooled over blocks of `k` x `k` cells ([`coarse_space`]):
 //!    a coarse cell is as high as the highest fine cell of its block and passable
@@ -21,13 +21,13 @@
 //! coarse track was already right: on the corner-to-corner mission of
 //! `benches/large_terrain.sh` at 100 M cells and `k` = 4, the last corridor is
 //! 2.4 M cells, where widening the whole corridor to the same margin gave 8.7 M,
-//! for the same cost within 0.001 % (README "Large terrains").
+//! for the same cost within 0.001 % (docs/large-terrains.md).
 //!
 //! The fine track is therefore the optimum over every grid path inside the last
 //! corridor, and no path it was kept from touches the corridor; it is not proven
 //! to be the global optimum (a better path may leave the corridor and come back
 //! far away). The gap against `optimal` is measured by `tests/coarse_to_fine.rs`
-//! on seeded random terrains and by `benches/large_terrain.sh` (README).
+//! on seeded random terrains and by `benches/large_terrain.sh` (docs/performance.md).
 
 use crate::planning::model::bounds::MAX_COARSENING as MAX_FACTOR;
 use crate::planning::model::control::{Canceled, RunControl};
@@ -45,7 +45,7 @@ pub const AUTO_MAX_CELLS: usize = 8_000_000;
 /// The most cells of a coarse grid when the mission leaves `planner.coarsening`
 /// unset: 2 M, a quarter of what is planned at full resolution. The method on
 /// the coarse grid only has to find the corridor; the exact search in it finds the
-/// track. On the 100 M-cell benchmark (README "Large terrains"), `k` = 8 took 2.8
+/// track. On the 100 M-cell benchmark (docs/large-terrains.md), `k` = 8 took 2.8
 /// to 3.6 s in the planners where `k` = 4 (at most 8 M coarse cells) took 5.5 to
 /// 6.8 s, for a track of the same cost; `k` = 12 and 16 were slower again, their
 /// corridors (whose margins are coarse cells) being wider.

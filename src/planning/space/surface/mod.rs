@@ -1,4 +1,4 @@
-//! The minimum threat surface (SPEC 3) and the 8-neighbour lattice planners search.
+//! The minimum threat surface (docs/spec.md §3) and the 8-neighbour lattice planners search.
 
 mod shaping;
 mod smoothing;
@@ -44,7 +44,7 @@ pub struct Surface {
 }
 
 impl Surface {
-    /// Builds the surface (SPEC 3): `S0 = max(smooth(z), z) + clearance`, then the
+    /// Builds the surface (docs/spec.md §3): `S0 = max(smooth(z), z) + clearance`, then the
     /// smallest `S >= S0` whose slope between any two 8-neighbours is at most
     /// `tan(max_climb)`, by forward/backward relaxation passes repeated until nothing
     /// changes (each pass O(cells); two or three passes on real terrain).

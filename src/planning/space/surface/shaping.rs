@@ -1,4 +1,4 @@
-//! The surface's shaping steps (SPEC 3): the base surface `S0` over the smoothed
+//! The surface's shaping steps (docs/spec.md §3): the base surface `S0` over the smoothed
 //! terrain, and the slope limit that raises it.
 
 use rayon::prelude::*;
@@ -8,7 +8,7 @@ use super::smoothing::smoothed_rows;
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::terrain::grid::Grid;
 
-/// `S0 = max(smooth(z), z) + clearance` at every cell, `-inf` under no-data (SPEC 3
+/// `S0 = max(smooth(z), z) + clearance` at every cell, `-inf` under no-data (docs/spec.md §3
 /// step 1; see [`smooth_terrain`](super::smooth_terrain) for the smoothing operator).
 ///
 /// Complexity: O(cells).

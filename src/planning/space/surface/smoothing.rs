@@ -1,4 +1,4 @@
-//! The smoothing operator of the base surface (SPEC 3 step 1): the box mean of the
+//! The smoothing operator of the base surface (docs/spec.md §3 step 1): the box mean of the
 //! heights, raised by the diagonal chord guards.
 
 use rayon::prelude::*;

@@ -43,7 +43,7 @@ const MIGRATIONS: &[&str] = &[
      ALTER TABLE terrains ADD COLUMN anchor_lat REAL;
      ALTER TABLE terrains ADD COLUMN anchor_lon REAL;
      ALTER TABLE terrains ADD COLUMN anchor_source TEXT;",
-    // 2: what the terrain's CRS says about heights, and its planning frame (issue 9)
+    // 2: what the terrain's CRS says about heights, and its planning frame
     "ALTER TABLE terrains ADD COLUMN vertical_crs TEXT;
      ALTER TABLE terrains ADD COLUMN height_unit TEXT;
      ALTER TABLE terrains ADD COLUMN planning_frame TEXT;",
