@@ -152,3 +152,11 @@ pub fn sse_events(text: &str) -> Vec<(String, Value)> {
         })
         .collect()
 }
+
+/// Asserts that `body` is the RFC 9457 problem of `status` with `code`.
+pub fn problem(body: &Value, status: u16, code: &str) {
+    assert_eq!(body["status"], status, "{body}");
+    assert_eq!(body["code"], code, "{body}");
+    assert!(body["type"].as_str().unwrap().ends_with(code), "{body}");
+    assert!(body["title"].is_string() && body["detail"].is_string(), "{body}");
+}

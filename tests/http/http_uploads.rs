@@ -1,7 +1,7 @@
 //! Hostile terrain uploads over HTTP: degenerate cell geometry, decompression
 //! bombs and the shared decode budget, and temporary files left by a crash.
 
-mod support;
+use crate::support;
 
 use std::time::Duration;
 

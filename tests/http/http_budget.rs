@@ -3,7 +3,7 @@
 //! coordination answer stays linear in the UAV count; a job failing inside its
 //! coordination names a field the client sent; an export ends at its deadline.
 
-mod support;
+use crate::support;
 
 use std::time::{Duration, Instant};
 

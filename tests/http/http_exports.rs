@@ -2,7 +2,7 @@
 //! missions and layers, and the errors when a job has no result, the terrain has no
 //! geodetic origin, or the UAV or layer does not exist.
 
-mod support;
+use crate::support;
 
 use reqwest::StatusCode;
 use serde_json::{Value, json};

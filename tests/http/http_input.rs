@@ -2,7 +2,7 @@
 //! path-safe and unique, and the JSON is read strictly (no trailing data, no arrays
 //! for objects). Each refusal names the field.
 
-mod support;
+use crate::support;
 
 use std::time::Duration;
 

@@ -2,7 +2,7 @@
 //! committed under tests/fixtures/fuzz/TARGET/, replayed through the target's
 //! code path: each must give a typed error or a valid result, never a panic.
 
-#[path = "support/coordination_invariants.rs"]
+#[path = "../support/coordination_invariants.rs"]
 mod coordination_invariants;
 
 use std::path::PathBuf;

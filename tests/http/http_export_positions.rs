@@ -4,7 +4,7 @@
 //! GeoJSON is RFC 7946 with ellipsoidal heights (AMSL + EGM96 N); `agl_m` is the
 //! height above the raw DEM.
 
-mod support;
+use crate::support;
 
 use reqwest::StatusCode;
 use serde_json::{Value, json};

@@ -1,7 +1,7 @@
 //! Mission points given as lat/lon, the request envelope around the core's mission,
 //! jobs stored before it, and the demo terrain's position (over HTTP and the CLI).
 
-mod support;
+use crate::support;
 
 use std::io::Write;
 use std::process::{Command, Stdio};

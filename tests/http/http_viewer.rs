@@ -1,7 +1,7 @@
 //! The viewer over HTTP: the page and its assets are served from the binary, the
 //! decimated heights fit the asked size, and a job shows the mission it ran.
 
-mod support;
+use crate::support;
 
 use reqwest::StatusCode;
 use support::{TestServer, quick_mission};

@@ -2,7 +2,7 @@
 //! are closed, stalled bodies get 408, slow uploads cannot starve the probes, the
 //! security headers, `/metrics` behind the key, and how 503s are logged.
 
-mod support;
+use crate::support;
 
 use std::time::Duration;
 

@@ -2,7 +2,7 @@
 //! `examples/ridge-3uav.json` mission planned on it, its layers (no-data kept) and
 //! its PNG map (text drawn with the embedded font).
 
-mod support;
+use crate::support;
 
 use reqwest::StatusCode;
 use resvg::tiny_skia::Pixmap;

@@ -340,7 +340,7 @@ fn the_surface_with_extra_zones_is_the_one_built_with_them() {
 }
 
 /// The cost of the ways to add the re-planning obstacles, on a 2,520 x 2,520-cell
-/// terrain: `cargo test --test fleet_separation obstacle_costs -- --ignored --nocapture`.
+/// terrain: `cargo test --test core obstacle_costs -- --ignored --nocapture`.
 #[test]
 #[ignore = "a measurement, run by hand"]
 fn obstacle_costs() {

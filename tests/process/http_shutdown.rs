@@ -3,7 +3,7 @@
 //! is 503, and an event stream on a job that goes back to the queue ends with a
 //! `status` `queued` event that says the job will resume.
 
-mod support;
+use crate::support;
 
 use std::time::Duration;
 

@@ -4,7 +4,7 @@
 //! (pyproj 3.8 / PROJ 9.8.1), and every export (GeoJSON, KML, QGC plan, WPL) puts
 //! those points where PROJ does, within 1 mm. No position is given at upload.
 
-mod support;
+use crate::support;
 
 use reqwest::StatusCode;
 use serde_json::{Value, json};

@@ -4,7 +4,7 @@
 //! fly the route. Everything is measured here from the points the result gives,
 //! independently of the server's own report.
 
-mod support;
+use crate::support;
 
 use reqwest::StatusCode;
 use serde_json::Value;

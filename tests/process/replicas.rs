@@ -9,9 +9,9 @@
 //! finish, and `outcome dropped` when it refused one ([`cluster::completions`]).
 //! Lease owners, attempts and claim times are read from the `jobs` table.
 
-#[path = "replicas/cluster.rs"]
+#[path = "../replicas/cluster.rs"]
 mod cluster;
-mod support;
+use crate::support;
 
 use std::collections::{HashMap, HashSet};
 use std::time::Duration;

@@ -2,7 +2,7 @@
 //! ASCII grid, shown by the terrain, and the 422s of a wrong, unknown or
 //! doubled position.
 
-mod support;
+use crate::support;
 
 use reqwest::StatusCode;
 use serde_json::Value;

@@ -1,0 +1,17 @@
+//! The planning core without the service: planners against oracles, properties of
+//! the surface, flyable tracks and the fleet, coordination, crop and coarse to
+//! fine, the layering of `src/`, and the fuzz targets' findings. One test binary
+//! (each file a module) so `cargo test` links the crate once for all of them.
+
+mod coarse_to_fine;
+mod constraint_oracle;
+mod coordination;
+mod core_purity;
+mod crop_to_mission;
+mod fleet_holding;
+mod fleet_separation;
+mod flyable_properties;
+mod fuzz_regressions;
+mod plan_behaviour;
+mod planner_oracles;
+mod surface_properties;

@@ -1,0 +1,26 @@
+//! The service over HTTP against the real server on a loopback port (support's
+//! `TestServer`), and the API's schemas. One test binary, each file a module.
+
+#[path = "../support/mod.rs"]
+mod support;
+
+mod coordination;
+mod errors;
+mod http_budget;
+mod http_crs;
+mod http_export_positions;
+mod http_exports;
+mod http_flyable_fleet;
+mod http_hostile;
+mod http_input;
+mod http_proj_exports;
+mod http_ridge;
+mod http_uploads;
+mod http_viewer;
+mod jobs;
+mod missions;
+mod openapi;
+mod positions;
+mod schema_ranges;
+mod server;
+mod terrains;

@@ -1,0 +1,11 @@
+//! The built binary and whole processes: the command line, the reproduction report,
+//! what clients see during a shutdown, and replicas on one PostgreSQL database.
+//! One test binary, each file a module.
+
+#[path = "../support/mod.rs"]
+mod support;
+
+mod cli;
+mod http_shutdown;
+mod replicas;
+mod reproduce;
