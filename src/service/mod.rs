@@ -134,52 +134,95 @@ fn open_blobs(cfg: &ServeArgs) -> Result<Arc<dyn BlobStore>> {
     })
 }
 
-/// Opens the store, recovers jobs, starts the workers and binds the listener.
+/// The service without a listener: the state every handler gets and the scheduler
+/// running its jobs. [`start`] serves [`Service::router`] on a socket; tests can
+/// also send it requests in process (`tower::ServiceExt::oneshot`, no socket).
+pub struct Service {
+    /// The shared state.
+    pub state: AppState,
+    scheduler: Option<Scheduler>,
+}
+
+impl Service {
+    /// Creates the data directory, opens the store, registers the demo terrain,
+    /// recovers jobs and starts the workers: everything [`start`] does but listen.
+    ///
+    /// `panic_on_seed` is a fault-injection point for tests (see [`JobsConfig`]).
+    ///
+    /// # Errors
+    /// When the data directory or the store cannot be set up.
+    pub async fn open(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Service> {
+        let cfg = Arc::new(cfg);
+        std::fs::create_dir_all(&cfg.data_dir).with_context(|| format!("data dir {}", cfg.data_dir.display()))?;
+        let (store, files, events) = {
+            let cfg = cfg.clone();
+            type Opened = (Arc<dyn Store>, Arc<TerrainFiles>, Arc<dyn JobEvents>);
+            tokio::task::spawn_blocking(move || -> Result<Opened> {
+                let store = open_store(&cfg)?;
+                let files = TerrainFiles::open(&cfg.data_dir, open_blobs(&cfg)?).context("terrain directory")?;
+                register_demo(&*store, &files, cfg.demo_position)?;
+                Ok((store, Arc::new(files), open_events(&cfg)?))
+            })
+            .await??
+        };
+        let metrics = Arc::new(Metrics::default());
+        let jobs_cfg = JobsConfig {
+            workers: cfg.worker_count(),
+            job_timeout: cfg.job_timeout(),
+            lease: cfg.lease(),
+            retention: cfg.retention(),
+            panic_on_seed,
+            poll: if cfg.database_url.is_some() { POLL_SHARED } else { POLL_LOCAL },
+        };
+        let jobs =
+            Arc::new(Jobs::new(store.clone(), files.clone(), metrics.clone(), events, cfg.replica_id(), jobs_cfg));
+        let scheduler = {
+            let jobs = jobs.clone();
+            tokio::task::spawn_blocking(move || Scheduler::start(jobs)).await??
+        };
+        let state = AppState {
+            inflight: Arc::new(Semaphore::new(cfg.max_inflight.max(1))),
+            uploads: Arc::new(Semaphore::new(cfg.max_concurrent_uploads.max(1))),
+            decode_budget: Arc::new(budget::DecodeBudget::new(cfg.limits.max_decode_bytes)),
+            cfg,
+            store,
+            files,
+            queue: JobQueue::new(jobs),
+            metrics,
+        };
+        Ok(Service { state, scheduler: Some(scheduler) })
+    }
+
+    /// The whole application over this state: every route and middleware ([`api::app`]).
+    pub fn router(&self) -> axum::Router {
+        api::app(self.state.clone())
+    }
+
+    /// Stops the scheduler as [`Running::shutdown`] does: no new jobs are taken,
+    /// running ones get the drain budget, then go back to queued.
+    pub async fn shutdown(mut self) {
+        stop_scheduler(self.scheduler.take(), self.state.cfg.drain_budget()).await;
+    }
+}
+
+/// Joins the scheduler after a graceful stop with `budget` for running jobs.
+async fn stop_scheduler(scheduler: Option<Scheduler>, budget: std::time::Duration) {
+    if let Some(s) = scheduler {
+        let _ = tokio::task::spawn_blocking(move || s.shutdown(budget)).await;
+    }
+}
+
+/// Opens the [`Service`] and binds the listener.
 ///
 /// `panic_on_seed` is a fault-injection point for tests (see [`JobsConfig`]).
 ///
 /// # Errors
 /// When the data directory, the store or the listener cannot be set up.
 pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running> {
-    let cfg = Arc::new(cfg);
     // Every connection is a file descriptor: let the process have all it may.
     let open_files = server::raise_open_file_limit();
-    std::fs::create_dir_all(&cfg.data_dir).with_context(|| format!("data dir {}", cfg.data_dir.display()))?;
-    let (store, files, events) = {
-        let cfg = cfg.clone();
-        type Opened = (Arc<dyn Store>, Arc<TerrainFiles>, Arc<dyn JobEvents>);
-        tokio::task::spawn_blocking(move || -> Result<Opened> {
-            let store = open_store(&cfg)?;
-            let files = TerrainFiles::open(&cfg.data_dir, open_blobs(&cfg)?).context("terrain directory")?;
-            register_demo(&*store, &files, cfg.demo_position)?;
-            Ok((store, Arc::new(files), open_events(&cfg)?))
-        })
-        .await??
-    };
-    let metrics = Arc::new(Metrics::default());
-    let jobs_cfg = JobsConfig {
-        workers: cfg.worker_count(),
-        job_timeout: cfg.job_timeout(),
-        lease: cfg.lease(),
-        retention: cfg.retention(),
-        panic_on_seed,
-        poll: if cfg.database_url.is_some() { POLL_SHARED } else { POLL_LOCAL },
-    };
-    let jobs = Arc::new(Jobs::new(store.clone(), files.clone(), metrics.clone(), events, cfg.replica_id(), jobs_cfg));
-    let scheduler = {
-        let jobs = jobs.clone();
-        tokio::task::spawn_blocking(move || Scheduler::start(jobs)).await??
-    };
-    let state = AppState {
-        inflight: Arc::new(Semaphore::new(cfg.max_inflight.max(1))),
-        uploads: Arc::new(Semaphore::new(cfg.max_concurrent_uploads.max(1))),
-        decode_budget: Arc::new(budget::DecodeBudget::new(cfg.limits.max_decode_bytes)),
-        cfg: cfg.clone(),
-        store,
-        files,
-        queue: JobQueue::new(jobs),
-        metrics,
-    };
+    let Service { state, scheduler } = Service::open(cfg, panic_on_seed).await?;
+    let cfg = state.cfg.clone();
     let listener =
         tokio::net::TcpListener::bind(cfg.listen).await.with_context(|| format!("binding {}", cfg.listen))?;
     let addr = listener.local_addr()?;
@@ -190,17 +233,14 @@ pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running
         let _ = stopped.await;
     }));
     tracing::info!(%addr, workers = state.queue.workers(), open_files, "listening");
-    Ok(Running { addr, state, stop: Some(stop), server, scheduler: Some(scheduler) })
+    Ok(Running { addr, state, stop: Some(stop), server, scheduler })
 }
 
 impl Running {
     /// Graceful stop: `/readyz` turns 503 and no new jobs are taken; running jobs
     /// get the drain budget, then go back to queued; then the listener closes.
     pub async fn shutdown(mut self) {
-        let budget = self.state.cfg.drain_budget();
-        if let Some(s) = self.scheduler.take() {
-            let _ = tokio::task::spawn_blocking(move || s.shutdown(budget)).await;
-        }
+        stop_scheduler(self.scheduler.take(), self.state.cfg.drain_budget()).await;
         if let Some(stop) = self.stop.take() {
             let _ = stop.send(());
         }

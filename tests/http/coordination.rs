@@ -1,14 +1,15 @@
-//! `POST /v1/coordination`: the arrival states, and a bad request naming the field.
+//! `POST /v1/coordination`: the arrival states, and a bad request naming the field
+//! (on the router without a socket: `TestApp`, `oneshot`).
 
 use crate::support;
 
-use reqwest::StatusCode;
+use axum::http::StatusCode;
 use serde_json::json;
-use support::{TestServer, problem};
+use support::{TestApp, problem};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn coordination_endpoint() {
-    let s = TestServer::start(|_| {}).await;
+    let s = TestApp::start(|_| {}).await;
     let req = json!({"uavs": [{"id": "a", "track_length_m": 1000}, {"id": "b", "track_length_m": 1200}]});
     let (code, body) = s.post_json("/v1/coordination", &req).await;
     assert_eq!(code, StatusCode::OK, "{body}");

@@ -1,28 +1,27 @@
 //! Refused requests name what is wrong: malformed JSON, the wrong media type, each
-//! invalid mission field, limits, unknown jobs and methods.
+//! invalid mission field, limits, unknown jobs and methods. On the router without a
+//! socket (`TestApp`, `oneshot`): these are the handlers' and extractors' answers.
 
 use crate::support;
 
-use reqwest::StatusCode;
+use axum::body::Body;
+use axum::http::{Request, StatusCode};
 use serde_json::{Value, json};
-use support::{TestServer, problem, quick_mission};
+use support::{TestApp, problem, quick_mission};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn mission_errors_name_the_field() {
-    let s = TestServer::start(|a| a.limits.max_json_bytes = 4096).await;
+    let s = TestApp::start(|a| a.limits.max_json_bytes = 4096).await;
     let t = s.small_terrain().await;
-    let post_raw = |body: &'static str, ct: &'static str| {
-        s.client.post(s.url("/v1/missions")).header("content-type", ct).body(body).send()
-    };
-    let r = post_raw("{\"target\": ", "application/json").await.unwrap();
-    assert_eq!(r.status(), StatusCode::BAD_REQUEST);
-    problem(&r.json().await.unwrap(), 400, "malformed_json");
-    let r = post_raw("{}", "text/plain").await.unwrap();
-    assert_eq!(r.status(), StatusCode::UNSUPPORTED_MEDIA_TYPE);
-    problem(&r.json().await.unwrap(), 415, "unsupported_media_type");
-    let r = post_raw(r#"{"target": {"x": 1, "y": NaN}, "uavs": []}"#, "application/json").await.unwrap();
-    assert_eq!(r.status(), StatusCode::UNPROCESSABLE_ENTITY);
-    let body: Value = r.json().await.unwrap();
+    let post_raw = |body: &'static str, ct: &'static str| s.post_raw("/v1/missions", ct, body);
+    let (status, body) = post_raw("{\"target\": ", "application/json").await;
+    assert_eq!(status, StatusCode::BAD_REQUEST);
+    problem(&body, 400, "malformed_json");
+    let (status, body) = post_raw("{}", "text/plain").await;
+    assert_eq!(status, StatusCode::UNSUPPORTED_MEDIA_TYPE);
+    problem(&body, 415, "unsupported_media_type");
+    let (status, body) = post_raw(r#"{"target": {"x": 1, "y": NaN}, "uavs": []}"#, "application/json").await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
     problem(&body, 422, "invalid_field");
     assert_eq!(body["field"], "target.y");
 
@@ -139,7 +138,7 @@ async fn mission_errors_name_the_field() {
     assert_eq!(body["field"], "limit");
     let (code, _) = s.get("/v1/jobs?status=exploded").await;
     assert_eq!(code, StatusCode::BAD_REQUEST);
-    let r = s.client.put(s.url("/v1/missions")).send().await.unwrap();
+    let r = s.send(Request::put("/v1/missions").body(Body::empty()).unwrap()).await;
     assert_eq!(r.status(), StatusCode::METHOD_NOT_ALLOWED);
     s.stop().await;
 }

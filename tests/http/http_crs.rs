@@ -1,22 +1,22 @@
 //! Terrain CRSs over HTTP: read from a GeoTIFF, given as `?crs=` for an ESRI
 //! ASCII grid, shown by the terrain, and the 422s of a wrong, unknown or
-//! doubled position.
+//! doubled position. On the router without a socket (`TestApp`, `oneshot`).
 
 use crate::support;
 
-use reqwest::StatusCode;
+use axum::body::Body;
+use axum::http::{Request, StatusCode};
 use serde_json::Value;
-use support::{TestServer, root};
+use support::{TestApp, root};
 
-async fn upload(s: &TestServer, dem: &str, query: &str) -> (StatusCode, Value) {
+async fn upload(s: &TestApp, dem: &str, query: &str) -> (StatusCode, Value) {
     let bytes = std::fs::read(root().join("tests/fixtures/dem").join(dem)).unwrap();
-    let r = s.client.post(s.url(&format!("/v1/terrains{query}"))).body(bytes).send().await.unwrap();
-    (r.status(), r.json().await.unwrap())
+    s.call(Request::post(format!("/v1/terrains{query}")).body(Body::from(bytes)).unwrap()).await
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn uploads_show_their_crs_and_exact_position() {
-    let s = TestServer::start(|_| {}).await;
+    let s = TestApp::start(|_| {}).await;
     let (st, tif) = upload(&s, "ridge-utm.tif", "").await;
     assert_eq!(st, StatusCode::CREATED, "{tif}");
     let (st, asc) = upload(&s, "ridge-utm.asc", "?crs=EPSG:32616").await;
@@ -57,7 +57,7 @@ async fn uploads_show_their_crs_and_exact_position() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_wrong_unknown_or_doubled_crs_is_422() {
-    let s = TestServer::start(|_| {}).await;
+    let s = TestApp::start(|_| {}).await;
     let (st, body) = upload(&s, "ridge-utm.tif", "?crs=EPSG:32617").await;
     assert_eq!((st, body["code"].as_str()), (StatusCode::UNPROCESSABLE_ENTITY, Some("invalid_terrain")), "{body}");
     let detail = body["detail"].as_str().unwrap();

@@ -1,14 +1,15 @@
 //! Hostile and lenient input over HTTP: every numeric field has a range, ids are
 //! path-safe and unique, and the JSON is read strictly (no trailing data, no arrays
-//! for objects). Each refusal names the field.
+//! for objects). Each refusal names the field. On the router without a socket
+//! (`TestApp`, `oneshot`): these are the handlers' and extractors' answers.
 
 use crate::support;
 
 use std::time::Duration;
 
-use reqwest::StatusCode;
+use axum::http::StatusCode;
 use serde_json::{Value, json};
-use support::{TestServer, quick_mission};
+use support::{TestApp, quick_mission};
 
 fn assert_invalid(status: StatusCode, body: &Value, field: &str) {
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
@@ -16,11 +17,8 @@ fn assert_invalid(status: StatusCode, body: &Value, field: &str) {
     assert_eq!(body["field"], field, "{body}");
 }
 
-async fn post_raw(s: &TestServer, path: &str, body: &str) -> (StatusCode, Value) {
-    let r = s.client.post(s.url(path)).header("content-type", "application/json").body(body.to_string());
-    let r = r.send().await.unwrap();
-    let status = r.status();
-    (status, r.json().await.unwrap_or(Value::Null))
+async fn post_raw(s: &TestApp, path: &str, body: &str) -> (StatusCode, Value) {
+    s.post_raw(path, "application/json", body.to_string()).await
 }
 
 /// Sets the value at a JSON pointer whose parent exists (`planner` is added when missing).
@@ -48,7 +46,7 @@ fn fractal(octaves: u64) -> Value {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn synthetic_parameters_are_bounded() {
-    let s = TestServer::start(|_| {}).await;
+    let s = TestApp::start(|_| {}).await;
     // 4e9 octaves pinned a CPU for good; now a quick 422 naming the field.
     let hostile = synthetic(fractal(4_000_000_000));
     let answer = tokio::time::timeout(Duration::from_secs(30), s.post_json("/v1/terrains", &hostile));
@@ -79,7 +77,7 @@ async fn synthetic_parameters_are_bounded() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn mission_numbers_outside_their_range_are_named() {
-    let s = TestServer::start(|_| {}).await;
+    let s = TestApp::start(|_| {}).await;
     let t = s.small_terrain().await;
     for (path, value, field) in [
         ("/time_budget_s", json!(0), "time_budget_s"),
@@ -105,7 +103,7 @@ async fn mission_numbers_outside_their_range_are_named() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn ids_are_path_safe_and_unique() {
-    let s = TestServer::start(|_| {}).await;
+    let s = TestApp::start(|_| {}).await;
     let t = s.small_terrain().await;
     let zone = |id: &str| json!({"id": id, "center": {"x": 600, "y": 900}, "radius_m": 50});
     let threat = |id: Option<&str>| json!({"id": id, "center": {"x": 600, "y": 600}, "radius_m": 50});
@@ -134,7 +132,7 @@ async fn ids_are_path_safe_and_unique() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn json_is_read_strictly() {
-    let s = TestServer::start(|_| {}).await;
+    let s = TestApp::start(|_| {}).await;
     let t = s.small_terrain().await;
     let m = quick_mission(&t, 1).to_string();
     let (status, body) = post_raw(&s, "/v1/missions", &format!("{m}}}}} garbage")).await;
@@ -171,7 +169,7 @@ async fn json_is_read_strictly() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_served_schema_gives_this_servers_limits() {
-    let s = TestServer::start(|a| {
+    let s = TestApp::start(|a| {
         a.limits.max_population = 100;
         a.limits.max_uavs = 3;
     })

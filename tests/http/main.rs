@@ -1,5 +1,8 @@
-//! The service over HTTP against the real server on a loopback port (support's
-//! `TestServer`), and the API's schemas. One test binary, each file a module.
+//! The service over HTTP: against the real server on a loopback port (support's
+//! `TestServer`) where the server itself is under test (streams, connections,
+//! limits, restarts, shutdown), and on the router without a socket (`TestApp`,
+//! `tower::ServiceExt::oneshot`) where only the handlers are (validation, refusals,
+//! keys); and the API's schemas. One test binary, each file a module.
 
 #[path = "../support/mod.rs"]
 mod support;

@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use reqwest::StatusCode;
 use serde_json::{Value, json};
-use support::{TestServer, example, long_mission, root};
+use support::{TestApp, TestServer, example, long_mission, root};
 use uav_planner::planning::{Georef, Point2};
 
 /// The demo terrain's georeference at the default `--demo-position` (its centre is
@@ -75,7 +75,8 @@ async fn a_mission_in_lat_lon_plans_the_tracks_of_the_same_mission_in_metres() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn lat_lon_points_are_refused_naming_the_field() {
-    let s = TestServer::start(|_| {}).await;
+    // Refusals at submit: on the router without a socket.
+    let s = TestApp::start(|_| {}).await;
     let (geodetic, _) = as_lat_lon(&flagship(), &demo_georef());
     let refused = |field: &str, value: Value| {
         let mut m = geodetic.clone();

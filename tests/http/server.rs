@@ -1,25 +1,30 @@
-//! The server itself: API keys, probes, metrics and docs, restarts and draining, a
-//! `kill -9` of the built binary, and load shedding.
+//! The server itself: API keys (on the router, `TestApp`), probes, metrics and docs,
+//! restarts and draining, a `kill -9` of the built binary, and load shedding.
 
 use crate::support;
 
 use std::time::Duration;
 
+use axum::body::Body;
+use axum::http::{Request, header};
 use reqwest::StatusCode;
 use serde_json::Value;
-use support::{TestServer, long_mission, problem, quick_mission};
+use support::{TestApp, TestServer, json_of, long_mission, problem, quick_mission};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn api_keys() {
-    let s = TestServer::start(|a| a.api_keys = vec!["s3cret".into(), "other".into()]).await;
-    let r = s.client.get(s.url("/v1/jobs")).send().await.unwrap();
+    let s = TestApp::start(|a| a.api_keys = vec!["s3cret".into(), "other".into()]).await;
+    let jobs = |key: &str| {
+        let req = Request::get("/v1/jobs");
+        let req = if key.is_empty() { req } else { req.header(header::AUTHORIZATION, format!("Bearer {key}")) };
+        req.body(Body::empty()).unwrap()
+    };
+    let r = s.send(jobs("")).await;
     assert_eq!(r.status(), StatusCode::UNAUTHORIZED);
     assert!(r.headers()["www-authenticate"].to_str().unwrap().starts_with("Bearer"));
-    problem(&r.json().await.unwrap(), 401, "unauthorized");
-    let r = s.client.get(s.url("/v1/jobs")).bearer_auth("wrong").send().await.unwrap();
-    assert_eq!(r.status(), StatusCode::UNAUTHORIZED);
-    let r = s.client.get(s.url("/v1/jobs")).bearer_auth("other").send().await.unwrap();
-    assert_eq!(r.status(), StatusCode::OK);
+    problem(&json_of(r).await.1, 401, "unauthorized");
+    assert_eq!(s.send(jobs("wrong")).await.status(), StatusCode::UNAUTHORIZED);
+    assert_eq!(s.send(jobs("other")).await.status(), StatusCode::OK);
     let (code, _) = s.get("/livez").await;
     assert_eq!(code, StatusCode::OK, "probes stay open");
     s.stop().await;

@@ -1,11 +1,14 @@
 //! Terrains over HTTP: every fixture format uploaded, listed, fetched and deleted, and
-//! the client errors of bad uploads (which leave no file behind).
+//! the client errors of bad uploads, which leave no file behind (on the router
+//! without a socket: `TestApp`, `oneshot`).
 
 use crate::support;
 
+use axum::body::Body;
+use axum::http::{Request, header};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
-use support::{TestServer, problem, root};
+use support::{TestApp, TestServer, problem, root};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn uploads_every_fixture_format_and_deletes() {
@@ -70,23 +73,26 @@ fn hex_sha256(bytes: &[u8]) -> String {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_uploads_are_client_errors_and_leave_nothing() {
-    let s = TestServer::start(|a| {
+    let s = TestApp::start(|a| {
         a.limits.max_upload_bytes = 10_000;
         a.limits.max_terrain_cells = 1000;
     })
     .await;
-    let post = |body: Vec<u8>| s.client.post(s.url("/v1/terrains")).body(body).send();
-    let r = post(b"hello world".to_vec()).await.unwrap();
-    assert_eq!(r.status(), StatusCode::UNSUPPORTED_MEDIA_TYPE);
-    problem(&r.json().await.unwrap(), 415, "unsupported_terrain_format");
-    let r = post(vec![b' '; 20_000]).await.unwrap();
-    assert_eq!(r.status(), StatusCode::PAYLOAD_TOO_LARGE);
-    let body: Value = r.json().await.unwrap();
+    // Bytes without a content type, with their length, as a client sends a file.
+    let post = |body: Vec<u8>| {
+        let req = Request::post("/v1/terrains").header(header::CONTENT_LENGTH, body.len());
+        s.call(req.body(Body::from(body)).unwrap())
+    };
+    let (status, body) = post(b"hello world".to_vec()).await;
+    assert_eq!(status, StatusCode::UNSUPPORTED_MEDIA_TYPE);
+    problem(&body, 415, "unsupported_terrain_format");
+    let (status, body) = post(vec![b' '; 20_000]).await;
+    assert_eq!(status, StatusCode::PAYLOAD_TOO_LARGE);
     problem(&body, 413, "payload_too_large");
     assert_eq!(body["limit"], "max_upload_bytes");
-    let r = post(b"ncols 10\nnrows 10\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n".to_vec()).await.unwrap();
-    assert_eq!(r.status(), StatusCode::UNPROCESSABLE_ENTITY);
-    problem(&r.json().await.unwrap(), 422, "invalid_terrain");
+    let (status, body) = post(b"ncols 10\nnrows 10\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n".to_vec()).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    problem(&body, 422, "invalid_terrain");
     let big = json!({"synthetic": {"cols": 100, "rows": 100, "cell_m": 1.0, "base": {"kind": "flat", "height_m": 0}}});
     let (code, body) = s.post_json("/v1/terrains", &big).await;
     assert_eq!(code, StatusCode::UNPROCESSABLE_ENTITY);
@@ -97,15 +103,8 @@ async fn bad_uploads_are_client_errors_and_leave_nothing() {
     let (code, body) = s.post_json("/v1/terrains", &unknown).await;
     assert_eq!(code, StatusCode::UNPROCESSABLE_ENTITY);
     assert_eq!(body["field"], "colour", "{body}");
-    let r = s
-        .client
-        .post(s.url("/v1/terrains"))
-        .header("content-type", "multipart/form-data; boundary=x")
-        .body("--x--")
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), StatusCode::UNSUPPORTED_MEDIA_TYPE);
+    let (status, _) = s.post_raw("/v1/terrains", "multipart/form-data; boundary=x", "--x--").await;
+    assert_eq!(status, StatusCode::UNSUPPORTED_MEDIA_TYPE);
     let left = std::fs::read_dir(s.dir.join("terrains")).unwrap().count();
     assert_eq!(left, 1, "only the demo terrain, no temporary files");
     s.stop().await;

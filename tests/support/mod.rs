@@ -1,5 +1,6 @@
 //! `TestServer`: the real service on a loopback port with a temp data dir, and
-//! helpers that submit missions and wait for jobs.
+//! helpers that submit missions and wait for jobs; `TestApp` ([`app`]): the same
+//! router without a socket, for `tower::ServiceExt::oneshot`.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -9,6 +10,10 @@ use reqwest::StatusCode;
 use serde_json::{Value, json};
 use uav_planner::service::config::ServeArgs;
 use uav_planner::service::{Running, start};
+
+mod app;
+#[allow(unused_imports)] // not every test binary sends requests in process
+pub use app::{TestApp, json_of};
 
 /// A running in-process server.
 pub struct TestServer {
