@@ -1,6 +1,7 @@
 //! The built binary and whole processes: the command line, the reproduction report,
-//! what clients see during a shutdown, and replicas on one PostgreSQL database.
-//! One test binary, each file a module.
+//! what clients see during a shutdown, and replicas on one PostgreSQL database
+//! (`#[ignore]`d without `UAV_TEST_DATABASE_URL`: `cargo test --test process --
+//! --ignored` runs them, `.ci/run` does). One test binary, each file a module.
 
 #[path = "../support/mod.rs"]
 mod support;

@@ -1,8 +1,8 @@
 //! Several replicas (`uav-planner serve` processes) on one PostgreSQL database:
 //! a replica killed with SIGKILL while it runs jobs, a stalled holder fenced off,
 //! events and terrains across replicas. Each test creates and drops its own
-//! database on the server of `UAV_TEST_DATABASE_URL`; without it they pass after
-//! printing `skipped: replicas (set UAV_TEST_DATABASE_URL)`.
+//! database on the server of `UAV_TEST_DATABASE_URL`. They are `#[ignore]`d:
+//! `cargo test --test process -- --ignored` runs them (and fails them without the URL).
 //!
 //! Completions are read from the replicas' JSON logs (they survive a SIGKILL): the
 //! worker logs `job ended` with `status` `succeeded` once the store accepted the
@@ -17,7 +17,7 @@ use std::collections::{HashMap, HashSet};
 use std::time::Duration;
 
 use cluster::{
-    JobRow, LEASE_S, Replica, ScratchDb, completions, database_url, eventually, get, refused_finishes, submit,
+    JobRow, LEASE_S, Replica, ScratchDb, completions, eventually, get, refused_finishes, required_database_url, submit,
 };
 use futures_util::StreamExt;
 use reqwest::StatusCode;
@@ -88,8 +88,9 @@ async fn single_node_results(missions: &[Value]) -> Vec<String> {
 }
 
 #[test]
+#[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
 fn two_replicas_one_killed_every_job_succeeds_once_as_on_a_single_node() {
-    let Some(admin) = database_url(SUITE) else { return };
+    let admin = required_database_url(SUITE);
     let _one = cluster::one_cluster_at_a_time();
     let db = ScratchDb::create(&admin);
     runtime().block_on(async {
@@ -159,8 +160,9 @@ fn two_replicas_one_killed_every_job_succeeds_once_as_on_a_single_node() {
 }
 
 #[test]
+#[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
 fn a_stalled_holder_is_fenced_and_the_stored_result_is_the_new_holders() {
-    let Some(admin) = database_url(SUITE) else { return };
+    let admin = required_database_url(SUITE);
     let _one = cluster::one_cluster_at_a_time();
     let db = ScratchDb::create(&admin);
     runtime().block_on(async {
@@ -219,8 +221,9 @@ async fn job_running_on_a(db: &ScratchDb, make: &impl Fn(&str) -> Value) -> (Rep
 }
 
 #[test]
+#[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
 fn events_on_b_follow_a_job_running_on_a() {
-    let Some(admin) = database_url(SUITE) else { return };
+    let admin = required_database_url(SUITE);
     let _one = cluster::one_cluster_at_a_time();
     let db = ScratchDb::create(&admin);
     runtime().block_on(async {
@@ -264,8 +267,9 @@ fn ascii_grid() -> Vec<u8> {
 }
 
 #[test]
+#[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
 fn a_terrain_uploaded_to_a_is_planned_over_and_exported_by_b() {
-    let Some(admin) = database_url(SUITE) else { return };
+    let admin = required_database_url(SUITE);
     let _one = cluster::one_cluster_at_a_time();
     let db = ScratchDb::create(&admin);
     runtime().block_on(async {

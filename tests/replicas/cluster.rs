@@ -26,6 +26,15 @@ pub fn database_url(suite: &str) -> Option<String> {
     }
 }
 
+/// `UAV_TEST_DATABASE_URL` for the tests of `suite`, which are `#[ignore]`d without
+/// it; panics when it is not set (they were asked for with `--ignored`).
+pub fn required_database_url(suite: &str) -> String {
+    match std::env::var("UAV_TEST_DATABASE_URL") {
+        Ok(url) if !url.trim().is_empty() => url,
+        _ => panic!("{suite} needs a PostgreSQL server: set UAV_TEST_DATABASE_URL"),
+    }
+}
+
 /// Runs `f` on a plain thread: the synchronous `postgres` client must not run on
 /// a tokio runtime thread.
 pub fn off_runtime<T: Send>(f: impl FnOnce() -> T + Send) -> T {

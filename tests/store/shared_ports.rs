@@ -1,7 +1,8 @@
 //! The ports replicas share: job signals over PostgreSQL `LISTEN/NOTIFY`, and
 //! terrain bytes in PostgreSQL chunks or the terrain directory, under the
-//! terrain catalogue. The PostgreSQL tests need `UAV_TEST_DATABASE_URL`; without
-//! it they say so and pass. Each uses its own channel or schema.
+//! terrain catalogue. The PostgreSQL tests need `UAV_TEST_DATABASE_URL` and are
+//! `#[ignore]`d: `cargo test --test store -- --ignored` runs them (and fails them
+//! without the URL). Each uses its own channel or schema.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -20,12 +21,10 @@ use uav_planner::service::store::sqlite::SqliteStore;
 use uav_planner::service::store::{JobStatus, StoreError, TerrainStore};
 use uav_planner::terrain::synthetic::SyntheticSpec;
 
-fn database_url(suite: &str) -> Option<String> {
-    let url = std::env::var("UAV_TEST_DATABASE_URL").ok().filter(|u| !u.is_empty());
-    if url.is_none() {
-        eprintln!("skipped: {suite} (set UAV_TEST_DATABASE_URL)");
-    }
-    url
+/// `UAV_TEST_DATABASE_URL`; panics without it, naming `suite`.
+fn database_url(suite: &str) -> String {
+    let url = std::env::var("UAV_TEST_DATABASE_URL").ok().filter(|u| !u.trim().is_empty());
+    url.unwrap_or_else(|| panic!("{suite} needs a PostgreSQL server: set UAV_TEST_DATABASE_URL"))
 }
 
 fn unique(prefix: &str) -> String {
@@ -50,8 +49,9 @@ fn next(rx: &mut broadcast::Receiver<Signal>, wait: Duration) -> Option<Signal> 
 const WAIT: Duration = Duration::from_secs(10);
 
 #[test]
+#[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
 fn two_buses_on_one_database_hear_each_others_signals_once() {
-    let Some(url) = database_url("pg events") else { return };
+    let url = database_url("pg events");
     let channel = unique("t");
     let a = PgEvents::open_on(&url, &channel).expect("bus a");
     let b = PgEvents::open_on(&url, &channel).expect("bus b");
@@ -73,8 +73,9 @@ fn two_buses_on_one_database_hear_each_others_signals_once() {
 }
 
 #[test]
+#[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
 fn a_signal_over_the_payload_limit_is_dropped_and_the_bus_goes_on() {
-    let Some(url) = database_url("pg events") else { return };
+    let url = database_url("pg events");
     let bus = PgEvents::open_on(&url, &unique("t")).expect("bus");
     let mut rx = bus.subscribe();
     bus.publish(Signal::Cancel { job_id: "x".repeat(9000) });
@@ -83,8 +84,9 @@ fn a_signal_over_the_payload_limit_is_dropped_and_the_bus_goes_on() {
 }
 
 #[test]
+#[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
 fn a_dropped_listener_connection_reconnects_and_resyncs() {
-    let Some(url) = database_url("pg events") else { return };
+    let url = database_url("pg events");
     let channel = unique("t");
     let a = PgEvents::open_on(&url, &channel).expect("bus a");
     let b = PgEvents::open_on(&url, &channel).expect("bus b");
@@ -144,8 +146,9 @@ fn patterned_file(path: &Path, len: usize) -> Vec<u8> {
 }
 
 #[test]
+#[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
 fn pg_blobs_round_trip_a_file_larger_than_a_chunk_byte_for_byte() {
-    let Some(url) = database_url("pg blobs") else { return };
+    let url = database_url("pg blobs");
     let schema = Schema::create(&url);
     let blobs = PgBlobs::new(schema.pool.clone());
     let dir = tempfile::tempdir().expect("dir");
@@ -167,8 +170,9 @@ fn pg_blobs_round_trip_a_file_larger_than_a_chunk_byte_for_byte() {
 }
 
 #[test]
+#[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
 fn pg_blobs_refuse_bytes_that_do_not_match_their_digest() {
-    let Some(url) = database_url("pg blobs") else { return };
+    let url = database_url("pg blobs");
     let schema = Schema::create(&url);
     let blobs = PgBlobs::with_chunk_bytes(schema.pool.clone(), 1000);
     let dir = tempfile::tempdir().expect("dir");
@@ -218,8 +222,9 @@ fn terrain_bytes_in_the_terrain_directory_are_shared_and_released() {
 }
 
 #[test]
+#[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
 fn terrain_bytes_in_postgres_are_shared_and_released() {
-    let Some(url) = database_url("pg blobs") else { return };
+    let url = database_url("pg blobs");
     let schema = Schema::create(&url);
     terrain_bytes_are_shared_and_released_with_the_last_row(Arc::new(PgBlobs::new(schema.pool.clone())));
 }

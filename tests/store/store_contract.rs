@@ -1,7 +1,9 @@
 //! The store contract (`uav_planner::service::store::contract`) against every
-//! backend: SQLite on a temporary directory always; PostgreSQL when
-//! `UAV_TEST_DATABASE_URL` is set (each test in a fresh schema it drops), else the
-//! PostgreSQL tests print `skipped: ...` and pass. Also the PostgreSQL migrations.
+//! backend: SQLite on a temporary directory always; PostgreSQL on the server of
+//! `UAV_TEST_DATABASE_URL`, each test in a fresh schema it drops. Also the
+//! PostgreSQL migrations. The PostgreSQL tests are `#[ignore]`d (`cargo test` lists
+//! them as ignored); `cargo test --test store -- --ignored` runs them, and fails
+//! them without the URL.
 
 use std::path::Path;
 
@@ -25,18 +27,18 @@ struct PgSchema {
 }
 
 impl PgSchema {
-    /// A fresh schema, or `None` (and a `skipped:` line) without a database URL.
-    fn create(test: &str) -> Option<PgSchema> {
-        let Ok(admin_url) = std::env::var("UAV_TEST_DATABASE_URL") else {
-            eprintln!("skipped: store_contract::{test} on PostgreSQL (set UAV_TEST_DATABASE_URL)");
-            return None;
-        };
+    /// A fresh schema for `test`; panics without a database URL.
+    fn create(test: &str) -> PgSchema {
+        let admin_url = std::env::var("UAV_TEST_DATABASE_URL")
+            .ok()
+            .filter(|u| !u.trim().is_empty())
+            .unwrap_or_else(|| panic!("{test} needs a PostgreSQL server: set UAV_TEST_DATABASE_URL"));
         let name = format!("contract_{}", uuid::Uuid::new_v4().simple());
         let mut admin = postgres::Client::connect(&admin_url, postgres::NoTls).expect("UAV_TEST_DATABASE_URL answers");
         admin.batch_execute(&format!("CREATE SCHEMA {name}")).unwrap();
         let sep = if admin_url.contains('?') { '&' } else { '?' };
         let url = format!("{admin_url}{sep}options=-csearch_path%3D{name}");
-        Some(PgSchema { admin_url, name, url })
+        PgSchema { admin_url, name, url }
     }
 
     fn client(&self) -> postgres::Client {
@@ -53,7 +55,7 @@ impl Drop for PgSchema {
 }
 
 fn on_postgres(test: &str, check: impl FnOnce(&dyn Store, &PgSchema)) {
-    let Some(schema) = PgSchema::create(test) else { return };
+    let schema = PgSchema::create(test);
     let store = PgStore::open(&schema.url, 8).expect("PgStore::open");
     check(&store, &schema);
 }
@@ -68,6 +70,7 @@ macro_rules! contract_tests {
         }
         mod postgres_backend {
             $(#[test]
+            #[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
             fn $check() {
                 super::on_postgres(stringify!($check), |store, _| uav_planner::service::store::contract::$check(store));
             })*
@@ -108,6 +111,7 @@ fn sqlite_unknown_stored_values_are_errors() {
 }
 
 #[test]
+#[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
 fn postgres_unknown_stored_values_are_errors() {
     on_postgres("postgres_unknown_stored_values_are_errors", |store, schema| {
         let raw = std::sync::Mutex::new(schema.client());
@@ -125,8 +129,9 @@ fn applied_versions(client: &mut postgres::Client) -> Vec<i32> {
 /// Two replicas starting at once on a fresh schema: both open, the schema is
 /// migrated once (without the advisory lock the second's `CREATE TABLE` fails).
 #[test]
+#[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
 fn postgres_two_stores_opening_at_once_migrate_once() {
-    let Some(schema) = PgSchema::create("postgres_two_stores_opening_at_once_migrate_once") else { return };
+    let schema = PgSchema::create("postgres_two_stores_opening_at_once_migrate_once");
     let barrier = std::sync::Barrier::new(2);
     let opened: Vec<_> = std::thread::scope(|s| {
         let openers: Vec<_> = (0..2)
@@ -151,10 +156,9 @@ fn postgres_two_stores_opening_at_once_migrate_once() {
 
 /// A database at version N gets the migrations after N, once, and keeps its rows.
 #[test]
+#[ignore = "needs UAV_TEST_DATABASE_URL (a PostgreSQL server; .ci/run sets it)"]
 fn postgres_a_database_at_an_older_version_is_brought_to_the_latest() {
-    let Some(schema) = PgSchema::create("postgres_a_database_at_an_older_version_is_brought_to_the_latest") else {
-        return;
-    };
+    let schema = PgSchema::create("postgres_a_database_at_an_older_version_is_brought_to_the_latest");
     let mut client = schema.client();
     assert_eq!(migrate::schema_version(&mut client).unwrap(), 0, "a fresh schema");
     assert_eq!(migrate::migrate(&mut client, MIGRATIONS).unwrap(), MIGRATIONS.len());
