@@ -110,6 +110,8 @@ async fn slow_uploads_filling_the_inflight_limit_leave_the_probes_answering() {
     })
     .await;
     let _slow = [stalled_upload(&s).await, stalled_upload(&s).await];
+    // Before any poll: a poll served first would leave a stalled upload no place.
+    support::until_all_taken(&s.state().inflight).await;
     let (code, body) = until_status(&s, "/v1/terrains", StatusCode::TOO_MANY_REQUESTS).await;
     assert_eq!(code, StatusCode::TOO_MANY_REQUESTS, "the uploads never filled the limit: {body}");
     assert_eq!(body["limit"], "max_inflight", "{body}");
@@ -124,6 +126,7 @@ async fn slow_uploads_filling_the_inflight_limit_leave_the_probes_answering() {
 async fn uploads_have_their_own_concurrency_limit() {
     let s = TestServer::start(|a| a.max_concurrent_uploads = 2).await;
     let slow = [stalled_upload(&s).await, stalled_upload(&s).await];
+    support::until_all_taken(&s.state().uploads).await;
     let mut answer = None;
     for _ in 0..200 {
         let r = s.client.post(s.url("/v1/terrains?name=third")).body("ncols 1\n").send().await.unwrap();

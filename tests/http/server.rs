@@ -180,6 +180,8 @@ async fn load_shedding_answers_429() {
     let stream = futures_util::stream::unfold(rx, |mut rx| async move { rx.recv().await.map(|x| (x, rx)) });
     let slow = s.client.post(s.url("/v1/terrains")).body(reqwest::Body::wrap_stream(stream)).send();
     let slow = tokio::spawn(slow);
+    // Before any poll: a poll served first would have the upload refused instead.
+    support::until_all_taken(&s.state().inflight).await;
     let mut shed = None;
     for _ in 0..100 {
         tokio::time::sleep(Duration::from_millis(20)).await;

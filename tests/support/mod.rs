@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 use uav_planner::service::config::ServeArgs;
+use uav_planner::service::state::AppState;
 use uav_planner::service::{Running, start};
 
 mod app;
@@ -75,6 +76,11 @@ impl TestServer {
         self._tmp.take()
     }
 
+    /// The running server's state (its limits, store, queue).
+    pub fn state(&self) -> &AppState {
+        &self.running.as_ref().expect("running").state
+    }
+
     pub fn url(&self, path: &str) -> String {
         format!("{}{path}", self.base)
     }
@@ -125,6 +131,17 @@ impl TestServer {
         let (code, body) = self.post_json("/v1/terrains", &spec).await;
         assert_eq!(code, StatusCode::CREATED, "{body}");
         body["id"].as_str().unwrap().to_string()
+    }
+}
+
+/// Waits (at most 10 s) until every place of `limit` is taken (by requests that
+/// stall), so that a request sent after it is refused and none sent before it took
+/// a place a stalled one needed.
+pub async fn until_all_taken(limit: &tokio::sync::Semaphore) {
+    let t0 = Instant::now();
+    while limit.available_permits() > 0 {
+        assert!(t0.elapsed() < Duration::from_secs(10), "{} places still free", limit.available_permits());
+        tokio::time::sleep(Duration::from_millis(10)).await;
     }
 }
 
