@@ -1,5 +1,5 @@
 //! What the coordination module documents about a result, checked cheaply: used
-//! by the `coordination` fuzz target (fuzz/) and by tests/fuzz_regressions.rs.
+//! by the `coordination` fuzz target (fuzz/) and by tests/core/fuzz_regressions.rs.
 
 use uav_planner::planning::coordination::{Coordination, CoordinationRequest, CoordinationState};
 

@@ -75,7 +75,7 @@ fn check_planar(set: &Value, name: &str, grid: &Grid) {
 
 /// Checks the geographic (`ridge-wgs84`) grid: resampled on load onto a transverse
 /// Mercator about the centre of its extent (positions are checked against PROJ in
-/// `tests/crs_positions.rs`).
+/// `tests/terrain/crs_positions.rs`).
 fn check_geographic(set: &Value, name: &str, grid: &Grid) {
     let proj = grid.georef.projection.as_ref().expect("a projection is reported");
     assert_eq!(proj.kind, "transverse_mercator");
