@@ -1,5 +1,6 @@
 //! `TestServer`: the real service on a loopback port with a temp data dir, and
-//! helpers that submit missions and wait for jobs.
+//! helpers that submit missions and wait for jobs; `TestApp` ([`app`]): the same
+//! router without a socket, for `tower::ServiceExt::oneshot`.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -8,7 +9,12 @@ use std::time::{Duration, Instant};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 use uav_planner::service::config::ServeArgs;
+use uav_planner::service::state::AppState;
 use uav_planner::service::{Running, start};
+
+mod app;
+#[allow(unused_imports)] // not every test binary sends requests in process
+pub use app::{TestApp, json_of};
 
 /// A running in-process server.
 pub struct TestServer {
@@ -70,6 +76,11 @@ impl TestServer {
         self._tmp.take()
     }
 
+    /// The running server's state (its limits, store, queue).
+    pub fn state(&self) -> &AppState {
+        &self.running.as_ref().expect("running").state
+    }
+
     pub fn url(&self, path: &str) -> String {
         format!("{}{path}", self.base)
     }
@@ -123,6 +134,17 @@ impl TestServer {
     }
 }
 
+/// Waits (at most 10 s) until every place of `limit` is taken (by requests that
+/// stall), so that a request sent after it is refused and none sent before it took
+/// a place a stalled one needed.
+pub async fn until_all_taken(limit: &tokio::sync::Semaphore) {
+    let t0 = Instant::now();
+    while limit.available_permits() > 0 {
+        assert!(t0.elapsed() < Duration::from_secs(10), "{} places still free", limit.available_permits());
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+}
+
 /// A quick mission over a small terrain.
 pub fn quick_mission(terrain_id: &str, seed: u64) -> Value {
     json!({
@@ -151,4 +173,12 @@ pub fn sse_events(text: &str) -> Vec<(String, Value)> {
             Some((event.to_string(), serde_json::from_str(data).unwrap()))
         })
         .collect()
+}
+
+/// Asserts that `body` is the RFC 9457 problem of `status` with `code`.
+pub fn problem(body: &Value, status: u16, code: &str) {
+    assert_eq!(body["status"], status, "{body}");
+    assert_eq!(body["code"], code, "{body}");
+    assert!(body["type"].as_str().unwrap().ends_with(code), "{body}");
+    assert!(body["title"].is_string() && body["detail"].is_string(), "{body}");
 }
