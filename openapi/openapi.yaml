@@ -3,7 +3,8 @@ info:
   title: uav-planner
   description: 'Threat-avoiding 3D track planning for UAV teams: terrains, mission jobs on a worker pool, arrival coordination. Errors are RFC 9457 problems (`application/problem+json`) with a stable `code`.'
   license:
-    name: ''
+    name: MIT OR Apache-2.0
+    identifier: MIT OR Apache-2.0
   version: 0.1.0
 paths:
   /livez:
@@ -1124,7 +1125,7 @@ components:
           description: North edge.
     CoarseToFine:
       type: object
-      description: How a `hybrid` track was planned coarse to fine (README "Large terrains").
+      description: How a `hybrid` track was planned coarse to fine (docs/large-terrains.md).
       required:
       - factor
       - corridor_cells
@@ -1869,8 +1870,8 @@ components:
           description: |-
             Coarse-to-fine factor of `hybrid`, 1 to 32: 1 plans at full resolution (the
             method exactly); `k` plans on `k` x `k`-cell blocks first, then searches the
-            exact optimum at full resolution in a corridor around that track (README
-            "Large terrains"). Default: 1 on terrains up to 8 M cells, else the smallest
+            exact optimum at full resolution in a corridor around that track
+            (docs/large-terrains.md). Default: 1 on terrains up to 8 M cells, else the smallest
             `k` that brings the terrain to 2 M cells or fewer.
           maximum: 32
           minimum: 1
@@ -1880,7 +1881,7 @@ components:
           - 'null'
           description: |-
             Plan on the window of the terrain the mission can use, grown until it holds
-            every path cheaper than the tracks found (README "Large terrains"): `true`
+            every path cheaper than the tracks found (docs/large-terrains.md): `true`
             always, `false` never. Default: on terrains above 8 M cells. Never with
             `threat_weight` 1 for `optimal` and `hybrid` (length then bounds nothing).
     Point:
