@@ -158,7 +158,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
     let _ = writeln!(
         md,
         "Produced by `uav-planner reproduce` on the `{}` terrain ({} x {} cells of {} x {} m). \
-         Seed {}; costs are docs/spec.md §4's, computed by one function over every final track. \
+         Seed {}; costs are the track cost of docs/spec.md §4, computed by one function over every final track. \
          Everything here is deterministic; the run times, which vary between runs, are written beside it in \
          `timings.md` (not committed).\n",
         inputs.terrain_name,
@@ -185,7 +185,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
         md,
         "`hybrid`: population {}, {} iterations, {} waypoints, {} runs. `optimal` is the exact grid optimum of `J` \
          (beyond the method), the reference for the others. The columns up to `length` are the method's grid \
-         track; `flown J` and `flown length` are the track after smoothing (shortcut, turn arcs, docs/spec.md §8).\n",
+         track; `flown J` and `flown length` are the track after smoothing (shortcut and turn arcs, docs/spec.md §8).\n",
         p.population,
         settings.iterations.unwrap_or(p.iterations),
         p.waypoints,
