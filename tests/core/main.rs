@@ -1,6 +1,6 @@
 //! The planning core without the service: planners against oracles, properties of
 //! the surface, flyable tracks and the fleet, coordination, crop and coarse to
-//! fine, the layering of `src/`, and the fuzz targets' findings. One test binary
+//! fine, the layering of `src/`, the links of the docs and the citations of the spec, and the fuzz targets' findings. One test binary
 //! (each file a module) so `cargo test` links the crate once for all of them.
 
 mod coarse_to_fine;
@@ -14,4 +14,5 @@ mod flyable_properties;
 mod fuzz_regressions;
 mod plan_behaviour;
 mod planner_oracles;
+mod repository_docs;
 mod surface_properties;
