@@ -8,7 +8,7 @@
 //! padded by one sample step on either side. That is conservative: the discs
 //! block the place for the whole stretch, not only while the other UAV is there,
 //! and whatever the altitudes. The discs are extra no-fly zones of a copy of the
-//! planning surface ([`Surface::with_no_fly`]): the surface heights do not change,
+//! planning surface ([`crate::planning::space::surface::Surface::with_no_fly`]): the surface heights do not change,
 //! only the impassable mask, so the copy costs O(cells) without rebuilding the
 //! surface or fusing the threats again, and the whole flyable stage (shortcuts and
 //! fillets check the mask) keeps the detour. A penalty or mask in the A* alone

@@ -11,7 +11,7 @@ pub enum PlanError {
     #[error("invalid mission: {0}")]
     Invalid(FieldError),
     /// The target or a start lies outside the terrain or on impassable cells
-    /// (see [`super::endpoints::locate`]).
+    /// (see [`crate::planning::plan::on_terrain::locate`]).
     #[error("not on passable terrain: {0}")]
     OffTerrain(FieldError),
     /// A UAV's target cannot be reached over passable terrain.

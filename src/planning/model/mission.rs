@@ -374,14 +374,14 @@ pub struct Interval {
 
 /// The default speed range of a UAV: `[100, 150]` m/s.
 ///
-/// Returns the range used when [`CoordinationUav::speed_mps`] is omitted.
+/// Returns the range used when [`crate::planning::coordination::CoordinationUav::speed_mps`] is omitted.
 pub fn default_speed_range() -> Interval {
     Interval { min: 100.0, max: 150.0 }
 }
 
 /// The default range of the sequential arrival interval: `[0, 600]` s.
 ///
-/// Returns the range used when [`CoordinationRequest::interval_s`] is omitted.
+/// Returns the range used when [`crate::planning::coordination::CoordinationRequest::interval_s`] is omitted.
 pub fn default_interval() -> Interval {
     Interval { min: 0.0, max: 600.0 }
 }

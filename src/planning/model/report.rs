@@ -87,7 +87,7 @@ pub struct CoarseToFine {
     /// Fine cells of the last corridor searched (every cell when the whole grid was).
     pub corridor_cells: usize,
     /// The widest margin of the last corridor in fine cells (coarse cells times
-    /// `factor`): [`margin_after`] its widenings, around the coarse track's blocks
+    /// `factor`): [`crate::planning::planners::coarse::margin_after`] its widenings, around the coarse track's blocks
     /// before any widening and around the places the track touched after;
     /// `None` when the search took the whole grid.
     #[serde(default, skip_serializing_if = "Option::is_none")]

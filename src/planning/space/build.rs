@@ -53,7 +53,7 @@ pub fn build_space_cut(
     Ok(PlanningSpace::new(surface, field, mission.cost.threat_weight))
 }
 
-/// The space over `window` of `terrain` ([`crop`]): built on the window grown by
+/// The space over `window` of `terrain` ([`crate::planning::plan::crop`]): built on the window grown by
 /// `margin` cells, then cut back to it, so that its surface is the whole terrain's.
 pub fn build_space_in(
     terrain: &Grid,
