@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use axum::body::Body;
 use axum::http::{Request, StatusCode, header};
 use axum::response::Response;
-use serde_json::{Value, json};
+use serde_json::Value;
 use tower::ServiceExt;
 use uav_planner::service::Service;
 use uav_planner::service::config::ServeArgs;
@@ -68,9 +68,7 @@ impl TestApp {
 
     /// Registers a small flat synthetic terrain; returns its id.
     pub async fn small_terrain(&self) -> String {
-        let spec = json!({"name": "small", "synthetic": {"cols": 40, "rows": 40, "cell_m": 30.0,
-            "base": {"kind": "flat", "height_m": 100.0}}});
-        let (code, body) = self.post_json("/v1/terrains", &spec).await;
+        let (code, body) = self.post_json("/v1/terrains", &super::small_terrain_spec()).await;
         assert_eq!(code, StatusCode::CREATED, "{body}");
         body["id"].as_str().unwrap().to_string()
     }

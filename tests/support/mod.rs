@@ -126,9 +126,7 @@ impl TestServer {
 
     /// Registers a small flat synthetic terrain; returns its id.
     pub async fn small_terrain(&self) -> String {
-        let spec = json!({"name": "small", "synthetic": {"cols": 40, "rows": 40, "cell_m": 30.0,
-            "base": {"kind": "flat", "height_m": 100.0}}});
-        let (code, body) = self.post_json("/v1/terrains", &spec).await;
+        let (code, body) = self.post_json("/v1/terrains", &small_terrain_spec()).await;
         assert_eq!(code, StatusCode::CREATED, "{body}");
         body["id"].as_str().unwrap().to_string()
     }
@@ -181,4 +179,10 @@ pub fn problem(body: &Value, status: u16, code: &str) {
     assert_eq!(body["code"], code, "{body}");
     assert!(body["type"].as_str().unwrap().ends_with(code), "{body}");
     assert!(body["title"].is_string() && body["detail"].is_string(), "{body}");
+}
+
+/// The small flat synthetic terrain the HTTP tests register: 40 x 40 cells of 30 m at 100 m.
+pub fn small_terrain_spec() -> Value {
+    json!({"name": "small", "synthetic": {"cols": 40, "rows": 40, "cell_m": 30.0,
+        "base": {"kind": "flat", "height_m": 100.0}}})
 }
