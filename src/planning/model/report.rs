@@ -1,5 +1,5 @@
-//! The measured values a track reports beside its points: its cost (spec section 4),
-//! its constraint report (spec section 6), the spread of the ABC runs and what the
+//! The measured values a track reports beside its points: its cost (docs/spec.md §4),
+//! its constraint report (docs/spec.md §6), the spread of the ABC runs and what the
 //! coarse-to-fine search did. Plain data; the stages above compute them.
 
 use serde::{Deserialize, Serialize};
