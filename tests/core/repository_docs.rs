@@ -9,20 +9,27 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The markdown files of the repository's documentation.
-fn documents() -> Vec<PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        for entry in std::fs::read_dir(dir).unwrap() {
+/// Every file under `dir` whose extension is `ext`.
+fn files_under(dir: &Path, ext: &str) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
             let path = entry.unwrap().path();
             if path.is_dir() {
-                walk(&path, out);
-            } else if path.extension().is_some_and(|e| e == "md") {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == ext) {
                 out.push(path);
             }
         }
     }
+    out
+}
+
+/// The markdown files of the repository's documentation.
+fn documents() -> Vec<PathBuf> {
     let mut out = vec![root().join("README.md")];
-    walk(&root().join("docs"), &mut out);
+    out.extend(files_under(&root().join("docs"), "md"));
     out
 }
 
@@ -150,20 +157,8 @@ fn cited_sections(text: &str) -> Vec<u32> {
 fn every_citation_of_the_spec_in_the_code_names_one_of_its_sections() {
     let sections = spec_sections();
     assert_eq!(sections, (1..=11).collect(), "docs/spec.md keeps the sections 1 to 11");
-    let mut files = Vec::new();
-    for dir in ["src", "tests", "benches", "examples"] {
-        let mut stack = vec![root().join(dir)];
-        while let Some(d) = stack.pop() {
-            for entry in std::fs::read_dir(&d).unwrap() {
-                let path = entry.unwrap().path();
-                if path.is_dir() {
-                    stack.push(path);
-                } else if path.extension().is_some_and(|e| e == "rs") {
-                    files.push(path);
-                }
-            }
-        }
-    }
+    let files: Vec<PathBuf> =
+        ["src", "tests", "benches", "examples"].iter().flat_map(|dir| files_under(&root().join(dir), "rs")).collect();
     let mut cited = 0;
     let mut wrong = Vec::new();
     for f in &files {
