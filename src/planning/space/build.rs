@@ -30,7 +30,7 @@ pub fn build_space_with(terrain: &Grid, mission: &Mission, ctl: &RunControl) -> 
 }
 
 /// [`build_space_with`], the surface cut to `cut` (cells of `terrain`) when given.
-pub fn build_space_cut(
+fn build_space_cut(
     terrain: &Grid,
     mission: &Mission,
     cut: Option<Window>,
@@ -55,7 +55,7 @@ pub fn build_space_cut(
 
 /// The space over `window` of `terrain` ([`crate::planning::plan::crop`]): built on the window grown by
 /// `margin` cells, then cut back to it, so that its surface is the whole terrain's.
-pub fn build_space_in(
+pub(crate) fn build_space_in(
     terrain: &Grid,
     mission: &Mission,
     window: Window,
