@@ -224,7 +224,7 @@ fn read_mission(path: &Path, grid: &Grid) -> Result<Resolved> {
         .with_context(context)
 }
 
-fn problem_message(e: crate::service::error::ApiError) -> anyhow::Error {
+fn problem_message(e: crate::service::error::Failure) -> anyhow::Error {
     match &e.field {
         Some(f) => anyhow::anyhow!("{f}: {}", e.detail),
         None => anyhow::anyhow!("{}", e.detail),

@@ -119,12 +119,12 @@ mod tests {
         let mut b = DecodeReservation::default();
         let e = budget.reserve(&mut b, 5 * 1024, Code::LimitExceeded).await.unwrap_err();
         assert_eq!(
-            (e.code, e.retry_after, e.limit.as_deref()),
+            (e.failure.code, e.retry_after, e.failure.limit.as_deref()),
             (Code::DecodeBudgetFull, Some(2), Some("max_decode_bytes"))
         );
         drop(a);
         budget.reserve(&mut b, 5 * 1024, Code::LimitExceeded).await.unwrap();
         let e = budget.reserve(&mut b, 11 * 1024, Code::LimitExceeded).await.unwrap_err();
-        assert_eq!((e.code, e.limit.as_deref()), (Code::LimitExceeded, Some("max_decode_bytes")));
+        assert_eq!((e.failure.code, e.failure.limit.as_deref()), (Code::LimitExceeded, Some("max_decode_bytes")));
     }
 }

@@ -14,6 +14,7 @@ pub mod budget;
 pub mod config;
 pub mod error;
 pub mod jobs;
+pub mod problem;
 pub mod server;
 pub mod state;
 pub mod store;

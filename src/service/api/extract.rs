@@ -7,7 +7,7 @@ use axum::http::{HeaderMap, header};
 use serde::de::DeserializeOwned;
 
 use super::shape::{self, Schema};
-use crate::service::error::{ApiError, Code};
+use crate::service::error::{ApiError, Code, Failure};
 use crate::service::state::AppState;
 
 /// A JSON body, parsed with field paths in its errors.
@@ -61,24 +61,24 @@ pub fn too_large(limit: u64, limit_name: &str) -> ApiError {
 /// 400 for malformed JSON or trailing data, 422 naming the field for a well-formed
 /// document that does not fit (unknown field, wrong type or shape, missing field,
 /// NaN or Infinity).
-pub fn parse_json<T: DeserializeOwned + Schema>(bytes: &[u8]) -> Result<T, ApiError> {
+pub fn parse_json<T: DeserializeOwned + Schema>(bytes: &[u8]) -> Result<T, Failure> {
     let de = &mut serde_json::Deserializer::from_slice(bytes);
     let value = serde_path_to_error::deserialize::<_, T>(&mut *de).map_err(|e| serde_problem(bytes, e))?;
-    de.end().map_err(|e| ApiError::new(Code::MalformedJson, format!("data after the JSON document: {e}")))?;
+    de.end().map_err(|e| Failure::new(Code::MalformedJson, format!("data after the JSON document: {e}")))?;
     let doc: serde_json::Value =
-        serde_json::from_slice(bytes).map_err(|e| ApiError::new(Code::MalformedJson, e.to_string()))?;
+        serde_json::from_slice(bytes).map_err(|e| Failure::new(Code::MalformedJson, e.to_string()))?;
     if let Some((field, reason)) = shape::mismatch(&doc, T::NAME) {
-        let e = ApiError::new(Code::InvalidField, reason);
+        let e = Failure::new(Code::InvalidField, reason);
         return Err(if field.is_empty() { e } else { e.field(field) });
     }
     Ok(value)
 }
 
-pub(crate) fn serde_problem(bytes: &[u8], err: serde_path_to_error::Error<serde_json::Error>) -> ApiError {
+pub(crate) fn serde_problem(bytes: &[u8], err: serde_path_to_error::Error<serde_json::Error>) -> Failure {
     let path = err.path().to_string();
     let inner = err.into_inner();
     let field = if path == "." { None } else { Some(path) };
-    let with_field = |e: ApiError, field: Option<String>| match field {
+    let with_field = |e: Failure, field: Option<String>| match field {
         Some(f) => e.field(f),
         None => e,
     };
@@ -93,19 +93,19 @@ pub(crate) fn serde_problem(bytes: &[u8], err: serde_path_to_error::Error<serde_
                     None => name.to_string(),
                 });
             }
-            with_field(ApiError::new(Code::InvalidField, strip_position(&msg)), field)
+            with_field(Failure::new(Code::InvalidField, strip_position(&msg)), field)
         }
         // serde_json reports some type errors (e.g. `null` for an enum) as
         // syntax errors: a document that parses as a `Value` is well-formed.
         serde_json::error::Category::Syntax if serde_json::from_slice::<serde::de::IgnoredAny>(bytes).is_ok() => {
             let msg = format!("wrong type or value: {}", strip_position(&inner.to_string()));
-            with_field(ApiError::new(Code::InvalidField, msg), field)
+            with_field(Failure::new(Code::InvalidField, msg), field)
         }
         serde_json::error::Category::Syntax if non_finite_at(bytes, &inner) => {
-            with_field(ApiError::new(Code::InvalidField, "must be a finite number (NaN and Infinity are not)"), field)
+            with_field(Failure::new(Code::InvalidField, "must be a finite number (NaN and Infinity are not)"), field)
         }
         serde_json::error::Category::Syntax | serde_json::error::Category::Eof | serde_json::error::Category::Io => {
-            ApiError::new(Code::MalformedJson, inner.to_string())
+            Failure::new(Code::MalformedJson, inner.to_string())
         }
     }
 }
@@ -141,7 +141,7 @@ impl<T: DeserializeOwned + Schema> ApiJson<T> {
             return Err(ApiError::new(Code::UnsupportedMediaType, "send the body as Content-Type: application/json"));
         }
         let raw = read_limited(req.into_body(), state.cfg.limits.max_json_bytes, "max_json_bytes").await?;
-        let value = parse_json(&raw)?;
+        let value = parse_json(&raw).map_err(ApiError::from)?;
         Ok(ApiJson { value, raw })
     }
 }

@@ -16,7 +16,7 @@ use tower_http::classify::ServerErrorsFailureClass;
 use tower_http::set_header::SetResponseHeaderLayer;
 use tower_http::timeout::{TimeoutBody, TimeoutError};
 
-use crate::service::error::{ApiError, Code};
+use crate::service::error::{ApiError, Code, InternalCause};
 use crate::service::state::AppState;
 
 /// The content security policy of the HTML pages (viewer and `/docs`): scripts,
@@ -87,6 +87,16 @@ pub async fn cut_slow_bodies(State(state): State<AppState>, req: Request, next: 
         let mut resp = ApiError::new(Code::RequestTimeout, detail).limit("body_timeout").into_response();
         resp.headers_mut().insert(header::CONNECTION, HeaderValue::from_static("close"));
         return resp;
+    }
+    resp
+}
+
+/// Logs the cause of every internal error answered (its problem tells the client
+/// only that the server failed): the one place a request's internal error is logged.
+pub async fn log_internal(req: Request, next: Next) -> Response {
+    let resp = next.run(req).await;
+    if let Some(InternalCause(cause)) = resp.extensions().get() {
+        tracing::error!(error = %cause, "internal error");
     }
     resp
 }

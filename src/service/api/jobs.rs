@@ -179,6 +179,19 @@ pub async fn job_events(
     Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
 }
 
+/// The job re-read for a running stream; `None` (an error) ends the stream. No
+/// response carries an internal error's cause to the log here: it is logged now.
+async fn reload(state: &AppState, id: &str) -> Option<Job> {
+    let e = match load(state, id).await {
+        Ok(job) => return Some(job),
+        Err(e) => e,
+    };
+    if let Some(cause) = e.failure.cause {
+        tracing::error!(error = %cause, "internal error");
+    }
+    None
+}
+
 /// Waits for the job's next change, wherever it runs (the signals of every
 /// replica); `None` ends the stream.
 async fn next_event(state: &AppState, id: &str, rx: &mut broadcast::Receiver<Signal>) -> Option<(Event, bool)> {
@@ -192,12 +205,12 @@ async fn next_event(state: &AppState, id: &str, rx: &mut broadcast::Receiver<Sig
                     return Some((requeued_event(id), true));
                 }
                 Ok(Signal::Status { job_id, .. }) if job_id == id => {
-                    let job = load(state, id).await.ok()?;
+                    let job = reload(state, id).await?;
                     return Some((status_event(&job), job.status.is_finished()));
                 }
                 // Signals may have been missed: the job may have ended meanwhile.
                 Ok(Signal::Resync) | Err(broadcast::error::RecvError::Lagged(_)) => {
-                    let job = load(state, id).await.ok()?;
+                    let job = reload(state, id).await?;
                     if job.status.is_finished() {
                         return Some((status_event(&job), true));
                     }
@@ -206,7 +219,7 @@ async fn next_event(state: &AppState, id: &str, rx: &mut broadcast::Receiver<Sig
                 Err(broadcast::error::RecvError::Closed) => return None,
             },
             () = tokio::time::sleep(Duration::from_secs(1)) => {
-                let job = load(state, id).await.ok()?;
+                let job = reload(state, id).await?;
                 if job.status.is_finished() {
                     return Some((status_event(&job), true));
                 }

@@ -18,7 +18,7 @@ use crate::planning::endpoints::check_endpoints;
 use crate::planning::position::{MissionInput, PositionError, Resolved, resolve};
 use crate::planning::validate::{FieldError, validate_mission};
 use crate::service::config::Limits;
-use crate::service::error::{ApiError, Code, Problem};
+use crate::service::error::{ApiError, Code, Failure, Problem};
 use crate::service::state::AppState;
 use crate::service::store::files::TerrainError;
 use crate::service::store::{JobKind, NewJob};
@@ -53,10 +53,10 @@ pub struct MissionRequest {
 }
 
 /// One envelope field, typed, named in its error.
-fn envelope_field<T: serde::de::DeserializeOwned>(doc: &mut Value, key: &str) -> Result<Option<T>, ApiError> {
+fn envelope_field<T: serde::de::DeserializeOwned>(doc: &mut Value, key: &str) -> Result<Option<T>, Failure> {
     let Some(v) = doc.as_object_mut().and_then(|o| o.remove(key)) else { return Ok(None) };
     serde_json::from_value::<Option<T>>(v)
-        .map_err(|e| ApiError::new(Code::InvalidField, format!("wrong type or value: {e}")).field(key))
+        .map_err(|e| Failure::new(Code::InvalidField, format!("wrong type or value: {e}")).field(key))
 }
 
 impl MissionRequest {
@@ -67,7 +67,7 @@ impl MissionRequest {
     ///
     /// # Errors
     /// 400 for malformed JSON, 422 naming the field.
-    pub fn parse(bytes: &[u8]) -> Result<MissionRequest, ApiError> {
+    pub fn parse(bytes: &[u8]) -> Result<MissionRequest, Failure> {
         let MissionBody(doc) = parse_json(bytes)?;
         MissionRequest::from_document(doc)
     }
@@ -76,7 +76,7 @@ impl MissionRequest {
     ///
     /// # Errors
     /// A 422 naming the field.
-    pub fn from_document(mut doc: Value) -> Result<MissionRequest, ApiError> {
+    pub fn from_document(mut doc: Value) -> Result<MissionRequest, Failure> {
         let terrain_id = envelope_field::<String>(&mut doc, "terrain_id")?;
         let time_budget_s = envelope_field::<f64>(&mut doc, "time_budget_s")?;
         // A document's errors are data errors (its syntax was read already): no bytes needed.
@@ -88,14 +88,14 @@ impl MissionRequest {
     ///
     /// # Errors
     /// A 422 `invalid_field` naming the field.
-    pub fn validate(&self) -> Result<(), ApiError> {
+    pub fn validate(&self) -> Result<(), Failure> {
         let budget = self.time_budget_s.map_or(Ok(()), |t| in_range("time_budget_s", t, TIME_BUDGET_S));
         budget.and_then(|()| validate_mission(&self.mission)).map_err(invalid)
     }
 }
 
-fn invalid(f: FieldError) -> ApiError {
-    ApiError::new(Code::InvalidField, f.to_string()).field(&f.field)
+fn invalid(f: FieldError) -> Failure {
+    Failure::new(Code::InvalidField, f.to_string()).field(&f.field)
 }
 
 /// The 422 of a mission point that is not on passable terrain (the one wording of
@@ -115,14 +115,14 @@ pub fn position_error(e: PositionError, terrain_id: &str) -> ApiError {
             ),
         )
         .field(field),
-        PositionError::Invalid(f) => invalid(f),
+        PositionError::Invalid(f) => invalid(f).into(),
     }
 }
 
 /// A 422 `limit_exceeded` naming the field and the limit when `value > limit`.
-pub(super) fn over(field: &str, value: usize, limit_name: &str, limit: usize) -> Result<(), ApiError> {
+pub(super) fn over(field: &str, value: usize, limit_name: &str, limit: usize) -> Result<(), Failure> {
     if value > limit {
-        return Err(ApiError::new(
+        return Err(Failure::new(
             Code::LimitExceeded,
             format!("{field} is {value}, above the server's limit {limit_name} = {limit}"),
         )
@@ -136,7 +136,7 @@ pub(super) fn over(field: &str, value: usize, limit_name: &str, limit: usize) ->
 ///
 /// # Errors
 /// A 422 `limit_exceeded` naming the field and the limit.
-pub fn check_limits<P>(m: &Mission<P>, l: &Limits) -> Result<(), ApiError> {
+pub fn check_limits<P>(m: &Mission<P>, l: &Limits) -> Result<(), Failure> {
     over("uavs", m.uavs.len(), "max_uavs", l.max_uavs)?;
     let p = &m.planner;
     over("planner.population", p.population, "max_population", l.max_population)?;

@@ -5,7 +5,6 @@
 //! stopped ([`StopReason`]) decides what is stored: canceled, failed with
 //! `job_timeout`, or back to queued on shutdown.
 
-pub mod failure;
 pub mod queue;
 pub mod scheduler;
 pub mod worker;

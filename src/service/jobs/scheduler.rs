@@ -9,9 +9,8 @@ use std::time::{Duration, Instant};
 
 use tokio::sync::broadcast::error::RecvError;
 
-use super::failure::JobFailure;
 use super::{Jobs, RunningJob, StopReason, worker};
-use crate::service::error::Code;
+use crate::service::problem::{Code, Failure};
 use crate::service::store::events::Signal;
 use crate::service::store::{Job, JobStatus, Lease, Recover};
 
@@ -72,7 +71,7 @@ pub struct Scheduler {
 
 /// The problem stored on a job abandoned after [`MAX_ATTEMPTS`] starts.
 pub fn abandoned_problem() -> String {
-    JobFailure::new(Code::JobAbandoned, format!("the job was started {MAX_ATTEMPTS} times without finishing")).to_json()
+    Failure::new(Code::JobAbandoned, format!("the job was started {MAX_ATTEMPTS} times without finishing")).to_json()
 }
 
 /// Follows the signals of every replica on the runtime: a job queued anywhere (or

@@ -5,10 +5,9 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use super::failure::JobFailure;
 use super::{Jobs, RunningJob, StopReason};
 use crate::planning::{Mission, PlanError, PlanOptions, Progress, RunControl, plan_mission};
-use crate::service::error::Code;
+use crate::service::problem::{Code, Failure};
 use crate::service::store::events::Signal;
 use crate::service::store::{Finish, Job, JobStatus, Lease};
 
@@ -25,7 +24,12 @@ pub fn budget(job: &Job, server: Duration) -> Duration {
     }
 }
 
-fn failed(f: &JobFailure) -> Finish {
+/// The job fails with `f`; an internal failure's cause is logged here (the
+/// stored problem only says that the server failed).
+fn failed(f: &Failure) -> Finish {
+    if let Some(cause) = &f.cause {
+        tracing::error!(error = %cause, "internal error");
+    }
     Finish::Failed(f.to_json())
 }
 
@@ -94,16 +98,16 @@ impl Reporter<'_> {
 fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob) -> Finish {
     let mission: Mission = match serde_json::from_str(&job.payload) {
         Ok(m) => m,
-        Err(e) => return failed(&JobFailure::internal(format!("stored mission: {e}"))),
+        Err(e) => return failed(&Failure::internal(format!("stored mission: {e}"))),
     };
     let grid = match jobs.store.get_terrain(&job.terrain_id).map(|r| r.map(|r| jobs.files.load(&r))) {
         Ok(Some(Ok(g))) => g,
         Ok(None) => {
-            let e = JobFailure::new(Code::UnknownTerrain, format!("terrain {:?} no longer exists", job.terrain_id));
+            let e = Failure::new(Code::UnknownTerrain, format!("terrain {:?} no longer exists", job.terrain_id));
             return failed(&e.field("terrain_id"));
         }
-        Ok(Some(Err(e))) => return failed(&JobFailure::internal(format!("terrain: {e}"))),
-        Err(e) => return failed(&JobFailure::internal(e)),
+        Ok(Some(Err(e))) => return failed(&Failure::internal(format!("terrain: {e}"))),
+        Err(e) => return failed(&Failure::internal(e)),
     };
     let now = Instant::now();
     let reporter = Reporter {
@@ -125,18 +129,18 @@ fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob
     match outcome {
         Ok(Ok(result)) => match serde_json::to_string(&result) {
             Ok(json) => Finish::Succeeded(json),
-            Err(e) => failed(&JobFailure::internal(e)),
+            Err(e) => failed(&Failure::internal(e)),
         },
         Ok(Err(PlanError::Canceled)) => match handle.reason() {
             StopReason::Client => Finish::Canceled,
             StopReason::Shutdown | StopReason::LeaseLost => Finish::Requeue,
             StopReason::Timeout | StopReason::None => {
                 let secs = (handle.deadline - handle.started).as_secs_f64();
-                let e = JobFailure::new(Code::JobTimeout, format!("the job ran out of its time budget of {secs} s"));
+                let e = Failure::new(Code::JobTimeout, format!("the job ran out of its time budget of {secs} s"));
                 failed(&e.limit("job_timeout"))
             }
         },
-        Ok(Err(e)) => failed(&JobFailure::of_plan(&e)),
+        Ok(Err(e)) => failed(&Failure::of_plan(&e)),
         Err(panic) => {
             let msg = panic
                 .downcast_ref::<&str>()
@@ -144,7 +148,7 @@ fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_default();
             tracing::error!(job = %job.id, panic = %msg, "job panicked");
-            failed(&JobFailure::new(Code::JobPanicked, "the planner failed on this job; it was logged"))
+            failed(&Failure::new(Code::JobPanicked, "the planner failed on this job; it was logged"))
         }
     }
 }
