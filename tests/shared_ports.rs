@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use postgres::NoTls;
 use r2d2_postgres::PostgresConnectionManager;
 use tokio::sync::broadcast;
+use uav_planner::planning::Phase;
 use uav_planner::service::store::blobs::{BlobStore, FsBlobs, file_digest};
 use uav_planner::service::store::events::{JobEvents, Signal};
 use uav_planner::service::store::files::TerrainFiles;
@@ -65,7 +66,7 @@ fn two_buses_on_one_database_hear_each_others_signals_once() {
         assert_eq!(next(rx, WAIT).as_ref(), Some(&cancel));
         assert_eq!(next(rx, WAIT).as_ref(), Some(&done));
     }
-    let progress = Signal::Progress { job_id: "j_2".into(), phase: "search".into(), fraction: 0.25 };
+    let progress = Signal::Progress { job_id: "j_2".into(), phase: Phase::Planning, fraction: 0.25 };
     b.publish(progress.clone());
     assert_eq!(next(&mut on_a, WAIT), Some(progress.clone()));
     assert_eq!(next(&mut on_b, WAIT), Some(progress));

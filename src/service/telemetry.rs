@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::sync::Mutex;
 
+use crate::planning::Phase;
 use crate::service::store::JobStatus;
 
 /// The log filter: `RUST_LOG` as a list of `level` and `target=level` (for example
@@ -89,8 +90,8 @@ impl Metrics {
     }
 
     /// Records a finished phase of a job.
-    pub fn phase(&self, phase: &str, secs: f64) {
-        self.lock().phase_duration.entry(phase.to_string()).or_default().observe(secs);
+    pub fn phase(&self, phase: Phase, secs: f64) {
+        self.lock().phase_duration.entry(phase.name().to_string()).or_default().observe(secs);
     }
 
     /// The Prometheus text, with the job counts and queue depth read from the store.

@@ -10,7 +10,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Samples (or cells) a hot loop handles between two polls of the cancel flag.
 pub const CANCEL_POLL_SAMPLES: usize = 4096;
@@ -20,8 +20,8 @@ pub const CANCEL_POLL_SAMPLES: usize = 4096;
 #[error("canceled")]
 pub struct Canceled;
 
-/// The phases of a plan, in order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+/// The phases of a plan, in order (serialised, signalled and stored as [`Phase::name`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Phase {
     /// Fusing threat mountains and building the minimum threat surface.
@@ -35,6 +35,14 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// Every phase, in order.
+    pub const ALL: [Phase; 4] = [Phase::Surface, Phase::Planning, Phase::Refining, Phase::Coordinating];
+
+    /// The phase of a name, if it is one.
+    pub fn parse(name: &str) -> Option<Phase> {
+        Phase::ALL.into_iter().find(|p| p.name() == name)
+    }
+
     /// The snake_case name.
     pub fn name(self) -> &'static str {
         match self {
@@ -115,5 +123,14 @@ mod tests {
         cancel.store(true, Ordering::Relaxed);
         assert_eq!(ctl.checkpoint(), Err(Canceled));
         assert_eq!(RunControl::unattended().checkpoint(), Ok(()));
+    }
+
+    #[test]
+    fn a_phase_is_its_serde_name() {
+        for p in Phase::ALL {
+            assert_eq!(serde_json::to_string(&p).unwrap(), format!("\"{}\"", p.name()));
+            assert_eq!(Phase::parse(p.name()), Some(p));
+        }
+        assert_eq!(Phase::parse("search"), None);
     }
 }

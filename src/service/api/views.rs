@@ -4,6 +4,7 @@ use serde::Serialize;
 use serde_json::value::RawValue;
 use utoipa::ToSchema;
 
+use crate::planning::Phase;
 use crate::service::error::Problem;
 use crate::service::store::{Job, JobKind, JobStatus, Millis, TerrainRecord};
 use crate::terrain::crs::PlanningFrame;
@@ -198,7 +199,8 @@ pub struct TerrainList {
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct ProgressView {
     /// `surface`, `planning`, `refining`, `coordinating`; null before it starts.
-    pub phase: Option<String>,
+    #[schema(value_type = Option<String>)]
+    pub phase: Option<Phase>,
     /// Fraction done, in [0, 1].
     pub fraction: f64,
 }
@@ -251,7 +253,7 @@ impl JobView {
             kind: j.kind,
             status: j.status,
             terrain_id: j.terrain_id.clone(),
-            progress: ProgressView { phase: j.progress_phase.clone(), fraction: j.progress_fraction },
+            progress: ProgressView { phase: j.progress_phase, fraction: j.progress_fraction },
             created_at: rfc3339(j.created_at),
             started_at: j.started_at.map(rfc3339),
             finished_at: j.finished_at.map(rfc3339),
@@ -340,7 +342,7 @@ impl From<&Job> for JobSummary {
             kind: j.kind,
             status: j.status,
             terrain_id: j.terrain_id.clone(),
-            progress: ProgressView { phase: j.progress_phase.clone(), fraction: j.progress_fraction },
+            progress: ProgressView { phase: j.progress_phase, fraction: j.progress_fraction },
             created_at: rfc3339(j.created_at),
             finished_at: j.finished_at.map(rfc3339),
         }

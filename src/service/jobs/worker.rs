@@ -6,7 +6,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use super::{Jobs, RunningJob, StopReason};
-use crate::planning::{Mission, PlanError, PlanOptions, Progress, RunControl, plan_mission};
+use crate::planning::{Mission, Phase, PlanError, PlanOptions, Progress, RunControl, plan_mission};
 use crate::service::problem::{Code, Failure};
 use crate::service::store::events::Signal;
 use crate::service::store::{Finish, Job, JobStatus, Lease};
@@ -43,7 +43,7 @@ struct Reporter<'a> {
 struct ReportState {
     stored: Instant,
     sent: Instant,
-    phase: Option<&'static str>,
+    phase: Option<Phase>,
     phase_started: Instant,
     /// Highest fraction seen: what clients see never goes back.
     fraction: f64,
@@ -54,7 +54,7 @@ impl Reporter<'_> {
         // Many planner threads report at once: a busy lock means someone else is
         // reporting, and progress is throttled anyway, so skip rather than wait.
         let Ok(mut s) = self.state.try_lock() else { return };
-        let phase = p.phase.name();
+        let phase = p.phase;
         let changed = s.phase != Some(phase);
         if changed {
             if let Some(old) = s.phase {
@@ -76,7 +76,7 @@ impl Reporter<'_> {
         drop(s);
         if send {
             let job_id = self.id.to_string();
-            self.jobs.events.publish(Signal::Progress { job_id, phase: phase.to_string(), fraction });
+            self.jobs.events.publish(Signal::Progress { job_id, phase, fraction });
         }
         if store {
             match self.jobs.store.progress(self.id, self.lease, phase, fraction) {

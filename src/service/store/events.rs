@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use tokio::sync::broadcast;
 
 use super::JobStatus;
+use crate::planning::Phase;
 
 /// How many signals a slow subscriber may fall behind before it skips some.
 pub const CAPACITY: usize = 1024;
@@ -31,8 +32,8 @@ pub enum Signal {
     Progress {
         /// Which job.
         job_id: String,
-        /// Phase name.
-        phase: String,
+        /// The phase (its name on the wire).
+        phase: Phase,
         /// Fraction done.
         fraction: f64,
     },
@@ -101,7 +102,7 @@ mod tests {
         let sent = [
             Signal::Queued,
             Signal::Cancel { job_id: "j_1".into() },
-            Signal::Progress { job_id: "j_1".into(), phase: "search".into(), fraction: 0.5 },
+            Signal::Progress { job_id: "j_1".into(), phase: Phase::Planning, fraction: 0.5 },
             Signal::Status { job_id: "j_1".into(), status: JobStatus::Canceled },
         ];
         for s in &sent {
@@ -138,5 +139,9 @@ mod tests {
         assert_eq!(serde_json::from_str::<Signal>(&json).expect("parse"), s);
         assert_eq!(s.job_id(), Some("j_2"));
         assert_eq!(Signal::Queued.job_id(), None);
+        let p = Signal::Progress { job_id: "j_3".into(), phase: Phase::Surface, fraction: 0.25 };
+        let json = serde_json::to_string(&p).expect("json");
+        assert_eq!(json, r#"{"signal":"progress","job_id":"j_3","phase":"surface","fraction":0.25}"#);
+        assert_eq!(serde_json::from_str::<Signal>(&json).expect("parse"), p);
     }
 }

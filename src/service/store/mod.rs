@@ -29,7 +29,7 @@ pub mod terrain_error;
 
 use std::time::Duration;
 
-use crate::planning::GeodeticAnchor;
+use crate::planning::{GeodeticAnchor, Phase};
 use serde::{Deserialize, Serialize};
 
 /// Milliseconds since the Unix epoch.
@@ -77,7 +77,7 @@ pub enum StoreError {
     /// written by a newer build, or a damaged row): an error, never a guess.
     #[error("unknown stored {column} {value:?}")]
     UnknownStored {
-        /// The column (`status`, `kind`).
+        /// The column (`status`, `kind`, `progress_phase`).
         column: &'static str,
         /// What it holds.
         value: String,
@@ -163,6 +163,11 @@ impl JobKind {
     }
 }
 
+/// Parses the stored `progress_phase` column: an unknown name is [`StoreError::UnknownStored`].
+pub fn phase_from_stored(s: &str) -> Result<Phase, StoreError> {
+    Phase::parse(s).ok_or_else(|| StoreError::UnknownStored { column: "progress_phase", value: s.to_string() })
+}
+
 /// A job as stored.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Job {
@@ -187,7 +192,7 @@ pub struct Job {
     /// End.
     pub finished_at: Option<Millis>,
     /// Last stored phase.
-    pub progress_phase: Option<String>,
+    pub progress_phase: Option<Phase>,
     /// Last stored fraction.
     pub progress_fraction: f64,
     /// The result JSON (succeeded).
@@ -314,7 +319,7 @@ pub trait JobStore: Send + Sync {
     /// lost and which have a cancel request.
     fn renew(&self, held: &[(String, Lease)], lease: Duration) -> Result<Renewal, StoreError>;
     /// Stores progress (only under the current lease); false when the lease is lost.
-    fn progress(&self, id: &str, lease: &Lease, phase: &str, fraction: f64) -> Result<bool, StoreError>;
+    fn progress(&self, id: &str, lease: &Lease, phase: Phase, fraction: f64) -> Result<bool, StoreError>;
     /// Ends a job (only under the current lease); false when the lease was lost.
     fn finish(&self, id: &str, lease: &Lease, how: &Finish) -> Result<bool, StoreError>;
     /// Cancels a queued job, or flags a running one.

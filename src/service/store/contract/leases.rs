@@ -4,6 +4,7 @@ use std::collections::HashSet;
 use std::time::Duration;
 
 use super::{LONG_LEASE, enqueue, terrain};
+use crate::planning::Phase;
 use crate::service::store::{CancelOutcome, Finish, Job, JobKind, JobStatus, Lease, Recover, Renewal, Store};
 
 /// A lease the checks wait out.
@@ -108,7 +109,7 @@ pub fn the_old_lease_is_fenced_after_a_takeover(store: &dyn Store) {
     store.insert_terrain(&terrain("t")).unwrap();
     enqueue(store, "j", "t");
     let stalled = Lease::of("a", &claim(store, "a", SHORT_LEASE));
-    assert!(store.progress("j", &stalled, "planning", 0.25).unwrap(), "the holder reports progress");
+    assert!(store.progress("j", &stalled, Phase::Planning, 0.25).unwrap(), "the holder reports progress");
     wait_out_short_lease();
     assert_eq!(recover(store, &Recover::Expired), (1, 0));
     let taken = claim(store, "b", LONG_LEASE);
@@ -118,12 +119,12 @@ pub fn the_old_lease_is_fenced_after_a_takeover(store: &dyn Store) {
 
     let renewal = store.renew(&[("j".into(), stalled.clone())], LONG_LEASE).unwrap();
     assert_eq!(renewal, Renewal { canceled: vec![], lost: vec!["j".into()] });
-    assert!(!store.progress("j", &stalled, "stale", 0.9).unwrap());
+    assert!(!store.progress("j", &stalled, Phase::Coordinating, 0.9).unwrap());
     assert!(!store.finish("j", &stalled, &Finish::Succeeded("stale".into())).unwrap());
     assert!(!store.finish("j", &stalled, &Finish::Requeue).unwrap());
     assert_eq!(job(store, "j"), taken, "the old lease changed nothing");
 
-    assert!(store.progress("j", &current, "planning", 0.5).unwrap());
+    assert!(store.progress("j", &current, Phase::Planning, 0.5).unwrap());
     assert_eq!(store.renew(&[("j".into(), current.clone())], LONG_LEASE).unwrap(), Renewal::default());
     assert!(store.finish("j", &current, &Finish::Succeeded("fresh".into())).unwrap());
     let done = job(store, "j");

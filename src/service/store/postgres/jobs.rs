@@ -16,8 +16,10 @@ use postgres::Row;
 use postgres::error::SqlState;
 
 use super::{NOW_MS, PgStore, ms};
+use crate::planning::Phase;
 use crate::service::store::{
     CancelOutcome, Finish, Job, JobFilter, JobKind, JobStatus, JobStore, Lease, NewJob, Recover, Renewal, StoreError,
+    phase_from_stored,
 };
 
 /// The advisory lock key every enqueue holds until it commits (`uav_enqu` in ASCII).
@@ -39,7 +41,7 @@ fn job_from_row(r: &Row) -> Result<Job, StoreError> {
         created_at: r.try_get(6)?,
         started_at: r.try_get(7)?,
         finished_at: r.try_get(8)?,
-        progress_phase: r.try_get(9)?,
+        progress_phase: r.try_get::<_, Option<&str>>(9)?.map(phase_from_stored).transpose()?,
         progress_fraction: r.try_get(10)?,
         result: r.try_get(11)?,
         error: r.try_get(12)?,
@@ -161,11 +163,11 @@ impl JobStore for PgStore {
         Ok(out)
     }
 
-    fn progress(&self, id: &str, lease: &Lease, phase: &str, fraction: f64) -> Result<bool, StoreError> {
+    fn progress(&self, id: &str, lease: &Lease, phase: Phase, fraction: f64) -> Result<bool, StoreError> {
         let n = self.conn()?.execute(
             "UPDATE jobs SET progress_phase = $4, progress_fraction = $5 \
              WHERE id = $1 AND lease_owner = $2 AND attempts = $3 AND status = 'running'",
-            &[&id, &lease.owner, &attempt_param(lease.attempt), &phase, &fraction],
+            &[&id, &lease.owner, &attempt_param(lease.attempt), &phase.name(), &fraction],
         )?;
         Ok(n == 1)
     }

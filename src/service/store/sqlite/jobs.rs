@@ -3,11 +3,12 @@
 use rusqlite::{Connection, OptionalExtension, Row, params};
 
 use super::SqliteStore;
+use crate::planning::Phase;
 use std::time::Duration;
 
 use crate::service::store::{
     CancelOutcome, Finish, Job, JobFilter, JobKind, JobStatus, JobStore, Lease, NewJob, Recover, Renewal, StoreError,
-    now_ms,
+    now_ms, phase_from_stored,
 };
 
 /// The one SQLite process's clock is the backend's clock.
@@ -36,7 +37,7 @@ fn job_from_row(r: &Row) -> rusqlite::Result<Job> {
         created_at: r.get(6)?,
         started_at: r.get(7)?,
         finished_at: r.get(8)?,
-        progress_phase: r.get(9)?,
+        progress_phase: r.get::<_, Option<String>>(9)?.map(|s| stored(9, phase_from_stored(&s))).transpose()?,
         progress_fraction: r.get(10)?,
         result: r.get(11)?,
         error: r.get(12)?,
@@ -163,7 +164,7 @@ impl JobStore for SqliteStore {
     /// with `synchronous=NORMAL`: appended to the WAL without waiting for the disk
     /// (durable with the next full commit; a crash loses at most the latest
     /// figures). A submit then never queues behind a progress `fsync`.
-    fn progress(&self, id: &str, lease: &Lease, phase: &str, fraction: f64) -> Result<bool, StoreError> {
+    fn progress(&self, id: &str, lease: &Lease, phase: Phase, fraction: f64) -> Result<bool, StoreError> {
         self.write(|c| {
             c.pragma_update(None, "synchronous", "NORMAL")?;
             let updated = c
@@ -171,7 +172,7 @@ impl JobStore for SqliteStore {
                     "UPDATE jobs SET progress_phase = ?4, progress_fraction = ?5 \
                      WHERE id = ?1 AND lease_owner = ?2 AND attempts = ?3 AND status = 'running'",
                 )
-                .and_then(|mut st| st.execute(params![id, lease.owner, lease.attempt, phase, fraction]));
+                .and_then(|mut st| st.execute(params![id, lease.owner, lease.attempt, phase.name(), fraction]));
             c.pragma_update(None, "synchronous", "FULL")?;
             Ok(updated? == 1)
         })

@@ -176,6 +176,7 @@ impl SqliteStore {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::planning::Phase;
     use crate::service::store::{JobKind, JobStore, NewJob, TerrainRecord, TerrainStore};
 
     fn terrain(id: &str) -> TerrainRecord {
@@ -221,9 +222,9 @@ mod tests {
         };
         store.enqueue(job, 10).unwrap();
         let claimed = store.claim("w", std::time::Duration::from_secs(60)).unwrap().expect("claimed");
-        assert!(store.progress("j", &crate::service::store::Lease::of("w", &claimed), "planning", 0.5).unwrap());
+        assert!(store.progress("j", &crate::service::store::Lease::of("w", &claimed), Phase::Planning, 0.5).unwrap());
         let job = store.get_job("j").unwrap().unwrap();
-        assert_eq!((job.progress_phase.as_deref(), job.progress_fraction), (Some("planning"), 0.5));
+        assert_eq!((job.progress_phase, job.progress_fraction), (Some(Phase::Planning), 0.5));
         assert_eq!(job.time_budget_s, Some(2.5));
         let mode: i64 = store.write(|c| Ok(c.query_row("PRAGMA synchronous", [], |r| r.get(0))?)).unwrap();
         assert_eq!(mode, 2, "FULL again after a progress write");
