@@ -14,7 +14,9 @@ use clap::{Args, Parser, Subcommand};
 use crate::planning::coordination::{CoordinationRequest, coordinate};
 use crate::planning::position::{PositionError, Resolved, resolve};
 use crate::planning::{Grid, Mission, PlanError, PlanOptions, RunControl, plan_mission};
-use crate::service::api::missions::MissionRequest;
+use crate::request::MissionRequest;
+use crate::request::json::parse_json;
+use crate::request::shape::Schema;
 use crate::terrain::crs::TerrainCrs;
 use crate::terrain::formats::{ReadLimits, read_terrain_in};
 use crate::terrain::synthetic::{generate, paper_preset};
@@ -184,8 +186,8 @@ fn to_json<T: serde::Serialize>(value: &T, pretty: bool) -> Result<String> {
 
 /// Parses a request file as the service parses a body: no data after the document,
 /// the JSON shape of the OpenAPI schema (no array for an object), the field named.
-fn parse_request<T: serde::de::DeserializeOwned + crate::service::api::shape::Schema>(bytes: &[u8]) -> Result<T> {
-    crate::service::api::extract::parse_json(bytes).map_err(problem_message)
+fn parse_request<T: serde::de::DeserializeOwned + Schema>(bytes: &[u8]) -> Result<T> {
+    Ok(parse_json(bytes)?)
 }
 
 /// Runs `plan`.
@@ -213,8 +215,8 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
 /// and converts its points to the terrain's frame.
 fn read_mission(path: &Path, grid: &Grid) -> Result<Resolved> {
     let context = || format!("mission {}", path.display());
-    let request = MissionRequest::parse(&read_input(path)?).map_err(problem_message).with_context(context)?;
-    request.validate().map_err(problem_message).with_context(context)?;
+    let request = MissionRequest::parse(&read_input(path)?).with_context(context)?;
+    request.validate().with_context(context)?;
     let no_origin = |field: String| anyhow::anyhow!("{field}: is given as lat/lon, but the terrain has no position");
     resolve(request.mission, &grid.georef)
         .map_err(|e| match e {
@@ -222,13 +224,6 @@ fn read_mission(path: &Path, grid: &Grid) -> Result<Resolved> {
             PositionError::Invalid(f) => anyhow::anyhow!("{f}"),
         })
         .with_context(context)
-}
-
-fn problem_message(e: crate::service::error::Failure) -> anyhow::Error {
-    match &e.field {
-        Some(f) => anyhow::anyhow!("{f}: {}", e.detail),
-        None => anyhow::anyhow!("{}", e.detail),
-    }
 }
 
 /// Runs `coordinate`.

@@ -4,7 +4,7 @@
 //! coordinates when they arrive.
 //!
 //! The dependencies point one way:
-//! `terrain -> planning -> export -> {service, report} -> main`.
+//! `terrain -> planning -> {export, request} -> {service, report, cli} -> main`.
 //! - [`terrain`] is the ground floor: the checked height grid, its file formats, its
 //!   CRS and geodesy, synthetic terrains.
 //! - [`planning`] is the pure core, the method: threats
@@ -15,6 +15,9 @@
 //!   callback, and get plain owned data back.
 //! - [`export`] makes files from a plan: GeoJSON, KML, QGroundControl plans, layers
 //!   and the rendered map; pure as well.
+//! - [`request`] reads a request once, below HTTP: the JSON parser whose errors
+//!   name the field, the shape check against the OpenAPI schemas, the mission
+//!   request and its validation (the service and the command line share it).
 //! - `service` (the HTTP shell) stores terrains and jobs, runs the core on a worker
 //!   pool, and serves the REST API.
 
@@ -22,5 +25,6 @@ pub mod cli;
 pub mod export;
 pub mod planning;
 pub mod report;
+pub mod request;
 pub mod service;
 pub mod terrain;

@@ -740,7 +740,7 @@ fn request_schemas_match_the_core() {
     });
     // The request: the envelope's fields around the core mission's, every point given
     // once in each shape (fields as a set: the shapes share their parent's path).
-    let request = uav_planner::service::api::missions::MissionRequest::from_document(full.clone()).unwrap();
+    let request = uav_planner::request::MissionRequest::from_document(full.clone()).unwrap();
     let mut want = std::collections::BTreeSet::new();
     for shape in [json!({"x": 1, "y": 1}), json!({"lat": 1, "lon": 2})] {
         let mut doc = serde_json::to_value(&request.mission).unwrap();

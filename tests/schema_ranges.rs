@@ -5,7 +5,8 @@
 
 use serde_json::{Value, json};
 use uav_planner::planning::coordination::{CoordinationRequest, coordinate};
-use uav_planner::service::api::missions::{MissionRequest, check_limits};
+use uav_planner::request::MissionRequest;
+use uav_planner::service::api::missions::check_limits;
 use uav_planner::service::api::terrains::SyntheticRequest;
 use uav_planner::service::config::Limits;
 use uav_planner::terrain::synthetic::validate_spec;

@@ -25,6 +25,12 @@ impl From<Failure> for ApiError {
     }
 }
 
+impl From<crate::request::RequestError> for ApiError {
+    fn from(e: crate::request::RequestError) -> ApiError {
+        Failure::from(e).into()
+    }
+}
+
 impl ApiError {
     /// An error with a detail.
     pub fn new(code: Code, detail: impl Into<String>) -> ApiError {

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::planning::PlanError;
+use crate::request::{ErrorKind, RequestError};
 
 /// The HTTP statuses of the table (numbers: this module has no HTTP types).
 mod status {
@@ -302,6 +303,17 @@ impl Failure {
     /// The problem JSON a failed job stores.
     pub fn to_json(&self) -> String {
         serde_json::to_string(&self.problem()).unwrap_or_default()
+    }
+}
+
+/// A request that cannot be read: `malformed_json` or `invalid_field`, naming the field.
+impl From<RequestError> for Failure {
+    fn from(e: RequestError) -> Failure {
+        let code = match e.kind {
+            ErrorKind::Malformed => Code::MalformedJson,
+            ErrorKind::Invalid => Code::InvalidField,
+        };
+        Failure { field: e.field, ..Failure::new(code, e.detail) }
     }
 }
 

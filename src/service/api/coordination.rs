@@ -16,7 +16,7 @@ pub fn router() -> Router<AppState> {
 
 /// Coordinates arrival times for given track lengths.
 #[utoipa::path(post, path = "/v1/coordination", tag = "coordination",
-    request_body(content = super::schemas::CoordinationRequestDoc, content_type = "application/json",
+    request_body(content = crate::request::schemas::CoordinationRequestDoc, content_type = "application/json",
         description = "`{uavs: [{id, track_length_m, speed_mps?: {min, max}}], interval_s?: {min, max}}`"),
     responses(
         (status = 200, description = "`{state: simultaneous|sequential|infeasible, interval_s, arrivals, conflicts [{uav_ids, kind, pair_count, detail}]}` (at most 2 conflicts per UAV)", body = Object),

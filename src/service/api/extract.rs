@@ -6,8 +6,9 @@ use axum::extract::{FromRequest, Request};
 use axum::http::{HeaderMap, header};
 use serde::de::DeserializeOwned;
 
-use super::shape::{self, Schema};
-use crate::service::error::{ApiError, Code, Failure};
+use crate::request::json::parse_json;
+use crate::request::shape::Schema;
+use crate::service::error::{ApiError, Code};
 use crate::service::state::AppState;
 
 /// A JSON body, parsed with field paths in its errors.
@@ -53,76 +54,6 @@ pub fn too_large(limit: u64, limit_name: &str) -> ApiError {
         .limit(limit_name)
 }
 
-/// Parses JSON with the failing field's path in the error, refusing data after the
-/// document and values whose JSON type the schema does not allow (an array for an
-/// object: serde alone would read it as a struct).
-///
-/// # Errors
-/// 400 for malformed JSON or trailing data, 422 naming the field for a well-formed
-/// document that does not fit (unknown field, wrong type or shape, missing field,
-/// NaN or Infinity).
-pub fn parse_json<T: DeserializeOwned + Schema>(bytes: &[u8]) -> Result<T, Failure> {
-    let de = &mut serde_json::Deserializer::from_slice(bytes);
-    let value = serde_path_to_error::deserialize::<_, T>(&mut *de).map_err(|e| serde_problem(bytes, e))?;
-    de.end().map_err(|e| Failure::new(Code::MalformedJson, format!("data after the JSON document: {e}")))?;
-    let doc: serde_json::Value =
-        serde_json::from_slice(bytes).map_err(|e| Failure::new(Code::MalformedJson, e.to_string()))?;
-    if let Some((field, reason)) = shape::mismatch(&doc, T::NAME) {
-        let e = Failure::new(Code::InvalidField, reason);
-        return Err(if field.is_empty() { e } else { e.field(field) });
-    }
-    Ok(value)
-}
-
-pub(crate) fn serde_problem(bytes: &[u8], err: serde_path_to_error::Error<serde_json::Error>) -> Failure {
-    let path = err.path().to_string();
-    let inner = err.into_inner();
-    let field = if path == "." { None } else { Some(path) };
-    let with_field = |e: Failure, field: Option<String>| match field {
-        Some(f) => e.field(f),
-        None => e,
-    };
-    match inner.classify() {
-        serde_json::error::Category::Data => {
-            let mut field = field;
-            let msg = inner.to_string();
-            if let Some(name) = msg.strip_prefix("unknown field `").and_then(|s| s.split('`').next()) {
-                field = Some(match field {
-                    Some(p) if !p.ends_with(name) => format!("{p}.{name}"),
-                    Some(p) => p,
-                    None => name.to_string(),
-                });
-            }
-            with_field(Failure::new(Code::InvalidField, strip_position(&msg)), field)
-        }
-        // serde_json reports some type errors (e.g. `null` for an enum) as
-        // syntax errors: a document that parses as a `Value` is well-formed.
-        serde_json::error::Category::Syntax if serde_json::from_slice::<serde::de::IgnoredAny>(bytes).is_ok() => {
-            let msg = format!("wrong type or value: {}", strip_position(&inner.to_string()));
-            with_field(Failure::new(Code::InvalidField, msg), field)
-        }
-        serde_json::error::Category::Syntax if non_finite_at(bytes, &inner) => {
-            with_field(Failure::new(Code::InvalidField, "must be a finite number (NaN and Infinity are not)"), field)
-        }
-        serde_json::error::Category::Syntax | serde_json::error::Category::Eof | serde_json::error::Category::Io => {
-            Failure::new(Code::MalformedJson, inner.to_string())
-        }
-    }
-}
-
-fn strip_position(msg: &str) -> String {
-    msg.split(" at line ").next().unwrap_or(msg).to_string()
-}
-
-/// Whether the syntax error sits on a `NaN` / `Infinity` token.
-fn non_finite_at(bytes: &[u8], e: &serde_json::Error) -> bool {
-    let Some(line) = bytes.split(|b| *b == b'\n').nth(e.line().saturating_sub(1)) else { return false };
-    let col = e.column().saturating_sub(1);
-    let from = col.saturating_sub(9);
-    let window = String::from_utf8_lossy(&line[from.min(line.len())..(col + 9).min(line.len())]).to_string();
-    window.contains("NaN") || window.contains("Infinity")
-}
-
 impl<T: DeserializeOwned + Schema> FromRequest<AppState> for ApiJson<T> {
     type Rejection = ApiError;
 
@@ -141,7 +72,7 @@ impl<T: DeserializeOwned + Schema> ApiJson<T> {
             return Err(ApiError::new(Code::UnsupportedMediaType, "send the body as Content-Type: application/json"));
         }
         let raw = read_limited(req.into_body(), state.cfg.limits.max_json_bytes, "max_json_bytes").await?;
-        let value = parse_json(&raw).map_err(ApiError::from)?;
+        let value = parse_json(&raw)?;
         Ok(ApiJson { value, raw })
     }
 }

@@ -6,17 +6,15 @@ use axum::extract::State;
 use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use axum::routing::post;
-use serde_json::Value;
 use sha2::{Digest, Sha256};
 
-use super::extract::{ApiJson, parse_json, serde_problem};
-use super::shape::Schema;
+use super::extract::ApiJson;
 use super::views::JobReceipt;
 use crate::planning::Mission;
-use crate::planning::bounds::{TIME_BUDGET_S, in_range};
 use crate::planning::endpoints::check_endpoints;
-use crate::planning::position::{MissionInput, PositionError, Resolved, resolve};
+use crate::planning::position::{PositionError, Resolved, resolve};
 use crate::planning::validate::{FieldError, validate_mission};
+use crate::request::{MissionBody, MissionRequest};
 use crate::service::config::Limits;
 use crate::service::error::{ApiError, Code, Failure, Problem};
 use crate::service::state::AppState;
@@ -29,69 +27,6 @@ pub const DEFAULT_TERRAIN: &str = "demo";
 /// The routes.
 pub fn router() -> Router<AppState> {
     Router::new().route("/v1/missions", post(create_mission))
-}
-
-/// The body of `POST /v1/missions` as a JSON document whose shape fits the `Mission`
-/// schema (the envelope's keys included).
-#[derive(Debug, serde::Deserialize)]
-#[serde(transparent)]
-pub struct MissionBody(pub Value);
-
-impl Schema for MissionBody {
-    const NAME: &'static str = "Mission";
-}
-
-/// The request envelope: the service's fields around the core's mission.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MissionRequest {
-    /// The terrain to plan over; default [`DEFAULT_TERRAIN`].
-    pub terrain_id: Option<String>,
-    /// Wall-clock budget for the job, seconds (capped by the server's).
-    pub time_budget_s: Option<f64>,
-    /// The mission, its points as given.
-    pub mission: MissionInput,
-}
-
-/// One envelope field, typed, named in its error.
-fn envelope_field<T: serde::de::DeserializeOwned>(doc: &mut Value, key: &str) -> Result<Option<T>, Failure> {
-    let Some(v) = doc.as_object_mut().and_then(|o| o.remove(key)) else { return Ok(None) };
-    serde_json::from_value::<Option<T>>(v)
-        .map_err(|e| Failure::new(Code::InvalidField, format!("wrong type or value: {e}")).field(key))
-}
-
-impl MissionRequest {
-    /// Parses a request body (or a mission file of the command line): JSON errors
-    /// and shape mismatches as [`parse_json`] answers them, then the envelope's keys
-    /// taken out and the rest read as the mission with the failing field's path
-    /// (unknown fields refused).
-    ///
-    /// # Errors
-    /// 400 for malformed JSON, 422 naming the field.
-    pub fn parse(bytes: &[u8]) -> Result<MissionRequest, Failure> {
-        let MissionBody(doc) = parse_json(bytes)?;
-        MissionRequest::from_document(doc)
-    }
-
-    /// [`MissionRequest::parse`] of an already parsed document.
-    ///
-    /// # Errors
-    /// A 422 naming the field.
-    pub fn from_document(mut doc: Value) -> Result<MissionRequest, Failure> {
-        let terrain_id = envelope_field::<String>(&mut doc, "terrain_id")?;
-        let time_budget_s = envelope_field::<f64>(&mut doc, "time_budget_s")?;
-        // A document's errors are data errors (its syntax was read already): no bytes needed.
-        let mission = serde_path_to_error::deserialize(doc).map_err(|e| serde_problem(&[], e))?;
-        Ok(MissionRequest { terrain_id, time_budget_s, mission })
-    }
-
-    /// Checks the time budget and everything about the mission that needs no terrain.
-    ///
-    /// # Errors
-    /// A 422 `invalid_field` naming the field.
-    pub fn validate(&self) -> Result<(), Failure> {
-        let budget = self.time_budget_s.map_or(Ok(()), |t| in_range("time_budget_s", t, TIME_BUDGET_S));
-        budget.and_then(|()| validate_mission(&self.mission)).map_err(invalid)
-    }
 }
 
 fn invalid(f: FieldError) -> Failure {
@@ -153,7 +88,7 @@ fn idempotency_key(headers: &HeaderMap) -> Option<String> {
 
 /// Submits a mission as a planning job.
 #[utoipa::path(post, path = "/v1/missions", tag = "missions",
-    request_body(content = super::schemas::MissionDoc, content_type = "application/json",
+    request_body(content = crate::request::schemas::MissionDoc, content_type = "application/json",
         description = "The mission JSON of the planning core (points as `{x, y}` or `{lat, lon}`), plus optional `terrain_id` (default `demo`) and `time_budget_s`"),
     params(("Idempotency-Key" = Option<String>, Header, description = "Same key + same body: the same job; same key + another body: 422 (empty: ignored)")),
     responses(

@@ -7,11 +7,9 @@ pub mod guards;
 pub mod health;
 pub mod jobs;
 pub mod missions;
-pub mod planner_schemas;
 pub mod position;
 pub mod result_schemas;
 pub mod schemas;
-pub mod shape;
 pub mod terrains;
 pub mod viewer;
 pub mod views;
@@ -239,4 +237,30 @@ pub fn app(state: AppState) -> Router {
                 )),
         )
         .with_state(state)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planning::coordination::CoordinationRequest;
+    use crate::request::shape::Schema;
+    use crate::request::MissionBody;
+
+    /// What a body's JSON shape is checked against is what the document says.
+    fn same_as_the_document<T: Schema>(doc: &serde_json::Value) {
+        let own = T::components().as_object().expect("a map of schemas");
+        assert!(own.contains_key(T::NAME), "{} brings its own schema", T::NAME);
+        for (name, schema) in own {
+            assert_eq!(schema, &doc["components"]["schemas"][name], "{}: schema {name}", T::NAME);
+        }
+    }
+
+    #[test]
+    fn the_request_schemas_are_the_documents() {
+        let doc = serde_json::to_value(ApiDoc::openapi()).unwrap();
+        same_as_the_document::<MissionBody>(&doc);
+        same_as_the_document::<crate::planning::Mission>(&doc);
+        same_as_the_document::<CoordinationRequest>(&doc);
+        same_as_the_document::<terrains::SyntheticRequest>(&doc);
+    }
 }

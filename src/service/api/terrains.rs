@@ -1,5 +1,7 @@
 //! `/v1/terrains`: upload (raw file or synthetic JSON), list, get, delete.
 
+use std::sync::OnceLock;
+
 use axum::Router;
 use axum::body::Body;
 use axum::extract::{Path, Request, State};
@@ -12,6 +14,7 @@ use tokio::io::AsyncWriteExt;
 
 use super::extract::{ApiJson, ApiQuery, is_json, too_large};
 use super::views::{TerrainList, TerrainView};
+use crate::request::shape::{Schema, components_of};
 use crate::service::budget::DecodeReservation;
 use crate::service::error::{ApiError, Code, Problem};
 use crate::service::state::AppState;
@@ -107,6 +110,15 @@ pub struct SyntheticRequest {
     /// `{cols, rows, cell_m, origin?, base: {kind: flat|fractal, ...}, peaks?}`.
     #[schema(value_type = super::schemas::SyntheticSpecDoc)]
     pub synthetic: SyntheticSpec,
+}
+
+impl Schema for SyntheticRequest {
+    const NAME: &'static str = "SyntheticRequest";
+
+    fn components() -> &'static serde_json::Value {
+        static COMPONENTS: OnceLock<serde_json::Value> = OnceLock::new();
+        COMPONENTS.get_or_init(components_of::<SyntheticRequest>)
+    }
 }
 
 fn check_name(name: Option<&String>) -> Result<(), ApiError> {

@@ -1,6 +1,6 @@
 //! OpenAPI schemas of the mission's planner, cost and constraint settings (the core
-//! has no utoipa). Like `schemas`, they only document: the handlers deserialise the
-//! core's types, and `request_schemas_match_the_core` checks every field exists.
+//! has no utoipa). Like their parent's, they only document: the parser deserialises
+//! the core's types, and `request_schemas_match_the_core` checks every field exists.
 #![allow(dead_code)]
 
 use utoipa::ToSchema;

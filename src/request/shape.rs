@@ -5,49 +5,45 @@
 //! to the schema (following `$ref`, `oneOf`, `properties` and `items`) and names the
 //! first value whose JSON type the schema does not allow. Ranges, patterns and
 //! unknown fields are checked by the types themselves, not here.
-
-use std::sync::OnceLock;
+//!
+//! Each body type brings its schemas ([`Schema::components`], built from the
+//! documenting type by [`components_of`]): the check needs no router and no whole
+//! OpenAPI document, and the service's document is built from the same types.
 
 use serde_json::Value;
-use utoipa::OpenApi;
+use utoipa::ToSchema;
 
-use crate::planning::Mission;
-use crate::planning::coordination::CoordinationRequest;
-
-/// A request body type and the name of its schema in `components.schemas`.
+/// A request body type, the name of its schema and the schemas that describe it.
 pub trait Schema {
-    /// The schema's name.
+    /// The schema's name in `components.schemas`.
     const NAME: &'static str;
+
+    /// The schema named [`Schema::NAME`] and every schema it refers to, by name, as
+    /// the OpenAPI document's `components.schemas` holds them (built once, by
+    /// [`components_of`] of the type that documents the body).
+    fn components() -> &'static Value;
 }
 
-impl Schema for Mission {
-    const NAME: &'static str = "Mission";
+/// The schema of `D` and every schema it refers to, by name.
+pub fn components_of<D: ToSchema>() -> Value {
+    let mut all = Vec::new();
+    D::schemas(&mut all);
+    all.push((D::name().into_owned(), D::schema()));
+    Value::Object(all.into_iter().map(|(name, s)| (name, serde_json::to_value(s).unwrap_or_default())).collect())
 }
 
-impl Schema for CoordinationRequest {
-    const NAME: &'static str = "CoordinationRequest";
+/// Where `value` has a JSON type the schema of `T` does not allow: `(field path,
+/// reason)`; the path is empty for the document itself.
+pub fn mismatch<T: Schema>(value: &Value) -> Option<(String, String)> {
+    let defs = T::components();
+    walk(value, &defs[T::NAME], "", defs)
 }
 
-impl Schema for super::terrains::SyntheticRequest {
-    const NAME: &'static str = "SyntheticRequest";
-}
-
-fn schemas() -> &'static Value {
-    static DOC: OnceLock<Value> = OnceLock::new();
-    &DOC.get_or_init(|| serde_json::to_value(super::ApiDoc::openapi()).unwrap_or_default())["components"]["schemas"]
-}
-
-fn resolve(schema: &Value) -> &Value {
+fn resolve<'a>(schema: &'a Value, defs: &'a Value) -> &'a Value {
     match schema.get("$ref").and_then(Value::as_str) {
-        Some(r) => &schemas()[r.rsplit('/').next().unwrap_or("")],
+        Some(r) => &defs[r.rsplit('/').next().unwrap_or("")],
         None => schema,
     }
-}
-
-/// Where `value` has a JSON type schema `name` does not allow: `(field path, reason)`;
-/// the path is empty for the document itself.
-pub fn mismatch(value: &Value, name: &str) -> Option<(String, String)> {
-    walk(value, &schemas()[name], "")
 }
 
 fn kind(v: &Value) -> &'static str {
@@ -70,17 +66,17 @@ fn allows(ty: &str, v: &Value) -> bool {
     }
 }
 
-fn walk(v: &Value, schema: &Value, path: &str) -> Option<(String, String)> {
-    let s = resolve(schema);
+fn walk(v: &Value, schema: &Value, path: &str, defs: &Value) -> Option<(String, String)> {
+    let s = resolve(schema, defs);
     for key in ["oneOf", "anyOf"] {
         if let Some(alternatives) = s.get(key).and_then(Value::as_array) {
-            let misses: Vec<_> = alternatives.iter().map(|a| walk(v, a, path)).collect::<Option<_>>()?;
+            let misses: Vec<_> = alternatives.iter().map(|a| walk(v, a, path, defs)).collect::<Option<_>>()?;
             // None fits: report the miss that got deepest into the value.
             return misses.into_iter().max_by_key(|(p, _)| p.len());
         }
     }
     if let Some(all) = s.get("allOf").and_then(Value::as_array)
-        && let Some(miss) = all.iter().find_map(|a| walk(v, a, path))
+        && let Some(miss) = all.iter().find_map(|a| walk(v, a, path, defs))
     {
         return Some(miss);
     }
@@ -97,12 +93,12 @@ fn walk(v: &Value, schema: &Value, path: &str) -> Option<(String, String)> {
             let props = s.get("properties").and_then(Value::as_object)?;
             map.iter().find_map(|(k, sub)| {
                 let field = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
-                walk(sub, props.get(k)?, &field)
+                walk(sub, props.get(k)?, &field, defs)
             })
         }
         Value::Array(items) => {
             let item = s.get("items")?;
-            items.iter().enumerate().find_map(|(i, x)| walk(x, item, &format!("{path}[{i}]")))
+            items.iter().enumerate().find_map(|(i, x)| walk(x, item, &format!("{path}[{i}]"), defs))
         }
         _ => None,
     }
@@ -113,17 +109,18 @@ mod tests {
     use serde_json::json;
 
     use super::*;
+    use crate::planning::Mission;
 
     #[test]
     fn arrays_where_the_schema_has_objects_are_named() {
         let ok = json!({"target": {"x": 1, "y": 2}, "uavs": [{"id": "a", "start": {"x": 0, "y": 0}}]});
-        assert_eq!(mismatch(&ok, "Mission"), None);
+        assert_eq!(mismatch::<Mission>(&ok), None);
         let bad = json!({"target": [1, 2], "uavs": [{"id": "a", "start": {"x": 0, "y": 0}}]});
-        assert_eq!(mismatch(&bad, "Mission").unwrap().0, "target");
+        assert_eq!(mismatch::<Mission>(&bad).unwrap().0, "target");
         let bad = json!({"target": {"x": 1, "y": 2}, "uavs": [{"id": "a", "start": {"x": 0, "y": 0}}, ["b", [0, 0]]]});
-        assert_eq!(mismatch(&bad, "Mission").unwrap().0, "uavs[1]");
+        assert_eq!(mismatch::<Mission>(&bad).unwrap().0, "uavs[1]");
         let bad = json!({"target": {"x": 1, "y": 2}, "uavs": [], "threats": [{"center": {"x": 0, "y": 0}, "peak": [1, [2, 3]]}]});
-        assert_eq!(mismatch(&bad, "Mission").unwrap().0, "threats[0].peak");
-        assert_eq!(mismatch(&json!([]), "Mission").unwrap().0, "");
+        assert_eq!(mismatch::<Mission>(&bad).unwrap().0, "threats[0].peak");
+        assert_eq!(mismatch::<Mission>(&json!([])).unwrap().0, "");
     }
 }
