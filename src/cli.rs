@@ -12,11 +12,11 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 
 use crate::planning::coordination::{CoordinationRequest, coordinate};
-use crate::planning::position::{PositionError, Resolved, resolve};
-use crate::planning::{Grid, Mission, PlanError, PlanOptions, RunControl, plan_mission};
-use crate::request::MissionRequest;
+use crate::planning::position::{PositionError, Resolved};
+use crate::planning::{Grid, Mission, PlanError, PlanOptions, RunControl, plan_checked};
 use crate::request::json::parse_json;
 use crate::request::shape::Schema;
+use crate::request::{MissionRequest, OnTerrainError, on_terrain};
 use crate::terrain::crs::TerrainCrs;
 use crate::terrain::formats::{ReadLimits, read_terrain_in};
 use crate::terrain::synthetic::{generate, paper_preset};
@@ -198,7 +198,7 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
     let grid = load_terrain_in(&args.terrain, args.max_cells, args.crs.as_deref())?;
     let resolved = read_mission(&args.mission, &grid)?;
     let options = PlanOptions { record_timings: args.timings };
-    let plan = || plan_mission(&grid, &resolved.mission, &options, &RunControl::unattended());
+    let plan = || plan_checked(&grid, &resolved.mission, &options, &RunControl::unattended());
     let result = match args.threads {
         Some(0) => bail!("--threads must be at least 1"),
         Some(n) => rayon::ThreadPoolBuilder::new().num_threads(n).build()?.install(plan),
@@ -211,19 +211,21 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
     args.output.write(&result)
 }
 
-/// Reads a mission file as the service reads a request (its envelope's keys ignored)
-/// and converts its points to the terrain's frame.
+/// Reads a mission file as the service reads a request (its envelope's keys ignored),
+/// converts its points to the terrain's frame and checks its endpoints there: each
+/// check once, as the service does, so the plan runs unchecked ([`plan_checked`]).
 fn read_mission(path: &Path, grid: &Grid) -> Result<Resolved> {
     let context = || format!("mission {}", path.display());
     let request = MissionRequest::parse(&read_input(path)?).with_context(context)?;
     request.validate().with_context(context)?;
     let no_origin = |field: String| anyhow::anyhow!("{field}: is given as lat/lon, but the terrain has no position");
-    resolve(request.mission, &grid.georef)
-        .map_err(|e| match e {
-            PositionError::NoGeodeticOrigin { field } => no_origin(field),
-            PositionError::Invalid(f) => anyhow::anyhow!("{f}"),
-        })
-        .with_context(context)
+    on_terrain(request.mission, grid).map_err(|e| match e {
+        // What the planner itself refuses, worded as it words it.
+        OnTerrainError::Position(PositionError::OutOfRange(f)) => PlanError::Invalid(f).into(),
+        OnTerrainError::OffTerrain(f) => PlanError::OffTerrain(f).into(),
+        OnTerrainError::Position(PositionError::NoGeodeticOrigin { field }) => no_origin(field).context(context()),
+        OnTerrainError::Position(PositionError::Invalid(f)) => anyhow::anyhow!("{f}").context(context()),
+    })
 }
 
 /// Runs `coordinate`.
@@ -286,4 +288,36 @@ pub fn run_reproduce(out: &Path) -> Result<()> {
         out.join("timings.md").display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planning::{Georef, Point2};
+
+    /// `plan`'s message for a mission file holding `target` on a 200 m flat terrain.
+    fn refusal(target: &str, georef: Georef) -> (String, String) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.json");
+        let mission = format!(r#"{{"target": {target}, "uavs": [{{"id": "a", "start": {{"x": 15, "y": 15}}}}]}}"#);
+        std::fs::write(&path, mission).unwrap();
+        let mut grid = Grid::new(20, 20, 10.0, 10.0, Point2::new(0.0, 0.0), vec![50.0; 400]).unwrap();
+        grid.georef = georef;
+        (format!("{:#}", read_mission(&path, &grid).unwrap_err()), format!("mission {}: ", path.display()))
+    }
+
+    /// What the planner refused before the checks moved ahead of it is worded as it
+    /// words it; what reading refuses names the file.
+    #[test]
+    fn a_refused_mission_reads_as_before_the_checks_moved_out_of_the_planner() {
+        let far_east = Georef::anchored(Point2::new(99_999_990.0, 0.0), 0.0, 0.0);
+        let (e, _) = refusal(r#"{"lat": 0.0, "lon": 0.001}"#, far_east);
+        assert!(e.starts_with("invalid mission: target.x: must be within [-100000000, 100000000]"), "{e}");
+        let (e, _) = refusal(r#"{"x": 500, "y": 15}"#, Georef::default());
+        assert!(e.starts_with("not on passable terrain: target: (500, 15) lies outside the terrain"), "{e}");
+        let (e, file) = refusal(r#"{"lat": 47.0, "lon": 8.0}"#, Georef::default());
+        assert_eq!(e, format!("{file}target: is given as lat/lon, but the terrain has no position"));
+        let (e, file) = refusal(r#"{"x": 1e9, "y": 15}"#, Georef::default());
+        assert_eq!(e, format!("{file}target.x: target.x: must be within [-100000000, 100000000], got 1000000000"));
+    }
 }

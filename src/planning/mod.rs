@@ -53,7 +53,7 @@ pub use control::{Canceled, Phase, Progress, RunControl};
 // The terrain types the planner takes, so callers of the core need one import.
 pub use mission::{Algorithm, Mission};
 pub use model::error::PlanError;
-pub use plan::{PlanOptions, plan_mission};
+pub use plan::{PlanOptions, plan_checked, plan_mission};
 pub use result::PlanResult;
 pub use space::build::{build_space, build_space_with};
 pub use space::{PlanningSpace, TrackCost};

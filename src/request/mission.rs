@@ -1,6 +1,12 @@
 //! A mission request as the service's `POST /v1/missions` and the command line's
 //! `plan --mission` read it: the envelope (`terrain_id`, `time_budget_s`) around the
 //! core's mission, its points as given (`{x, y}` or `{lat, lon}`).
+//!
+//! One way from bytes to a plannable mission, each check once:
+//! [`MissionRequest::parse`], [`MissionRequest::validate`] (everything that needs no
+//! terrain, before any I/O), then [`on_terrain`] (the points made planar, the
+//! converted ones range-checked, the endpoints checked on the terrain). The mission
+//! is then ready for [`crate::planning::plan_checked`].
 
 use serde_json::Value;
 
@@ -8,9 +14,11 @@ use super::error::RequestError;
 use super::json::{parse_json, serde_error};
 use super::schemas::mission_components;
 use super::shape::Schema;
+use crate::planning::Grid;
 use crate::planning::bounds::{TIME_BUDGET_S, in_range};
-use crate::planning::position::MissionInput;
-use crate::planning::validate::validate_mission;
+use crate::planning::endpoints::check_endpoints;
+use crate::planning::position::{MissionInput, PositionError, Resolved, resolve};
+use crate::planning::validate::{FieldError, validate_mission};
 
 /// A mission request body as a JSON document whose shape fits the `Mission` schema
 /// (the envelope's keys included).
@@ -76,5 +84,86 @@ impl MissionRequest {
     pub fn validate(&self) -> Result<(), RequestError> {
         let budget = self.time_budget_s.map_or(Ok(()), |t| in_range("time_budget_s", t, TIME_BUDGET_S));
         Ok(budget.and_then(|()| validate_mission(&self.mission))?)
+    }
+}
+
+/// Why a validated mission cannot be planned on its terrain.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OnTerrainError {
+    /// A point could not be made planar, or lies outside the planar range once it is.
+    Position(PositionError),
+    /// The target or a start lies outside the terrain or on impassable terrain
+    /// (stated with the lat/lon it was given as, when it was).
+    OffTerrain(FieldError),
+}
+
+/// A validated mission on its terrain: its points made planar (only the converted
+/// ones checked again) and its endpoints checked on the terrain, once.
+///
+/// # Errors
+/// The first point that cannot be made planar or lies off the terrain.
+pub fn on_terrain(mission: MissionInput, terrain: &Grid) -> Result<Resolved, OnTerrainError> {
+    let resolved = resolve(mission, &terrain.georef).map_err(OnTerrainError::Position)?;
+    check_endpoints(terrain, &resolved.mission).map_err(|f| OnTerrainError::OffTerrain(resolved.explain(f)))?;
+    Ok(resolved)
+}
+
+#[cfg(test)]
+mod tests {
+    use serde_json::json;
+
+    use super::*;
+    use crate::planning::mission::Xy;
+    use crate::planning::{Georef, Point2};
+    use crate::request::ErrorKind;
+
+    /// 200 m x 200 m of flat ground at the origin.
+    fn terrain(georef: Georef) -> Grid {
+        let mut g = Grid::new(20, 20, 10.0, 10.0, Point2::new(0.0, 0.0), vec![50.0; 400]).unwrap();
+        g.georef = georef;
+        g
+    }
+
+    fn validated(target: Value) -> MissionInput {
+        let doc = json!({"terrain_id": "t", "target": target, "uavs": [{"id": "a", "start": {"x": 15, "y": 15}}]});
+        let request = MissionRequest::from_document(doc).unwrap();
+        request.validate().unwrap();
+        assert_eq!(request.terrain_id.as_deref(), Some("t"));
+        request.mission
+    }
+
+    #[test]
+    fn parse_errors_are_malformed_or_name_the_field() {
+        let e = MissionRequest::parse(b"{").unwrap_err();
+        assert_eq!((e.kind, e.field), (ErrorKind::Malformed, None));
+        let e = MissionRequest::parse(br#"{"target": [1, 2], "uavs": []}"#).unwrap_err();
+        assert_eq!((e.kind, e.field.as_deref()), (ErrorKind::Invalid, Some("target")));
+        let e = MissionRequest::parse(br#"{"target": {"x": 1, "y": 2}, "uavs": [], "time_budget_s": "9"}"#);
+        assert_eq!(e.unwrap_err().field.as_deref(), Some("time_budget_s"));
+        let bad = MissionRequest::parse(br#"{"target": {"x": 1, "y": 2}, "uavs": []}"#).unwrap().validate();
+        let e = bad.unwrap_err();
+        assert_eq!((e.kind, e.field.as_deref()), (ErrorKind::Invalid, Some("uavs")));
+        assert_eq!(e.to_string(), "uavs: uavs: at least one UAV is needed", "the service's detail, field first");
+    }
+
+    #[test]
+    fn a_validated_mission_is_made_planar_and_its_endpoints_checked_on_the_terrain() {
+        let flat = terrain(Georef::default());
+        let placed = on_terrain(validated(json!({"x": 150, "y": 150})), &flat).unwrap();
+        assert_eq!(placed.mission.target, Xy { x: 150.0, y: 150.0 });
+        match on_terrain(validated(json!({"x": 500, "y": 150})), &flat) {
+            Err(OnTerrainError::OffTerrain(f)) => assert_eq!(f.field, "target"),
+            other => panic!("expected the target off the terrain, got {other:?}"),
+        }
+        match on_terrain(validated(json!({"lat": 47.0, "lon": 8.0})), &flat) {
+            Err(OnTerrainError::Position(PositionError::NoGeodeticOrigin { field })) => assert_eq!(field, "target"),
+            other => panic!("expected no geodetic origin, got {other:?}"),
+        }
+        let placed_on_earth = terrain(Georef::anchored(Point2::new(100.0, 100.0), 47.0, 8.0));
+        match on_terrain(validated(json!({"lat": 47.1, "lon": 8.0})), &placed_on_earth) {
+            Err(OnTerrainError::OffTerrain(f)) => assert!(f.reason.ends_with("(given as lat 47.1, lon 8)"), "{f}"),
+            other => panic!("expected the target off the terrain, got {other:?}"),
+        }
+        assert!(on_terrain(validated(json!({"lat": 47.0, "lon": 8.0})), &placed_on_earth).is_ok());
     }
 }

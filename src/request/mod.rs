@@ -5,7 +5,8 @@
 //! - [`json`]: a document parsed as a request type, errors naming the field.
 //! - [`shape`]: the document's JSON shape checked against its OpenAPI schema.
 //! - [`schemas`]: the OpenAPI schemas of the core's request bodies.
-//! - [`mission`]: a mission request, its envelope and its validation.
+//! - [`mission`]: a mission request, its envelope, its validation and its check on
+//!   the terrain.
 //!
 //! Its errors are [`RequestError`]s: neutral, the service answers them as problems
 //! and the command line prints them.
@@ -17,7 +18,7 @@ pub mod schemas;
 pub mod shape;
 
 pub use error::{ErrorKind, RequestError};
-pub use mission::{MissionBody, MissionRequest};
+pub use mission::{MissionBody, MissionRequest, OnTerrainError, on_terrain};
 
 #[cfg(test)]
 mod tests {

@@ -82,6 +82,10 @@ pub enum PositionError {
     /// A position has no finite planar point in the terrain's frame.
     #[error("{0}")]
     Invalid(FieldError),
+    /// A point given as lat/lon lies, in the terrain's frame, outside the range of
+    /// planar points (`validate_mission`'s range, which it checked on the lat/lon).
+    #[error("{0}")]
+    OutOfRange(FieldError),
 }
 
 /// A planar mission and the points of it that were given as lat/lon.
@@ -105,13 +109,18 @@ impl Resolved {
 }
 
 /// Turns every point of the mission into planar metres of the terrain whose
-/// georeference is `georef` (planar points are kept as given).
+/// georeference is `georef` (planar points are kept as given), and checks the
+/// points it converted: a mission validated as given ([`super::validate::validate_mission`])
+/// is then a valid planar mission, with no second validation.
 ///
 /// # Errors
 /// [`PositionError::NoGeodeticOrigin`] for the first lat/lon point when `georef` has
-/// no position; [`PositionError::Invalid`] when a position has no finite planar point.
+/// no position; [`PositionError::Invalid`] when a position has no finite planar point;
+/// once every point is converted, [`PositionError::OutOfRange`] for the first
+/// converted one (in document order) outside the range of planar points.
 pub fn resolve(input: MissionInput, georef: &Georef) -> Result<Resolved, PositionError> {
     let mut geodetic = Vec::new();
+    let mut converted = Vec::new();
     let mission = input.try_map_points(|field, p| match p {
         Position::Planar(xy) => Ok(xy),
         Position::Geodetic(g) => {
@@ -123,9 +132,13 @@ pub fn resolve(input: MissionInput, georef: &Georef) -> Result<Resolved, Positio
                 return Err(PositionError::Invalid(FieldError::new(field, why)));
             }
             geodetic.push((field.to_string(), g));
+            converted.push((field.to_string(), Xy::from(planar)));
             Ok(Xy::from(planar))
         }
     })?;
+    for (field, p) in &converted {
+        point(field, *p).map_err(PositionError::OutOfRange)?;
+    }
     Ok(Resolved { mission, geodetic })
 }
 
@@ -165,5 +178,19 @@ mod tests {
         assert_eq!(r.explain(FieldError::new("uavs[0].start", "x")).reason, "x");
         let nowhere = Georef::default();
         assert_eq!(resolve(m, &nowhere), Err(PositionError::NoGeodeticOrigin { field: "target".into() }));
+    }
+
+    #[test]
+    fn a_converted_point_outside_the_planar_range_is_refused_naming_its_coordinate() {
+        // An anchor far east in its own frame: the converted target's x is past 1e8 m.
+        let georef = Georef::anchored(Point2::new(99_999_990.0, 0.0), 0.0, 0.0);
+        let m = input(json!({"lat": 0.0, "lon": 0.001})).unwrap();
+        match resolve(m, &georef) {
+            Err(PositionError::OutOfRange(f)) => assert_eq!(f.field, "target.x", "{f}"),
+            other => panic!("expected the converted target out of range, got {other:?}"),
+        }
+        // The planar start is not checked here: the mission was validated as given.
+        let m = input(json!({"lat": 0.0, "lon": 0.0})).unwrap();
+        assert!(resolve(m, &georef).is_ok());
     }
 }

@@ -52,7 +52,11 @@ fn locate(space: &PlanningSpace, p: Xy, field: String) -> Result<(usize, Point2)
     Ok((g.index(c, r), p.point()))
 }
 
-/// Plans every UAV of a mission over a terrain and coordinates their arrival.
+/// Plans every UAV of a mission over a terrain and coordinates their arrival,
+/// after checking the mission ([`validate_mission`]) and its endpoints on the
+/// terrain ([`check_endpoints`]): the entry point of a caller that has not checked
+/// them (tests, benches, the report). A caller that has, once, before any work
+/// (the service at submission, the command line) calls [`plan_checked`].
 ///
 /// Deterministic: the same terrain, mission and seed give the same result, whatever
 /// the number of threads (UAVs and ABC runs run in parallel on rayon; each draws
@@ -61,16 +65,34 @@ fn locate(space: &PlanningSpace, p: Xy, field: String) -> Result<(usize, Point2)
 /// input (see [`RunControl`]).
 ///
 /// # Errors
-/// [`PlanError`]: an invalid field, an unreachable target, or cancellation.
+/// [`PlanError`]: an invalid field, an endpoint off the terrain, an unreachable
+/// target, or cancellation.
 pub fn plan_mission(
     terrain: &Grid,
     mission: &Mission,
     options: &PlanOptions,
     ctl: &RunControl,
 ) -> Result<PlanResult, PlanError> {
-    let t0 = Instant::now();
     validate_mission(mission).map_err(PlanError::Invalid)?;
     check_endpoints(terrain, mission).map_err(PlanError::OffTerrain)?;
+    plan_checked(terrain, mission, options, ctl)
+}
+
+/// [`plan_mission`] of a mission that passed [`validate_mission`] and
+/// [`check_endpoints`] on this terrain already: plans without checking them again.
+/// The endpoints are still located on the surface the plan builds (their cells, and
+/// what the built surface alone makes impassable), so a point off the terrain is
+/// refused all the same; an unchecked field is the caller's fault.
+///
+/// # Errors
+/// As [`plan_mission`], less what the two checks find.
+pub fn plan_checked(
+    terrain: &Grid,
+    mission: &Mission,
+    options: &PlanOptions,
+    ctl: &RunControl,
+) -> Result<PlanResult, PlanError> {
+    let t0 = Instant::now();
     if terrain.len() >= u32::MAX as usize {
         let reason = format!("the terrain has {} cells; the planners index at most {}", terrain.len(), u32::MAX - 1);
         return Err(PlanError::Invalid(FieldError::new("terrain_id", reason)));

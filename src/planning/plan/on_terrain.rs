@@ -1,6 +1,7 @@
 //! The checks on a mission's target and starts that need the terrain but not the
-//! planning surface: cheap enough for the HTTP layer to run before it accepts a job
-//! (O(endpoints x (threats + zones))), and run again by [`plan_mission`] itself.
+//! planning surface: cheap enough for the service to run once, before it accepts a
+//! job (O(endpoints x (threats + zones))); [`plan_mission`] runs them for a caller
+//! that has not.
 //!
 //! A point is refused when it lies outside the terrain, on a no-data cell, in a
 //! no-fly zone (its cell's centre, as the surface marks cells), or where even the

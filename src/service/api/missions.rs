@@ -1,5 +1,7 @@
-//! `POST /v1/missions`: parse the request envelope, validate, resolve its points to
-//! the terrain's frame, persist the planar mission, answer `202` with a receipt.
+//! `POST /v1/missions`: parse the request envelope, validate it (once, before any
+//! I/O), resolve its points to the terrain's frame and check its endpoints there
+//! (once), persist the planar mission, answer `202` with a receipt. The worker plans
+//! the stored mission without checking it again (`planning::plan_checked`).
 
 use axum::Router;
 use axum::extract::State;
@@ -11,10 +13,9 @@ use sha2::{Digest, Sha256};
 use super::extract::ApiJson;
 use super::views::JobReceipt;
 use crate::planning::Mission;
-use crate::planning::endpoints::check_endpoints;
-use crate::planning::position::{PositionError, Resolved, resolve};
-use crate::planning::validate::{FieldError, validate_mission};
-use crate::request::{MissionBody, MissionRequest};
+use crate::planning::position::PositionError;
+use crate::planning::validate::FieldError;
+use crate::request::{MissionBody, MissionRequest, OnTerrainError, on_terrain};
 use crate::service::config::Limits;
 use crate::service::error::{ApiError, Code, Failure, Problem};
 use crate::service::state::AppState;
@@ -50,7 +51,7 @@ pub fn position_error(e: PositionError, terrain_id: &str) -> ApiError {
             ),
         )
         .field(field),
-        PositionError::Invalid(f) => invalid(f).into(),
+        PositionError::Invalid(f) | PositionError::OutOfRange(f) => invalid(f).into(),
     }
 }
 
@@ -131,12 +132,13 @@ pub async fn create_mission(
                 }
                 e => ApiError::internal(format!("stored terrain: {e}")),
             })?;
-            let resolved: Resolved =
-                resolve(request.mission, &grid.georef).map_err(|e| position_error(e, &terrain_id))?;
-            validate_mission(&resolved.mission).map_err(|f| invalid(resolved.explain(f)))?;
-            // Outside, no-data, no-fly and over-altitude endpoints, on the cached grid:
-            // the same 422 the job would fail with, before it is accepted.
-            check_endpoints(&grid, &resolved.mission).map_err(|f| off_terrain(resolved.explain(f)))?;
+            // Points made planar (the converted ones range-checked); outside, no-data,
+            // no-fly and over-altitude endpoints refused on the cached grid, before
+            // the job is accepted.
+            let resolved = on_terrain(request.mission, &grid).map_err(|e| match e {
+                OnTerrainError::Position(e) => position_error(e, &terrain_id),
+                OnTerrainError::OffTerrain(f) => off_terrain(f),
+            })?;
             let job = NewJob {
                 id: format!("j_{}", uuid::Uuid::now_v7().simple()),
                 kind: JobKind::Plan,

@@ -243,8 +243,8 @@ pub fn app(state: AppState) -> Router {
 mod tests {
     use super::*;
     use crate::planning::coordination::CoordinationRequest;
-    use crate::request::shape::Schema;
     use crate::request::MissionBody;
+    use crate::request::shape::Schema;
 
     /// What a body's JSON shape is checked against is what the document says.
     fn same_as_the_document<T: Schema>(doc: &serde_json::Value) {

@@ -6,7 +6,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use super::{Jobs, RunningJob, StopReason};
-use crate::planning::{Mission, Phase, PlanError, PlanOptions, Progress, RunControl, plan_mission};
+use crate::planning::{Mission, Phase, PlanError, PlanOptions, Progress, RunControl, plan_checked};
 use crate::service::problem::{Code, Failure};
 use crate::service::store::events::Signal;
 use crate::service::store::{Finish, Job, JobStatus, Lease};
@@ -123,7 +123,8 @@ fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob
         if panic_on == Some(mission.planner.seed) {
             panic!("injected fault: planner.seed = {}", mission.planner.seed);
         }
-        pool.install(|| plan_mission(&grid, &mission, &PlanOptions::default(), &ctl))
+        // Checked at submission (validated, endpoints on this terrain): planned as is.
+        pool.install(|| plan_checked(&grid, &mission, &PlanOptions::default(), &ctl))
     }));
     reporter.end();
     match outcome {
