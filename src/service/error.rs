@@ -11,8 +11,9 @@ pub use crate::service::problem::{Code, Failure, Problem, ProblemViolation};
 /// An error as the HTTP layer answers it.
 #[derive(Debug, Clone)]
 pub struct ApiError {
-    /// What went wrong: code, detail, field, limit (and a cause for the log).
-    pub failure: Failure,
+    /// What went wrong: code, detail, field, limit (and a cause for the log); boxed,
+    /// so that a `Result` carrying an `ApiError` stays small.
+    pub failure: Box<Failure>,
     /// Seconds for `Retry-After`.
     pub retry_after: Option<u64>,
     /// The broken constraints (`constraint_violation`).
@@ -21,7 +22,7 @@ pub struct ApiError {
 
 impl From<Failure> for ApiError {
     fn from(failure: Failure) -> ApiError {
-        ApiError { failure, retry_after: None, violations: None }
+        ApiError { failure: Box::new(failure), retry_after: None, violations: None }
     }
 }
 
@@ -39,13 +40,13 @@ impl ApiError {
 
     /// Names the field.
     pub fn field(mut self, field: impl Into<String>) -> ApiError {
-        self.failure = self.failure.field(field);
+        self.failure.field = Some(field.into());
         self
     }
 
     /// Names the limit.
     pub fn limit(mut self, limit: impl Into<String>) -> ApiError {
-        self.failure = self.failure.limit(limit);
+        self.failure.limit = Some(limit.into());
         self
     }
 
