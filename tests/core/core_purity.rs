@@ -1,10 +1,13 @@
 //! The core stays pure and its layers point one way:
-//! `terrain -> planning -> export -> {service, report}`.
+//! `terrain -> planning -> {request, export} -> {service, report, cli}`.
 //!
-//! - `src/terrain`, `src/planning` and `src/export` name no async runtime, web
-//!   framework, database, file or network I/O, and nothing from the service.
+//! - `src/terrain`, `src/planning`, `src/request` and `src/export` name no async
+//!   runtime, web framework, database, file or network I/O, and nothing from the
+//!   service.
 //! - Each layer names nothing from a layer above it: terrain names neither planning
-//!   nor export, planning does not name export, and none of them the report or CLI.
+//!   nor export, planning does not name export, the request layer (missions read and
+//!   checked once, below HTTP) does not name export, and none of them the report or
+//!   CLI.
 //! - Inside `src/planning` the floors point one way too (see [`FLOORS`]): every
 //!   import names its floor (`crate::planning::space::...`, no short alias, no
 //!   `super::` out of the floor), and no floor names one above it or beside it.
@@ -32,8 +35,12 @@ const IMPURE: &[&str] = &[
 ];
 
 /// Each pure layer with the layers above it, which it must not name.
-const LAYERS: &[(&str, &[&str])] =
-    &[("terrain", &["crate::planning", "crate::export"]), ("planning", &["crate::export"]), ("export", &[])];
+const LAYERS: &[(&str, &[&str])] = &[
+    ("terrain", &["crate::planning", "crate::request", "crate::export"]),
+    ("planning", &["crate::request", "crate::export"]),
+    ("request", &["crate::export"]),
+    ("export", &["crate::request"]),
+];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap() {
