@@ -144,7 +144,7 @@ fn threat_layer(out: &mut String, mission: &Mission, view: &View) {
             z.radius_m * view.scale
         );
     }
-    let threats: Vec<Threat> = mission.threats.iter().enumerate().map(|(i, t)| Threat::from_spec(i, t)).collect();
+    let threats = Threat::all(&mission.threats);
     for t in &threats {
         let (cx, cy) = view.px(t.center.x, t.center.y);
         let _ = writeln!(

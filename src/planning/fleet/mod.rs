@@ -50,7 +50,7 @@ pub fn fly_fleet(
     ctl: &RunControl,
 ) -> Result<Coordination, PlanError> {
     ctl.checkpoint()?;
-    let threats: Vec<Threat> = mission.threats.iter().enumerate().map(|(i, t)| Threat::from_spec(i, t)).collect();
+    let threats = Threat::all(&mission.threats);
     let mut coordination = coordinate_tracks(mission, tracks)?;
     let holds_allowed = mission.coordination.holding == Holding::Allow && tracks.len() > 1;
     if coordination.state != CoordinationState::Simultaneous && holds_allowed {

@@ -58,7 +58,7 @@ pub fn locate(
 ///
 /// Complexity: O(endpoints x (threats + zones)).
 pub fn check_endpoints(terrain: &Grid, mission: &Mission) -> Result<(), FieldError> {
-    let threats: Vec<Threat> = mission.threats.iter().enumerate().map(|(i, t)| Threat::from_spec(i, t)).collect();
+    let threats = Threat::all(&mission.threats);
     endpoints(mission).try_for_each(|(field, p)| {
         locate(terrain, p, |col, row| impassable_before_surface(terrain, mission, &threats, col, row))
             .map(drop)

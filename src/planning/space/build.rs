@@ -36,7 +36,7 @@ pub fn build_space_cut(
     cut: Option<Window>,
     ctl: &RunControl,
 ) -> Result<PlanningSpace, PlanError> {
-    let threats: Vec<Threat> = mission.threats.iter().enumerate().map(|(i, t)| Threat::from_spec(i, t)).collect();
+    let threats = Threat::all(&mission.threats);
     let fused = terrain.with_values(fused_heights(terrain, &threats, ctl)?)?;
     let c = &mission.constraints;
     let params = SurfaceParams {

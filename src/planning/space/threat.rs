@@ -37,6 +37,12 @@ impl Threat {
             peak,
         }
     }
+
+    /// Every threat of a mission, resolved in order ([`Threat::from_spec`]; an
+    /// unnamed one is named by its position).
+    pub fn all(specs: &[ThreatSpec]) -> Vec<Threat> {
+        specs.iter().enumerate().map(|(i, t)| Threat::from_spec(i, t)).collect()
+    }
 }
 
 /// The threat mountains' peaks with their centres.
