@@ -238,11 +238,12 @@ fn layers_read_back_as_the_space_they_came_from() {
     let m = mission(Value::Null);
     let space = build_space(&grid, &m).unwrap();
     let limits = ReadLimits { max_cells: 1 << 20 };
-    let (fused, _) = read_terrain(layers::fused_asc(&space).as_bytes(), &limits).unwrap();
+    let (fused, _) = read_terrain(layers::fused_asc(&space.surface.fused).as_bytes(), &limits).unwrap();
     assert_eq!(fused.heights(), space.surface.fused.heights());
     let (surface, _) = read_terrain(layers::surface_asc(&space).unwrap().as_bytes(), &limits).unwrap();
     assert_eq!(surface.heights(), space.surface.values());
-    let (threat, _) = read_terrain(layers::threat_asc(&space).unwrap().as_bytes(), &limits).unwrap();
+    let (threat, _) =
+        read_terrain(layers::threat_asc(&space.surface.fused, &space.threats).unwrap().as_bytes(), &limits).unwrap();
     assert_eq!((threat.cols(), threat.rows(), threat.origin()), (grid.cols(), grid.rows(), grid.origin()));
     for (i, f) in threat.heights().iter().enumerate() {
         let (c, r) = grid.col_row(i);
@@ -258,7 +259,7 @@ fn svg_parses_with_one_track_path_per_uav_and_png_has_its_size() {
     let grid = terrain();
     let m = mission(Value::Null);
     let (r, space) = plan(&grid, &m);
-    let svg = render::render_svg(&r, &space, &m);
+    let svg = render::render_svg(&r, &space.surface.fused, &m);
     assert!(svg.len() < 400_000, "{} bytes", svg.len());
     let doc = roxmltree::Document::parse(&svg).unwrap();
     let root = doc.root_element();
@@ -281,7 +282,7 @@ fn svg_parses_with_one_track_path_per_uav_and_png_has_its_size() {
     // Text is drawn when a font is given; the test uses one when the machine has it.
     let font = std::fs::read("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf").ok();
     let fonts: Vec<&[u8]> = font.as_deref().into_iter().collect();
-    let png = render::render_png(&r, &space, &m, &fonts).unwrap();
+    let png = render::render_png(&r, &space.surface.fused, &m, &fonts).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert_eq!(&png[12..16], b"IHDR");
     let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);

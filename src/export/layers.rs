@@ -1,4 +1,4 @@
-//! Derived layers of a planning space as ESRI ASCII grids, on the terrain's own
+//! Derived layers of a mission's terrain as ESRI ASCII grids, on the terrain's own
 //! lattice and georeference (written by [`write_esri_ascii`], so they read back
 //! bit for bit).
 //!
@@ -10,11 +10,17 @@
 //! In every layer the DEM's no-data cells are written as the file's
 //! `NODATA_value` (the planner holds a finite surface there, but the cells are
 //! impassable and have no terrain to show).
+//!
+//! The fused layer needs only the fused terrain, the threat layer only the
+//! terrain's lattice and the threat field: a service makes them without building
+//! the planning space. The surface layer is the planning space's own.
 
 use super::ExportError;
 use crate::planning::control::{CANCEL_POLL_SAMPLES, RunControl};
 use crate::planning::space::PlanningSpace;
+use crate::planning::space::threat::ThreatField;
 use crate::terrain::formats::write_esri_ascii;
+use crate::terrain::grid::Grid;
 
 /// Which layer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -39,15 +45,16 @@ impl Layer {
     }
 }
 
-/// The fused terrain as ESRI ASCII. O(cells).
-pub fn fused_asc(space: &PlanningSpace) -> String {
-    write_esri_ascii(&space.surface.fused)
+/// The fused terrain as ESRI ASCII (`fused` as
+/// `planning::space::build::fused_terrain` makes it, the planning space's
+/// `surface.fused`). O(cells).
+pub fn fused_asc(fused: &Grid) -> String {
+    write_esri_ascii(fused)
 }
 
-/// `values` on the fused terrain's lattice as ESRI ASCII, with the DEM's no-data
-/// cells as no-data.
-fn on_lattice_asc(space: &PlanningSpace, mut values: Vec<f64>) -> Result<String, ExportError> {
-    let g = &space.surface.fused;
+/// `values` on the lattice of `g` as ESRI ASCII, with the no-data cells of `g`
+/// (the DEM's) as no-data.
+fn on_lattice_asc(g: &Grid, mut values: Vec<f64>) -> Result<String, ExportError> {
     for (i, v) in values.iter_mut().enumerate() {
         if g.is_nodata(i) {
             *v = f64::NAN;
@@ -56,50 +63,41 @@ fn on_lattice_asc(space: &PlanningSpace, mut values: Vec<f64>) -> Result<String,
     Ok(write_esri_ascii(&g.with_values(values)?))
 }
 
-/// The minimum threat surface as ESRI ASCII. O(cells).
+/// The minimum threat surface as ESRI ASCII: the one layer that needs the
+/// planning space's surface. O(cells).
 ///
 /// # Errors
 /// [`ExportError::Layer`] (never for a built space).
 pub fn surface_asc(space: &PlanningSpace) -> Result<String, ExportError> {
-    on_lattice_asc(space, space.surface.values().to_vec())
+    on_lattice_asc(&space.surface.fused, space.surface.values().to_vec())
 }
 
-/// The point threat field `f` at the cell centres as ESRI ASCII. O(cells * threats).
+/// The point threat field `f` of `threats` at the cell centres of `lattice` as
+/// ESRI ASCII: the terrain's grid or its fused terrain (they share the lattice and
+/// the no-data cells, fusing changes only heights), and `threats` as
+/// `planning::space::build::threat_field` makes it on that lattice (the planning
+/// space's `threats`). O(cells * threats).
 ///
 /// # Errors
-/// [`ExportError::Layer`] (never for a built space).
-pub fn threat_asc(space: &PlanningSpace) -> Result<String, ExportError> {
-    threat_asc_with(space, &RunControl::unattended())
+/// [`ExportError::Layer`] (never for a checked grid).
+pub fn threat_asc(lattice: &Grid, threats: &ThreatField) -> Result<String, ExportError> {
+    threat_asc_with(lattice, threats, &RunControl::unattended())
 }
 
 /// [`threat_asc`], polling the cancel flag of `ctl` every [`CANCEL_POLL_SAMPLES`] /
 /// threats cells.
 ///
 /// # Errors
-/// [`ExportError::Layer`] (never for a built space), [`ExportError::Canceled`].
-pub fn threat_asc_with(space: &PlanningSpace, ctl: &RunControl) -> Result<String, ExportError> {
-    let g = &space.surface.fused;
-    let cells_per_poll = (CANCEL_POLL_SAMPLES / space.threats.len().max(1)).max(1);
-    let mut values = Vec::with_capacity(g.len());
-    for i in 0..g.len() {
+/// [`ExportError::Layer`] (never for a checked grid), [`ExportError::Canceled`].
+pub fn threat_asc_with(lattice: &Grid, threats: &ThreatField, ctl: &RunControl) -> Result<String, ExportError> {
+    let cells_per_poll = (CANCEL_POLL_SAMPLES / threats.len().max(1)).max(1);
+    let mut values = Vec::with_capacity(lattice.len());
+    for i in 0..lattice.len() {
         if i % cells_per_poll == 0 {
             ctl.checkpoint()?;
         }
-        let (c, r) = g.col_row(i);
-        values.push(space.threats.point_cost(g.cell_center(c, r)));
+        let (c, r) = lattice.col_row(i);
+        values.push(threats.point_cost(lattice.cell_center(c, r)));
     }
-    on_lattice_asc(space, values)
-}
-
-/// One layer by kind, polling the cancel flag of `ctl` where the work per cell
-/// depends on the mission.
-///
-/// # Errors
-/// As [`surface_asc`] and [`threat_asc_with`].
-pub fn layer_asc(space: &PlanningSpace, layer: Layer, ctl: &RunControl) -> Result<String, ExportError> {
-    match layer {
-        Layer::Fused => Ok(fused_asc(space)),
-        Layer::Surface => surface_asc(space),
-        Layer::Threat => threat_asc_with(space, ctl),
-    }
+    on_lattice_asc(lattice, values)
 }

@@ -55,7 +55,7 @@ pub use mission::{Algorithm, Mission};
 pub use model::error::PlanError;
 pub use plan::{PlanOptions, plan_mission};
 pub use result::PlanResult;
-pub use space::build::{build_space, build_space_with};
+pub use space::build::{build_space, build_space_with, fused_terrain, threat_field};
 pub use space::{PlanningSpace, TrackCost};
 
 pub use crate::terrain::{CellGeometryError, GeodeticAnchor, Georef, Grid, GridError, Point2, Projection};

@@ -27,7 +27,7 @@ use std::time::Instant;
 use crate::export::render::render_svg;
 use crate::planning::coordination::{Coordination, CoordinationState};
 use crate::planning::mission::{Algorithm, Mission};
-use crate::planning::{Grid, PlanError, PlanOptions, PlanResult, RunControl, build_space, plan_mission};
+use crate::planning::{Grid, PlanError, PlanOptions, PlanResult, RunControl, fused_terrain, plan_mission};
 
 use figures::{Series, arrival_timeline, line_chart};
 
@@ -215,7 +215,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
         );
         times.push((format!("(a) `{}`, one UAV", a.name()), r.ms));
     }
-    let space = build_space(terrain, single)?;
+    let fused = fused_terrain(terrain, single, &RunControl::unattended())?;
     let mut combined = runs[1].result.clone();
     combined.tracks = planners
         .iter()
@@ -235,7 +235,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
             arr
         })
         .collect();
-    figures.push(Figure { file_name: "tracks-planners.svg".into(), svg: render_svg(&combined, &space, single) });
+    figures.push(Figure { file_name: "tracks-planners.svg".into(), svg: render_svg(&combined, &fused, single) });
     md.push_str("\n![astar, hybrid and optimal tracks](tracks-planners.svg)\n\n");
 
     // (b) convergence at population 100 and 30; (c) 5 vs 8 waypoints at 100.
@@ -319,9 +319,9 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
                 t.cost.total
             );
         }
-        let space = build_space(terrain, &mission)?;
+        let fused = fused_terrain(terrain, &mission, &RunControl::unattended())?;
         let file_name = format!("tracks-{name}.svg");
-        figures.push(Figure { file_name: file_name.clone(), svg: render_svg(&r.result, &space, &mission) });
+        figures.push(Figure { file_name: file_name.clone(), svg: render_svg(&r.result, &fused, &mission) });
         let _ = writeln!(md, "\n![{name} tracks]({file_name})\n");
         cases.push((format!("{name} example"), r.result.coordination.clone()));
     }

@@ -30,7 +30,6 @@ use resvg::{tiny_skia, usvg};
 use super::{ExportError, xml_escape};
 use crate::planning::mission::Mission;
 use crate::planning::result::PlanResult;
-use crate::planning::space::PlanningSpace;
 use crate::planning::threat::Threat;
 use crate::terrain::grid::{Grid, Point2};
 
@@ -86,15 +85,17 @@ impl View {
 ///
 /// # Arguments
 /// * `result` - the plan (tracks and coordination).
-/// * `space` - the planning space it was made in (its fused terrain is shaded).
+/// * `fused` - the terrain with the mission's threat mountains fused in (the
+///   `surface.fused` of its planning space; `planning::space::build::fused_terrain`
+///   makes it without the surface): shaded, and its extent is the map's.
 /// * `mission` - the mission (threats, no-fly zones, target).
 ///
 /// # Returns
 /// A standalone SVG document, `MAP_PX + legend` wide.
 ///
 /// Complexity: O(cells + track points).
-pub fn render_svg(result: &PlanResult, space: &PlanningSpace, mission: &Mission) -> String {
-    let g = &space.surface.fused;
+pub fn render_svg(result: &PlanResult, fused: &Grid, mission: &Mission) -> String {
+    let g = fused;
     let view = View::new(g);
     let (mw, mh) = (view.width(), view.height());
     let width = MARGIN * 3.0 + mw + LEGEND_PX;
@@ -264,9 +265,9 @@ pub fn svg_to_png(svg: &str, fonts: &[&[u8]]) -> Result<Vec<u8>, ExportError> {
 /// [`ExportError::Render`] (never for a rendered map).
 pub fn render_png(
     result: &PlanResult,
-    space: &PlanningSpace,
+    fused: &Grid,
     mission: &Mission,
     fonts: &[&[u8]],
 ) -> Result<Vec<u8>, ExportError> {
-    svg_to_png(&render_svg(result, space, mission), fonts)
+    svg_to_png(&render_svg(result, fused, mission), fonts)
 }

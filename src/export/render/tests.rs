@@ -137,7 +137,7 @@ fn num(n: &roxmltree::Node, attr: &str) -> f64 {
 #[test]
 fn the_holding_orbit_is_a_dashed_circle_labelled_with_its_hold() {
     let (g, m, r) = (grid(), mission(), plan());
-    let svg = render_svg(&r, &build_space(&g, &m).unwrap(), &m);
+    let svg = render_svg(&r, &build_space(&g, &m).unwrap().surface.fused, &m);
     let doc = roxmltree::Document::parse(&svg).unwrap();
     let view = View::new(&g);
     let orbits: Vec<_> = doc.descendants().filter(|n| n.attribute("class") == Some("holding")).collect();
@@ -158,7 +158,7 @@ fn the_holding_orbit_is_a_dashed_circle_labelled_with_its_hold() {
     // Without a holding pattern there is no orbit and no legend entry for one.
     let mut r2 = r.clone();
     r2.tracks[0].holding = None;
-    let svg2 = render_svg(&r2, &build_space(&g, &m).unwrap(), &m);
+    let svg2 = render_svg(&r2, &build_space(&g, &m).unwrap().surface.fused, &m);
     assert!(!svg2.contains("class=\"holding\"") && !svg2.contains("holding orbit"));
     // It still rasterises.
     assert_eq!(&svg_to_png(&svg, &[]).unwrap()[..4], b"\x89PNG");
@@ -167,7 +167,7 @@ fn the_holding_orbit_is_a_dashed_circle_labelled_with_its_hold() {
 #[test]
 fn every_route_point_is_drawn_where_it_is_with_its_turn_radius() {
     let (g, m, r) = (grid(), mission(), plan());
-    let svg = render_svg(&r, &build_space(&g, &m).unwrap(), &m);
+    let svg = render_svg(&r, &build_space(&g, &m).unwrap().surface.fused, &m);
     let doc = roxmltree::Document::parse(&svg).unwrap();
     let view = View::new(&g);
     let drawn: Vec<_> = doc.descendants().filter(|n| n.attribute("class") == Some("route-point")).collect();

@@ -29,6 +29,24 @@ pub fn build_space_with(terrain: &Grid, mission: &Mission, ctl: &RunControl) -> 
     build_space_cut(terrain, mission, None, ctl)
 }
 
+/// The terrain with the mission's threat mountains fused in (SPEC 2): the
+/// `surface.fused` of [`build_space_with`], without the surface. Polls the cancel
+/// flag of `ctl` as [`fused_heights`] does.
+///
+/// # Errors
+/// [`PlanError::Terrain`] (never for a checked grid), [`PlanError::Canceled`].
+///
+/// Complexity: O(cells * threat mountains).
+pub fn fused_terrain(terrain: &Grid, mission: &Mission, ctl: &RunControl) -> Result<Grid, PlanError> {
+    Ok(terrain.with_values(fused_heights(terrain, &Threat::all(&mission.threats), ctl)?)?)
+}
+
+/// The threat field of the mission on the lattice of `lattice` (its singularity
+/// guard one cell): the `threats` of the planning space built over it. O(threats).
+pub fn threat_field(mission: &Mission, lattice: &Grid) -> ThreatField {
+    ThreatField::new(&Threat::all(&mission.threats), lattice.dx().min(lattice.dy()))
+}
+
 /// [`build_space_with`], the surface cut to `cut` (cells of `terrain`) when given.
 pub fn build_space_cut(
     terrain: &Grid,
@@ -36,8 +54,7 @@ pub fn build_space_cut(
     cut: Option<Window>,
     ctl: &RunControl,
 ) -> Result<PlanningSpace, PlanError> {
-    let threats = Threat::all(&mission.threats);
-    let fused = terrain.with_values(fused_heights(terrain, &threats, ctl)?)?;
+    let fused = fused_terrain(terrain, mission, ctl)?;
     let c = &mission.constraints;
     let params = SurfaceParams {
         clearance: c.clearance_m,
@@ -45,7 +62,7 @@ pub fn build_space_cut(
         smoothing_cells: c.smoothing_cells,
         max_altitude: c.max_altitude_m,
     };
-    let field = ThreatField::new(&threats, fused.dx().min(fused.dy()));
+    let field = threat_field(mission, &fused);
     let mut surface = Surface::build_with(fused, &params, &mission.no_fly_zones, ctl)?;
     if let Some(w) = cut {
         surface = surface.window((w.col, w.row), (w.cols, w.rows))?;
@@ -69,4 +86,47 @@ pub fn build_space_in(
     let part = cells_of(terrain, built)?;
     let cut = Window { col: window.col - built.col, row: window.row - built.row, ..window };
     build_space_cut(&part, mission, Some(cut), ctl)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::terrain::grid::Point2;
+
+    /// The export's parts are the planning space's: the fused terrain bit for bit
+    /// (threat mountains, a no-data cell, a no-fly zone), the threat field at every
+    /// cell centre.
+    #[test]
+    fn the_fused_terrain_and_the_threat_field_are_the_spaces() {
+        let (cols, rows) = (60, 50);
+        let mut z: Vec<f64> = (0..cols * rows).map(|i| 100.0 + ((i % 13) as f64).sin() * 30.0).collect();
+        z[77] = f64::NAN;
+        let grid = Grid::new(cols, rows, 30.0, 25.0, Point2::new(-400.0, 300.0), z).unwrap();
+        let mission: Mission = serde_json::from_value(serde_json::json!({
+            "target": {"x": 1200.0, "y": 1400.0},
+            "uavs": [{"id": "a", "start": {"x": -300.0, "y": 400.0}}],
+            "threats": [
+                {"center": {"x": 500.0, "y": 800.0}, "peak": {"height_m": 300.0, "spread_m": {"x": 200.0, "y": 150.0}}},
+                {"center": {"x": 900.0, "y": 500.0}, "radius_m": 300.0, "weight": 2.0},
+                {"center": {"x": 0.0, "y": 1000.0}, "radius_m": 250.0,
+                 "peak": {"height_m": 120.0, "spread_m": {"x": 100.0, "y": 100.0}}}
+            ],
+            "no_fly_zones": [{"center": {"x": 200.0, "y": 600.0}, "radius_m": 100.0}]
+        }))
+        .unwrap();
+        let ctl = RunControl::unattended();
+        let space = build_space(&grid, &mission).unwrap();
+        let fused = fused_terrain(&grid, &mission, &ctl).unwrap();
+        let bits = |g: &Grid| g.heights().iter().map(|h| h.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&fused), bits(&space.surface.fused));
+        assert_eq!((fused.origin(), fused.dx(), fused.dy()), (grid.origin(), grid.dx(), grid.dy()));
+        assert_ne!(bits(&fused), bits(&grid), "the mountains raise the terrain");
+        let field = threat_field(&mission, &grid);
+        for i in 0..grid.len() {
+            let (c, r) = grid.col_row(i);
+            let p = grid.cell_center(c, r);
+            assert_eq!(field.point_cost(p).to_bits(), space.threats.point_cost(p).to_bits(), "cell {i}");
+        }
+        assert_eq!(field.len(), 3, "each threat adds a cost, a mountain's range its spread");
+    }
 }

@@ -68,6 +68,15 @@ pub fn fused_heights(dem: &Grid, threats: &[Threat], ctl: &RunControl) -> Result
     peaks::fused_heights(dem, &placed, CANCEL_POLL_SAMPLES, || ctl.checkpoint())
 }
 
+/// What the fused terrain of `threats` depends on besides the DEM: the threat
+/// mountains' centres and peaks in order, bit for bit; empty when there is none
+/// (the fused terrain is then the DEM itself). A cache of fused terrains keys them
+/// by it. O(threats).
+pub fn fusion_key(threats: &[Threat]) -> String {
+    let bits = |v: f64| format!("{:016x}", v.to_bits());
+    placed_peaks(threats).map(|(c, p)| [c.x, c.y, p.height, p.sx, p.sy].map(bits).join(",") + ";").collect()
+}
+
 /// The fused height of one cell, as [`fuse_peaks`] computes it (`NaN` on no-data).
 ///
 /// Complexity: O(peaks).
@@ -210,6 +219,24 @@ mod tests {
         assert_eq!(fused.get(1, 1), Some(100.0));
         let corner = 100.0 * (-2.0f64).exp();
         assert_eq!(fused.get(0, 0), Some(50.0f64.max(corner)));
+    }
+
+    #[test]
+    fn the_fusion_key_names_every_mountain_and_nothing_else() {
+        let mountain =
+            |x: f64, h: f64| Threat { peak: Some(Peak { height: h, sx: 10.0, sy: 20.0 }), ..threat(x, 0.0, 0.0, 1.0) };
+        assert_eq!(fusion_key(&[threat(0.0, 0.0, 100.0, 1.0)]), "", "a plain threat fuses nothing");
+        let one = fusion_key(&[mountain(5.0, 100.0)]);
+        assert_eq!(one.matches(';').count(), 1);
+        // A radar more or with another weight, or a mountain's own range and weight,
+        // change no height; its place and peak do.
+        let mut weighted = mountain(5.0, 100.0);
+        (weighted.radius, weighted.weight) = (300.0, 7.0);
+        assert_eq!(fusion_key(&[threat(9.0, 9.0, 50.0, 2.0), weighted]), one);
+        assert_ne!(fusion_key(&[mountain(5.0 + 1e-9, 100.0)]), one);
+        assert_ne!(fusion_key(&[mountain(5.0, 100.5)]), one);
+        let two = fusion_key(&[mountain(5.0, 100.0), mountain(6.0, 100.0)]);
+        assert!(two.starts_with(&one) && two.len() == 2 * one.len());
     }
 
     #[test]

@@ -3,6 +3,13 @@
 //! handlers load the job, its mission and terrain, and call it off the async threads
 //! under a deadline (`--export-timeout`): a timer sets the cancel flag the core polls,
 //! and an export still running then answers `422 export_timeout`.
+//!
+//! The maps and the fused layer are drawn from the stored result and the
+//! mission's fused terrain, which each replica keeps in its grid cache (keyed by
+//! the terrain and the threat mountains fused into it); the threat layer from the
+//! terrain's lattice and the threats alone: no planning space is built for them.
+//! Only `surface.asc` builds the space (on the whole terrain, as the map shows
+//! it), the minimum threat surface being that layer.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -16,10 +23,14 @@ use serde::Deserialize;
 
 use super::extract::ApiQuery;
 use crate::export::{ExportError, geojson, kml, layers, qgc, render};
-use crate::planning::{Grid, Mission, PlanError, PlanResult, PlanningSpace, RunControl, build_space_with};
+use crate::planning::threat::{Threat, fusion_key};
+use crate::planning::{
+    Grid, Mission, PlanError, PlanResult, PlanningSpace, RunControl, build_space_with, fused_terrain, threat_field,
+};
 use crate::service::error::{ApiError, Code, Problem, ProblemViolation};
 use crate::service::state::AppState;
-use crate::service::store::JobStatus;
+use crate::service::store::files::TerrainFiles;
+use crate::service::store::{JobStatus, TerrainRecord};
 
 /// The font `render.png` draws its text with: DejaVu Sans (Debian's
 /// `fonts-dejavu-core` 2.37, Bitstream Vera licence in `assets/fonts/DejaVu-LICENSE`),
@@ -38,11 +49,33 @@ pub fn router() -> Router<AppState> {
         .route("/v1/jobs/{id}/layers/{file}", get(layer))
 }
 
-/// What every export needs: the result, the mission, the terrain.
+/// What every export needs: the result, the mission, the terrain (its row, its
+/// grid, and the files whose cache holds its fused terrains).
 struct Finished {
     result: PlanResult,
     mission: Mission,
     grid: Arc<Grid>,
+    terrain: TerrainRecord,
+    files: Arc<TerrainFiles>,
+}
+
+impl Finished {
+    /// The mission's fused terrain ([`fused_terrain`]): the terrain's grid itself
+    /// when the mission has no threat mountain, otherwise from the replica's grid
+    /// cache, fused and cached there the first time.
+    fn fused(&self, ctl: &RunControl) -> Result<Arc<Grid>, ApiError> {
+        let key = fusion_key(&Threat::all(&self.mission.threats));
+        if key.is_empty() {
+            return Ok(self.grid.clone());
+        }
+        let what = format!("fused {key}");
+        if let Some(g) = self.files.derived(&self.terrain, &what) {
+            return Ok(g);
+        }
+        let fused = Arc::new(fused_terrain(&self.grid, &self.mission, ctl).map_err(plan_error)?);
+        self.files.keep_derived(&self.terrain, &what, fused.clone());
+        Ok(fused)
+    }
 }
 
 fn export_error(e: ExportError) -> ApiError {
@@ -93,24 +126,30 @@ async fn with_job<T: Send + 'static>(
             };
             let result: PlanResult = serde_json::from_str(result).map_err(ApiError::internal)?;
             let mission: Mission = serde_json::from_str(&job.payload).map_err(ApiError::internal)?;
-            let (_, grid) =
+            let (terrain, grid) =
                 s.load_terrain(&job.terrain_id)?.ok_or_else(|| ApiError::not_found("terrain", &job.terrain_id))?;
             // Loading took the whole time (or there was none): stop before the work.
             if std::time::Instant::now() >= ends {
                 return Err(timed_out());
             }
-            f(&Finished { result, mission, grid }, &ctl)
+            f(&Finished { result, mission, grid, terrain, files: s.files.clone() }, &ctl)
         })
         .await;
     timer.abort();
     outcome
 }
 
-fn space(f: &Finished, ctl: &RunControl) -> Result<PlanningSpace, ApiError> {
-    build_space_with(&f.grid, &f.mission, ctl).map_err(|e| match e {
+/// A failure of the core in an export: its deadline, or an internal error.
+fn plan_error(e: PlanError) -> ApiError {
+    match e {
         PlanError::Canceled => timed_out(),
         e => ApiError::internal(e.to_string()),
-    })
+    }
+}
+
+/// The planning space over the whole terrain (for the surface layer only).
+fn space(f: &Finished, ctl: &RunControl) -> Result<PlanningSpace, ApiError> {
+    build_space_with(&f.grid, &f.mission, ctl).map_err(plan_error)
 }
 
 fn body(content_type: &'static str, bytes: impl IntoResponse) -> Response {
@@ -128,7 +167,7 @@ fn body(content_type: &'static str, bytes: impl IntoResponse) -> Response {
         (status = 422, description = "Past --export-timeout (`export_timeout`)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn render_svg(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
-    let svg = with_job(&state, &id, |f, ctl| Ok(render::render_svg(&f.result, &space(f, ctl)?, &f.mission))).await?;
+    let svg = with_job(&state, &id, |f, ctl| Ok(render::render_svg(&f.result, &*f.fused(ctl)?, &f.mission))).await?;
     Ok(body("image/svg+xml", svg))
 }
 
@@ -144,7 +183,7 @@ pub async fn render_svg(State(state): State<AppState>, Path(id): Path<String>) -
     ))]
 pub async fn render_png(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
     let png = with_job(&state, &id, |f, ctl| {
-        render::render_png(&f.result, &space(f, ctl)?, &f.mission, &[MAP_FONT]).map_err(export_error)
+        render::render_png(&f.result, &*f.fused(ctl)?, &f.mission, &[MAP_FONT]).map_err(export_error)
     })
     .await?;
     Ok(body("image/png", png))
@@ -304,8 +343,15 @@ pub async fn layer(
 ) -> Result<Response, ApiError> {
     let which = file.strip_suffix(".asc").and_then(layers::Layer::from_name);
     let Some(which) = which else { return Err(ApiError::not_found("layer", &file)) };
-    let text =
-        with_job(&state, &id, move |f, ctl| layers::layer_asc(&space(f, ctl)?, which, ctl).map_err(export_error))
-            .await?;
+    let text = with_job(&state, &id, move |f, ctl| {
+        match which {
+            layers::Layer::Surface => layers::surface_asc(&space(f, ctl)?),
+            layers::Layer::Fused => Ok(layers::fused_asc(&*f.fused(ctl)?)),
+            // On the terrain's lattice, which the fused terrain shares: no fusing.
+            layers::Layer::Threat => layers::threat_asc_with(&f.grid, &threat_field(&f.mission, &f.grid), ctl),
+        }
+        .map_err(export_error)
+    })
+    .await?;
     Ok(body("text/plain; charset=utf-8", text))
 }

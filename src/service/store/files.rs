@@ -130,6 +130,13 @@ fn cache_key(rec: &TerrainRecord) -> String {
     format!("{}|{}|{:?}|{:?}|{:?}", rec.sha256, rec.format, rec.crs, rec.vertical_crs, rec.geodetic_anchor)
 }
 
+/// What a grid derived from a terrain's is cached under: the terrain's key, then
+/// `what` (no terrain key ends where another's derived keys begin: they end with
+/// the anchor's `Debug`, which `|` never continues).
+fn derived_key(rec: &TerrainRecord, what: &str) -> String {
+    format!("{}|derived|{what}", cache_key(rec))
+}
+
 impl TerrainFiles {
     /// Uses (creating) `{data_dir}/terrains` for local copies and removes the
     /// temporary files a crash left there (and the `{data_dir}/tmp` of earlier
@@ -298,10 +305,25 @@ impl TerrainFiles {
         Ok(grid)
     }
 
-    /// After a terrain's row is gone: drops its cached grid, and its bytes (the
-    /// blob and the local copy) unless another terrain row has the same digest.
+    /// A grid derived from a stored terrain's (`what` names it and everything it
+    /// derives from besides the terrain), when this replica has it cached.
+    pub fn derived(&self, rec: &TerrainRecord, what: &str) -> Option<Arc<Grid>> {
+        self.cache.get(&derived_key(rec, what))
+    }
+
+    /// Caches a grid derived from a stored terrain's under `what` ([`TerrainFiles::derived`]),
+    /// beside the terrain's grid and within the same budget; [`TerrainFiles::forget`]
+    /// drops it with the terrain.
+    pub fn keep_derived(&self, rec: &TerrainRecord, what: &str, grid: Arc<Grid>) {
+        self.cache.insert(derived_key(rec, what), grid);
+    }
+
+    /// After a terrain's row is gone: drops its cached grid (and those derived from
+    /// it), and its bytes (the blob and the local copy) unless another terrain row
+    /// has the same digest.
     pub fn forget(&self, store: &dyn TerrainStore, rec: &TerrainRecord) {
         self.cache.remove(&cache_key(rec));
+        self.cache.remove_under(&derived_key(rec, ""));
         self.release_unused(store, &rec.sha256);
         if rec.file != rec.sha256 {
             // a row from before the bytes were content-addressed

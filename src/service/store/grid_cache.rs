@@ -1,6 +1,7 @@
 //! The parsed grids a replica keeps in memory, keyed by what places them (see
-//! `files::cache_key`), bounded by count and by bytes: one 100 M-cell grid is
-//! 800 MB, so eight of them would be 6.4 GB.
+//! `files::cache_key`), and the grids derived from them (a mission's fused
+//! terrain, keyed by that and what it derives from), bounded together by count and
+//! by bytes: one 100 M-cell grid is 800 MB, so eight of them would be 6.4 GB.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
@@ -49,6 +50,11 @@ impl GridCache {
         self.lock().remove(key);
     }
 
+    /// Drops every grid whose key starts with `prefix`.
+    pub fn remove_under(&self, prefix: &str) {
+        self.lock().retain(|k, _| !k.starts_with(prefix));
+    }
+
     /// Grids cached and the bytes of their heights.
     pub fn held(&self) -> (usize, usize) {
         let grids = self.lock();
@@ -94,5 +100,12 @@ mod tests {
         assert_eq!(cache.held(), (1, 40));
         cache.remove("huge");
         assert_eq!(cache.held(), (0, 0));
+        // Removing under a prefix takes the keys that start with it, and only those.
+        for k in ["t1", "t1|fused a", "t1|fused b", "t2|fused a"] {
+            cache.insert(k.into(), grid(1));
+        }
+        cache.remove_under("t1|");
+        assert!(cache.get("t1").is_some() && cache.get("t2|fused a").is_some());
+        assert_eq!(cache.held().0, 2);
     }
 }
