@@ -28,7 +28,7 @@ type Resolved = Result<ResolutionStep, String>;
 /// [`Canceled`].
 pub fn deconflict(
     terrain: &Grid,
-    space: &PlanningSpace,
+    space: &mut PlanningSpace,
     mission: &Mission,
     tracks: &mut [Track],
     coordination: &mut Coordination,
@@ -39,6 +39,7 @@ pub fn deconflict(
     let mut given_up: Vec<((usize, usize), String)> = Vec::new();
     let mut layers: Vec<Option<LayerMemory>> = vec![None; n];
     let resolvable = coordination.state != CoordinationState::Infeasible;
+    let mut scene = Scene { terrain, space, mission, ctl };
     for _round in 0..(4 * n * n + 4) {
         let flights: Vec<Flights> = tracks.iter().map(Flights::of).collect();
         let checks = check_all(&flights, &sep, ctl)?;
@@ -54,8 +55,7 @@ pub fn deconflict(
         let rank = |i: usize| coordination.arrivals[i].rank;
         let (k, o) = if rank(b) >= rank(a) { (b, a) } else { (a, b) };
         let when = check.conflict.map(|(f, l)| (f.t_s, l.t_s)).unwrap_or_default();
-        let scene = Scene { terrain, space, mission, ctl };
-        match resolve_pair(&scene, tracks, &mut layers, (k, o), when)? {
+        match resolve_pair(&mut scene, tracks, &mut layers, (k, o), when)? {
             Ok(step) => coordination.resolution.push(step),
             Err(why) => given_up.push((
                 (a, b),
@@ -83,10 +83,10 @@ pub fn deconflict(
     Ok(())
 }
 
-/// What every resolution step reads.
+/// What every resolution step reads (and a re-plan blocks cells of for its time).
 struct Scene<'a> {
     terrain: &'a Grid,
-    space: &'a PlanningSpace,
+    space: &'a mut PlanningSpace,
     mission: &'a Mission,
     ctl: &'a RunControl<'a>,
 }
@@ -103,7 +103,7 @@ fn sync_arrivals(tracks: &[Track], coordination: &mut Coordination) {
 /// Tries the steps on UAV `k` against UAV `o` (in conflict from `when.0` to
 /// `when.1`); applies the first that works, or says why re-planning did not.
 fn resolve_pair(
-    scene: &Scene,
+    scene: &mut Scene,
     tracks: &mut [Track],
     layers: &mut [Option<LayerMemory>],
     (k, o): (usize, usize),

@@ -44,7 +44,7 @@ use crate::terrain::grid::Grid;
 /// [`PlanError::Canceled`].
 pub fn fly_fleet(
     terrain: &Grid,
-    space: &PlanningSpace,
+    space: &mut PlanningSpace,
     mission: &Mission,
     tracks: &mut [Track],
     ctl: &RunControl,

@@ -7,13 +7,17 @@
 //! its track points and its route chords) over the conflicting stretch of time,
 //! padded by one sample step on either side. That is conservative: the discs
 //! block the place for the whole stretch, not only while the other UAV is there,
-//! and whatever the altitudes. The discs are extra no-fly zones of a copy of the
-//! planning surface ([`Surface::with_no_fly`]): the surface heights do not change,
-//! only the impassable mask, so the copy costs O(cells) without rebuilding the
-//! surface or fusing the threats again, and the whole flyable stage (shortcuts and
-//! fillets check the mask) keeps the detour. A penalty or mask in the A* alone
-//! would not do: the shortcut of the flyable stage would cut straight through the
-//! obstacle again.
+//! and whatever the altitudes. The discs are extra no-fly zones of the mission's
+//! own planning space for the time of the re-plan
+//! ([`PlanningSpace::with_extra_no_fly`]): the surface heights do not change, only
+//! the impassable mask, so marking them costs O(the discs' cells), without a copy
+//! of the surface or rebuilding it, and the edge costs the first plans priced are
+//! kept. Every stage that reads the mask sees the discs: ABC's objective (it
+//! counts impassable samples), the coarse grid of coarse to fine (max-pooled from
+//! the mask), the A* searches, and the flyable stage (shortcuts and fillets check
+//! the mask). A predicate in the A* alone would not do: ABC would place its
+//! waypoints as if the discs were not there, and the shortcut of the flyable stage
+//! would cut straight through the obstacle again.
 //!
 //! The new track is planned with the mission's planner, made flyable, re-timed to
 //! the UAV's coordinated arrival from its launch ([`retime`]) and accepted only
@@ -102,7 +106,7 @@ fn disc(p: [f64; 3], radius_m: f64) -> NoFlyZone {
 /// [`Canceled`].
 pub fn replan_around(
     terrain: &Grid,
-    space: &PlanningSpace,
+    space: &mut PlanningSpace,
     mission: &Mission,
     tracks: &[Track],
     (k, o): (usize, usize),
@@ -168,28 +172,28 @@ fn blocks_an_end(discs: &[NoFlyZone], (start, goal): (Point2, Point2), other: &s
 /// made flyable (not timed); `None` when no track avoids them.
 fn plan_around(
     terrain: &Grid,
-    space: &PlanningSpace,
+    space: &mut PlanningSpace,
     mission: &Mission,
     k: usize,
     discs: &[NoFlyZone],
     (start, goal): (Point2, Point2),
     ctl: &RunControl,
 ) -> Result<Option<Track>, Canceled> {
-    let surface = space.surface.with_no_fly(discs, ctl)?;
-    let blocked = PlanningSpace::new(surface, space.threats.clone(), space.beta);
-    let cell = |p: Point2| {
-        let g = &blocked.surface.fused;
-        let (c, r) = g.cell_of(p);
-        g.index(c, r)
-    };
-    let plan =
-        match plan_uav(&blocked, (cell(start), start), (cell(goal), goal), &mission.planner, k as u64, ctl, &|| {}) {
+    space.with_extra_no_fly(discs, ctl, |blocked| {
+        let cell = |p: Point2| {
+            let g = &blocked.surface.fused;
+            let (c, r) = g.cell_of(p);
+            g.index(c, r)
+        };
+        let (from, to) = ((cell(start), start), (cell(goal), goal));
+        let plan = match plan_uav(blocked, from, to, &mission.planner, k as u64, ctl, &|| {}) {
             Ok(plan) => plan,
             Err(PlannerFailure::Canceled) => return Err(Canceled),
             Err(PlannerFailure::Unreachable | PlannerFailure::BadWaypointBounds { .. }) => return Ok(None),
         };
-    let t = build_track(terrain, &blocked, mission, &mission.uavs[k], plan, (start, goal), false, ctl)?;
-    Ok(Some(t))
+        let t = build_track(terrain, blocked, mission, &mission.uavs[k], plan, (start, goal), false, ctl)?;
+        Ok(Some(t))
+    })?
 }
 
 #[cfg(test)]
@@ -289,6 +293,73 @@ mod tests {
             }
         }
         assert!(inside > 500 && outside > 5000, "{inside} cells inside the band, {outside} outside");
+    }
+
+    /// What `plan_around` did before it planned on the mission's own space: the
+    /// same plan on a copy of the surface with the discs, in a fresh space.
+    fn planned_on_a_copy(
+        terrain: &Grid,
+        space: &PlanningSpace,
+        mission: &Mission,
+        discs: &[NoFlyZone],
+        (start, goal): (Point2, Point2),
+    ) -> Option<Track> {
+        let ctl = RunControl::unattended();
+        let copy =
+            PlanningSpace::new(space.surface.with_no_fly(discs, &ctl).unwrap(), space.threats.clone(), space.beta);
+        let g = &copy.surface.fused;
+        let cell = |p: Point2| g.index(g.cell_of(p).0, g.cell_of(p).1);
+        let plan = plan_uav(&copy, (cell(start), start), (cell(goal), goal), &mission.planner, 0, &ctl, &|| {}).ok()?;
+        Some(build_track(terrain, &copy, mission, &mission.uavs[0], plan, (start, goal), false, &ctl).unwrap())
+    }
+
+    /// A re-plan on the mission's space with the discs blocked for its time is the
+    /// one on a copy, bit for bit: the hybrid planner (ABC sees the discs), coarse
+    /// to fine (so does the coarse grid) and astar, past a radar and a mountain;
+    /// twice in a row (the space is given back as it was, its edge costs warm).
+    #[test]
+    fn a_replan_on_the_missions_space_is_the_one_on_a_copy() {
+        let n = 90;
+        let z = (0..n * n).map(|i| 150.0 + 60.0 * ((i % n) as f64 / 17.0).sin() * ((i / n) as f64 / 23.0).cos());
+        let terrain = Grid::new(n, n, 30.0, 30.0, Point2::new(0.0, 0.0), z.collect()).unwrap();
+        for planner in [
+            serde_json::json!({"algorithm": "hybrid", "population": 10, "iterations": 8, "runs": 2, "seed": 4}),
+            serde_json::json!({"algorithm": "hybrid", "population": 10, "iterations": 8, "runs": 2, "coarsening": 3}),
+            serde_json::json!({"algorithm": "astar"}),
+        ] {
+            let mission: Mission = serde_json::from_value(serde_json::json!({
+                "target": {"x": 2500.0, "y": 2400.0},
+                "uavs": [{"id": "a", "start": {"x": 150.0, "y": 200.0}}],
+                "threats": [
+                    {"center": {"x": 1300.0, "y": 900.0}, "radius_m": 400.0},
+                    {"center": {"x": 900.0, "y": 1800.0}, "peak": {"height_m": 300.0, "spread_m": {"x": 250.0, "y": 250.0}}}
+                ],
+                "planner": planner
+            }))
+            .unwrap();
+            let mut space = crate::planning::space::build::build_space(&terrain, &mission).unwrap();
+            let (start, goal) = (Point2::new(150.0, 200.0), Point2::new(2500.0, 2400.0));
+            let discs: Vec<NoFlyZone> = (0..6).map(|i| disc([900.0 + 120.0 * i as f64, 1200.0, 0.0], 200.0)).collect();
+            let mask = space.surface.passable().to_vec();
+            let expected = planned_on_a_copy(&terrain, &space, &mission, &discs, (start, goal)).expect("a detour");
+            let direct = planned_on_a_copy(&terrain, &space, &mission, &[], (start, goal)).unwrap();
+            assert!(expected.length_m > direct.length_m, "the discs are in the way");
+            let ctl = RunControl::unattended();
+            // The first plan, without the discs, prices the edges it reaches.
+            let g = &space.surface.fused;
+            let (from, to) =
+                (g.index(g.cell_of(start).0, g.cell_of(start).1), g.index(g.cell_of(goal).0, g.cell_of(goal).1));
+            plan_uav(&space, (from, start), (to, goal), &mission.planner, 0, &ctl, &|| {}).unwrap();
+            for round in 0..2 {
+                let t = plan_around(&terrain, &mut space, &mission, 0, &discs, (start, goal), &ctl).unwrap().unwrap();
+                let json = |t: &Track| serde_json::to_string(t).unwrap();
+                assert_eq!(json(&t), json(&expected), "{}, round {round}", mission.planner.algorithm.name());
+                assert_eq!(space.surface.passable(), &mask[..], "the discs are given back");
+            }
+            // astar prices no threat; the others' searches fill the cache.
+            let astar = mission.planner.algorithm == crate::planning::model::mission::Algorithm::Astar;
+            assert!(astar || space.edge_cache_tiles() > 0);
+        }
     }
 
     #[test]

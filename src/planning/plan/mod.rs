@@ -86,7 +86,8 @@ pub fn plan_mission(
         let d = done.fetch_add(1, Ordering::Relaxed) + 1;
         ctl.report(Phase::Planning, 0.05 + 0.85 * (d as f64 / total_units).min(1.0));
     };
-    let Planned { space, goal, starts, plans, window, surface_ms } = plan_in_windows(terrain, mission, ctl, &tick, t0)?;
+    let Planned { mut space, goal, starts, plans, window, surface_ms } =
+        plan_in_windows(terrain, mission, ctl, &tick, t0)?;
     let planned_ms = t0.elapsed().as_secs_f64() * 1e3;
     ctl.report(Phase::Coordinating, 0.9);
     let tracks: Vec<Track> = plans
@@ -99,7 +100,7 @@ pub fn plan_mission(
         .collect::<Result<_, Canceled>>()?;
     let mut tracks = tracks;
     let flown_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let coordination = fly_fleet(terrain, &space, mission, &mut tracks, ctl)?;
+    let coordination = fly_fleet(terrain, &mut space, mission, &mut tracks, ctl)?;
     let mut timings_ms = BTreeMap::new();
     if options.record_timings {
         // Wall time of each stage in order: the surface, the planners (UAVs in

@@ -108,10 +108,31 @@ pub fn astar_grid(
     heuristic: impl Fn(Point2) -> f64,
     ctl: &RunControl,
 ) -> Result<Option<GridPath>, Canceled> {
-    if !surface.is_passable(start) || !surface.is_passable(goal) {
+    astar_grid_avoiding(surface, start, goal, edge, heuristic, |_, _| false, ctl)
+}
+
+/// [`astar_grid`] over the passable cells that `avoid(col, row)` does not name:
+/// the search never enters them (nor prices an edge into them, nor keeps state for
+/// them), as if they were impassable for the moves into them. The same path as
+/// pricing every move into them at infinity, without the work. `Ok(None)` at once
+/// when the goal is avoided.
+///
+/// # Errors
+/// As [`astar_grid`].
+pub fn astar_grid_avoiding(
+    surface: &Surface,
+    start: usize,
+    goal: usize,
+    edge: impl Fn(usize, usize, usize) -> f64,
+    heuristic: impl Fn(Point2) -> f64,
+    avoid: impl Fn(usize, usize) -> bool,
+    ctl: &RunControl,
+) -> Result<Option<GridPath>, Canceled> {
+    let g = &surface.fused;
+    let (gc, gr) = g.col_row(goal);
+    if !surface.is_passable(start) || !surface.is_passable(goal) || avoid(gc, gr) {
         return Ok(None);
     }
-    let g = &surface.fused;
     let mut nodes = TiledCells::new(g.cols(), g.rows(), Node::UNREACHED);
     let mut open = BinaryHeap::new();
     let (c0, r0) = g.col_row(start);
@@ -138,6 +159,9 @@ pub fn astar_grid(
         for (d, &(dc, dr)) in MOVES.iter().enumerate() {
             let Some(j) = surface.step_from(i, c, r, d) else { continue };
             let (nc, nr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
+            if avoid(nc, nr) {
+                continue;
+            }
             let there = nodes.get_mut(nc, nr);
             if there.closed {
                 continue;

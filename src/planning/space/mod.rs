@@ -10,7 +10,9 @@ pub mod tiles;
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use crate::planning::space::surface::Surface;
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::model::mission::NoFlyZone;
+use crate::planning::space::surface::{Blocked, Surface};
 use crate::planning::space::threat::ThreatField;
 use crate::planning::space::tiles::{SharedTiles, TILE, TileLayout};
 use crate::terrain::grid::Point2;
@@ -75,6 +77,35 @@ impl PlanningSpace {
     /// Tiles of the edge cache allocated so far (each 128 KiB).
     pub fn edge_cache_tiles(&self) -> usize {
         self.edge_threat.as_ref().map_or(0, SharedTiles::allocated_tiles)
+    }
+
+    /// Runs `f` on this space with the cells whose centres lie in `zones`
+    /// impassable too ([`Surface::block`]), then makes them passable again, even
+    /// when `f` panics. `f` sees the space [`PlanningSpace::new`] would make of
+    /// [`Surface::with_no_fly`] (the zones change no height, and no cached edge
+    /// cost depends on the mask), without the copy of the surface and with the
+    /// edge costs priced so far. O(the zones' bounding boxes) besides `f`.
+    ///
+    /// # Errors
+    /// [`Canceled`] when the flag of `ctl` is set while the zones are marked.
+    pub fn with_extra_no_fly<R>(
+        &mut self,
+        zones: &[NoFlyZone],
+        ctl: &RunControl,
+        f: impl FnOnce(&PlanningSpace) -> R,
+    ) -> Result<R, Canceled> {
+        /// Gives the blocked cells back when dropped.
+        struct Unblock<'s>(&'s mut PlanningSpace, Option<Blocked>);
+        impl Drop for Unblock<'_> {
+            fn drop(&mut self) {
+                if let Some(b) = self.1.take() {
+                    self.0.surface.unblock(b);
+                }
+            }
+        }
+        let blocked = self.surface.block(zones, ctl)?;
+        let guard = Unblock(self, Some(blocked));
+        Ok(f(&*guard.0))
     }
 
     /// Fuel + half height of a grid edge: the baseline A*'s edge cost.
@@ -192,6 +223,55 @@ mod tests {
         // And one that ends half a cell east of the first tile's last column
         // (x = 905 m), reached only by its edges to the east and north-east.
         every_edge_is_the_segment_cost(&space_with(&[radar(1240.0, 2500.0, 320.0)]));
+    }
+
+    /// Inside `with_extra_no_fly` the space is the one built on a copy of the
+    /// surface with the zones, and keeps its edge costs; after it (returned,
+    /// canceled or panicked) the space is what it was.
+    #[test]
+    fn extra_zones_are_the_copys_for_the_time_of_the_call_and_given_back() {
+        use crate::planning::model::mission::Xy;
+        let mut space = space_with(&[radar(700.0, 2100.0, 1250.0)]);
+        every_edge_is_the_segment_cost(&space);
+        let (mask, warm) = (space.surface.passable().to_vec(), space.edge_cache_tiles());
+        assert!(!space.surface.any_impassable() && warm > 0);
+        let zone = |x: f64, y: f64, r: f64| NoFlyZone { id: None, center: Xy { x, y }, radius_m: r };
+        // Overlapping zones, one off the grid.
+        let zones = [zone(500.0, 1500.0, 300.0), zone(700.0, 1600.0, 300.0), zone(-9000.0, 0.0, 10.0)];
+        let ctl = RunControl::unattended();
+        let copy = space.surface.with_no_fly(&zones, &ctl).unwrap();
+        let (a, b) = (Point2::new(-900.0, 1500.0), Point2::new(3000.0, 1700.0));
+        let inside = space
+            .with_extra_no_fly(&zones, &ctl, |s| {
+                assert_eq!(s.surface.passable(), copy.passable());
+                assert_eq!(s.surface.any_impassable(), copy.any_impassable());
+                assert_eq!(s.surface.profile(a, b), copy.profile(a, b));
+                assert_eq!(s.edge_cache_tiles(), warm, "the edge costs priced so far are kept");
+                s.surface.passable().iter().filter(|p| !**p).count()
+            })
+            .unwrap();
+        assert!(inside > 100, "{inside} cells blocked");
+        assert_eq!((space.surface.passable(), space.surface.any_impassable()), (&mask[..], false));
+        // Nothing off the grid: nothing blocked, nothing changed.
+        assert_eq!(space.with_extra_no_fly(&zones[2..], &ctl, |s| s.surface.any_impassable()), Ok(false));
+        let flag = std::sync::atomic::AtomicBool::new(true);
+        let canceled = RunControl::new(&flag, &|_| {});
+        assert_eq!(space.with_extra_no_fly(&zones, &canceled, |_| ()), Err(Canceled));
+        assert_eq!((space.surface.passable(), space.surface.any_impassable()), (&mask[..], false));
+        let panicked = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            space.with_extra_no_fly(&zones, &ctl, |_| panic!("inside")).unwrap();
+        }));
+        assert!(panicked.is_err());
+        assert_eq!((space.surface.passable(), space.surface.any_impassable()), (&mask[..], false));
+        // Over cells impassable already, the zones give back only the cells they blocked.
+        let first = space.surface.block(&zones[..1], &ctl).unwrap();
+        let (one, overlap) =
+            (space.surface.passable().to_vec(), space.surface.with_no_fly(&zones[1..2], &ctl).unwrap());
+        let both = space.with_extra_no_fly(&zones[1..2], &ctl, |s| s.surface.passable().to_vec()).unwrap();
+        assert_eq!((&both[..], space.surface.passable()), (overlap.passable(), &one[..]));
+        assert!(space.surface.any_impassable());
+        space.surface.unblock(first);
+        assert_eq!((space.surface.passable(), space.surface.any_impassable()), (&mask[..], false));
     }
 
     fn every_edge_is_the_segment_cost(space: &PlanningSpace) {

@@ -31,7 +31,7 @@
 
 use crate::planning::model::bounds::MAX_COARSENING as MAX_FACTOR;
 use crate::planning::model::control::{Canceled, RunControl};
-use crate::planning::search::astar::{astar_grid, lattice_distance};
+use crate::planning::search::astar::{astar_grid_avoiding, lattice_distance};
 use crate::planning::search::optimal::optimal_search;
 use crate::planning::space::PlanningSpace;
 use crate::planning::space::surface::Surface;
@@ -233,7 +233,7 @@ pub fn cells_at_the_edge(surface: &Surface, corridor: &Corridor, path: &[usize])
 }
 
 /// The exact optimum of `J` from `from` to `to` inside `corridor`: [`optimal_search`]
-/// with every edge out of the corridor priced at infinity.
+/// that never enters a cell outside the corridor.
 ///
 /// # Errors
 /// [`Canceled`].
@@ -243,14 +243,12 @@ pub fn corridor_search(
     corridor: &Corridor,
     ctl: &RunControl,
 ) -> Result<Option<Vec<usize>>, Canceled> {
-    let g = &space.surface.fused;
     let goal = space.surface.center(to);
     let k = 1.0 - space.beta;
-    let edge = |a: usize, d: usize, b: usize| {
-        let (c, r) = g.col_row(b);
-        if corridor.contains(c, r) { space.edge_cost(a, d, b) } else { f64::INFINITY }
-    };
-    let path = astar_grid(&space.surface, from, to, edge, |c| k * lattice_distance(&space.surface, c, goal), ctl)?;
+    let edge = |a: usize, d: usize, b: usize| space.edge_cost(a, d, b);
+    let heuristic = |c| k * lattice_distance(&space.surface, c, goal);
+    let outside = |c, r| !corridor.contains(c, r);
+    let path = astar_grid_avoiding(&space.surface, from, to, edge, heuristic, outside, ctl)?;
     Ok(path.map(|p| p.cells))
 }
 

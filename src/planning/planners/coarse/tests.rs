@@ -174,6 +174,44 @@ fn the_corridor_search_is_optimal_in_the_whole_grid_and_no_better_in_part() {
     assert_eq!(corridor_search(&space, (from, to), &narrow, &ctl).unwrap(), None, "the goal is outside");
 }
 
+/// A search that avoids the cells outside a corridor finds what the one pricing
+/// every move out of it at infinity found (path, cost and expansions: the same
+/// search), with search state only for the cells inside; an avoided goal is not
+/// searched for. With threats, so the edge costs are the cached ones.
+#[test]
+fn avoiding_the_cells_outside_is_pricing_the_moves_out_at_infinity() {
+    use crate::planning::search::astar::astar_grid;
+    use crate::planning::space::threat::Threat;
+    let radar = Threat { id: "r".into(), center: Point2::new(700.0, 500.0), radius: 400.0, weight: 1.0, peak: None };
+    let space = PlanningSpace::new(random_surface(60, 50, 8, &[]), ThreatField::new(&[radar], 20.0), 0.5);
+    let g = &space.surface.fused;
+    let (from, to) = (g.index(2, 3), g.index(57, 46));
+    let (goal, k, ctl) = (space.surface.center(to), 1.0 - space.beta, RunControl::unattended());
+    let heuristic = |c| k * lattice_distance(&space.surface, c, goal);
+    let edge = |a, d, b| space.edge_cost(a, d, b);
+    // The coarse blocks from the start's, (0, 0), to the goal's, (14, 11).
+    let diagonal: Vec<usize> = (0..15).map(|i| i * 11 / 14 * 15 + i).collect();
+    let mut found = Vec::new();
+    for margin in [0, 1, 2, 15] {
+        let corridor = Corridor::around(&diagonal, (15, 13), 4, margin, (60, 50));
+        let priced = |a, d, b: usize| if corridor.contains_index(b) { edge(a, d, b) } else { f64::INFINITY };
+        let outside = |c, r| !corridor.contains(c, r);
+        let avoiding = astar_grid_avoiding(&space.surface, from, to, edge, heuristic, outside, &ctl).unwrap();
+        assert_eq!(avoiding, astar_grid(&space.surface, from, to, priced, heuristic, &ctl).unwrap(), "margin {margin}");
+        if let Some(p) = &avoiding {
+            assert!(p.cells.iter().all(|&i| corridor.contains_index(i)));
+        }
+        found.push(avoiding.map(|p| p.cost));
+    }
+    // The corridor of margin 15 is the whole grid: the optimum, no cheaper inside.
+    let whole = optimal_search(&space, from, to, &ctl).unwrap();
+    assert!(whole.is_some() && found[3].is_some(), "{found:?}");
+    assert!(found.windows(2).all(|w| w[0].is_none() || w[0] >= w[1]), "wider is never worse: {found:?}");
+    let west = Corridor::around(&[0], (15, 13), 4, 3, (60, 50));
+    let outside = |c, r| !west.contains(c, r);
+    assert_eq!(astar_grid_avoiding(&space.surface, from, to, edge, heuristic, outside, &ctl), Ok(None));
+}
+
 /// A coarse track `offset` coarse rows beside the straight line from the
 /// coarse cell (5, 50) to (95, 50), joined to both ends by vertical legs.
 fn offset_track(offset: usize) -> Vec<usize> {

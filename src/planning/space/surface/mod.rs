@@ -78,7 +78,7 @@ impl Surface {
             passable.par_iter_mut().zip(values.par_iter()).for_each(|(p, v)| *p &= *v <= top);
         }
         for zone in no_fly {
-            mark_zone(&fused, zone, &mut passable, ctl)?;
+            mark_zone(&fused, zone, ctl, |i| passable[i] = false)?;
         }
         let any_impassable = passable.par_iter().any(|p| !p);
         let move_lengths = MOVES.map(|(dc, dr)| {
@@ -97,11 +97,45 @@ impl Surface {
     /// [`Canceled`] when the flag is set.
     pub fn with_no_fly(&self, zones: &[NoFlyZone], ctl: &RunControl) -> Result<Surface, Canceled> {
         let mut s = self.clone();
-        for zone in zones {
-            mark_zone(&s.fused, zone, &mut s.passable, ctl)?;
-        }
-        s.any_impassable = s.passable.iter().any(|p| !p);
+        // The copy keeps the zones: nothing to give back.
+        let _ = s.block(zones, ctl)?;
         Ok(s)
+    }
+
+    /// Makes the cells whose centres lie in `zones` impassable in place, as
+    /// [`Surface::with_no_fly`] does on its copy; [`Surface::unblock`] with what it
+    /// returns makes the surface what it was. O(the zones' bounding boxes); polls
+    /// `ctl` once per row of every zone (a canceled call leaves the surface as it
+    /// was).
+    ///
+    /// # Errors
+    /// [`Canceled`] when the flag is set.
+    pub fn block(&mut self, zones: &[NoFlyZone], ctl: &RunControl) -> Result<Blocked, Canceled> {
+        let mut blocked = Blocked { cells: Vec::new(), any_impassable: self.any_impassable };
+        let passable = &mut self.passable;
+        for zone in zones {
+            let marked = mark_zone(&self.fused, zone, ctl, |i| {
+                if passable[i] {
+                    passable[i] = false;
+                    blocked.cells.push(i);
+                }
+            });
+            if marked.is_err() {
+                self.unblock(blocked);
+                return Err(Canceled);
+            }
+        }
+        self.any_impassable |= !blocked.cells.is_empty();
+        Ok(blocked)
+    }
+
+    /// Undoes a [`Surface::block`]: its cells passable again, and the surface's
+    /// "any impassable" as it was. O(cells it blocked).
+    pub fn unblock(&mut self, blocked: Blocked) {
+        for i in blocked.cells {
+            self.passable[i] = true;
+        }
+        self.any_impassable = blocked.any_impassable;
     }
 
     /// This surface max-pooled over blocks of `factor` x `factor` cells (the last
@@ -332,7 +366,16 @@ impl Surface {
         Some(n)
     }
 }
-fn mark_zone(g: &Grid, zone: &NoFlyZone, passable: &mut [bool], ctl: &RunControl) -> Result<(), Canceled> {
+/// The cells [`Surface::block`] made impassable, and whether any cell was before.
+#[derive(Debug, Default)]
+#[must_use = "a blocked surface stays blocked until it is given back to Surface::unblock"]
+pub struct Blocked {
+    cells: Vec<usize>,
+    any_impassable: bool,
+}
+
+/// Calls `block` with the index of every cell whose centre lies in `zone`.
+fn mark_zone(g: &Grid, zone: &NoFlyZone, ctl: &RunControl, mut block: impl FnMut(usize)) -> Result<(), Canceled> {
     let c = zone.center.point();
     let (c0, r0) = g.cell_of(c - Point2::new(zone.radius_m, zone.radius_m));
     let (c1, r1) = g.cell_of(c + Point2::new(zone.radius_m, zone.radius_m));
@@ -340,7 +383,7 @@ fn mark_zone(g: &Grid, zone: &NoFlyZone, passable: &mut [bool], ctl: &RunControl
         ctl.checkpoint()?;
         for col in c0..=c1 {
             if zone.covers(g.cell_center(col, row)) {
-                passable[g.index(col, row)] = false;
+                block(g.index(col, row));
             }
         }
     }
