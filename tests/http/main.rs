@@ -11,6 +11,7 @@ mod coordination;
 mod errors;
 mod http_budget;
 mod http_crs;
+mod http_export_bytes;
 mod http_export_positions;
 mod http_exports;
 mod http_flyable_fleet;
