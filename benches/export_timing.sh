@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The export time of a job on a large terrain (issue 25 item 5): the service
+# The export time of a job on a large terrain: the service
 # plans the cropped three-UAV mission of examples/large_terrain.rs (`local`) on
 # the benchmarks' rolling terrain, then downloads the PNG map and the layers
 # several times each, timing every download (curl's time_total) and printing the
@@ -13,7 +13,8 @@
 # beyond the parsed grid the job left in the replica's cache); the later ones
 # show what a replica keeps between requests. The inputs are generated into
 # target/large-terrain (as benches/large_terrain.sh does); at 10,080 cells a side
-# (100 M) the server needs about 4 GB.
+# (100 M) the server needs about 6 GB (it caches the fused terrain beside the
+# terrain's grid).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 side=${1:-5040}

@@ -1,4 +1,4 @@
-// The viewer as a planning tool (issue 13), against the real server: handles
+// The viewer as a planning tool, against the real server: handles
 // dragged and clicks placed on the map change the mission JSON by what the mouse
 // did (converted to metres here, from the axes); every export of a finished job
 // downloads from its button with the right bytes; the page, the renders and the

@@ -1,24 +1,25 @@
 //! The HTTP service shell around the planning core.
 //!
-//! - [`api`]: one router per resource, views, the JSON extractor; [`api::app`]
+//! - [`api`]: the HTTP layer: one router per resource, views, the JSON extractor,
+//!   the application state, the HTTP error and the decode budget; [`api::app`]
 //!   puts every route and middleware together. Handlers validate and enqueue.
 //! - [`jobs`]: the scheduler thread and the dedicated worker pool that run the core.
-//! - [`store`]: the durable job queue and terrain catalogue (traits + SQLite) and
-//!   the terrain files.
-//! - [`error`]: the one error-code table and the problem body.
+//! - [`terrains`]: the terrain catalogue: registration, bytes, the grid cache (an
+//!   application service over the store's ports).
+//! - [`store`]: the ports (traits) of the durable job queue, the terrain rows and
+//!   the blobs, with their SQLite and PostgreSQL backends.
+//! - [`problem`]: the one error-code table and the problem body, without HTTP.
 //! - [`server`]: the connections: timeouts for slow clients, graceful shutdown.
-//! - [`budget`]: the memory budget shared by concurrent terrain decodes.
+//! - [`config`], [`telemetry`]: the command-line configuration, metrics and logs.
 
 pub mod api;
-pub mod budget;
 pub mod config;
-pub mod error;
 pub mod jobs;
 pub mod problem;
 pub mod server;
-pub mod state;
 pub mod store;
 pub mod telemetry;
+pub mod terrains;
 
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -28,19 +29,19 @@ use tokio::sync::{Semaphore, oneshot};
 
 use crate::planning::GeodeticAnchor;
 use crate::terrain::synthetic::paper_preset;
+use api::state::AppState;
 use config::{DemoPosition, ServeArgs};
 use jobs::queue::JobQueue;
 use jobs::scheduler::Scheduler;
 use jobs::{Jobs, JobsConfig, POLL_LOCAL, POLL_SHARED};
-use state::AppState;
 use store::blobs::{BlobStore, FsBlobs};
 use store::events::{JobEvents, LocalEvents};
-use store::files::TerrainError;
-use store::files::{AnchorPoint, AnchorRequest, TerrainFiles};
 use store::postgres::PgStore;
 use store::sqlite::SqliteStore;
 use store::{Store, StoreError, TerrainStore};
 use telemetry::Metrics;
+use terrains::TerrainError;
+use terrains::{AnchorPoint, AnchorRequest, TerrainFiles};
 
 /// A started server: the bound address and a way to stop it.
 pub struct Running {
@@ -184,7 +185,7 @@ impl Service {
         let state = AppState {
             inflight: Arc::new(Semaphore::new(cfg.max_inflight.max(1))),
             uploads: Arc::new(Semaphore::new(cfg.max_concurrent_uploads.max(1))),
-            decode_budget: Arc::new(budget::DecodeBudget::new(cfg.limits.max_decode_bytes)),
+            decode_budget: Arc::new(api::budget::DecodeBudget::new(cfg.limits.max_decode_bytes)),
             cfg,
             store,
             files,

@@ -1,7 +1,7 @@
 //! The one error-code table, the RFC 9457 problem body, and [`Failure`]: what went
 //! wrong, as a code of the table with its detail, field and limit. Nothing here
 //! knows HTTP's machinery: a job stores a failure as its problem JSON, a request
-//! answers it through `service::error::ApiError`, which adds the response headers.
+//! answers it through `service::api::error::ApiError`, which adds the response headers.
 //!
 //! Every error the API answers, synchronously or stored on a failed job, is a
 //! [`Problem`] built from a [`Code`]: the code fixes status, title and type URI.

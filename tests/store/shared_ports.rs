@@ -14,12 +14,12 @@ use tokio::sync::broadcast;
 use uav_planner::planning::Phase;
 use uav_planner::service::store::blobs::{BlobStore, FsBlobs, file_digest};
 use uav_planner::service::store::events::{JobEvents, Signal};
-use uav_planner::service::store::files::TerrainFiles;
 use uav_planner::service::store::postgres::blobs::{CHUNK_BYTES, PgBlobs};
 use uav_planner::service::store::postgres::events::PgEvents;
 use uav_planner::service::store::postgres::{MIGRATIONS, PgPool};
 use uav_planner::service::store::sqlite::SqliteStore;
 use uav_planner::service::store::{JobStatus, StoreError, TerrainStore};
+use uav_planner::service::terrains::TerrainFiles;
 use uav_planner::terrain::synthetic::SyntheticSpec;
 
 /// `UAV_TEST_DATABASE_URL`; panics without it, naming `suite`.

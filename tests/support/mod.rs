@@ -8,8 +8,8 @@ use std::time::{Duration, Instant};
 
 use reqwest::StatusCode;
 use serde_json::{Value, json};
+use uav_planner::service::api::state::AppState;
 use uav_planner::service::config::ServeArgs;
-use uav_planner::service::state::AppState;
 use uav_planner::service::{Running, start};
 
 mod app;

@@ -6,8 +6,8 @@ use axum::routing::post;
 use super::extract::ApiJson;
 use super::missions::over;
 use crate::planning::coordination::{Coordination, CoordinationRequest, coordinate};
-use crate::service::error::{ApiError, Code, Problem};
-use crate::service::state::AppState;
+use crate::service::api::error::{ApiError, Code, Problem};
+use crate::service::api::state::AppState;
 
 /// The routes.
 pub fn router() -> Router<AppState> {

@@ -27,10 +27,10 @@ use crate::planning::threat::{Threat, fusion_key};
 use crate::planning::{
     Grid, Mission, PlanError, PlanResult, PlanningSpace, RunControl, build_space_with, fused_terrain, threat_field,
 };
-use crate::service::error::{ApiError, Code, Problem, ProblemViolation};
-use crate::service::state::AppState;
-use crate::service::store::files::TerrainFiles;
+use crate::service::api::error::{ApiError, Code, Problem, ProblemViolation};
+use crate::service::api::state::AppState;
 use crate::service::store::{JobStatus, TerrainRecord};
+use crate::service::terrains::TerrainFiles;
 
 /// The font `render.png` draws its text with: DejaVu Sans (Debian's
 /// `fonts-dejavu-core` 2.37, Bitstream Vera licence in `assets/fonts/DejaVu-LICENSE`),

@@ -8,8 +8,8 @@ use serde::de::DeserializeOwned;
 
 use crate::request::json::parse_json;
 use crate::request::shape::Schema;
-use crate::service::error::{ApiError, Code};
-use crate::service::state::AppState;
+use crate::service::api::error::{ApiError, Code};
+use crate::service::api::state::AppState;
 
 /// A JSON body, parsed with field paths in its errors.
 #[derive(Debug)]

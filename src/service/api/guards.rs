@@ -16,8 +16,8 @@ use tower_http::classify::ServerErrorsFailureClass;
 use tower_http::set_header::SetResponseHeaderLayer;
 use tower_http::timeout::{TimeoutBody, TimeoutError};
 
-use crate::service::error::{ApiError, Code, InternalCause};
-use crate::service::state::AppState;
+use crate::service::api::error::{ApiError, Code, InternalCause};
+use crate::service::api::state::AppState;
 
 /// The content security policy of the HTML pages (viewer and `/docs`): scripts,
 /// data and frames from this server only, no inline script, never framed.

@@ -8,7 +8,7 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 
 use super::views::Health;
-use crate::service::state::AppState;
+use crate::service::api::state::AppState;
 
 /// The probes.
 pub fn probes_router() -> Router<AppState> {
@@ -51,7 +51,7 @@ pub async fn readyz(State(state): State<AppState>) -> Response {
 #[utoipa::path(get, path = "/metrics", tag = "health",
     responses(
         (status = 200, description = "Prometheus text format", body = String, content_type = "text/plain"),
-        (status = 401, description = "API key missing or wrong", body = crate::service::error::Problem,
+        (status = 401, description = "API key missing or wrong", body = crate::service::api::error::Problem,
             content_type = "application/problem+json"),
     ))]
 pub async fn metrics(State(state): State<AppState>) -> Response {

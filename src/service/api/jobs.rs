@@ -15,8 +15,8 @@ use tokio::sync::broadcast;
 
 use super::extract::ApiQuery;
 use super::views::{JobList, JobSummary, JobView, ProgressView};
-use crate::service::error::{ApiError, Code, Problem};
-use crate::service::state::AppState;
+use crate::service::api::error::{ApiError, Code, Problem};
+use crate::service::api::state::AppState;
 use crate::service::store::events::Signal;
 use crate::service::store::{CancelOutcome, Job, JobFilter, JobStatus};
 

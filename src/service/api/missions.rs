@@ -16,11 +16,11 @@ use crate::planning::Mission;
 use crate::planning::position::PositionError;
 use crate::planning::validate::FieldError;
 use crate::request::{MissionBody, MissionRequest, OnTerrainError, on_terrain};
+use crate::service::api::error::{ApiError, Code, Failure, Problem};
+use crate::service::api::state::AppState;
 use crate::service::config::Limits;
-use crate::service::error::{ApiError, Code, Failure, Problem};
-use crate::service::state::AppState;
-use crate::service::store::files::TerrainError;
 use crate::service::store::{JobKind, NewJob};
+use crate::service::terrains::TerrainError;
 
 /// The terrain of a mission that names none.
 pub const DEFAULT_TERRAIN: &str = "demo";

@@ -1,6 +1,11 @@
-//! The HTTP layer: one router per resource, merged with all middleware in [`app`].
+//! The HTTP layer: one router per resource, merged with all middleware in [`app`];
+//! the [`state`] every handler is given, the [`error`] a handler answers (a
+//! [`crate::service::problem::Failure`] with its response headers) and the memory
+//! [`budget`] of concurrent terrain decodes. Nothing below this folder names it.
 
+pub mod budget;
 pub mod coordination;
+pub mod error;
 pub mod exports;
 pub mod extract;
 pub mod guards;
@@ -10,6 +15,7 @@ pub mod missions;
 pub mod position;
 pub mod result_schemas;
 pub mod schemas;
+pub mod state;
 pub mod terrains;
 pub mod viewer;
 pub mod views;
@@ -27,8 +33,8 @@ use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetReques
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use utoipa::OpenApi;
 
-use crate::service::error::{ApiError, Code};
-use crate::service::state::AppState;
+use crate::service::api::error::{ApiError, Code};
+use crate::service::api::state::AppState;
 
 const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
 
@@ -49,7 +55,7 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
         coordination::coordinate_arrivals,
         health::livez, health::readyz, health::metrics,
     ),
-    components(schemas(crate::service::error::Problem, crate::service::error::Code)),
+    components(schemas(crate::service::api::error::Problem, crate::service::api::error::Code)),
     modifiers(&BearerAuth),
     tags(
         (name = "terrains", description = "Terrain uploads"),

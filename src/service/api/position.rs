@@ -9,8 +9,8 @@ use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use super::extract::ApiQuery;
-use crate::service::error::{ApiError, Code, Problem};
-use crate::service::state::AppState;
+use crate::service::api::error::{ApiError, Code, Problem};
+use crate::service::api::state::AppState;
 use crate::terrain::grid::Point2;
 
 /// The route (under `/v1`, behind the API key like the rest).

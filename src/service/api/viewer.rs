@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use crate::export::render::TRACK_PALETTE;
-use crate::service::error::{ApiError, Code, Problem};
-use crate::service::state::AppState;
+use crate::service::api::error::{ApiError, Code, Problem};
+use crate::service::api::state::AppState;
 
 const INDEX: &str = include_str!("../../../assets/viewer/index.html");
 const APP_JS: &str = include_str!("../../../assets/viewer/app.js");

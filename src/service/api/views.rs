@@ -5,7 +5,7 @@ use serde_json::value::RawValue;
 use utoipa::ToSchema;
 
 use crate::planning::Phase;
-use crate::service::error::Problem;
+use crate::service::api::error::Problem;
 use crate::service::store::{Job, JobKind, JobStatus, Millis, TerrainRecord};
 use crate::terrain::crs::PlanningFrame;
 use crate::terrain::{Georef, Point2};

@@ -15,9 +15,9 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use crate::service::store::events::{JobEvents, Signal};
-use crate::service::store::files::TerrainFiles;
 use crate::service::store::{JobStatus, Lease, Store};
 use crate::service::telemetry::Metrics;
+use crate::service::terrains::TerrainFiles;
 
 /// Why a running job's cancel flag was set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -20,12 +20,8 @@ pub mod blobs;
 #[doc(hidden)]
 pub mod contract;
 pub mod events;
-pub mod files;
-pub mod grid_cache;
-pub mod placement;
 pub mod postgres;
 pub mod sqlite;
-pub mod terrain_error;
 
 use std::time::Duration;
 

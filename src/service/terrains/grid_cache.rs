@@ -56,6 +56,7 @@ impl GridCache {
     }
 
     /// Grids cached and the bytes of their heights.
+    #[cfg(test)]
     pub fn held(&self) -> (usize, usize) {
         let grids = self.lock();
         (grids.len(), grids.values().map(|g| bytes(g)).sum())

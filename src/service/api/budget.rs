@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
-use crate::service::error::{ApiError, Code};
+use crate::service::api::error::{ApiError, Code};
 
 /// How long a reservation waits for budget held by other decodes.
 pub const WAIT: Duration = Duration::from_secs(1);

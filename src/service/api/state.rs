@@ -4,13 +4,13 @@ use std::sync::Arc;
 
 use tokio::sync::Semaphore;
 
-use crate::service::budget::DecodeBudget;
+use crate::service::api::budget::DecodeBudget;
+use crate::service::api::error::ApiError;
 use crate::service::config::ServeArgs;
-use crate::service::error::ApiError;
 use crate::service::jobs::queue::JobQueue;
-use crate::service::store::files::TerrainFiles;
 use crate::service::store::{Store, TerrainRecord};
 use crate::service::telemetry::Metrics;
+use crate::service::terrains::TerrainFiles;
 use crate::terrain::grid::Grid;
 
 /// Shared state: configuration, store, files, execution, metrics.

@@ -1,4 +1,4 @@
-//! Terrains: their registration, their bytes and a cache of parsed grids.
+//! The terrain catalogue: terrains registered, their bytes and a cache of parsed grids.
 //!
 //! The bytes are stored by digest in a [`BlobStore`] every replica reads (the
 //! terrain directory itself, or the shared database); each replica keeps a local
@@ -6,23 +6,27 @@
 //! the digest and the placement of the row. Everything here is blocking (call it
 //! from `spawn_blocking` or a worker thread).
 
+mod error;
+mod grid_cache;
+mod placement;
+
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use memmap2::Mmap;
 use sha2::{Digest, Sha256};
 
-use super::blobs::{BlobStore, TEMP_SUFFIX, is_digest, place_durably};
-use super::grid_cache::GridCache;
-use super::placement::{anchor_grid, stored_crs};
-use super::{StoreError, TerrainRecord, TerrainStore, now_ms};
 use crate::planning::{Georef, Grid, GridError};
+use crate::service::store::blobs::{BlobStore, TEMP_SUFFIX, is_digest, place_durably};
+use crate::service::store::{StoreError, TerrainRecord, TerrainStore, now_ms};
 use crate::terrain::crs::CrsError;
 use crate::terrain::formats::{FormatError, ReadLimits, read_terrain_in};
 use crate::terrain::synthetic::{SyntheticSpec, generate};
+use grid_cache::GridCache;
+use placement::{anchor_grid, stored_crs};
 
-pub use super::placement::{AnchorPoint, AnchorRequest, Position};
-pub use super::terrain_error::TerrainError;
+pub use error::TerrainError;
+pub use placement::{AnchorPoint, AnchorRequest, Position};
 
 /// Terrain bytes (shared), their local copies and the grid cache (per replica).
 pub struct TerrainFiles {

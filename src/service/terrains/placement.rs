@@ -1,9 +1,9 @@
 //! How a terrain is placed on Earth: the position given at upload (a CRS, or a
 //! point's latitude and longitude) and the CRS a stored row was placed in.
 
-use super::TerrainRecord;
-use super::terrain_error::TerrainError;
+use super::error::TerrainError;
 use crate::planning::{Georef, Grid, Point2};
+use crate::service::store::TerrainRecord;
 use crate::terrain::crs::TerrainCrs;
 
 /// Which point of a terrain a geodetic position given at upload is for.

@@ -1,6 +1,6 @@
 //! Why a terrain could not be registered or loaded.
 
-use super::StoreError;
+use crate::service::store::StoreError;
 use crate::terrain::formats::FormatError;
 
 /// Why a terrain could not be registered or loaded.
