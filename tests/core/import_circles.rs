@@ -116,9 +116,9 @@ fn without_tests(code: &str) -> (String, Vec<String>) {
         };
         let name: String = decl.chars().take_while(|c| ident_char(Some(*c))).collect();
         let body = decl[name.len()..].trim_start();
-        if body.starts_with(';') {
+        if let Some(after) = body.strip_prefix(';') {
             test_files.push(name);
-            rest = &body[1..];
+            rest = after;
             continue;
         }
         let mut depth = 0usize;
@@ -195,12 +195,7 @@ fn expand_use_tree(tree: &str) -> Vec<String> {
         }
     }
     parts.push(&inner[start..]);
-    parts
-        .into_iter()
-        .filter(|p| !p.is_empty())
-        .flat_map(|p| expand_use_tree(p))
-        .map(|p| format!("{prefix}{p}"))
-        .collect()
+    parts.into_iter().filter(|p| !p.is_empty()).flat_map(expand_use_tree).map(|p| format!("{prefix}{p}")).collect()
 }
 
 /// The file module that `path`, written in `from`, names: its longest prefix that is
