@@ -29,7 +29,7 @@ pub fn build_space_with(terrain: &Grid, mission: &Mission, ctl: &RunControl) -> 
     build_space_cut(terrain, mission, None, ctl)
 }
 
-/// The terrain with the mission's threat mountains fused in (SPEC 2): the
+/// The terrain with the mission's threat mountains fused in (docs/spec.md §2): the
 /// `surface.fused` of [`build_space_with`], without the surface. Polls the cancel
 /// flag of `ctl` as [`fused_heights`] does.
 ///
