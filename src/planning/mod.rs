@@ -17,7 +17,8 @@
 //!    and validation, positions, the run control, errors, the track types).
 //! 2. [`space`] (the cost world of one mission: surface, threats, tiles) and
 //!    [`coordination`] (arrival times from track lengths).
-//! 3. [`search`]: the grid A*, the exact optimum, the artificial bee colony.
+//! 3. [`search`]: the grid A*, the exact optimum, the artificial bee colony, the
+//!    curvature-aware lattice search.
 //! 4. [`planners`]: `astar`, `hybrid` and `optimal`, coarse to fine.
 //! 5. [`flyable`]: the grid track made flyable, its costs and constraint report.
 //! 6. [`fleet`]: the tracks in time: launch, holding, separation, re-plans.

@@ -1,7 +1,9 @@
-//! The planning core without the service: planners against oracles, properties of
-//! the surface, flyable tracks and the fleet, coordination, crop and coarse to
-//! fine, the layering of `src/` and its import circles (none), the links of the docs and the citations of the spec, and the fuzz targets' findings. One test binary
-//! (each file a module) so `cargo test` links the crate once for all of them.
+//! The planning core without the service: planners against oracles (the
+//! curvature-aware lattice search too), properties of the surface, flyable tracks and
+//! the fleet, coordination, crop and coarse to fine, the layering of `src/` and its
+//! import circles (none), the links of the docs and the citations of the spec, and the
+//! fuzz targets' findings. One test binary (each file a module) so `cargo test` links
+//! the crate once for all of them.
 
 mod coarse_to_fine;
 mod constraint_oracle;
@@ -13,6 +15,7 @@ mod fleet_separation;
 mod flyable_properties;
 mod fuzz_regressions;
 mod import_circles;
+mod lattice_search;
 mod plan_behaviour;
 mod planner_oracles;
 mod repository_docs;

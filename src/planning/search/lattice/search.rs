@@ -1,0 +1,295 @@
+//! A* over the states (cell, heading) of the curvature-aware lattice, with the
+//! primitives of [`MotionPrimitives`] as its moves and the mission's `J` along each
+//! primitive as its cost (docs/spec.md §4, §8).
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::search::astar::CANCEL_POLL_EXPANSIONS;
+use crate::planning::search::lattice::primitives::{MotionPrimitives, Primitive};
+use crate::planning::space::PlanningSpace;
+use crate::planning::space::tiles::TiledCells;
+use crate::terrain::grid::{Grid, Point2};
+
+/// The most headings a lattice has (the search keeps this many states a cell).
+const MAX_HEADINGS: usize = 16;
+
+/// What to search for: from cell `start` to cell `goal` (linear indices), with the
+/// start and arrival headings (indices of the primitives' heading set) fixed or, when
+/// `None`, free.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LatticeQuery {
+    /// The start cell.
+    pub start: usize,
+    /// The heading at the start; `None`: any, at no cost.
+    pub start_heading: Option<usize>,
+    /// The goal cell.
+    pub goal: usize,
+    /// The heading on arrival at the goal cell; `None`: any.
+    pub arrival_heading: Option<usize>,
+}
+
+/// A state of the lattice: a cell centre and a heading.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LatticeState {
+    /// Linear cell index.
+    pub cell: usize,
+    /// Heading index.
+    pub heading: usize,
+}
+
+/// A found lattice track.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LatticePath {
+    /// The states from start to goal.
+    pub states: Vec<LatticeState>,
+    /// The primitive (index in [`MotionPrimitives::all`]) from each state to the next.
+    pub moves: Vec<usize>,
+    /// The flyable polyline: the primitives' samples placed at their cells, start
+    /// centre first, goal centre last (each primitive's end is its end cell's centre).
+    pub points: Vec<Point2>,
+    /// `J` of the track: the sum of the primitives' `J`.
+    pub cost: f64,
+    /// States taken off the open list.
+    pub expanded: usize,
+}
+
+/// The least-`J` lattice track for `query` over the cells `allowed(col, row)` names,
+/// A* over (cell, heading) states (see the [module doc](super)).
+///
+/// - A primitive is a successor when every cell it touches is on the grid, passable
+///   and allowed, and no sample of its height profile is impassable; its cost is `J`
+///   of its sampled polyline ([`PlanningSpace::segment`] per sample pair, combined
+///   with the mission's weights).
+/// - `h = (1 - beta) * |centre - goal centre|`: the track is at least that long and
+///   each primitive costs at least `(1 - beta)` times its length, so `h` is
+///   admissible and consistent.
+/// - Ties are broken by the state index `cell * headings + heading`, so the result is
+///   a function of the inputs only.
+///
+/// Returns `Ok(None)` when no track exists (also when the start or goal cell is
+/// impassable or not allowed). Polls `ctl` every [`CANCEL_POLL_EXPANSIONS`]
+/// expansions.
+///
+/// # Errors
+/// [`Canceled`] when the cancel flag is set.
+///
+/// # Panics
+/// When `primitives` were built for another cell size than the space's grid, or a
+/// heading of `query` is not one of theirs, or a cell index is off the grid.
+///
+/// Complexity: O(n log n) time for the `n` states reached, each expansion pricing
+/// three primitives of O(R / cell) samples each; memory 256 bytes per cell in the
+/// 64 x 64-cell tiles the search reaches.
+pub fn lattice_search(
+    space: &PlanningSpace,
+    primitives: &MotionPrimitives,
+    query: &LatticeQuery,
+    allowed: impl Fn(usize, usize) -> bool,
+    ctl: &RunControl,
+) -> Result<Option<LatticePath>, Canceled> {
+    let g = &space.surface.fused;
+    check_query(g, primitives, query);
+    let (gc, gr) = g.col_row(query.goal);
+    let (sc, sr) = g.col_row(query.start);
+    let usable = |cell: usize, c, r| space.surface.is_passable(cell) && allowed(c, r);
+    if !usable(query.start, sc, sr) || !usable(query.goal, gc, gr) {
+        return Ok(None);
+    }
+    let n = primitives.headings().count();
+    let goal_centre = g.cell_center(gc, gr);
+    let weight = 1.0 - space.beta;
+    let heuristic = |c: usize, r: usize| weight * (g.cell_center(c, r) - goal_centre).norm();
+    let mut search = Search::new(g, n);
+    let starts: Vec<usize> = query.start_heading.map_or_else(|| (0..n).collect(), |h| vec![h]);
+    for h in starts {
+        search.improve((sc, sr), h, 0.0, Node::START, heuristic(sc, sr));
+    }
+    let mut expanded = 0usize;
+    while let Some(Open { state, .. }) = search.open.pop() {
+        let (cell, heading) = ((state / n as u64) as usize, (state % n as u64) as usize);
+        let (c, r) = g.col_row(cell);
+        let node = &mut search.nodes.get_mut(c, r)[heading];
+        if node.closed {
+            continue;
+        }
+        node.closed = true;
+        let g_here = node.g;
+        expanded += 1;
+        if expanded.is_multiple_of(CANCEL_POLL_EXPANSIONS) {
+            ctl.checkpoint()?;
+        }
+        if cell == query.goal && query.arrival_heading.is_none_or(|a| a == heading) {
+            return Ok(Some(search.path(space, primitives, (cell, heading), g_here, expanded)));
+        }
+        for (index, primitive) in primitives.from_heading(heading) {
+            let Some((nc, nr)) = successor_cell(space, primitive, (c, r), &allowed) else { continue };
+            if search.nodes.get(nc, nr)[primitive.to_heading()].closed {
+                continue;
+            }
+            let Some(cost) = primitive_cost(space, primitive, (c, r)) else { continue };
+            search.improve((nc, nr), primitive.to_heading(), g_here + cost, index as u8, heuristic(nc, nr));
+        }
+    }
+    Ok(None)
+}
+
+/// The points of `primitive` flown from the centre of cell (`col`, `row`): its
+/// samples placed there, the last one the end cell's centre exactly (so consecutive
+/// primitives share their joining point bit for bit). O(samples).
+pub fn primitive_points(
+    grid: &Grid,
+    primitive: &Primitive,
+    (col, row): (usize, usize),
+) -> impl Iterator<Item = Point2> {
+    let centre = grid.cell_center(col, row);
+    let (dc, dr) = primitive.offset();
+    let end = grid.cell_center(col.wrapping_add_signed(dc), row.wrapping_add_signed(dr));
+    let samples = primitive.samples();
+    let last = samples.len() - 1;
+    samples.iter().enumerate().map(move |(k, &s)| if k == last { end } else { centre + s })
+}
+
+/// `J` of `primitive` flown from cell (`col`, `row`), its segments summed in order as
+/// [`PlanningSpace::sum_segments`] does; `None` when a profile sample is impassable.
+/// O(samples * threats + length / cell).
+pub fn primitive_cost(space: &PlanningSpace, primitive: &Primitive, from: (usize, usize)) -> Option<f64> {
+    let (mut fuel, mut height, mut threat) = (0.0, 0.0, 0.0);
+    let mut points = primitive_points(&space.surface.fused, primitive, from);
+    let mut prev = points.next()?;
+    for p in points {
+        let s = space.segment(prev, p);
+        if s.blocked > 0 {
+            return None;
+        }
+        (fuel, height, threat) = (fuel + s.fuel, height + s.height, threat + s.threat);
+        prev = p;
+    }
+    Some(space.combine(fuel, height, threat))
+}
+
+/// The end cell of `primitive` from cell `from`, when every cell it touches is on
+/// the grid, passable and allowed. O(cells touched).
+fn successor_cell(
+    space: &PlanningSpace,
+    primitive: &Primitive,
+    (c, r): (usize, usize),
+    allowed: &impl Fn(usize, usize) -> bool,
+) -> Option<(usize, usize)> {
+    let s = &space.surface;
+    if !primitive.stays_on_grid((c, r), (s.cols(), s.rows())) {
+        return None;
+    }
+    let clear = primitive.cells().iter().all(|&(dc, dr)| {
+        let (cc, rr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
+        (!s.any_impassable() || s.is_passable(s.fused.index(cc, rr))) && allowed(cc, rr)
+    });
+    let (dc, dr) = primitive.offset();
+    clear.then(|| (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr)))
+}
+
+fn check_query(g: &Grid, primitives: &MotionPrimitives, query: &LatticeQuery) {
+    assert_eq!(primitives.cell_size(), (g.dx(), g.dy()), "primitives built for another cell size");
+    let n = primitives.headings().count();
+    for h in [query.start_heading, query.arrival_heading].into_iter().flatten() {
+        assert!(h < n, "heading {h} of a lattice of {n}");
+    }
+    assert!(query.start < g.len() && query.goal < g.len(), "a cell off the grid");
+}
+
+/// A state's search record: best cost so far, the primitive it came by
+/// ([`Node::START`] for a start state), whether it was expanded.
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    g: f64,
+    via: u8,
+    closed: bool,
+}
+
+impl Node {
+    const START: u8 = u8::MAX;
+    const UNREACHED: Node = Node { g: f64::INFINITY, via: Node::START, closed: false };
+}
+
+/// An open-list entry: `f = g + h` (finite, non-negative, so its bits order like
+/// its value) and the state index; smallest `(f bits, state)` first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Open {
+    f_bits: u64,
+    state: u64,
+}
+
+impl Ord for Open {
+    fn cmp(&self, other: &Self) -> Ordering {
+        // BinaryHeap is a max-heap: reversed.
+        other.f_bits.cmp(&self.f_bits).then_with(|| other.state.cmp(&self.state))
+    }
+}
+
+impl PartialOrd for Open {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// The records of the states reached (per cell, one per heading) and the open list.
+struct Search<'g> {
+    grid: &'g Grid,
+    headings: usize,
+    nodes: TiledCells<[Node; MAX_HEADINGS]>,
+    open: BinaryHeap<Open>,
+}
+
+impl<'g> Search<'g> {
+    fn new(grid: &'g Grid, headings: usize) -> Search<'g> {
+        let nodes = TiledCells::new(grid.cols(), grid.rows(), [Node::UNREACHED; MAX_HEADINGS]);
+        Search { grid, headings, nodes, open: BinaryHeap::new() }
+    }
+
+    /// Records `g` for the state when it is lower than its best so far, and opens it.
+    fn improve(&mut self, (c, r): (usize, usize), heading: usize, g: f64, via: u8, h: f64) {
+        let node = &mut self.nodes.get_mut(c, r)[heading];
+        if g < node.g {
+            (node.g, node.via) = (g, via);
+            let f = g + h + 0.0;
+            debug_assert!(f >= 0.0 && f.is_finite(), "f = {f}");
+            let state = (self.grid.index(c, r) * self.headings + heading) as u64;
+            self.open.push(Open { f_bits: f.to_bits(), state });
+        }
+    }
+
+    /// The track that ends at state `(cell, heading)`, walked back by the primitives.
+    fn path(
+        &self,
+        space: &PlanningSpace,
+        primitives: &MotionPrimitives,
+        end: (usize, usize),
+        cost: f64,
+        expanded: usize,
+    ) -> LatticePath {
+        let (mut cell, mut heading) = end;
+        let (mut states, mut moves) = (vec![LatticeState { cell, heading }], Vec::new());
+        loop {
+            let (c, r) = self.grid.col_row(cell);
+            let via = self.nodes.get(c, r)[heading].via;
+            if via == Node::START {
+                break;
+            }
+            let p = &primitives.all()[via as usize];
+            let (dc, dr) = p.offset();
+            (cell, heading) =
+                (self.grid.index(c.wrapping_add_signed(-dc), r.wrapping_add_signed(-dr)), p.from_heading());
+            states.push(LatticeState { cell, heading });
+            moves.push(via as usize);
+        }
+        states.reverse();
+        moves.reverse();
+        let mut points = vec![space.surface.center(states[0].cell)];
+        for (state, &m) in states.iter().zip(&moves) {
+            let from = self.grid.col_row(state.cell);
+            points.extend(primitive_points(self.grid, &primitives.all()[m], from).skip(1));
+        }
+        LatticePath { states, moves, points, cost, expanded }
+    }
+}

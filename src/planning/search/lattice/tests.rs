@@ -1,0 +1,161 @@
+//! The primitives against their definition: ends on cell centres at the right
+//! headings, radius `>= R` (also measured from every sample triple), samples a cell
+//! apart, the cells they touch, and the end search against brute force.
+
+use super::*;
+use crate::planning::model::mission::turn_radius_m;
+use crate::terrain::grid::Point2;
+
+/// (R, cell sides, headings) covering square and rectangular cells, R under a cell,
+/// a few cells and the paper's UAV (150 m/s, 30 degrees: 3.97 km on 50 m cells).
+fn configurations() -> Vec<(f64, (f64, f64), Headings)> {
+    vec![
+        (45.0, (30.0, 30.0), Headings::Eight),
+        (110.0, (30.0, 30.0), Headings::Sixteen),
+        (9.0, (30.0, 30.0), Headings::Sixteen),
+        (150.0, (30.0, 40.0), Headings::Sixteen),
+        (333.0, (50.0, 20.0), Headings::Eight),
+        (turn_radius_m(150.0, 30.0, None), (50.0, 50.0), Headings::Sixteen),
+    ]
+}
+
+fn angle(u: Point2, v: Point2) -> f64 {
+    (u.x * v.y - u.y * v.x).atan2(u.dot(&v))
+}
+
+/// The radius of the circle through three points (infinite when collinear).
+pub(crate) fn circumradius(a: Point2, b: Point2, c: Point2) -> f64 {
+    let area2 = ((b - a).x * (c - a).y - (b - a).y * (c - a).x).abs();
+    (b - a).norm() * (c - b).norm() * (c - a).norm() / (2.0 * area2)
+}
+
+#[test]
+fn every_primitive_ends_on_a_cell_centre_at_its_heading_with_a_radius_of_at_least_r() {
+    for (r, cell, headings) in configurations() {
+        let set = MotionPrimitives::new(r, cell, headings).unwrap();
+        let (n, step) = (headings.count(), cell.0.min(cell.1));
+        let max_turn = ARC_SAMPLE_MAX_TURN.min(step / r) * (1.0 + 1e-9);
+        assert_eq!(set.all().len(), 3 * n);
+        for (i, p) in set.all().iter().enumerate() {
+            let h = i / 3;
+            let to = [h, (h + 1) % n, (h + n - 1) % n][i % 3];
+            assert_eq!((p.from_heading(), p.to_heading()), (h, to), "R {r}: primitive {i}");
+            let s = p.samples();
+            let end = Point2::new(p.offset().0 as f64 * cell.0, p.offset().1 as f64 * cell.1);
+            assert_eq!((s[0], s[s.len() - 1]), (Point2::zeros(), end), "R {r}: primitive {i} ends");
+            assert_eq!(p.radius().is_some(), i % 3 != 0);
+            assert!(p.radius().is_none_or(|radius| radius >= r), "R {r}: primitive {i} radius {:?}", p.radius());
+            let length: f64 = s.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+            assert!((length - p.length()).abs() < 1e-9 * length);
+            assert!(s.windows(2).all(|w| (w[1] - w[0]).norm() <= step * (1.0 + 1e-12)), "R {r}: spacing");
+            // Tangent to its headings at both ends, turning smoothly, by exactly the
+            // heading change, with every sample triple's circle at least R.
+            let first = s[1] - s[0];
+            let last = s[s.len() - 1] - s[s.len() - 2];
+            assert!(angle(set.direction(h), first).abs() <= max_turn, "R {r}: primitive {i} leaves off heading");
+            assert!(angle(last, set.direction(to)).abs() <= max_turn, "R {r}: primitive {i} arrives off heading");
+            let mut turned = angle(set.direction(h), first) + angle(last, set.direction(to));
+            for w in s.windows(3) {
+                let t = angle(w[1] - w[0], w[2] - w[1]);
+                assert!(t.abs() <= max_turn, "R {r}: primitive {i} turns {t} between samples");
+                turned += t;
+                let radius = circumradius(w[0], w[1], w[2]);
+                assert!(radius >= r * (1.0 - 1e-9), "R {r}: primitive {i}: circumradius {radius}");
+            }
+            let change = angle(set.direction(h), set.direction(to));
+            assert!((turned - change).abs() < 1e-9, "R {r}: primitive {i} turns {turned}, not {change}");
+        }
+    }
+}
+
+#[test]
+fn straight_legs_are_the_lattice_vectors_of_their_headings() {
+    let set = MotionPrimitives::new(100.0, (30.0, 40.0), Headings::Sixteen).unwrap();
+    let steps: Vec<(isize, isize)> = (0..16).map(|h| set.all()[3 * h].offset()).collect();
+    assert_eq!(&steps[..5], &[(1, 0), (2, 1), (1, 1), (1, 2), (0, 1)]);
+    for h in 0..16 {
+        assert_eq!(steps[h], Headings::Sixteen.cell_step(h));
+        assert_eq!(steps[(h + 8) % 16], (-steps[h].0, -steps[h].1), "opposite headings");
+        let (i, j) = steps[h];
+        let along = Point2::new(i as f64 * 30.0, j as f64 * 40.0);
+        assert!((set.direction(h) - along / along.norm()).norm() < 1e-15);
+        assert_eq!(set.nearest_heading(along * 3.0), h);
+    }
+    let eight: Vec<(isize, isize)> = (0..8).map(|h| Headings::Eight.cell_step(h)).collect();
+    assert_eq!(eight, [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)]);
+}
+
+/// Each arc's end is the lattice point with the least leg sum among all those of a
+/// box far larger than the search's rings, and both legs are at least `R tan(d/2)`.
+#[test]
+fn every_arc_end_is_the_least_leg_sum_over_a_brute_force_box() {
+    for (r, cell, headings) in configurations().into_iter().take(5) {
+        let set = MotionPrimitives::new(r, cell, headings).unwrap();
+        for p in set.all().iter().filter(|p| p.radius().is_some()) {
+            let (u0, u1) = (set.direction(p.from_heading()), set.direction(p.to_heading()));
+            let det = u0.x * u1.y - u0.y * u1.x;
+            let tangent = r * (angle(u0, u1).abs() / 2.0).tan();
+            let legs = |i: isize, j: isize| {
+                let q = Point2::new(i as f64 * cell.0, j as f64 * cell.1);
+                ((q.x * u1.y - q.y * u1.x) / det, (u0.x * q.y - u0.y * q.x) / det)
+            };
+            let (a, b) = legs(p.offset().0, p.offset().1);
+            assert!(a >= tangent && b >= tangent, "R {r}: legs {a}, {b} under {tangent}");
+            let reach = (6.0 * r / cell.0.min(cell.1)).ceil() as isize + 6;
+            for j in -reach..=reach {
+                for i in -reach..=reach {
+                    let (ai, bi) = legs(i, j);
+                    let shorter = ai >= tangent && bi >= tangent && ai + bi < a + b - 1e-9 * (a + b);
+                    assert!(!shorter, "R {r}: ({i}, {j}) has legs {ai} + {bi} < {a} + {b}");
+                }
+            }
+        }
+    }
+}
+
+/// Every point of every segment (sampled densely) lies in a touched cell.
+#[test]
+fn the_touched_cells_hold_every_point_of_the_polyline() {
+    for (r, cell, headings) in configurations() {
+        let set = MotionPrimitives::new(r, cell, headings).unwrap();
+        for p in set.all() {
+            for w in p.samples().windows(2) {
+                for k in 0..=64 {
+                    let q = w[0] + (w[1] - w[0]) * (k as f64 / 64.0);
+                    let at = ((q.x / cell.0).round() as isize, (q.y / cell.1).round() as isize);
+                    assert!(p.cells().binary_search_by_key(&(at.1, at.0), |&(i, j)| (j, i)).is_ok(), "{at:?}");
+                }
+            }
+            let (lo, hi) = (p.cells()[0], p.cells()[p.cells().len() - 1]);
+            assert!(lo.1 <= hi.1 && p.cells().contains(&(0, 0)) && p.cells().contains(&p.offset()));
+        }
+    }
+}
+
+#[test]
+fn a_radius_or_cell_that_cannot_be_used_is_refused() {
+    let ok = (30.0, 30.0);
+    assert_eq!(MotionPrimitives::new(0.0, ok, Headings::Eight), Err(PrimitiveError::TurnRadius(0.0)));
+    assert!(matches!(MotionPrimitives::new(f64::NAN, ok, Headings::Eight), Err(PrimitiveError::TurnRadius(_))));
+    assert_eq!(MotionPrimitives::new(10.0, (0.0, 30.0), Headings::Eight), Err(PrimitiveError::CellSize(0.0, 30.0)));
+    let huge = 30.0 * (MAX_TURN_RADIUS_CELLS + 1.0);
+    assert!(matches!(MotionPrimitives::new(huge, ok, Headings::Sixteen), Err(PrimitiveError::RadiusTooLarge(_))));
+    assert!(MotionPrimitives::new(30.0 * MAX_TURN_RADIUS_CELLS, ok, Headings::Sixteen).is_ok());
+}
+
+/// At the paper's 150 m/s on 50 m cells the arcs are tens of cells long, sampled a
+/// cell apart, and built at once.
+#[test]
+fn the_paper_uavs_arcs_are_long_and_sampled_a_cell_apart() {
+    let r = turn_radius_m(150.0, 30.0, None);
+    assert!((r - 3973.0).abs() < 1.0, "R = {r}");
+    let start = std::time::Instant::now();
+    let set = MotionPrimitives::new(r, (50.0, 50.0), Headings::Sixteen).unwrap();
+    assert!(start.elapsed().as_secs_f64() < 1.0, "built in {:?}", start.elapsed());
+    for p in set.all().iter().filter(|p| p.radius().is_some()) {
+        let turn = angle(set.direction(p.from_heading()), set.direction(p.to_heading())).abs();
+        let cells = p.length() / 50.0;
+        assert!(p.length() >= r * turn && cells < 2.0 * r * (turn / 2.0).tan() / 50.0 + 12.0, "{cells} cells");
+        assert!(p.samples().len() as f64 >= cells, "{} samples over {cells} cells", p.samples().len());
+    }
+}
