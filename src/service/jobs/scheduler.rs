@@ -1,4 +1,4 @@
-//! The scheduler loop: one thread, one [`tick`] at a time, each ending in a named
+//! The scheduler loop: one thread, one `Loop::tick` at a time, each ending in a named
 //! [`Tick`] outcome.
 
 use std::sync::atomic::Ordering;
