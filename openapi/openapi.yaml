@@ -1389,6 +1389,8 @@ components:
       - at_point
       - start_t_s
       - hold_s
+      - laps
+      - speed_mps
       properties:
         center:
           $ref: '#/components/schemas/Waypoint'
@@ -1413,7 +1415,18 @@ components:
         hold_s:
           type: number
           format: double
-          description: How long the UAV holds, seconds.
+          description: 'How long the UAV holds, seconds: `laps` whole laps at `speed_mps`.'
+        laps:
+          type: integer
+          format: int32
+          description: Whole laps of the orbit.
+          minimum: 0
+        speed_mps:
+          type: number
+          format: double
+          description: |-
+            The speed the orbit is flown at, m/s, within the UAV's speed range (its turn
+            radius at most `radius_m`).
     IntervalRange:
       type: object
       description: |-

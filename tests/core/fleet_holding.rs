@@ -3,11 +3,12 @@
 //! turn radius, clearance and distance from threats; with `holding: none` the
 //! paper's state is kept; threat exposure matches an independent integration.
 
+use proptest::prelude::*;
 use serde_json::{Value, json};
 use uav_planner::planning::coordination::{CoordinationState, ResolutionAction};
 use uav_planner::planning::fleet::timing::Flight;
-use uav_planner::planning::mission::{Mission, turn_radius_m};
-use uav_planner::planning::result::{PlanResult, Track};
+use uav_planner::planning::mission::{ConstraintParams, Interval, Mission, turn_radius_m};
+use uav_planner::planning::result::{HoldingPattern, PlanResult, Track};
 use uav_planner::planning::{Grid, PlanOptions, Point2, RunControl, plan_mission};
 
 /// A 10 x 10 km terrain of 50 m cells: flat at 100 m with a 400 m hill in the
@@ -48,7 +49,8 @@ fn threats() -> Value {
 
 #[test]
 fn disjoint_windows_become_simultaneous_with_holding() {
-    let m = mission("allow", threats());
+    // At 25-35 m/s the near UAV's wait (about 120 s) is several laps of 28 s.
+    let m = slow_mission();
     let r = plan(&m);
     assert_eq!(r.coordination.state, CoordinationState::Simultaneous, "{:#?}", r.coordination);
     let near = &r.tracks[0];
@@ -59,8 +61,10 @@ fn disjoint_windows_become_simultaneous_with_holding() {
     assert!(steps.iter().any(|s| s.action == ResolutionAction::Holding && s.uav_id == "near"), "{steps:?}");
     let at_target: Vec<f64> = r.tracks.iter().map(|t| t.points.last().unwrap().t_s).collect();
     assert!((at_target[0] - at_target[1]).abs() < 1e-6, "{at_target:?}");
-    // The near UAV flies its slowest speed, and the points after the orbit carry the hold.
-    assert_eq!(near.speed_mps, m.uavs[0].speed_mps.min);
+    // The orbit is flown at the slowest speed, the track at a speed in range, and
+    // the points after the orbit carry the hold.
+    assert_eq!(h.speed_mps, m.uavs[0].speed_mps.min);
+    assert_hold_is_flyable(&m.constraints, &m.uavs[0].speed_mps, &h);
     let after = &near.points[h.at_point + 1];
     let before = &near.points[h.at_point];
     let flight = ((after.x - before.x).powi(2) + (after.y - before.y).powi(2) + (after.z - before.z).powi(2)).sqrt()
@@ -69,14 +73,43 @@ fn disjoint_windows_become_simultaneous_with_holding() {
     assert_orbit_is_flyable(&m, near);
 }
 
-/// The orbit: radius at least R at the flown speed, tangent to the track at the
+#[test]
+fn a_wait_shorter_than_a_lap_is_a_later_launch() {
+    // At 100-150 m/s the near UAV's wait (about 27 s) is shorter than a lap (111 s):
+    // it launches later at its slowest speed instead of holding.
+    let m = mission("allow", threats());
+    let r = plan(&m);
+    assert_eq!(r.coordination.state, CoordinationState::Simultaneous, "{:#?}", r.coordination);
+    assert!(r.tracks.iter().all(|t| t.holding.is_none()), "no whole lap fits");
+    let near = &r.tracks[0];
+    assert!(near.launch_time_s > 10.0, "{}", near.launch_time_s);
+    let at_target: Vec<f64> = r.tracks.iter().map(|t| t.points.last().unwrap().t_s).collect();
+    assert!((at_target[0] - at_target[1]).abs() < 1e-6, "{at_target:?}");
+    assert_launch_delays_are_reported(&m, &r);
+}
+
+/// Every launch later than the mission's is the sum of the reported launch delays.
+fn assert_launch_delays_are_reported(m: &Mission, r: &PlanResult) {
+    for (t, u) in r.tracks.iter().zip(&m.uavs) {
+        let steps = r.coordination.resolution.iter().filter(|s| s.action == ResolutionAction::LaunchDelay);
+        let reported: f64 = steps.filter(|s| s.uav_id == u.id).map(|s| s.amount).sum();
+        assert!(
+            (t.launch_time_s - u.launch_time_s - reported).abs() < 1e-6,
+            "{}: {:?}",
+            u.id,
+            r.coordination.resolution
+        );
+    }
+}
+
+/// The orbit: radius at least R at its lap speed, tangent to the track at the
 /// holding point, outside every threat's range, with clearance over the terrain
 /// (sampled every 10 m around it).
 fn assert_orbit_is_flyable(m: &Mission, t: &Track) {
     let h = t.holding.unwrap();
     let c = &m.constraints;
-    let r = turn_radius_m(t.speed_mps, c.max_bank_deg, c.min_turn_radius_m);
-    assert!(h.radius_m >= r - 1e-9, "radius {} < {r}", h.radius_m);
+    let r = turn_radius_m(h.speed_mps, c.max_bank_deg, c.min_turn_radius_m);
+    assert!(h.radius_m >= r - 1e-9, "radius {} < {r} at the lap speed", h.radius_m);
     let p = &t.points[h.at_point];
     let d = ((p.x - h.center.x).powi(2) + (p.y - h.center.y).powi(2)).sqrt();
     assert!((d - h.radius_m).abs() < 1e-6, "the orbit passes through its holding point");
@@ -209,32 +242,121 @@ fn the_orbit_ends_where_it_began_and_the_track_goes_on_from_there() {
     let m = slow_mission();
     let t = assert_orbit_exit_is_continuous(&m);
     let h = t.holding.unwrap();
-    assert_eq!(t.speed_mps, m.uavs[0].speed_mps.min);
-    let lap_s = std::f64::consts::TAU * h.radius_m / t.speed_mps;
-    let laps = (h.hold_s / lap_s).round();
-    assert!(laps >= 1.0 && (h.hold_s / lap_s - laps).abs() < 1e-6, "{} s of holding on laps of {lap_s} s", h.hold_s);
-    assert_eq!(uav_planner::planning::fleet::timing::orbit_laps(h.hold_s, t.speed_mps, h.radius_m), laps);
-    // At the default 100-150 m/s (laps of 111 s, longer than the hold) the exit is
-    // continuous too: one lap, flown faster.
-    assert_orbit_exit_is_continuous(&mission("allow", threats()));
+    assert_hold_is_flyable(&m.constraints, &m.uavs[0].speed_mps, &h);
+}
+
+/// A hold is whole laps (at least one) flown at a speed in `range`, on an orbit of
+/// radius at least `R` at that speed, and `hold_s` is exactly those laps.
+fn assert_hold_is_flyable(c: &ConstraintParams, range: &Interval, h: &HoldingPattern) {
+    let v = h.speed_mps;
+    assert!(v >= range.min - 1e-9 && v <= range.max + 1e-9, "lap speed {v} outside {range:?}: {h:?}");
+    let r = turn_radius_m(v, c.max_bank_deg, c.min_turn_radius_m);
+    assert!(h.radius_m >= r - 1e-6, "radius {} < R {r} at {v} m/s", h.radius_m);
+    let lap_s = std::f64::consts::TAU * h.radius_m / v;
+    assert!(h.laps >= 1, "{h:?}");
+    assert!((h.hold_s - f64::from(h.laps) * lap_s).abs() < 1e-6, "{} s is not {} laps of {lap_s} s", h.hold_s, h.laps);
+}
+
+/// Loads the ridge fixture (a projected GeoTIFF, 6.6 km).
+fn ridge() -> Grid {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/dem/ridge-utm.tif");
+    let bytes = std::fs::read(path).unwrap();
+    uav_planner::terrain::formats::read_terrain(&bytes, &Default::default()).unwrap().0
+}
+
+/// issue 26 item 4: two UAVs on the ridge at the default 100-150 m/s whose windows
+/// miss by 0.47 s. The old hold was 1.2 s on a 1,766 m orbit (one lap at 9,498 m/s);
+/// a wait that short is taken by a later launch, and any hold is whole laps at a
+/// speed in range, the arrival simultaneous and every step reported.
+#[test]
+fn a_wait_too_short_for_a_lap_on_the_ridge_is_a_later_launch() {
+    let m: Mission = serde_json::from_value(json!({
+        "target": {"x": 405800.0, "y": 4064100.0},
+        "uavs": [{"id": "uav-1", "start": {"x": 404431.0, "y": 4060609.0}},
+                 {"id": "uav-2", "start": {"x": 400939.0, "y": 4061111.0}}],
+        "planner": {"runs": 2, "seed": 1}
+    }))
+    .unwrap();
+    let r = plan_mission(&ridge(), &m, &PlanOptions::default(), &RunControl::unattended()).unwrap();
+    let c = &r.coordination;
+    assert_eq!(c.state, CoordinationState::Simultaneous, "{c:#?}");
+    let at_target: Vec<f64> = r.tracks.iter().map(|t| t.points.last().unwrap().t_s).collect();
+    assert!((at_target[0] - at_target[1]).abs() < 1e-6, "{at_target:?}");
+    for (t, u) in r.tracks.iter().zip(&m.uavs) {
+        assert!(t.speed_mps >= u.speed_mps.min - 1e-9 && t.speed_mps <= u.speed_mps.max + 1e-9, "{}", t.speed_mps);
+        if let Some(h) = &t.holding {
+            assert_hold_is_flyable(&m.constraints, &u.speed_mps, h);
+        }
+    }
+    assert!(r.tracks[0].holding.is_none(), "no lap fits a wait under a second: {:?}", r.tracks[0].holding);
+    let wait = c.resolution.iter().find(|s| s.action == ResolutionAction::LaunchDelay && s.from_uav_id.is_none());
+    let wait = wait.unwrap_or_else(|| panic!("the wait is a reported launch delay: {:?}", c.resolution));
+    assert_eq!(wait.uav_id, "uav-1");
+    assert!(
+        (wait.amount - r.tracks[0].launch_time_s).abs() < 1e-9 && wait.amount > 0.4 && wait.amount < 2.0,
+        "{wait:?}"
+    );
+    assert_eq!(
+        r.tracks[0].speed_mps, m.uavs[0].speed_mps.min,
+        "it waits on the ground only what its speed cannot take"
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 6, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Random two-UAV missions on the hill terrain, at random speed ranges: every
+    /// hold is whole laps at a speed in range on an orbit of at least R there, every
+    /// cruise speed is in range, and a simultaneous state has one arrival time
+    /// (else the state is reported as not simultaneous with a conflict or the
+    /// paper's sequential state).
+    #[test]
+    fn every_hold_is_whole_laps_at_a_speed_in_range(
+        near_x in 3000.0..8000.0f64,
+        near_y in 1000.0..9000.0f64,
+        far_y in 1000.0..9000.0f64,
+        v_min in 20.0..120.0f64,
+        spread in 0.0..40.0f64,
+    ) {
+        let mut m = mission("allow", json!([]));
+        m.uavs[0].start.x = near_x;
+        m.uavs[0].start.y = near_y;
+        m.uavs[1].start.y = far_y;
+        for u in &mut m.uavs {
+            (u.speed_mps.min, u.speed_mps.max) = (v_min, v_min + spread);
+        }
+        let r = plan(&m);
+        for (t, u) in r.tracks.iter().zip(&m.uavs) {
+            prop_assert!(t.speed_mps >= u.speed_mps.min - 1e-9 && t.speed_mps <= u.speed_mps.max + 1e-9);
+            prop_assert!(t.launch_time_s >= u.launch_time_s);
+            if let Some(h) = &t.holding {
+                assert_hold_is_flyable(&m.constraints, &u.speed_mps, h);
+            }
+        }
+        let c = &r.coordination;
+        if c.state == CoordinationState::Simultaneous {
+            let at_target: Vec<f64> = r.tracks.iter().map(|t| t.points.last().unwrap().t_s).collect();
+            prop_assert!((at_target[0] - at_target[1]).abs() < 1e-6, "{:?}", at_target);
+        } else {
+            prop_assert!(!c.conflicts.is_empty() || c.state == CoordinationState::Sequential, "{:?}", c);
+        }
+    }
 }
 
 #[test]
 fn the_holding_step_reports_the_final_hold() {
-    // At 100-150 m/s the laps never line up: the hold is planned for the earliest
-    // common arrival, and the far UAV's altitude layer then moves every arrival later,
-    // so the near UAV holds longer than planned.
-    let m = mission("allow", threats());
-    let r = plan(&m);
-    let earliest = r.coordination.arrivals.iter().map(|a| a.window_s.min).fold(f64::MIN, f64::max);
-    let planned = earliest - r.coordination.arrivals[0].window_s.max;
-    let held = r.tracks[0].holding.unwrap().hold_s;
-    assert!((held - planned).abs() > 1e-3, "the case no longer re-times the hold ({planned} s planned, {held} s held)");
-    for step in r.coordination.resolution.iter().filter(|s| s.action == ResolutionAction::Holding) {
-        let i = m.uavs.iter().position(|u| u.id == step.uav_id).unwrap();
-        let h = r.tracks[i].holding.unwrap();
-        assert_eq!(step.amount, h.hold_s, "{step:?}");
-        assert_eq!(r.coordination.arrivals[i].hold_s, h.hold_s);
-        assert!(step.detail.starts_with(&format!("holds {:.1} s", h.hold_s)), "{}", step.detail);
+    // Whatever re-timing follows the hold (a launch delay, a layer that moves every
+    // arrival later), the holding step and the arrival give the final hold, and the
+    // launch delays add up to the final launch.
+    for m in [slow_mission(), mission("allow", threats())] {
+        let r = plan(&m);
+        for step in r.coordination.resolution.iter().filter(|s| s.action == ResolutionAction::Holding) {
+            let i = m.uavs.iter().position(|u| u.id == step.uav_id).unwrap();
+            let h = r.tracks[i].holding.unwrap();
+            assert_eq!(step.amount, h.hold_s, "{step:?}");
+            assert_eq!(r.coordination.arrivals[i].hold_s, h.hold_s);
+            assert!(step.detail.starts_with(&format!("holds {:.1} s", h.hold_s)), "{}", step.detail);
+        }
+        assert_launch_delays_are_reported(&m, &r);
     }
 }

@@ -74,7 +74,9 @@ fn times_are_consistent(feature: &Value, result: &PlanResult) {
         feature["properties"]["times_s"].as_array().unwrap().iter().map(|t| t.as_f64().unwrap()).collect();
     let n = feature["geometry"]["coordinates"].as_array().unwrap().len();
     assert_eq!(times.len(), n);
-    assert_eq!(times[0], 0.0);
+    // From its launch (later than 0 when it waits on the ground for the common arrival).
+    let launch = result.tracks.iter().find(|t| t.uav_id == id).unwrap().launch_time_s;
+    assert_eq!(times[0], launch);
     assert!(times.windows(2).all(|w| w[1] > w[0]), "{id}: times must strictly increase");
     let arrival = feature["properties"]["arrival_time_s"].as_f64().unwrap();
     assert!((times[n - 1] - arrival).abs() < 1e-6);
@@ -158,7 +160,8 @@ fn infeasible_coordination_falls_back_to_the_maximum_speed_and_says_so() {
             { "id": "a", "start": { "x": 300, "y": 400 }, "speed_mps": { "min": 100, "max": 100.001 } },
             { "id": "c", "start": { "x": 5200, "y": 3800 }, "speed_mps": { "min": 100, "max": 100.001 } }
         ],
-        "coordination": { "interval_s": { "min": 0, "max": 0 } }
+        // Without holding: a later launch would make the arrival simultaneous.
+        "coordination": { "interval_s": { "min": 0, "max": 0 }, "holding": "none" }
     }));
     let (r, _) = plan(&grid, &m);
     assert_eq!(r.coordination.state, CoordinationState::Infeasible);

@@ -125,20 +125,30 @@ fn the_plan_takes_off_from_the_ground_sets_ground_speed_and_flies_the_route_with
 }
 
 #[test]
-fn holding_is_a_timed_clockwise_loiter_at_its_centre_in_route_order() {
+fn holding_is_a_timed_loiter_at_its_centre_turning_as_the_track_in_route_order() {
     let mut r = result();
     let n = r.tracks[0].points.len();
     let (cx, cy) = (3000.0, 2600.0);
     let (clat, clon) = position(cx, cy);
     let center = Waypoint { x: cx, y: cy, lat: Some(clat), lon: Some(clon) };
-    let hold =
-        HoldingPattern { center, z: 425.0, radius_m: 800.0, at_point: n / 2 + 1, start_t_s: 90.0, hold_s: 240.0 };
+    let hold = HoldingPattern {
+        center,
+        z: 425.0,
+        radius_m: 800.0,
+        at_point: n / 2 + 1,
+        start_t_s: 90.0,
+        hold_s: 240.0,
+        laps: 1,
+        speed_mps: 27.5,
+    };
     r.tracks[0].holding = Some(hold);
     let v = plan_json(&r);
     assert_eq!(commands(&v), [22, 178, 16, 16, 19, 16, 16, 20], "after the route point at n/2, before 3n/4");
     let loiter = &items(&v)[4];
     assert_at(loiter, cx, cy, 425.0);
-    assert_eq!([p(loiter, 0), p(loiter, 2)], [240.0, 800.0], "hold_s, radius (positive: clockwise)");
+    // The centre is on the left of the track there: a counter-clockwise orbit, so a
+    // negative radius (positive is clockwise).
+    assert_eq!([p(loiter, 0), p(loiter, 2)], [240.0, -800.0], "hold_s, radius (negative: counter-clockwise)");
     assert_eq!(v["uav_planner"]["hold_s"], 240.0);
     // Holding at the route point itself comes after it; past the last one, before the end action.
     r.tracks[0].holding = Some(HoldingPattern { at_point: n / 4, ..hold });
@@ -211,8 +221,16 @@ fn the_waypoint_list_writes_the_same_items_in_the_same_order() {
     let mut r = result();
     let n = r.tracks[0].points.len();
     let center = Waypoint { x: 3000.0, y: 2600.0, lat: None, lon: None };
-    r.tracks[0].holding =
-        Some(HoldingPattern { center, z: 425.0, radius_m: 800.0, at_point: n / 2, start_t_s: 9.0, hold_s: 60.0 });
+    r.tracks[0].holding = Some(HoldingPattern {
+        center,
+        z: 425.0,
+        radius_m: 800.0,
+        at_point: n / 2,
+        start_t_s: 9.0,
+        hold_s: 60.0,
+        laps: 1,
+        speed_mps: 27.5,
+    });
     r.tracks[0].end = EndAction::Land;
     let v = plan_json(&r);
     let text = qgc::mission_waypoints(&r, "a", &geo()).unwrap();
@@ -245,7 +263,16 @@ fn geojson_and_kml_carry_the_tracks_own_times_and_holding_rings() {
         q.t_s = 10.0 + i as f64 * 3.0 + if i > n / 2 { 500.0 } else { 0.0 };
     }
     let center = Waypoint { x: 3000.0, y: 2600.0, lat: None, lon: None };
-    let hold = HoldingPattern { center, z: 425.0, radius_m: 800.0, at_point: n / 2, start_t_s: 1.0, hold_s: 500.0 };
+    let hold = HoldingPattern {
+        center,
+        z: 425.0,
+        radius_m: 800.0,
+        at_point: n / 2,
+        start_t_s: 1.0,
+        hold_s: 500.0,
+        laps: 1,
+        speed_mps: 27.5,
+    };
     t.holding = Some(hold);
     let want_times: Vec<f64> = t.points.iter().map(|q| q.t_s).collect();
     let gj: Value =
@@ -281,4 +308,49 @@ fn geojson_and_kml_carry_the_tracks_own_times_and_holding_rings() {
     let kml_times: Vec<f64> = data(&marks[0], "times_s").split(' ').map(|x| x.parse().unwrap()).collect();
     assert_eq!(kml_times, want_times);
     assert_eq!(data(&marks[1], "hold_s"), "500");
+}
+
+/// A planned hold (two UAVs at 25-35 m/s, the near one waiting about 140 s): the
+/// QGC loiter flies the orbit the timed track (and so the separation check and the
+/// viewer) flies: its centre, radius, turn direction and time, at the lap speed
+/// (a speed change to it before and back after), and that time is whole turns.
+#[test]
+fn the_qgc_loiter_flies_the_timed_tracks_orbit() {
+    let m: Mission = serde_json::from_value(serde_json::json!({
+        "target": { "x": 5500, "y": 4500 },
+        "uavs": [ { "id": "a", "start": { "x": 4500, "y": 4000 }, "speed_mps": { "min": 25, "max": 35 } },
+                  { "id": "b", "start": { "x": 300, "y": 400 }, "speed_mps": { "min": 25, "max": 35 } } ],
+        "planner": { "algorithm": "astar" }
+    }))
+    .unwrap();
+    let r = plan_mission(&terrain(), &m, &PlanOptions::default(), &RunControl::unattended()).unwrap();
+    let t = &r.tracks[0];
+    let h = t.holding.expect("the near UAV holds");
+    let v: Value = serde_json::from_str(&qgc::mission_plan(&r, "a", &geo(), &[]).unwrap()).unwrap();
+    let it = items(&v);
+    let k = it.iter().position(|i| i["command"] == 19).expect("a timed loiter");
+    let loiter = &it[k];
+    assert_at(loiter, h.center.x, h.center.y, h.z);
+    assert_eq!((p(loiter, 0), p(loiter, 2).abs()), (h.hold_s, h.radius_m), "time and radius");
+    // The speed flown round it is the hold's lap speed, and back to the cruise after.
+    let speed_before = it[..k].iter().rev().find(|i| i["command"] == 178).map(|i| p(i, 1)).unwrap();
+    assert_eq!(speed_before, h.speed_mps);
+    if h.speed_mps != t.speed_mps {
+        assert_eq!((it[k + 1]["command"].as_u64(), p(&it[k + 1], 1)), (Some(178), t.speed_mps));
+    }
+    let turns = h.hold_s * speed_before / (std::f64::consts::TAU * h.radius_m);
+    assert!((turns - f64::from(h.laps)).abs() < 1e-9 && h.laps >= 1, "{turns} turns for {} laps", h.laps);
+    // The timed track is on that circle, at that speed, the same way round.
+    let f = uav_planner::planning::fleet::timing::Flight::of(t);
+    let (a0, dt) = (f.position(h.start_t_s).unwrap(), 2.0);
+    let a1 = f.position(h.start_t_s + dt).unwrap();
+    let angle = |q: [f64; 3]| (q[1] - h.center.y).atan2(q[0] - h.center.x);
+    let swept = (angle(a1) - angle(a0) + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    assert!((swept.abs() - speed_before * dt / h.radius_m).abs() < 1e-9, "{swept} rad in {dt} s");
+    let r1 = ((a1[0] - h.center.x).powi(2) + (a1[1] - h.center.y).powi(2)).sqrt();
+    assert!((r1 - h.radius_m).abs() < 1e-6);
+    assert_eq!(p(loiter, 2) < 0.0, swept > 0.0, "negative radius: counter-clockwise, as the track turns");
+    let end = f.position(h.start_t_s + h.hold_s).unwrap();
+    let at = &t.points[h.at_point];
+    assert!((end[0] - at.x).abs() < 1e-6 && (end[1] - at.y).abs() < 1e-6, "whole laps end at the holding point");
 }

@@ -2,6 +2,7 @@
 //! and the WPL text write (see [`super`] for what each item holds).
 
 use crate::export::{ExportError, lat_lon, lat_lon_at};
+use crate::planning::fleet::timing::orbit_turns_left;
 use crate::planning::mission::EndAction;
 use crate::planning::result::{RoutePoint, Track};
 use crate::terrain::grid::{Georef, Point2};
@@ -111,7 +112,7 @@ pub fn mission_items(track: &Track, georef: &Georef) -> Result<Vec<MissionItem>,
     let mut holding = track.holding;
     for (i, p) in route.iter().enumerate().skip(1) {
         if let Some(h) = holding.filter(|h| p.at_point > h.at_point) {
-            items.push(loiter_time(georef, &h)?);
+            hold_items(&mut items, georef, track, &h)?;
             holding = None;
         }
         let (lat, lon) = at(georef, p.x, p.y)?;
@@ -122,7 +123,7 @@ pub fn mission_items(track: &Track, georef: &Georef) -> Result<Vec<MissionItem>,
         });
     }
     if let Some(h) = holding {
-        items.push(loiter_time(georef, &h)?);
+        hold_items(&mut items, georef, track, &h)?;
     }
     let end = route.last().unwrap_or(start);
     let (tlat, tlon) = at(georef, end.x, end.y)?;
@@ -142,13 +143,47 @@ pub fn mission_items(track: &Track, georef: &Georef) -> Result<Vec<MissionItem>,
     Ok(items)
 }
 
+/// The hold: its loiter, flown at its lap speed (a `DO_CHANGE_SPEED` to it before
+/// and back to the track's cruise speed after, when they differ), so the
+/// aircraft flies the whole laps the timed track holds, turning the same way
+/// ([`orbit_turns_left`]).
+fn hold_items(
+    items: &mut Vec<MissionItem>,
+    georef: &Georef,
+    track: &Track,
+    h: &crate::planning::result::HoldingPattern,
+) -> Result<(), ExportError> {
+    let cruise_mps = track.speed_mps;
+    let lap_speed = h.lap_speed(cruise_mps);
+    let change = (lap_speed - cruise_mps).abs() > 1e-9;
+    let speed = |v: f64| MissionItem {
+        command: DO_CHANGE_SPEED,
+        frame: FRAME_MISSION,
+        params: [SPEED_TYPE_GROUND, v, -1.0, 0.0, 0.0, 0.0, 0.0],
+    };
+    if change {
+        items.push(speed(lap_speed));
+    }
+    items.push(loiter_time(georef, h, orbit_turns_left(track, h))?);
+    if change {
+        items.push(speed(cruise_mps));
+    }
+    Ok(())
+}
+
 /// `NAV_LOITER_TIME` at the holding centre: `param1` the hold, `param3` the radius
-/// (positive: clockwise), `param4 = 0` (leave from the circle's centre line).
-fn loiter_time(georef: &Georef, h: &crate::planning::result::HoldingPattern) -> Result<MissionItem, ExportError> {
+/// (positive: clockwise, negative when the orbit turns `left`), `param4 = 0`
+/// (leave from the circle's centre line).
+fn loiter_time(
+    georef: &Georef,
+    h: &crate::planning::result::HoldingPattern,
+    left: bool,
+) -> Result<MissionItem, ExportError> {
     let (lat, lon) = at(georef, h.center.x, h.center.y)?;
+    let radius = if left { -h.radius_m } else { h.radius_m };
     Ok(MissionItem {
         command: NAV_LOITER_TIME,
         frame: FRAME_GLOBAL,
-        params: [h.hold_s, 0.0, h.radius_m, 0.0, lat, lon, h.z],
+        params: [h.hold_s, 0.0, radius, 0.0, lat, lon, h.z],
     })
 }

@@ -24,8 +24,12 @@
 //!    clockwise (right) turn, negative for a counter-clockwise one; 0 at the ends.
 //! 4. With a holding pattern (`track.holding`): `MAV_CMD_NAV_LOITER_TIME` (19) at its
 //!    centre and altitude, `param1` = `hold_s`, `param3` = its radius (positive:
-//!    clockwise orbits), inserted after the last route point at or before
-//!    `holding.at_point`.
+//!    clockwise, negative: counter-clockwise, the way the timed track turns),
+//!    inserted after the last route point at or before `holding.at_point`; when the
+//!    orbit's lap speed (`holding.speed_mps`) is not the track's, a
+//!    `MAV_CMD_DO_CHANGE_SPEED` to it before the loiter and back to `speed_mps`
+//!    after, so the aircraft flies the hold's whole laps (`hold_s * speed /
+//!    (2 pi radius)` turns) as the timed track and the separation check do.
 //! 5. The end action (`uavs[].end`): `rtl` -> `MAV_CMD_NAV_RETURN_TO_LAUNCH` (20);
 //!    `land` -> `MAV_CMD_NAV_LAND` (21) at the target, at the ground height there
 //!    (`z - agl_m` of the last track point); `loiter` -> `MAV_CMD_NAV_LOITER_UNLIM`

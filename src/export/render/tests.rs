@@ -111,6 +111,8 @@ fn plan() -> PlanResult {
         at_point: 1,
         start_t_s: 56.7,
         hold_s: 90.0,
+        laps: 1,
+        speed_mps: std::f64::consts::TAU * 500.0 / 90.0,
     };
     let b = vec![point(300.0, 2500.0, 0.0), point(3500.0, 2500.0, 106.7)];
     let b_route = vec![route_point(&b[0], 0, None), route_point(&b[1], 1, None)];

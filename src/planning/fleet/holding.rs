@@ -2,7 +2,7 @@
 //! arrival time, and the orbit it flies there.
 
 use super::timing::arrival_time;
-use crate::planning::coordination::{Coordination, ResolutionAction};
+use crate::planning::coordination::{Coordination, ResolutionAction, ResolutionStep};
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::model::mission::Mission;
 use crate::planning::model::track::{HoldingPattern, Track, waypoint};
@@ -110,59 +110,75 @@ pub fn lap_s(radius_m: f64, speed_mps: f64) -> f64 {
     std::f64::consts::TAU * radius_m / speed_mps
 }
 
-/// Most rounds of [`whole_lap_arrival`] (each moves the arrival later or ends it).
-const WHOLE_LAP_ROUNDS: usize = 16;
-
-/// The whole laps of `lap_s` seconds, in seconds, that a UAV whose latest arrival
-/// is `latest` holds to arrive at `t` or the first time after it: the fewest that
-/// reach `t` (0 when `t <= latest`).
-pub fn whole_lap_hold(t: f64, latest: f64, lap_s: f64) -> f64 {
-    if t <= latest || lap_s <= 0.0 {
-        return 0.0;
-    }
-    ((t - latest) / lap_s * (1.0 - 1e-12)).ceil().max(1.0) * lap_s
+/// How a UAV spends the time from its launch to its arrival
+/// ([`split_budget`]): whole laps of its holding orbit, its cruise speed and a
+/// later launch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeSplit {
+    /// Whole laps of the holding orbit (0: no hold).
+    pub laps: u32,
+    /// The cruise speed along the track, m/s, within the UAV's speed range.
+    pub speed_mps: f64,
+    /// Seconds the launch moves later (0 when laps and speed take up the time).
+    pub delay_s: f64,
 }
 
-/// The earliest common arrival time at or after `t_star` at which every UAV either
-/// arrives within its window without holding (`t <= latest[i]`; `t_star` is at
-/// least every window's start) or holds whole laps of `lap_s[i]` at its slowest
-/// speed (`t = latest[i] + k lap_s[i]`), so that every orbit ends where it began.
-/// Each round moves the time to the latest arrival after whole laps of the UAVs
-/// that are early; when no time works within [`WHOLE_LAP_ROUNDS`] rounds (laps
-/// that do not line up), `t_star` itself (timing then flies the nearest whole laps
-/// of each hold, [`super::timing::orbit_laps`]).
-pub fn whole_lap_arrival(t_star: f64, latest: &[f64], lap_s: &[f64]) -> f64 {
-    let mut t = t_star;
-    for _ in 0..WHOLE_LAP_ROUNDS {
-        let early = latest.iter().zip(lap_s).filter(|&(&end, _)| end < t);
-        let next = early.map(|(&end, &lap)| end + whole_lap_hold(t, end, lap)).fold(t, f64::max);
-        if next - t <= 1e-9 * t.abs().max(1.0) {
-            return t;
+/// Splits `budget_s` seconds (arrival minus launch) of a UAV over a track of
+/// `length_m` with speed range `[v_min, v_max]` into, in this order of preference:
+/// 1. the cruise speed alone (`L / budget`, in range: no hold);
+/// 2. the fewest whole laps of `lap_s` seconds (`None`: the UAV has no orbit)
+///    with which the cruise speed is in range (faster than `v_min` for the rest);
+/// 3. when the rest is shorter than a lap and longer than the speed range takes
+///    (or there is no orbit), the whole laps below it at `v_min` and a launch
+///    delay for what is left.
+///
+/// `None` when the budget is shorter than the track at `v_max`.
+pub fn split_budget(budget_s: f64, length_m: f64, (v_min, v_max): (f64, f64), lap_s: Option<f64>) -> Option<TimeSplit> {
+    let (fastest, slowest) = (length_m / v_max, length_m / v_min);
+    let tol = 1e-9 * budget_s.abs().max(1.0);
+    if !(budget_s.is_finite() && budget_s >= fastest - tol) {
+        return None;
+    }
+    let excess = budget_s - slowest;
+    if excess <= tol {
+        return Some(TimeSplit { laps: 0, speed_mps: (length_m / budget_s).clamp(v_min, v_max), delay_s: 0.0 });
+    }
+    let lap = lap_s.filter(|l| l.is_finite() && *l > 0.0);
+    if let Some(lap) = lap {
+        let laps = (excess / lap - 1e-9).ceil().max(1.0);
+        let cruise_s = budget_s - laps * lap;
+        if cruise_s >= fastest - tol && laps <= f64::from(u32::MAX) {
+            let speed_mps = (length_m / cruise_s.max(fastest)).clamp(v_min, v_max);
+            return Some(TimeSplit { laps: laps as u32, speed_mps, delay_s: 0.0 });
         }
-        t = next;
     }
-    t_star
+    let laps = lap.map_or(0.0, |l| (excess / l + 1e-9).floor().min(f64::from(u32::MAX)));
+    let delay_s = (excess - laps * lap.unwrap_or(0.0)).max(0.0);
+    Some(TimeSplit { laps: laps as u32, speed_mps: v_min, delay_s })
 }
 
-/// The holding pattern at `site` for `hold_s` seconds (its start time is set when
-/// the track is timed).
-pub fn pattern(terrain: &Grid, site: &OrbitSite, radius_m: f64, hold_s: f64) -> HoldingPattern {
+/// The holding pattern at `site`: `laps` whole laps of radius `radius_m` flown at
+/// `speed_mps`, so its `hold_s` is `laps * lap_s(radius_m, speed_mps)` (its start
+/// time is set when the track is timed).
+pub fn pattern(terrain: &Grid, site: &OrbitSite, radius_m: f64, laps: u32, speed_mps: f64) -> HoldingPattern {
     HoldingPattern {
         center: waypoint(terrain, site.center),
         z: site.z,
         radius_m,
         at_point: site.at_point,
         start_t_s: 0.0,
-        hold_s,
+        hold_s: f64::from(laps) * lap_s(radius_m, speed_mps),
+        laps,
+        speed_mps,
     }
 }
 
 /// The account of a hold on `h` by a UAV that reaches the target at `arrival_s`.
 pub fn holding_detail(h: &HoldingPattern, arrival_s: f64) -> String {
     format!(
-        "holds {:.1} s on an orbit of radius {:.0} m at track point {} (centre ({:.0}, {:.0}), altitude {:.0} m) \
-         so that it arrives at {arrival_s:.1} s",
-        h.hold_s, h.radius_m, h.at_point, h.center.x, h.center.y, h.z
+        "holds {:.1} s ({} whole lap(s) at {:.2} m/s) on an orbit of radius {:.0} m at track point {} (centre \
+         ({:.0}, {:.0}), altitude {:.0} m) so that it arrives at {arrival_s:.1} s",
+        h.hold_s, h.laps, h.speed_mps, h.radius_m, h.at_point, h.center.x, h.center.y, h.z
     )
 }
 
@@ -184,28 +200,111 @@ pub fn report_final_holds(mission: &Mission, tracks: &[Track], coordination: &mu
         step.amount = h.hold_s;
         step.detail = holding_detail(&h, arrival_time(track));
     }
+    report_ground_waits(mission, tracks, coordination);
+}
+
+/// The launch delays no separation step asked for (the rest of a wait that whole
+/// laps and the speed range cannot take, [`split_budget`]): per UAV, the final
+/// launch time less the mission's and less the separation steps' delays, as one
+/// `launch_delay` step without `from_uav_id` (added, updated or dropped).
+fn report_ground_waits(mission: &Mission, tracks: &[Track], coordination: &mut Coordination) {
+    let is_wait = |s: &ResolutionStep| s.action == ResolutionAction::LaunchDelay && s.from_uav_id.is_none();
+    for (u, t) in mission.uavs.iter().zip(tracks) {
+        let asked: f64 = coordination
+            .resolution
+            .iter()
+            .filter(|s| s.action == ResolutionAction::LaunchDelay && s.from_uav_id.is_some() && s.uav_id == u.id)
+            .map(|s| s.amount)
+            .sum();
+        let wait = t.launch_time_s - u.launch_time_s - asked;
+        let at = coordination.resolution.iter().position(|s| is_wait(s) && s.uav_id == u.id);
+        if wait <= 1e-6 {
+            if let Some(at) = at {
+                coordination.resolution.remove(at);
+            }
+            continue;
+        }
+        let step = ResolutionStep {
+            action: ResolutionAction::LaunchDelay,
+            uav_id: u.id.clone(),
+            from_uav_id: None,
+            amount: wait,
+            detail: format!(
+                "launches {wait:.1} s later (at {:.1} s) and flies {:.2} m/s: a wait too short for a whole lap of a \
+                 holding orbit at a speed in its range, taken on the ground",
+                t.launch_time_s, t.speed_mps
+            ),
+        };
+        match at {
+            Some(at) => coordination.resolution[at] = step,
+            None => coordination.resolution.push(step),
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     #[test]
-    fn the_arrival_waits_for_whole_laps_of_every_early_uav_when_they_line_up() {
-        // Latest arrivals 100 s (laps of 30 s), 150 s (laps of 40 s), 1000 s, from 140 s:
-        // the first holds 2 laps (160 s), which makes the second early: 1 lap (190 s),
-        // then the first holds 3 laps: both end at 190 s.
-        let (latest, laps) = ([100.0, 150.0, 1000.0], [30.0, 40.0, 10.0]);
-        assert_eq!(whole_lap_arrival(140.0, &latest, &laps), 190.0);
-        assert_eq!(whole_lap_hold(190.0, 100.0, 30.0), 90.0);
-        assert_eq!(whole_lap_hold(190.0, 150.0, 40.0), 40.0);
-        assert_eq!(whole_lap_hold(190.0, 1000.0, 10.0), 0.0);
-        assert_eq!(whole_lap_hold(101.0, 100.0, 30.0), 30.0);
-        // Whole laps already, or nobody early: unchanged.
-        assert_eq!(whole_lap_arrival(160.0, &[100.0, 1000.0], &[30.0, 10.0]), 160.0);
-        assert_eq!(whole_lap_arrival(90.0, &[100.0], &[30.0]), 90.0);
-        // Laps that never line up (equal laps, ends 15 s apart): the time is kept.
-        assert_eq!(whole_lap_arrival(130.0, &[100.0, 115.0], &[30.0, 30.0]), 130.0);
+    fn a_wait_is_speed_then_whole_laps_then_a_later_launch() {
+        // 3000 m at 100-150 m/s: 20-30 s; laps of 100 s.
+        let (len, range, lap) = (3000.0, (100.0, 150.0), Some(100.0));
+        // Within the window: the speed alone.
+        assert_eq!(split_budget(25.0, len, range, lap), Some(TimeSplit { laps: 0, speed_mps: 120.0, delay_s: 0.0 }));
+        // 120 s: one lap and 20 s at 150 m/s; 130 s: one lap and 30 s at 100 m/s.
+        assert_eq!(split_budget(120.0, len, range, lap), Some(TimeSplit { laps: 1, speed_mps: 150.0, delay_s: 0.0 }));
+        assert_eq!(split_budget(130.0, len, range, lap), Some(TimeSplit { laps: 1, speed_mps: 100.0, delay_s: 0.0 }));
+        // 31 s or 135 s: the rest (1 s, 5 s) is shorter than a lap and longer than the
+        // range takes: the laps below it at 100 m/s and a later launch.
+        let short = split_budget(31.0, len, range, lap).unwrap();
+        assert_eq!((short.laps, short.speed_mps), (0, 100.0));
+        assert!((short.delay_s - 1.0).abs() < 1e-9);
+        let between = split_budget(135.0, len, range, lap).unwrap();
+        assert_eq!((between.laps, between.speed_mps), (1, 100.0));
+        assert!((between.delay_s - 5.0).abs() < 1e-9);
+        // No orbit: a later launch for all of it; too little time: none.
+        let ground = split_budget(130.0, len, range, None).unwrap();
+        assert_eq!((ground.laps, ground.speed_mps), (0, 100.0));
+        assert!((ground.delay_s - 100.0).abs() < 1e-9);
+        assert_eq!(split_budget(19.0, len, range, lap), None);
         assert!((lap_s(100.0, 25.0) - std::f64::consts::TAU * 4.0).abs() < 1e-12);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// The split fills the budget exactly with a speed in range and whole laps; it
+        /// delays the launch only when no number of whole laps leaves a cruise time
+        /// in range (brute force over the lap counts), and then by less than a lap.
+        #[test]
+        fn the_split_fills_the_budget_with_whole_laps_at_a_speed_in_range(
+            len in 100.0..20_000.0f64,
+            v_min in 10.0..150.0f64,
+            spread in 0.0..60.0f64,
+            lap in 5.0..400.0f64,
+            extra in 0.0..2_000.0f64,
+            orbit in any::<bool>(),
+        ) {
+            let v_max = v_min + spread;
+            let budget = len / v_max + extra;
+            let lap_s = orbit.then_some(lap);
+            let s = split_budget(budget, len, (v_min, v_max), lap_s).unwrap();
+            prop_assert!(s.speed_mps >= v_min && s.speed_mps <= v_max, "{s:?}");
+            prop_assert!(s.delay_s >= 0.0);
+            let filled = len / s.speed_mps + f64::from(s.laps) * lap_s.unwrap_or(0.0) + s.delay_s;
+            prop_assert!((filled - budget).abs() < 1e-6 * budget.max(1.0), "{s:?} fills {filled} of {budget}");
+            let fits = |k: f64| {
+                let cruise = budget - k * lap;
+                cruise >= len / v_max - 1e-9 && cruise <= len / v_min + 1e-9
+            };
+            let any_fit = if orbit { (0..=((budget / lap) as usize + 1)).any(|k| fits(k as f64)) } else { fits(0.0) };
+            if any_fit {
+                prop_assert!(s.delay_s < 1e-6 * budget.max(1.0), "a delay of {} s where laps fit: {s:?}", s.delay_s);
+            } else if orbit {
+                prop_assert!(s.delay_s < lap, "{s:?}");
+            }
+        }
     }
 }

@@ -73,12 +73,13 @@ pub fn fly_fleet(
     Ok(coordination)
 }
 
-/// Makes the arrival simultaneous at `t* >= max_i E_i` by holding: every UAV whose
-/// window ends before `t*` flies its slowest speed and orbits at the first
-/// holding site back from the target ([`holding::find_site`]) for the rest; `t*`
-/// is the earliest time at which those holds are whole laps, when there is one
-/// ([`holding::whole_lap_arrival`]). When
-/// one of them has no site, nothing changes but a conflict naming it.
+/// Makes the arrival simultaneous at `t* = max_i E_i` (the earliest common
+/// arrival): every UAV whose window ends before `t*` splits its wait
+/// ([`holding::split_budget`]) into whole laps of an orbit of radius `R` at its
+/// slowest speed (at the first holding site back from the target,
+/// [`holding::find_site`]), a cruise speed in its range and, for a rest too short
+/// for a lap that the speed range cannot take, a later launch. When one of them
+/// needs laps and has no site, nothing changes but a conflict naming it.
 ///
 /// # Errors
 /// [`PlanError::Canceled`].
@@ -91,24 +92,26 @@ pub fn fleet_holding(
     coordination: &mut Coordination,
     ctl: &RunControl,
 ) -> Result<(), PlanError> {
-    let earliest = coordination.arrivals.iter().map(|a| a.window_s.min).fold(f64::NEG_INFINITY, f64::max);
+    let t_star = coordination.arrivals.iter().map(|a| a.window_s.min).fold(f64::NEG_INFINITY, f64::max);
     let c = &mission.constraints;
-    let latest: Vec<f64> = coordination.arrivals.iter().map(|a| a.window_s.max).collect();
-    let laps: Vec<f64> = mission
-        .uavs
-        .iter()
-        .map(|u| holding::lap_s(turn_radius_m(u.speed_mps.min, c.max_bank_deg, c.min_turn_radius_m), u.speed_mps.min))
-        .collect();
-    let t_star = holding::whole_lap_arrival(earliest, &latest, &laps);
-    let mut patterns = vec![None; tracks.len()];
+    let mut plans = vec![(None, 0.0); tracks.len()];
     for (i, (t, a)) in tracks.iter().zip(&coordination.arrivals).enumerate() {
         if a.window_s.max >= t_star {
             continue;
         }
         let u = &mission.uavs[i];
         let radius = turn_radius_m(u.speed_mps.min, c.max_bank_deg, c.min_turn_radius_m);
+        let lap = holding::lap_s(radius, u.speed_mps.min);
+        let range = (u.speed_mps.min, u.speed_mps.max);
+        let Some(split) = holding::split_budget(t_star - t.launch_time_s, t.length_m, range, Some(lap)) else {
+            continue;
+        };
+        if split.laps == 0 {
+            plans[i] = (None, split.delay_s);
+            continue;
+        }
         let Some(site) = holding::find_site(space, mission, threats, t, radius, ctl)? else {
-            let last = coordination.arrivals.iter().position(|x| x.window_s.min == earliest).unwrap_or(0);
+            let last = coordination.arrivals.iter().position(|x| x.window_s.min == t_star).unwrap_or(0);
             coordination.conflicts.push(Conflict {
                 uav_ids: vec![u.id.clone(), mission.uavs[last].id.clone()],
                 kind: ConflictKind::DisjointWindows,
@@ -117,12 +120,14 @@ pub fn fleet_holding(
             });
             return Ok(());
         };
-        patterns[i] = Some(holding::pattern(terrain, &site, radius, t_star - a.window_s.max));
+        plans[i] = (Some(holding::pattern(terrain, &site, radius, split.laps, u.speed_mps.min)), split.delay_s);
     }
     for (i, (t, a)) in tracks.iter_mut().zip(coordination.arrivals.iter_mut()).enumerate() {
         let u = &mission.uavs[i];
+        let (pattern, delay) = plans[i];
         a.arrival_time_s = Some(t_star);
-        t.holding = patterns[i];
+        t.holding = pattern;
+        t.launch_time_s += delay;
         a.hold_s = t.holding.map_or(0.0, |h| h.hold_s);
         let speed = t.length_m / (t_star - t.launch_time_s - a.hold_s);
         a.speed_mps = Some(speed.clamp(u.speed_mps.min, u.speed_mps.max));
@@ -132,11 +137,17 @@ pub fn fleet_holding(
                 uav_id: u.id.clone(),
                 from_uav_id: None,
                 amount: h.hold_s,
-                detail: format!(
-                    "holds {:.1} s on an orbit of radius {:.0} m at track point {} (centre ({:.0}, {:.0}), \
-                     altitude {:.0} m) so that every UAV arrives at {t_star:.1} s",
-                    h.hold_s, h.radius_m, h.at_point, h.center.x, h.center.y, h.z
-                ),
+                detail: holding::holding_detail(&h, t_star),
+            });
+        }
+        if delay > 0.0 {
+            // Its amount and detail are set from the final track (holding::report_final_holds).
+            coordination.resolution.push(ResolutionStep {
+                action: ResolutionAction::LaunchDelay,
+                uav_id: u.id.clone(),
+                from_uav_id: None,
+                amount: delay,
+                detail: String::new(),
             });
         }
     }

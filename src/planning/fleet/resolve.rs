@@ -5,6 +5,7 @@
 //! union of its conflicting stretches, however often the pair is layered). Step
 //! (c), re-planning, is in [`super::replan`].
 
+use super::holding::{lap_s, split_budget};
 use super::separation::{Flights, check_flights, encounter, sample_times};
 use super::timing::{arrival_time, time_track};
 use crate::planning::model::control::{Canceled, RunControl};
@@ -18,23 +19,24 @@ const LAYER_MARGIN_M: f64 = 1.0;
 /// Share of the climb limit the layer ramps use (rounding margin).
 const RAMP_SHARE: f64 = 0.999;
 
-/// Re-times `track` to take off at `launch` and still reach the target at
-/// `arrival`: flown at `L / (arrival - launch - hold)` within the UAV's speed range;
-/// a UAV with a holding pattern flies its slowest speed and holds less first.
-/// `None` when no speed in range does it.
+/// Re-times `track` to take off at `launch` (or later) and still reach the target
+/// at `arrival`, splitting the time as the holding does
+/// ([`split_budget`]): the cruise speed alone, else whole laps of its holding
+/// orbit (when it has one; none left drops it) with a cruise speed in range, else
+/// a later launch for a rest too short for a lap that the speed range cannot take.
+/// `None` when even the top speed arrives too late.
 pub fn retime(track: &mut Track, uav: &UavSpec, arrival: f64, launch: f64) -> Option<()> {
-    let (v, len) = (uav.speed_mps, track.length_m);
-    let budget = arrival - launch;
-    let hold = if track.holding.is_some() { (budget - len / v.min).max(0.0) } else { 0.0 };
-    let speed = len / (budget - hold);
-    let tol = 1e-9 * v.max;
-    if !(speed.is_finite() && speed > 0.0 && speed >= v.min - tol && speed <= v.max + tol) {
-        return None;
+    let v = uav.speed_mps;
+    let lap = track.holding.map(|h| lap_s(h.radius_m, h.lap_speed(v.min)));
+    let split = split_budget(arrival - launch, track.length_m, (v.min, v.max), lap)?;
+    track.launch_time_s = launch + split.delay_s;
+    track.speed_mps = split.speed_mps;
+    if split.laps == 0 {
+        track.holding = None;
     }
-    track.launch_time_s = launch;
-    track.speed_mps = speed.clamp(v.min, v.max);
     if let Some(h) = track.holding.as_mut() {
-        h.hold_s = hold;
+        h.laps = split.laps;
+        h.hold_s = f64::from(split.laps) * lap_s(h.radius_m, h.lap_speed(v.min));
     }
     time_track(track);
     Some(())

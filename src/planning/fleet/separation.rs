@@ -270,8 +270,16 @@ mod tests {
         let pts: Vec<(f64, f64, f64)> = (0..=10).map(|i| (i as f64 * 100.0, 0.0, 50.0)).collect();
         let mut t = track(&pts, &[0, 5, 10], 10.0, 0.0);
         let center = crate::planning::model::track::Waypoint { x: 300.0, y: 200.0, lat: None, lon: None };
-        t.holding =
-            Some(HoldingPattern { center, z: 50.0, radius_m: 200.0, at_point: 3, start_t_s: 0.0, hold_s: 60.0 });
+        t.holding = Some(HoldingPattern {
+            center,
+            z: 50.0,
+            radius_m: 200.0,
+            at_point: 3,
+            start_t_s: 0.0,
+            hold_s: 60.0,
+            laps: 1,
+            speed_mps: std::f64::consts::TAU * 200.0 / 60.0,
+        });
         crate::planning::fleet::timing::time_track(&mut t);
         let r = route_track(&t);
         let xs: Vec<f64> = r.points.iter().map(|p| p.x).collect();

@@ -61,7 +61,7 @@ struct Orbit {
     center: [f64; 2],
     z: f64,
     /// Angular speed, radians per second, signed (positive: counter-clockwise):
-    /// whole laps in the hold.
+    /// the lap speed over the radius.
     omega: f64,
 }
 
@@ -122,26 +122,24 @@ impl Flight {
     }
 }
 
-/// Whole laps of a hold of `hold_s` seconds on an orbit of radius `radius_m`: the
-/// number of laps at `speed_mps` nearest to it, at least one (0 without a hold).
-pub fn orbit_laps(hold_s: f64, speed_mps: f64, radius_m: f64) -> f64 {
-    if hold_s.is_nan() || hold_s <= 0.0 {
-        return 0.0;
-    }
-    (hold_s * speed_mps / (std::f64::consts::TAU * radius_m)).round().max(1.0)
-}
-
-/// The orbit of a holding pattern: it starts and ends at the holding point after
-/// whole laps ([`orbit_laps`], so the leg after it goes on from where the orbit
-/// ends), turning towards the centre's side of the track.
-fn orbit_of(track: &Track, h: &HoldingPattern) -> Orbit {
-    let p = &track.points[h.at_point];
+/// Whether the orbit of `h` on `track` turns left (counter-clockwise): its centre
+/// is on the left of the track's leg from the holding point (or on it).
+pub fn orbit_turns_left(track: &Track, h: &HoldingPattern) -> bool {
+    let Some(p) = track.points.get(h.at_point) else { return true };
     let q = track.points.get(h.at_point + 1).unwrap_or(p);
     let (dx, dy) = (q.x - p.x, q.y - p.y);
     let (cx, cy) = (h.center.x - p.x, h.center.y - p.y);
-    let left = dx * cy - dy * cx >= 0.0;
-    let laps = orbit_laps(h.hold_s, track.speed_mps, h.radius_m);
-    let rate = if laps > 0.0 { std::f64::consts::TAU * laps / h.hold_s } else { 0.0 };
+    dx * cy - dy * cx >= 0.0
+}
+
+/// The orbit of a holding pattern: flown at its lap speed
+/// ([`HoldingPattern::lap_speed`]) for `hold_s`, which is whole laps at that speed,
+/// so it starts and ends at the holding point and the leg after it goes on from
+/// where the orbit ends; turning towards the centre's side of the track. The
+/// viewer (`assets/viewer/flight.js`) and the QGC loiter fly the same orbit.
+fn orbit_of(track: &Track, h: &HoldingPattern) -> Orbit {
+    let left = orbit_turns_left(track, h);
+    let rate = if h.hold_s > 0.0 { h.lap_speed(track.speed_mps) / h.radius_m } else { 0.0 };
     let omega = if left { rate } else { -rate };
     Orbit {
         at_point: h.at_point,
@@ -155,7 +153,7 @@ fn orbit_of(track: &Track, h: &HoldingPattern) -> Orbit {
 
 #[cfg(test)]
 mod tests {
-    use super::{Flight, orbit_laps, time_track};
+    use super::{Flight, time_track};
     use crate::planning::fleet::testkit::track;
     use crate::planning::model::track::{HoldingPattern, Waypoint};
 
@@ -177,8 +175,16 @@ mod tests {
                     lon: None,
                 };
                 let hold_s = std::f64::consts::TAU * 200.0 / 10.0;
-                t.holding =
-                    Some(HoldingPattern { center, z: 50.0, radius_m: 200.0, at_point: 3, start_t_s: 0.0, hold_s });
+                t.holding = Some(HoldingPattern {
+                    center,
+                    z: 50.0,
+                    radius_m: 200.0,
+                    at_point: 3,
+                    start_t_s: 0.0,
+                    hold_s,
+                    laps: 1,
+                    speed_mps: 10.0,
+                });
                 time_track(&mut t);
                 // 2 s into the orbit: 0.1 rad round it, 19.97 m on and 1.00 m across.
                 let p = Flight::of(&t).position(32.0).unwrap();
@@ -203,18 +209,6 @@ mod tests {
                 let q = Flight::of(&t).position(30.0).unwrap();
                 assert!((q[0] - points[3].0).abs() < 1e-9 && (q[1] - points[3].1).abs() < 1e-9, "{q:?}");
             }
-        }
-    }
-
-    #[test]
-    fn a_hold_flies_the_nearest_whole_laps_and_at_least_one() {
-        // One lap of radius 100 m at 10 m/s: 2 pi 100 / 10 = 62.83 s.
-        let lap_s = std::f64::consts::TAU * 100.0 / 10.0;
-        assert_eq!(orbit_laps(2.4 * lap_s, 10.0, 100.0), 2.0);
-        assert_eq!(orbit_laps(2.6 * lap_s, 10.0, 100.0), 3.0);
-        assert_eq!(orbit_laps(0.1, 10.0, 100.0), 1.0);
-        for none in [0.0, -5.0, f64::NAN] {
-            assert_eq!(orbit_laps(none, 10.0, 100.0), 0.0, "no hold: {none}");
         }
     }
 }

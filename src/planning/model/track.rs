@@ -104,8 +104,24 @@ pub struct HoldingPattern {
     pub at_point: usize,
     /// When the holding starts, seconds from the mission's time zero.
     pub start_t_s: f64,
-    /// How long the UAV holds, seconds.
+    /// How long the UAV holds, seconds: `laps` whole laps at `speed_mps`, so
+    /// `laps * 2 pi radius_m / speed_mps`.
     pub hold_s: f64,
+    /// Whole laps of the orbit (0 in results from before the field).
+    #[serde(default)]
+    pub laps: u32,
+    /// The speed the orbit is flown at, m/s, within the UAV's speed range (its
+    /// turn radius at most `radius_m`); 0 in results from before the field, which
+    /// flew it at the track's `speed_mps`.
+    #[serde(default)]
+    pub speed_mps: f64,
+}
+
+impl HoldingPattern {
+    /// The speed the orbit is flown at: its own, else (older results) `track_speed_mps`.
+    pub fn lap_speed(&self, track_speed_mps: f64) -> f64 {
+        if self.speed_mps > 0.0 { self.speed_mps } else { track_speed_mps }
+    }
 }
 
 /// Time a track spends inside one threat's range.

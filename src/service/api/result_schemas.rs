@@ -75,8 +75,13 @@ pub struct HoldingPatternDoc {
     at_point: u64,
     /// When the holding starts, seconds from the mission's time zero.
     start_t_s: f64,
-    /// How long the UAV holds, seconds.
+    /// How long the UAV holds, seconds: `laps` whole laps at `speed_mps`.
     hold_s: f64,
+    /// Whole laps of the orbit.
+    laps: u32,
+    /// The speed the orbit is flown at, m/s, within the UAV's speed range (its turn
+    /// radius at most `radius_m`).
+    speed_mps: f64,
 }
 
 /// Time inside one threat's range.
