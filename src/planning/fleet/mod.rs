@@ -27,7 +27,7 @@ use crate::planning::flyable::track::{check_points, limits_at};
 use crate::planning::model::control::RunControl;
 use crate::planning::model::error::PlanError;
 use crate::planning::model::mission::{Holding, Mission, turn_radius_m};
-use crate::planning::model::track::Track;
+use crate::planning::model::track::{HoldingPattern, Track};
 use crate::planning::model::validate::FieldError;
 use crate::planning::space::PlanningSpace;
 use crate::planning::space::threat::Threat;
@@ -122,6 +122,19 @@ pub fn fleet_holding(
         };
         plans[i] = (Some(holding::pattern(terrain, &site, radius, split.laps, u.speed_mps.min)), split.delay_s);
     }
+    apply_holds(mission, tracks, coordination, &plans, t_star);
+    Ok(())
+}
+
+/// Every UAV's hold and later launch (`plans`, by UAV) for the common arrival at
+/// `t_star`, with their resolution steps; the state becomes simultaneous.
+fn apply_holds(
+    mission: &Mission,
+    tracks: &mut [Track],
+    coordination: &mut Coordination,
+    plans: &[(Option<HoldingPattern>, f64)],
+    t_star: f64,
+) {
     for (i, (t, a)) in tracks.iter_mut().zip(coordination.arrivals.iter_mut()).enumerate() {
         let u = &mission.uavs[i];
         let (pattern, delay) = plans[i];
@@ -154,7 +167,6 @@ pub fn fleet_holding(
     coordination.state = CoordinationState::Simultaneous;
     coordination.interval_s = None;
     coordination.conflicts.clear();
-    Ok(())
 }
 
 /// Coordinates the planned tracks. Every problem names a field of the mission (the
