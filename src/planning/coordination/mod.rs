@@ -200,7 +200,8 @@ pub struct ResolutionStep {
     pub action: ResolutionAction,
     /// To which UAV.
     pub uav_id: String,
-    /// The UAV it was kept apart from (none for holding).
+    /// The UAV it was kept apart from (none for holding, and for a launch delay that
+    /// takes up a wait for the common arrival too short for a whole holding lap).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub from_uav_id: Option<String>,
     /// The amount: seconds of delay or holding, metres of altitude offset.
