@@ -272,6 +272,21 @@ mod tests {
         assert!((lap_s(100.0, 25.0) - std::f64::consts::TAU * 4.0).abs() < 1e-12);
     }
 
+    #[test]
+    fn a_lap_that_is_not_a_positive_time_is_no_orbit_and_rounding_at_the_top_speed_is_tolerated() {
+        // 3000 m at 100-150 m/s: 20-30 s.
+        let (len, range) = (3000.0, (100.0, 150.0));
+        let ground = split_budget(130.0, len, range, None);
+        for lap in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(split_budget(130.0, len, range, Some(lap)), ground, "lap {lap}");
+        }
+        // A budget a rounding error short of the top speed's 20 s is that speed; a
+        // budget a millisecond short is not flyable.
+        let at_top = split_budget(20.0 - 1e-9, len, range, None).unwrap();
+        assert_eq!((at_top.laps, at_top.speed_mps, at_top.delay_s), (0, 150.0, 0.0));
+        assert_eq!(split_budget(20.0 - 1e-3, len, range, None), None);
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(256))]
 
