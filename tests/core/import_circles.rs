@@ -11,30 +11,21 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
+use crate::repository_docs::files_under;
+
 /// A module's path below the crate root: `src/a/b.rs` and `src/a/b/mod.rs` are
 /// `["a", "b"]`, `src/lib.rs` is `[]`.
 type Module = Vec<String>;
 
 fn module_files(src: &Path) -> BTreeMap<Module, PathBuf> {
     let mut found = BTreeMap::new();
-    let mut dirs = vec![src.to_path_buf()];
-    while let Some(dir) = dirs.pop() {
-        for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                dirs.push(path);
-                continue;
-            }
-            if path.extension().is_none_or(|e| e != "rs") {
-                continue;
-            }
-            let rel = path.strip_prefix(src).unwrap().with_extension("");
-            let mut module: Module = rel.iter().map(|s| s.to_string_lossy().into_owned()).collect();
-            if matches!(module.last().map(String::as_str), Some("mod" | "lib" | "main")) {
-                module.pop();
-            }
-            found.insert(module, path);
+    for path in files_under(src, "rs") {
+        let rel = path.strip_prefix(src).unwrap().with_extension("");
+        let mut module: Module = rel.iter().map(|s| s.to_string_lossy().into_owned()).collect();
+        if matches!(module.last().map(String::as_str), Some("mod" | "lib" | "main")) {
+            module.pop();
         }
+        found.insert(module, path);
     }
     found
 }

@@ -9,8 +9,9 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Every file under `dir` whose extension is `ext`.
-fn files_under(dir: &Path, ext: &str) -> Vec<PathBuf> {
+/// Every file under `dir` whose extension is `ext` (the import-circle scan walks
+/// `src/` with it too).
+pub(crate) fn files_under(dir: &Path, ext: &str) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
