@@ -99,6 +99,7 @@ fn scaling() {
                 speed_mps: base.uavs[0].speed_mps,
                 launch_time_s: 0.0,
                 end: Default::default(),
+                start_heading_deg: None,
             })
             .collect();
         let t0 = Instant::now();

@@ -1295,6 +1295,43 @@ components:
       - rtl
       - land
       - loiter
+    FlownCandidate:
+      type: object
+      description: One candidate flown track.
+      required:
+      - cost
+      - ok
+      properties:
+        cost:
+          type: number
+          format: double
+          description: Its `J`.
+        ok:
+          type: boolean
+          description: Whether its constraint report holds.
+    Flyable:
+      type: object
+      description: How the flown track was made (docs/spec.md §8).
+      required:
+      - method
+      - fillet
+      - lattice_search
+      properties:
+        method:
+          type: string
+          description: |-
+            `lattice` (the curvature-aware search) or `fillet` (the grid track shortcut
+            and filleted): the lower `J` of the candidates whose reports hold.
+          pattern: ^(lattice|fillet)$
+        fillet:
+          $ref: '#/components/schemas/FlownCandidate'
+          description: 'The fillet candidate: `cost` (its `J`) and `ok` (its constraint report holds).'
+        lattice:
+          $ref: '#/components/schemas/FlownCandidate'
+          description: The lattice candidate, when the search found and joined one.
+        lattice_search:
+          $ref: '#/components/schemas/LatticeRun'
+          description: What the lattice search did.
     GeodeticAnchorView:
       type: object
       description: A planar point of the terrain tied to its WGS 84 position.
@@ -1646,6 +1683,41 @@ components:
           description: Longitude, degrees east, in [-180, 180].
           maximum: 180
           minimum: -180
+    LatticeRun:
+      type: object
+      description: What the lattice search did for one track.
+      required:
+      - outcome
+      - widenings
+      - expanded
+      properties:
+        outcome:
+          type: string
+          description: |-
+            `found`, `no_track`, `over_budget` (the corridor is over 1,048,576 cells),
+            `no_primitives` or `ends_not_joined`.
+        scope:
+          type:
+          - string
+          - 'null'
+          description: '`corridor` or `whole_grid`; null when it did not run.'
+        margin_cells:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: The corridor's margin around the grid track, cells; null for the whole grid.
+          minimum: 0
+        widenings:
+          type: integer
+          format: int64
+          description: Times the corridor was doubled.
+          minimum: 0
+        expanded:
+          type: integer
+          format: int64
+          description: States expanded over every search.
+          minimum: 0
     Mission:
       type: object
       description: |-
@@ -1671,6 +1743,15 @@ components:
         target:
           $ref: '#/components/schemas/Point'
           description: The common target.
+        approach_heading_deg:
+          type: number
+          format: double
+          description: |-
+            Heading every UAV arrives on at the target, degrees clockwise from the
+            terrain's grid north, [0, 360]; free when omitted. Flown to the nearest of the
+            curvature-aware search's 16 headings (docs/model.md, flyable tracks).
+          maximum: 360
+          minimum: 0
         uavs:
           type: array
           items:
@@ -2603,6 +2684,12 @@ components:
         coarse_to_fine:
           $ref: '#/components/schemas/CoarseToFine'
           description: What the coarse-to-fine search did (only when `hybrid` planned coarse to fine).
+        flyable:
+          $ref: '#/components/schemas/Flyable'
+          description: |-
+            How the flown track was made: `method` (`lattice` or `fillet`), each
+            candidate's `J` and whether its report holds, what the lattice search did
+            (docs/model.md, flyable tracks).
         timings_ms:
           type: object
           description: Wall-clock time per stage, milliseconds (only when asked for).
@@ -2683,6 +2770,15 @@ components:
         end:
           $ref: '#/components/schemas/EndAction'
           description: 'What the UAV does at the target: `rtl` (default), `land` or `loiter`.'
+        start_heading_deg:
+          type: number
+          format: double
+          description: |-
+            Heading it leaves the start on (a launcher or runway), degrees clockwise from
+            the terrain's grid north, [0, 360]; free when omitted. Flown to the nearest
+            of the curvature-aware search's 16 headings (docs/model.md, flyable tracks).
+          maximum: 360
+          minimum: 0
     Waypoint:
       type: object
       description: An ABC waypoint (hybrid tracks).

@@ -27,6 +27,7 @@ use std::time::Instant;
 use crate::export::render::render_svg;
 use crate::planning::coordination::{Coordination, CoordinationState};
 use crate::planning::mission::{Algorithm, Mission};
+use crate::planning::report::FlyableMethod;
 use crate::planning::{Grid, PlanError, PlanOptions, PlanResult, RunControl, fused_terrain, plan_mission};
 
 use figures::{Series, arrival_timeline, line_chart};
@@ -331,6 +332,53 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
         svg: arrival_timeline("Arrival windows and planned arrivals", &case_refs),
     });
     md.push_str("![arrival timeline](arrivals.svg)\n");
+    let flown = [("one UAV", single), ("simultaneous", inputs.simultaneous), ("sequential", inputs.sequential)];
+    flown_table(&mut md, terrain, &flown, settings, &mut times)?;
     let timings = timings_markdown(&times, t0.elapsed().as_secs_f64());
     Ok(Report { markdown: md, timings, figures })
+}
+
+/// (e): per UAV of each mission, the method's grid `J`, the grid optimum's, the
+/// fillet-flown and the lattice-flown `J`, the method kept and the flown `J` over the
+/// grid optimum (docs/spec.md §8).
+fn flown_table(
+    md: &mut String,
+    terrain: &Grid,
+    missions: &[(&str, &Mission)],
+    settings: &ReproduceSettings,
+    times: &mut Vec<(String, f64)>,
+) -> Result<(), PlanError> {
+    let _ = writeln!(md, "\n## (e) Flown tracks: the fillet and the curvature-aware lattice\n");
+    md.push_str(
+        "Beyond the method: the flown track is the better of the grid track shortcut and filleted and the \
+         lattice search's (docs/spec.md §8). `grid optimum` is `optimal`'s grid `J` for the same UAV.\n\n",
+    );
+    md.push_str(
+        "| mission | UAV | R (m) | method's grid J | grid optimum | fillet J | lattice J | flown | flown / optimum |\n",
+    );
+    md.push_str("|---|---|---:|---:|---:|---:|---:|---|---:|\n");
+    for (name, m) in missions {
+        let method = run(terrain, &with(m, settings, m.planner.algorithm, None, None))?;
+        let optimal = run(terrain, &with(m, settings, Algorithm::Optimal, None, None))?;
+        times.push((format!("(e) {name}, the method and `optimal`"), method.ms + optimal.ms));
+        for (t, o) in method.result.tracks.iter().zip(&optimal.result.tracks) {
+            let Some(f) = t.flyable else { continue };
+            let lattice = f.lattice.map_or("-".to_string(), |l| format!("{:.1}", l.cost));
+            let _ = writeln!(
+                md,
+                "| {name} | {} | {:.0} | {:.1} | {:.1} | {:.1} | {lattice} | {} | {:.3} |",
+                t.uav_id,
+                t.turn_radius_m,
+                t.grid_cost.total,
+                o.grid_cost.total,
+                f.fillet.cost,
+                match f.method {
+                    FlyableMethod::Lattice => "lattice",
+                    FlyableMethod::Fillet => "fillet",
+                },
+                t.cost.total / o.grid_cost.total
+            );
+        }
+    }
+    Ok(())
 }

@@ -36,17 +36,39 @@ fn height(g: &Grid, p: Point2) -> f64 {
     (h(c0, r0) * (1.0 - fu) + h(c1, r0) * fu) * (1.0 - fv) + (h(c0, r1) * (1.0 - fu) + h(c1, r1) * fu) * fv
 }
 
-/// Lowest clearance of the 3D chord `i -> i + 1` over `per_cell` samples per cell
-/// (1: the module's rule, at most one cell apart; more: finer).
+/// Lowest clearance of the 3D chord `i -> i + 1` over `per_cell` samples per cell.
 fn chord_clearance(g: &Grid, pts: &[Point2], z: &[f64], i: usize, per_cell: usize) -> f64 {
     let (a, b) = (pts[i], pts[i + 1]);
     let n = ((b - a).norm() / g.dx().min(g.dy())).ceil().max(1.0) as usize * per_cell;
-    (0..=n)
-        .map(|k| {
-            let t = k as f64 / n as f64;
-            z[i] + (z[i + 1] - z[i]) * t - height(g, a + (b - a) * t)
-        })
-        .fold(f64::INFINITY, f64::min)
+    (0..=n).map(|k| clearance_at(g, pts, z, i, k as f64 / n as f64)).fold(f64::INFINITY, f64::min)
+}
+
+fn clearance_at(g: &Grid, pts: &[Point2], z: &[f64], i: usize, t: f64) -> f64 {
+    let (a, b) = (pts[i], pts[i + 1]);
+    z[i] + (z[i + 1] - z[i]) * t - height(g, a + (b - a) * t)
+}
+
+/// The lowest clearance of the chord `i -> i + 1`, found independently of the
+/// module's crossings and quadratics: 64 samples a cell, then a golden-section
+/// search around each of the three lowest (the clearance is continuous and, between
+/// samples that close, has one minimum), to rounding.
+fn chord_clearance_exact(g: &Grid, pts: &[Point2], z: &[f64], i: usize) -> f64 {
+    let (a, b) = (pts[i], pts[i + 1]);
+    let n = ((b - a).norm() / g.dx().min(g.dy())).ceil().max(1.0) as usize * 64;
+    let f = |t: f64| clearance_at(g, pts, z, i, t);
+    let mut samples: Vec<(f64, usize)> = (0..=n).map(|k| (f(k as f64 / n as f64), k)).collect();
+    samples.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut lowest = samples[0].0;
+    for &(_, k) in samples.iter().take(3) {
+        let (mut lo, mut hi) = (k.saturating_sub(1) as f64 / n as f64, ((k + 1).min(n)) as f64 / n as f64);
+        let r = (5f64.sqrt() - 1.0) / 2.0;
+        for _ in 0..80 {
+            let (m1, m2) = (hi - r * (hi - lo), lo + r * (hi - lo));
+            if f(m1) <= f(m2) { hi = m2 } else { lo = m1 }
+        }
+        lowest = lowest.min(f(0.5 * (lo + hi)));
+    }
+    lowest
 }
 
 fn climb_deg(pts: &[Point2], z: &[f64], i: usize) -> f64 {
@@ -96,7 +118,7 @@ struct Measured {
 
 fn measure(g: &Grid, pts: &[Point2], z: &[f64]) -> Measured {
     let segments = 0..pts.len().saturating_sub(1);
-    let mut clearance: Vec<_> = segments.clone().map(|i| (i, chord_clearance(g, pts, z, i, 1))).collect();
+    let mut clearance: Vec<_> = segments.clone().map(|i| (i, chord_clearance_exact(g, pts, z, i))).collect();
     if pts.len() == 1 {
         clearance.push((0, z[0] - height(g, pts[0])));
     }
@@ -196,7 +218,8 @@ proptest! {
         let m = measure(&g, &pts, &z);
         let clearance = agree(&r, "clearance", &m.clearance, Some(limits.clearance_m), false)?.unwrap();
         prop_assert!(close(r.min_clearance_m, clearance));
-        prop_assert!(m.clearance_fine <= r.min_clearance_m + TOL * r.min_clearance_m.abs().max(1.0));
+        // No sample of the chord is lower than the exact minimum.
+        prop_assert!(r.min_clearance_m <= m.clearance_fine + TOL * r.min_clearance_m.abs().max(1.0));
         let climb = agree(&r, "climb", &m.climb, Some(limits.max_climb_deg), true)?;
         prop_assert!(close(r.max_climb_deg, climb.unwrap_or(0.0)));
         let dive = agree(&r, "dive", &m.dive, Some(limits.max_climb_deg), true)?;

@@ -155,12 +155,14 @@ fn launch_times_shift_the_windows() {
     }
 }
 
+/// Time inside each threat's range, against dense sampling of the timed track; the
+/// first threat has no weight (the track's cost ignores it, so the track crosses it).
 #[test]
 fn threat_exposure_matches_dense_sampling() {
     let m: Mission = serde_json::from_value(json!({
         "target": {"x": 9000.0, "y": 5000.0},
         "uavs": [{"id": "a", "start": {"x": 1000.0, "y": 5030.0}, "speed_mps": {"min": 100.0, "max": 100.0}}],
-        "threats": [{"center": {"x": 5000.0, "y": 5200.0}, "radius_m": 1000.0},
+        "threats": [{"center": {"x": 5000.0, "y": 5200.0}, "radius_m": 1000.0, "weight": 0.0},
                     {"id": "far", "center": {"x": 5000.0, "y": 9000.0}, "radius_m": 500.0}],
         "planner": {"algorithm": "astar"}
     }))

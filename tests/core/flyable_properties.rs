@@ -37,7 +37,7 @@ fn terrain(bumps: &[(f64, f64, f64, f64)], tilt: f64) -> Grid {
 
 /// Circumradius of three points from the circle's centre (perpendicular bisectors);
 /// `None` when collinear in order, 0 at a reversal.
-fn radius_through(a: Point2, b: Point2, c: Point2) -> Option<f64> {
+pub(crate) fn radius_through(a: Point2, b: Point2, c: Point2) -> Option<f64> {
     let (u, v) = (b - a, c - a);
     let det = 2.0 * (u.x * v.y - u.y * v.x);
     if det.abs() <= 1e-10 * u.norm() * v.norm() {
@@ -232,16 +232,20 @@ fn over_the_ridge(start_x: f64) -> (Mission, Track) {
     (m, r.tracks[0].clone())
 }
 
+/// The fillet track's chord lift rises above `max_altitude_m` over the ridge, so its
+/// report fails; the lattice track flies the cell centres (the crest's at the
+/// surface, at the limit) and is kept, its altitude check holding with the highest
+/// point's altitude.
 #[test]
-fn a_profile_raised_above_max_altitude_is_reported() {
+fn a_profile_the_fillet_raises_above_max_altitude_fails_it_and_the_lattice_track_is_flown() {
     let (m, t) = over_the_ridge(311.25);
     let top = m.constraints.max_altitude_m.unwrap();
-    let (at, highest) =
-        t.points.iter().enumerate().map(|(i, p)| (i, p.z)).fold((0, f64::MIN), |a, b| if b.1 > a.1 { b } else { a });
-    assert!(highest > top + 1e-3, "the case no longer rises above the limit: highest {highest} m, limit {top} m");
+    let f = t.flyable.unwrap();
+    assert!(!f.fillet.ok, "the case no longer rises above the limit on the fillet track: {f:?}");
+    assert_eq!(f.method, uav_planner::planning::report::FlyableMethod::Lattice);
+    let highest = t.points.iter().map(|p| p.z).fold(f64::MIN, f64::max);
+    assert!(highest <= top, "highest {highest} m, limit {top} m");
     let check = t.constraints.checks.iter().find(|c| c.constraint == "altitude").expect("an altitude check");
-    assert_eq!((check.value, check.limit, check.holds), (Some(highest), Some(top), false));
-    let v = t.constraints.violations.iter().find(|v| v.constraint == "altitude").expect("an altitude violation");
-    assert_eq!((v.worst, v.at_point), (highest, at));
-    assert!(v.count >= 1 && !t.constraints.ok);
+    assert_eq!((check.value, check.limit, check.holds), (Some(highest), Some(top), true));
+    assert!(t.constraints.ok);
 }

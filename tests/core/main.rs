@@ -15,6 +15,7 @@ mod fleet_separation;
 mod flyable_properties;
 mod fuzz_regressions;
 mod import_circles;
+mod lattice_flown;
 mod lattice_search;
 mod plan_behaviour;
 mod planner_oracles;

@@ -67,7 +67,9 @@ fn single_uav_paper_mission_beats_astar_on_threat_and_total() {
     let hybrid = plan_mission(&grid, &m, &PlanOptions::default(), &RunControl::unattended()).unwrap();
     m.planner.algorithm = uav_planner::planning::Algorithm::Astar;
     let astar = plan_mission(&grid, &m, &PlanOptions::default(), &RunControl::unattended()).unwrap();
-    let (h, a) = (hybrid.tracks[0].cost, astar.tracks[0].cost);
+    // The method's claim is about its grid tracks (the flown ones of both get the
+    // lattice search on the full cost).
+    let (h, a) = (hybrid.tracks[0].grid_cost, astar.tracks[0].grid_cost);
     assert!(h.threat < a.threat && h.total < a.total, "hybrid {h:?} vs astar {a:?}");
 }
 

@@ -49,8 +49,8 @@ fn request_schemas_match_the_core() {
     let spec = serde_json::to_value(uav_planner::service::api::ApiDoc::openapi()).unwrap();
     let defs = &spec["components"]["schemas"];
     let full = json!({
-        "terrain_id": "demo", "time_budget_s": 10.0, "target": {"x": 1, "y": 1},
-        "uavs": [{"id": "a", "start": {"x": 0, "y": 0}}],
+        "terrain_id": "demo", "time_budget_s": 10.0, "target": {"x": 1, "y": 1}, "approach_heading_deg": 90,
+        "uavs": [{"id": "a", "start": {"x": 0, "y": 0}, "start_heading_deg": 45}],
         "threats": [{"id": "T", "center": {"x": 1, "y": 1}, "radius_m": 1, "peak": {"height_m": 1, "spread_m": {"x": 1, "y": 1}}}],
         "no_fly_zones": [{"id": "Z", "center": {"x": 1, "y": 1}, "radius_m": 1}],
         "planner": {"abc_limit": 3, "coarsening": 2, "crop_to_mission": true}, "constraints": {"max_altitude_m": 1, "min_turn_radius_m": 1},

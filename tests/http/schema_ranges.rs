@@ -109,8 +109,8 @@ fn check_ranges(sample: Value, schema: &str, check: impl Fn(&Value) -> Option<St
 #[test]
 fn mission_ranges_match_the_schema() {
     let sample = json!({
-        "time_budget_s": 10.0, "target": {"x": 1, "y": 1},
-        "uavs": [{"id": "a", "start": {"x": 0, "y": 0}, "speed_mps": {"min": 100, "max": 150}}],
+        "time_budget_s": 10.0, "target": {"x": 1, "y": 1}, "approach_heading_deg": 90,
+        "uavs": [{"id": "a", "start": {"x": 0, "y": 0}, "speed_mps": {"min": 100, "max": 150}, "start_heading_deg": 45}],
         "threats": [{"id": "T", "center": {"x": 1, "y": 1}, "radius_m": 10, "weight": 1,
             "peak": {"height_m": 1, "spread_m": {"x": 10, "y": 10}}}],
         "no_fly_zones": [{"id": "Z", "center": {"x": 1, "y": 1}, "radius_m": 10}],

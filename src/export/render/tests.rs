@@ -84,6 +84,7 @@ fn track(uav_id: &str, points: Vec<TrackPoint>, route: Vec<RoutePoint>, holding:
         stats: None,
         expanded_nodes: 0,
         coarse_to_fine: None,
+        flyable: None,
         timings_ms: BTreeMap::new(),
     }
 }

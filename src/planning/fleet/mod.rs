@@ -23,15 +23,16 @@ use crate::planning::coordination::{
     Conflict, ConflictKind, Coordination, CoordinationRequest, CoordinationState, CoordinationUav, ResolutionAction,
     ResolutionStep, coordinate_launched,
 };
+use crate::planning::flyable::headings::{EndHeadings, check_end_headings};
 use crate::planning::flyable::track::{check_points, limits_at};
 use crate::planning::model::control::RunControl;
 use crate::planning::model::error::PlanError;
 use crate::planning::model::mission::{Holding, Mission, turn_radius_m};
-use crate::planning::model::track::{HoldingPattern, Track};
+use crate::planning::model::track::{HoldingPattern, Track, TrackPoint};
 use crate::planning::model::validate::FieldError;
 use crate::planning::space::PlanningSpace;
 use crate::planning::space::threat::Threat;
-use crate::terrain::grid::Grid;
+use crate::terrain::grid::{Grid, Point2};
 
 /// Coordinates the fleet's flown tracks and times them: sets every track's
 /// `speed_mps`, every point's and route point's `t_s`, the holding and threat
@@ -68,6 +69,10 @@ pub fn fly_fleet(
         t.threat_exposure_s = exposure::threat_exposure(t, &threats);
         // The turn radius limit is the one of the speed flown (docs/spec.md §8).
         t.constraints = check_points(space, &t.points, &limits_at(mission, t.speed_mps), ctl)?;
+        let start_deg = mission.uavs.iter().find(|u| u.id == t.uav_id).and_then(|u| u.start_heading_deg);
+        let headings = EndHeadings { start_deg, arrival_deg: mission.approach_heading_deg };
+        let planar: Vec<Point2> = t.points.iter().map(TrackPoint::planar).collect();
+        check_end_headings(&mut t.constraints, &planar, &headings);
     }
     holding::report_final_holds(mission, tracks, &mut coordination);
     Ok(coordination)

@@ -50,6 +50,7 @@ pub fn track(points: &[(f64, f64, f64)], route: &[usize], speed: f64, launch: f6
         stats: None,
         expanded_nodes: 0,
         coarse_to_fine: None,
+        flyable: None,
         timings_ms: BTreeMap::new(),
     };
     time_track(&mut t);

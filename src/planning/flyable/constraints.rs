@@ -1,7 +1,8 @@
 //! The flight-constraint report of a final 3D track (docs/spec.md §6).
 //!
 //! Measured quantities: ground clearance along every segment (the straight 3D chord
-//! between track points, sampled at most one cell apart, against the fused terrain),
+//! between track points against the fused terrain, exactly: see
+//! [`ground_above_chord`]),
 //! climb and dive angle per segment, heading change (turn angle) at interior points,
 //! and turn radius there: the horizontal circumradius of the point and its two
 //! neighbours, `r = |AB| |BC| |CA| / (4 area(ABC))` (exact for points sampled on a
@@ -12,7 +13,7 @@
 //! the segments (clearance, climb, dive) or points (turn, turn radius, altitude) that
 //! break the limit.
 
-use crate::planning::model::control::{CANCEL_POLL_SAMPLES, Canceled, RunControl};
+use crate::planning::model::control::{Canceled, RunControl};
 use crate::terrain::grid::{Grid, Point2};
 
 pub use crate::planning::model::report::{Check, ConstraintReport, Violation};
@@ -63,6 +64,53 @@ fn beyond(v: f64, limit: f64, larger_is_worse: bool) -> bool {
     if larger_is_worse { v > limit + slack } else { v < limit - slack }
 }
 
+/// The most the ground `ground` rises above the straight 3D chord from `a` (altitude
+/// `za`) to `b` (`zb`), metres (negative: the chord's lowest clearance), exact for the
+/// bilinear ground: along the chord the ground is quadratic between the crossings of
+/// the lines through the cell centres, so the excess is largest at an end, a
+/// crossing, or the vertex of one of those quadratics. `None` when no sample has a
+/// height. O(cells crossed).
+pub fn ground_above_chord(ground: &Grid, (a, za): (Point2, f64), (b, zb): (Point2, f64)) -> Option<f64> {
+    let o = ground.origin();
+    let lattice = |p: Point2| ((p.x - o.x) / ground.dx() - 0.5, (p.y - o.y) / ground.dy() - 0.5);
+    let ((ua, va), (ub, vb)) = (lattice(a), lattice(b));
+    let mut ts = vec![0.0, 1.0];
+    for (u0, u1) in [(ua, ub), (va, vb)] {
+        if u1 != u0 && u0.is_finite() && u1.is_finite() {
+            let (lo, hi) = (u0.min(u1).ceil() as i64, u0.max(u1).floor() as i64);
+            ts.extend((lo..=hi).map(|k| (k as f64 - u0) / (u1 - u0)).filter(|t| *t > 0.0 && *t < 1.0));
+        }
+    }
+    ts.sort_by(f64::total_cmp);
+    ts.dedup();
+    let excess = |t: f64| ground.sample(a + (b - a) * t).map(|g| g - (za + (zb - za) * t));
+    let mut most: Option<f64> = None;
+    let mut see = |e: Option<f64>| {
+        if let Some(e) = e {
+            most = Some(most.map_or(e, |m| m.max(e)));
+        }
+    };
+    for w in ts.windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        let (e0, em, e1) = (excess(t0), excess(0.5 * (t0 + t1)), excess(t1));
+        see(e0);
+        see(em);
+        see(e1);
+        // The quadratic through the three, in s = (t - t0) / (t1 - t0):
+        // e0 + (4 em - 3 e0 - e1) s + 2 (e0 - 2 em + e1) s^2; a maximum inside when concave.
+        if let (Some(e0), Some(em), Some(e1)) = (e0, em, e1) {
+            let (quad, lin) = (2.0 * (e0 - 2.0 * em + e1), 4.0 * em - 3.0 * e0 - e1);
+            if quad < 0.0 {
+                let s = -lin / (2.0 * quad);
+                if s > 0.0 && s < 1.0 {
+                    see(excess(t0 + s * (t1 - t0)));
+                }
+            }
+        }
+    }
+    most
+}
+
 /// Horizontal radius of the circle through `a`, `b`, `c` (the turn radius at `b`):
 /// `None` when the three are collinear in order (no turn), 0 when the track
 /// reverses at `b`.
@@ -77,8 +125,7 @@ pub fn circumradius(a: Point2, b: Point2, c: Point2) -> Option<f64> {
 }
 
 /// Checks a 3D track (`(x, y)` plus altitude `z` per point) over the fused terrain.
-/// The cancel flag of `ctl` is polled every [`CANCEL_POLL_SAMPLES`] clearance
-/// samples and once per point.
+/// The cancel flag of `ctl` is polled once per segment.
 ///
 /// # Errors
 /// [`Canceled`] when the flag is set.
@@ -91,8 +138,6 @@ pub fn check_track(
     limits: &Limits,
     ctl: &RunControl,
 ) -> Result<ConstraintReport, Canceled> {
-    let step = ground.dx().min(ground.dy());
-    let mut since_poll = 0usize;
     let (mut clearance, mut climb, mut dive) = (Worst::default(), Worst::default(), Worst::default());
     if let (&[p], &[h]) = (points, z)
         && let Some(zg) = ground.sample(p)
@@ -103,21 +148,8 @@ pub fn check_track(
         ctl.checkpoint()?;
         let (a, b) = (points[i], points[i + 1]);
         let run = (b - a).norm();
-        let samples = ((run / step).ceil() as usize).max(1);
-        // A segment counts once however many of its samples are too low.
-        let mut lowest: Option<f64> = None;
-        for k in 0..=samples {
-            since_poll += 1;
-            if since_poll == CANCEL_POLL_SAMPLES {
-                since_poll = 0;
-                ctl.checkpoint()?;
-            }
-            let t = k as f64 / samples as f64;
-            if let Some(zg) = ground.sample(a + (b - a) * t) {
-                let c = z[i] + (z[i + 1] - z[i]) * t - zg;
-                lowest = Some(lowest.map_or(c, |l| l.min(c)));
-            }
-        }
+        // A segment counts once, at its lowest clearance.
+        let lowest = ground_above_chord(ground, (a, z[i]), (b, z[i + 1])).map(|above| -above);
         if let Some(c) = lowest {
             clearance.see(c, i, Some(limits.clearance_m), false);
         }
@@ -182,6 +214,36 @@ mod tests {
     use std::sync::atomic::AtomicBool;
 
     use super::*;
+
+    /// Against brute force: on a rough 7 x 5 grid of 10 m cells, for chords across
+    /// it (and off its edge, where the bilinear ground is clamped), the exact excess
+    /// is at least every one of 20,001 samples' and above the largest by no more than
+    /// the ground can rise between two samples.
+    #[test]
+    fn the_ground_above_a_chord_is_the_largest_of_dense_samples() {
+        let heights: Vec<f64> = (0..35).map(|i| ((i * 37 % 11) as f64) * 7.0 - 20.0).collect();
+        let g = Grid::new(7, 5, 10.0, 10.0, Point2::new(0.0, 0.0), heights).unwrap();
+        let chords = [
+            ((Point2::new(2.0, 3.0), 10.0), (Point2::new(68.0, 47.0), 40.0)),
+            ((Point2::new(-5.0, 25.0), 0.0), (Point2::new(80.0, 21.0), 0.0)),
+            ((Point2::new(33.0, 1.0), 50.0), (Point2::new(33.0, 49.0), -10.0)),
+            ((Point2::new(14.0, 14.0), 5.0), (Point2::new(16.0, 15.0), 5.0)),
+        ];
+        for (a, b) in chords {
+            let exact = ground_above_chord(&g, a, b).unwrap();
+            let n = 20_000;
+            let dense = (0..=n)
+                .map(|k| {
+                    let t = k as f64 / n as f64;
+                    g.sample(a.0 + (b.0 - a.0) * t).unwrap() - (a.1 + (b.1 - a.1) * t)
+                })
+                .fold(f64::NEG_INFINITY, f64::max);
+            // Between two samples the excess rises at most 10 m a metre (the ground's
+            // steepest slope, 7, plus the chord's).
+            let spacing = (b.0 - a.0).norm() / n as f64;
+            assert!(exact >= dense - 1e-9 && exact - dense <= 10.0 * spacing, "{a:?} -> {b:?}: {exact} vs {dense}");
+        }
+    }
 
     /// A thin-celled strip (1 m by 0.01 m cells) and one straight chord along it:
     /// about 100 clearance samples per metre.

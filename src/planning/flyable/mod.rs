@@ -20,7 +20,8 @@
 //! 3. **Profile** ([`profile`]): legs are sampled at most one cell apart, arcs at at
 //!    most one cell and 5 degrees per step; `z = surface.height_at`, then the chord
 //!    between samples is lifted where it dips below `clearance` over the fused
-//!    terrain, then a forward pass (`z_i >= z_{i-1} - tan(climb) ds`, the dive limit)
+//!    terrain (its lowest point found exactly by
+//!    [`constraints::ground_above_chord`]), then a forward pass (`z_i >= z_{i-1} - tan(climb) ds`, the dive limit)
 //!    and a backward pass (`z_i >= z_{i+1} - tan(climb) ds`, the climb limit) that only
 //!    raise `z`: climb and dive hold on the 3D track and clearance only grows.
 //! 4. **Route** ([`route`]): the start, one corner per arc (the corner of its legs,
@@ -30,10 +31,16 @@
 //!    straight 3D chord between consecutive route points is never below the flown
 //!    track and never steeper than the climb limit.
 //!
+//! Beside these four steps the curvature-aware search ([`lattice`], docs/spec.md §8)
+//! makes a second candidate; [`track`] flies the better of the two.
+//!
 //! Every loop over the input polls the [`RunControl`].
 
 pub mod constraints;
+pub mod corridor;
 pub mod fillet;
+pub mod headings;
+pub mod lattice;
 pub mod profile;
 pub mod route;
 pub mod shortcut;

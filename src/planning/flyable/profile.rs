@@ -1,14 +1,10 @@
 //! Sampling of the filleted track and its altitude profile on the surface.
 
 use super::fillet::{Corners, arc_points, fillet};
-use crate::planning::flyable::constraints::Limits;
+use crate::planning::flyable::constraints::{Limits, ground_above_chord};
 use crate::planning::model::control::{CANCEL_POLL_SAMPLES, Canceled, RunControl};
 use crate::planning::space::PlanningSpace;
 use crate::terrain::grid::Point2;
-
-/// Sub-samples per track segment at which the chord is checked against the fused
-/// terrain when lifting it for clearance.
-const CHORD_SAMPLES: usize = 8;
 
 /// One flown arc, for the route.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -111,14 +107,8 @@ pub fn altitudes(
         if i % CANCEL_POLL_SAMPLES == 0 {
             ctl.checkpoint()?;
         }
-        let (a, b) = (points[i], points[i + 1]);
-        let mut deficit: f64 = 0.0;
-        for k in 0..=CHORD_SAMPLES {
-            let t = k as f64 / CHORD_SAMPLES as f64;
-            if let Some(g) = ground.sample(a + (b - a) * t) {
-                deficit = deficit.max(g + limits.clearance_m - (z[i] + (z[i + 1] - z[i]) * t));
-            }
-        }
+        let above = ground_above_chord(ground, (points[i], z[i]), (points[i + 1], z[i + 1]));
+        let deficit = above.map_or(0.0, |h| h + limits.clearance_m);
         if deficit > 0.0 {
             z[i] += deficit;
             z[i + 1] += deficit;

@@ -5,10 +5,12 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use super::constraints::{Limits, check_track};
+use crate::planning::flyable::headings::{EndHeadings, check_end_headings};
+use crate::planning::flyable::lattice::{LatticeFlight, LatticeReach, fly_lattice};
 use crate::planning::flyable::{FlownTrack, make_flyable};
 use crate::planning::model::control::{Canceled, RunControl};
-use crate::planning::model::mission::{Mission, UavSpec, turn_radius_m};
-use crate::planning::model::report::ConstraintReport;
+use crate::planning::model::mission::{Algorithm, Mission, UavSpec, turn_radius_m};
+use crate::planning::model::report::{ConstraintReport, FlownCandidate, FlyableMethod, FlyableReport, TrackCost};
 use crate::planning::model::track::{RoutePoint, Track, TrackPoint};
 use crate::planning::model::track::{length_3d, track_point, waypoint};
 use crate::planning::planners::UavPlan;
@@ -90,10 +92,15 @@ pub fn build_track(
     ctl.checkpoint()?;
     let limits = limits_at(mission, uav.speed_mps.max);
     let radius = limits.min_turn_radius_m.unwrap_or(0.0);
-    let FlownTrack { points: flown, z, route } = make_flyable(space, &grid, radius, &limits, ctl)?;
-    let cost = space.track_cost(&flown);
-    let points: Vec<TrackPoint> = flown.iter().zip(&z).map(|(p, &z)| track_point(terrain, *p, z)).collect();
-    let constraints = check_points(space, &points, &limits, ctl)?;
+    let headings = EndHeadings { start_deg: uav.start_heading_deg, arrival_deg: mission.approach_heading_deg };
+    let reach = if mission.planner.algorithm == Algorithm::Optimal {
+        LatticeReach::Reference
+    } else {
+        LatticeReach::AroundTrack
+    };
+    let flight = Flight { space, terrain, limits: &limits, headings: &headings, ctl };
+    let (flown, flyable) = flight.best(&plan.cells, &grid, (start, goal), radius, reach)?;
+    let Candidate { track: FlownTrack { route, .. }, points, constraints, cost } = flown;
     let route = route
         .iter()
         .map(|c| {
@@ -136,6 +143,68 @@ pub fn build_track(
         stats: plan.stats,
         expanded_nodes: plan.expanded,
         coarse_to_fine: plan.coarse,
+        flyable: Some(flyable),
         timings_ms,
     })
+}
+
+/// A flown track that competes for the UAV, measured.
+struct Candidate {
+    track: FlownTrack,
+    points: Vec<TrackPoint>,
+    constraints: ConstraintReport,
+    cost: TrackCost,
+}
+
+/// What the flyable stage needs of one UAV besides its tracks.
+struct Flight<'a> {
+    space: &'a PlanningSpace,
+    terrain: &'a Grid,
+    limits: &'a Limits,
+    headings: &'a EndHeadings,
+    ctl: &'a RunControl<'a>,
+}
+
+impl Flight<'_> {
+    /// `track` with its points on Earth, its cost and its constraint report (with
+    /// the checks of given end headings).
+    fn measure(&self, track: FlownTrack) -> Result<Candidate, Canceled> {
+        let cost = self.space.track_cost(&track.points);
+        let points: Vec<TrackPoint> =
+            track.points.iter().zip(&track.z).map(|(p, &z)| track_point(self.terrain, *p, z)).collect();
+        let mut constraints = check_points(self.space, &points, self.limits, self.ctl)?;
+        check_end_headings(&mut constraints, &track.points, self.headings);
+        Ok(Candidate { track, points, constraints, cost })
+    }
+
+    /// The flown track (docs/spec.md §8): the fillet track of the grid polyline
+    /// `grid` and the lattice track around the grid cells `cells`, the lattice's kept
+    /// when its constraint report holds and its `J` is lower (or the fillet's report
+    /// does not hold), with the report of both.
+    fn best(
+        &self,
+        cells: &[usize],
+        grid: &[Point2],
+        ends: (Point2, Point2),
+        radius: f64,
+        reach: LatticeReach,
+    ) -> Result<(Candidate, FlyableReport), Canceled> {
+        let fillet = self.measure(make_flyable(self.space, grid, radius, self.limits, self.ctl)?)?;
+        let LatticeFlight { track, run } =
+            fly_lattice(self.space, cells, ends, radius, self.headings, reach, self.limits, self.ctl)?;
+        let lattice = track.map(|t| self.measure(t)).transpose()?;
+        let summary = |c: &Candidate| FlownCandidate { cost: c.cost.total, ok: c.constraints.ok };
+        let report = FlyableReport {
+            method: FlyableMethod::Fillet,
+            fillet: summary(&fillet),
+            lattice: lattice.as_ref().map(summary),
+            lattice_search: run,
+        };
+        Ok(match lattice {
+            Some(l) if l.constraints.ok && (!fillet.constraints.ok || l.cost.total < fillet.cost.total) => {
+                (l, FlyableReport { method: FlyableMethod::Lattice, ..report })
+            }
+            _ => (fillet, report),
+        })
+    }
 }

@@ -18,6 +18,9 @@ pub const SPEED_MPS: [f64; 2] = [0.1, 1000.0];
 pub const INTERVAL_S: [f64; 2] = [0.0, 86_400.0];
 /// Range of a UAV's `launch_time_s`, seconds.
 pub const LAUNCH_TIME_S: [f64; 2] = [0.0, 86_400.0];
+/// Range of a heading (`uavs[].start_heading_deg`, `approach_heading_deg`), degrees
+/// clockwise from grid north.
+pub const HEADING_DEG: [f64; 2] = [0.0, 360.0];
 /// Range of `constraints.max_bank_deg`, degrees.
 pub const BANK_DEG: [f64; 2] = [1.0, 89.0];
 /// Range of each separation distance, metres.

@@ -32,6 +32,10 @@ pub struct UavSpec<P = Xy> {
     /// What it does at the target: `rtl` (default), `land` or `loiter`.
     #[serde(default)]
     pub end: EndAction,
+    /// Heading it leaves the start on (a launcher or runway), degrees clockwise from
+    /// the terrain's grid north, `[0, 360]`; free when omitted (docs/model.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_heading_deg: Option<f64>,
 }
 
 /// What a UAV does once it reaches the target (the last item of its QGC plan).
@@ -296,6 +300,10 @@ impl CoordinationParams {
 pub struct Mission<P = Xy> {
     /// The common target.
     pub target: P,
+    /// Heading every UAV arrives on at the target, degrees clockwise from the
+    /// terrain's grid north, `[0, 360]`; free when omitted (docs/model.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approach_heading_deg: Option<f64>,
     /// The team, at least one.
     pub uavs: Vec<UavSpec<P>>,
     /// Threats and threat mountains.
@@ -330,7 +338,14 @@ impl<P> Mission<P> {
         let uavs = (self.uavs.into_iter().enumerate())
             .map(|(i, u)| {
                 let start = f(&format!("uavs[{i}].start"), u.start)?;
-                Ok(UavSpec { id: u.id, start, speed_mps: u.speed_mps, launch_time_s: u.launch_time_s, end: u.end })
+                Ok(UavSpec {
+                    id: u.id,
+                    start,
+                    speed_mps: u.speed_mps,
+                    launch_time_s: u.launch_time_s,
+                    end: u.end,
+                    start_heading_deg: u.start_heading_deg,
+                })
             })
             .collect::<Result<_, E>>()?;
         let threats = (self.threats.into_iter().enumerate())
@@ -347,6 +362,7 @@ impl<P> Mission<P> {
             .collect::<Result<_, E>>()?;
         Ok(Mission {
             target,
+            approach_heading_deg: self.approach_heading_deg,
             uavs,
             threats,
             no_fly_zones,

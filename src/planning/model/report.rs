@@ -96,3 +96,82 @@ pub struct CoarseToFine {
     /// to that, counts as one more.
     pub widenings: usize,
 }
+
+/// Which stage made the flown track (docs/spec.md §8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlyableMethod {
+    /// The curvature-aware lattice search.
+    Lattice,
+    /// The grid track shortcut and filleted.
+    Fillet,
+}
+
+/// One flown track that competed for the UAV: its `J` and whether every limit of its
+/// constraint report holds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FlownCandidate {
+    /// `J` of the flown track (its `cost.total` had it been kept).
+    pub cost: f64,
+    /// Whether its constraint report is ok.
+    pub ok: bool,
+}
+
+/// Where the lattice search ran.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LatticeScope {
+    /// A corridor of `margin_cells` around the planner's grid track.
+    Corridor,
+    /// Every cell of the grid.
+    WholeGrid,
+}
+
+/// How the lattice search ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LatticeOutcome {
+    /// It found a track (kept or not: see `method`).
+    Found,
+    /// No lattice track joins start and target in the largest corridor searched.
+    NoTrack,
+    /// Even the narrowest corridor has more cells than the search may take (the
+    /// flyable stage's `LATTICE_MAX_CELLS`).
+    OverBudget,
+    /// The turn radius is too large (or too small) against the cells for motion
+    /// primitives.
+    NoPrimitives,
+    /// The track found could not be joined to the exact start and target (too short
+    /// for the joins, or they cross impassable cells).
+    EndsNotJoined,
+}
+
+/// What the lattice search did.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LatticeRun {
+    /// How it ended.
+    pub outcome: LatticeOutcome,
+    /// Where it ran last (`None` when it did not run).
+    pub scope: Option<LatticeScope>,
+    /// The corridor's margin around the grid track, cells (`None` for the whole grid).
+    pub margin_cells: Option<usize>,
+    /// Times the corridor was widened (where the track touched its side, or no track
+    /// was in it).
+    pub widenings: usize,
+    /// States expanded over every search.
+    pub expanded: usize,
+}
+
+/// How the flown track was made: the method kept and both candidates (docs/spec.md §8).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FlyableReport {
+    /// The method whose track is flown: the lower `J` of the candidates whose
+    /// constraint reports hold (the fillet when none does).
+    pub method: FlyableMethod,
+    /// The shortcut-and-fillet track.
+    pub fillet: FlownCandidate,
+    /// The lattice track, when the search found one.
+    pub lattice: Option<FlownCandidate>,
+    /// What the lattice search did.
+    pub lattice_search: LatticeRun,
+}

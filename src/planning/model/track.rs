@@ -185,6 +185,10 @@ pub struct Track {
     /// (docs/large-terrains.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coarse_to_fine: Option<crate::planning::model::report::CoarseToFine>,
+    /// How the flown track was made (lattice or fillet) and both candidates' `J`
+    /// (docs/spec.md §8); `None` only in results stored before it was reported.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flyable: Option<crate::planning::model::report::FlyableReport>,
     /// Wall-clock time per stage, milliseconds (only when asked for: it is the one
     /// part of a result that differs between identical runs).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]

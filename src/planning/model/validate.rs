@@ -54,6 +54,12 @@ pub fn validate_mission<P: MissionPoint>(m: &Mission<P>) -> Check {
         u.start.check(&format!("{f}.start"))?;
         interval(&format!("{f}.speed_mps"), u.speed_mps, b::SPEED_MPS)?;
         in_range(&format!("{f}.launch_time_s"), u.launch_time_s, b::LAUNCH_TIME_S)?;
+        if let Some(h) = u.start_heading_deg {
+            in_range(&format!("{f}.start_heading_deg"), h, b::HEADING_DEG)?;
+        }
+    }
+    if let Some(h) = m.approach_heading_deg {
+        in_range("approach_heading_deg", h, b::HEADING_DEG)?;
     }
     validate_threats(m)?;
     validate_zones(m)?;

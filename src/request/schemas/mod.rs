@@ -133,6 +133,11 @@ pub struct UavDoc {
     /// What the UAV does at the target: `rtl` (default), `land` or `loiter`.
     #[schema(required = false)]
     end: EndActionDoc,
+    /// Heading it leaves the start on (a launcher or runway), degrees clockwise from
+    /// the terrain's grid north, [0, 360]; free when omitted. Flown to the nearest
+    /// of the curvature-aware search's 16 headings (docs/model.md, flyable tracks).
+    #[schema(required = false, minimum = 0.0, maximum = 360.0)]
+    start_heading_deg: f64,
 }
 
 /// What a UAV does at the target.
@@ -248,6 +253,11 @@ pub struct MissionDoc {
     time_budget_s: Option<f64>,
     /// The common target.
     target: PointDoc,
+    /// Heading every UAV arrives on at the target, degrees clockwise from the
+    /// terrain's grid north, [0, 360]; free when omitted. Flown to the nearest of the
+    /// curvature-aware search's 16 headings (docs/model.md, flyable tracks).
+    #[schema(required = false, minimum = 0.0, maximum = 360.0)]
+    approach_heading_deg: f64,
     /// The team, 1 to `--max-uavs`, ids unique.
     #[schema(min_items = 1, max_items = 64)]
     uavs: Vec<UavDoc>,

@@ -161,6 +161,11 @@ pub struct TrackDoc {
     /// What the coarse-to-fine search did (only when `hybrid` planned coarse to fine).
     #[schema(required = false, nullable = false)]
     coarse_to_fine: Option<CoarseToFineDoc>,
+    /// How the flown track was made: `method` (`lattice` or `fillet`), each
+    /// candidate's `J` and whether its report holds, what the lattice search did
+    /// (docs/model.md, flyable tracks).
+    #[schema(required = false, nullable = false)]
+    flyable: Option<FlyableDoc>,
     /// Wall-clock time per stage, milliseconds (only when asked for).
     #[schema(required = false)]
     timings_ms: BTreeMap<String, f64>,
@@ -183,6 +188,50 @@ pub struct CoarseToFineDoc {
     /// Times the corridor was widened because the track came within a cell of
     /// its edge.
     widenings: u64,
+}
+
+/// How the flown track was made (docs/spec.md §8).
+#[derive(ToSchema)]
+#[schema(as = Flyable)]
+pub struct FlyableDoc {
+    /// `lattice` (the curvature-aware search) or `fillet` (the grid track shortcut
+    /// and filleted): the lower `J` of the candidates whose reports hold.
+    #[schema(pattern = "^(lattice|fillet)$")]
+    method: String,
+    /// The fillet candidate: `cost` (its `J`) and `ok` (its constraint report holds).
+    fillet: FlownCandidateDoc,
+    /// The lattice candidate, when the search found and joined one.
+    #[schema(nullable = false, required = false)]
+    lattice: Option<FlownCandidateDoc>,
+    /// What the lattice search did.
+    lattice_search: LatticeRunDoc,
+}
+
+/// One candidate flown track.
+#[derive(ToSchema)]
+#[schema(as = FlownCandidate)]
+pub struct FlownCandidateDoc {
+    /// Its `J`.
+    cost: f64,
+    /// Whether its constraint report holds.
+    ok: bool,
+}
+
+/// What the lattice search did for one track.
+#[derive(ToSchema)]
+#[schema(as = LatticeRun)]
+pub struct LatticeRunDoc {
+    /// `found`, `no_track`, `over_budget` (the corridor is over 1,048,576 cells),
+    /// `no_primitives` or `ends_not_joined`.
+    outcome: String,
+    /// `corridor` or `whole_grid`; null when it did not run.
+    scope: Option<String>,
+    /// The corridor's margin around the grid track, cells; null for the whole grid.
+    margin_cells: Option<u64>,
+    /// Times the corridor was doubled.
+    widenings: u64,
+    /// States expanded over every search.
+    expanded: u64,
 }
 
 /// Facts about the surface the tracks were planned on.

@@ -125,7 +125,10 @@ pub fn lattice_search(
         }
         for (index, primitive) in primitives.from_heading(heading) {
             let Some((nc, nr)) = successor_cell(space, primitive, (c, r), &allowed) else { continue };
-            if search.nodes.get(nc, nr)[primitive.to_heading()].closed {
+            let target = search.nodes.get(nc, nr)[primitive.to_heading()];
+            // Its cost is at least `(1 - beta)` times its length: when even that does
+            // not improve the end state, it is not priced.
+            if target.closed || g_here + weight * primitive.length() >= target.g {
                 continue;
             }
             let Some(cost) = primitive_cost(space, primitive, (c, r)) else { continue };
