@@ -38,7 +38,7 @@ for name in ["paper-mission", "paper-3uav-sequential", "paper-3uav-simultaneous"
     missions[name] = ("paper", json.load(open(f"examples/{name}.json")))
 for label, speed in [("100-150", [100, 150]), ("25-35", [25, 35])]:
     m = json.loads(json.dumps(ridge))
-    m["uavs"][0]["speed_mps"] = speed
+    m["uavs"][0]["speed_mps"] = {"min": speed[0], "max": speed[1]}
     missions[f"ridge-{label}"] = ("tests/fixtures/dem/ridge-utm.tif", m)
 for name, (terrain, m) in missions.items():
     for algorithm in ["hybrid", "optimal"]:

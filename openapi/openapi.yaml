@@ -1716,7 +1716,7 @@ components:
         expanded:
           type: integer
           format: int64
-          description: States expanded over every search.
+          description: States expanded by the searches that found a track.
           minimum: 0
     Mission:
       type: object

@@ -123,3 +123,48 @@ async fn failed_jobs_store_the_same_problem_body() {
     assert_eq!(job["status"], "succeeded", "{job}");
     s.stop().await;
 }
+
+/// Over HTTP: a heading out of `[0, 360]` is refused at submit naming its field; a
+/// mission with a start heading (east, 45 degrees off the target's bearing) and an
+/// approach heading (north) plans, every track says how it was flown (`flyable.method` with
+/// the named candidate's `J` as its cost), and the UAV given a start heading leaves
+/// within 15 degrees of it with the `start_heading` check holding.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn headings_out_of_range_are_refused_and_given_ones_are_flown() {
+    let s = TestServer::start(|_| {}).await;
+    let t = s.small_terrain().await;
+    for (field, value) in [("uavs[0].start_heading_deg", 360.5), ("approach_heading_deg", -1.0)] {
+        let mut m = quick_mission(&t, 1);
+        if field == "approach_heading_deg" {
+            m["approach_heading_deg"] = json!(value)
+        } else {
+            m["uavs"][0]["start_heading_deg"] = json!(value)
+        }
+        let (st, body) = s.post_json("/v1/missions", &m).await;
+        assert_eq!((st, body["field"].as_str()), (StatusCode::UNPROCESSABLE_ENTITY, Some(field)), "{body}");
+    }
+    let mut m = quick_mission(&t, 1);
+    m["coordination"] = json!({"holding": "none"});
+    for u in m["uavs"].as_array_mut().unwrap() {
+        u["speed_mps"] = json!({"min": 16.0, "max": 20.0});
+    }
+    m["uavs"][0]["start_heading_deg"] = json!(90.0);
+    m["approach_heading_deg"] = json!(0.0);
+    let job = s.wait_done(&s.submit(&m).await).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    for track in job["result"]["tracks"].as_array().unwrap() {
+        let f = &track["flyable"];
+        let method = f["method"].as_str().unwrap();
+        assert!(["lattice", "fillet"].contains(&method), "{f}");
+        assert_eq!(f[method]["cost"], track["cost"]["total"], "{f}");
+    }
+    let a = &job["result"]["tracks"][0];
+    let p = |i: usize| (a["points"][i]["x"].as_f64().unwrap(), a["points"][i]["y"].as_f64().unwrap());
+    let ((x0, y0), (x1, y1)) = (p(0), p(1));
+    let heading = (x1 - x0).atan2(y1 - y0).to_degrees().rem_euclid(360.0);
+    assert!((heading - 90.0).abs() <= 15.0, "leaves on {heading}: {}", a["flyable"]);
+    let check =
+        a["constraints"]["checks"].as_array().unwrap().iter().find(|c| c["constraint"] == "start_heading").cloned();
+    assert_eq!(check.map(|c| c["holds"].clone()), Some(json!(true)), "{}", a["constraints"]);
+    s.stop().await;
+}

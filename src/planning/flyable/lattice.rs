@@ -8,7 +8,8 @@
 //! - **Corridor.** Around the grid track: [`Corridor::around`] with a margin of
 //!   `R / cell + 4` cells, doubled (at most [`MAX_WIDENINGS`] times) while the track
 //!   found comes within [`TOUCH_CELLS`](super::corridor::TOUCH_CELLS) of a side or
-//!   no track is in it, as long as the corridor keeps within [`LATTICE_MAX_CELLS`].
+//!   no track is in it, as long as the corridor keeps within [`LATTICE_MAX_CELLS`]
+//!   and the last widening saved at least [`WIDENING_GAIN`] of `J`.
 //!   For the flyable reference (`optimal`) the whole grid when it fits the budget,
 //!   else the widest corridor that does.
 //! - **Joins.** The lattice runs from cell centre to cell centre. The offset `o`
@@ -43,6 +44,8 @@ pub const LATTICE_MAX_CELLS: usize = 1 << 20;
 pub const JOIN_MARGIN: f64 = 0.1;
 /// Most times the corridor is doubled.
 pub const MAX_WIDENINGS: usize = 4;
+/// The share of `J` a widening must save for the corridor to be widened again.
+pub const WIDENING_GAIN: f64 = 1e-3;
 /// Largest turn of a run of arc primitives that the route flies as one corner.
 const MERGE_MAX_TURN: f64 = 120.0 * std::f64::consts::PI / 180.0;
 
@@ -176,12 +179,23 @@ fn search_widening(
                 corridor.near_side(c, r)
             })
         });
+        let before = best.as_ref().map(|b: &LatticePath| b.cost);
         if let Some(p) = found {
             run.expanded += p.expanded;
             run.outcome = LatticeOutcome::Found;
             best = Some(p);
         }
-        if !touched || corridor.is_whole() || reach == LatticeReach::Reference || run.widenings == MAX_WIDENINGS {
+        // A widening that bought less than `WIDENING_GAIN` of `J` is the last.
+        let gained = match (before, best.as_ref()) {
+            (Some(b), Some(p)) => p.cost < b * (1.0 - WIDENING_GAIN),
+            _ => true,
+        };
+        if !touched
+            || !gained
+            || corridor.is_whole()
+            || reach == LatticeReach::Reference
+            || run.widenings == MAX_WIDENINGS
+        {
             break;
         }
         let wider = Corridor::around(g, cells, corridor.margin().saturating_mul(2));

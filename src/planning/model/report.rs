@@ -158,7 +158,7 @@ pub struct LatticeRun {
     /// Times the corridor was widened (where the track touched its side, or no track
     /// was in it).
     pub widenings: usize,
-    /// States expanded over every search.
+    /// States expanded by the searches that found a track.
     pub expanded: usize,
 }
 

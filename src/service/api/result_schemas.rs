@@ -230,7 +230,7 @@ pub struct LatticeRunDoc {
     margin_cells: Option<u64>,
     /// Times the corridor was doubled.
     widenings: u64,
-    /// States expanded over every search.
+    /// States expanded by the searches that found a track.
     expanded: u64,
 }
 
