@@ -40,6 +40,7 @@ pub mod constraints;
 pub mod corridor;
 pub mod fillet;
 pub mod headings;
+pub mod joins;
 pub mod lattice;
 pub mod profile;
 pub mod route;
