@@ -4,6 +4,7 @@
 
 use super::*;
 use crate::planning::model::mission::turn_radius_m;
+use crate::planning::search::lattice::primitives::touched_cells;
 use crate::terrain::grid::Point2;
 
 /// (R, cell sides, headings) covering square and rectangular cells, R under a cell,
@@ -158,4 +159,108 @@ fn the_paper_uavs_arcs_are_long_and_sampled_a_cell_apart() {
         assert!(p.length() >= r * turn && cells < 2.0 * r * (turn / 2.0).tan() / 50.0 + 12.0, "{cells} cells");
         assert!(p.samples().len() as f64 >= cells, "{} samples over {cells} cells", p.samples().len());
     }
+}
+
+/// The legs `(a, b)` of the end of arc `p`: its offset (metres) as `a u0 + b u1`.
+fn legs(set: &MotionPrimitives, p: &Primitive) -> (f64, f64) {
+    let (u0, u1) = (set.direction(p.from_heading()), set.direction(p.to_heading()));
+    let (dx, dy) = set.cell_size();
+    let q = Point2::new(p.offset().0 as f64 * dx, p.offset().1 as f64 * dy);
+    let det = u0.x * u1.y - u0.y * u1.x;
+    ((q.x * u1.y - q.y * u1.x) / det, (u0.x * q.y - u0.y * q.x) / det)
+}
+
+/// The arc is the largest tangent to both legs: radius `min(a, b) / tan(d / 2)` (floored
+/// at `R`), so it takes the whole of the shorter leg and the rest of the longer one is
+/// flown straight.
+#[test]
+fn an_arcs_radius_is_the_largest_tangent_to_both_its_legs() {
+    for (r, cell, headings) in configurations() {
+        let set = MotionPrimitives::new(r, cell, headings).unwrap();
+        for p in set.all().iter().filter(|p| p.radius().is_some()) {
+            let (a, b) = legs(&set, p);
+            let half_tan = (angle(set.direction(p.from_heading()), set.direction(p.to_heading())).abs() / 2.0).tan();
+            let largest = (a.min(b) / half_tan).max(r);
+            let radius = p.radius().unwrap();
+            assert!((radius - largest).abs() <= 1e-9 * largest, "R {r}: radius {radius}, not {largest}");
+        }
+    }
+}
+
+/// Samples are at most a cell and 5 degrees of turn apart, and no denser: a leg of
+/// length `L` in `ceil(L / cell)` pieces, an arc of radius `r` turning by `d` in
+/// `max(ceil(r d / cell), ceil(d / 5 deg))`.
+#[test]
+fn every_primitive_has_the_fewest_samples_a_cell_and_five_degrees_apart() {
+    let five = 5f64.to_radians() * (1.0 + 1e-9);
+    let pieces = |length: f64, step: f64| if length <= 1e-9 * step { 0.0 } else { (length / step - 1e-9).ceil() };
+    for (r, cell, headings) in configurations() {
+        let set = MotionPrimitives::new(r, cell, headings).unwrap();
+        let step = cell.0.min(cell.1);
+        for (i, p) in set.all().iter().enumerate() {
+            let s = p.samples();
+            assert!(s.windows(3).all(|w| angle(w[1] - w[0], w[2] - w[1]).abs() <= five), "R {r}: primitive {i}");
+            let most = match p.radius() {
+                None => 1.0 + pieces(p.length(), step),
+                Some(radius) => {
+                    let turn = angle(set.direction(p.from_heading()), set.direction(p.to_heading())).abs();
+                    let (a, b) = legs(&set, p);
+                    let tangent = radius * (turn / 2.0).tan();
+                    let arc = (radius * turn / step - 1e-9).ceil().max((turn / 5f64.to_radians() - 1e-9).ceil());
+                    1.0 + pieces(a - tangent, step) + pieces(b - tangent, step) + arc
+                }
+            };
+            assert!(s.len() as f64 <= most, "R {r}: primitive {i} has {} samples, more than {most}", s.len());
+        }
+    }
+}
+
+/// Whether a primitive stays on the grid from a cell is whether every cell it
+/// touches does, over every cell of a small grid and a band around it.
+#[test]
+fn a_primitive_stays_on_the_grid_when_every_cell_it_touches_does() {
+    let (cols, rows) = (9usize, 7usize);
+    for (r, cell, headings) in [(45.0, (30.0, 30.0), Headings::Sixteen), (70.0, (30.0, 40.0), Headings::Eight)] {
+        let set = MotionPrimitives::new(r, cell, headings).unwrap();
+        let (mut inside, mut outside) = (0, 0);
+        for p in set.all() {
+            for row in 0..rows + 3 {
+                for col in 0..cols + 3 {
+                    let on = |&(dc, dr): &(isize, isize)| {
+                        let (c, r) = (col as isize + dc, row as isize + dr);
+                        c >= 0 && r >= 0 && c < cols as isize && r < rows as isize
+                    };
+                    let expected = p.cells().iter().all(on);
+                    assert_eq!(
+                        p.stays_on_grid((col, row), (cols, rows)),
+                        expected,
+                        "{:?} from ({col}, {row})",
+                        p.offset()
+                    );
+                    (inside, outside) = (inside + usize::from(expected), outside + usize::from(!expected));
+                }
+            }
+        }
+        assert!(inside > 0 && outside > 0);
+    }
+}
+
+/// A segment along a cell side or through a corner touches the cells on both sides
+/// (as a diagonal grid move does); one that passes near a corner of its bounding box
+/// does not touch the cell there.
+#[test]
+fn a_segment_touches_the_cells_it_meets_and_only_those() {
+    let cell = (30.0, 40.0);
+    let at = |x: f64, y: f64| Point2::new(x * cell.0, y * cell.1);
+    // Along the side x = 0.5 between columns 0 and 1, and along y = -0.5.
+    assert_eq!(touched_cells(&[at(0.5, -0.3), at(0.5, 0.3)], cell), [(0, 0), (1, 0)]);
+    assert_eq!(touched_cells(&[at(-0.3, -0.5), at(0.3, -0.5)], cell), [(0, -1), (0, 0)]);
+    // Through the corner (0.5, 0.5): all four cells around it.
+    assert_eq!(touched_cells(&[at(0.0, 0.0), at(1.0, 1.0)], cell), [(0, 0), (1, 0), (0, 1), (1, 1)]);
+    // From (0.3, -0.2) to (0.9, 0.6): into column 1 at y = 0.07, into row 1 at x = 0.83;
+    // the box's cell (0, 1) is not met.
+    assert_eq!(touched_cells(&[at(0.3, -0.2), at(0.9, 0.6)], cell), [(0, 0), (1, 0), (1, 1)]);
+    // The same backwards, and a polyline of two of them.
+    assert_eq!(touched_cells(&[at(0.9, 0.6), at(0.3, -0.2)], cell), [(0, 0), (1, 0), (1, 1)]);
+    assert_eq!(touched_cells(&[at(-0.9, -0.6), at(-0.3, 0.2), at(0.3, 0.2)], cell), [(-1, -1), (-1, 0), (0, 0)]);
 }
