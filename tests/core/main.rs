@@ -17,6 +17,7 @@ mod fuzz_regressions;
 mod import_circles;
 mod lattice_flown;
 mod lattice_search;
+mod lattice_search_contract;
 mod plan_behaviour;
 mod planner_oracles;
 mod repository_docs;
