@@ -132,4 +132,21 @@ mod tests {
         let whole = Corridor::whole(&g);
         assert!((0..20).all(|r| (0..30).all(|c| !whole.near_side(c, r))));
     }
+
+    /// A corridor with a side on each of its four edges (a straight track of column
+    /// 10, rows 5..=10, margin 2: columns 8..=12, rows 3..=12): every cell of its
+    /// outermost ring and every cell outside it is near a side, the inner cells
+    /// (columns 9..=11, rows 4..=11) are not, on a brute force over the grid.
+    #[test]
+    fn every_cell_of_a_corridors_outer_ring_is_near_a_side_and_no_inner_one() {
+        let g = grid(30, 20);
+        let track: Vec<usize> = (5..=10).map(|r| g.index(10, r)).collect();
+        let k = Corridor::around(&g, &track, 2);
+        for r in 0..20 {
+            for c in 0..30 {
+                let inner = (9..=11).contains(&c) && (4..=11).contains(&r);
+                assert_eq!(k.near_side(c, r), !inner, "cell ({c}, {r})");
+            }
+        }
+    }
 }

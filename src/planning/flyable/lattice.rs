@@ -340,12 +340,16 @@ fn corner_of(a: Point2, da: Point2, b: Point2, db: Point2) -> Point2 {
 }
 
 #[cfg(test)]
+#[path = "lattice_joins_tests.rs"]
+mod joins_tests;
+
+#[cfg(test)]
 mod tests {
     use super::*;
 
     /// Samples every `step` metres along `(0, 0) -> (length, 0)`, then a quarter
     /// circle of radius `r` to the left when `turn`.
-    fn leg(length: f64, step: f64, turn: Option<f64>) -> Vec<Point2> {
+    pub(super) fn leg(length: f64, step: f64, turn: Option<f64>) -> Vec<Point2> {
         let mut p: Vec<Point2> = (0..=(length / step) as usize).map(|i| Point2::new(i as f64 * step, 0.0)).collect();
         if let Some(r) = turn {
             let n = (r * std::f64::consts::FRAC_PI_2 / step).ceil() as usize;
@@ -358,7 +362,7 @@ mod tests {
         p
     }
 
-    fn tightest(p: &[Point2]) -> f64 {
+    pub(super) fn tightest(p: &[Point2]) -> f64 {
         p.windows(3).filter_map(|w| circumradius(w[0], w[1], w[2])).fold(f64::INFINITY, f64::min)
     }
 
