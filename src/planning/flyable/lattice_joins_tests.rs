@@ -45,17 +45,15 @@ fn a_track_is_joined_when_it_holds_both_joins_and_not_when_it_holds_only_each() 
     }
 }
 
-/// Over the arc of `lattice.rs`'s test (offset 10 m, `R` 300 m, the lattice's
-/// samples kept as they are) the join ends, past its last moved sample and within
-/// one sample spacing, at `sqrt(6 |o| R)` times a power of 1.25, longer than the
-/// first (the module doc's sequence of lengths).
+/// Over the arc of `lattice.rs`'s test (`R` 300 m, the lattice's samples kept as
+/// they are), for offsets of 10 to 15 m in four directions: each join ends, past
+/// its last moved sample and within one sample spacing, at `sqrt(6 |o| R)` times a
+/// power of 1.25 (the module doc's sequence of lengths).
 #[test]
 fn the_join_over_an_arc_is_the_first_length_times_a_power_of_one_and_a_quarter() {
     let (radius, step) = (300.0, 5.0);
     let mut arc = leg(0.0, step, Some(radius * (1.0 + JOIN_MARGIN)));
     arc.extend(leg(2000.0, step, None).iter().skip(1).map(|q| p(330.0, 330.0 + q.x)));
-    let j = join_ends(&arc, (p(-6.0, 8.0), *arc.last().unwrap()), radius).unwrap();
-    assert_eq!(j.len(), arc.len(), "5 m samples are finer than a join needs: none added");
     let spacing = arc.windows(2).map(|w| (w[1] - w[0]).norm()).fold(0.0, f64::max);
     let along: Vec<f64> = std::iter::once(0.0)
         .chain(arc.windows(2).scan(0.0, |s, w| {
@@ -63,14 +61,21 @@ fn the_join_over_an_arc_is_the_first_length_times_a_power_of_one_and_a_quarter()
             Some(*s)
         }))
         .collect();
-    let last_moved = (0..arc.len()).rev().find(|&i| j[i] != arc[i]).unwrap();
-    let m = along[last_moved];
-    let first = (6.0 * 10.0 * radius).sqrt();
-    let k = (1..12).find(|&k| {
-        let d = first * 1.25f64.powi(k);
-        d > m && d <= m + spacing
-    });
-    assert!(k.is_some(), "last moved sample at {m} m: no {first} x 1.25^k within {spacing} m past it");
+    for o in [p(-6.0, 8.0), p(6.0, -8.0), p(0.0, 15.0), p(-12.0, -5.0)] {
+        let j = join_ends(&arc, (o, *arc.last().unwrap()), radius).unwrap();
+        assert_eq!(j.len(), arc.len(), "5 m samples are finer than a join needs: none added");
+        let last_moved = (0..arc.len()).rev().find(|&i| j[i] != arc[i]).unwrap();
+        let m = along[last_moved];
+        let first = (6.0 * o.norm() * radius).sqrt();
+        let k = (0..16).find(|&k| {
+            let d = first * 1.25f64.powi(k);
+            d > m && d <= m + spacing
+        });
+        assert!(
+            k.is_some(),
+            "offset {o:?}: last moved sample at {m} m: no {first} x 1.25^k within {spacing} m past it"
+        );
+    }
 }
 
 /// A single straight segment of 1000 m near both ends (offset 6 m, `R` 500 m) is
