@@ -170,3 +170,19 @@ fn given_start_and_approach_headings_are_flown_by_the_lattice_track() {
     }
     assert!(t.constraints.ok);
 }
+
+/// A 300 m track east with both ends 7 m off their cell centres at `R` = 636 m
+/// (60 m/s): each join needs `sqrt(6 |o| R)` = 164 m, together more than the track,
+/// so the lattice's straight track is found but not joined, the report says so and
+/// the fillet's track is flown.
+#[test]
+fn a_lattice_track_too_short_for_its_joins_is_reported_and_the_fillet_flown() {
+    let grid = terrain((0.0, 0.0, 0.0));
+    let mut m = mission(((100.0, 110.0), (400.0, 110.0)), (1400.0, 1400.0, 50.0), "astar", 60.0);
+    m.uavs[0].speed_mps.min = 50.0;
+    let r = plan_mission(&grid, &m, &PlanOptions::default(), &RunControl::unattended()).unwrap();
+    let f = r.tracks[0].flyable.unwrap();
+    assert_eq!(f.lattice_search.outcome, LatticeOutcome::EndsNotJoined, "{f:?}");
+    assert!(f.lattice.is_none() && f.method == FlyableMethod::Fillet, "{f:?}");
+    assert!(f.lattice_search.expanded > 0, "the search found its track");
+}

@@ -265,4 +265,19 @@ mod tests {
         let m = corner_of(Point2::new(0.0, 0.0), Point2::new(1.0, 0.0), Point2::new(4.0, 2.0), Point2::new(1.0, 0.0));
         assert_eq!(m, Point2::new(2.0, 1.0));
     }
+
+    fn p(x: f64, y: f64) -> Point2 {
+        Point2::new(x, y)
+    }
+
+    /// Heading lines off the origin with directions not of unit length: through
+    /// `(2, 1)` along `(2, 0)` and through `(10, 5)` along `(0, 3)` they cross at
+    /// `(10, 1)`; lines parallel to within `1e-12` meet at the middle of the points.
+    #[test]
+    fn the_corner_of_heading_lines_off_the_origin_is_their_crossing_and_near_parallel_ones_the_middle() {
+        let c = corner_of(p(2.0, 1.0), p(2.0, 0.0), p(10.0, 5.0), p(0.0, 3.0));
+        assert!((c - p(10.0, 1.0)).norm() < 1e-12, "{c:?}");
+        let m = corner_of(p(0.0, 0.0), p(1.0, 0.0), p(4.0, 2.0), p(1.0, 1e-12));
+        assert_eq!(m, p(2.0, 1.0));
+    }
 }
