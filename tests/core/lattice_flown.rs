@@ -94,7 +94,8 @@ fn case() -> impl Strategy<Value = Case> {
 /// the report names, with its `J`; never costlier than a fillet whose report holds;
 /// a lattice track kept has a report that holds, headings that change between
 /// segments no more than a turn at `R` does over them (or 5 degrees) and a circumradius `>= R` at every
-/// interior point, measured here; and the same mission plans to the same bytes.
+/// interior point, measured here, and its turns' route points name their arcs'
+/// middle samples; and the same mission plans to the same bytes.
 #[test]
 fn the_flown_track_is_the_better_candidate_and_a_lattice_track_turns_at_radius_r() {
     let config = ProptestConfig {
@@ -133,6 +134,18 @@ fn the_flown_track_is_the_better_candidate_and_a_lattice_track_turns_at_radius_r
                 prop_assert!(tightest >= radius * (1.0 - TOL), "radius {tightest} < R {radius}");
                 let excess = heading_step_excess(&p, radius);
                 prop_assert!(excess <= 1e-6, "a heading step {excess} degrees beyond a turn at R {radius}");
+                // A turn's route point names the sample in the middle of its arc: the
+                // one nearest the corner, within a cell (30 m).
+                for c in t.route.iter().filter(|c| c.turn_radius_m.is_some()) {
+                    let corner = Point2::new(c.x, c.y);
+                    let nearest = p.iter().map(|q| (q - corner).norm()).fold(f64::INFINITY, f64::min);
+                    let named = (p[c.at_point] - corner).norm();
+                    prop_assert!(
+                        named <= nearest + 30.0,
+                        "route point at sample {}: {named} m, nearest {nearest} m",
+                        c.at_point
+                    );
+                }
                 prop_assert_eq!(p[0], Point2::new(ends.0.0, ends.0.1));
                 prop_assert_eq!(*p.last().unwrap(), Point2::new(ends.1.0, ends.1.1));
             }

@@ -25,12 +25,30 @@ fn fade(t: f64) -> f64 {
     1.0 - t * t * (3.0 - 2.0 * t)
 }
 
-/// The lattice polyline `centres` (cell centre to cell centre) moved onto the exact
+/// A joined track: its points, and where each point of the lattice track went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joined {
+    /// The points, exact start first, exact goal last.
+    pub points: Vec<Point2>,
+    /// `index_of[i]`: the index in `points` of the lattice track's point `i` (the
+    /// joins add points between them).
+    pub index_of: Vec<usize>,
+}
+
+/// The lattice polyline `lattice` (cell centre to cell centre) moved onto the exact
 /// ends (see the module doc); `None` when no join fits the track.
-pub fn join_ends(centres: &[Point2], (start, goal): (Point2, Point2), radius: f64) -> Option<Vec<Point2>> {
-    let (&first, &last) = (centres.first()?, centres.last()?);
+pub fn join_ends(lattice: &[Point2], (start, goal): (Point2, Point2), radius: f64) -> Option<Joined> {
+    let (&first, &last) = (lattice.first()?, lattice.last()?);
     let (o_start, o_goal) = (start - first, goal - last);
-    let centres = &densified(centres, o_start.norm().max(o_goal.norm()), radius);
+    let centres = &densified(lattice, o_start.norm().max(o_goal.norm()), radius);
+    // `densified` keeps every input point bit for bit, in order, and adds points
+    // strictly between them.
+    let mut index_of = Vec::with_capacity(lattice.len());
+    for (k, p) in centres.iter().enumerate() {
+        if lattice.get(index_of.len()) == Some(p) {
+            index_of.push(k);
+        }
+    }
     let mut along = Vec::with_capacity(centres.len());
     let mut s = 0.0;
     for (i, p) in centres.iter().enumerate() {
@@ -70,7 +88,7 @@ pub fn join_ends(centres: &[Point2], (start, goal): (Point2, Point2), radius: f6
         None
     };
     let (d_start, d_goal) = (shortest(o_start, false)?, shortest(o_goal, true)?);
-    (d_start + d_goal <= s).then(|| joined(d_start, d_goal))
+    (d_start + d_goal <= s).then(|| Joined { points: joined(d_start, d_goal), index_of })
 }
 
 /// Samples of a join, at least, over its shortest length `sqrt(6 |o| R)`: so that its
@@ -145,7 +163,7 @@ mod tests {
         let (radius, step) = (500.0, 10.0);
         let centres = leg(4000.0, step, None);
         let (start, goal) = (Point2::new(3.0, -4.0), Point2::new(4000.0, 6.0));
-        let p = join_ends(&centres, (start, goal), radius).unwrap();
+        let p = join_ends(&centres, (start, goal), radius).unwrap().points;
         assert_eq!((p[0], *p.last().unwrap()), (start, goal));
         assert!(tightest(&p) >= radius * (1.0 - TOLERANCE), "{}", tightest(&p));
         let d = (6.0 * 5.0 * radius).sqrt();
@@ -158,7 +176,9 @@ mod tests {
         assert!(joined as f64 >= JOIN_SAMPLES, "{joined} samples over the join");
         let first = p[1] - p[0];
         assert!(first.y.abs() / first.x < 0.01, "leaves within half a degree of the lattice heading");
-        assert_eq!(join_ends(&centres, (centres[0], *centres.last().unwrap()), radius).unwrap(), centres);
+        let same = join_ends(&centres, (centres[0], *centres.last().unwrap()), radius).unwrap();
+        assert_eq!(same.points, centres);
+        assert_eq!(same.index_of, (0..centres.len()).collect::<Vec<_>>());
     }
 
     /// Where the lattice track turns at once (an arc of `R' = 1.1 R` from the
@@ -173,7 +193,11 @@ mod tests {
             p
         };
         let (start, goal) = (Point2::new(-6.0, 8.0), *arc.last().unwrap());
-        let p = join_ends(&arc, (start, goal), radius).unwrap();
+        let joined = join_ends(&arc, (start, goal), radius).unwrap();
+        assert_eq!(joined.index_of.len(), arc.len());
+        // Every lattice point beyond the join is where it was, at its mapped index.
+        assert_eq!(joined.points[joined.index_of[arc.len() - 2]], arc[arc.len() - 2]);
+        let p = joined.points;
         assert_eq!(p[0], start);
         assert!(tightest(&p) >= radius * (1.0 - TOLERANCE), "{}", tightest(&p));
         let short = leg(100.0, step, None);

@@ -22,7 +22,7 @@ fn a_join_at_the_goal_over_an_arc_keeps_radius_r() {
     arc.extend(leg(2000.0, step, None).iter().skip(1).map(|q| p(330.0, 330.0 + q.x)));
     arc.reverse();
     let (start, goal) = (arc[0], p(-6.0, 8.0));
-    let j = join_ends(&arc, (start, goal), radius).unwrap();
+    let j = join_ends(&arc, (start, goal), radius).unwrap().points;
     assert_eq!((j[0], *j.last().unwrap()), (start, goal));
     assert!(tightest(&j) >= radius * (1.0 - TOLERANCE), "{}", tightest(&j));
 }
@@ -36,7 +36,7 @@ fn a_track_is_joined_when_it_holds_both_joins_and_not_when_it_holds_only_each() 
     for (length, joined) in [(400.0, true), (200.0, false)] {
         let centres = leg(length, 10.0, None);
         let (start, goal) = (p(3.0, -4.0), p(length, 6.0));
-        let j = join_ends(&centres, (start, goal), radius);
+        let j = join_ends(&centres, (start, goal), radius).map(|j| j.points);
         assert_eq!(j.is_some(), joined, "{length} m");
         if let Some(j) = j {
             assert_eq!((j[0], *j.last().unwrap()), (start, goal));
@@ -62,7 +62,7 @@ fn the_join_over_an_arc_is_the_first_length_times_a_power_of_one_and_a_quarter()
         }))
         .collect();
     for o in [p(-6.0, 8.0), p(6.0, -8.0), p(0.0, 15.0), p(-12.0, -5.0)] {
-        let j = join_ends(&arc, (o, *arc.last().unwrap()), radius).unwrap();
+        let j = join_ends(&arc, (o, *arc.last().unwrap()), radius).unwrap().points;
         assert_eq!(j.len(), arc.len(), "5 m samples are finer than a join needs: none added");
         let last_moved = (0..arc.len()).rev().find(|&i| j[i] != arc[i]).unwrap();
         let m = along[last_moved];

@@ -21,7 +21,7 @@
 use crate::planning::flyable::constraints::Limits;
 use crate::planning::flyable::corridor::Corridor;
 use crate::planning::flyable::headings::{EndHeadings, heading_direction};
-use crate::planning::flyable::joins::{JOIN_MARGIN, join_ends};
+use crate::planning::flyable::joins::{JOIN_MARGIN, Joined, join_ends};
 use crate::planning::flyable::profile::{ArcMark, Sampled};
 use crate::planning::flyable::{FlownTrack, profile, route};
 use crate::planning::model::control::{Canceled, RunControl};
@@ -102,13 +102,16 @@ pub fn fly_lattice(
     let (path, run) = search_widening(space, &primitives, &query, cells, corridor, reach, ctl)?;
     let Some(path) = path else { return Ok(LatticeFlight { track: None, run }) };
     let ends_not_joined = LatticeRun { outcome: LatticeOutcome::EndsNotJoined, ..run };
-    let Some(points) = join_ends(&path.points, (start, goal), radius) else {
+    let Some(Joined { points, index_of }) = join_ends(&path.points, (start, goal), radius) else {
         return Ok(LatticeFlight { track: None, run: ends_not_joined });
     };
     if space.polyline_cost(&points).1 > 0 {
         return Ok(LatticeFlight { track: None, run: ends_not_joined });
     }
-    let arcs = arc_marks(&primitives, &path);
+    let mut arcs = arc_marks(&primitives, &path);
+    for a in &mut arcs {
+        a.mid_index = index_of[a.mid_index];
+    }
     let z = profile::altitudes(space, &points, limits, ctl)?;
     let sampled = Sampled { points, arcs };
     let route = route::route(&sampled, &z, radius, limits, ctl)?;
