@@ -1690,12 +1690,14 @@ components:
       - outcome
       - widenings
       - expanded
+      - coarsening
       properties:
         outcome:
           type: string
           description: |-
-            `found`, `no_track`, `over_budget` (the corridor is over 1,048,576 cells),
-            `no_primitives` or `ends_not_joined`.
+            `found`, `no_track`, `over_budget` (the corridor is over the search's cell
+            budget on every grid it may use, or its searches expanded 1,048,576 states
+            before a track), `no_primitives` or `ends_not_joined`.
         scope:
           type:
           - string
@@ -1706,7 +1708,7 @@ components:
           - integer
           - 'null'
           format: int64
-          description: The corridor's margin around the grid track, cells; null for the whole grid.
+          description: The corridor's margin around the grid track, lattice cells; null for the whole grid.
           minimum: 0
         widenings:
           type: integer
@@ -1716,8 +1718,16 @@ components:
         expanded:
           type: integer
           format: int64
-          description: States expanded by the searches that found a track.
+          description: States expanded by its searches, all of them.
           minimum: 0
+        coarsening:
+          type: integer
+          format: int64
+          description: |-
+            Terrain cells a side of a lattice cell: 1 when the lattice ran on the
+            terrain's grid, `k` when on its minimum threat surface max-pooled over `k x k`
+            blocks (a turn radius of 64 or more cells).
+          minimum: 1
     Mission:
       type: object
       description: |-

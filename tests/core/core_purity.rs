@@ -12,7 +12,9 @@
 //!   import names its floor (`crate::planning::space::...`, no short alias, no
 //!   `super::` out of the floor), and no floor names one above it or beside it.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+use crate::repository_docs::files_under;
 
 /// Words no file of the pure layers may contain (outside comments).
 const IMPURE: &[&str] = &[
@@ -42,22 +44,10 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("export", &["crate::request"]),
 ];
 
-fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.is_dir() {
-            rust_files(&path, out);
-        } else if path.extension().is_some_and(|e| e == "rs") {
-            out.push(path);
-        }
-    }
-}
-
 /// Every `file:line: word` under `root` that names one of `words` in code (a line's
 /// text before any `//`).
 fn offences_in(root: &Path, words: &[&str]) -> Vec<String> {
-    let mut files = Vec::new();
-    rust_files(root, &mut files);
+    let files = files_under(root, "rs");
     let mut found = Vec::new();
     for f in &files {
         let text = std::fs::read_to_string(f).unwrap();
@@ -76,8 +66,7 @@ fn offences_in(root: &Path, words: &[&str]) -> Vec<String> {
 /// [`offences_in`] over one layer's folder, which must hold its modules.
 fn offences(layer: &str, words: &[&str]) -> Vec<String> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src").join(layer);
-    let mut files = Vec::new();
-    rust_files(&root, &mut files);
+    let files = files_under(&root, "rs");
     assert!(files.len() >= 5, "found only {} files under {}", files.len(), root.display());
     offences_in(&root, words)
 }
@@ -145,8 +134,7 @@ fn supers_in_a_row(code: &str) -> usize {
 /// Every `file:line: why` of one floor that names a floor at or above its own, an
 /// alias of the facade instead of a floor, or leaves its folder by `super::`.
 fn floor_offences(root: &Path, floor: &str, level: u8) -> Vec<String> {
-    let mut files = Vec::new();
-    rust_files(&root.join(floor), &mut files);
+    let files = files_under(&root.join(floor), "rs");
     let mut found = Vec::new();
     for f in &files {
         let rel = f.strip_prefix(root.join(floor)).unwrap();

@@ -9,7 +9,8 @@ use std::sync::atomic::AtomicBool;
 
 use uav_planner::planning::mission::{NoFlyZone, Xy};
 use uav_planner::planning::search::lattice::{
-    Headings, LatticeQuery, MotionPrimitives, lattice_search, primitive_cost, primitive_points,
+    Headings, LatticeQuery, LatticeSearch, MotionPrimitives, lattice_search, lattice_search_within, primitive_cost,
+    primitive_points,
 };
 use uav_planner::planning::surface::{Surface, SurfaceParams};
 use uav_planner::planning::threat::ThreatField;
@@ -146,4 +147,32 @@ fn the_heuristic_leads_the_search_straight_to_a_goal_along_a_heading() {
     assert_eq!(path.cost, 600.0);
     assert_eq!(path.moves.len(), 20, "{:?}", path.moves);
     assert!(path.expanded <= 36, "{} states expanded", path.expanded);
+}
+
+/// The limit of expanded states: a search allowed exactly the states its track took
+/// finds that track; one fewer gives up (`OverLimit`); a search with no track says
+/// how many states it took to know, and an unusable end none.
+#[test]
+fn a_search_within_a_limit_finds_the_same_track_or_gives_up_at_it() {
+    let space = space(40, (30.0, 30.0), Point2::new(0.0, 0.0), (30, 20));
+    let set = MotionPrimitives::new(70.0, (30.0, 30.0), Headings::Sixteen).unwrap();
+    let ctl = RunControl::unattended();
+    let q = query(&space, (3, 4), (35, 33));
+    let path = lattice_search(&space, &set, &q, |_, _| true, &ctl).unwrap().unwrap();
+    assert!(path.expanded > 100, "{} states", path.expanded);
+    let within = |limit, allowed: &dyn Fn(usize, usize) -> bool| {
+        lattice_search_within(&space, &set, &q, allowed, limit, &ctl).unwrap()
+    };
+    assert_eq!(within(path.expanded, &|_, _| true), LatticeSearch::Found(path.clone()));
+    assert_eq!(within(usize::MAX, &|_, _| true), LatticeSearch::Found(path.clone()));
+    assert_eq!(within(path.expanded - 1, &|_, _| true), LatticeSearch::OverLimit);
+    assert_eq!(within(0, &|_, _| true), LatticeSearch::OverLimit);
+    // Rows 20 to 30 closed: every state reachable from the start is expanded.
+    let below = |_: usize, r: usize| !(20..=30).contains(&r);
+    let LatticeSearch::NoTrack { expanded } = within(usize::MAX, &|c, r| below(c, r) || (c, r) == (35, 33)) else {
+        panic!("a track through the wall")
+    };
+    assert!(expanded > 16 * 20, "{expanded} states");
+    assert_eq!(within(expanded, &|c, r| below(c, r) || (c, r) == (35, 33)), LatticeSearch::NoTrack { expanded });
+    assert_eq!(within(5, &|c, r| (c, r) != (3, 4)), LatticeSearch::NoTrack { expanded: 0 });
 }

@@ -16,6 +16,7 @@ mod flyable_properties;
 mod fuzz_regressions;
 mod import_circles;
 mod lattice_flown;
+mod lattice_long_turns;
 mod lattice_search;
 mod lattice_search_contract;
 mod plan_behaviour;

@@ -22,10 +22,18 @@ impl Corridor {
     /// cells within `margin` rows, each grown by `margin` and clipped to the grid.
     /// O(track * margin + rows).
     pub fn around(grid: &Grid, track: &[usize], margin: usize) -> Corridor {
-        let (cols, rows) = (grid.cols(), grid.rows());
+        Corridor::around_cells((grid.cols(), grid.rows()), track.iter().map(|&cell| grid.col_row(cell)), margin)
+    }
+
+    /// [`Corridor::around`] on a grid of `cols` x `rows` cells, the track given as
+    /// `(col, row)` (each on that grid).
+    pub fn around_cells(
+        (cols, rows): (usize, usize),
+        track: impl IntoIterator<Item = (usize, usize)>,
+        margin: usize,
+    ) -> Corridor {
         let mut spans: Vec<Option<(usize, usize)>> = vec![None; rows];
-        for &cell in track {
-            let (c, r) = grid.col_row(cell);
+        for (c, r) in track {
             let (lo, hi) = (c.saturating_sub(margin), (c + margin).min(cols - 1));
             for span in &mut spans[r.saturating_sub(margin)..=(r + margin).min(rows - 1)] {
                 *span = Some(span.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
@@ -36,7 +44,12 @@ impl Corridor {
 
     /// The whole grid as a corridor.
     pub fn whole(grid: &Grid) -> Corridor {
-        Corridor { rows: vec![Some((0, grid.cols() - 1)); grid.rows()], cols: grid.cols(), margin: usize::MAX }
+        Corridor::whole_of((grid.cols(), grid.rows()))
+    }
+
+    /// The whole of a `cols` x `rows` grid (neither 0) as a corridor.
+    pub fn whole_of((cols, rows): (usize, usize)) -> Corridor {
+        Corridor { rows: vec![Some((0, cols - 1)); rows], cols, margin: usize::MAX }
     }
 
     /// Its margin, cells (`usize::MAX` for [`Corridor::whole`]).

@@ -5,13 +5,22 @@
 //!
 //! - **Radius.** The search uses `R (1 + JOIN_MARGIN)`: the joins below may tighten
 //!   its turns by that much and no more.
+//! - **Grid and budget** ([`super::lattice_grid`]): the terrain's cells, or
+//!   coarser ones where the search would be over its budget there.
 //! - **Corridor.** Around the grid track: [`Corridor::around`] with a margin of
-//!   `R / cell + 4` cells, doubled (at most [`MAX_WIDENINGS`] times) while the track
-//!   found comes within [`TOUCH_CELLS`](super::corridor::TOUCH_CELLS) of a side or
-//!   no track is in it, as long as the corridor keeps within [`LATTICE_MAX_CELLS`]
-//!   and the last widening saved at least [`WIDENING_GAIN`] of `J`.
+//!   `R / cell + 4` lattice cells, doubled (at most [`MAX_WIDENINGS`] times) while
+//!   the track found comes within [`TOUCH_CELLS`](super::corridor::TOUCH_CELLS) of a
+//!   side or no track is in it, as long as the corridor keeps within the budget and
+//!   the last widening saved at least [`WIDENING_GAIN`] of `J`.
 //!   For the flyable reference (`optimal`) the whole grid when it fits the budget,
 //!   else the widest corridor that does.
+//! - **Pricing.** The primitives are priced on samples `R` times 5 degrees apart
+//!   (a lattice cell apart where that is less): on arcs that is the 5 degrees a
+//!   sample turns anyway, and straight pieces are priced in chords as long. With `R`
+//!   146 cells that is 13 times fewer segments than a cell apart, and on the paper's
+//!   missions that changed the flown `J` by under 0.01 % (docs/journal). The
+//!   track is flown on the primitives sampled a terrain cell apart
+//!   ([`flown_points`]), and that is what is measured and checked.
 //! - **Joins** ([`super::joins`]): the lattice runs from cell centre to cell
 //!   centre; its ends are moved onto the exact points.
 //! - **Route.** Runs of consecutive arc primitives turning the same way (up to 120
@@ -22,17 +31,17 @@ use crate::planning::flyable::constraints::Limits;
 use crate::planning::flyable::corridor::Corridor;
 use crate::planning::flyable::headings::{EndHeadings, heading_direction};
 use crate::planning::flyable::joins::{JOIN_MARGIN, Joined, join_ends};
+use crate::planning::flyable::lattice_grid::{LatticeArea, LatticeBudget, LatticeGrid, LatticeReach, flown_points};
 use crate::planning::flyable::profile::{ArcMark, Sampled};
 use crate::planning::flyable::{FlownTrack, profile, route};
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::model::report::{LatticeOutcome, LatticeRun, LatticeScope};
-use crate::planning::search::lattice::{Headings, LatticePath, LatticeQuery, MotionPrimitives, lattice_search};
+use crate::planning::search::lattice::{
+    ARC_SAMPLE_MAX_TURN, Headings, LatticePath, LatticeQuery, LatticeSearch, MotionPrimitives, lattice_search_within,
+};
 use crate::planning::space::PlanningSpace;
-use crate::terrain::grid::{Grid, Point2};
+use crate::terrain::grid::Point2;
 
-/// Most cells a lattice search may take (its corridor, or the whole grid): the
-/// search keeps 256 bytes a cell it reaches, so at most 256 MiB a UAV.
-pub const LATTICE_MAX_CELLS: usize = 1 << 20;
 /// Most times the corridor is doubled.
 pub const MAX_WIDENINGS: usize = 4;
 /// The share of `J` a widening must save for the corridor to be widened again.
@@ -50,24 +59,16 @@ pub struct LatticeFlight {
     pub run: LatticeRun,
 }
 
-/// Where to search: around the planner's grid track, or the flyable reference.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LatticeReach {
-    /// A corridor around the grid track, widened where the track touches its side.
-    AroundTrack,
-    /// The whole grid, or the widest corridor within [`LATTICE_MAX_CELLS`].
-    Reference,
-}
-
-fn not_run(outcome: LatticeOutcome) -> LatticeFlight {
+fn not_run(outcome: LatticeOutcome, coarsening: usize) -> LatticeFlight {
     LatticeFlight {
         track: None,
-        run: LatticeRun { outcome, scope: None, margin_cells: None, widenings: 0, expanded: 0 },
+        run: LatticeRun { outcome, scope: None, margin_cells: None, widenings: 0, expanded: 0, coarsening },
     }
 }
 
 /// The lattice-flown track from `ends.0` to `ends.1` for the grid track `cells`
-/// (linear cell indices, start first) at turn radius `radius` (see the module doc).
+/// (linear cell indices, start first) at turn radius `radius`, where `reach` says
+/// within `budget` (see the module doc).
 /// Polls `ctl` in the searches and the profile.
 ///
 /// # Errors
@@ -79,17 +80,21 @@ pub fn fly_lattice(
     (start, goal): (Point2, Point2),
     radius: f64,
     headings: &EndHeadings,
-    reach: LatticeReach,
+    (reach, budget): (LatticeReach, LatticeBudget),
     limits: &Limits,
     ctl: &RunControl,
 ) -> Result<LatticeFlight, Canceled> {
-    let g = &space.surface.fused;
     let searched = radius * (1.0 + JOIN_MARGIN);
-    let Ok(primitives) = MotionPrimitives::new(searched, (g.dx(), g.dy()), Headings::Sixteen) else {
-        return Ok(not_run(LatticeOutcome::NoPrimitives));
+    let Some(LatticeArea { grid, track, corridor }) = LatticeGrid::choose(space, cells, searched, reach, budget, ctl)?
+    else {
+        return Ok(not_run(LatticeOutcome::OverBudget, 1));
     };
-    let Some(corridor) = first_corridor(g, cells, searched, reach) else {
-        return Ok(not_run(LatticeOutcome::OverBudget));
+    let (lattice, coarsening) = (grid.space(), grid.factor());
+    let g = &lattice.surface.fused;
+    let priced_every = searched * ARC_SAMPLE_MAX_TURN;
+    let Ok(primitives) = MotionPrimitives::sampled_every(searched, (g.dx(), g.dy()), Headings::Sixteen, priced_every)
+    else {
+        return Ok(not_run(LatticeOutcome::NoPrimitives, coarsening));
     };
     let cell = |p: Point2| g.index(g.cell_of(p).0, g.cell_of(p).1);
     let heading = |d: Option<f64>| d.map(|d| primitives.nearest_heading(heading_direction(d)));
@@ -99,16 +104,18 @@ pub fn fly_lattice(
         goal: cell(goal),
         arrival_heading: heading(headings.arrival_deg),
     };
-    let (path, run) = search_widening(space, &primitives, &query, cells, corridor, reach, ctl)?;
+    let (path, run) = search_widening(&grid, &primitives, &query, &track, corridor, reach, ctl)?;
     let Some(path) = path else { return Ok(LatticeFlight { track: None, run }) };
+    let fine = &space.surface.fused;
+    let (flown, move_ends) = flown_points(g, &primitives, &path, fine.dx().min(fine.dy()));
     let ends_not_joined = LatticeRun { outcome: LatticeOutcome::EndsNotJoined, ..run };
-    let Some(Joined { points, index_of }) = join_ends(&path.points, (start, goal), radius) else {
+    let Some(Joined { points, index_of }) = join_ends(&flown, (start, goal), radius) else {
         return Ok(LatticeFlight { track: None, run: ends_not_joined });
     };
     if space.polyline_cost(&points).1 > 0 {
         return Ok(LatticeFlight { track: None, run: ends_not_joined });
     }
-    let mut arcs = arc_marks(&primitives, &path);
+    let mut arcs = arc_marks(&primitives, &path, &flown, &move_ends);
     for a in &mut arcs {
         a.mid_index = index_of[a.mid_index];
     }
@@ -118,42 +125,16 @@ pub fn fly_lattice(
     Ok(LatticeFlight { track: Some(FlownTrack { points: sampled.points, z, route }), run })
 }
 
-/// The margin the corridor around the grid track starts with: the searched radius
-/// in cells of the smaller side, plus 4.
-pub fn initial_margin(g: &Grid, searched: f64) -> usize {
-    (searched / g.dx().min(g.dy())).ceil() as usize + 4
-}
-
-/// The corridor the search starts in; `None` when even it is over the budget.
-fn first_corridor(g: &Grid, cells: &[usize], searched: f64, reach: LatticeReach) -> Option<Corridor> {
-    let first = Corridor::around(g, cells, initial_margin(g, searched));
-    if reach == LatticeReach::Reference {
-        if g.len() <= LATTICE_MAX_CELLS {
-            return Some(Corridor::whole(g));
-        }
-        // The widest margin within the budget, by bisection (cells grow with the margin).
-        let (mut fits, mut over) = (first.margin(), g.cols().max(g.rows()));
-        if first.cells() > LATTICE_MAX_CELLS {
-            return None;
-        }
-        while over - fits > 1 {
-            let mid = fits + (over - fits) / 2;
-            if Corridor::around(g, cells, mid).cells() <= LATTICE_MAX_CELLS { fits = mid } else { over = mid }
-        }
-        return Some(Corridor::around(g, cells, fits));
-    }
-    (first.cells() <= LATTICE_MAX_CELLS).then_some(first)
-}
-
 fn scope_of(c: &Corridor) -> (Option<LatticeScope>, Option<usize>) {
     if c.is_whole() { (Some(LatticeScope::WholeGrid), None) } else { (Some(LatticeScope::Corridor), Some(c.margin())) }
 }
 
 /// The searches in `corridor`, doubled while the track touches a side or none is
-/// found (see the module doc): the last track found (a wider corridor's is never
-/// costlier) and the report.
+/// found (see the module doc), all together within the grid's expansion budget: the
+/// last track found (a wider corridor's is never costlier) and the report (a search
+/// stopped at the budget ends the widening; with no track before it, `over_budget`).
 fn search_widening(
-    space: &PlanningSpace,
+    grid: &LatticeGrid,
     primitives: &MotionPrimitives,
     query: &LatticeQuery,
     cells: &[usize],
@@ -161,12 +142,29 @@ fn search_widening(
     reach: LatticeReach,
     ctl: &RunControl,
 ) -> Result<(Option<LatticePath>, LatticeRun), Canceled> {
+    let space = grid.space();
     let g = &space.surface.fused;
     let (scope, margin_cells) = scope_of(&corridor);
-    let mut run = LatticeRun { outcome: LatticeOutcome::NoTrack, scope, margin_cells, widenings: 0, expanded: 0 };
+    let coarsening = grid.factor();
+    let mut run =
+        LatticeRun { outcome: LatticeOutcome::NoTrack, scope, margin_cells, widenings: 0, expanded: 0, coarsening };
     let mut best = None;
     loop {
-        let found = lattice_search(space, primitives, query, |c, r| corridor.contains(c, r), ctl)?;
+        let left = grid.expansion_budget().saturating_sub(run.expanded);
+        let found = match lattice_search_within(space, primitives, query, |c, r| corridor.contains(c, r), left, ctl)? {
+            LatticeSearch::Found(p) => Some(p),
+            LatticeSearch::NoTrack { expanded } => {
+                run.expanded += expanded;
+                None
+            }
+            LatticeSearch::OverLimit => {
+                run.expanded += left;
+                if best.is_none() {
+                    run.outcome = LatticeOutcome::OverBudget;
+                }
+                break;
+            }
+        };
         let touched = found.as_ref().is_none_or(|p| {
             p.points.iter().any(|&q| {
                 let (c, r) = g.cell_of(q);
@@ -193,7 +191,7 @@ fn search_widening(
             break;
         }
         let wider = Corridor::around(g, cells, corridor.margin().saturating_mul(2));
-        if wider.cells() > LATTICE_MAX_CELLS {
+        if wider.cells() > grid.cell_budget() {
             break;
         }
         corridor = wider;
@@ -203,8 +201,14 @@ fn search_widening(
     Ok((best, run))
 }
 
-/// The turns of the lattice track for its route (see the module doc).
-fn arc_marks(primitives: &MotionPrimitives, path: &LatticePath) -> Vec<ArcMark> {
+/// The turns of the lattice track for its route (see the module doc), on its flown
+/// points `points`, `move_ends` the index of each move's last point.
+fn arc_marks(
+    primitives: &MotionPrimitives,
+    path: &LatticePath,
+    points: &[Point2],
+    move_ends: &[usize],
+) -> Vec<ArcMark> {
     let all = primitives.all();
     let mut marks = Vec::new();
     let mut at = 0usize;
@@ -212,19 +216,14 @@ fn arc_marks(primitives: &MotionPrimitives, path: &LatticePath) -> Vec<ArcMark> 
     let mut run: Option<(usize, usize, f64, f64, f64)> = None;
     let mut close = |run: &mut Option<(usize, usize, f64, f64, f64)>, end: usize, to_heading: usize| {
         if let Some((from, h_in, _, turn, radius)) = run.take() {
-            let corner = corner_of(
-                path.points[from],
-                primitives.direction(h_in),
-                path.points[end],
-                primitives.direction(to_heading),
-            );
+            let corner =
+                corner_of(points[from], primitives.direction(h_in), points[end], primitives.direction(to_heading));
             marks.push(ArcMark { corner, radius, turn, mid_index: (from + end) / 2 });
         }
     };
     let mut last_heading = 0;
-    for &m in &path.moves {
+    for (&m, &end) in path.moves.iter().zip(move_ends) {
         let p = &all[m];
-        let end = at + p.samples().len() - 1;
         if let Some(r) = p.radius() {
             let (d_in, d_out) = (primitives.direction(p.from_heading()), primitives.direction(p.to_heading()));
             let signed = d_in.perp(&d_out).atan2(d_in.dot(&d_out));

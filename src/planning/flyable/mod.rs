@@ -42,6 +42,7 @@ pub mod fillet;
 pub mod headings;
 pub mod joins;
 pub mod lattice;
+pub mod lattice_grid;
 pub mod profile;
 pub mod route;
 pub mod shortcut;

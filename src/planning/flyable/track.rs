@@ -6,7 +6,8 @@ use std::time::Instant;
 
 use super::constraints::{Limits, check_track};
 use crate::planning::flyable::headings::{EndHeadings, check_end_headings};
-use crate::planning::flyable::lattice::{LatticeFlight, LatticeReach, fly_lattice};
+use crate::planning::flyable::lattice::{LatticeFlight, fly_lattice};
+use crate::planning::flyable::lattice_grid::{LatticeBudget, LatticeReach};
 use crate::planning::flyable::{FlownTrack, make_flyable};
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::model::mission::{Algorithm, Mission, UavSpec, turn_radius_m};
@@ -190,8 +191,16 @@ impl Flight<'_> {
         reach: LatticeReach,
     ) -> Result<(Candidate, FlyableReport), Canceled> {
         let fillet = self.measure(make_flyable(self.space, grid, radius, self.limits, self.ctl)?)?;
-        let LatticeFlight { track, run } =
-            fly_lattice(self.space, cells, ends, radius, self.headings, reach, self.limits, self.ctl)?;
+        let LatticeFlight { track, run } = fly_lattice(
+            self.space,
+            cells,
+            ends,
+            radius,
+            self.headings,
+            (reach, LatticeBudget::DEFAULT),
+            self.limits,
+            self.ctl,
+        )?;
         let lattice = track.map(|t| self.measure(t)).transpose()?;
         let summary = |c: &Candidate| FlownCandidate { cost: c.cost.total, ok: c.constraints.ok };
         let report = FlyableReport {

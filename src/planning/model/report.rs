@@ -135,8 +135,9 @@ pub enum LatticeOutcome {
     Found,
     /// No lattice track joins start and target in the largest corridor searched.
     NoTrack,
-    /// Even the narrowest corridor has more cells than the search may take (the
-    /// flyable stage's `LATTICE_MAX_CELLS`).
+    /// Over the search's budget (the flyable stage's `LatticeBudget`): even the
+    /// narrowest corridor has more cells than it may take on every grid it may use,
+    /// or its searches expanded `LATTICE_MAX_EXPANSIONS` states before a track.
     OverBudget,
     /// The turn radius is too large (or too small) against the cells for motion
     /// primitives.
@@ -153,13 +154,18 @@ pub struct LatticeRun {
     pub outcome: LatticeOutcome,
     /// Where it ran last (`None` when it did not run).
     pub scope: Option<LatticeScope>,
-    /// The corridor's margin around the grid track, cells (`None` for the whole grid).
+    /// The corridor's margin around the grid track, lattice cells (`None` for the whole grid).
     pub margin_cells: Option<usize>,
     /// Times the corridor was widened (where the track touched its side, or no track
     /// was in it).
     pub widenings: usize,
-    /// States expanded by the searches that found a track.
+    /// States expanded by its searches, all of them (those that found no track and
+    /// one stopped at the budget too).
     pub expanded: usize,
+    /// Terrain cells a side of a lattice cell: 1 when the lattice ran on the
+    /// terrain's grid, `k` when on its surface max-pooled over `k x k` blocks (a turn
+    /// radius of many cells, docs/spec.md §8). `margin_cells` counts lattice cells.
+    pub coarsening: usize,
 }
 
 /// How the flown track was made: the method kept and both candidates (docs/spec.md §8).

@@ -112,8 +112,10 @@ pub fn plan_checked(
         plan_in_windows(terrain, mission, ctl, &tick, t0)?;
     let planned_ms = t0.elapsed().as_secs_f64() * 1e3;
     ctl.report(Phase::Coordinating, 0.9);
+    // The UAVs' flyable stages in parallel (the lattice search is most of it),
+    // collected in mission order.
     let tracks: Vec<Track> = plans
-        .into_iter()
+        .into_par_iter()
         .zip(&mission.uavs)
         .zip(&starts)
         .map(|((plan, uav), start)| {
@@ -126,7 +128,7 @@ pub fn plan_checked(
     let mut timings_ms = BTreeMap::new();
     if options.record_timings {
         // Wall time of each stage in order: the surface, the planners (UAVs in
-        // parallel), the flyable tracks with their reports, the fleet (coordination,
+        // parallel), the flyable tracks with their reports (UAVs in parallel), the fleet (coordination,
         // timing, holding, separation).
         timings_ms.insert("surface".to_string(), surface_ms);
         timings_ms.insert("planners".to_string(), planned_ms - surface_ms);

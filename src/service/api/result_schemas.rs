@@ -221,17 +221,23 @@ pub struct FlownCandidateDoc {
 #[derive(ToSchema)]
 #[schema(as = LatticeRun)]
 pub struct LatticeRunDoc {
-    /// `found`, `no_track`, `over_budget` (the corridor is over 1,048,576 cells),
-    /// `no_primitives` or `ends_not_joined`.
+    /// `found`, `no_track`, `over_budget` (the corridor is over the search's cell
+    /// budget on every grid it may use, or its searches expanded 1,048,576 states
+    /// before a track), `no_primitives` or `ends_not_joined`.
     outcome: String,
     /// `corridor` or `whole_grid`; null when it did not run.
     scope: Option<String>,
-    /// The corridor's margin around the grid track, cells; null for the whole grid.
+    /// The corridor's margin around the grid track, lattice cells; null for the whole grid.
     margin_cells: Option<u64>,
     /// Times the corridor was doubled.
     widenings: u64,
-    /// States expanded by the searches that found a track.
+    /// States expanded by its searches, all of them.
     expanded: u64,
+    /// Terrain cells a side of a lattice cell: 1 when the lattice ran on the
+    /// terrain's grid, `k` when on its minimum threat surface max-pooled over `k x k`
+    /// blocks (a turn radius of 64 or more cells).
+    #[schema(minimum = 1)]
+    coarsening: u64,
 }
 
 /// Facts about the surface the tracks were planned on.

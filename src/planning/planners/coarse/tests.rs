@@ -38,33 +38,50 @@ fn the_factor_is_the_given_one_or_one_up_to_8_m_cells_or_the_least_that_brings_t
 }
 
 /// Against the brute force over each block: the highest height and surface
-/// value, passable only when every cell is, the lattice `factor` times coarser.
+/// value, passable only when every cell is, the lattice `factor` times coarser;
+/// with the partial blocks at the far edges (`max_pooled`) or without them
+/// (`max_pooled_whole`, refused when no block is whole).
 #[test]
 fn a_coarse_cell_is_its_blocks_highest_and_passable_only_when_all_of_it_is() {
     let zone = NoFlyZone { id: None, center: Xy { x: 400.0, y: 400.0 }, radius_m: 90.0 };
     let fine = random_surface(23, 17, 5, &[zone]);
-    let g = &fine.fused;
+    let ctl = RunControl::unattended();
     for factor in [1, 2, 3, 5, 23, 40] {
-        let coarse = fine.max_pooled(factor, &RunControl::unattended()).unwrap().unwrap();
-        let cg = &coarse.fused;
-        assert_eq!((cg.cols(), cg.rows()), (23usize.div_ceil(factor), 17usize.div_ceil(factor)));
-        assert_eq!((cg.dx(), cg.dy(), cg.origin()), (30.0 * factor as f64, 20.0 * factor as f64, g.origin()));
-        for r in 0..cg.rows() {
-            for c in 0..cg.cols() {
-                let block: Vec<usize> = (r * factor..((r + 1) * factor).min(17))
-                    .flat_map(|fr| (c * factor..((c + 1) * factor).min(23)).map(move |fc| fr * 23 + fc))
-                    .collect();
-                let top = block.iter().map(|&i| fine.values()[i]).fold(f64::NEG_INFINITY, f64::max);
-                let z = block.iter().map(|&i| g.heights()[i]).fold(f64::NAN, f64::max);
-                let k = cg.index(c, r);
-                assert_eq!(coarse.values()[k], top, "factor {factor}, ({c}, {r})");
-                assert!(cg.heights()[k] == z || z.is_nan() && cg.heights()[k].is_nan());
-                assert_eq!(coarse.is_passable(k), block.iter().all(|&i| fine.is_passable(i)));
-            }
+        let partial = fine.max_pooled(factor, &ctl).unwrap().unwrap();
+        assert_eq!((partial.fused.cols(), partial.fused.rows()), (23usize.div_ceil(factor), 17usize.div_ceil(factor)));
+        check_pooled(&fine, &partial, factor);
+        let whole = fine.max_pooled_whole(factor, &ctl).unwrap();
+        if factor > 17 {
+            assert!(whole.is_err(), "factor {factor}: no whole block");
+            continue;
         }
-        assert_eq!(coarse.any_impassable(), coarse.passable().iter().any(|p| !p));
+        let whole = whole.unwrap();
+        assert_eq!((whole.fused.cols(), whole.fused.rows()), (23 / factor, 17 / factor));
+        check_pooled(&fine, &whole, factor);
     }
-    assert!(fine.max_pooled(0, &RunControl::unattended()).unwrap().is_err());
+    assert!(fine.max_pooled(0, &ctl).unwrap().is_err());
+    assert!(fine.max_pooled_whole(0, &ctl).unwrap().is_err());
+}
+
+/// Every cell of `coarse` against the brute force over its block of `fine`.
+fn check_pooled(fine: &Surface, coarse: &Surface, factor: usize) {
+    let g = &fine.fused;
+    let cg = &coarse.fused;
+    assert_eq!((cg.dx(), cg.dy(), cg.origin()), (30.0 * factor as f64, 20.0 * factor as f64, g.origin()));
+    for r in 0..cg.rows() {
+        for c in 0..cg.cols() {
+            let block: Vec<usize> = (r * factor..((r + 1) * factor).min(17))
+                .flat_map(|fr| (c * factor..((c + 1) * factor).min(23)).map(move |fc| fr * 23 + fc))
+                .collect();
+            let top = block.iter().map(|&i| fine.values()[i]).fold(f64::NEG_INFINITY, f64::max);
+            let z = block.iter().map(|&i| g.heights()[i]).fold(f64::NAN, f64::max);
+            let k = cg.index(c, r);
+            assert_eq!(coarse.values()[k], top, "factor {factor}, ({c}, {r})");
+            assert!(cg.heights()[k] == z || z.is_nan() && cg.heights()[k].is_nan());
+            assert_eq!(coarse.is_passable(k), block.iter().all(|&i| fine.is_passable(i)));
+        }
+    }
+    assert_eq!(coarse.any_impassable(), coarse.passable().iter().any(|p| !p));
 }
 
 /// Against the brute force: a fine cell is inside when its block is within

@@ -17,7 +17,9 @@
 //!   long too (about `R / 2` cells at 16 headings).
 //! - **Samples**: each primitive is a polyline from its start centre to its end
 //!   centre, samples at most a cell (of the smaller side) apart and, on arcs, at
-//!   most 5 degrees of turn apart. The circumradius of three consecutive samples is
+//!   most 5 degrees of turn apart; or, built by [`MotionPrimitives::sampled_every`],
+//!   at most a longer step apart (fewer segments to price), its shape resampled at
+//!   any step by [`Primitive::samples_every`]. The circumradius of three consecutive samples is
 //!   `>= R` on an arc, where a leg meets an arc, and where two primitives meet (they
 //!   share the heading there).
 //!
@@ -51,6 +53,7 @@
 //! fly from and to the centres or spread the offset along the first and last
 //! primitives.
 
+mod cells;
 mod primitives;
 mod search;
 #[cfg(test)]
@@ -60,5 +63,6 @@ pub use crate::planning::search::lattice::primitives::{
     ARC_SAMPLE_MAX_TURN, Headings, MAX_TURN_RADIUS_CELLS, MotionPrimitives, Primitive, PrimitiveError,
 };
 pub use crate::planning::search::lattice::search::{
-    LatticePath, LatticeQuery, LatticeState, lattice_search, primitive_cost, primitive_points,
+    LatticePath, LatticeQuery, LatticeSearch, LatticeState, lattice_search, lattice_search_within, primitive_cost,
+    primitive_points,
 };

@@ -2,10 +2,12 @@
 //! heading of the set, a straight leg and two arcs of radius `>= R` to the
 //! neighbouring headings, each from one cell centre to another, sampled as a
 //! polyline and with the cells it passes through. Built once per (`R`, cell size,
-//! heading count) by [`MotionPrimitives::new`].
+//! heading count) by [`MotionPrimitives::new`] (samples a cell apart) or
+//! [`MotionPrimitives::sampled_every`] (farther apart).
 
 use std::f64::consts::PI;
 
+use crate::planning::search::lattice::cells::{ring_cells, touched_cells};
 use crate::terrain::grid::Point2;
 
 /// Largest turn of an arc between two of its samples (5 degrees, as the flyable stage
@@ -27,10 +29,6 @@ const MAX_END_SEARCH_RINGS: isize = 4096;
 /// Tangent legs shorter than this fraction of the sample spacing are rounding (in
 /// exact arithmetic one leg of each arc is 0) and are not sampled.
 const NEGLIGIBLE_LEG: f64 = 1e-9;
-
-/// Slack (in cells) of the test of which cells a segment touches: a segment through a
-/// cell corner touches the cells on both sides, as a diagonal grid move does.
-const TOUCH_SLACK: f64 = 1e-9;
 
 /// The lattice vectors of the 16 headings, counter-clockwise from east, in cells
 /// `(dcol, drow)`. Eight headings are every other one.
@@ -83,6 +81,40 @@ pub enum PrimitiveError {
     NoArcEnd(usize, usize),
 }
 
+/// The shape of a primitive, in metres from its start cell's centre: what its
+/// samples are made of at any spacing ([`Primitive::samples_every`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Shape {
+    /// A straight leg to the end centre.
+    Straight { end: Point2 },
+    /// A straight leg along `u0` to `arc_start`, the arc of `radius` turning `turn`
+    /// towards `normal`, then a straight leg to the end centre.
+    Arc { arc_start: Point2, u0: Point2, normal: Point2, radius: f64, turn: f64, end: Point2 },
+}
+
+impl Shape {
+    /// Its polyline: `(0, 0)` first, the end exactly last, samples at most `step`
+    /// apart and on the arc at most [`ARC_SAMPLE_MAX_TURN`] of turn apart.
+    fn samples(self, step: f64) -> Vec<Point2> {
+        let mut samples = vec![Point2::zeros()];
+        match self {
+            Shape::Straight { end } => push_leg(&mut samples, end, step),
+            Shape::Arc { arc_start, u0, normal, radius, turn, end } => {
+                push_leg(&mut samples, arc_start, step);
+                let pieces = ((radius * turn / step).ceil()).max((turn / ARC_SAMPLE_MAX_TURN).ceil()) as usize;
+                for k in 1..=pieces {
+                    let phi = turn * k as f64 / pieces as f64;
+                    samples.push(arc_start + u0 * (radius * phi.sin()) + normal * (radius * (1.0 - phi.cos())));
+                }
+                push_leg(&mut samples, end, step);
+                // The end exactly (when the last leg was rounding, the arc's end moves onto it).
+                *samples.last_mut().expect("at least the start") = end;
+            }
+        }
+        samples
+    }
+}
+
 /// One move of the lattice: from a cell centre at heading `from_heading` to the
 /// centre `offset` cells away at heading `to_heading`.
 #[derive(Debug, Clone, PartialEq)]
@@ -91,6 +123,7 @@ pub struct Primitive {
     to_heading: usize,
     offset: (isize, isize),
     radius: Option<f64>,
+    shape: Shape,
     length: f64,
     samples: Vec<Point2>,
     cells: Vec<(isize, isize)>,
@@ -120,12 +153,23 @@ impl Primitive {
     }
     /// The polyline, metres from the start cell's centre: first `(0, 0)`, last the end
     /// centre exactly (`offset` times the cell sides), at most a cell (of the smaller
-    /// side) apart, and on arcs at most [`ARC_SAMPLE_MAX_TURN`] of turn apart.
+    /// side; or the step of [`MotionPrimitives::sampled_every`]) apart, and on arcs at
+    /// most [`ARC_SAMPLE_MAX_TURN`] of turn apart.
     pub fn samples(&self) -> &[Point2] {
         &self.samples
     }
+    /// The same shape sampled at most `step` metres apart (and on arcs at most
+    /// [`ARC_SAMPLE_MAX_TURN`] of turn apart), first `(0, 0)`, last the end centre
+    /// exactly: [`samples`](Self::samples) is this at the step it was built with. For
+    /// a track priced on long chords or coarse cells and flown on fine ones.
+    /// O(length / step).
+    pub fn samples_every(&self, step: f64) -> Vec<Point2> {
+        self.shape.samples(step)
+    }
     /// Every cell the polyline touches (its closed square meets a segment), relative
-    /// to the start cell, sorted.
+    /// to the start cell, sorted; sampled farther apart than a cell
+    /// ([`MotionPrimitives::sampled_every`]), also every cell its samples a cell
+    /// apart touch.
     pub fn cells(&self) -> &[(isize, isize)] {
         &self.cells
     }
@@ -170,6 +214,22 @@ impl MotionPrimitives {
     /// Complexity: O(headings * (R / cell)^2) for the end search (a few rings of
     /// cells in practice) and O(headings * R / cell) for the samples.
     pub fn new(turn_radius: f64, (dx, dy): (f64, f64), headings: Headings) -> Result<Self, PrimitiveError> {
+        MotionPrimitives::sampled_every(turn_radius, (dx, dy), headings, dx.min(dy))
+    }
+
+    /// [`MotionPrimitives::new`] with the samples at most `step` metres apart (at
+    /// least the smaller cell side; on arcs also at most [`ARC_SAMPLE_MAX_TURN`] of
+    /// turn apart): fewer, longer segments to price where `R` is many cells long.
+    /// The cells touched are found on these samples as on any.
+    ///
+    /// # Errors
+    /// As [`MotionPrimitives::new`].
+    pub fn sampled_every(
+        turn_radius: f64,
+        (dx, dy): (f64, f64),
+        headings: Headings,
+        step: f64,
+    ) -> Result<Self, PrimitiveError> {
         if !(turn_radius.is_finite() && turn_radius > 0.0) {
             return Err(PrimitiveError::TurnRadius(turn_radius));
         }
@@ -181,11 +241,12 @@ impl MotionPrimitives {
             return Err(PrimitiveError::RadiusTooLarge(cells));
         }
         let n = headings.count();
+        let step = if step.is_finite() { step.max(dx.min(dy)) } else { dx.min(dy) };
         let mut primitives = Vec::with_capacity(3 * n);
         for h in 0..n {
-            primitives.push(straight(headings, h, (dx, dy)));
+            primitives.push(straight(headings, h, (dx, dy), step));
             for to in [(h + 1) % n, (h + n - 1) % n] {
-                primitives.push(arc(headings, (h, to), turn_radius, (dx, dy))?);
+                primitives.push(arc(headings, (h, to), turn_radius, (dx, dy), step)?);
             }
         }
         Ok(MotionPrimitives { headings, turn_radius, cell: (dx, dy), primitives })
@@ -235,12 +296,10 @@ fn cross(a: Point2, b: Point2) -> f64 {
 }
 
 /// The straight leg of heading `h`: its lattice vector.
-fn straight(headings: Headings, h: usize, cell: (f64, f64)) -> Primitive {
+fn straight(headings: Headings, h: usize, cell: (f64, f64), step: f64) -> Primitive {
     let (i, j) = headings.cell_step(h);
     let end = Point2::new(i as f64 * cell.0, j as f64 * cell.1);
-    let mut samples = vec![Point2::zeros()];
-    push_leg(&mut samples, end, cell.0.min(cell.1));
-    finish(samples, (h, h), (i, j), None, cell)
+    finish(Shape::Straight { end }, (h, h), (i, j), None, (cell, step))
 }
 
 /// The arc from heading `from` to its neighbour `to` (see [`MotionPrimitives`]).
@@ -249,6 +308,7 @@ fn arc(
     (from, to): (usize, usize),
     r_min: f64,
     cell: (f64, f64),
+    step: f64,
 ) -> Result<Primitive, PrimitiveError> {
     let (u0, u1) = (unit(headings, from, cell), unit(headings, to, cell));
     let sin = cross(u0, u1);
@@ -257,22 +317,11 @@ fn arc(
     let ArcEnd { offset, a, b } =
         arc_end((u0, u1), r_min * half_tan, cell).ok_or(PrimitiveError::NoArcEnd(from, to))?;
     let radius = (a.min(b) / half_tan).max(r_min);
-    let tangent = radius * half_tan;
-    let step = cell.0.min(cell.1);
-    let mut samples = vec![Point2::zeros()];
-    let arc_start = u0 * (a - tangent).max(0.0);
-    push_leg(&mut samples, arc_start, step);
+    let arc_start = u0 * (a - radius * half_tan).max(0.0);
     let normal = Point2::new(-u0.y, u0.x) * sin.signum();
-    let pieces = ((radius * turn / step).ceil()).max((turn / ARC_SAMPLE_MAX_TURN).ceil()) as usize;
-    for k in 1..=pieces {
-        let phi = turn * k as f64 / pieces as f64;
-        samples.push(arc_start + u0 * (radius * phi.sin()) + normal * (radius * (1.0 - phi.cos())));
-    }
     let end = Point2::new(offset.0 as f64 * cell.0, offset.1 as f64 * cell.1);
-    push_leg(&mut samples, end, step);
-    // The end exactly (when the last leg was rounding, the arc's end moves onto it).
-    *samples.last_mut().expect("at least the start") = end;
-    Ok(finish(samples, (from, to), offset, Some(radius), cell))
+    let shape = Shape::Arc { arc_start, u0, normal, radius, turn, end };
+    Ok(finish(shape, (from, to), offset, Some(radius), (cell, step)))
 }
 
 /// Where an arc ends: the end cell's offset and the two tangent legs, `offset = a u0 +
@@ -320,13 +369,6 @@ fn arc_end((u0, u1): (Point2, Point2), tangent: f64, (dx, dy): (f64, f64)) -> Op
     best
 }
 
-/// The cells at Chebyshev distance `ring` from `centre`.
-fn ring_cells((ci, cj): (isize, isize), ring: isize) -> impl Iterator<Item = (isize, isize)> {
-    (-ring..=ring).flat_map(move |dj| {
-        (-ring..=ring).filter(move |di| di.abs() == ring || dj.abs() == ring).map(move |di| (ci + di, cj + dj))
-    })
-}
-
 /// Appends the straight leg from the last sample to `to`, in equal pieces at most
 /// `step` long (nothing for a leg of rounding length).
 fn push_leg(samples: &mut Vec<Point2>, to: Point2, step: f64) {
@@ -342,57 +384,25 @@ fn push_leg(samples: &mut Vec<Point2>, to: Point2, step: f64) {
 }
 
 fn finish(
-    samples: Vec<Point2>,
+    shape: Shape,
     (from_heading, to_heading): (usize, usize),
     offset: (isize, isize),
     radius: Option<f64>,
-    cell: (f64, f64),
+    (cell, step): ((f64, f64), f64),
 ) -> Primitive {
+    let samples = shape.samples(step);
     let length = samples.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
-    let cells = touched_cells(&samples, cell);
+    let mut cells = touched_cells(&samples, cell);
+    let flown_step = cell.0.min(cell.1);
+    if step > flown_step {
+        // The track is flown on the samples a cell apart, whose chords bulge out
+        // past these: their cells too.
+        cells.extend(touched_cells(&shape.samples(flown_step), cell));
+        cells.sort_unstable_by_key(|&(i, j)| (j, i));
+        cells.dedup();
+    }
     let reach = cells.iter().fold([isize::MAX, isize::MIN, isize::MAX, isize::MIN], |[c0, c1, r0, r1], &(c, r)| {
         [c0.min(c), c1.max(c), r0.min(r), r1.max(r)]
     });
-    Primitive { from_heading, to_heading, offset, radius, length, samples, cells, reach }
-}
-
-/// Every cell (relative to the one whose centre is the origin) whose closed square
-/// meets a segment of the polyline, sorted. Each segment is at most a cell long, so
-/// only the cells of its bounding box are tested.
-pub(crate) fn touched_cells(samples: &[Point2], (dx, dy): (f64, f64)) -> Vec<(isize, isize)> {
-    let mut cells = Vec::new();
-    for w in samples.windows(2) {
-        let (a, b) = (Point2::new(w[0].x / dx, w[0].y / dy), Point2::new(w[1].x / dx, w[1].y / dy));
-        let span =
-            |lo: f64, hi: f64| (lo + 0.5 - TOUCH_SLACK).floor() as isize..=(hi + 0.5 + TOUCH_SLACK).floor() as isize;
-        for j in span(a.y.min(b.y), a.y.max(b.y)) {
-            for i in span(a.x.min(b.x), a.x.max(b.x)) {
-                if segment_meets_cell(a, b, (i, j)) {
-                    cells.push((i, j));
-                }
-            }
-        }
-    }
-    cells.sort_unstable_by_key(|&(i, j)| (j, i));
-    cells.dedup();
-    cells
-}
-
-/// Whether the segment `a -> b` (in cell units) meets the closed square of cell
-/// `(i, j)` grown by [`TOUCH_SLACK`] (clipping the segment's parameter per axis).
-fn segment_meets_cell(a: Point2, b: Point2, (i, j): (isize, isize)) -> bool {
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for (p, d, c) in [(a.x, b.x - a.x, i as f64), (a.y, b.y - a.y, j as f64)] {
-        let (lo, hi) = (c - 0.5 - TOUCH_SLACK, c + 0.5 + TOUCH_SLACK);
-        if d == 0.0 {
-            if p < lo || p > hi {
-                return false;
-            }
-            continue;
-        }
-        let (ta, tb) = ((lo - p) / d, (hi - p) / d);
-        t0 = t0.max(ta.min(tb));
-        t1 = t1.min(ta.max(tb));
-    }
-    t0 <= t1
+    Primitive { from_heading, to_heading, offset, radius, shape, length, samples, cells, reach }
 }

@@ -89,13 +89,51 @@ pub fn lattice_search(
     allowed: impl Fn(usize, usize) -> bool,
     ctl: &RunControl,
 ) -> Result<Option<LatticePath>, Canceled> {
+    Ok(match lattice_search_within(space, primitives, query, allowed, usize::MAX, ctl)? {
+        LatticeSearch::Found(path) => Some(path),
+        LatticeSearch::NoTrack { .. } | LatticeSearch::OverLimit => None,
+    })
+}
+
+/// How a [`lattice_search_within`] ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LatticeSearch {
+    /// The least-`J` track (its `expanded` counts the states taken off the open list).
+    Found(LatticePath),
+    /// No track exists in the cells allowed; `expanded` states were taken off the
+    /// open list to know it.
+    NoTrack {
+        /// States taken off the open list.
+        expanded: usize,
+    },
+    /// The goal was not reached within the limit of expanded states.
+    OverLimit,
+}
+
+/// [`lattice_search`] that gives up after `max_expanded` states taken off the open
+/// list ([`LatticeSearch::OverLimit`]): a bound on its work that does not depend on
+/// the machine. Where it finds a track, it is the one [`lattice_search`] finds.
+///
+/// # Errors
+/// [`Canceled`] when the cancel flag is set.
+///
+/// # Panics
+/// As [`lattice_search`].
+pub fn lattice_search_within(
+    space: &PlanningSpace,
+    primitives: &MotionPrimitives,
+    query: &LatticeQuery,
+    allowed: impl Fn(usize, usize) -> bool,
+    max_expanded: usize,
+    ctl: &RunControl,
+) -> Result<LatticeSearch, Canceled> {
     let g = &space.surface.fused;
     check_query(g, primitives, query);
     let (gc, gr) = g.col_row(query.goal);
     let (sc, sr) = g.col_row(query.start);
     let usable = |cell: usize, c, r| space.surface.is_passable(cell) && allowed(c, r);
     if !usable(query.start, sc, sr) || !usable(query.goal, gc, gr) {
-        return Ok(None);
+        return Ok(LatticeSearch::NoTrack { expanded: 0 });
     }
     let n = primitives.headings().count();
     let goal_centre = g.cell_center(gc, gr);
@@ -116,12 +154,15 @@ pub fn lattice_search(
         }
         node.closed = true;
         let g_here = node.g;
+        if expanded == max_expanded {
+            return Ok(LatticeSearch::OverLimit);
+        }
         expanded += 1;
         if expanded.is_multiple_of(CANCEL_POLL_EXPANSIONS) {
             ctl.checkpoint()?;
         }
         if cell == query.goal && query.arrival_heading.is_none_or(|a| a == heading) {
-            return Ok(Some(search.path(space, primitives, (cell, heading), g_here, expanded)));
+            return Ok(LatticeSearch::Found(search.path(space, primitives, (cell, heading), g_here, expanded)));
         }
         for (index, primitive) in primitives.from_heading(heading) {
             let Some((nc, nr)) = successor_cell(space, primitive, (c, r), &allowed) else { continue };
@@ -135,7 +176,7 @@ pub fn lattice_search(
             search.improve((nc, nr), primitive.to_heading(), g_here + cost, index as u8, heuristic(nc, nr));
         }
     }
-    Ok(None)
+    Ok(LatticeSearch::NoTrack { expanded })
 }
 
 /// The points of `primitive` flown from the centre of cell (`col`, `row`): its

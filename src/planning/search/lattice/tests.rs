@@ -4,7 +4,7 @@
 
 use super::*;
 use crate::planning::model::mission::turn_radius_m;
-use crate::planning::search::lattice::primitives::touched_cells;
+use crate::planning::search::lattice::cells::touched_cells;
 use crate::terrain::grid::Point2;
 
 /// (R, cell sides, headings) covering square and rectangular cells, R under a cell,
@@ -130,6 +130,56 @@ fn the_touched_cells_hold_every_point_of_the_polyline() {
             let (lo, hi) = (p.cells()[0], p.cells()[p.cells().len() - 1]);
             assert!(lo.1 <= hi.1 && p.cells().contains(&(0, 0)) && p.cells().contains(&p.offset()));
         }
+    }
+}
+
+/// The distance from `q` to the polyline `p`.
+fn distance_to(p: &[Point2], q: Point2) -> f64 {
+    p.windows(2)
+        .map(|w| {
+            let d = w[1] - w[0];
+            let t = ((q - w[0]).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+            (w[0] + d * t - q).norm()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Sampled farther apart, each primitive keeps its shape: the same headings, end
+/// and radius as sampled a cell apart; samples at most the step (and on arcs 5
+/// degrees) apart, each on the cell-spaced polyline to within its chords' sagitta;
+/// resampled a cell apart, the cell-spaced primitive bit for bit; and its cells hold
+/// every point of both polylines. A step under a cell is a cell.
+#[test]
+fn primitives_sampled_farther_apart_keep_their_shape_and_cells() {
+    let paper = turn_radius_m(150.0, 30.0, None);
+    for (r, cell, step) in [(paper, (30.0, 30.0), paper * ARC_SAMPLE_MAX_TURN), (900.0, (30.0, 40.0), 100.0)] {
+        let fine = MotionPrimitives::new(r, cell, Headings::Sixteen).unwrap();
+        let priced = MotionPrimitives::sampled_every(r, cell, Headings::Sixteen, step).unwrap();
+        let small = cell.0.min(cell.1);
+        let sagitta = small * small / (8.0 * r) + 1e-9;
+        for (f, p) in fine.all().iter().zip(priced.all()) {
+            let shape = |q: &Primitive| (q.from_heading(), q.to_heading(), q.offset(), q.radius());
+            assert_eq!(shape(f), shape(p));
+            assert_eq!(p.samples_every(small), f.samples(), "resampled a cell apart");
+            assert_eq!((p.samples()[0], p.samples().last()), (Point2::zeros(), f.samples().last()));
+            assert!(p.samples().len() < f.samples().len() || p.radius().is_none());
+            for w in p.samples().windows(3) {
+                assert!((w[1] - w[0]).norm() <= step * (1.0 + 1e-12));
+                assert!(angle(w[1] - w[0], w[2] - w[1]).abs() <= ARC_SAMPLE_MAX_TURN + 1e-12);
+            }
+            for &q in p.samples() {
+                assert!(distance_to(f.samples(), q) <= sagitta, "a sample off the shape");
+            }
+            for q in f.samples().iter().chain(p.samples()) {
+                let at = ((q.x / cell.0).round() as isize, (q.y / cell.1).round() as isize);
+                assert!(p.cells().contains(&at), "{at:?} not among the cells");
+            }
+            assert!(f.cells().iter().all(|c| p.cells().contains(c)), "the flown samples' cells");
+        }
+    }
+    let fine = MotionPrimitives::new(200.0, (30.0, 30.0), Headings::Sixteen).unwrap();
+    for step in [10.0, 30.0, f64::NAN, f64::INFINITY, -5.0] {
+        assert_eq!(MotionPrimitives::sampled_every(200.0, (30.0, 30.0), Headings::Sixteen, step).unwrap(), fine);
     }
 }
 

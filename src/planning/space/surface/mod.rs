@@ -1,5 +1,6 @@
 //! The minimum threat surface (docs/spec.md §3) and the 8-neighbour lattice planners search.
 
+mod pooling;
 mod shaping;
 mod smoothing;
 
@@ -136,55 +137,6 @@ impl Surface {
             self.passable[i] = true;
         }
         self.any_impassable = blocked.any_impassable;
-    }
-
-    /// This surface max-pooled over blocks of `factor` x `factor` cells (the last
-    /// blocks of a row or column partial), on a grid of cells `factor` times larger
-    /// from the same origin: each coarse height is the highest surface height of
-    /// its block, each coarse cell passable only when its whole block is, and the
-    /// fused terrain max-pooled likewise (no-data only where the whole block is).
-    /// O(cells); polls `ctl` once per row.
-    ///
-    /// # Errors
-    /// `Ok(Err(_))`: [`GridError`] for a factor of 0 (or a grid the coarse cell size
-    /// makes invalid); `Err(Canceled)` when the flag is set.
-    pub fn max_pooled(&self, factor: usize, ctl: &RunControl) -> Result<Result<Surface, GridError>, Canceled> {
-        let g = &self.fused;
-        if factor == 0 {
-            return Ok(Err(GridError::Empty { cols: 0, rows: 0 }));
-        }
-        let (cols, rows) = (g.cols().div_ceil(factor), g.rows().div_ceil(factor));
-        let mut heights = vec![f64::NAN; cols * rows];
-        let mut values = vec![f64::NEG_INFINITY; cols * rows];
-        let mut passable = vec![true; cols * rows];
-        // Each coarse row from its block of fine rows, in the same order as one
-        // thread would: the coarse rows go to rayon's threads.
-        let coarse_rows =
-            heights.par_chunks_mut(cols).zip(values.par_chunks_mut(cols)).zip(passable.par_chunks_mut(cols));
-        coarse_rows.enumerate().try_for_each(|(coarse_row, ((heights, values), passable))| {
-            for r in coarse_row * factor..((coarse_row + 1) * factor).min(g.rows()) {
-                ctl.checkpoint()?;
-                let row = r * g.cols();
-                for c in 0..g.cols() {
-                    let (i, o) = (row + c, c / factor);
-                    heights[o] = heights[o].max(g.heights()[i]);
-                    values[o] = values[o].max(self.values[i]);
-                    passable[o] &= self.passable[i];
-                }
-            }
-            Ok(())
-        })?;
-        let (dx, dy) = (g.dx() * factor as f64, g.dy() * factor as f64);
-        let fused = match Grid::new(cols, rows, dx, dy, g.origin(), heights) {
-            Ok(fused) => fused,
-            Err(e) => return Ok(Err(e)),
-        };
-        let any_impassable = passable.iter().any(|p| !p);
-        let move_lengths = MOVES.map(|(dc, dr)| {
-            let (dx, dy) = (dx * dc as f64, dy * dr as f64);
-            (dx * dx + dy * dy).sqrt()
-        });
-        Ok(Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope: self.slope }))
     }
 
     /// The part of this surface over `cols` x `rows` cells from cell (`col`, `row`)
