@@ -58,13 +58,15 @@ fn choose<'s>(
 fn the_lattice_takes_a_coarser_grid_only_where_the_budget_needs_it() {
     let s = space(201, 151);
     let g = &s.surface.fused;
-    let cells = track(g, (5, 5), (200, 140));
+    let cells = track(g, (5, 5), (200, 150));
     let r = 2700.0;
     let own = choose(&s, &cells, r, LatticeReach::AroundTrack, LatticeBudget::DEFAULT).unwrap();
     assert_eq!((own.grid.factor(), own.track.as_slice()), (1, cells.as_slice()));
     assert!(own.grid.pooled.is_none());
     assert_eq!(own.corridor, Corridor::around(g, &cells, 94));
     let work = own.corridor.cells() as f64 * 90.0;
+    let exact = choose(&s, &cells, r, LatticeReach::AroundTrack, LatticeBudget { work, ..LatticeBudget::DEFAULT });
+    assert_eq!(exact.unwrap().grid.factor(), 1, "a corridor of exactly the budget fits");
     let limit = LatticeBudget { work: work - 90.0, ..LatticeBudget::DEFAULT };
     let coarse = choose(&s, &cells, r, LatticeReach::AroundTrack, limit).unwrap();
     assert_eq!(coarse.grid.factor(), 2);
@@ -97,6 +99,8 @@ fn the_reference_is_the_whole_grid_or_the_widest_corridor_within_the_budget() {
     let cells = track(g, (3, 3), (110, 60));
     let whole = choose(&s, &cells, 600.0, LatticeReach::Reference, LatticeBudget::DEFAULT).unwrap();
     assert!(whole.corridor.is_whole() && whole.grid.factor() == 1);
+    let just = LatticeBudget { cells: 120 * 90, ..LatticeBudget::DEFAULT };
+    assert!(choose(&s, &cells, 600.0, LatticeReach::Reference, just).unwrap().corridor.is_whole());
     let limit = LatticeBudget { cells: 120 * 90 - 1, ..LatticeBudget::DEFAULT };
     let widest = choose(&s, &cells, 600.0, LatticeReach::Reference, limit).unwrap();
     let m = widest.corridor.margin();
@@ -136,4 +140,23 @@ fn the_flown_points_are_the_primitives_resampled() {
     };
     let sagitta = 30.0 * 30.0 / (8.0 * 400.0) + 1e-9;
     assert!(fine.iter().all(|&q| off(q).fold(f64::INFINITY, f64::min) <= sagitta));
+}
+
+/// A grid 3 cells tall: the blocks of 4 (and more) have no whole row, so the search
+/// stops trying coarser grids there instead of running off the grid; with a budget
+/// only 2-cell blocks could meet, they are taken (one row of them).
+#[test]
+fn a_grid_too_narrow_for_a_block_is_not_tried() {
+    let s = space(400, 3);
+    let g = &s.surface.fused;
+    let cells = track(g, (2, 1), (390, 1));
+    let r = 4000.0; // 133 cells: blocks up to 4 keep R over 32 of them
+    let own = choose(&s, &cells, r, LatticeReach::AroundTrack, LatticeBudget::DEFAULT).unwrap();
+    assert_eq!(own.grid.factor(), 1);
+    let halves = LatticeBudget { work: 1000.0 * r / 60.0, ..LatticeBudget::DEFAULT };
+    let two = choose(&s, &cells, r, LatticeReach::AroundTrack, halves).unwrap();
+    let cg = &two.grid.space().surface.fused;
+    assert_eq!((two.grid.factor(), cg.cols(), cg.rows()), (2, 200, 1));
+    let none = LatticeBudget { work: 10.0, ..LatticeBudget::DEFAULT };
+    assert!(choose(&s, &cells, r, LatticeReach::AroundTrack, none).is_none());
 }
