@@ -10,10 +10,28 @@ use crate::planning::space::threat::ThreatField;
 
 /// A space of `cols` x `rows` cells of 30 m over gentle hills, no threats.
 fn space(cols: usize, rows: usize) -> PlanningSpace {
+    space_of(cols, rows, 30.0)
+}
+
+/// [`space`] with cells of `cell` metres, from an origin off the round numbers.
+fn space_of(cols: usize, rows: usize, cell: f64) -> PlanningSpace {
     let heights = (0..cols * rows).map(|k| 50.0 + 20.0 * ((k % cols) as f64 * 0.05).sin() + (k / cols) as f64 * 0.1);
-    let grid = Grid::new(cols, rows, 30.0, 30.0, Point2::new(1000.0, 2000.0), heights.collect()).unwrap();
+    let grid = Grid::new(cols, rows, cell, cell, Point2::new(1000.3, 2000.7), heights.collect()).unwrap();
     let params = SurfaceParams { clearance: 30.0, max_climb: 0.6, smoothing_cells: 1, max_altitude: None };
-    PlanningSpace::new(Surface::build(grid, &params, &[]), ThreatField::new(&[], 30.0), 0.3)
+    PlanningSpace::new(Surface::build(grid, &params, &[]), ThreatField::new(&[], cell), 0.3)
+}
+
+/// The budget the planner uses is the one the docs give, and a grid chosen carries
+/// the expansions of its budget.
+#[test]
+fn the_default_budget_is_the_documented_one_and_the_grid_carries_its_expansions() {
+    let documented = LatticeBudget { cells: 1_048_576, work: 33_554_432.0, expansions: 1_048_576 };
+    assert_eq!(LatticeBudget::DEFAULT, documented);
+    let s = space(40, 30);
+    let cells = track(&s.surface.fused, (2, 2), (35, 25));
+    let limit = LatticeBudget { expansions: 1234, ..LatticeBudget::DEFAULT };
+    let area = choose(&s, &cells, 300.0, LatticeReach::AroundTrack, limit).unwrap();
+    assert_eq!(area.grid.expansion_budget(), 1234);
 }
 
 /// A grid track of diagonal then straight moves from (`c0`, `r0`) to (`c1`, `r1`).
@@ -106,6 +124,15 @@ fn the_reference_is_the_whole_grid_or_the_widest_corridor_within_the_budget() {
     let m = widest.corridor.margin();
     assert!(widest.corridor.cells() <= limit.cells && m >= initial_margin(20.0));
     assert!(Corridor::around(g, &cells, m + 1).cells() > limit.cells, "margin {m} is not the widest");
+    // A first margin (164 cells) over half the grid's side (300): the bisection
+    // still finds the widest.
+    let big = space(300, 300);
+    let corner = track(&big.surface.fused, (5, 5), (20, 20));
+    let half = LatticeBudget { cells: 50_000, ..LatticeBudget::DEFAULT };
+    let wide = choose(&big, &corner, 4800.0, LatticeReach::Reference, half).unwrap();
+    let m = wide.corridor.margin();
+    assert!(m > 164 && wide.corridor.cells() <= half.cells && wide.grid.factor() == 1, "margin {m}");
+    assert!(Corridor::around(&big.surface.fused, &corner, m + 1).cells() > half.cells, "margin {m} is not the widest");
     let short = LatticeBudget { cells: 10, ..LatticeBudget::DEFAULT };
     assert!(choose(&s, &cells, 600.0, LatticeReach::Reference, short).is_none(), "20 cells: no coarser grid");
 }
@@ -115,12 +142,12 @@ fn the_reference_is_the_whole_grid_or_the_widest_corridor_within_the_budget() {
 /// are at most that apart and on the search's polyline to within its sagitta.
 #[test]
 fn the_flown_points_are_the_primitives_resampled() {
-    let s = space(60, 60);
+    let s = space_of(60, 60, 30.1);
     let g = &s.surface.fused;
-    let primitives = MotionPrimitives::new(400.0, (30.0, 30.0), Headings::Sixteen).unwrap();
+    let primitives = MotionPrimitives::new(400.0, (30.1, 30.1), Headings::Sixteen).unwrap();
     let q = LatticeQuery { start: g.index(5, 5), start_heading: Some(0), goal: g.index(50, 40), arrival_heading: None };
     let path = lattice_search(&s, &primitives, &q, |_, _| true, &RunControl::unattended()).unwrap().unwrap();
-    let (same, ends) = flown_points(g, &primitives, &path, 30.0);
+    let (same, ends) = flown_points(g, &primitives, &path, 30.1);
     assert_eq!(same, path.points);
     assert_eq!(ends.len(), path.moves.len());
     let (fine, ends) = flown_points(g, &primitives, &path, 10.0);
@@ -138,7 +165,7 @@ fn the_flown_points_are_the_primitives_resampled() {
             (w[0] + d * t - q).norm()
         })
     };
-    let sagitta = 30.0 * 30.0 / (8.0 * 400.0) + 1e-9;
+    let sagitta = 30.1 * 30.1 / (8.0 * 400.0) + 1e-9;
     assert!(fine.iter().all(|&q| off(q).fold(f64::INFINITY, f64::min) <= sagitta));
 }
 
