@@ -37,7 +37,8 @@ use crate::planning::flyable::{FlownTrack, profile, route};
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::model::report::{LatticeOutcome, LatticeRun, LatticeScope};
 use crate::planning::search::lattice::{
-    ARC_SAMPLE_MAX_TURN, Headings, LatticePath, LatticeQuery, LatticeSearch, MotionPrimitives, lattice_search_within,
+    ARC_SAMPLE_MAX_TURN, Headings, LatticePath, LatticeQuery, LatticeSearch, MotionPrimitives, PrimitiveError,
+    lattice_search_within,
 };
 use crate::planning::space::PlanningSpace;
 use crate::terrain::grid::Point2;
@@ -91,9 +92,7 @@ pub fn fly_lattice(
     };
     let (lattice, coarsening) = (grid.space(), grid.factor());
     let g = &lattice.surface.fused;
-    let priced_every = searched * ARC_SAMPLE_MAX_TURN;
-    let Ok(primitives) = MotionPrimitives::sampled_every(searched, (g.dx(), g.dy()), Headings::Sixteen, priced_every)
-    else {
+    let Ok(primitives) = priced_primitives(searched, (g.dx(), g.dy())) else {
         return Ok(not_run(LatticeOutcome::NoPrimitives, coarsening));
     };
     let cell = |p: Point2| g.index(g.cell_of(p).0, g.cell_of(p).1);
@@ -108,13 +107,10 @@ pub fn fly_lattice(
     let Some(path) = path else { return Ok(LatticeFlight { track: None, run }) };
     let fine = &space.surface.fused;
     let (flown, move_ends) = flown_points(g, &primitives, &path, fine.dx().min(fine.dy()));
-    let ends_not_joined = LatticeRun { outcome: LatticeOutcome::EndsNotJoined, ..run };
-    let Some(Joined { points, index_of }) = join_ends(&flown, (start, goal), radius) else {
-        return Ok(LatticeFlight { track: None, run: ends_not_joined });
+    let Some(Joined { points, index_of }) = join_passable(space, &flown, (start, goal), radius) else {
+        let run = LatticeRun { outcome: LatticeOutcome::EndsNotJoined, ..run };
+        return Ok(LatticeFlight { track: None, run });
     };
-    if space.polyline_cost(&points).1 > 0 {
-        return Ok(LatticeFlight { track: None, run: ends_not_joined });
-    }
     let mut arcs = arc_marks(&primitives, &path, &flown, &move_ends);
     for a in &mut arcs {
         a.mid_index = index_of[a.mid_index];
@@ -123,6 +119,20 @@ pub fn fly_lattice(
     let sampled = Sampled { points, arcs };
     let route = route::route(&sampled, &z, radius, limits, ctl)?;
     Ok(LatticeFlight { track: Some(FlownTrack { points: sampled.points, z, route }), run })
+}
+
+/// The primitives the search prices, at the searched radius `searched` on cells
+/// `cell`: sampled `searched` x [`ARC_SAMPLE_MAX_TURN`] apart, or a cell apart where
+/// that is farther (see the module doc).
+fn priced_primitives(searched: f64, cell: (f64, f64)) -> Result<MotionPrimitives, PrimitiveError> {
+    MotionPrimitives::sampled_every(searched, cell, Headings::Sixteen, searched * ARC_SAMPLE_MAX_TURN)
+}
+
+/// The flown lattice points `flown` joined to the exact ends at turn radius
+/// `radius`; `None` when no join fits or the joined track crosses an impassable
+/// cell (the joins leave the cells the search checked).
+fn join_passable(space: &PlanningSpace, flown: &[Point2], ends: (Point2, Point2), radius: f64) -> Option<Joined> {
+    join_ends(flown, ends, radius).filter(|j| space.polyline_cost(&j.points).1 == 0)
 }
 
 fn scope_of(c: &Corridor) -> (Option<LatticeScope>, Option<usize>) {
@@ -177,17 +187,8 @@ fn search_widening(
             run.outcome = LatticeOutcome::Found;
             best = Some(p);
         }
-        // A widening that bought less than `WIDENING_GAIN` of `J` is the last.
-        let gained = match (before, best.as_ref()) {
-            (Some(b), Some(p)) => p.cost < b * (1.0 - WIDENING_GAIN),
-            _ => true,
-        };
-        if !touched
-            || !gained
-            || corridor.is_whole()
-            || reach == LatticeReach::Reference
-            || run.widenings == MAX_WIDENINGS
-        {
+        let costs = (before, best.as_ref().map(|b| b.cost));
+        if !widens_again(touched, costs, corridor.is_whole(), reach, run.widenings) {
             break;
         }
         let wider = Corridor::around(g, cells, corridor.margin().saturating_mul(2));
@@ -199,6 +200,27 @@ fn search_widening(
         (run.scope, run.margin_cells) = scope_of(&corridor);
     }
     Ok((best, run))
+}
+
+/// Whether the search widens its corridor again (see the module doc): the track
+/// found (none when `touched` without a cost) `touched` a side, and
+/// - the last widening saved at least [`WIDENING_GAIN`] of `J` (`costs`: the best
+///   `J` before and after it; a first track, or none, counts as a gain);
+/// - the corridor is not the whole grid, the search is around the grid track (the
+///   reference's corridor is already the widest that fits), and it has widened
+///   fewer than [`MAX_WIDENINGS`] times.
+fn widens_again(
+    touched: bool,
+    costs: (Option<f64>, Option<f64>),
+    whole: bool,
+    reach: LatticeReach,
+    widenings: usize,
+) -> bool {
+    let gained = match costs {
+        (Some(before), Some(after)) => after < before * (1.0 - WIDENING_GAIN),
+        _ => true,
+    };
+    touched && gained && !whole && reach == LatticeReach::AroundTrack && widenings < MAX_WIDENINGS
 }
 
 /// The turns of the lattice track for its route (see the module doc), on its flown
@@ -256,30 +278,5 @@ fn corner_of(a: Point2, da: Point2, b: Point2, db: Point2) -> Point2 {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The crossing of two heading lines, and the middle for parallel ones.
-    #[test]
-    fn the_corner_of_two_heading_lines_is_their_crossing() {
-        let c = corner_of(Point2::new(0.0, 0.0), Point2::new(1.0, 0.0), Point2::new(10.0, 5.0), Point2::new(0.0, 1.0));
-        assert!((c - Point2::new(10.0, 0.0)).norm() < 1e-12);
-        let m = corner_of(Point2::new(0.0, 0.0), Point2::new(1.0, 0.0), Point2::new(4.0, 2.0), Point2::new(1.0, 0.0));
-        assert_eq!(m, Point2::new(2.0, 1.0));
-    }
-
-    fn p(x: f64, y: f64) -> Point2 {
-        Point2::new(x, y)
-    }
-
-    /// Heading lines off the origin with directions not of unit length: through
-    /// `(2, 1)` along `(2, 0)` and through `(10, 5)` along `(0, 3)` they cross at
-    /// `(10, 1)`; lines parallel to within `1e-12` meet at the middle of the points.
-    #[test]
-    fn the_corner_of_heading_lines_off_the_origin_is_their_crossing_and_near_parallel_ones_the_middle() {
-        let c = corner_of(p(2.0, 1.0), p(2.0, 0.0), p(10.0, 5.0), p(0.0, 3.0));
-        assert!((c - p(10.0, 1.0)).norm() < 1e-12, "{c:?}");
-        let m = corner_of(p(0.0, 0.0), p(1.0, 0.0), p(4.0, 2.0), p(1.0, 1e-12));
-        assert_eq!(m, p(2.0, 1.0));
-    }
-}
+#[path = "lattice_tests.rs"]
+mod tests;

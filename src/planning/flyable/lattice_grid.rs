@@ -27,7 +27,7 @@
 
 use crate::planning::flyable::corridor::Corridor;
 use crate::planning::model::control::{Canceled, RunControl};
-use crate::planning::search::lattice::{LatticePath, MotionPrimitives};
+use crate::planning::search::lattice::{LatticePath, MotionPrimitives, placed_samples};
 use crate::planning::space::PlanningSpace;
 use crate::terrain::grid::{Grid, Point2};
 
@@ -225,14 +225,9 @@ pub fn flown_points(
     let mut points = vec![grid.cell_center(c0, r0)];
     let mut move_ends = Vec::with_capacity(path.moves.len());
     for (state, &m) in path.states.iter().zip(&path.moves) {
-        let (c, r) = grid.col_row(state.cell);
         let primitive = &primitives.all()[m];
-        let (dc, dr) = primitive.offset();
-        let centre = grid.cell_center(c, r);
-        let end = grid.cell_center(c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
         let samples = primitive.samples_every(step);
-        let last = samples.len() - 1;
-        points.extend(samples.iter().enumerate().skip(1).map(|(k, &s)| if k == last { end } else { centre + s }));
+        points.extend(placed_samples(grid, primitive, &samples, grid.col_row(state.cell)).skip(1));
         move_ends.push(points.len() - 1);
     }
     (points, move_ends)

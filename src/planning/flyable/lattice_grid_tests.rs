@@ -4,6 +4,7 @@
 //! flown from the primitives resampled.
 
 use super::*;
+use crate::planning::search::lattice::tests::distance_to;
 use crate::planning::search::lattice::{Headings, LatticeQuery, lattice_search};
 use crate::planning::space::surface::{Surface, SurfaceParams};
 use crate::planning::space::threat::ThreatField;
@@ -158,15 +159,8 @@ fn the_flown_points_are_the_primitives_resampled() {
     for w in fine.windows(2) {
         assert!((w[1] - w[0]).norm() <= 10.0 + 1e-9);
     }
-    let off = |q: Point2| {
-        path.points.windows(2).map(move |w| {
-            let d = w[1] - w[0];
-            let t = ((q - w[0]).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
-            (w[0] + d * t - q).norm()
-        })
-    };
     let sagitta = 30.1 * 30.1 / (8.0 * 400.0) + 1e-9;
-    assert!(fine.iter().all(|&q| off(q).fold(f64::INFINITY, f64::min) <= sagitta));
+    assert!(fine.iter().all(|&q| distance_to(&path.points, q) <= sagitta));
 }
 
 /// A grid 3 cells tall: the blocks of 4 (and more) have no whole row, so the search

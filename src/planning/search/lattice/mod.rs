@@ -57,12 +57,12 @@ mod cells;
 mod primitives;
 mod search;
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 pub use crate::planning::search::lattice::primitives::{
     ARC_SAMPLE_MAX_TURN, Headings, MAX_TURN_RADIUS_CELLS, MotionPrimitives, Primitive, PrimitiveError,
 };
 pub use crate::planning::search::lattice::search::{
-    LatticePath, LatticeQuery, LatticeSearch, LatticeState, lattice_search, lattice_search_within, primitive_cost,
-    primitive_points,
+    LatticePath, LatticeQuery, LatticeSearch, LatticeState, lattice_search, lattice_search_within, placed_samples,
+    primitive_cost, primitive_points,
 };

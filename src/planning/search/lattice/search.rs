@@ -182,16 +182,27 @@ pub fn lattice_search_within(
 /// The points of `primitive` flown from the centre of cell (`col`, `row`): its
 /// samples placed there, the last one the end cell's centre exactly (so consecutive
 /// primitives share their joining point bit for bit). O(samples).
-pub fn primitive_points(
+pub fn primitive_points<'p>(
+    grid: &Grid,
+    primitive: &'p Primitive,
+    from: (usize, usize),
+) -> impl Iterator<Item = Point2> + 'p {
+    placed_samples(grid, primitive, primitive.samples(), from)
+}
+
+/// `samples` of `primitive` (its own, or [`Primitive::samples_every`] another
+/// step) placed at the centre of cell (`col`, `row`) as [`primitive_points`] places
+/// its own: the last one the end cell's centre exactly. O(samples).
+pub fn placed_samples<'s>(
     grid: &Grid,
     primitive: &Primitive,
+    samples: &'s [Point2],
     (col, row): (usize, usize),
-) -> impl Iterator<Item = Point2> {
+) -> impl Iterator<Item = Point2> + 's {
     let centre = grid.cell_center(col, row);
     let (dc, dr) = primitive.offset();
     let end = grid.cell_center(col.wrapping_add_signed(dc), row.wrapping_add_signed(dr));
-    let samples = primitive.samples();
-    let last = samples.len() - 1;
+    let last = samples.len().saturating_sub(1);
     samples.iter().enumerate().map(move |(k, &s)| if k == last { end } else { centre + s })
 }
 

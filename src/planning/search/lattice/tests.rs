@@ -134,7 +134,7 @@ fn the_touched_cells_hold_every_point_of_the_polyline() {
 }
 
 /// The distance from `q` to the polyline `p`.
-fn distance_to(p: &[Point2], q: Point2) -> f64 {
+pub(crate) fn distance_to(p: &[Point2], q: Point2) -> f64 {
     p.windows(2)
         .map(|w| {
             let d = w[1] - w[0];
