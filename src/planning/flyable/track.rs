@@ -33,6 +33,17 @@ pub fn polyline(space: &PlanningSpace, cells: &[usize], start: Point2, goal: Poi
     pts
 }
 
+/// The 3D length of the polyline `points` flown on the minimum threat surface,
+/// metres: the grid track's length needs only its planar points and their surface
+/// heights (no position on Earth, no ground height: those are for the flown track's
+/// points).
+pub fn length_on_surface(space: &PlanningSpace, points: &[Point2]) -> f64 {
+    let z: Vec<f64> = points.iter().map(|p| space.surface.height_at(*p)).collect();
+    (points.windows(2).zip(z.windows(2)))
+        .map(|(p, z)| ((p[1].x - p[0].x).powi(2) + (p[1].y - p[0].y).powi(2) + (z[1] - z[0]).powi(2)).sqrt())
+        .sum()
+}
+
 /// The limits of the mission for a UAV flying at `speed_mps`: its turn radius there
 /// is the minimum radius checked.
 pub fn limits_at(mission: &Mission, speed_mps: f64) -> Limits {
@@ -84,12 +95,7 @@ pub fn build_track(
     ctl.checkpoint()?;
     let grid = polyline(space, &plan.cells, start, goal);
     let grid_cost = space.track_cost(&grid);
-    // Its length needs only the planar points and their surface heights (no
-    // position on Earth, no ground height: those are for the flown track's points).
-    let grid_z: Vec<f64> = grid.iter().map(|p| space.surface.height_at(*p)).collect();
-    let grid_length_m: f64 = (grid.windows(2).zip(grid_z.windows(2)))
-        .map(|(p, z)| ((p[1].x - p[0].x).powi(2) + (p[1].y - p[0].y).powi(2) + (z[1] - z[0]).powi(2)).sqrt())
-        .sum();
+    let grid_length_m = length_on_surface(space, &grid);
     ctl.checkpoint()?;
     let limits = limits_at(mission, uav.speed_mps.max);
     let radius = limits.min_turn_radius_m.unwrap_or(0.0);
@@ -215,5 +221,49 @@ impl Flight<'_> {
             }
             _ => (fillet, report),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planning::space::surface::{Surface, SurfaceParams};
+    use crate::planning::space::threat::ThreatField;
+
+    /// 10 x 10 cells of 30 m on a plane rising 0.5 m a metre eastwards, no clearance
+    /// or smoothing (so the surface is the plane).
+    fn tilted() -> PlanningSpace {
+        let heights = (0..100).map(|k| 0.5 * (30.0 * (k % 10) as f64 + 15.0)).collect();
+        let grid = Grid::new(10, 10, 30.0, 30.0, Point2::new(0.0, 0.0), heights).unwrap();
+        let params = SurfaceParams { clearance: 0.0, max_climb: 1.0, smoothing_cells: 0, max_altitude: None };
+        PlanningSpace::new(Surface::build(grid, &params, &[]), ThreatField::new(&[], 30.0), 0.5)
+    }
+
+    /// A cell path's polyline starts and ends exactly at the given points, with
+    /// the centres of the cells between; a path of fewer than two cells is the
+    /// straight segment; a repeated point is flown once.
+    #[test]
+    fn a_cell_path_is_flown_from_the_exact_start_through_the_centres_to_the_exact_goal() {
+        let space = tilted();
+        let g = &space.surface.fused;
+        let (start, goal) = (Point2::new(20.0, 20.0), Point2::new(100.0, 40.0));
+        let cells = [g.index(0, 0), g.index(1, 0), g.index(2, 1), g.index(3, 1)];
+        let want = vec![start, Point2::new(45.0, 15.0), Point2::new(75.0, 45.0), goal];
+        assert_eq!(polyline(&space, &cells, start, goal), want);
+        assert_eq!(polyline(&space, &cells[..2], start, goal), vec![start, goal]);
+        assert_eq!(polyline(&space, &cells[..1], start, goal), vec![start, goal]);
+        assert_eq!(polyline(&space, &[], start, goal), vec![start, goal]);
+        assert_eq!(polyline(&space, &cells[..1], start, start), vec![start]);
+    }
+
+    /// On the plane rising 0.5 m a metre, 30 m east climbs 15 m and 40 m north
+    /// none: the length is `sqrt(30^2 + 15^2) + 40`.
+    #[test]
+    fn the_grid_track_length_is_measured_in_3d_on_the_surface() {
+        let space = tilted();
+        let points = [Point2::new(45.0, 45.0), Point2::new(75.0, 45.0), Point2::new(75.0, 85.0)];
+        let want = (30.0f64.powi(2) + 15.0f64.powi(2)).sqrt() + 40.0;
+        assert!((length_on_surface(&space, &points) - want).abs() < 1e-9, "{}", length_on_surface(&space, &points));
+        assert_eq!(length_on_surface(&space, &points[..1]), 0.0);
     }
 }
