@@ -199,3 +199,26 @@ fn a_lattice_track_too_short_for_its_joins_is_reported_and_the_fillet_flown() {
     assert!(f.lattice.is_none() && f.method == FlyableMethod::Fillet, "{f:?}");
     assert!(f.lattice_search.expanded > 0, "the search found its track");
 }
+
+/// Where the lattice searches follows the planner: `optimal`'s flyable reference
+/// on the whole grid (this one fits the budget), `hybrid` and `astar` in a
+/// corridor around their grid track. With timings asked for, the flyable stage's
+/// milliseconds are within the wall time of the whole plan.
+#[test]
+fn the_reference_of_optimal_searches_the_whole_grid_and_the_others_a_corridor() {
+    use uav_planner::planning::report::LatticeScope;
+    let grid = terrain((700.0, 800.0, 120.0));
+    for (algorithm, scope) in
+        [("optimal", LatticeScope::WholeGrid), ("hybrid", LatticeScope::Corridor), ("astar", LatticeScope::Corridor)]
+    {
+        let m = mission(((150.0, 150.0), (1350.0, 1300.0)), (700.0, 700.0, 200.0), algorithm, 20.0);
+        let started = std::time::Instant::now();
+        let options = PlanOptions { record_timings: true };
+        let r = plan_mission(&grid, &m, &options, &RunControl::unattended()).unwrap();
+        let wall_ms = started.elapsed().as_secs_f64() * 1e3;
+        let t = &r.tracks[0];
+        assert_eq!(t.flyable.unwrap().lattice_search.scope, Some(scope), "{algorithm}");
+        let flyable_ms = t.timings_ms["flyable"];
+        assert!((0.0..=wall_ms).contains(&flyable_ms), "{algorithm}: flyable {flyable_ms} ms of {wall_ms}");
+    }
+}
