@@ -109,25 +109,27 @@ fn a_run_of_arcs_turning_one_way_is_one_corner_up_to_120_degrees() {
     assert!(on_line(second.corner, points[ends[7]], primitives.direction(8)));
 }
 
-/// Two left arcs, a straight leg, a right arc and a left one: the straight leg
-/// closes the first corner and a turn the other way the second, so three corners
+/// Two left arcs, a straight leg, then right, left, right: the straight leg closes
+/// the first corner and each turn the other way the one before, so four corners
 /// of the turns between their headings, each at the smallest radius of its arcs.
 #[test]
 fn a_straight_leg_or_a_turn_the_other_way_closes_a_corner() {
     use Move::{Left, Right, Straight};
-    let (primitives, marks, points, ends) = marks_of(&[Left, Left, Straight, Right, Left]);
+    let (primitives, marks, points, ends) = marks_of(&[Left, Left, Straight, Right, Left, Right]);
     let turns: Vec<f64> = marks.iter().map(|m| m.turn).collect();
-    let want = [angle(&primitives, 0, 2), -angle(&primitives, 2, 1), angle(&primitives, 1, 2)];
-    assert_eq!(turns.len(), 3, "{turns:?}");
+    let (left, right) = (angle(&primitives, 1, 2), -angle(&primitives, 2, 1));
+    let want = [angle(&primitives, 0, 2), right, left, right];
+    assert_eq!(turns.len(), 4, "{turns:?}");
     assert!(turns.iter().zip(want).all(|(t, w)| (t - w).abs() < 1e-9), "{turns:?} against {want:?}");
     assert_eq!(
         marks.iter().map(|m| m.mid_index).collect::<Vec<_>>(),
-        [ends[1] / 2, (ends[2] + ends[3]) / 2, (ends[3] + ends[4]) / 2]
+        [ends[1] / 2, (ends[2] + ends[3]) / 2, (ends[3] + ends[4]) / 2, (ends[4] + ends[5]) / 2]
     );
     assert!(on_line(marks[2].corner, points[ends[4]], primitives.direction(2)));
+    assert!(on_line(marks[3].corner, points[ends[5]], primitives.direction(1)));
     let r = |index: usize| primitives.all()[index].radius().unwrap();
     let radii: Vec<f64> = marks.iter().map(|m| m.radius).collect();
-    assert_eq!(radii, [r(1).min(r(3 + 1)), r(3 * 2 + 2), r(3 + 1)]);
+    assert_eq!(radii, [r(1).min(r(3 + 1)), r(3 * 2 + 2), r(3 + 1), r(3 * 2 + 2)]);
 }
 
 /// No arc: no corner.

@@ -189,6 +189,10 @@ fn a_radius_or_cell_that_cannot_be_used_is_refused() {
     assert_eq!(MotionPrimitives::new(0.0, ok, Headings::Eight), Err(PrimitiveError::TurnRadius(0.0)));
     assert!(matches!(MotionPrimitives::new(f64::NAN, ok, Headings::Eight), Err(PrimitiveError::TurnRadius(_))));
     assert_eq!(MotionPrimitives::new(10.0, (0.0, 30.0), Headings::Eight), Err(PrimitiveError::CellSize(0.0, 30.0)));
+    for bad in [(30.0, 0.0), (-30.0, 30.0), (30.0, -1.0), (f64::INFINITY, 30.0), (30.0, f64::NAN)] {
+        let refused = MotionPrimitives::new(10.0, bad, Headings::Eight);
+        assert!(matches!(refused, Err(PrimitiveError::CellSize(..))), "{bad:?}: {refused:?}");
+    }
     let huge = 30.0 * (MAX_TURN_RADIUS_CELLS + 1.0);
     assert!(matches!(MotionPrimitives::new(huge, ok, Headings::Sixteen), Err(PrimitiveError::RadiusTooLarge(_))));
     assert!(MotionPrimitives::new(30.0 * MAX_TURN_RADIUS_CELLS, ok, Headings::Sixteen).is_ok());
