@@ -24,13 +24,17 @@ fn the_corner_of_two_heading_lines_is_their_crossing() {
 
 /// Heading lines off the origin with directions not of unit length: through
 /// `(2, 1)` along `(2, 0)` and through `(10, 5)` along `(0, 3)` they cross at
-/// `(10, 1)`; lines parallel to within `1e-12` meet at the middle of the points.
+/// `(10, 1)`; lines parallel to within `1e-12` meet at the middle of the points,
+/// those `1e-9` off parallel at their crossing.
 #[test]
 fn the_corner_of_heading_lines_off_the_origin_is_their_crossing_and_near_parallel_ones_the_middle() {
     let c = corner_of(p(2.0, 1.0), p(2.0, 0.0), p(10.0, 5.0), p(0.0, 3.0));
     assert!((c - p(10.0, 1.0)).norm() < 1e-12, "{c:?}");
     let m = corner_of(p(0.0, 0.0), p(1.0, 0.0), p(4.0, 2.0), p(1.0, 1e-12));
     assert_eq!(m, p(2.0, 1.0));
+    // At exactly 1e-9 they are crossed, far out along the first.
+    let far = corner_of(p(0.0, 0.0), p(1.0, 0.0), p(4.0, 2.0), p(1.0, 1e-9));
+    assert!(far.x < -1e9 && far.y == 0.0, "{far:?}");
 }
 
 /// A move of a path: on, a left turn, a right turn (the primitives' order per heading).
