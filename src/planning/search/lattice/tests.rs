@@ -86,6 +86,36 @@ fn straight_legs_are_the_lattice_vectors_of_their_headings() {
     assert_eq!(eight, [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)]);
 }
 
+/// The primitives from a heading are its straight leg and its two arcs, left then
+/// right, at their indices in `all`.
+#[test]
+fn the_primitives_from_a_heading_are_its_three() {
+    let set = MotionPrimitives::new(100.0, (30.0, 30.0), Headings::Sixteen).unwrap();
+    for h in 0..16 {
+        let from: Vec<(usize, &Primitive)> = set.from_heading(h).collect();
+        let indices: Vec<usize> = from.iter().map(|(i, _)| *i).collect();
+        assert_eq!(indices, [3 * h, 3 * h + 1, 3 * h + 2]);
+        let to: Vec<usize> = from.iter().map(|(_, p)| p.to_heading()).collect();
+        assert_eq!(to, [h, (h + 1) % 16, (h + 15) % 16]);
+        assert!(from.iter().all(|(i, p)| p.from_heading() == h && *p == &set.all()[*i]));
+    }
+}
+
+/// A direction exactly between two headings goes to the lower one: on cells of 30 x
+/// 60 m the bisectors of headings 2 and 3 (and 3 and 4, ...) are bit-exact ties.
+#[test]
+fn a_direction_between_two_headings_goes_to_the_lower() {
+    let set = MotionPrimitives::new(100.0, (30.0, 60.0), Headings::Sixteen).unwrap();
+    for h in [2, 3, 4, 5, 10, 11, 12, 13] {
+        let between = set.direction(h) + set.direction(h + 1);
+        let d = between / between.norm();
+        assert_eq!(set.direction(h).dot(&d), set.direction(h + 1).dot(&d), "a tie at {h}");
+        assert_eq!(set.nearest_heading(between), h);
+        assert_eq!(set.nearest_heading(set.direction(h) * 2.0 + set.direction(h + 1)), h);
+        assert_eq!(set.nearest_heading(set.direction(h) + set.direction(h + 1) * 2.0), h + 1);
+    }
+}
+
 /// Each arc's end is the lattice point with the least leg sum among all those of a
 /// box far larger than the search's rings, and both legs are at least `R tan(d/2)`.
 #[test]
