@@ -144,6 +144,34 @@ fn every_arc_end_is_the_least_leg_sum_over_a_brute_force_box() {
     }
 }
 
+/// Each arc's end is the first of a brute-force box in the documented order: the
+/// least leg sum, then the least leg difference, then the lowest row and column
+/// (legs computed as the search computes them, so ties are ties bit for bit).
+#[test]
+fn every_arc_end_is_the_first_of_a_brute_force_box_in_the_documented_order() {
+    let long = [(700.0, (30.0, 30.0), Headings::Sixteen), (2700.0, (30.0, 30.0), Headings::Sixteen)];
+    let wide = [(400.0, (30.0, 12.0), Headings::Sixteen), (250.0, (7.0, 30.0), Headings::Eight)];
+    for (r, cell, headings) in configurations().into_iter().chain(long).chain(wide) {
+        let set = MotionPrimitives::new(r, cell, headings).unwrap();
+        for p in set.all().iter().filter(|p| p.radius().is_some()) {
+            let (u0, u1) = (set.direction(p.from_heading()), set.direction(p.to_heading()));
+            let det = u0.x * u1.y - u0.y * u1.x;
+            let tangent = r * (angle(u0, u1).abs() / 2.0).tan();
+            let reach = (6.0 * r / cell.0.min(cell.1)).ceil() as isize + 6;
+            let key = |i: isize, j: isize| {
+                let q = Point2::new(i as f64 * cell.0, j as f64 * cell.1);
+                let (a, b) = ((q.x * u1.y - q.y * u1.x) / det, (u0.x * q.y - u0.y * q.x) / det);
+                (a >= tangent && b >= tangent).then_some((a + b, (a - b).abs(), (j, i)))
+            };
+            let first = (-reach..=reach)
+                .flat_map(|j| (-reach..=reach).filter_map(move |i| key(i, j)))
+                .min_by(|k, o| k.0.total_cmp(&o.0).then(k.1.total_cmp(&o.1)).then(k.2.cmp(&o.2)))
+                .unwrap();
+            assert_eq!((first.2.1, first.2.0), p.offset(), "R {r}: arc {} -> {}", p.from_heading(), p.to_heading());
+        }
+    }
+}
+
 /// Every point of every segment (sampled densely) lies in a touched cell.
 #[test]
 fn the_touched_cells_hold_every_point_of_the_polyline() {
