@@ -202,8 +202,8 @@ fn search_widening(
     Ok((best, run))
 }
 
-/// Whether the search widens its corridor again (see the module doc): the track
-/// found (none when `touched` without a cost) `touched` a side, and
+/// Whether the search widens its corridor again (see the module doc): `touched`
+/// (the track found came near a side of the corridor, or none was found), and
 /// - the last widening saved at least [`WIDENING_GAIN`] of `J` (`costs`: the best
 ///   `J` before and after it; a first track, or none, counts as a gain);
 /// - the corridor is not the whole grid, the search is around the grid track (the

@@ -37,7 +37,8 @@ fn the_corner_of_heading_lines_off_the_origin_is_their_crossing_and_near_paralle
     assert!(far.x < -1e9 && far.y == 0.0, "{far:?}");
 }
 
-/// A move of a path: on, a left turn, a right turn (the primitives' order per heading).
+/// A move of a path: straight on, a left turn, a right turn (the primitives' order
+/// per heading).
 #[derive(Clone, Copy)]
 enum Move {
     Straight = 0,
@@ -45,7 +46,7 @@ enum Move {
     Right = 2,
 }
 
-/// The lattice path of `moves` from cell (`col`, `row`) at heading `heading`.
+/// The lattice path of `moves` from cell (`col`, `row`) at heading 0 (east).
 fn path_of(g: &Grid, primitives: &MotionPrimitives, (col, row): (usize, usize), moves: &[Move]) -> LatticePath {
     let (mut c, mut r, mut h) = (col, row, 0);
     let mut path = LatticePath {
