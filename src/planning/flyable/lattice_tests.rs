@@ -6,7 +6,7 @@ use super::*;
 use crate::planning::flyable::lattice_grid::initial_margin;
 use crate::planning::flyable::shortcut::tests::flat_space;
 use crate::planning::search::lattice::LatticeState;
-use crate::planning::space::threat::Threat;
+use crate::planning::search::lattice::tests::angle as angle_between;
 use crate::terrain::grid::Grid;
 
 fn p(x: f64, y: f64) -> Point2 {
@@ -83,8 +83,7 @@ fn marks_of(moves: &[Move]) -> (MotionPrimitives, Vec<ArcMark>, Vec<Point2>, Vec
 
 /// The angle from heading `a` to heading `b`, radians counter-clockwise.
 fn angle(primitives: &MotionPrimitives, a: usize, b: usize) -> f64 {
-    let (u, v) = (primitives.direction(a), primitives.direction(b));
-    u.perp(&v).atan2(u.dot(&v))
+    angle_between(primitives.direction(a), primitives.direction(b))
 }
 
 /// `c` on the line through `a` along `d`, to within a millimetre.
@@ -158,10 +157,10 @@ fn diagonal(g: &Grid) -> Vec<usize> {
     (12..38).map(|k| g.index(k, k)).collect()
 }
 
-/// [`fly_lattice`] on [`flat_space`] with `threats` from (375, 375) to (1125, 1125)
-/// around the diagonal, leaving on heading 315 (square to the target).
-fn fly(threats: &[Threat], radius: f64, (reach, budget): (LatticeReach, LatticeBudget)) -> LatticeFlight {
-    let space = flat_space(threats);
+/// [`fly_lattice`] on [`flat_space`] from (375, 375) to (1125, 1125) around the
+/// diagonal, leaving on heading 315 (square to the target).
+fn fly(radius: f64, (reach, budget): (LatticeReach, LatticeBudget)) -> LatticeFlight {
+    let space = flat_space(&[]);
     let cells = diagonal(&space.surface.fused);
     let headings = EndHeadings { start_deg: Some(315.0), arrival_deg: None };
     let ends = (p(375.0, 375.0), p(1125.0, 1125.0));
@@ -174,7 +173,7 @@ fn fly(threats: &[Threat], radius: f64, (reach, budget): (LatticeReach, LatticeB
 /// around the grid track, on the terrain's cells.
 #[test]
 fn the_lattice_track_turns_at_the_searched_radius_in_the_first_corridor() {
-    let LatticeFlight { track, run } = fly(&[], 150.0, (LatticeReach::AroundTrack, LatticeBudget::DEFAULT));
+    let LatticeFlight { track, run } = fly(150.0, (LatticeReach::AroundTrack, LatticeBudget::DEFAULT));
     let track = track.expect("a track");
     let searched = 150.0 * (1.0 + JOIN_MARGIN);
     let turns: Vec<f64> = track.route.iter().filter_map(|c| c.turn_radius_m).collect();
@@ -191,7 +190,7 @@ fn the_lattice_track_turns_at_the_searched_radius_in_the_first_corridor() {
 /// The flyable reference searches the whole grid when it fits the budget.
 #[test]
 fn the_reference_searches_the_whole_grid() {
-    let LatticeFlight { track, run } = fly(&[], 150.0, (LatticeReach::Reference, LatticeBudget::DEFAULT));
+    let LatticeFlight { track, run } = fly(150.0, (LatticeReach::Reference, LatticeBudget::DEFAULT));
     assert!(track.is_some());
     assert_eq!(
         (run.outcome, run.scope, run.margin_cells),
@@ -205,7 +204,7 @@ fn the_reference_searches_the_whole_grid() {
 #[test]
 fn over_its_budgets_or_without_primitives_the_lattice_names_why() {
     let tiny = LatticeBudget { cells: 10, ..LatticeBudget::DEFAULT };
-    let over = fly(&[], 150.0, (LatticeReach::AroundTrack, tiny));
+    let over = fly(150.0, (LatticeReach::AroundTrack, tiny));
     let not_run = LatticeRun {
         outcome: LatticeOutcome::OverBudget,
         scope: None,
@@ -216,11 +215,11 @@ fn over_its_budgets_or_without_primitives_the_lattice_names_why() {
     };
     assert_eq!(over, LatticeFlight { track: None, run: not_run });
     let few = LatticeBudget { expansions: 7, ..LatticeBudget::DEFAULT };
-    let stopped = fly(&[], 150.0, (LatticeReach::AroundTrack, few));
+    let stopped = fly(150.0, (LatticeReach::AroundTrack, few));
     assert_eq!(stopped.track, None);
     assert_eq!((stopped.run.outcome, stopped.run.expanded), (LatticeOutcome::OverBudget, 7));
     assert_eq!(stopped.run.scope, Some(LatticeScope::Corridor));
-    let none = fly(&[], 0.0, (LatticeReach::AroundTrack, LatticeBudget::DEFAULT));
+    let none = fly(0.0, (LatticeReach::AroundTrack, LatticeBudget::DEFAULT));
     assert_eq!((none.track, none.run.outcome), (None, LatticeOutcome::NoPrimitives));
 }
 
@@ -281,13 +280,10 @@ fn the_corridor_widens_while_it_constrains_the_track_and_the_last_widening_paid(
 /// the once-widened corridor it is widened once, not twice.
 #[test]
 fn without_a_track_the_corridor_is_widened_to_the_whole_grid_and_every_expansion_counted() {
+    use crate::planning::flyable::shortcut::tests::zoned_space_of;
     use crate::planning::model::mission::NoFlyZone;
-    use crate::planning::space::surface::{Surface, SurfaceParams};
-    use crate::planning::space::threat::ThreatField;
-    let grid = Grid::new(100, 100, 30.0, 30.0, p(0.0, 0.0), vec![100.0; 10_000]).unwrap();
-    let params = SurfaceParams { clearance: 50.0, max_climb: 0.5, smoothing_cells: 0, max_altitude: None };
     let zone = NoFlyZone { id: None, center: p(315.0, 435.0).into(), radius_m: 60.0 };
-    let space = PlanningSpace::new(Surface::build(grid, &params, &[zone]), ThreatField::new(&[], 30.0), 0.5);
+    let space = zoned_space_of(100, &[], &[zone]);
     let g = &space.surface.fused;
     let cells: Vec<usize> = (12..88).map(|k| g.index(k, k)).collect();
     let headings = EndHeadings { start_deg: Some(315.0), arrival_deg: None };

@@ -142,7 +142,12 @@ pub(crate) mod tests {
 
     /// [`flat_space`] with no-fly zones.
     pub(crate) fn zoned_space(threats: &[Threat], zones: &[NoFlyZone]) -> PlanningSpace {
-        let grid = Grid::new(40, 40, 30.0, 30.0, Point2::new(0.0, 0.0), vec![100.0; 1600]).unwrap();
+        zoned_space_of(40, threats, zones)
+    }
+
+    /// [`zoned_space`] of `n` x `n` cells.
+    pub(crate) fn zoned_space_of(n: usize, threats: &[Threat], zones: &[NoFlyZone]) -> PlanningSpace {
+        let grid = Grid::new(n, n, 30.0, 30.0, Point2::new(0.0, 0.0), vec![100.0; n * n]).unwrap();
         let params = SurfaceParams { clearance: 50.0, max_climb: 0.5, smoothing_cells: 0, max_altitude: None };
         PlanningSpace::new(Surface::build(grid, &params, zones), ThreatField::new(threats, 30.0), 0.5)
     }

@@ -20,7 +20,8 @@ fn configurations() -> Vec<(f64, (f64, f64), Headings)> {
     ]
 }
 
-fn angle(u: Point2, v: Point2) -> f64 {
+/// The angle from `u` to `v`, radians counter-clockwise.
+pub(crate) fn angle(u: Point2, v: Point2) -> f64 {
     (u.x * v.y - u.y * v.x).atan2(u.dot(&v))
 }
 
@@ -116,37 +117,10 @@ fn a_direction_between_two_headings_goes_to_the_lower() {
     }
 }
 
-/// Each arc's end is the lattice point with the least leg sum among all those of a
-/// box far larger than the search's rings, and both legs are at least `R tan(d/2)`.
-#[test]
-fn every_arc_end_is_the_least_leg_sum_over_a_brute_force_box() {
-    for (r, cell, headings) in configurations().into_iter().take(5) {
-        let set = MotionPrimitives::new(r, cell, headings).unwrap();
-        for p in set.all().iter().filter(|p| p.radius().is_some()) {
-            let (u0, u1) = (set.direction(p.from_heading()), set.direction(p.to_heading()));
-            let det = u0.x * u1.y - u0.y * u1.x;
-            let tangent = r * (angle(u0, u1).abs() / 2.0).tan();
-            let legs = |i: isize, j: isize| {
-                let q = Point2::new(i as f64 * cell.0, j as f64 * cell.1);
-                ((q.x * u1.y - q.y * u1.x) / det, (u0.x * q.y - u0.y * q.x) / det)
-            };
-            let (a, b) = legs(p.offset().0, p.offset().1);
-            assert!(a >= tangent && b >= tangent, "R {r}: legs {a}, {b} under {tangent}");
-            let reach = (6.0 * r / cell.0.min(cell.1)).ceil() as isize + 6;
-            for j in -reach..=reach {
-                for i in -reach..=reach {
-                    let (ai, bi) = legs(i, j);
-                    let shorter = ai >= tangent && bi >= tangent && ai + bi < a + b - 1e-9 * (a + b);
-                    assert!(!shorter, "R {r}: ({i}, {j}) has legs {ai} + {bi} < {a} + {b}");
-                }
-            }
-        }
-    }
-}
-
-/// Each arc's end is the first of a brute-force box in the documented order: the
-/// least leg sum, then the least leg difference, then the lowest row and column
-/// (legs computed as the search computes them, so ties are ties bit for bit).
+/// Each arc's end is the first of a brute-force box far larger than the search's
+/// rings in the documented order: both legs at least `R tan(d/2)`, the least leg
+/// sum, then the least leg difference, then the lowest row and column (legs computed
+/// as the search computes them, so ties are ties bit for bit).
 #[test]
 fn every_arc_end_is_the_first_of_a_brute_force_box_in_the_documented_order() {
     let long = [(700.0, (30.0, 30.0), Headings::Sixteen), (2700.0, (30.0, 30.0), Headings::Sixteen)];
