@@ -327,8 +327,8 @@ fn arc(
 /// Where an arc ends: the end cell's offset and the two tangent legs, `offset = a u0 +
 /// b u1` (in metres).
 #[derive(Debug, Clone, Copy)]
-struct ArcEnd {
-    offset: (isize, isize),
+pub(super) struct ArcEnd {
+    pub(super) offset: (isize, isize),
     a: f64,
     b: f64,
 }
@@ -349,7 +349,7 @@ impl ArcEnd {
 /// searched outward until no farther ring can hold a smaller `a + b` (a point with `a
 /// + b <= s` is within `s - 2 tangent` of the apex, and a point of ring `k` at least
 /// `(k - 1/2)` cells from it).
-fn arc_end((u0, u1): (Point2, Point2), tangent: f64, (dx, dy): (f64, f64)) -> Option<ArcEnd> {
+pub(super) fn arc_end((u0, u1): (Point2, Point2), tangent: f64, (dx, dy): (f64, f64)) -> Option<ArcEnd> {
     let det = cross(u0, u1);
     let apex = (u0 + u1) * tangent;
     let (ci, cj) = ((apex.x / dx).round() as isize, (apex.y / dy).round() as isize);

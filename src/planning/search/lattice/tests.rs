@@ -5,7 +5,9 @@
 use super::*;
 use crate::planning::model::mission::turn_radius_m;
 use crate::planning::search::lattice::cells::touched_cells;
+use crate::planning::search::lattice::primitives::arc_end;
 use crate::terrain::grid::Point2;
+use std::f64::consts::TAU;
 
 /// (R, cell sides, headings) covering square and rectangular cells, R under a cell,
 /// a few cells and the paper's UAV (150 m/s, 30 degrees: 3.97 km on 50 m cells).
@@ -117,10 +119,31 @@ fn a_direction_between_two_headings_goes_to_the_lower() {
     }
 }
 
+/// The first end in the documented order among the cells of the box `reach` cells
+/// around `centre`: both legs at least `tangent`, the least leg sum, then the least
+/// leg difference, then the lowest row and column (legs computed as the search
+/// computes them, so ties are ties bit for bit). `None` when no cell of the box has
+/// both legs.
+fn brute_force_end(
+    (u0, u1): (Point2, Point2),
+    tangent: f64,
+    cell: (f64, f64),
+    (centre, reach): ((isize, isize), isize),
+) -> Option<(f64, (isize, isize))> {
+    let det = u0.x * u1.y - u0.y * u1.x;
+    let key = |i: isize, j: isize| {
+        let q = Point2::new(i as f64 * cell.0, j as f64 * cell.1);
+        let (a, b) = ((q.x * u1.y - q.y * u1.x) / det, (u0.x * q.y - u0.y * q.x) / det);
+        (a >= tangent && b >= tangent).then_some((a + b, (a - b).abs(), (j, i)))
+    };
+    let rows = centre.1 - reach..=centre.1 + reach;
+    rows.flat_map(|j| (centre.0 - reach..=centre.0 + reach).filter_map(move |i| key(i, j)))
+        .min_by(|k, o| k.0.total_cmp(&o.0).then(k.1.total_cmp(&o.1)).then(k.2.cmp(&o.2)))
+        .map(|(sum, _, (j, i))| (sum, (i, j)))
+}
+
 /// Each arc's end is the first of a brute-force box far larger than the search's
-/// rings in the documented order: both legs at least `R tan(d/2)`, the least leg
-/// sum, then the least leg difference, then the lowest row and column (legs computed
-/// as the search computes them, so ties are ties bit for bit).
+/// rings, in the documented order.
 #[test]
 fn every_arc_end_is_the_first_of_a_brute_force_box_in_the_documented_order() {
     let long = [(700.0, (30.0, 30.0), Headings::Sixteen), (2700.0, (30.0, 30.0), Headings::Sixteen)];
@@ -129,21 +152,63 @@ fn every_arc_end_is_the_first_of_a_brute_force_box_in_the_documented_order() {
         let set = MotionPrimitives::new(r, cell, headings).unwrap();
         for p in set.all().iter().filter(|p| p.radius().is_some()) {
             let (u0, u1) = (set.direction(p.from_heading()), set.direction(p.to_heading()));
-            let det = u0.x * u1.y - u0.y * u1.x;
             let tangent = r * (angle(u0, u1).abs() / 2.0).tan();
             let reach = (6.0 * r / cell.0.min(cell.1)).ceil() as isize + 6;
-            let key = |i: isize, j: isize| {
-                let q = Point2::new(i as f64 * cell.0, j as f64 * cell.1);
-                let (a, b) = ((q.x * u1.y - q.y * u1.x) / det, (u0.x * q.y - u0.y * q.x) / det);
-                (a >= tangent && b >= tangent).then_some((a + b, (a - b).abs(), (j, i)))
-            };
-            let first = (-reach..=reach)
-                .flat_map(|j| (-reach..=reach).filter_map(move |i| key(i, j)))
-                .min_by(|k, o| k.0.total_cmp(&o.0).then(k.1.total_cmp(&o.1)).then(k.2.cmp(&o.2)))
-                .unwrap();
-            assert_eq!((first.2.1, first.2.0), p.offset(), "R {r}: arc {} -> {}", p.from_heading(), p.to_heading());
+            let (_, first) = brute_force_end((u0, u1), tangent, cell, ((0, 0), reach)).unwrap();
+            assert_eq!(first, p.offset(), "R {r}: arc {} -> {}", p.from_heading(), p.to_heading());
         }
     }
+}
+
+/// The end search for any two directions of norm at most 1, not only two
+/// neighbouring headings: turns up to 170 degrees, where a ring's far corner holds
+/// larger leg sums than the next ring's near side (so where the search stops
+/// matters), and directions whose components are quarters on cells of whole metres,
+/// where leg sums tie bit for bit (so the tie-breaks decide). Against a brute-force
+/// box around the apex that holds every cell within the best leg sum.
+#[test]
+fn the_end_search_for_any_two_directions_is_the_first_of_a_brute_force_box() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(26);
+    let quarters = |rng: &mut rand_chacha::ChaCha8Rng| loop {
+        let v = Point2::new(rng.random_range(-4..=4) as f64 / 4.0, rng.random_range(-4..=4) as f64 / 4.0);
+        if (0.25..=1.0).contains(&v.norm()) {
+            return v;
+        }
+    };
+    let (mut ties, mut cases) = (0, 0);
+    while cases < 1500 {
+        let (u0, u1) = if cases % 2 == 0 {
+            (quarters(&mut rng), quarters(&mut rng))
+        } else {
+            let (t0, t1) = (rng.random_range(0.0..TAU), rng.random_range(0.1..3.0));
+            (Point2::new(t0.cos(), t0.sin()), Point2::new((t0 + t1).cos(), (t0 + t1).sin()))
+        };
+        if angle(u0, u1).abs() < 0.1 || angle(u0, u1).abs() > 3.0 {
+            continue;
+        }
+        let cell = (rng.random_range(1..=6) as f64, rng.random_range(1..=6) as f64);
+        let tangent = rng.random_range(0..=40) as f64 / 4.0;
+        let apex = (u0 + u1) * tangent;
+        let centre = ((apex.x / cell.0).round() as isize, (apex.y / cell.1).round() as isize);
+        let found = arc_end((u0, u1), tangent, cell).expect("an end within the rings");
+        let (sum, first) = brute_force_end((u0, u1), tangent, cell, (centre, 80)).unwrap();
+        // Every cell with a leg sum up to `sum` is within `sum - 2 tangent` of the apex.
+        assert!(sum - 2.0 * tangent + 2.0 * cell.0.max(cell.1) < 80.0 * cell.0.min(cell.1), "box too small");
+        assert_eq!(found.offset, first, "{u0:?} -> {u1:?}, tangent {tangent}, cells {cell:?}");
+        let det = u0.x * u1.y - u0.y * u1.x;
+        let legs = |(i, j): (isize, isize)| {
+            let q = Point2::new(i as f64 * cell.0, j as f64 * cell.1);
+            ((q.x * u1.y - q.y * u1.x) / det, (u0.x * q.y - u0.y * q.x) / det)
+        };
+        let tied = (-80..=80).flat_map(|j| (-80..=80).map(move |i| (centre.0 + i, centre.1 + j))).filter(|&c| {
+            let (a, b) = legs(c);
+            a >= tangent && b >= tangent && a + b == sum
+        });
+        ties += usize::from(tied.count() > 1);
+        cases += 1;
+    }
+    assert!(ties > 50, "only {ties} cases with a tie in the least leg sum");
 }
 
 /// Every point of every segment (sampled densely) lies in a touched cell.
