@@ -1810,10 +1810,14 @@ components:
           description: '`allow` (default) or `none`.'
     NoFlyZone:
       type: object
-      description: A circular no-fly zone.
-      required:
-      - center
-      - radius_m
+      description: |-
+        A no-fly zone: a circle (`center`, `radius_m`) or a polygon (`polygon`, optional
+        `holes`), between an optional `floor_m` and `ceiling_m` (AMSL). A circle blocks
+        the cells whose centres it covers; a polygon every cell it touches, and the
+        flown track is checked against the polygon itself. Either holds only where the
+        UAV would fly within its band widened by `constraints.clearance_m`. 422 for a
+        zone with both shapes or neither, and for a polygon that is not simple (naming
+        the vertex).
       properties:
         id:
           type:
@@ -1822,14 +1826,55 @@ components:
           description: Unique name (same pattern as a UAV's); default `Z1`, `Z2`, ... by position.
           pattern: ^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$
         center:
-          $ref: '#/components/schemas/Point'
-          description: Centre.
+          oneOf:
+          - $ref: '#/components/schemas/Point'
+            description: Centre of a circle.
+          - type: 'null'
         radius_m:
-          type: number
+          type:
+          - number
+          - 'null'
           format: double
-          description: Radius, metres, in [1, 1e6].
+          description: Radius of a circle, metres, in [1, 1e6].
           maximum: 1000000
           minimum: 1
+        polygon:
+          type:
+          - array
+          - 'null'
+          items:
+            $ref: '#/components/schemas/Point'
+          description: |-
+            A polygon's outer ring: at least 3 vertices, all `{x, y}` or all `{lat, lon}`,
+            not closed (the last joins the first), either orientation, no
+            self-intersection; at most 10 000 vertices with the holes.
+        holes:
+          type: array
+          items:
+            type: array
+            items:
+              $ref: '#/components/schemas/Point'
+          description: |-
+            Holes of a polygon (at most 100), rings as `polygon`'s, inside it, apart from
+            it and from each other.
+        floor_m:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Lowest altitude the zone holds at, metres AMSL; the ground when omitted.
+          maximum: 100000
+          minimum: -100000
+        ceiling_m:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: |-
+            Highest altitude the zone holds at, metres AMSL (above `floor_m`); no top
+            when omitted.
+          maximum: 100000
+          minimum: -100000
     Peak:
       type: object
       description: A threat mountain's peak.

@@ -14,6 +14,7 @@ pub mod geodesy;
 pub mod grid;
 pub mod peaks;
 pub mod place;
+pub mod polygon;
 pub mod synthetic;
 
 pub use formats::{

@@ -307,13 +307,7 @@ fn rolling(n: usize) -> Grid {
 }
 
 fn zones(n: usize) -> Vec<NoFlyZone> {
-    (0..40)
-        .map(|i| NoFlyZone {
-            id: None,
-            center: Xy { x: 200.0 + i as f64 * n as f64 * 0.6, y: n as f64 * 15.0 },
-            radius_m: 330.0,
-        })
-        .collect()
+    (0..40).map(|i| NoFlyZone::circle(Xy { x: 200.0 + i as f64 * n as f64 * 0.6, y: n as f64 * 15.0 }, 330.0)).collect()
 }
 
 #[test]

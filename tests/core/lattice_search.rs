@@ -43,7 +43,7 @@ impl Case {
         let zones: Vec<NoFlyZone> = (0..3)
             .map(|_| {
                 let c = anywhere();
-                NoFlyZone { id: None, center: Xy { x: c.x, y: c.y }, radius_m: 60.0 }
+                NoFlyZone::circle(Xy { x: c.x, y: c.y }, 60.0)
             })
             .collect();
         let threats: Vec<Threat> = (0..threat_count)

@@ -24,7 +24,7 @@ fn space(n: usize, cell: (f64, f64), origin: Point2, zone: (usize, usize)) -> Pl
     let heights = (0..n * n).map(|k| 40.0 + 30.0 * ((k % n) as f64 * 0.7).sin() * ((k / n) as f64 * 0.4).cos());
     let grid = Grid::new(n, n, cell.0, cell.1, origin, heights.collect()).unwrap();
     let c = grid.cell_center(zone.0, zone.1);
-    let zones = [NoFlyZone { id: None, center: Xy { x: c.x, y: c.y }, radius_m: 14.0 }];
+    let zones = [NoFlyZone::circle(Xy { x: c.x, y: c.y }, 14.0)];
     let params = SurfaceParams { clearance: 25.0, max_climb: 0.6, smoothing_cells: 1, max_altitude: None };
     PlanningSpace::new(Surface::build(grid, &params, &zones), ThreatField::new(&[], cell.0), 0.3)
 }

@@ -5,6 +5,7 @@
 //! fuzz targets' findings. One test binary (each file a module) so `cargo test` links
 //! the crate once for all of them.
 
+mod airspace_zones;
 mod coarse_to_fine;
 mod constraint_oracle;
 mod coordination;

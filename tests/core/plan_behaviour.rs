@@ -127,10 +127,8 @@ fn bad_missions_name_the_field() {
     m.planner.population = 2;
     expect_field(&grid, &m, "planner.population");
     // A no-fly zone on the start; a ring of no-fly zones around the target.
-    let zone = |x: f64, y: f64, r: f64| uav_planner::planning::mission::NoFlyZone {
-        id: None,
-        center: uav_planner::planning::mission::Xy { x, y },
-        radius_m: r,
+    let zone = |x: f64, y: f64, r: f64| {
+        uav_planner::planning::mission::NoFlyZone::circle(uav_planner::planning::mission::Xy { x, y }, r)
     };
     let mut m = base.clone();
     m.no_fly_zones.push(zone(300.0, 378.0, 100.0));
@@ -157,14 +155,10 @@ fn the_first_failing_uav_in_mission_order_is_the_one_reported() {
     m.no_fly_zones = (0..72)
         .map(|k| {
             let a = (k as f64 * 5.0).to_radians();
-            uav_planner::planning::mission::NoFlyZone {
-                id: None,
-                center: uav_planner::planning::mission::Xy {
-                    x: 12000.0 + 500.0 * a.cos(),
-                    y: 11100.0 + 500.0 * a.sin(),
-                },
-                radius_m: 60.0,
-            }
+            uav_planner::planning::mission::NoFlyZone::circle(
+                uav_planner::planning::mission::Xy { x: 12000.0 + 500.0 * a.cos(), y: 11100.0 + 500.0 * a.sin() },
+                60.0,
+            )
         })
         .collect();
     for threads in [1, 2, 3] {
@@ -205,7 +199,7 @@ mod endpoint_checks {
                 });
                 let mut m: Mission = serde_json::from_value(mission).ok()?;
                 m.no_fly_zones =
-                    zones.iter().map(|(x, y, r)| NoFlyZone { id: None, center: Xy { x: *x, y: *y }, radius_m: *r }).collect();
+                    zones.iter().map(|(x, y, r)| NoFlyZone::circle(Xy { x: *x, y: *y }, *r)).collect();
                 Some((grid, m))
             },
         )

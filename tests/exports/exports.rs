@@ -211,11 +211,14 @@ fn qgc_exports_fly_the_route_of_a_planned_result() {
     let georef = geo();
     assert!(matches!(qgc::mission_waypoints(&r, "nope", &georef), Err(ExportError::UnknownUav { .. })));
     assert_eq!(qgc::mission_waypoints(&r, "a", &Georef::default()), Err(ExportError::NoGeodeticOrigin));
-    assert!(matches!(qgc::mission_plan(&r, "zz", &georef, &[]), Err(ExportError::UnknownUav { .. })));
+    let nothing = qgc::Fence { zones: &[], extent: None };
+    assert!(matches!(qgc::mission_plan(&r, "zz", &georef, &nothing), Err(ExportError::UnknownUav { .. })));
     for t in &r.tracks {
         assert!(t.route.len() >= 2);
-        let v: Value =
-            serde_json::from_str(&qgc::mission_plan(&r, &t.uav_id, &georef, &m.no_fly_zones).unwrap()).unwrap();
+        let v: Value = serde_json::from_str(
+            &qgc::mission_plan(&r, &t.uav_id, &georef, &qgc::Fence { zones: &m.no_fly_zones, extent: None }).unwrap(),
+        )
+        .unwrap();
         assert_eq!((v["fileType"].as_str(), v["version"].as_u64()), (Some("Plan"), Some(1)));
         let items = v["mission"]["items"].as_array().unwrap();
         assert_eq!(items.len(), 2 + (t.route.len() - 1) + 1, "take-off, speed, route after the start, RTL");

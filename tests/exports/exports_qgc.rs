@@ -5,10 +5,10 @@
 //! times and holding rings.
 
 use resvg::usvg::roxmltree;
-use serde_json::Value;
+use serde_json::{Value, json};
 use uav_planner::export::{geojson, kml, qgc};
 use uav_planner::planning::constraints::Violation;
-use uav_planner::planning::mission::{EndAction, Mission};
+use uav_planner::planning::mission::{EndAction, Mission, NoFlyZone, Xy};
 use uav_planner::planning::result::{HoldingPattern, RoutePoint, Waypoint};
 use uav_planner::planning::{GeodeticAnchor, Georef, Grid, PlanOptions, PlanResult, Point2, RunControl, plan_mission};
 use uav_planner::terrain::synthetic::{Base, SyntheticSpec, generate};
@@ -75,7 +75,8 @@ fn result() -> PlanResult {
 }
 
 fn plan_json(r: &PlanResult) -> Value {
-    serde_json::from_str(&qgc::mission_plan(r, "a", &geo(), &mission().no_fly_zones).unwrap()).unwrap()
+    let fence = qgc::Fence { zones: &mission().no_fly_zones, extent: None };
+    serde_json::from_str(&qgc::mission_plan(r, "a", &geo(), &fence).unwrap()).unwrap()
 }
 
 fn items(v: &Value) -> Vec<Value> {
@@ -184,14 +185,52 @@ fn no_fly_zones_are_geofence_exclusion_circles() {
     let zones = mission().no_fly_zones;
     assert_eq!(circles.len(), zones.len());
     for (c, z) in circles.iter().zip(&zones) {
-        let (lat, lon) = position(z.center.x, z.center.y);
+        let centre = z.center.unwrap();
+        let (lat, lon) = position(centre.x, centre.y);
         assert_eq!(c["inclusion"], false);
-        assert_eq!(c["circle"]["radius"].as_f64().unwrap(), z.radius_m);
+        assert_eq!(c["circle"]["radius"].as_f64(), z.radius_m);
         let at = &c["circle"]["center"];
         assert!((at[0].as_f64().unwrap() - lat).abs() < 1e-12 && (at[1].as_f64().unwrap() - lon).abs() < 1e-12);
     }
-    let none = qgc::mission_plan(&result(), "a", &geo(), &[]).unwrap();
-    assert_eq!(serde_json::from_str::<Value>(&none).unwrap()["geoFence"]["circles"], serde_json::json!([]));
+    let nothing = qgc::Fence { zones: &[], extent: None };
+    let none = qgc::mission_plan(&result(), "a", &geo(), &nothing).unwrap();
+    let none: Value = serde_json::from_str(&none).unwrap();
+    assert_eq!((&none["geoFence"]["circles"], &none["geoFence"]["polygons"]), (&json!([]), &json!([])));
+    assert_eq!(none["uav_planner"]["zone_bands"], json!([]));
+}
+
+/// The terrain's extent is the first polygon, an inclusion; a polygon zone is an
+/// exclusion polygon of its outer ring (QGC fences have no holes), and its band is
+/// in `uav_planner.zone_bands`.
+#[test]
+fn polygon_zones_and_the_terrain_extent_are_geofence_polygons() {
+    let xy = |x: f64, y: f64| Xy { x, y };
+    let outer = vec![xy(100.0, 100.0), xy(400.0, 100.0), xy(400.0, 300.0), xy(100.0, 300.0)];
+    let hole = vec![xy(200.0, 150.0), xy(300.0, 150.0), xy(250.0, 250.0)];
+    let polygon =
+        NoFlyZone { id: Some("field".into()), ceiling_m: Some(320.0), ..NoFlyZone::polygon(outer.clone(), vec![hole]) };
+    let mut zones = mission().no_fly_zones;
+    zones.push(polygon);
+    let extent = Some((Point2::new(0.0, 0.0), Point2::new(1000.0, 800.0)));
+    let text = qgc::mission_plan(&result(), "a", &geo(), &qgc::Fence { zones: &zones, extent }).unwrap();
+    let v: Value = serde_json::from_str(&text).unwrap();
+    let polygons = v["geoFence"]["polygons"].as_array().unwrap();
+    assert_eq!(polygons.len(), 2);
+    let lat_lon = |p: &Value| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+    let close = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12;
+    assert_eq!(polygons[0]["inclusion"], true);
+    let corners = [(0.0, 0.0), (1000.0, 0.0), (1000.0, 800.0), (0.0, 800.0)];
+    for (p, (x, y)) in polygons[0]["polygon"].as_array().unwrap().iter().zip(corners) {
+        assert!(close(lat_lon(p), position(x, y)), "{p} at ({x}, {y})");
+    }
+    assert_eq!(polygons[1]["inclusion"], false);
+    let ring = polygons[1]["polygon"].as_array().unwrap();
+    assert_eq!(ring.len(), outer.len(), "the outer ring only");
+    for (p, q) in ring.iter().zip(&outer) {
+        assert!(close(lat_lon(p), position(q.x, q.y)));
+    }
+    assert_eq!(v["geoFence"]["circles"].as_array().unwrap().len(), zones.len() - 1);
+    assert_eq!(v["uav_planner"]["zone_bands"], json!([{"id": "field", "floor_m": null, "ceiling_m": 320.0}]));
 }
 
 #[test]
@@ -326,7 +365,8 @@ fn the_qgc_loiter_flies_the_timed_tracks_orbit() {
     let r = plan_mission(&terrain(), &m, &PlanOptions::default(), &RunControl::unattended()).unwrap();
     let t = &r.tracks[0];
     let h = t.holding.expect("the near UAV holds");
-    let v: Value = serde_json::from_str(&qgc::mission_plan(&r, "a", &geo(), &[]).unwrap()).unwrap();
+    let nothing = qgc::Fence { zones: &[], extent: None };
+    let v: Value = serde_json::from_str(&qgc::mission_plan(&r, "a", &geo(), &nothing).unwrap()).unwrap();
     let it = items(&v);
     let k = it.iter().position(|i| i["command"] == 19).expect("a timed loiter");
     let loiter = &it[k];

@@ -52,7 +52,9 @@ fn request_schemas_match_the_core() {
         "terrain_id": "demo", "time_budget_s": 10.0, "target": {"x": 1, "y": 1}, "approach_heading_deg": 90,
         "uavs": [{"id": "a", "start": {"x": 0, "y": 0}, "start_heading_deg": 45}],
         "threats": [{"id": "T", "center": {"x": 1, "y": 1}, "radius_m": 1, "peak": {"height_m": 1, "spread_m": {"x": 1, "y": 1}}}],
-        "no_fly_zones": [{"id": "Z", "center": {"x": 1, "y": 1}, "radius_m": 1}],
+        // One zone with every field (a circle and a polygon at once parses; validation refuses it).
+        "no_fly_zones": [{"id": "Z", "center": {"x": 1, "y": 1}, "radius_m": 1, "floor_m": 1, "ceiling_m": 2,
+            "polygon": [{"x": 0, "y": 0}], "holes": [[{"x": 0, "y": 0}]]}],
         "planner": {"abc_limit": 3, "coarsening": 2, "crop_to_mission": true}, "constraints": {"max_altitude_m": 1, "min_turn_radius_m": 1},
         "coordination": {"interval_s": {"min": 0, "max": 1}}
     });
@@ -64,7 +66,8 @@ fn request_schemas_match_the_core() {
         let mut doc = serde_json::to_value(&request.mission).unwrap();
         doc["terrain_id"] = full["terrain_id"].clone();
         doc["time_budget_s"] = full["time_budget_s"].clone();
-        for p in ["/target", "/uavs/0/start", "/threats/0/center", "/no_fly_zones/0/center"] {
+        let points = ["/target", "/uavs/0/start", "/threats/0/center", "/no_fly_zones/0/center"];
+        for p in points.into_iter().chain(["/no_fly_zones/0/polygon/0", "/no_fly_zones/0/holes/0/0"]) {
             *doc.pointer_mut(p).unwrap() = shape.clone();
         }
         let mut found = Vec::new();

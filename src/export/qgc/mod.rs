@@ -36,10 +36,12 @@
 //!    (17) at the target, at the route's last altitude, radius the track's
 //!    `turn_radius_m` (clockwise).
 //!
-//! The `.plan` also has the mission's no-fly zones as `geoFence.circles` (exclusion
-//! circles, `inclusion: false`), `cruiseSpeed` = `speed_mps`, and a `uav_planner`
-//! object: speed source, speed, arrival and launch times, `hold_s`, end action,
-//! `constraints_ok` and the constraint report's `violations` (a plan with violations
+//! The `.plan` also has a `geoFence` ([`Fence`]: the terrain's extent as the one
+//! inclusion polygon, the mission's circle zones as exclusion circles and its polygon
+//! zones as exclusion polygons, all `inclusion: false`), `cruiseSpeed` = `speed_mps`,
+//! and a `uav_planner` object: speed source, speed, arrival and launch times,
+//! `hold_s`, end action, `constraints_ok`, the constraint report's `violations` and
+//! the zones' altitude bands (`zone_bands`, which a QGC fence cannot hold; a plan with violations
 //! is written only when the caller forces it: the HTTP layer answers `409
 //! constraint_violation` otherwise). The WPL list writes the same items in the same
 //! order after the home line (an unset yaw, `NaN` here, is written `0` there; it has
@@ -57,7 +59,7 @@ use serde_json::{Value, json};
 use super::{ExportError, flight_timing, lat_lon_at, track_of};
 use crate::planning::mission::NoFlyZone;
 use crate::planning::result::PlanResult;
-use crate::terrain::grid::Georef;
+use crate::terrain::grid::{Georef, Point2};
 
 /// A `NaN` parameter as QGC writes it in a `.plan` (`null`).
 fn param(v: f64) -> Value {
@@ -82,13 +84,54 @@ fn plan_item(i: usize, item: &MissionItem) -> Value {
     v
 }
 
-/// The mission's no-fly zones as QGC geofence exclusion circles.
-fn fence_circles(zones: &[NoFlyZone], georef: &Georef) -> Result<Vec<Value>, ExportError> {
-    zones
-        .iter()
-        .map(|z| {
-            let (lat, lon) = lat_lon_at(georef, z.center.point())?;
-            Ok(json!({ "circle": { "center": [lat, lon], "radius": z.radius_m }, "inclusion": false, "version": 1 }))
+/// What the `.plan`'s geofence holds: the mission's zones (exclusions) and the
+/// terrain's extent (the one inclusion, when given).
+#[derive(Debug, Clone, Copy)]
+pub struct Fence<'a> {
+    /// The mission's no-fly zones.
+    pub zones: &'a [NoFlyZone],
+    /// The terrain's lower-left and upper-right corners, planar.
+    pub extent: Option<(Point2, Point2)>,
+}
+
+/// The `geoFence` of a `.plan`: the circle zones as exclusion circles; the polygon
+/// zones as exclusion polygons (their outer rings: a QGC fence has no holes, so the
+/// fence also keeps the aircraft out of a hole); the terrain's extent, when given,
+/// as the first polygon, an inclusion. QGC fences have no altitudes: a zone's band
+/// is in the `uav_planner` object.
+fn geofence(fence: &Fence, georef: &Georef) -> Result<Value, ExportError> {
+    let ring = |points: &[Point2]| -> Result<Vec<[f64; 2]>, ExportError> {
+        points.iter().map(|p| lat_lon_at(georef, *p).map(|(lat, lon)| [lat, lon])).collect()
+    };
+    let mut circles = Vec::new();
+    let mut polygons = Vec::new();
+    if let Some((lo, hi)) = fence.extent {
+        let corners = [lo, Point2::new(hi.x, lo.y), hi, Point2::new(lo.x, hi.y)];
+        polygons.push(json!({ "inclusion": true, "polygon": ring(&corners)?, "version": 1 }));
+    }
+    for z in fence.zones {
+        match (&z.center, z.radius_m, z.area_polygon()) {
+            (Some(c), Some(r), _) => {
+                let (lat, lon) = lat_lon_at(georef, c.point())?;
+                circles
+                    .push(json!({ "circle": { "center": [lat, lon], "radius": r }, "inclusion": false, "version": 1 }));
+            }
+            (_, _, Some(area)) => {
+                polygons.push(json!({ "inclusion": false, "polygon": ring(&area.rings()[0])?, "version": 1 }));
+            }
+            _ => {}
+        }
+    }
+    Ok(json!({ "circles": circles, "polygons": polygons, "version": 2 }))
+}
+
+/// The bands of the zones that have one, by id, for the `uav_planner` object.
+fn zone_bands(zones: &[NoFlyZone]) -> Vec<Value> {
+    (zones.iter().enumerate())
+        .filter(|(_, z)| z.floor_m.is_some() || z.ceiling_m.is_some())
+        .map(|(i, z)| {
+            let id = z.id.clone().unwrap_or_else(|| format!("Z{}", i + 1));
+            json!({ "id": id, "floor_m": z.floor_m, "ceiling_m": z.ceiling_m })
         })
         .collect()
 }
@@ -99,7 +142,7 @@ fn fence_circles(zones: &[NoFlyZone], georef: &Georef) -> Result<Vec<Value>, Exp
 /// * `result` - the plan.
 /// * `uav_id` - which UAV.
 /// * `georef` - the terrain's georeference.
-/// * `no_fly_zones` - the mission's zones, written as the geofence.
+/// * `fence` - the mission's zones and the terrain's extent, written as the geofence.
 ///
 /// # Returns
 /// The `.plan` JSON (`fileType "Plan"`, `version 1`, a fixed-wing mission).
@@ -109,12 +152,7 @@ fn fence_circles(zones: &[NoFlyZone], georef: &Georef) -> Result<Vec<Value>, Exp
 /// [`ExportError::EmptyTrack`].
 ///
 /// Complexity: O(route points + zones).
-pub fn mission_plan(
-    result: &PlanResult,
-    uav_id: &str,
-    georef: &Georef,
-    no_fly_zones: &[NoFlyZone],
-) -> Result<String, ExportError> {
+pub fn mission_plan(result: &PlanResult, uav_id: &str, georef: &Georef, fence: &Fence) -> Result<String, ExportError> {
     let track = track_of(result, uav_id)?;
     let timing = flight_timing(result, track);
     let (hlat, hlon, halt) = home(track, georef)?;
@@ -123,7 +161,7 @@ pub fn mission_plan(
         "fileType": "Plan",
         "version": 1,
         "groundStation": "uav-planner",
-        "geoFence": { "circles": fence_circles(no_fly_zones, georef)?, "polygons": [], "version": 2 },
+        "geoFence": geofence(fence, georef)?,
         "rallyPoints": { "points": [], "version": 2 },
         "mission": {
             "version": 2,
@@ -146,6 +184,7 @@ pub fn mission_plan(
             "turn_radius_m": track.turn_radius_m,
             "constraints_ok": track.constraints.ok,
             "violations": track.constraints.violations,
+            "zone_bands": zone_bands(fence.zones),
         },
     });
     Ok(serde_json::to_string_pretty(&plan).unwrap_or_default())

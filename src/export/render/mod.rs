@@ -28,7 +28,7 @@ use std::sync::Arc;
 use resvg::{tiny_skia, usvg};
 
 use super::{ExportError, xml_escape};
-use crate::planning::mission::Mission;
+use crate::planning::mission::{Mission, NoFlyZone};
 use crate::planning::result::PlanResult;
 use crate::planning::threat::Threat;
 use crate::terrain::grid::{Grid, Point2};
@@ -133,17 +133,34 @@ pub fn render_svg(result: &PlanResult, fused: &Grid, mission: &Mission) -> Strin
     out
 }
 
+/// A no-fly zone: a disc, or a polygon path (its holes cut out, even-odd).
+fn no_fly_zone(out: &mut String, z: &NoFlyZone, view: &View) {
+    let style = "fill=\"#8b0000\" fill-opacity=\"0.3\" stroke=\"#8b0000\"";
+    if let (Some(c), Some(r)) = (&z.center, z.radius_m) {
+        let (cx, cy) = view.px(c.x, c.y);
+        let _ = writeln!(
+            out,
+            "<circle class=\"no-fly\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"{:.1}\" {style}/>",
+            r * view.scale
+        );
+    } else if let Some(area) = z.area_polygon() {
+        let mut d = String::new();
+        for ring in area.rings() {
+            for (k, p) in ring.iter().enumerate() {
+                let (x, y) = view.px(p.x, p.y);
+                let _ = write!(d, "{}{x:.1} {y:.1}", if k == 0 { "M" } else { "L" });
+            }
+            d.push('Z');
+        }
+        let _ = writeln!(out, "<path class=\"no-fly\" d=\"{d}\" fill-rule=\"evenodd\" {style}/>");
+    }
+}
+
 /// Threat ranges, mountains, plain threats and no-fly zones.
 fn threat_layer(out: &mut String, mission: &Mission, view: &View) {
     out.push_str("<g id=\"threats\" clip-path=\"url(#map-clip)\">\n");
     for z in &mission.no_fly_zones {
-        let (cx, cy) = view.px(z.center.x, z.center.y);
-        let _ = writeln!(
-            out,
-            "<circle class=\"no-fly\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"{:.1}\" fill=\"#8b0000\" fill-opacity=\"0.3\" \
-             stroke=\"#8b0000\"/>",
-            z.radius_m * view.scale
-        );
+        no_fly_zone(out, z, view);
     }
     let threats = Threat::all(&mission.threats);
     for t in &threats {

@@ -3,6 +3,7 @@
 
 use super::timing::arrival_time;
 use crate::planning::coordination::{Coordination, ResolutionAction, ResolutionStep};
+use crate::planning::flyable::airspace::{ring_enters, zone_areas};
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::model::mission::Mission;
 use crate::planning::model::track::{HoldingPattern, Track, waypoint};
@@ -33,7 +34,8 @@ pub fn no_site_reason(track: &Track, radius_m: f64) -> String {
 /// Searches back along `track` from the target for the first point where an
 /// orbit of radius `radius_m`, tangent to the track (on its left, else its right),
 /// lies wholly outside every threat's range (exactly: centre distance at least the
-/// sum of the radii), on passable cells of the surface, and under
+/// sum of the radii), on passable cells of the surface, out of every polygon zone
+/// at its altitude (its chords checked against the polygon), and under
 /// `max_altitude_m` at an altitude `z` that keeps `clearance_m` over the fused
 /// terrain along the orbit (the track's altitude there, raised when needed).
 /// Polls `ctl` per point. O(points * orbit samples) in the worst case.
@@ -82,7 +84,8 @@ fn orbit_altitude(
     }
     let fused = &space.surface.fused;
     let mut ground = f64::NEG_INFINITY;
-    for q in orbit_samples(fused, center, radius_m) {
+    let orbit: Vec<Point2> = orbit_samples(fused, center, radius_m).collect();
+    for &q in &orbit {
         if !fused.contains(q) || !space.surface.passable_at(q) {
             return None;
         }
@@ -91,6 +94,7 @@ fn orbit_altitude(
     let z = track_z.max(ground + mission.constraints.clearance_m);
     match mission.constraints.max_altitude_m {
         Some(top) if z > top => None,
+        _ if ring_enters(&zone_areas(&mission.no_fly_zones), &orbit, z) => None,
         _ => Some(z),
     }
 }

@@ -23,6 +23,7 @@ use crate::planning::coordination::{
     Conflict, ConflictKind, Coordination, CoordinationRequest, CoordinationState, CoordinationUav, ResolutionAction,
     ResolutionStep, coordinate_launched,
 };
+use crate::planning::flyable::airspace::check_zones;
 use crate::planning::flyable::headings::{EndHeadings, check_end_headings};
 use crate::planning::flyable::track::{check_points, limits_at};
 use crate::planning::model::control::RunControl;
@@ -73,6 +74,8 @@ pub fn fly_fleet(
         let headings = EndHeadings { start_deg, arrival_deg: mission.approach_heading_deg };
         let planar: Vec<Point2> = t.points.iter().map(TrackPoint::planar).collect();
         check_end_headings(&mut t.constraints, &planar, &headings);
+        let z: Vec<f64> = t.points.iter().map(|p| p.z).collect();
+        check_zones(&mut t.constraints, &planar, &z, &mission.no_fly_zones);
     }
     holding::report_final_holds(mission, tracks, &mut coordination);
     Ok(coordination)

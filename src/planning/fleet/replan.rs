@@ -94,7 +94,7 @@ pub fn obstacle_discs(o: &Flights, (from, to): (f64, f64), horizontal_m: f64, ma
 }
 
 fn disc(p: [f64; 3], radius_m: f64) -> NoFlyZone {
-    NoFlyZone { id: None, center: Xy { x: p[0], y: p[1] }, radius_m }
+    NoFlyZone::circle(Xy { x: p[0], y: p[1] }, radius_m)
 }
 
 /// Re-plans UAV `k` around UAV `o` (conflicting from `when.0` to `when.1`), see
@@ -268,7 +268,8 @@ mod tests {
         assert!(discs.len() as f64 <= most, "{speed} m/s: {} discs, at most {most:.0}", discs.len());
         // And at most margin / 2 apart, as the doc says: each disc's nearest other one
         // is within margin / 2 plus one 0.1 s sample step of flight.
-        let apart = |a: &NoFlyZone, b: &NoFlyZone| (a.center.x - b.center.x).hypot(a.center.y - b.center.y);
+        let centre = |z: &NoFlyZone| z.center.expect("a disc").point();
+        let apart = |a: &NoFlyZone, b: &NoFlyZone| (centre(a) - centre(b)).norm();
         for (i, a) in discs.iter().enumerate() {
             let nearest =
                 discs.iter().enumerate().filter(|&(j, _)| j != i).map(|(_, b)| apart(a, b)).fold(f64::MAX, f64::min);

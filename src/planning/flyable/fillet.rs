@@ -298,7 +298,7 @@ mod tests {
     #[test]
     fn a_corner_without_room_keeps_a_smaller_radius() {
         // A zone across the straight way from the start to the end: the corner stays.
-        let zone = NoFlyZone { id: None, center: Xy { x: 100.0, y: 600.0 }, radius_m: 60.0 };
+        let zone = NoFlyZone::circle(Xy { x: 100.0, y: 600.0 }, 60.0);
         let space = zoned_space(&[], &[zone]);
         // A 90 degree turn 100 m after the start: the tangent fits only at R = 100.
         let pts = [Point2::new(75.0, 75.0), Point2::new(175.0, 75.0), Point2::new(175.0, 1000.0)];

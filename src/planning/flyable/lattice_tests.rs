@@ -249,7 +249,7 @@ fn a_join_through_an_impassable_cell_is_refused() {
     let ends = (p(370.0, 380.0), p(885.0, 372.0));
     let clear = join_passable(&flat_space(&[]), &flown, ends, 150.0).expect("joined");
     assert_eq!((clear.points[0], *clear.points.last().unwrap()), ends);
-    let zone = NoFlyZone { id: None, center: p(615.0, 375.0).into(), radius_m: 20.0 };
+    let zone = NoFlyZone::circle(p(615.0, 375.0).into(), 20.0);
     assert_eq!(join_passable(&zoned_space(&[], &[zone]), &flown, ends, 150.0), None);
 }
 
@@ -282,7 +282,7 @@ fn the_corridor_widens_while_it_constrains_the_track_and_the_last_widening_paid(
 fn without_a_track_the_corridor_is_widened_to_the_whole_grid_and_every_expansion_counted() {
     use crate::planning::flyable::shortcut::tests::zoned_space_of;
     use crate::planning::model::mission::NoFlyZone;
-    let zone = NoFlyZone { id: None, center: p(315.0, 435.0).into(), radius_m: 60.0 };
+    let zone = NoFlyZone::circle(p(315.0, 435.0).into(), 60.0);
     let space = zoned_space_of(100, &[], &[zone]);
     let g = &space.surface.fused;
     let cells: Vec<usize> = (12..88).map(|k| g.index(k, k)).collect();

@@ -36,6 +36,7 @@
 //!
 //! Every loop over the input polls the [`RunControl`].
 
+pub mod airspace;
 pub mod constraints;
 pub mod corridor;
 pub mod fillet;

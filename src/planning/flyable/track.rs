@@ -5,12 +5,13 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use super::constraints::{Limits, check_track};
+use crate::planning::flyable::airspace::check_zones;
 use crate::planning::flyable::headings::{EndHeadings, check_end_headings};
 use crate::planning::flyable::lattice::{LatticeFlight, fly_lattice};
 use crate::planning::flyable::lattice_grid::{LatticeBudget, LatticeReach};
 use crate::planning::flyable::{FlownTrack, make_flyable};
 use crate::planning::model::control::{Canceled, RunControl};
-use crate::planning::model::mission::{Algorithm, Mission, UavSpec, turn_radius_m};
+use crate::planning::model::mission::{Algorithm, Mission, NoFlyZone, UavSpec, turn_radius_m};
 use crate::planning::model::report::{ConstraintReport, FlownCandidate, FlyableMethod, FlyableReport, TrackCost};
 use crate::planning::model::track::{RoutePoint, Track, TrackPoint};
 use crate::planning::model::track::{length_3d, track_point, waypoint};
@@ -105,7 +106,7 @@ pub fn build_track(
     } else {
         LatticeReach::AroundTrack
     };
-    let flight = Flight { space, terrain, limits: &limits, headings: &headings, ctl };
+    let flight = Flight { space, terrain, limits: &limits, headings: &headings, zones: &mission.no_fly_zones, ctl };
     let (flown, flyable) = flight.best(&plan.cells, &grid, (start, goal), radius, reach)?;
     let Candidate { track: FlownTrack { route, .. }, points, constraints, cost } = flown;
     let route = route
@@ -169,18 +170,20 @@ struct Flight<'a> {
     terrain: &'a Grid,
     limits: &'a Limits,
     headings: &'a EndHeadings,
+    zones: &'a [NoFlyZone],
     ctl: &'a RunControl<'a>,
 }
 
 impl Flight<'_> {
     /// `track` with its points on Earth, its cost and its constraint report (with
-    /// the checks of given end headings).
+    /// the checks of given end headings and of polygon zones).
     fn measure(&self, track: FlownTrack) -> Result<Candidate, Canceled> {
         let cost = self.space.track_cost(&track.points);
         let points: Vec<TrackPoint> =
             track.points.iter().zip(&track.z).map(|(p, &z)| track_point(self.terrain, *p, z)).collect();
         let mut constraints = check_points(self.space, &points, self.limits, self.ctl)?;
         check_end_headings(&mut constraints, &track.points, self.headings);
+        check_zones(&mut constraints, &track.points, &track.z, self.zones);
         Ok(Candidate { track, points, constraints, cost })
     }
 

@@ -45,6 +45,10 @@ pub const ABC_LIMIT: [usize; 2] = [1, 1_000_000];
 pub const MAX_COARSENING: usize = 32;
 /// `planner.coarsening`.
 pub const COARSENING: [usize; 2] = [1, MAX_COARSENING];
+/// Most vertices of one no-fly zone, its holes included.
+pub const MAX_ZONE_VERTICES: usize = 10_000;
+/// Most holes of one no-fly zone.
+pub const MAX_ZONE_HOLES: usize = 100;
 /// Longest id of a UAV, threat or zone.
 pub const ID_MAX_LEN: usize = 64;
 /// The id pattern, as in the OpenAPI schema: it becomes a path segment of

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize, de};
 use super::bounds::{in_range, point};
 use super::mission::{Mission, Xy};
 use super::validate::{FieldError, MissionPoint};
-use crate::terrain::grid::Georef;
+use crate::terrain::grid::{Georef, Point2};
 
 /// A WGS 84 position, degrees.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -63,6 +63,13 @@ impl MissionPoint for Position {
                 in_range(&format!("{field}.lat"), g.lat, [-90.0, 90.0])?;
                 in_range(&format!("{field}.lon"), g.lon, [-180.0, 180.0])
             }
+        }
+    }
+
+    fn in_its_plane(&self) -> (Point2, bool) {
+        match *self {
+            Position::Planar(p) => (p.point(), false),
+            Position::Geodetic(g) => (Point2::new(g.lon, g.lat), true),
         }
     }
 }

@@ -6,6 +6,8 @@ use std::collections::HashSet;
 use super::bounds as b;
 use super::bounds::{at_most, count_in, height, in_range, interval, point};
 use super::mission::{Mission, Xy};
+use crate::terrain::grid::Point2;
+use crate::terrain::polygon::{HoleDefect, RingDefect, holes_defect, ring_defect};
 
 pub use crate::terrain::fields::FieldError;
 
@@ -18,11 +20,21 @@ pub trait MissionPoint {
     /// # Errors
     /// A [`FieldError`] naming the failing coordinate, e.g. `target.x`.
     fn check(&self, field: &str) -> Check;
+
+    /// The point in the plane its form gives it (planar metres, or longitude and
+    /// latitude as `(x, y)`), and whether that form is latitude and longitude: a
+    /// zone's rings are checked for simplicity in it (a simple ring in degrees is
+    /// simple once projected, at the scale of a terrain).
+    fn in_its_plane(&self) -> (Point2, bool);
 }
 
 impl MissionPoint for Xy {
     fn check(&self, field: &str) -> Check {
         point(field, *self)
+    }
+
+    fn in_its_plane(&self) -> (Point2, bool) {
+        (self.point(), false)
     }
 }
 
@@ -104,10 +116,80 @@ fn validate_zones<P: MissionPoint>(m: &Mission<P>) -> Check {
         }
         let id = z.id.clone().unwrap_or_else(|| format!("Z{}", i + 1));
         unique(&mut ids, &format!("{f}.id"), &id, z.id.is_some())?;
-        z.center.check(&format!("{f}.center"))?;
-        in_range(&format!("{f}.radius_m"), z.radius_m, b::RADIUS_M)?;
+        match (&z.center, z.radius_m, &z.polygon) {
+            (Some(c), Some(r), None) if z.holes.is_empty() => {
+                c.check(&format!("{f}.center"))?;
+                in_range(&format!("{f}.radius_m"), r, b::RADIUS_M)?;
+            }
+            (None, None, Some(outer)) => validate_polygon(&f, outer, &z.holes)?,
+            (Some(_), None, None) => return Err(FieldError::new(format!("{f}.radius_m"), "is required with center")),
+            (None, Some(_), None) => return Err(FieldError::new(format!("{f}.center"), "is required with radius_m")),
+            (Some(_), Some(_), None) => {
+                return Err(FieldError::new(format!("{f}.holes"), "are for a polygon, not a circle"));
+            }
+            (None, None, None) => {
+                return Err(FieldError::new(&f, "needs a shape: center and radius_m (a circle) or polygon"));
+            }
+            (_, _, Some(_)) => {
+                return Err(FieldError::new(&f, "is a circle (center, radius_m) or a polygon, not both"));
+            }
+        }
+        validate_band(&f, z.floor_m, z.ceiling_m)?;
     }
     Ok(())
+}
+
+/// A polygon zone's rings: vertex counts, each vertex, one form of point per
+/// zone, each ring simple, the holes inside the outer ring and apart.
+fn validate_polygon<P: MissionPoint>(f: &str, outer: &[P], holes: &[Vec<P>]) -> Check {
+    at_most(&format!("{f}.holes"), holes.len(), b::MAX_ZONE_HOLES)?;
+    let vertices = outer.len() + holes.iter().map(Vec::len).sum::<usize>();
+    at_most(&format!("{f}.polygon"), vertices, b::MAX_ZONE_VERTICES)?;
+    let rings = std::iter::once((format!("{f}.polygon"), outer))
+        .chain(holes.iter().enumerate().map(|(h, r)| (format!("{f}.holes[{h}]"), r.as_slice())));
+    let mut planes = Vec::with_capacity(holes.len() + 1);
+    let mut form = None;
+    for (field, ring) in rings {
+        let mut plane = Vec::with_capacity(ring.len());
+        for (k, p) in ring.iter().enumerate() {
+            p.check(&format!("{field}[{k}]"))?;
+            let (q, geodetic) = p.in_its_plane();
+            if *form.get_or_insert(geodetic) != geodetic {
+                return Err(FieldError::new(format!("{field}[{k}]"), "mixes {x, y} and {lat, lon} points in one zone"));
+            }
+            plane.push(q);
+        }
+        if let Some(defect) = ring_defect(&plane) {
+            let at = match defect {
+                RingDefect::RepeatedVertex(k) | RingDefect::SelfIntersection(k, _) => format!("{field}[{k}]"),
+                RingDefect::TooFewVertices(_) | RingDefect::NoArea => field,
+            };
+            return Err(FieldError::new(at, format!("is not a simple polygon: {defect}")));
+        }
+        planes.push(plane);
+    }
+    match holes_defect(&planes[0], &planes[1..]) {
+        Some(d @ (HoleDefect::Outside(h, _) | HoleDefect::Crosses(h, _) | HoleDefect::Nested(h, _))) => {
+            Err(FieldError::new(format!("{f}.holes[{h}]"), d.to_string()))
+        }
+        None => Ok(()),
+    }
+}
+
+/// A zone's altitude band: heights, the floor under the ceiling.
+fn validate_band(f: &str, floor: Option<f64>, ceiling: Option<f64>) -> Check {
+    if let Some(v) = floor {
+        height(&format!("{f}.floor_m"), v)?;
+    }
+    if let Some(v) = ceiling {
+        height(&format!("{f}.ceiling_m"), v)?;
+    }
+    match (floor, ceiling) {
+        (Some(lo), Some(hi)) if lo >= hi => {
+            Err(FieldError::new(format!("{f}.ceiling_m"), format!("must be above floor_m ({lo} m)")))
+        }
+        _ => Ok(()),
+    }
 }
 
 fn validate_settings<P>(m: &Mission<P>) -> Check {

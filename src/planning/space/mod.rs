@@ -235,7 +235,7 @@ mod tests {
         every_edge_is_the_segment_cost(&space);
         let (mask, warm) = (space.surface.passable().to_vec(), space.edge_cache_tiles());
         assert!(!space.surface.any_impassable() && warm > 0);
-        let zone = |x: f64, y: f64, r: f64| NoFlyZone { id: None, center: Xy { x, y }, radius_m: r };
+        let zone = |x: f64, y: f64, r: f64| NoFlyZone::circle(Xy { x, y }, r);
         // Overlapping zones, one off the grid.
         let zones = [zone(500.0, 1500.0, 300.0), zone(700.0, 1600.0, 300.0), zone(-9000.0, 0.0, 10.0)];
         let ctl = RunControl::unattended();

@@ -211,18 +211,39 @@ pub struct ThreatDoc {
     peak: Option<PeakDoc>,
 }
 
-/// A circular no-fly zone.
+/// A no-fly zone: a circle (`center`, `radius_m`) or a polygon (`polygon`, optional
+/// `holes`), between an optional `floor_m` and `ceiling_m` (AMSL). A circle blocks
+/// the cells whose centres it covers; a polygon every cell it touches, and the
+/// flown track is checked against the polygon itself. Either holds only where the
+/// UAV would fly within its band widened by `constraints.clearance_m`. 422 for a
+/// zone with both shapes or neither, and for a polygon that is not simple (naming
+/// the vertex).
 #[derive(ToSchema)]
 #[schema(as = NoFlyZone)]
 pub struct NoFlyZoneDoc {
     /// Unique name (same pattern as a UAV's); default `Z1`, `Z2`, ... by position.
     #[schema(pattern = "^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$")]
     id: Option<String>,
-    /// Centre.
-    center: PointDoc,
-    /// Radius, metres, in [1, 1e6].
+    /// Centre of a circle.
+    center: Option<PointDoc>,
+    /// Radius of a circle, metres, in [1, 1e6].
     #[schema(minimum = 1.0, maximum = 1000000.0)]
-    radius_m: f64,
+    radius_m: Option<f64>,
+    /// A polygon's outer ring: at least 3 vertices, all `{x, y}` or all `{lat, lon}`,
+    /// not closed (the last joins the first), either orientation, no
+    /// self-intersection; at most 10 000 vertices with the holes.
+    polygon: Option<Vec<PointDoc>>,
+    /// Holes of a polygon (at most 100), rings as `polygon`'s, inside it, apart from
+    /// it and from each other.
+    #[schema(required = false)]
+    holes: Vec<Vec<PointDoc>>,
+    /// Lowest altitude the zone holds at, metres AMSL; the ground when omitted.
+    #[schema(minimum = -100000.0, maximum = 100000.0)]
+    floor_m: Option<f64>,
+    /// Highest altitude the zone holds at, metres AMSL (above `floor_m`); no top
+    /// when omitted.
+    #[schema(minimum = -100000.0, maximum = 100000.0)]
+    ceiling_m: Option<f64>,
 }
 
 /// Arrival coordination settings.

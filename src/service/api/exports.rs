@@ -312,7 +312,8 @@ pub async fn uav_mission(
         let g = &f.grid.georef;
         // Made first, so an export that cannot be made (no position, no UAV) says so.
         let text = if plan {
-            qgc::mission_plan(&f.result, &uav_id, g, &f.mission.no_fly_zones)
+            let extent = Some((f.grid.origin(), f.grid.far_corner()));
+            qgc::mission_plan(&f.result, &uav_id, g, &qgc::Fence { zones: &f.mission.no_fly_zones, extent })
         } else {
             qgc::mission_waypoints(&f.result, &uav_id, g)
         }

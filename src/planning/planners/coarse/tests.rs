@@ -43,7 +43,7 @@ fn the_factor_is_the_given_one_or_one_up_to_8_m_cells_or_the_least_that_brings_t
 /// (`max_pooled_whole`, refused when no block is whole).
 #[test]
 fn a_coarse_cell_is_its_blocks_highest_and_passable_only_when_all_of_it_is() {
-    let zone = NoFlyZone { id: None, center: Xy { x: 400.0, y: 400.0 }, radius_m: 90.0 };
+    let zone = NoFlyZone::circle(Xy { x: 400.0, y: 400.0 }, 90.0);
     let fine = random_surface(23, 17, 5, &[zone]);
     let ctl = RunControl::unattended();
     for factor in [1, 2, 3, 5, 23, 40] {

@@ -165,7 +165,10 @@ fn every_arc_end_is_the_first_of_a_brute_force_box_in_the_documented_order() {
 /// larger leg sums than the next ring's near side (so where the search stops
 /// matters), and directions whose components are quarters on cells of whole metres,
 /// where leg sums tie bit for bit (so the tie-breaks decide). Against a brute-force
-/// box around the apex that holds every cell within the best leg sum.
+/// box around the apex holding every cell whose leg sum is at most the one found
+/// (such a cell is within that sum minus `2 tangent` of the apex). The first two
+/// cases were found by a search for ends that a ring stop one ring too early, or
+/// at `(ring - 1) + cell` instead of `(ring - 1) cell`, would miss.
 #[test]
 fn the_end_search_for_any_two_directions_is_the_first_of_a_brute_force_box() {
     use rand::{RngExt, SeedableRng};
@@ -176,39 +179,49 @@ fn the_end_search_for_any_two_directions_is_the_first_of_a_brute_force_box() {
             return v;
         }
     };
+    let turn = |t0: f64, t1: f64| (Point2::new(t0.cos(), t0.sin()), Point2::new((t0 + t1).cos(), (t0 + t1).sin()));
+    let found_by_search = [
+        (turn(5.054842590254653, 1.356844046619663), (3.0, 5.0), 0.5),
+        (turn(4.292360154025861, 2.1892395199077637), (1.0, 1.0), 6.0),
+    ];
     let (mut ties, mut cases) = (0, 0);
-    while cases < 1500 {
-        let (u0, u1) = if cases % 2 == 0 {
-            (quarters(&mut rng), quarters(&mut rng))
-        } else {
-            let (t0, t1) = (rng.random_range(0.0..TAU), rng.random_range(0.1..3.0));
-            (Point2::new(t0.cos(), t0.sin()), Point2::new((t0 + t1).cos(), (t0 + t1).sin()))
+    while cases < 12_000 {
+        let ((u0, u1), cell, tangent) = match found_by_search.get(cases) {
+            Some(&case) => case,
+            None => {
+                let directions = if cases % 4 == 0 {
+                    (quarters(&mut rng), quarters(&mut rng))
+                } else {
+                    turn(rng.random_range(0.0..TAU), rng.random_range(0.1..3.0))
+                };
+                let cell = (rng.random_range(1..=6) as f64, rng.random_range(1..=6) as f64);
+                (directions, cell, rng.random_range(0..=40) as f64 / 4.0)
+            }
         };
         if angle(u0, u1).abs() < 0.1 || angle(u0, u1).abs() > 3.0 {
             continue;
         }
-        let cell = (rng.random_range(1..=6) as f64, rng.random_range(1..=6) as f64);
-        let tangent = rng.random_range(0..=40) as f64 / 4.0;
         let apex = (u0 + u1) * tangent;
         let centre = ((apex.x / cell.0).round() as isize, (apex.y / cell.1).round() as isize);
         let found = arc_end((u0, u1), tangent, cell).expect("an end within the rings");
-        let (sum, first) = brute_force_end((u0, u1), tangent, cell, (centre, 80)).unwrap();
-        // Every cell with a leg sum up to `sum` is within `sum - 2 tangent` of the apex.
-        assert!(sum - 2.0 * tangent + 2.0 * cell.0.max(cell.1) < 80.0 * cell.0.min(cell.1), "box too small");
-        assert_eq!(found.offset, first, "{u0:?} -> {u1:?}, tangent {tangent}, cells {cell:?}");
         let det = u0.x * u1.y - u0.y * u1.x;
         let legs = |(i, j): (isize, isize)| {
             let q = Point2::new(i as f64 * cell.0, j as f64 * cell.1);
             ((q.x * u1.y - q.y * u1.x) / det, (u0.x * q.y - u0.y * q.x) / det)
         };
-        let tied = (-80..=80).flat_map(|j| (-80..=80).map(move |i| (centre.0 + i, centre.1 + j))).filter(|&c| {
+        let (a, b) = legs(found.offset);
+        let reach = ((a + b - 2.0 * tangent) / cell.0.min(cell.1)).ceil() as isize + 2;
+        let (sum, first) = brute_force_end((u0, u1), tangent, cell, (centre, reach)).unwrap();
+        assert_eq!(found.offset, first, "{u0:?} -> {u1:?}, tangent {tangent}, cells {cell:?}");
+        let box_cells = (-reach..=reach).flat_map(|j| (-reach..=reach).map(move |i| (centre.0 + i, centre.1 + j)));
+        let tied = box_cells.filter(|&c| {
             let (a, b) = legs(c);
             a >= tangent && b >= tangent && a + b == sum
         });
         ties += usize::from(tied.count() > 1);
         cases += 1;
     }
-    assert!(ties > 50, "only {ties} cases with a tie in the least leg sum");
+    assert!(ties > 100, "only {ties} cases with a tie in the least leg sum");
 }
 
 /// Every point of every segment (sampled densely) lies in a touched cell.

@@ -3,11 +3,13 @@
 mod pooling;
 mod shaping;
 mod smoothing;
+mod zones;
 
 use rayon::prelude::*;
 
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::model::mission::NoFlyZone;
+use crate::planning::space::surface::zones::mark_zone;
 use crate::terrain::grid::{Grid, GridError, Point2, bilinear};
 
 pub use shaping::{base_surface, limit_slope};
@@ -42,6 +44,9 @@ pub struct Surface {
     any_impassable: bool,
     move_lengths: [f64; 8],
     slope: f64,
+    /// How far below a zone's floor and above its ceiling the zone still holds: the
+    /// clearance, metres.
+    zone_margin: f64,
 }
 
 impl Surface {
@@ -49,7 +54,9 @@ impl Surface {
     /// smallest `S >= S0` whose slope between any two 8-neighbours is at most
     /// `tan(max_climb)`, by forward/backward relaxation passes repeated until nothing
     /// changes (each pass O(cells); two or three passes on real terrain).
-    /// Impassable: no-data, above `max_altitude`, centre inside a no-fly zone.
+    /// Impassable: no-data, above `max_altitude`, a cell of a no-fly zone (its
+    /// centre in a circle, its square touching a polygon) where the surface lies in
+    /// the zone's band widened by `clearance`.
     ///
     /// Complexity: O(cells * passes + cells * zones).
     pub fn build(fused: Grid, params: &SurfaceParams, no_fly: &[NoFlyZone]) -> Surface {
@@ -79,14 +86,14 @@ impl Surface {
             passable.par_iter_mut().zip(values.par_iter()).for_each(|(p, v)| *p &= *v <= top);
         }
         for zone in no_fly {
-            mark_zone(&fused, zone, ctl, |i| passable[i] = false)?;
+            mark_zone(&fused, (&values, params.clearance), zone, ctl, |i| passable[i] = false)?;
         }
         let any_impassable = passable.par_iter().any(|p| !p);
         let move_lengths = MOVES.map(|(dc, dr)| {
             let (dx, dy) = (fused.dx() * dc as f64, fused.dy() * dr as f64);
             (dx * dx + dy * dy).sqrt()
         });
-        Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope })
+        Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope, zone_margin: params.clearance })
     }
 
     /// This surface with the cells whose centres lie in `zones` also impassable:
@@ -115,7 +122,7 @@ impl Surface {
         let mut blocked = Blocked { cells: Vec::new(), any_impassable: self.any_impassable };
         let passable = &mut self.passable;
         for zone in zones {
-            let marked = mark_zone(&self.fused, zone, ctl, |i| {
+            let marked = mark_zone(&self.fused, (&self.values, self.zone_margin), zone, ctl, |i| {
                 if passable[i] {
                     passable[i] = false;
                     blocked.cells.push(i);
@@ -150,7 +157,8 @@ impl Surface {
         let fused =
             crate::terrain::grid::window::cells_of(g, crate::terrain::grid::window::Window { col, row, cols, rows })?;
         let any_impassable = passable.iter().any(|p| !p);
-        Ok(Surface { fused, values, passable, any_impassable, move_lengths: self.move_lengths, slope: self.slope })
+        let (move_lengths, slope, zone_margin) = (self.move_lengths, self.slope, self.zone_margin);
+        Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope, zone_margin })
     }
 
     /// Surface height at every cell centre, row-major (row 0 south).
@@ -324,20 +332,4 @@ impl Surface {
 pub struct Blocked {
     cells: Vec<usize>,
     any_impassable: bool,
-}
-
-/// Calls `block` with the index of every cell whose centre lies in `zone`.
-fn mark_zone(g: &Grid, zone: &NoFlyZone, ctl: &RunControl, mut block: impl FnMut(usize)) -> Result<(), Canceled> {
-    let c = zone.center.point();
-    let (c0, r0) = g.cell_of(c - Point2::new(zone.radius_m, zone.radius_m));
-    let (c1, r1) = g.cell_of(c + Point2::new(zone.radius_m, zone.radius_m));
-    for row in r0..=r1 {
-        ctl.checkpoint()?;
-        for col in c0..=c1 {
-            if zone.covers(g.cell_center(col, row)) {
-                block(g.index(col, row));
-            }
-        }
-    }
-    Ok(())
 }

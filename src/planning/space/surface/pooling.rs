@@ -83,6 +83,14 @@ impl Surface {
             let (dx, dy) = (dx * dc as f64, dy * dr as f64);
             (dx * dx + dy * dy).sqrt()
         });
-        Ok(Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope: self.slope }))
+        Ok(Ok(Surface {
+            fused,
+            values,
+            passable,
+            any_impassable,
+            move_lengths,
+            slope: self.slope,
+            zone_margin: self.zone_margin,
+        }))
     }
 }

@@ -1,0 +1,122 @@
+//! Airspace polygons over HTTP on the real ridge DEM: two polygon zones given in
+//! lat/lon (one through the whole column, one whose ceiling lies below the UAVs),
+//! checked from the result's own points; both in every plan's geofence; a polygon
+//! that is not simple refused with a 422 naming the vertex.
+
+use crate::support;
+
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+use support::{TestServer, example, root};
+use uav_planner::planning::Point2;
+use uav_planner::planning::flyable::airspace::segment_enters;
+use uav_planner::terrain::polygon::Polygon;
+
+async fn ridge(s: &TestServer) -> Value {
+    let dem = std::fs::read(root().join("tests/fixtures/dem/ridge-utm.tif")).unwrap();
+    let r = s.client.post(s.url("/v1/terrains?name=ridge")).body(dem).send().await.unwrap();
+    assert_eq!(r.status(), StatusCode::CREATED);
+    let terrain: Value = r.json().await.unwrap();
+    let mut mission = example("ridge-3uav.json").unwrap();
+    mission["terrain_id"] = terrain["id"].clone();
+    mission
+}
+
+async fn plan(s: &TestServer, mission: &Value) -> (String, Value) {
+    let id = s.submit(mission).await;
+    let job = s.wait_done(&id).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    (id, job["result"].clone())
+}
+
+/// A track point as `((lon, lat), altitude)`: the zones are checked in the plane of
+/// their vertices (a few hundred metres across, where a straight line in degrees
+/// and in metres part by far less than a cell).
+fn points(track: &Value) -> Vec<(Point2, f64)> {
+    let p = |q: &Value| (Point2::new(q["lon"].as_f64().unwrap(), q["lat"].as_f64().unwrap()), q["z"].as_f64().unwrap());
+    track["points"].as_array().unwrap().iter().map(p).collect()
+}
+
+/// The square of half-side `h` degrees of latitude around a track's middle point,
+/// as `(JSON ring, polygon in (lon, lat))`.
+fn square_at(track: &Value, h: f64) -> (Value, Polygon) {
+    let pts = points(track);
+    let (c, _) = pts[pts.len() / 2];
+    let w = h / c.y.to_radians().cos();
+    let corners = [(-w, -h), (w, -h), (w, h), (-w, h)].map(|(dx, dy)| Point2::new(c.x + dx, c.y + dy));
+    let ring = json!(corners.iter().map(|p| json!({"lat": p.y, "lon": p.x})).collect::<Vec<_>>());
+    (ring, Polygon::new(corners.to_vec(), Vec::new()))
+}
+
+fn entering(track: &Value, area: &Polygon, band: (f64, f64)) -> usize {
+    points(track).windows(2).filter(|w| segment_enters(area, band, w[0], w[1])).count()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn polygon_zones_in_lat_lon_are_kept_by_every_track_and_fenced_in_every_plan() {
+    let s = TestServer::start(|_| {}).await;
+    let mission = ridge(&s).await;
+    let (_, free) = plan(&s, &mission).await;
+    let tracks = free["tracks"].as_array().unwrap();
+    // Across uav-1's track, through the whole column: 0.003 degrees is about 330 m.
+    let (wall_ring, wall) = square_at(&tracks[0], 0.003);
+    assert!(entering(&tracks[0], &wall, (f64::NEG_INFINITY, f64::INFINITY)) > 0);
+    // Across uav-3's track, its ceiling 300 m below the lowest ground under the track
+    // there: the UAV flies over it, however the surface lies within the square.
+    let (low_ring, low) = square_at(&tracks[2], 0.002);
+    let ground = |q: &Value| q["z"].as_f64().unwrap() - q["agl_m"].as_f64().unwrap();
+    let inside = |q: &&Value| low.contains(Point2::new(q["lon"].as_f64().unwrap(), q["lat"].as_f64().unwrap()));
+    let track_points = tracks[2]["points"].as_array().unwrap();
+    let lowest = track_points.iter().filter(inside).map(ground).fold(f64::INFINITY, f64::min);
+    let ceiling = lowest - 300.0;
+    let mut zoned = mission.clone();
+    zoned["no_fly_zones"].as_array_mut().unwrap().extend([
+        json!({"id": "wall", "polygon": wall_ring}),
+        json!({"id": "low", "polygon": low_ring, "ceiling_m": ceiling}),
+    ]);
+    let (id, result) = plan(&s, &zoned).await;
+    for t in result["tracks"].as_array().unwrap() {
+        let uav = t["uav_id"].as_str().unwrap();
+        assert_eq!(entering(t, &wall, (f64::NEG_INFINITY, f64::INFINITY)), 0, "{uav} enters the wall");
+        assert_eq!(entering(t, &low, (f64::NEG_INFINITY, ceiling)), 0, "{uav} enters the low zone");
+        let check = t["constraints"]["checks"].as_array().unwrap().iter().find(|c| c["constraint"] == "no_fly_zones");
+        assert_eq!(check.map(|c| &c["holds"]), Some(&json!(true)), "{uav}");
+        // Both zones are in the plan's geofence: the extent, then the two polygons.
+        let (st, plan) = s.get(&format!("/v1/jobs/{id}/uavs/{uav}/mission.plan?force=true")).await;
+        assert_eq!(st, StatusCode::OK, "{plan}");
+        let polygons = plan["geoFence"]["polygons"].as_array().unwrap();
+        let inclusions: Vec<bool> = polygons.iter().map(|p| p["inclusion"].as_bool().unwrap()).collect();
+        assert_eq!(inclusions, [true, false, false], "{uav}");
+        assert_eq!(polygons[1]["polygon"].as_array().unwrap().len(), 4);
+        assert_eq!(plan["geoFence"]["circles"].as_array().unwrap().len(), 1, "the town");
+        assert_eq!(plan["uav_planner"]["zone_bands"], json!([{"id": "low", "floor_m": null, "ceiling_m": ceiling}]));
+    }
+    // uav-3 still flies over the low zone: its ceiling is cleared.
+    let over = points(&result["tracks"][2]).iter().any(|(p, _)| low.contains(*p));
+    assert!(over, "uav-3 passes over the zone whose ceiling it clears");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_polygon_that_is_not_simple_is_a_422_naming_the_vertex() {
+    let s = TestServer::start(|_| {}).await;
+    let mut mission = ridge(&s).await;
+    let p = |lat: f64, lon: f64| json!({"lat": lat, "lon": lon});
+    let cases = [
+        (
+            json!([p(36.70, -118.10), p(36.71, -118.09), p(36.70, -118.09), p(36.712, -118.10)]),
+            "no_fly_zones[0].polygon[0]",
+        ),
+        (json!([p(36.70, -118.10), p(36.71, -118.09)]), "no_fly_zones[0].polygon"),
+        (json!([p(36.70, -118.10), {"x": 400000.0, "y": 4060000.0}, p(36.71, -118.10)]), "no_fly_zones[0].polygon[1]"),
+    ];
+    for (ring, field) in cases {
+        mission["no_fly_zones"] = json!([{"id": "bad", "polygon": ring}]);
+        let (status, body) = s.post_json("/v1/missions", &mission).await;
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
+        assert_eq!(body["field"], field, "{body}");
+    }
+    mission["no_fly_zones"] =
+        json!([{"id": "both", "center": {"x": 402600, "y": 4063900}, "radius_m": 50, "polygon": []}]);
+    let (status, body) = s.post_json("/v1/missions", &mission).await;
+    assert_eq!((status, body["field"].as_str()), (StatusCode::UNPROCESSABLE_ENTITY, Some("no_fly_zones[0]")), "{body}");
+}
