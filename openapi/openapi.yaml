@@ -1776,11 +1776,8 @@ components:
           description: Threats, at most 100, ids unique.
           maxItems: 100
         no_fly_zones:
-          type: array
-          items:
-            $ref: '#/components/schemas/NoFlyZone'
-          description: No-fly zones, at most 100, ids unique.
-          maxItems: 100
+          $ref: '#/components/schemas/NoFlyZones'
+          description: 'No-fly zones: an array (at most 100, ids unique) or a GeoJSON FeatureCollection.'
         planner:
           $ref: '#/components/schemas/Planner'
           description: Planner.
@@ -1875,6 +1872,18 @@ components:
             when omitted.
           maximum: 100000
           minimum: -100000
+    NoFlyZones:
+      oneOf:
+      - type: array
+        items:
+          $ref: '#/components/schemas/NoFlyZone'
+        description: The zones, at most 100, ids unique.
+      - $ref: '#/components/schemas/ZoneFeatureCollection'
+        description: A GeoJSON FeatureCollection.
+      description: |-
+        `no_fly_zones`: an array of zones, or a GeoJSON FeatureCollection (RFC 7946) of
+        `Polygon` and `MultiPolygon` features in WGS 84 longitude and latitude, each
+        polygon one zone (docs/model.md, "No-fly zones from GeoJSON").
     Peak:
       type: object
       description: A threat mountain's peak.
@@ -2891,6 +2900,52 @@ components:
           type: number
           format: double
           description: North.
+    ZoneFeature:
+      type: object
+      description: 'A GeoJSON feature: one zone per polygon.'
+      required:
+      - type
+      - geometry
+      properties:
+        type:
+          type: string
+          description: '`Feature`.'
+          pattern: ^Feature$
+        id:
+          type:
+          - string
+          - 'null'
+          description: The zone's id (a string or a number; a MultiPolygon's zones add `-1`, `-2`, ...).
+        geometry:
+          type: object
+          description: |-
+            `{type: "Polygon" | "MultiPolygon", coordinates}`: linear rings of `[lon, lat]`
+            positions (an altitude after them is ignored), closed, the outer ring first.
+        properties:
+          type:
+          - object
+          - 'null'
+          description: |-
+            The band: `floor_m`/`ceiling_m` (metres AMSL), or ED-269 style
+            `lowerLimit`/`upperLimit` with `uomDimensions` `M` or `FT` and
+            `lowerVerticalReference`/`upperVerticalReference` `AMSL`; `id` when the feature
+            has none; other properties are ignored.
+    ZoneFeatureCollection:
+      type: object
+      description: A GeoJSON FeatureCollection of zones.
+      required:
+      - type
+      - features
+      properties:
+        type:
+          type: string
+          description: '`FeatureCollection`.'
+          pattern: ^FeatureCollection$
+        features:
+          type: array
+          items:
+            $ref: '#/components/schemas/ZoneFeature'
+          description: The features, each a `Polygon` or `MultiPolygon`.
   securitySchemes:
     bearer:
       type: http

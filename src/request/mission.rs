@@ -14,6 +14,7 @@ use super::error::RequestError;
 use super::json::{parse_json, serde_error};
 use super::schemas::mission_components;
 use super::shape::Schema;
+use super::zone_import::zones_from_geojson;
 use crate::planning::Grid;
 use crate::planning::bounds::{TIME_BUDGET_S, in_range};
 use crate::planning::endpoints::check_endpoints;
@@ -72,6 +73,9 @@ impl MissionRequest {
     pub fn from_document(mut doc: Value) -> Result<MissionRequest, RequestError> {
         let terrain_id = envelope_field::<String>(&mut doc, "terrain_id")?;
         let time_budget_s = envelope_field::<f64>(&mut doc, "time_budget_s")?;
+        if let Some(zones) = doc.get_mut("no_fly_zones").filter(|z| z.is_object()) {
+            *zones = zones_from_geojson(zones)?;
+        }
         // A document's errors are data errors (its syntax was read already): no bytes needed.
         let mission = serde_path_to_error::deserialize(doc).map_err(|e| serde_error(&[], e))?;
         Ok(MissionRequest { terrain_id, time_budget_s, mission })

@@ -7,6 +7,7 @@
 //! - [`schemas`]: the OpenAPI schemas of the core's request bodies.
 //! - [`mission`]: a mission request, its envelope, its validation and its check on
 //!   the terrain.
+//! - [`zone_import`]: no-fly zones given as a GeoJSON FeatureCollection.
 //!
 //! Its errors are [`RequestError`]s: neutral, the service answers them as problems
 //! and the command line prints them.
@@ -16,6 +17,7 @@ pub mod json;
 pub mod mission;
 pub mod schemas;
 pub mod shape;
+pub mod zone_import;
 
 pub use error::{ErrorKind, RequestError};
 pub use mission::{MissionBody, MissionRequest, OnTerrainError, on_terrain};

@@ -120,3 +120,42 @@ async fn a_polygon_that_is_not_simple_is_a_422_naming_the_vertex() {
     let (status, body) = s.post_json("/v1/missions", &mission).await;
     assert_eq!((status, body["field"].as_str()), (StatusCode::UNPROCESSABLE_ENTITY, Some("no_fly_zones[0]")), "{body}");
 }
+
+/// `no_fly_zones` as a GeoJSON FeatureCollection: a MultiPolygon with a hole in
+/// feet AMSL (ED-269 style limits) and a Polygon, each polygon a zone of the plan
+/// (its geofence: the extent and the three outer rings); a Point feature is a 422.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn geojson_zones_are_imported_and_fenced() {
+    let s = TestServer::start(|_| {}).await;
+    let mut mission = ridge(&s).await;
+    let (_, free) = plan(&s, &mission).await;
+    let far = points(&free["tracks"][0])[0].0 + Point2::new(-0.02, 0.02);
+    let sq = |c: Point2, d: f64| json!([[c.x, c.y], [c.x + d, c.y], [c.x + d, c.y + d], [c.x, c.y + d], [c.x, c.y]]);
+    let collection = json!({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "id": "ctr", "geometry": {"type": "MultiPolygon", "coordinates": [
+            [sq(far, 0.004), sq(far + Point2::new(0.001, 0.001), 0.001)],
+            [sq(far + Point2::new(0.01, 0.0), 0.002)]
+        ]}, "properties": {"lowerLimit": 0, "upperLimit": 9000, "uomDimensions": "FT",
+            "lowerVerticalReference": "AMSL", "upperVerticalReference": "AMSL", "name": "ignored"}},
+        {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [sq(far + Point2::new(0.0, 0.01), 0.002)]},
+         "properties": {"ceiling_m": 3000}}
+    ]});
+    mission["no_fly_zones"] = collection.clone();
+    let (id, result) = plan(&s, &mission).await;
+    let (st, plan) = s.get(&format!("/v1/jobs/{id}/uavs/uav-1/mission.plan?force=true")).await;
+    assert_eq!(st, StatusCode::OK, "{plan}");
+    assert_eq!(plan["geoFence"]["polygons"].as_array().unwrap().len(), 4, "the extent and three zones");
+    let bands = json!([
+        {"id": "ctr-1", "floor_m": 0.0, "ceiling_m": 9000.0 * 0.3048},
+        {"id": "ctr-2", "floor_m": 0.0, "ceiling_m": 9000.0 * 0.3048},
+        {"id": "Z3", "floor_m": null, "ceiling_m": 3000.0}
+    ]);
+    assert_eq!(plan["uav_planner"]["zone_bands"], bands);
+    assert_eq!(result["tracks"].as_array().unwrap().len(), 3);
+    let mut point = collection;
+    point["features"][1]["geometry"] = json!({"type": "Point", "coordinates": [far.x, far.y]});
+    mission["no_fly_zones"] = point;
+    let (status, body) = s.post_json("/v1/missions", &mission).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
+    assert_eq!(body["field"], "no_fly_zones.features[1].geometry.type", "{body}");
+}

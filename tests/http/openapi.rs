@@ -76,7 +76,17 @@ fn request_schemas_match_the_core() {
     }
     let mut got = Vec::new();
     documented_fields(&defs["Mission"], defs, "", &mut got);
-    let got: std::collections::BTreeSet<String> = got.into_iter().collect();
+    let mut got: std::collections::BTreeSet<String> = got.into_iter().collect();
+    // The other form of `no_fly_zones`, a GeoJSON FeatureCollection, is read by the
+    // request layer (`request::zone_import`) into zones before serde sees them.
+    let geojson: Vec<String> = ["type", "features", "features[0].type", "features[0].id", "features[0].geometry"]
+        .into_iter()
+        .chain(["features[0].properties"])
+        .map(|f| format!("no_fly_zones.{f}"))
+        .collect();
+    for f in &geojson {
+        assert!(got.remove(f), "{f} is documented");
+    }
     assert_eq!(got, want, "documented fields differ from the mission request's serde fields");
     let coordination = serde_json::to_value(
         serde_json::from_value::<CoordinationRequest>(json!({"uavs": [{"id": "a", "track_length_m": 1}]})).unwrap(),

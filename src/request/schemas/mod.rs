@@ -218,7 +218,7 @@ pub struct ThreatDoc {
 /// UAV would fly within its band widened by `constraints.clearance_m`. 422 for a
 /// zone with both shapes or neither, and for a polygon that is not simple (naming
 /// the vertex).
-#[derive(ToSchema)]
+#[derive(ToSchema, serde::Deserialize)]
 #[schema(as = NoFlyZone)]
 pub struct NoFlyZoneDoc {
     /// Unique name (same pattern as a UAV's); default `Z1`, `Z2`, ... by position.
@@ -244,6 +244,52 @@ pub struct NoFlyZoneDoc {
     /// when omitted.
     #[schema(minimum = -100000.0, maximum = 100000.0)]
     ceiling_m: Option<f64>,
+}
+
+/// `no_fly_zones`: an array of zones, or a GeoJSON FeatureCollection (RFC 7946) of
+/// `Polygon` and `MultiPolygon` features in WGS 84 longitude and latitude, each
+/// polygon one zone (docs/model.md, "No-fly zones from GeoJSON").
+#[derive(ToSchema, serde::Deserialize)]
+#[schema(as = NoFlyZones)]
+#[serde(untagged)]
+pub enum NoFlyZonesDoc {
+    /// The zones, at most 100, ids unique.
+    Zones(Vec<NoFlyZoneDoc>),
+    /// A GeoJSON FeatureCollection.
+    FeatureCollection(ZoneFeatureCollectionDoc),
+}
+
+/// A GeoJSON FeatureCollection of zones.
+#[derive(ToSchema, serde::Deserialize)]
+#[schema(as = ZoneFeatureCollection)]
+pub struct ZoneFeatureCollectionDoc {
+    /// `FeatureCollection`.
+    #[schema(pattern = "^FeatureCollection$")]
+    r#type: String,
+    /// The features, each a `Polygon` or `MultiPolygon`.
+    features: Vec<ZoneFeatureDoc>,
+}
+
+/// A GeoJSON feature: one zone per polygon.
+#[derive(ToSchema, serde::Deserialize)]
+#[schema(as = ZoneFeature)]
+pub struct ZoneFeatureDoc {
+    /// `Feature`.
+    #[schema(pattern = "^Feature$")]
+    r#type: String,
+    /// The zone's id (a string or a number; a MultiPolygon's zones add `-1`, `-2`, ...).
+    #[schema(value_type = Option<String>)]
+    id: Option<serde_json::Value>,
+    /// `{type: "Polygon" | "MultiPolygon", coordinates}`: linear rings of `[lon, lat]`
+    /// positions (an altitude after them is ignored), closed, the outer ring first.
+    #[schema(value_type = Object)]
+    geometry: serde_json::Value,
+    /// The band: `floor_m`/`ceiling_m` (metres AMSL), or ED-269 style
+    /// `lowerLimit`/`upperLimit` with `uomDimensions` `M` or `FT` and
+    /// `lowerVerticalReference`/`upperVerticalReference` `AMSL`; `id` when the feature
+    /// has none; other properties are ignored.
+    #[schema(value_type = Option<Object>)]
+    properties: Option<serde_json::Value>,
 }
 
 /// Arrival coordination settings.
@@ -285,9 +331,9 @@ pub struct MissionDoc {
     /// Threats, at most 100, ids unique.
     #[schema(required = false, max_items = 100)]
     threats: Vec<ThreatDoc>,
-    /// No-fly zones, at most 100, ids unique.
-    #[schema(required = false, max_items = 100)]
-    no_fly_zones: Vec<NoFlyZoneDoc>,
+    /// No-fly zones: an array (at most 100, ids unique) or a GeoJSON FeatureCollection.
+    #[schema(required = false)]
+    no_fly_zones: NoFlyZonesDoc,
     /// Planner.
     #[schema(required = false)]
     planner: PlannerDoc,
