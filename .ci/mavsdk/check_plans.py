@@ -11,7 +11,8 @@ the autopilot over UDP on the loopback: no vehicle, no simulator). Each import m
 give: the plan's item count and commands in order (take-off, ground speed, the
 waypoints, the end action), every item's frame and params, every position equal
 to the plan's (MAVLink int 1e-7 degrees, float altitude), the plan's waypoints
-equal to the job's route, and one fence-exclusion circle per no-fly zone.
+equal to the job's route, one fence-exclusion circle per circle zone, one
+exclusion polygon per polygon zone and the terrain's extent as an inclusion polygon.
 Exits 1 naming the first mismatch (a plan refused with 409 constraint_violation
 included; MAVSDK_CHECK_FORCE=1 downloads with ?force=true).
 """
@@ -30,7 +31,12 @@ from mavsdk.plugins.mission_raw import MissionRaw
 
 NAV_WAYPOINT, NAV_TAKEOFF, DO_CHANGE_SPEED = 16, 22, 178
 END_ACTIONS = {20: "rtl", 21: "land", 17: "loiter"}
+FENCE_VERTEX_INCLUSION, FENCE_VERTEX_EXCLUSION = 5001, 5002
 FENCE_CIRCLE_EXCLUSION = 5004
+# A polygon zone beside the example's circle (a square of 1.2 km around the town):
+# the plans then carry an exclusion polygon too, beside the terrain's inclusion one.
+TOWN_SQUARE = {"id": "town-square", "polygon": [
+    {"x": 402000, "y": 4063300}, {"x": 403200, "y": 4063300}, {"x": 403200, "y": 4064500}, {"x": 402000, "y": 4064500}]}
 JOB_TIMEOUT_S = 240
 
 
@@ -60,6 +66,7 @@ def plan_job(base, root):
     mission["terrain_id"] = json.loads(body)["id"]
     for uav in mission["uavs"]:
         uav["speed_mps"] = {"min": 25, "max": 35}
+    mission["no_fly_zones"].append(TOWN_SQUARE)
     st, body = request(base, "/v1/missions", json.dumps(mission).encode(), "application/json")
     if st != 202:
         fail(f"mission submit: {st} {body[:300]!r}")
@@ -143,16 +150,46 @@ def check_route(uav, plan, track):
             fail(f"{uav} waypoint {k}: pass radius {p[2]} != turn radius {r.get('turn_radius_m')}")
 
 
+def fence_shapes(fence):
+    """The imported fence items as circles [(command, x, y, radius)] and polygons
+    [(command, [(x, y), ...])], each in the order imported."""
+    circles, polygons, k = [], [], 0
+    while k < len(fence):
+        item = fence[k]
+        if item.command in (FENCE_VERTEX_INCLUSION, FENCE_VERTEX_EXCLUSION):
+            n = int(item.param1)
+            vertices = fence[k:k + n]
+            if n < 3 or len(vertices) != n or any(v.command != item.command for v in vertices):
+                fail(f"fence polygon at item {k}: {n} vertices announced, {[vars(v) for v in vertices]}")
+            polygons.append((item.command, [(v.x, v.y) for v in vertices]))
+            k += n
+        else:
+            circles.append((item.command, item.x, item.y, item.param1))
+            k += 1
+    return circles, polygons
+
+
 def check_fence(uav, plan, fence, zones):
     circles = plan["geoFence"]["circles"]
-    if len(circles) != len(zones) or len(fence) != len(circles):
-        fail(f"{uav}: {len(fence)} fence items, {len(circles)} circles, {len(zones)} no-fly zones")
-    for c, got in zip(circles, fence):
+    polygons = plan["geoFence"]["polygons"]
+    circle_zones = [z for z in zones if "radius_m" in z]
+    if len(circles) != len(circle_zones) or len(polygons) != 1 + len(zones) - len(circle_zones):
+        fail(f"{uav}: {len(circles)} circles, {len(polygons)} polygons for {len(zones)} no-fly zones and the extent")
+    got_circles, got_polygons = fence_shapes(fence)
+    if len(got_circles) != len(circles) or len(got_polygons) != len(polygons):
+        fail(f"{uav}: imported {len(got_circles)} circles and {len(got_polygons)} polygons")
+    for c, (command, x, y, radius) in zip(circles, got_circles):
         lat, lon = c["circle"]["center"]
-        if got.command != FENCE_CIRCLE_EXCLUSION or (got.x, got.y) != (to_e7(lat), to_e7(lon)):
-            fail(f"{uav}: fence item {vars(got)} is not exclusion circle {c}")
-        if not math.isclose(got.param1, c["circle"]["radius"], rel_tol=1e-6):
-            fail(f"{uav}: fence radius {got.param1} != {c['circle']['radius']}")
+        if command != FENCE_CIRCLE_EXCLUSION or (x, y) != (to_e7(lat), to_e7(lon)):
+            fail(f"{uav}: fence circle {(command, x, y)} is not exclusion circle {c}")
+        if not math.isclose(radius, c["circle"]["radius"], rel_tol=1e-6):
+            fail(f"{uav}: fence radius {radius} != {c['circle']['radius']}")
+    for p, (command, vertices) in zip(polygons, got_polygons):
+        want = FENCE_VERTEX_INCLUSION if p["inclusion"] else FENCE_VERTEX_EXCLUSION
+        if command != want or vertices != [(to_e7(lat), to_e7(lon)) for lat, lon in p["polygon"]]:
+            fail(f"{uav}: fence polygon {command} {vertices} is not {p}")
+    if not polygons[0]["inclusion"] or any(p["inclusion"] for p in polygons[1:]):
+        fail(f"{uav}: the first polygon must be the terrain's inclusion, the others exclusions")
 
 
 def main():
@@ -174,7 +211,7 @@ def main():
         end = END_ACTIONS[plan["mission"]["items"][-1]["command"]]
         print(
             f"mavsdk-check: {uav}: imported {len(imported.mission_items)} items "
-            f"({waypoints} waypoints, end {end}), {len(imported.geofence_items)} fence circles, "
+            f"({waypoints} waypoints, end {end}), {len(imported.geofence_items)} fence items, "
             f"speed {plan['mission']['cruiseSpeed']:.2f} m/s, turn radius {track['turn_radius_m']:.1f} m"
         )
     del mission_raw, system

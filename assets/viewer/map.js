@@ -2,7 +2,7 @@
 // has run, the DEM before), the tracks, route points and holding orbits, and the
 // mission's points as handles to drag: the target, each start, each threat's and
 // no-fly zone's centre, and a radius handle on the east edge of each circle given
-// by a radius. A click on the map places what the click mode says. Every edit goes
+// by a radius; each vertex of a polygon zone (planar points only). A click on the map places what the click mode says. Every edit goes
 // through setMission, so the JSON box follows. Uses app.js's `state` and helpers.
 "use strict";
 
@@ -19,10 +19,20 @@ function missionHandles(m) {
   });
   (m.no_fly_zones || []).forEach((z, i) => {
     const name = z.id || `Z${i + 1}`;
-    handles.push({ kind: "zone", i, at: z.center, label: `\u26d4 ${name}` });
-    handles.push({ kind: "zone-radius", i, at: { x: z.center.x + z.radius_m, y: z.center.y }, label: "\u2194" });
+    if (isPlanar(z.center) && typeof z.radius_m === "number") {
+      handles.push({ kind: "zone", i, at: z.center, label: `\u26d4 ${name}` });
+      handles.push({ kind: "zone-radius", i, at: { x: z.center.x + z.radius_m, y: z.center.y }, label: "\u2194" });
+    }
+    (Array.isArray(z.polygon) ? z.polygon : []).forEach((v, k) => {
+      if (isPlanar(v)) handles.push({ kind: "zone-vertex", i, k, at: v, label: k === 0 ? `\u26d4 ${name}` : "\u25c6" });
+    });
   });
   return handles;
+}
+
+// Whether a point is planar ({x, y}): lat/lon points are not drawn on the planar map.
+function isPlanar(p) {
+  return !!p && typeof p.x === "number" && typeof p.y === "number";
 }
 
 function handleAnnotation(h, k) {
@@ -42,6 +52,7 @@ function moveHandle(m, h, x, y) {
   if (h.kind === "threat-radius") m.threats[h.i].radius_m = radius(m.threats[h.i].center);
   if (h.kind === "zone") m.no_fly_zones[h.i].center = at;
   if (h.kind === "zone-radius") m.no_fly_zones[h.i].radius_m = radius(m.no_fly_zones[h.i].center);
+  if (h.kind === "zone-vertex") m.no_fly_zones[h.i].polygon[h.k] = at;
   return m;
 }
 
@@ -53,8 +64,18 @@ function threatShapes(m) {
       y0: t.center.y - r, y1: t.center.y + r, line: { color: t.peak ? "#8c2d04" : "#b00020", width: 2, dash: "dot" } });
   }
   for (const z of m.no_fly_zones || []) {
-    shapes.push({ type: "circle", xref: "x", yref: "y", x0: z.center.x - z.radius_m, x1: z.center.x + z.radius_m,
-      y0: z.center.y - z.radius_m, y1: z.center.y + z.radius_m, fillcolor: "rgba(0,0,0,0.25)", line: { color: "#000" } });
+    if (isPlanar(z.center) && typeof z.radius_m === "number") {
+      shapes.push({ type: "circle", xref: "x", yref: "y", x0: z.center.x - z.radius_m, x1: z.center.x + z.radius_m,
+        y0: z.center.y - z.radius_m, y1: z.center.y + z.radius_m, fillcolor: "rgba(0,0,0,0.25)", line: { color: "#000" } });
+    }
+    // A polygon and its holes, the holes lighter: dashed when the zone has a band.
+    const rings = [z.polygon, ...(z.holes || [])].filter((r) => Array.isArray(r) && r.length >= 3 && r.every(isPlanar));
+    rings.forEach((ring, k) => {
+      const path = ring.map((v, j) => `${j ? "L" : "M"}${v.x},${v.y}`).join(" ") + " Z";
+      const banded = typeof z.floor_m === "number" || typeof z.ceiling_m === "number";
+      shapes.push({ type: "path", xref: "x", yref: "y", path, fillcolor: k ? "rgba(255,255,255,0.45)" : "rgba(0,0,0,0.25)",
+        line: { color: "#000", dash: banded ? "dash" : "solid" } });
+    });
   }
   return shapes;
 }

@@ -67,13 +67,25 @@ function threatGroup(t, i) {
     removeButton(`threat ${name}`, (m) => m.threats.splice(i, 1)));
 }
 
+// A circle zone's centre and radius; a polygon zone's vertex count (its vertices
+// are dragged on the map or edited in the JSON); either's floor and ceiling.
 function zoneGroup(z, i) {
   const name = z.id || `Z${i + 1}`;
+  const band = [
+    pointInput("floor m", z.floor_m, (m, v) => { m.no_fly_zones[i].floor_m = v ?? undefined; }),
+    pointInput("ceiling m", z.ceiling_m, (m, v) => { m.no_fly_zones[i].ceiling_m = v ?? undefined; }),
+  ];
+  const remove = removeButton(`no-fly zone ${name}`, (m) => m.no_fly_zones.splice(i, 1));
+  if (Array.isArray(z.polygon)) {
+    const holes = z.holes && z.holes.length ? `, ${z.holes.length} holes` : "";
+    const shape = el("span", `polygon, ${z.polygon.length} vertices${holes}`);
+    return pointGroup(`no-fly zone ${name}`, shape, ...band, remove);
+  }
   return pointGroup(`no-fly zone ${name}`,
     pointInput("x", z.center.x, (m, v) => { m.no_fly_zones[i].center.x = v; }),
     pointInput("y", z.center.y, (m, v) => { m.no_fly_zones[i].center.y = v; }),
     pointInput("radius m", z.radius_m, (m, v) => { m.no_fly_zones[i].radius_m = v; }, { min: 0 }),
-    removeButton(`no-fly zone ${name}`, (m) => m.no_fly_zones.splice(i, 1)));
+    ...band, remove);
 }
 
 // "+ UAV", "+ threat", "+ no-fly zone": a new one at the terrain's centre, as a
