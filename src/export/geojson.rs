@@ -27,6 +27,14 @@
 //! every position above mean sea level, the DEM's datum) and `agl_m` (its height
 //! above the DEM).
 //!
+//! # The mission's areas (both)
+//! After the tracks, one `Polygon` feature per no-fly zone and per threat
+//! ([`super::areas`]: a circle as its 64-gon, a polygon with its holes), id the
+//! zone's or threat's, positions `[lon, lat]` (planar `[x, y]`) without altitude,
+//! properties `kind` (`"no_fly_zone"` or `"threat"`), `id`, and for a zone `shape`,
+//! `radius_m`, `floor_m`, `ceiling_m`, for a threat `radius_m`, `weight`,
+//! `mountain`.
+//!
 //! # Holding orbits (both)
 //! A UAV that holds has a second feature, id `{uav_id}-holding`: a closed
 //! `LineString` ring on the orbit ([`holding_ring`], at the orbit's altitude) with
@@ -35,16 +43,19 @@
 
 use serde_json::{Value, json};
 
+use super::areas::{Area, mission_areas};
 use super::geoid::GeoidCache;
 use super::{ExportError, flight_timing, holding_ring, lat_lon, lat_lon_at};
 use crate::planning::control::RunControl;
+use crate::planning::mission::Mission;
 use crate::planning::result::{HoldingPattern, PlanResult, Track};
-use crate::terrain::grid::Georef;
+use crate::terrain::grid::{Georef, Point2};
 
 /// The tracks of a result as RFC 7946 GeoJSON (see the module doc).
 ///
 /// # Arguments
 /// * `result` - the plan.
+/// * `mission` - its mission (the zones and threats written beside the tracks).
 /// * `georef` - the terrain's georeference.
 /// * `ctl` - its cancel flag is polled before every geoid evaluation.
 ///
@@ -57,7 +68,12 @@ use crate::terrain::grid::Georef;
 ///
 /// Complexity: O(track points), plus one geoid evaluation (about 0.6 ms) per
 /// 30-arc-second lattice node the tracks pass near.
-pub fn tracks_geojson(result: &PlanResult, georef: &Georef, ctl: &RunControl) -> Result<String, ExportError> {
+pub fn tracks_geojson(
+    result: &PlanResult,
+    mission: &Mission,
+    georef: &Georef,
+    ctl: &RunControl,
+) -> Result<String, ExportError> {
     let mut geoid = GeoidCache::new(ctl);
     let mut features = Vec::with_capacity(result.tracks.len());
     for t in &result.tracks {
@@ -76,19 +92,30 @@ pub fn tracks_geojson(result: &PlanResult, georef: &Georef, ctl: &RunControl) ->
             features.push(holding_feature(t, h, ring));
         }
     }
+    for area in mission_areas(mission) {
+        let ring = |r: &Vec<Point2>| {
+            r.iter().map(|p| lat_lon_at(georef, *p).map(|(lat, lon)| json!([lon, lat]))).collect::<Result<Vec<_>, _>>()
+        };
+        let rings = area.rings.iter().map(ring).collect::<Result<Vec<_>, _>>()?;
+        features.push(area_feature(&area, rings));
+    }
     Ok(json!({ "type": "FeatureCollection", "features": features }).to_string())
 }
 
 /// The tracks in the terrain's planar frame (see the module doc): not GeoJSON.
 ///
 /// Complexity: O(track points).
-pub fn tracks_planar_json(result: &PlanResult, georef: &Georef) -> String {
+pub fn tracks_planar_json(result: &PlanResult, mission: &Mission, georef: &Georef) -> String {
     let mut features: Vec<Value> = Vec::with_capacity(result.tracks.len());
     for t in &result.tracks {
         features.push(feature(result, t, t.points.iter().map(|p| json!([p.x, p.y, p.z])).collect()));
         if let Some(h) = &t.holding {
             features.push(holding_feature(t, h, holding_ring(h).iter().map(|p| json!([p.x, p.y, h.z])).collect()));
         }
+    }
+    for area in mission_areas(mission) {
+        let rings = area.rings.iter().map(|r| r.iter().map(|p| json!([p.x, p.y])).collect()).collect();
+        features.push(area_feature(&area, rings));
     }
     let named = georef.crs.as_deref().map(|c| format!(" ({c})")).unwrap_or_default();
     let crs = format!("planar metres in the terrain's frame{named}, x east, y north, z on the DEM's vertical datum");
@@ -121,6 +148,16 @@ fn feature(result: &PlanResult, t: &Track, coords: Vec<Value>) -> Value {
         "id": t.uav_id,
         "geometry": { "type": "LineString", "coordinates": coords },
         "properties": props,
+    })
+}
+
+/// One zone's or threat's `Polygon` with the given rings of positions.
+fn area_feature(area: &Area, rings: Vec<Vec<Value>>) -> Value {
+    json!({
+        "type": "Feature",
+        "id": area.id,
+        "geometry": { "type": "Polygon", "coordinates": rings },
+        "properties": area.properties,
     })
 }
 

@@ -6,12 +6,16 @@
 //! every coordinate, space-separated, seconds from the mission's time zero). A UAV
 //! that holds has a second placemark, id `{uav_id}-holding`: its orbit as a closed
 //! `LineString` ring at the orbit's altitude ([`holding_ring`]), with `hold_s`,
-//! `radius_m` and `start_t_s`.
+//! `radius_m` and `start_t_s`. After the tracks, one placemark per no-fly zone and
+//! per threat ([`super::areas`]), id the zone's or threat's: a `Polygon` clamped
+//! to the ground (its outer and inner boundaries), its properties as `ExtendedData`.
 
 use std::fmt::Write;
 
+use super::areas::{Area, mission_areas};
 use super::render::track_colour;
 use super::{ExportError, flight_timing, holding_ring, lat_lon, lat_lon_at, xml_escape};
+use crate::planning::mission::Mission;
 use crate::planning::result::PlanResult;
 use crate::terrain::grid::Georef;
 
@@ -19,6 +23,7 @@ use crate::terrain::grid::Georef;
 ///
 /// # Arguments
 /// * `result` - the plan.
+/// * `mission` - its mission (the zones and threats written beside the tracks).
 /// * `georef` - the terrain's georeference.
 ///
 /// # Returns
@@ -29,7 +34,7 @@ use crate::terrain::grid::Georef;
 /// is WGS 84 only).
 ///
 /// Complexity: O(track points).
-pub fn tracks_kml(result: &PlanResult, georef: &Georef) -> Result<String, ExportError> {
+pub fn tracks_kml(result: &PlanResult, mission: &Mission, georef: &Georef) -> Result<String, ExportError> {
     // Every position first, so a terrain without one fails before any output.
     let positions = result
         .tracks
@@ -86,8 +91,37 @@ pub fn tracks_kml(result: &PlanResult, georef: &Georef) -> Result<String, Export
             holding_placemark(&mut out, georef, &id, i, h)?;
         }
     }
+    out.push_str("<Style id=\"no_fly_zone\"><LineStyle><color>ff00008b</color></LineStyle><PolyStyle><color>4d00008b</color></PolyStyle></Style>\n");
+    out.push_str("<Style id=\"threat\"><LineStyle><color>ff2827d6</color></LineStyle><PolyStyle><color>122827d6</color></PolyStyle></Style>\n");
+    for area in mission_areas(mission) {
+        area_placemark(&mut out, georef, &area)?;
+    }
     out.push_str("</Document>\n</kml>\n");
     Ok(out)
+}
+
+/// The placemark of a zone or threat: a polygon clamped to the ground.
+fn area_placemark(out: &mut String, georef: &Georef, area: &Area) -> Result<(), ExportError> {
+    let id = xml_escape(&area.id);
+    let kind = area.properties["kind"].as_str().unwrap_or_default();
+    let _ = writeln!(out, "<Placemark id=\"{kind}-{id}\">\n<name>{id}</name>\n<styleUrl>#{kind}</styleUrl>");
+    out.push_str("<ExtendedData>\n");
+    for (k, v) in area.properties.as_object().into_iter().flatten().filter(|(_, v)| !v.is_null()) {
+        let v = v.as_str().map_or_else(|| v.to_string(), str::to_string);
+        let _ = writeln!(out, "<Data name=\"{k}\"><value>{}</value></Data>", xml_escape(&v));
+    }
+    out.push_str("</ExtendedData>\n<Polygon>\n<altitudeMode>clampToGround</altitudeMode>\n");
+    for (k, ring) in area.rings.iter().enumerate() {
+        let boundary = if k == 0 { "outerBoundaryIs" } else { "innerBoundaryIs" };
+        let _ = writeln!(out, "<{boundary}><LinearRing><coordinates>");
+        for p in ring {
+            let (lat, lon) = lat_lon_at(georef, *p)?;
+            let _ = writeln!(out, "{lon},{lat}");
+        }
+        let _ = writeln!(out, "</coordinates></LinearRing></{boundary}>");
+    }
+    out.push_str("</Polygon>\n</Placemark>\n");
+    Ok(())
 }
 
 /// The placemark of a holding orbit: a closed ring at the orbit's altitude.

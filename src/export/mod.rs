@@ -31,6 +31,7 @@
 //! above the WGS 84 ellipsoid: it writes `H + N`, `N` the EGM96 geoid undulation
 //! ([`geoid`]).
 
+pub mod areas;
 pub mod geoid;
 pub mod geojson;
 pub mod kml;

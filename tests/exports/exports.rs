@@ -2,7 +2,7 @@
 //! Each test checks a property of the file against the plan it came from.
 
 use resvg::usvg::roxmltree;
-use serde_json::Value;
+use serde_json::{Value, json};
 use uav_planner::export::{ExportError, geoid, geojson, kml, layers, qgc, render};
 use uav_planner::planning::coordination::CoordinationState;
 use uav_planner::planning::mission::Mission;
@@ -92,8 +92,14 @@ fn position(georef: &Georef, x: f64, y: f64) -> (f64, f64) {
     georef.lat_lon_of(Point2::new(x, y)).unwrap()
 }
 
+/// The GeoJSON of a result with no areas beside its tracks (the areas: see
+/// `zones_and_threats_are_polygon_features_beside_the_tracks`).
 fn geojson(r: &PlanResult, georef: &Georef) -> Result<String, ExportError> {
-    geojson::tracks_geojson(r, georef, &RunControl::unattended())
+    geojson::tracks_geojson(r, &no_areas(), georef, &RunControl::unattended())
+}
+
+fn no_areas() -> Mission {
+    Mission { threats: Vec::new(), no_fly_zones: Vec::new(), ..mission(Value::Null) }
 }
 
 #[test]
@@ -142,7 +148,7 @@ fn geojson_needs_a_position_and_the_planar_tracks_say_what_they_are() {
     let (r, _) = plan(&grid, &m);
     assert!(r.tracks.iter().flat_map(|t| &t.points).all(|p| p.lat.is_none() && p.lon.is_none()));
     assert_eq!(geojson(&r, &grid.georef), Err(ExportError::NoGeodeticOrigin));
-    let v: Value = serde_json::from_str(&geojson::tracks_planar_json(&r, &grid.georef)).unwrap();
+    let v: Value = serde_json::from_str(&geojson::tracks_planar_json(&r, &no_areas(), &grid.georef)).unwrap();
     assert_eq!(v["coordinates"], "planar");
     assert!(v["crs"].as_str().unwrap().contains("EPSG:32632"));
     for (f, t) in v["features"].as_array().unwrap().iter().zip(&r.tracks) {
@@ -180,8 +186,8 @@ fn kml_has_one_placemark_per_uav_at_absolute_track_altitudes() {
     let grid = terrain();
     let m = mission(Value::Null);
     let (r, _) = plan(&grid, &m);
-    assert_eq!(kml::tracks_kml(&r, &Georef::default()), Err(ExportError::NoGeodeticOrigin));
-    let text = kml::tracks_kml(&r, &geo()).unwrap();
+    assert_eq!(kml::tracks_kml(&r, &no_areas(), &Georef::default()), Err(ExportError::NoGeodeticOrigin));
+    let text = kml::tracks_kml(&r, &no_areas(), &geo()).unwrap();
     let doc = roxmltree::Document::parse(&text).unwrap();
     let placemarks: Vec<_> = doc.descendants().filter(|n| n.has_tag_name("Placemark")).collect();
     assert_eq!(placemarks.len(), r.tracks.len());
@@ -294,4 +300,61 @@ fn svg_parses_with_one_track_path_per_uav_and_png_has_its_size() {
     let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
     assert_eq!((be(&png[16..20]), be(&png[20..24])), (w, h));
     assert!(matches!(render::svg_to_png("<svg", &[]), Err(ExportError::Render(_))));
+}
+
+/// After the tracks, one Polygon feature per zone and threat in document order: the
+/// circle zone as its 64-gon, a polygon zone with its hole, each vertex the
+/// georeference's position of the planar vertex; the same rings in the planar JSON
+/// and as KML polygons with inner boundaries.
+#[test]
+fn zones_and_threats_are_polygon_features_beside_the_tracks() {
+    let grid = terrain();
+    let m = mission(Value::Null);
+    let (r, _) = plan(&grid, &m);
+    let mut with_polygon = m.clone();
+    let v = |x: f64, y: f64| uav_planner::planning::mission::Xy { x, y };
+    let outer = vec![v(3000.0, 500.0), v(3600.0, 500.0), v(3600.0, 1100.0), v(3000.0, 1100.0)];
+    let hole = vec![v(3200.0, 700.0), v(3300.0, 900.0), v(3400.0, 700.0)];
+    with_polygon.no_fly_zones.push(uav_planner::planning::mission::NoFlyZone {
+        id: Some("field".into()),
+        ceiling_m: Some(400.0),
+        ..uav_planner::planning::mission::NoFlyZone::polygon(outer.clone(), vec![hole])
+    });
+    let georef = geo();
+    let gj: Value =
+        serde_json::from_str(&geojson::tracks_geojson(&r, &with_polygon, &georef, &RunControl::unattended()).unwrap())
+            .unwrap();
+    let features = gj["features"].as_array().unwrap();
+    let areas = &features[r.tracks.len()..];
+    let ids: Vec<&str> = areas.iter().map(|f| f["id"].as_str().unwrap()).collect();
+    assert_eq!(ids, ["Z1", "field", "M1", "R1"]);
+    let kinds: Vec<&str> = areas.iter().map(|f| f["properties"]["kind"].as_str().unwrap()).collect();
+    assert_eq!(kinds, ["no_fly_zone", "no_fly_zone", "threat", "threat"]);
+    let ring = |f: &Value, k: usize| f["geometry"]["coordinates"][k].as_array().unwrap().clone();
+    let circle = ring(&areas[0], 0);
+    assert_eq!((circle.len(), circle.first() == circle.last()), (65, true));
+    let (lat, lon) = position(&georef, 1500.0 + 400.0, 3500.0);
+    assert!(
+        (circle[0][0].as_f64().unwrap() - lon).abs() < 1e-12 && (circle[0][1].as_f64().unwrap() - lat).abs() < 1e-12
+    );
+    let field = &areas[1];
+    assert_eq!(
+        (field["geometry"]["coordinates"].as_array().unwrap().len(), &field["properties"]["ceiling_m"]),
+        (2, &json!(400.0))
+    );
+    // The outer ring is counter-clockwise already: written as given, closed.
+    for (p, q) in ring(field, 0).iter().zip(outer.iter().chain(std::iter::once(&outer[0]))) {
+        let (lat, lon) = position(&georef, q.x, q.y);
+        assert!((p[0].as_f64().unwrap() - lon).abs() < 1e-12 && (p[1].as_f64().unwrap() - lat).abs() < 1e-12);
+    }
+    assert_eq!(ring(field, 1).len(), 4, "the hole, closed");
+    let planar: Value = serde_json::from_str(&geojson::tracks_planar_json(&r, &with_polygon, &georef)).unwrap();
+    let planar_field = &planar["features"][r.tracks.len() + 1];
+    assert_eq!(planar_field["geometry"]["coordinates"][0][1], json!([3600.0, 500.0]));
+    let text = kml::tracks_kml(&r, &with_polygon, &georef).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let marks: Vec<_> = doc.descendants().filter(|n| n.has_tag_name("Placemark")).collect();
+    assert_eq!(marks.len(), r.tracks.len() + 4);
+    let field_mark = marks.iter().find(|n| n.attribute("id") == Some("no_fly_zone-field")).unwrap();
+    assert_eq!(field_mark.descendants().filter(|n| n.has_tag_name("innerBoundaryIs")).count(), 1);
 }

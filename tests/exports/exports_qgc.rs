@@ -314,8 +314,10 @@ fn geojson_and_kml_carry_the_tracks_own_times_and_holding_rings() {
     };
     t.holding = Some(hold);
     let want_times: Vec<f64> = t.points.iter().map(|q| q.t_s).collect();
+    let no_areas = Mission { no_fly_zones: Vec::new(), ..mission() };
     let gj: Value =
-        serde_json::from_str(&geojson::tracks_geojson(&r, &geo(), &RunControl::unattended()).unwrap()).unwrap();
+        serde_json::from_str(&geojson::tracks_geojson(&r, &no_areas, &geo(), &RunControl::unattended()).unwrap())
+            .unwrap();
     let features = gj["features"].as_array().unwrap();
     assert_eq!(features.len(), 2, "the track and its holding ring");
     let times: Vec<f64> =
@@ -326,13 +328,13 @@ fn geojson_and_kml_carry_the_tracks_own_times_and_holding_rings() {
     assert_eq!(features[1]["geometry"]["type"], "LineString");
     let ring = features[1]["geometry"]["coordinates"].as_array().unwrap();
     assert_eq!(ring.first(), ring.last(), "closed");
-    let planar: Value = serde_json::from_str(&geojson::tracks_planar_json(&r, &geo())).unwrap();
+    let planar: Value = serde_json::from_str(&geojson::tracks_planar_json(&r, &no_areas, &geo())).unwrap();
     for c in planar["features"][1]["geometry"]["coordinates"].as_array().unwrap() {
         let (x, y) = (c[0].as_f64().unwrap(), c[1].as_f64().unwrap());
         assert!(((x - 3000.0).hypot(y - 2600.0) - 800.0).abs() < 1e-6, "on the orbit");
         assert_eq!(c[2].as_f64().unwrap(), 425.0);
     }
-    let text = kml::tracks_kml(&r, &geo()).unwrap();
+    let text = kml::tracks_kml(&r, &no_areas, &geo()).unwrap();
     let doc = roxmltree::Document::parse(&text).unwrap();
     let marks: Vec<_> = doc.descendants().filter(|x| x.has_tag_name("Placemark")).collect();
     assert_eq!(marks.len(), 2);

@@ -134,8 +134,10 @@ async fn every_export_writes_the_results_own_positions_and_heights_with_their_da
     // KML: lon,lat,alt with alt the AMSL altitude.
     let (st, _, kml) = fetch(&s, &format!("/v1/jobs/{id}/tracks.kml")).await;
     assert_eq!(st, StatusCode::OK);
+    // The tracks' placemarks come first, the zones' and threats' after their styles.
+    let tracks_kml = kml.split("<Style id=\"no_fly_zone\">").next().unwrap();
     let blocks: Vec<&str> =
-        kml.split("<coordinates>\n").skip(1).map(|b| b.split("</coordinates>").next().unwrap()).collect();
+        tracks_kml.split("<coordinates>\n").skip(1).map(|b| b.split("</coordinates>").next().unwrap()).collect();
     assert_eq!(blocks.len(), result.tracks.len());
     for (block, t) in blocks.iter().zip(&result.tracks) {
         let triples: Vec<Vec<f64>> =

@@ -41,7 +41,8 @@ async fn planar_terrain_exports_and_their_errors() {
     assert_eq!((st, ct.as_str()), (StatusCode::OK, "application/json"));
     let planar: Value = serde_json::from_slice(&planar).unwrap();
     assert_eq!((planar["type"].as_str(), planar["coordinates"].as_str()), (Some("FeatureCollection"), Some("planar")));
-    assert_eq!(planar["features"].as_array().unwrap().len(), 2);
+    let flights = planar["features"].as_array().unwrap().iter().filter(|f| f["properties"]["kind"] == "track");
+    assert_eq!(flights.count(), 2);
     assert_eq!(planar["features"][0]["geometry"]["type"], "LineString");
 
     for path in ["tracks.geojson", "tracks.kml", "uavs/a/mission.plan", "uavs/a/mission.waypoints"] {

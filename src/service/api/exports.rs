@@ -202,9 +202,10 @@ pub async fn render_png(State(state): State<AppState>, Path(id): Path<String>) -
         (status = 422, description = "The terrain has no geodetic origin (`no_geodetic_origin`), or past --export-timeout", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn tracks_geojson(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
-    let text =
-        with_job(&state, &id, |f, ctl| geojson::tracks_geojson(&f.result, &f.grid.georef, ctl).map_err(export_error))
-            .await?;
+    let text = with_job(&state, &id, |f, ctl| {
+        geojson::tracks_geojson(&f.result, &f.mission, &f.grid.georef, ctl).map_err(export_error)
+    })
+    .await?;
     Ok(body("application/geo+json", text))
 }
 
@@ -221,7 +222,8 @@ pub async fn tracks_geojson(State(state): State<AppState>, Path(id): Path<String
         (status = 422, description = "Past --export-timeout (`export_timeout`)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn tracks_planar(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
-    let text = with_job(&state, &id, |f, _| Ok(geojson::tracks_planar_json(&f.result, &f.grid.georef))).await?;
+    let text =
+        with_job(&state, &id, |f, _| Ok(geojson::tracks_planar_json(&f.result, &f.mission, &f.grid.georef))).await?;
     Ok(body("application/json", text))
 }
 
@@ -236,7 +238,9 @@ pub async fn tracks_planar(State(state): State<AppState>, Path(id): Path<String>
         (status = 422, description = "The terrain has no geodetic origin, or past --export-timeout", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn tracks_kml(State(state): State<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
-    let text = with_job(&state, &id, |f, _| kml::tracks_kml(&f.result, &f.grid.georef).map_err(export_error)).await?;
+    let text =
+        with_job(&state, &id, |f, _| kml::tracks_kml(&f.result, &f.mission, &f.grid.georef).map_err(export_error))
+            .await?;
     Ok(body("application/vnd.google-earth.kml+xml", text))
 }
 
