@@ -1464,6 +1464,12 @@ components:
           description: |-
             The speed the orbit is flown at, m/s, within the UAV's speed range (its turn
             radius at most `radius_m`).
+        lap_s:
+          type: number
+          format: double
+          description: |-
+            Seconds per lap in wind (`hold_s = laps * lap_s`); absent in calm air, where
+            a lap is `2 pi radius_m / speed_mps`.
     IntervalRange:
       type: object
       description: |-
@@ -1793,6 +1799,9 @@ components:
         coordination:
           $ref: '#/components/schemas/MissionCoordination'
           description: Coordination.
+        wind:
+          $ref: '#/components/schemas/Wind'
+          description: The wind (docs/model.md, "Wind"); default calm.
     MissionCoordination:
       type: object
       description: Arrival coordination settings.
@@ -2754,6 +2763,13 @@ components:
           description: |-
             When the UAV is here, seconds from the mission's time zero (launch time,
             flight at its speed and any holding before this point included).
+        groundspeed_mps:
+          type: number
+          format: double
+          description: |-
+            Ground speed, m/s, on the leg from this point to the next (the last point:
+            the leg into it) at the track's airspeed in the mission's wind; absent in
+            calm air (where it is the track's `speed_mps`).
     Uav:
       type: object
       description: One UAV.
@@ -2812,6 +2828,63 @@ components:
           type: number
           format: double
           description: Longitude, WGS 84 degrees east; absent with `lat`.
+    Wind:
+      type: object
+      description: |-
+        The wind: uniform (`speed_mps`, `from_deg`) or by altitude (`layers`, linear
+        in the wind vector between layers, constant beyond the ends; `speed_mps` then
+        0). Every UAV flies one constant airspeed and its ground speed follows from the
+        wind; the strongest wind must be below every UAV's `speed_mps.min` (422
+        otherwise). Default: calm.
+      properties:
+        speed_mps:
+          type: number
+          format: double
+          description: Wind speed, m/s, in [0, 60]; default 0.
+          maximum: 60
+          minimum: 0
+        from_deg:
+          type: number
+          format: double
+          description: |-
+            Where the wind blows from, degrees clockwise from true north (turned to the
+            terrain's grid north at its centre), [0, 360]; default 0.
+          maximum: 360
+          minimum: 0
+        layers:
+          type: array
+          items:
+            $ref: '#/components/schemas/WindLayer'
+          description: The wind by altitude, at most 100 layers.
+          maxItems: 100
+    WindLayer:
+      type: object
+      description: One layer of a layered wind.
+      required:
+      - altitude_m
+      - speed_mps
+      - from_deg
+      properties:
+        altitude_m:
+          type: number
+          format: double
+          description: |-
+            Altitude, metres on the DEM's vertical datum (AMSL), in [-1e5, 1e5]; the
+            layers in strictly increasing altitude.
+          maximum: 100000
+          minimum: -100000
+        speed_mps:
+          type: number
+          format: double
+          description: Wind speed, m/s, in [0, 60].
+          maximum: 60
+          minimum: 0
+        from_deg:
+          type: number
+          format: double
+          description: Where the wind blows from, degrees clockwise from true north, [0, 360].
+          maximum: 360
+          minimum: 0
     Xy:
       type: object
       description: A planar position in the terrain's frame, metres.

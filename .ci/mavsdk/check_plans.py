@@ -8,7 +8,7 @@ downloads each UAV's mission.plan and imports it with MAVSDK's
 MissionRaw.import_qgroundcontrol_mission_from_string (the mavsdk 4.x C-library
 bindings; the plugin needs a System, so a second in-process MAVSDK instance plays
 the autopilot over UDP on the loopback: no vehicle, no simulator). Each import must
-give: the plan's item count and commands in order (take-off, ground speed, the
+give: the plan's item count and commands in order (take-off, airspeed, the
 waypoints, the end action), every item's frame and params, every position equal
 to the plan's (MAVLink int 1e-7 degrees, float altitude), the plan's waypoints
 equal to the job's route, and one fence-exclusion circle per no-fly zone.
@@ -114,8 +114,8 @@ def check_items(uav, plan, imported):
         fail(f"{uav}: the plan starts with {commands[:2]}, not take-off and speed change")
     if commands[-1] not in END_ACTIONS:
         fail(f"{uav}: last command {commands[-1]} is no end action")
-    if imported[1].param1 != 1.0:
-        fail(f"{uav}: DO_CHANGE_SPEED speed type {imported[1].param1}, not 1 (ground speed)")
+    if imported[1].param1 != 0.0:
+        fail(f"{uav}: DO_CHANGE_SPEED speed type {imported[1].param1}, not 0 (airspeed)")
     for k, (item, got) in enumerate(zip(items, imported)):
         p = item["params"]
         if got.frame != item["frame"]:

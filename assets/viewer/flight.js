@@ -28,7 +28,8 @@ function pointTimes(track, speed) {
 // the holding point, at the orbit's lap speed (holding.speed_mps; the track's
 // speed in older results), turning towards the centre's side of the track
 // (counter-clockwise when the centre is on the left), for hold_s: whole laps, so
-// it ends at the holding point.
+// it ends at the holding point. In wind (holding.lap_s given) at the lap's mean
+// angular rate, as the planner's separation check takes it.
 function holdingOrbit(track, speed) {
   const h = track.holding;
   if (!h || !h.center || !(h.radius_m > 0) || !(h.hold_s > 0)) return null;
@@ -37,7 +38,8 @@ function holdingOrbit(track, speed) {
   const q = track.points[Math.min(k + 1, track.points.length - 1)];
   const left = (q.x - p.x) * (h.center.y - p.y) - (q.y - p.y) * (h.center.x - p.x) >= 0;
   const lapSpeed = h.speed_mps > 0 ? h.speed_mps : speed || 0;
-  const omega = (lapSpeed / h.radius_m) * (left ? 1 : -1);
+  const rate = h.lap_s > 0 ? (2 * Math.PI) / h.lap_s : lapSpeed / h.radius_m;
+  const omega = rate * (left ? 1 : -1);
   return {
     cx: h.center.x, cy: h.center.y, z: typeof h.z === "number" ? h.z : p.z, r: h.radius_m, k, omega,
     start: h.start_t_s, end: h.start_t_s + h.hold_s, hold_s: h.hold_s,

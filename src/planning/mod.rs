@@ -37,7 +37,7 @@ pub mod search;
 pub mod space;
 
 pub use flyable::{constraints, track};
-pub use model::{bounds, control, mission, position, report, validate};
+pub use model::{bounds, control, mission, position, report, validate, wind};
 pub use plan::crop;
 pub use plan::on_terrain as endpoints;
 pub use planners::{coarse, hybrid};

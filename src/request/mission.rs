@@ -19,6 +19,7 @@ use crate::planning::bounds::{TIME_BUDGET_S, in_range};
 use crate::planning::endpoints::check_endpoints;
 use crate::planning::position::{MissionInput, PositionError, Resolved, resolve};
 use crate::planning::validate::{FieldError, validate_mission};
+use crate::planning::wind::Wind;
 
 /// A mission request body as a JSON document whose shape fits the `Mission` schema
 /// (the envelope's keys included).
@@ -98,14 +99,31 @@ pub enum OnTerrainError {
 }
 
 /// A validated mission on its terrain: its points made planar (only the converted
-/// ones checked again) and its endpoints checked on the terrain, once.
+/// ones checked again), its wind turned from true north to the terrain's grid
+/// north ([`grid_wind`]) and its endpoints checked on the terrain, once.
 ///
 /// # Errors
 /// The first point that cannot be made planar or lies off the terrain.
 pub fn on_terrain(mission: MissionInput, terrain: &Grid) -> Result<Resolved, OnTerrainError> {
-    let resolved = resolve(mission, &terrain.georef).map_err(OnTerrainError::Position)?;
+    let mut resolved = resolve(mission, &terrain.georef).map_err(OnTerrainError::Position)?;
+    resolved.mission.wind = grid_wind(&resolved.mission.wind, terrain);
     check_endpoints(terrain, &resolved.mission).map_err(|f| OnTerrainError::OffTerrain(resolved.explain(f)))?;
     Ok(resolved)
+}
+
+/// The wind of a mission (directions from true north) with its directions from
+/// the terrain's grid north: turned by the grid bearing of true north at the
+/// terrain's centre ([`crate::planning::Georef::grid_bearing_of_true_north`]), one
+/// turn for the whole terrain (the convergence changes by about a degree across
+/// 100 km east to west at 45 degrees latitude). On a
+/// terrain without a position on Earth, grid north is true north. A calm wind is
+/// returned as it is.
+pub fn grid_wind(wind: &Wind, terrain: &Grid) -> Wind {
+    if wind.is_calm() {
+        return wind.clone();
+    }
+    let centre = terrain.origin() + (terrain.far_corner() - terrain.origin()) * 0.5;
+    wind.turned_by(terrain.georef.grid_bearing_of_true_north(centre).unwrap_or(0.0))
 }
 
 #[cfg(test)]
@@ -165,5 +183,29 @@ mod tests {
             other => panic!("expected the target off the terrain, got {other:?}"),
         }
         assert!(on_terrain(validated(json!({"lat": 47.0, "lon": 8.0})), &placed_on_earth).is_ok());
+    }
+
+    #[test]
+    fn the_wind_is_turned_by_the_convergence_at_the_terrain_centre() {
+        use crate::terrain::crs::PlanningFrame;
+        // The ridge fixture's place, UTM zone 16N (central meridian 87 W): 20 x 20
+        // cells of 100 m centred on (405800, 4064100).
+        let mut g = Grid::new(20, 20, 100.0, 100.0, Point2::new(404_800.0, 4_063_100.0), vec![50.0; 400]).unwrap();
+        g.georef.frame = Some(PlanningFrame::parse("+proj=utm +zone=16 +datum=WGS84 +units=m +no_defs").unwrap());
+        let centre = Point2::new(405_800.0, 4_064_100.0);
+        let (lat, lon) = g.georef.lat_lon_of(centre).unwrap();
+        // The transverse Mercator's convergence: atan(tan(lon - lon0) sin(lat)),
+        // true north east of grid north west of the central meridian.
+        let expected = ((lon + 87.0).to_radians().tan() * lat.to_radians().sin()).atan().to_degrees();
+        assert!(expected < -0.5, "west of the meridian: {expected}");
+        let gamma = g.georef.grid_bearing_of_true_north(centre).unwrap();
+        assert!((gamma + expected).abs() < 2e-3, "grid bearing of true north {gamma}, convergence {expected}");
+        let wind = Wind { speed_mps: 10.0, from_deg: 0.0, layers: Vec::new() };
+        let turned = grid_wind(&wind, &g);
+        assert!((turned.from_deg - gamma).abs() < 1e-9, "{turned:?}");
+        // Without a position on Earth, grid north is true north; calm stays calm.
+        assert_eq!(grid_wind(&wind, &terrain(Georef::default())), wind);
+        let calm = Wind { speed_mps: 0.0, from_deg: 123.0, layers: Vec::new() };
+        assert_eq!(grid_wind(&calm, &g), calm);
     }
 }

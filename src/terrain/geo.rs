@@ -51,6 +51,22 @@ impl Georef {
         }
     }
 
+    /// The grid bearing of true north at the planar point `at`, degrees clockwise
+    /// from the grid's north (the meridian convergence there, with the sign that
+    /// turns a true bearing into a grid one by adding it): the direction of a
+    /// 0.0001 degree (about 11 m) step north from `at`, through the frame. `None`
+    /// when the grid has no position on Earth (or `at` is outside the frame's
+    /// domain, or too near a pole for the step).
+    pub fn grid_bearing_of_true_north(&self, at: Point2) -> Option<f64> {
+        let (lat, lon) = self.lat_lon_of(at)?;
+        if lat + 1e-4 > 90.0 {
+            return None;
+        }
+        let q = self.planar_of(lat + 1e-4, lon)?;
+        let (dx, dy) = (q.x - at.x, q.y - at.y);
+        (dx.is_finite() && dy.is_finite() && (dx != 0.0 || dy != 0.0)).then(|| dx.atan2(dy).to_degrees())
+    }
+
     /// The WGS 84 `(lat_deg, lon_deg)` of a planar point of the grid's frame.
     ///
     /// # Returns

@@ -1,6 +1,6 @@
 //! QGroundControl exports, item by item, on results whose flight-stage fields (route,
 //! turn radii, holding, end action, speed, times, constraint report) are set by
-//! hand on a planned result: home on the ground, take-off, ground speed, pass radii,
+//! hand on a planned result: home on the ground, take-off, airspeed, pass radii,
 //! holding loiter, end actions, geofence, metadata; the WPL list; GeoJSON and KML
 //! times and holding rings.
 
@@ -112,7 +112,7 @@ fn the_plan_takes_off_from_the_ground_sets_ground_speed_and_flies_the_route_with
     assert_at(&it[0], t.route[0].x, t.route[0].y, t.route[0].z);
     assert_eq!(p(&it[0], 0), 15.0, "take-off pitch");
     assert_eq!(it[1]["frame"], 2);
-    assert_eq!([p(&it[1], 0), p(&it[1], 1), p(&it[1], 2)], [1.0, 27.5, -1.0], "ground speed, throttle unchanged");
+    assert_eq!([p(&it[1], 0), p(&it[1], 1), p(&it[1], 2)], [0.0, 27.5, -1.0], "airspeed, throttle unchanged");
     assert_eq!(v["mission"]["cruiseSpeed"], 27.5);
     // Pass radius: the turn radius, positive for a right (clockwise) turn; 0 at the target.
     let want = [-500.0, 600.0, -700.0, 0.0];
@@ -140,6 +140,7 @@ fn holding_is_a_timed_loiter_at_its_centre_turning_as_the_track_in_route_order()
         hold_s: 240.0,
         laps: 1,
         speed_mps: 27.5,
+        lap_s: None,
     };
     r.tracks[0].holding = Some(hold);
     let v = plan_json(&r);
@@ -230,6 +231,7 @@ fn the_waypoint_list_writes_the_same_items_in_the_same_order() {
         hold_s: 60.0,
         laps: 1,
         speed_mps: 27.5,
+        lap_s: None,
     });
     r.tracks[0].end = EndAction::Land;
     let v = plan_json(&r);
@@ -272,6 +274,7 @@ fn geojson_and_kml_carry_the_tracks_own_times_and_holding_rings() {
         hold_s: 500.0,
         laps: 1,
         speed_mps: 27.5,
+        lap_s: None,
     };
     t.holding = Some(hold);
     let want_times: Vec<f64> = t.points.iter().map(|q| q.t_s).collect();

@@ -257,7 +257,8 @@ async fn result_schemas_match_the_core() {
     let undocumented: Vec<&String> = real.difference(&documented).collect();
     assert!(undocumented.is_empty(), "result fields not in the schema: {undocumented:?}");
     // Fields this job cannot have: timings (not asked for), a holding pattern (one
-    // UAV never holds), the turn radius of route[0] (the start is not a turn).
+    // UAV never holds), the turn radius of route[0] (the start is not a turn), the
+    // points' ground speeds (only in wind: tests/http/http_wind.rs has them).
     // ... nor coarse to fine or a crop (a terrain of 3,723 cells), checked below on
     // a mission that has both.
     let optional = |d: &str| {
@@ -265,6 +266,7 @@ async fn result_schemas_match_the_core() {
             || d.starts_with("surface.window")
             || d.starts_with("tracks[0].holding")
             || d == "tracks[0].route[0].turn_radius_m"
+            || d == "tracks[0].points[0].groundspeed_mps"
             || d.starts_with("tracks[0].coarse_to_fine")
     };
     let extra: Vec<&String> = documented.difference(&real).filter(|d| !optional(d)).collect();

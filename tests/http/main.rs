@@ -21,6 +21,7 @@ mod http_proj_exports;
 mod http_ridge;
 mod http_uploads;
 mod http_viewer;
+mod http_wind;
 mod jobs;
 mod missions;
 mod openapi;

@@ -54,7 +54,8 @@ fn request_schemas_match_the_core() {
         "threats": [{"id": "T", "center": {"x": 1, "y": 1}, "radius_m": 1, "peak": {"height_m": 1, "spread_m": {"x": 1, "y": 1}}}],
         "no_fly_zones": [{"id": "Z", "center": {"x": 1, "y": 1}, "radius_m": 1}],
         "planner": {"abc_limit": 3, "coarsening": 2, "crop_to_mission": true}, "constraints": {"max_altitude_m": 1, "min_turn_radius_m": 1},
-        "coordination": {"interval_s": {"min": 0, "max": 1}}
+        "coordination": {"interval_s": {"min": 0, "max": 1}},
+        "wind": {"layers": [{"altitude_m": 1, "speed_mps": 1, "from_deg": 1}]}
     });
     // The request: the envelope's fields around the core mission's, every point given
     // once in each shape (fields as a set: the shapes share their parent's path).

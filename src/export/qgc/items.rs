@@ -25,8 +25,9 @@ pub const DO_CHANGE_SPEED: u32 = 178;
 pub const FRAME_GLOBAL: u32 = 0;
 /// `MAV_FRAME_MISSION`: for commands that are not positions.
 pub const FRAME_MISSION: u32 = 2;
-/// `DO_CHANGE_SPEED` speed type 1: ground speed.
-pub const SPEED_TYPE_GROUND: f64 = 1.0;
+/// `DO_CHANGE_SPEED` speed type 0: airspeed (what a fixed-wing autopilot holds;
+/// the tracks' `speed_mps` are airspeeds, in calm air also the ground speeds).
+pub const SPEED_TYPE_AIRSPEED: f64 = 0.0;
 /// Take-off pitch written in `param1` of the take-off item, degrees (fixed wing).
 pub const TAKEOFF_PITCH_DEG: f64 = 15.0;
 
@@ -106,7 +107,7 @@ pub fn mission_items(track: &Track, georef: &Georef) -> Result<Vec<MissionItem>,
         MissionItem {
             command: DO_CHANGE_SPEED,
             frame: FRAME_MISSION,
-            params: [SPEED_TYPE_GROUND, track.speed_mps, -1.0, 0.0, 0.0, 0.0, 0.0],
+            params: [SPEED_TYPE_AIRSPEED, track.speed_mps, -1.0, 0.0, 0.0, 0.0, 0.0],
         },
     ];
     let mut holding = track.holding;
@@ -159,7 +160,7 @@ fn hold_items(
     let speed = |v: f64| MissionItem {
         command: DO_CHANGE_SPEED,
         frame: FRAME_MISSION,
-        params: [SPEED_TYPE_GROUND, v, -1.0, 0.0, 0.0, 0.0, 0.0],
+        params: [SPEED_TYPE_AIRSPEED, v, -1.0, 0.0, 0.0, 0.0, 0.0],
     };
     if change {
         items.push(speed(lap_speed));

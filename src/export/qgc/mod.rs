@@ -14,9 +14,11 @@
 //! **Items**, in flight order ([`mission_items`]):
 //! 1. `MAV_CMD_NAV_TAKEOFF` (22) at the start, to the first route point's altitude;
 //!    `param1` = 15 degrees of pitch (fixed wing), yaw unchanged.
-//! 2. `MAV_CMD_DO_CHANGE_SPEED` (178): `param1 = 1` (ground speed), `param2` = the
-//!    track's `speed_mps` (the coordinated speed; the maximum speed when the
-//!    coordination is infeasible), `param3 = -1` (throttle unchanged).
+//! 2. `MAV_CMD_DO_CHANGE_SPEED` (178): `param1 = 0` (airspeed: a fixed-wing
+//!    autopilot holds airspeed, and lets the wind set the ground speed, as the
+//!    timed track does), `param2` = the track's `speed_mps` (the coordinated
+//!    airspeed; the maximum when the coordination is infeasible), `param3 = -1`
+//!    (throttle unchanged). In calm air airspeed and ground speed are the same.
 //! 3. One `MAV_CMD_NAV_WAYPOINT` (16) per route point after the start: hold 0,
 //!    acceptance radius 0 (the autopilot's default), `param3` the **pass radius** =
 //!    the route point's `turn_radius_m` (so the autopilot flies the planned arc
@@ -49,7 +51,7 @@ mod items;
 
 pub use items::{
     DO_CHANGE_SPEED, FRAME_GLOBAL, FRAME_MISSION, MissionItem, NAV_LAND, NAV_LOITER_TIME, NAV_LOITER_UNLIM,
-    NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT, SPEED_TYPE_GROUND, TAKEOFF_PITCH_DEG, home, mission_items,
+    NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT, SPEED_TYPE_AIRSPEED, TAKEOFF_PITCH_DEG, home, mission_items,
     pass_radius,
 };
 use serde_json::{Value, json};

@@ -45,7 +45,7 @@ fn mission() -> Mission {
 }
 
 fn point(x: f64, y: f64, t_s: f64) -> TrackPoint {
-    TrackPoint { x, y, z: 400.0, lat: None, lon: None, agl_m: 100.0, t_s }
+    TrackPoint { x, y, z: 400.0, lat: None, lon: None, agl_m: 100.0, t_s, groundspeed_mps: None }
 }
 
 fn route_point(p: &TrackPoint, at_point: usize, turn_radius_m: Option<f64>) -> RoutePoint {
@@ -114,6 +114,7 @@ fn plan() -> PlanResult {
         hold_s: 90.0,
         laps: 1,
         speed_mps: std::f64::consts::TAU * 500.0 / 90.0,
+        lap_s: None,
     };
     let b = vec![point(300.0, 2500.0, 0.0), point(3500.0, 2500.0, 106.7)];
     let b_route = vec![route_point(&b[0], 0, None), route_point(&b[1], 1, None)];

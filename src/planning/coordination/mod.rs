@@ -39,6 +39,10 @@
 //!   their windows, the returned `dt` into `interval_s`, and speeds into
 //!   `[vmin_i, vmax_i]`, so those bounds hold exactly in the output.
 //!
+//! In wind the flight time is not `L / v`: [`coordinate_cruising`] takes each
+//! UAV's flight time as a function of its airspeed ([`Cruise`]); the states and
+//! choices are the same over those windows.
+//!
 //! Pure and deterministic: no I/O, no randomness, no global state.
 
 mod solve;
@@ -234,6 +238,53 @@ pub struct ResolutionStep {
 pub fn coordinate(request: &CoordinationRequest) -> Result<Coordination, CoordinationError> {
     validate::validate(request)?;
     Ok(solve::solve(request, &[]))
+}
+
+/// How long a UAV takes over its track at a constant airspeed, and the airspeed
+/// for a given flight time: `L / v` in still air ([`StillAir`]); in wind, the sum
+/// of the legs' lengths over their ground speeds (the fleet stage's). The flight
+/// time must be strictly decreasing in the airspeed.
+pub trait Cruise {
+    /// Seconds from the start to the target at `airspeed_mps`; infinite when some
+    /// leg cannot be flown at it.
+    fn flight_s(&self, airspeed_mps: f64) -> f64;
+    /// The airspeed in `[min, max]` whose flight time is `flight_s` (the nearest
+    /// end of the range when none is).
+    fn airspeed_for(&self, flight_s: f64, range: Interval) -> f64;
+}
+
+/// A track of `length_m` in still air: the flight time is `length_m / v`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StillAir {
+    /// The track's length, metres.
+    pub length_m: f64,
+}
+
+impl Cruise for StillAir {
+    fn flight_s(&self, airspeed_mps: f64) -> f64 {
+        self.length_m / airspeed_mps
+    }
+
+    fn airspeed_for(&self, flight_s: f64, range: Interval) -> f64 {
+        (self.length_m / flight_s).clamp(range.min, range.max)
+    }
+}
+
+/// [`coordinate_launched`] with each UAV's flight times given by `cruises[i]`,
+/// one per UAV of `request` (in wind, the fleet stage's): the windows are `launch_i + [T_i(vmax),
+/// T_i(vmin)]` and each speed the airspeed whose flight time meets the arrival.
+/// With [`StillAir`] of the track lengths it is [`coordinate_launched`], bit for
+/// bit.
+///
+/// # Errors
+/// As [`coordinate`].
+pub fn coordinate_cruising(
+    request: &CoordinationRequest,
+    launch_s: &[f64],
+    cruises: &[&dyn Cruise],
+) -> Result<Coordination, CoordinationError> {
+    validate::validate(request)?;
+    Ok(solve::solve_cruising(request, launch_s, cruises))
 }
 
 /// [`coordinate`] with launch times: UAV `i` takes off at `launch_s[i]` seconds

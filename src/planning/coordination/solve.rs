@@ -1,6 +1,6 @@
 //! The exact solver behind [`coordinate`](super::coordinate); input is validated.
 
-use super::{Arrival, Conflict, ConflictKind, Coordination, CoordinationRequest, CoordinationState};
+use super::{Arrival, Conflict, ConflictKind, Coordination, CoordinationRequest, CoordinationState, Cruise, StillAir};
 use crate::planning::model::mission::Interval;
 
 /// Relative rounding allowance for window comparisons (see the module doc).
@@ -38,12 +38,19 @@ struct AnchorRange {
 /// Solves a validated request, UAV `i` taking off at `launch_s[i]` (zeros for
 /// [`coordinate`](super::coordinate)). O(n^2) time, O(n) memory and output.
 pub(super) fn solve(request: &CoordinationRequest, launch_s: &[f64]) -> Coordination {
+    let still: Vec<StillAir> = request.uavs.iter().map(|u| StillAir { length_m: u.track_length_m }).collect();
+    let cruises: Vec<&dyn Cruise> = still.iter().map(|c| c as &dyn Cruise).collect();
+    solve_cruising(request, launch_s, &cruises)
+}
+
+/// [`solve`] with UAV `i`'s flight times from `cruises[i]`.
+pub(super) fn solve_cruising(request: &CoordinationRequest, launch_s: &[f64], cruises: &[&dyn Cruise]) -> Coordination {
     let uavs = &request.uavs;
     let launch = |i: usize| launch_s.get(i).copied().unwrap_or(0.0);
     let windows: Vec<Window> = (uavs.iter().enumerate())
         .map(|(i, u)| Window {
-            earliest: launch(i) + u.track_length_m / u.speed_mps.max,
-            latest: launch(i) + u.track_length_m / u.speed_mps.min,
+            earliest: launch(i) + cruises[i].flight_s(u.speed_mps.max),
+            latest: launch(i) + cruises[i].flight_s(u.speed_mps.min),
         })
         .collect();
     // `order[r]` is the input index of the UAV at rank r (0-based); stable sort
@@ -106,7 +113,7 @@ pub(super) fn solve(request: &CoordinationRequest, launch_s: &[f64]) -> Coordina
             uav_id: u.id.clone(),
             rank: rank_of[i] + 1,
             arrival_time_s: times[i],
-            speed_mps: times[i].map(|t| (u.track_length_m / (t - launch(i))).clamp(u.speed_mps.min, u.speed_mps.max)),
+            speed_mps: times[i].map(|t| cruises[i].airspeed_for(t - launch(i), u.speed_mps)),
             window_s: Interval { min: windows[i].earliest, max: windows[i].latest },
             hold_s: 0.0,
         })

@@ -7,9 +7,10 @@ use crate::terrain::grid::Point2;
 
 /// Seconds inside each threat's range, in threat order: along every segment the
 /// part of it whose horizontal distance to the centre is below the radius (exact
-/// line-circle intersection), flown at the track's constant speed between the
-/// segment's times; while holding, the share of the orbit inside the range
-/// (exact circle-circle intersection) times `hold_s`. O(points * threats).
+/// line-circle intersection), flown at the segment's constant ground speed
+/// between its times; while holding, the share of the orbit inside the range
+/// (exact circle-circle intersection) times `hold_s` (in wind, by angle: the
+/// orbit at its mean angular rate, as [`super::timing::Flight`] flies it). O(points * threats).
 pub fn threat_exposure(track: &Track, threats: &[Threat]) -> Vec<ThreatExposure> {
     threats.iter().map(|t| ThreatExposure { threat_id: t.id.clone(), exposure_s: exposure_to(track, t) }).collect()
 }
@@ -29,13 +30,14 @@ fn exposure_to(track: &Track, threat: &Threat) -> f64 {
     total
 }
 
-/// The flight time of one segment at the track's speed (its 3D length over the speed).
+/// The flight time of one segment at the track's speed (its 3D length over the
+/// speed; in wind, over the segment's ground speed, `p.groundspeed_mps`).
 fn segment_flight_time(
     track: &Track,
     p: &crate::planning::model::track::TrackPoint,
     q: &crate::planning::model::track::TrackPoint,
 ) -> f64 {
-    crate::planning::model::track::distance_3d(p, q) / track.speed_mps
+    crate::planning::model::track::distance_3d(p, q) / p.groundspeed_mps.unwrap_or(track.speed_mps)
 }
 
 /// The fraction of the segment `a -> b` (by its parameter) strictly inside the

@@ -2,10 +2,12 @@
 //! arrival time, and the orbit it flies there.
 
 use super::timing::arrival_time;
-use crate::planning::coordination::{Coordination, ResolutionAction, ResolutionStep};
+use crate::planning::coordination::{Coordination, Cruise, ResolutionAction, ResolutionStep, StillAir};
 use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::model::mission::Interval;
 use crate::planning::model::mission::Mission;
 use crate::planning::model::track::{HoldingPattern, Track, waypoint};
+use crate::planning::model::wind::Wind;
 use crate::planning::space::PlanningSpace;
 use crate::planning::space::threat::Threat;
 use crate::terrain::grid::{Grid, Point2};
@@ -110,6 +112,46 @@ pub fn lap_s(radius_m: f64, speed_mps: f64) -> f64 {
     std::f64::consts::TAU * radius_m / speed_mps
 }
 
+/// Samples of the lap integral of [`lap_in_wind_s`]: the integrand is smooth and
+/// periodic, so the midpoint rule converges geometrically (720 samples are exact
+/// to rounding for a wind up to 0.9 of the airspeed).
+const LAP_SAMPLES: usize = 720;
+
+/// Seconds of one lap of a circle of radius `radius_m` on the ground flown at
+/// `airspeed_mps` in a wind of `wind_mps` (uniform over the orbit): the ground
+/// speed where the track makes the angle `a` with the wind is
+/// `w cos a + sqrt(v^2 - w^2 sin^2 a)` (the wind triangle), and the lap is the
+/// integral of `radius da / g(a)`. In calm air exactly [`lap_s`]. Infinite when
+/// the wind is not below the airspeed.
+pub fn lap_in_wind_s(radius_m: f64, airspeed_mps: f64, wind_mps: f64) -> f64 {
+    if wind_mps == 0.0 {
+        return lap_s(radius_m, airspeed_mps);
+    }
+    if wind_mps >= airspeed_mps {
+        return f64::INFINITY;
+    }
+    let da = std::f64::consts::TAU / LAP_SAMPLES as f64;
+    let sum: f64 = (0..LAP_SAMPLES)
+        .map(|k| {
+            let a = (k as f64 + 0.5) * da;
+            let (sin, cos) = a.sin_cos();
+            1.0 / (wind_mps * cos + (airspeed_mps * airspeed_mps - wind_mps * wind_mps * sin * sin).sqrt())
+        })
+        .sum();
+    radius_m * da * sum
+}
+
+/// The lap of an orbit of radius `radius_m` at altitude `z_m` flown at
+/// `airspeed_mps` in `wind`: `None` in calm air (the lap is [`lap_s`]),
+/// [`lap_in_wind_s`] with the wind at the orbit's altitude otherwise.
+pub fn wind_lap_s(wind: &Wind, radius_m: f64, airspeed_mps: f64, z_m: f64) -> Option<f64> {
+    if wind.is_calm() {
+        return None;
+    }
+    let w = wind.at(z_m);
+    Some(lap_in_wind_s(radius_m, airspeed_mps, w[0].hypot(w[1])))
+}
+
 /// How a UAV spends the time from its launch to its arrival
 /// ([`split_budget`]): whole laps of its holding orbit, its cruise speed and a
 /// later launch.
@@ -133,22 +175,35 @@ pub struct TimeSplit {
 ///    delay for what is left.
 ///
 /// `None` when the budget is shorter than the track at `v_max`.
-pub fn split_budget(budget_s: f64, length_m: f64, (v_min, v_max): (f64, f64), lap_s: Option<f64>) -> Option<TimeSplit> {
-    let (fastest, slowest) = (length_m / v_max, length_m / v_min);
+pub fn split_budget(budget_s: f64, length_m: f64, range: (f64, f64), lap_s: Option<f64>) -> Option<TimeSplit> {
+    split_cruise(budget_s, &StillAir { length_m }, range, lap_s)
+}
+
+/// [`split_budget`] over a track whose flight time at an airspeed is `cruise`'s
+/// (in wind, the legs' ground speeds): the cruise airspeed is the one whose
+/// flight time fills the time left.
+pub fn split_cruise(
+    budget_s: f64,
+    cruise: &dyn Cruise,
+    (v_min, v_max): (f64, f64),
+    lap_s: Option<f64>,
+) -> Option<TimeSplit> {
+    let range = Interval { min: v_min, max: v_max };
+    let (fastest, slowest) = (cruise.flight_s(v_max), cruise.flight_s(v_min));
     let tol = 1e-9 * budget_s.abs().max(1.0);
     if !(budget_s.is_finite() && budget_s >= fastest - tol) {
         return None;
     }
     let excess = budget_s - slowest;
     if excess <= tol {
-        return Some(TimeSplit { laps: 0, speed_mps: (length_m / budget_s).clamp(v_min, v_max), delay_s: 0.0 });
+        return Some(TimeSplit { laps: 0, speed_mps: cruise.airspeed_for(budget_s, range), delay_s: 0.0 });
     }
     let lap = lap_s.filter(|l| l.is_finite() && *l > 0.0);
     if let Some(lap) = lap {
         let laps = (excess / lap - 1e-9).ceil().max(1.0);
         let cruise_s = budget_s - laps * lap;
         if cruise_s >= fastest - tol && laps <= f64::from(u32::MAX) {
-            let speed_mps = (length_m / cruise_s.max(fastest)).clamp(v_min, v_max);
+            let speed_mps = cruise.airspeed_for(cruise_s.max(fastest), range);
             return Some(TimeSplit { laps: laps as u32, speed_mps, delay_s: 0.0 });
         }
     }
@@ -159,17 +214,26 @@ pub fn split_budget(budget_s: f64, length_m: f64, (v_min, v_max): (f64, f64), la
 
 /// The holding pattern at `site`: `laps` whole laps of radius `radius_m` flown at
 /// `speed_mps`, so its `hold_s` is `laps * lap_s(radius_m, speed_mps)` (its start
-/// time is set when the track is timed).
-pub fn pattern(terrain: &Grid, site: &OrbitSite, radius_m: f64, laps: u32, speed_mps: f64) -> HoldingPattern {
+/// time is set when the track is timed); in wind (`wind_lap_s` given), `laps` of
+/// that lap.
+pub fn pattern(
+    terrain: &Grid,
+    site: &OrbitSite,
+    radius_m: f64,
+    (laps, speed_mps): (u32, f64),
+    wind_lap_s: Option<f64>,
+) -> HoldingPattern {
+    let lap = wind_lap_s.unwrap_or_else(|| lap_s(radius_m, speed_mps));
     HoldingPattern {
         center: waypoint(terrain, site.center),
         z: site.z,
         radius_m,
         at_point: site.at_point,
         start_t_s: 0.0,
-        hold_s: f64::from(laps) * lap_s(radius_m, speed_mps),
+        hold_s: f64::from(laps) * lap,
         laps,
         speed_mps,
+        lap_s: wind_lap_s,
     }
 }
 

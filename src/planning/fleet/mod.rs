@@ -9,6 +9,7 @@
 //! the threat exposure of the final timed tracks ([`exposure`]); every track's
 //! constraint report checked again at the speed it flies.
 
+pub mod airspeed;
 mod deconflict;
 pub mod exposure;
 pub mod holding;
@@ -20,19 +21,20 @@ mod testkit;
 pub mod timing;
 
 use crate::planning::coordination::{
-    Conflict, ConflictKind, Coordination, CoordinationRequest, CoordinationState, CoordinationUav, ResolutionAction,
-    ResolutionStep, coordinate_launched,
+    Conflict, ConflictKind, Coordination, CoordinationRequest, CoordinationState, CoordinationUav, Cruise,
+    ResolutionAction, ResolutionStep, coordinate_cruising, coordinate_launched,
 };
 use crate::planning::flyable::headings::{EndHeadings, check_end_headings};
 use crate::planning::flyable::track::{check_points, limits_at};
 use crate::planning::model::control::RunControl;
 use crate::planning::model::error::PlanError;
-use crate::planning::model::mission::{Holding, Mission, turn_radius_m};
+use crate::planning::model::mission::{Holding, Mission, turn_radius_in_wind_m};
 use crate::planning::model::track::{HoldingPattern, Track, TrackPoint};
 use crate::planning::model::validate::FieldError;
 use crate::planning::space::PlanningSpace;
 use crate::planning::space::threat::Threat;
 use crate::terrain::grid::{Grid, Point2};
+use airspeed::TrackCruise;
 
 /// Coordinates the fleet's flown tracks and times them: sets every track's
 /// `speed_mps`, every point's and route point's `t_s`, the holding and threat
@@ -61,7 +63,7 @@ pub fn fly_fleet(
         ctl.checkpoint()?;
         t.speed_mps =
             a.speed_mps.filter(|_| coordination.state != CoordinationState::Infeasible).unwrap_or(u.speed_mps.max);
-        timing::time_track(t);
+        timing::time_track_in(t, &mission.wind);
     }
     deconflict::deconflict(terrain, space, mission, tracks, &mut coordination, ctl)?;
     for t in tracks.iter_mut() {
@@ -104,18 +106,27 @@ pub fn fleet_holding(
         if a.window_s.max >= t_star {
             continue;
         }
-        let u = &mission.uavs[i];
-        let radius = turn_radius_m(u.speed_mps.min, c.max_bank_deg, c.min_turn_radius_m);
-        let lap = holding::lap_s(radius, u.speed_mps.min);
+        let (u, wind) = (&mission.uavs[i], &mission.wind);
+        let radius = turn_radius_in_wind_m(u.speed_mps.min, c, wind);
+        // In wind the lap depends on the wind at the orbit's altitude: the site first.
+        let early_site =
+            if wind.is_calm() { None } else { holding::find_site(space, mission, threats, t, radius, ctl)? };
+        let wind_lap = early_site.and_then(|s| holding::wind_lap_s(wind, radius, u.speed_mps.min, s.z));
+        let lap = wind_lap.unwrap_or_else(|| holding::lap_s(radius, u.speed_mps.min));
         let range = (u.speed_mps.min, u.speed_mps.max);
-        let Some(split) = holding::split_budget(t_star - t.launch_time_s, t.length_m, range, Some(lap)) else {
+        let cruise = TrackCruise::of(t, wind);
+        let Some(split) = holding::split_cruise(t_star - t.launch_time_s, &cruise, range, Some(lap)) else {
             continue;
         };
         if split.laps == 0 {
             plans[i] = (None, split.delay_s);
             continue;
         }
-        let Some(site) = holding::find_site(space, mission, threats, t, radius, ctl)? else {
+        let site = match early_site {
+            None if wind.is_calm() => holding::find_site(space, mission, threats, t, radius, ctl)?,
+            found => found,
+        };
+        let Some(site) = site else {
             let last = coordination.arrivals.iter().position(|x| x.window_s.min == t_star).unwrap_or(0);
             coordination.conflicts.push(Conflict {
                 uav_ids: vec![u.id.clone(), mission.uavs[last].id.clone()],
@@ -125,7 +136,8 @@ pub fn fleet_holding(
             });
             return Ok(());
         };
-        plans[i] = (Some(holding::pattern(terrain, &site, radius, split.laps, u.speed_mps.min)), split.delay_s);
+        let laps = (split.laps, u.speed_mps.min);
+        plans[i] = (Some(holding::pattern(terrain, &site, radius, laps, wind_lap)), split.delay_s);
     }
     apply_holds(mission, tracks, coordination, &plans, t_star);
     Ok(())
@@ -147,8 +159,8 @@ fn apply_holds(
         t.holding = pattern;
         t.launch_time_s += delay;
         a.hold_s = t.holding.map_or(0.0, |h| h.hold_s);
-        let speed = t.length_m / (t_star - t.launch_time_s - a.hold_s);
-        a.speed_mps = Some(speed.clamp(u.speed_mps.min, u.speed_mps.max));
+        let cruise = TrackCruise::of(t, &mission.wind);
+        a.speed_mps = Some(cruise.airspeed_for(t_star - t.launch_time_s - a.hold_s, u.speed_mps));
         if let Some(h) = t.holding {
             coordination.resolution.push(ResolutionStep {
                 action: ResolutionAction::Holding,
@@ -202,8 +214,34 @@ pub fn coordinate_tracks(mission: &Mission, tracks: &[Track]) -> Result<Coordina
         interval_s: mission.coordination.interval_for(&mission.uavs),
     };
     let launches: Vec<f64> = mission.uavs.iter().map(|u| u.launch_time_s).collect();
-    coordinate_launched(&request, &launches)
-        .map_err(|e| PlanError::Invalid(FieldError::new(mission_field(&e.field), e.reason)))
+    let named = |e: crate::planning::coordination::CoordinationError| {
+        PlanError::Invalid(FieldError::new(mission_field(&e.field), e.reason))
+    };
+    if mission.wind.is_calm() {
+        return coordinate_launched(&request, &launches).map_err(named);
+    }
+    let cruises: Vec<TrackCruise> = tracks.iter().map(|t| TrackCruise::of(t, &mission.wind)).collect();
+    check_headway(mission, tracks, &cruises)?;
+    let dyn_cruises: Vec<&dyn Cruise> = cruises.iter().map(TrackCruise::as_cruise).collect();
+    coordinate_cruising(&request, &launches, &dyn_cruises).map_err(named)
+}
+
+/// In wind, every UAV must make headway on every leg of its track at every
+/// airspeed of its range (so at its minimum): the validation's rule (the wind
+/// below every minimum airspeed) guarantees it; a mission that did not pass it
+/// is refused here, naming the wind, never timed with an infinite leg.
+fn check_headway(mission: &Mission, tracks: &[Track], cruises: &[TrackCruise]) -> Result<(), PlanError> {
+    for ((t, u), c) in tracks.iter().zip(&mission.uavs).zip(cruises) {
+        if c.flight_s(u.speed_mps.min).is_finite() {
+            continue;
+        }
+        let reason = format!(
+            "the wind is too strong for '{}': at {} m/s airspeed it makes no headway on some leg of its {:.0} m track",
+            u.id, u.speed_mps.min, t.length_m
+        );
+        return Err(PlanError::Invalid(FieldError::new("wind.speed_mps", reason)));
+    }
+    Ok(())
 }
 
 /// The mission's path of a coordination request's field: `interval_s` is under

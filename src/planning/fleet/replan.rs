@@ -135,7 +135,7 @@ pub fn replan_around(
         };
         c.launch_time_s = old.launch_time_s;
         let arrival = arrival_time(old);
-        if retime(&mut c, uav, arrival, old.launch_time_s).is_none() {
+        if retime(&mut c, uav, &mission.wind, arrival, old.launch_time_s).is_none() {
             return Ok(Err(format!(
                 "the detour ({:.0} m instead of {:.0} m) cannot reach the target at {arrival:.1} s within {} to {} m/s",
                 c.length_m, old.length_m, uav.speed_mps.min, uav.speed_mps.max

@@ -5,12 +5,15 @@
 //! union of its conflicting stretches, however often the pair is layered). Step
 //! (c), re-planning, is in [`super::replan`].
 
-use super::holding::{lap_s, split_budget};
+use super::airspeed::TrackCruise;
+use super::holding::{lap_s, split_cruise};
 use super::separation::{Flights, check_flights, encounter, sample_times};
-use super::timing::{arrival_time, time_track};
+use super::timing::{arrival_time, time_track_in};
+use crate::planning::coordination::Cruise;
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::model::mission::{Mission, UavSpec};
 use crate::planning::model::track::{Track, TrackPoint};
+use crate::planning::model::wind::Wind;
 
 /// Launch delays tried, as fractions of the largest one the window allows.
 const DELAY_STEPS: usize = 8;
@@ -24,11 +27,15 @@ const RAMP_SHARE: f64 = 0.999;
 /// ([`split_budget`]): the cruise speed alone, else whole laps of its holding
 /// orbit (when it has one; none left drops it) with a cruise speed in range, else
 /// a later launch for a rest too short for a lap that the speed range cannot take.
-/// `None` when even the top speed arrives too late.
-pub fn retime(track: &mut Track, uav: &UavSpec, arrival: f64, launch: f64) -> Option<()> {
+/// `None` when even the top speed arrives too late. In `wind`, the flight times
+/// and the laps are the wind's (the orbit's `lap_s`).
+pub fn retime(track: &mut Track, uav: &UavSpec, wind: &Wind, arrival: f64, launch: f64) -> Option<()> {
     let v = uav.speed_mps;
-    let lap = track.holding.map(|h| lap_s(h.radius_m, h.lap_speed(v.min)));
-    let split = split_budget(arrival - launch, track.length_m, (v.min, v.max), lap)?;
+    let lap_of = |h: &crate::planning::model::track::HoldingPattern| {
+        h.lap_s.unwrap_or_else(|| lap_s(h.radius_m, h.lap_speed(v.min)))
+    };
+    let lap = track.holding.as_ref().map(lap_of);
+    let split = split_cruise(arrival - launch, &TrackCruise::of(track, wind), (v.min, v.max), lap)?;
     track.launch_time_s = launch + split.delay_s;
     track.speed_mps = split.speed_mps;
     if split.laps == 0 {
@@ -36,9 +43,9 @@ pub fn retime(track: &mut Track, uav: &UavSpec, arrival: f64, launch: f64) -> Op
     }
     if let Some(h) = track.holding.as_mut() {
         h.laps = split.laps;
-        h.hold_s = f64::from(split.laps) * lap_s(h.radius_m, h.lap_speed(v.min));
+        h.hold_s = f64::from(split.laps) * lap_of(h);
     }
-    time_track(track);
+    time_track_in(track, wind);
     Some(())
 }
 
@@ -95,14 +102,14 @@ pub fn launch_delay(
 ) -> Result<Option<(Track, f64)>, Canceled> {
     let (t, uav) = (&tracks[k], &mission.uavs[k]);
     let arrival = arrival_time(t);
-    let largest = arrival - t.launch_time_s - t.length_m / uav.speed_mps.max;
+    let largest = arrival - t.launch_time_s - TrackCruise::of(t, &mission.wind).flight_s(uav.speed_mps.max);
     if largest <= 1e-9 * arrival.abs().max(1.0) {
         return Ok(None);
     }
     for step in 1..=DELAY_STEPS {
         let delay = largest * step as f64 / DELAY_STEPS as f64;
         let mut c = t.clone();
-        if retime(&mut c, uav, arrival, t.launch_time_s + delay).is_some()
+        if retime(&mut c, uav, &mission.wind, arrival, t.launch_time_s + delay).is_some()
             && separated_from_all(tracks, k, &c, mission, ctl)?
         {
             return Ok(Some((c, delay)));
@@ -302,12 +309,12 @@ pub fn retime_layered(tracks: &mut [Track], k: usize, layered: Track, mission: &
     let arrival = arrival_time(&tracks[k]);
     let mut c = layered;
     let launch = c.launch_time_s;
-    if retime(&mut c, &mission.uavs[k], arrival, launch).is_some() {
+    if retime(&mut c, &mission.uavs[k], &mission.wind, arrival, launch).is_some() {
         tracks[k] = c;
         return Some(0.0);
     }
     let hold = c.holding.map_or(0.0, |h| h.hold_s);
-    let shift = launch + hold + c.length_m / mission.uavs[k].speed_mps.max - arrival;
+    let shift = launch + hold + TrackCruise::of(&c, &mission.wind).flight_s(mission.uavs[k].speed_mps.max) - arrival;
     if !(shift > 0.0 && shift.is_finite()) {
         return None;
     }
@@ -316,7 +323,7 @@ pub fn retime_layered(tracks: &mut [Track], k: usize, layered: Track, mission: &
     // `all[k]` still carries its old times (a failed re-timing leaves it as it was).
     for (t, u) in all.iter_mut().zip(&mission.uavs) {
         let (arrival, launch) = (arrival_time(t), t.launch_time_s);
-        retime(t, u, arrival + shift, launch)?;
+        retime(t, u, &mission.wind, arrival + shift, launch)?;
     }
     tracks.clone_from_slice(&all);
     Some(shift)
@@ -401,7 +408,7 @@ mod tests {
         assert!((z_at(&first, 2000.0) - 201.0).abs() < 1e-9);
         assert!(z_at(&first, 2600.0) < 201.0 - 1.0, "the first layer is local");
         tracks[0] = first;
-        time_track(&mut tracks[0]);
+        crate::planning::fleet::timing::time_track(&mut tracks[0]);
         tracks[1] = track(&o0, &[0, 80], 100.0, 10.0);
         assert!(memory.fits(&tracks[0]));
         let (second, raise, memory) = altitude_layer(&tracks, (0, 1), &m, &memory, &ctl).unwrap().unwrap();
@@ -425,8 +432,16 @@ mod tests {
 
     #[test]
     fn the_envelope_keeps_the_slope_and_the_raise() {
-        let at =
-            |i: usize| TrackPoint { x: i as f64 * 10.0, y: 0.0, z: 0.0, lat: None, lon: None, agl_m: 0.0, t_s: 0.0 };
+        let at = |i: usize| TrackPoint {
+            x: i as f64 * 10.0,
+            y: 0.0,
+            z: 0.0,
+            lat: None,
+            lon: None,
+            agl_m: 0.0,
+            t_s: 0.0,
+            groundspeed_mps: None,
+        };
         let pts: Vec<TrackPoint> = (0..11).map(at).collect();
         let mut raised = vec![0.0; 11];
         raised[5] = 30.0;

@@ -134,6 +134,7 @@ pub fn route_track(track: &Track) -> Track {
         lon: r.lon,
         agl_m: 0.0,
         t_s: r.t_s,
+        groundspeed_mps: None,
     };
     let mut hold = track.holding;
     for r in &track.route {
@@ -279,6 +280,7 @@ mod tests {
             hold_s: 60.0,
             laps: 1,
             speed_mps: std::f64::consts::TAU * 200.0 / 60.0,
+            lap_s: None,
         });
         crate::planning::fleet::timing::time_track(&mut t);
         let r = route_track(&t);

@@ -10,8 +10,10 @@ use crate::planning::model::track::{RoutePoint, Track, TrackPoint};
 /// A track through `points` (x, y, z) flown at `speed` from `launch`, with route
 /// points at the point indices `route`, timed.
 pub fn track(points: &[(f64, f64, f64)], route: &[usize], speed: f64, launch: f64) -> Track {
-    let points: Vec<TrackPoint> =
-        points.iter().map(|&(x, y, z)| TrackPoint { x, y, z, lat: None, lon: None, agl_m: z, t_s: 0.0 }).collect();
+    let points: Vec<TrackPoint> = points
+        .iter()
+        .map(|&(x, y, z)| TrackPoint { x, y, z, lat: None, lon: None, agl_m: z, t_s: 0.0, groundspeed_mps: None })
+        .collect();
     let route = route
         .iter()
         .map(|&i| {

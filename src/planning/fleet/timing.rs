@@ -1,7 +1,10 @@
-//! Timed tracks: every point's `t_s` at constant speed from the launch time, the
-//! holding included, and the position of a UAV at any instant.
+//! Timed tracks: every point's `t_s` at constant airspeed from the launch time
+//! (in wind, at each leg's ground speed), the holding included, and the position
+//! of a UAV at any instant.
 
+use super::airspeed::Legs;
 use crate::planning::model::track::{HoldingPattern, Track, distance_3d};
+use crate::planning::model::wind::Wind;
 
 /// The 3D distance along the track from its start to every point, metres.
 pub fn arc_lengths(track: &Track) -> Vec<f64> {
@@ -36,6 +39,40 @@ pub fn time_track(track: &mut Track) {
         r.t_s = times.get(r.at_point).copied().unwrap_or(track.launch_time_s);
     }
     track.length_m = s.last().copied().unwrap_or(0.0);
+}
+
+/// [`time_track`] in `wind`: in calm air exactly [`time_track`]; in wind every leg
+/// is flown at its ground speed at the track's airspeed `speed_mps` (the wind
+/// triangle, [`Legs`]), each point's `groundspeed_mps` is its leg's, and the
+/// holding point's leg still carries `hold_s`. A leg without headway (never after
+/// validation: the wind is below every minimum airspeed) takes infinite time.
+pub fn time_track_in(track: &mut Track, wind: &Wind) {
+    if wind.is_calm() {
+        time_track(track);
+        return;
+    }
+    let legs = Legs::of(&track.points, wind);
+    let (times, ground) = (legs.leg_times_s(track.speed_mps), legs.ground_speeds(track.speed_mps));
+    let (at, hold) = track.holding.map_or((usize::MAX, 0.0), |h| (h.at_point, h.hold_s));
+    let mut flown = 0.0;
+    let n = track.points.len();
+    for i in 0..n {
+        if i > 0 {
+            flown += times[i - 1];
+        }
+        let p = &mut track.points[i];
+        p.t_s = track.launch_time_s + flown + if i > at { hold } else { 0.0 };
+        let leg = if i + 1 < n { i } else { i.saturating_sub(1) };
+        p.groundspeed_mps = ground.get(leg).copied().flatten();
+    }
+    if let Some(h) = track.holding.as_mut() {
+        h.start_t_s = track.points.get(h.at_point).map_or(track.launch_time_s, |p| p.t_s);
+    }
+    let times: Vec<f64> = track.points.iter().map(|p| p.t_s).collect();
+    for r in track.route.iter_mut() {
+        r.t_s = times.get(r.at_point).copied().unwrap_or(track.launch_time_s);
+    }
+    track.length_m = arc_lengths(track).last().copied().unwrap_or(0.0);
 }
 
 /// When the UAV reaches the last point of its track (the target).
@@ -133,13 +170,19 @@ pub fn orbit_turns_left(track: &Track, h: &HoldingPattern) -> bool {
 }
 
 /// The orbit of a holding pattern: flown at its lap speed
-/// ([`HoldingPattern::lap_speed`]) for `hold_s`, which is whole laps at that speed,
+/// ([`HoldingPattern::lap_speed`]) for `hold_s`, which is whole laps at that speed
+/// (in wind, at the mean angular rate of its `lap_s`: the ground speed changes
+/// round the orbit, the position along it is taken at the lap's mean rate),
 /// so it starts and ends at the holding point and the leg after it goes on from
 /// where the orbit ends; turning towards the centre's side of the track. The
 /// viewer (`assets/viewer/flight.js`) and the QGC loiter fly the same orbit.
 fn orbit_of(track: &Track, h: &HoldingPattern) -> Orbit {
     let left = orbit_turns_left(track, h);
-    let rate = if h.hold_s > 0.0 { h.lap_speed(track.speed_mps) / h.radius_m } else { 0.0 };
+    let rate = match h.lap_s {
+        _ if h.hold_s <= 0.0 => 0.0,
+        Some(lap) => std::f64::consts::TAU / lap,
+        None => h.lap_speed(track.speed_mps) / h.radius_m,
+    };
     let omega = if left { rate } else { -rate };
     Orbit {
         at_point: h.at_point,
@@ -184,6 +227,7 @@ mod tests {
                     hold_s,
                     laps: 1,
                     speed_mps: 10.0,
+                    lap_s: None,
                 });
                 time_track(&mut t);
                 // 2 s into the orbit: 0.1 rad round it, 19.97 m on and 1.00 m across.

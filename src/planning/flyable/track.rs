@@ -10,7 +10,7 @@ use crate::planning::flyable::lattice::{LatticeFlight, fly_lattice};
 use crate::planning::flyable::lattice_grid::{LatticeBudget, LatticeReach};
 use crate::planning::flyable::{FlownTrack, make_flyable};
 use crate::planning::model::control::{Canceled, RunControl};
-use crate::planning::model::mission::{Algorithm, Mission, UavSpec, turn_radius_m};
+use crate::planning::model::mission::{Algorithm, Mission, UavSpec, turn_radius_in_wind_m};
 use crate::planning::model::report::{ConstraintReport, FlownCandidate, FlyableMethod, FlyableReport, TrackCost};
 use crate::planning::model::track::{RoutePoint, Track, TrackPoint};
 use crate::planning::model::track::{length_3d, track_point, waypoint};
@@ -44,15 +44,16 @@ pub fn length_on_surface(space: &PlanningSpace, points: &[Point2]) -> f64 {
         .sum()
 }
 
-/// The limits of the mission for a UAV flying at `speed_mps`: its turn radius there
-/// is the minimum radius checked.
+/// The limits of the mission for a UAV flying at airspeed `speed_mps`: its turn
+/// radius at its largest ground speed in the mission's wind (the airspeed in calm
+/// air, [`turn_radius_in_wind_m`]) is the minimum radius checked.
 pub fn limits_at(mission: &Mission, speed_mps: f64) -> Limits {
     let c = &mission.constraints;
     Limits {
         clearance_m: c.clearance_m,
         max_climb_deg: c.max_climb_deg,
         max_turn_deg: c.max_turn_deg,
-        min_turn_radius_m: Some(turn_radius_m(speed_mps, c.max_bank_deg, c.min_turn_radius_m)),
+        min_turn_radius_m: Some(turn_radius_in_wind_m(speed_mps, c, &mission.wind)),
         max_altitude_m: c.max_altitude_m,
     }
 }

@@ -14,6 +14,8 @@ pub use crate::terrain::fields::{
 
 /// Range of an airspeed, m/s.
 pub const SPEED_MPS: [f64; 2] = [0.1, 1000.0];
+/// Range of a wind speed, m/s ([`crate::planning::model::wind::MAX_WIND_MPS`]).
+pub const WIND_SPEED_MPS: [f64; 2] = [0.0, crate::planning::model::wind::MAX_WIND_MPS];
 /// Range of a sequential arrival interval, seconds.
 pub const INTERVAL_S: [f64; 2] = [0.0, 86_400.0];
 /// Range of a UAV's `launch_time_s`, seconds.

@@ -11,6 +11,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::wind::Wind;
 use crate::terrain::grid::Point2;
 
 pub use crate::terrain::grid::Xy;
@@ -223,6 +224,14 @@ impl Default for ConstraintParams {
     }
 }
 
+/// The turn radius limit of a UAV flying at `airspeed_mps` in the mission's wind:
+/// [`turn_radius_m`] at its largest ground speed, the airspeed plus the strongest
+/// wind at any altitude (docs/model.md, "Wind"); in calm air, at the airspeed.
+pub fn turn_radius_in_wind_m(airspeed_mps: f64, constraints: &ConstraintParams, wind: &Wind) -> f64 {
+    let ground_mps = airspeed_mps + wind.max_speed_mps();
+    turn_radius_m(ground_mps, constraints.max_bank_deg, constraints.min_turn_radius_m)
+}
+
 /// Standard gravity, m/s^2 (the turn radius formula).
 pub const STANDARD_GRAVITY: f64 = 9.80665;
 
@@ -324,6 +333,12 @@ pub struct Mission<P = Xy> {
     /// Arrival coordination.
     #[serde(default)]
     pub coordination: CoordinationParams,
+    /// The wind (docs/model.md, "Wind"); default calm. The caller's directions are
+    /// from true north; the planner's (after [`Wind::turned_by`] in the request
+    /// layer) from the terrain's grid north. Not written when calm, so a calm
+    /// mission reads and writes as one without the field.
+    #[serde(default, skip_serializing_if = "Wind::is_calm")]
+    pub wind: Wind,
 }
 
 impl<P> Mission<P> {
@@ -370,6 +385,7 @@ impl<P> Mission<P> {
             cost: self.cost,
             constraints: self.constraints,
             coordination: self.coordination,
+            wind: self.wind,
         })
     }
 }

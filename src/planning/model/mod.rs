@@ -11,3 +11,4 @@ pub mod position;
 pub mod report;
 pub mod track;
 pub mod validate;
+pub mod wind;

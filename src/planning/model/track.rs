@@ -36,6 +36,11 @@ pub struct TrackPoint {
     /// plus the flight along the track at its speed, plus any holding before this
     /// point.
     pub t_s: f64,
+    /// Ground speed, m/s, on the leg from this point to the next (the last point:
+    /// on the leg into it), at the track's airspeed `speed_mps` in the mission's
+    /// wind; absent in calm air, where it is `speed_mps` (docs/model.md, "Wind").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub groundspeed_mps: Option<f64>,
 }
 
 impl TrackPoint {
@@ -105,7 +110,7 @@ pub struct HoldingPattern {
     /// When the holding starts, seconds from the mission's time zero.
     pub start_t_s: f64,
     /// How long the UAV holds, seconds: `laps` whole laps at `speed_mps`, so
-    /// `laps * 2 pi radius_m / speed_mps`.
+    /// `laps * 2 pi radius_m / speed_mps` in calm air (`laps * lap_s` in wind).
     pub hold_s: f64,
     /// Whole laps of the orbit (0 in results from before the field).
     #[serde(default)]
@@ -115,6 +120,11 @@ pub struct HoldingPattern {
     /// flew it at the track's `speed_mps`.
     #[serde(default)]
     pub speed_mps: f64,
+    /// Seconds per lap in wind, where the ground speed changes round the orbit
+    /// (docs/model.md, "Wind"), so `hold_s = laps * lap_s`; absent in calm air,
+    /// where a lap is `2 pi radius_m / speed_mps`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lap_s: Option<f64>,
 }
 
 impl HoldingPattern {
@@ -158,10 +168,12 @@ pub struct Track {
     /// 3D length of the planner's grid track, metres.
     pub grid_length_m: f64,
     /// The minimum turn radius the track was made for, metres: `v^2 / (g tan(bank))`
-    /// at the UAV's maximum speed, at least `min_turn_radius_m`.
+    /// at the UAV's largest ground speed (its maximum airspeed plus the strongest
+    /// wind; in calm air its maximum speed), at least `min_turn_radius_m`.
     pub turn_radius_m: f64,
-    /// The speed the UAV flies, m/s: its coordinated speed, or its maximum speed
-    /// when the coordination is infeasible.
+    /// The airspeed the UAV flies, m/s: its coordinated airspeed, or its maximum
+    /// when the coordination is infeasible (in calm air also its ground speed; in
+    /// wind, each point's `groundspeed_mps`).
     pub speed_mps: f64,
     /// Take-off time, seconds from the mission's time zero.
     pub launch_time_s: f64,
@@ -209,6 +221,7 @@ pub fn track_point(terrain: &Grid, p: Point2, z: f64) -> TrackPoint {
         lon: position.map(|l| l.1),
         agl_m: z - ground,
         t_s: 0.0,
+        groundspeed_mps: None,
     }
 }
 

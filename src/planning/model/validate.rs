@@ -63,7 +63,63 @@ pub fn validate_mission<P: MissionPoint>(m: &Mission<P>) -> Check {
     }
     validate_threats(m)?;
     validate_zones(m)?;
-    validate_settings(m)
+    validate_settings(m)?;
+    validate_wind(m)
+}
+
+/// The wind: every speed in [`b::WIND_SPEED_MPS`], every direction in
+/// [`b::HEADING_DEG`], layers in strictly increasing altitude (and then no uniform
+/// speed beside them), and the strongest wind below every UAV's minimum airspeed:
+/// at a slower airspeed a UAV could not make headway on some heading, and the
+/// planner chooses headings and the coordination airspeeds freely
+/// (docs/model.md, "Wind").
+fn validate_wind<P>(m: &Mission<P>) -> Check {
+    let w = &m.wind;
+    in_range("wind.speed_mps", w.speed_mps, b::WIND_SPEED_MPS)?;
+    in_range("wind.from_deg", w.from_deg, b::HEADING_DEG)?;
+    at_most("wind.layers", w.layers.len(), b::MAX_FEATURES)?;
+    if !w.layers.is_empty() && w.speed_mps != 0.0 {
+        return Err(FieldError::new(
+            "wind.speed_mps",
+            "give either a uniform wind (speed_mps, from_deg) or layers, not both: with layers, speed_mps must be 0",
+        ));
+    }
+    for (i, l) in w.layers.iter().enumerate() {
+        let f = format!("wind.layers[{i}]");
+        height(&format!("{f}.altitude_m"), l.altitude_m)?;
+        in_range(&format!("{f}.speed_mps"), l.speed_mps, b::WIND_SPEED_MPS)?;
+        in_range(&format!("{f}.from_deg"), l.from_deg, b::HEADING_DEG)?;
+        if i > 0 && l.altitude_m <= w.layers[i - 1].altitude_m {
+            return Err(FieldError::new(
+                format!("{f}.altitude_m"),
+                format!(
+                    "layers must be in increasing altitude: {} m is not above {} m",
+                    l.altitude_m,
+                    w.layers[i - 1].altitude_m
+                ),
+            ));
+        }
+    }
+    let strongest = w.max_speed_mps();
+    if strongest == 0.0 {
+        return Ok(());
+    }
+    let field = match w.layers.iter().position(|l| l.speed_mps == strongest) {
+        Some(i) => format!("wind.layers[{i}].speed_mps"),
+        None => "wind.speed_mps".to_string(),
+    };
+    for (i, u) in m.uavs.iter().enumerate() {
+        if strongest >= u.speed_mps.min {
+            return Err(FieldError::new(
+                field,
+                format!(
+                    "a wind of {strongest} m/s is not below the minimum airspeed {} m/s of '{}'                      (uavs[{i}].speed_mps.min): against it the UAV would make no headway",
+                    u.speed_mps.min, u.id
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn validate_threats<P: MissionPoint>(m: &Mission<P>) -> Check {
@@ -142,4 +198,49 @@ fn validate_settings<P>(m: &Mission<P>) -> Check {
     }
     in_range("coordination.separation.horizontal_m", k.separation.horizontal_m, b::SEPARATION_M)?;
     in_range("coordination.separation.vertical_m", k.separation.vertical_m, b::SEPARATION_M)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mission(wind: serde_json::Value) -> Mission {
+        serde_json::from_value(serde_json::json!({
+            "target": {"x": 1000.0, "y": 0.0},
+            "uavs": [{"id": "a", "start": {"x": 0.0, "y": 0.0}, "speed_mps": {"min": 25.0, "max": 35.0}},
+                     {"id": "b", "start": {"x": 0.0, "y": 50.0}, "speed_mps": {"min": 20.0, "max": 35.0}}],
+            "wind": wind
+        }))
+        .unwrap()
+    }
+
+    fn field(wind: serde_json::Value) -> Option<String> {
+        validate_mission(&mission(wind)).err().map(|e| e.field)
+    }
+
+    #[test]
+    fn a_wind_is_checked_for_its_ranges_and_against_every_minimum_airspeed() {
+        use serde_json::json;
+        assert_eq!(field(json!({"speed_mps": 12.0, "from_deg": 360.0})), None);
+        assert_eq!(field(json!({"speed_mps": f64::MAX, "from_deg": 0.0})).as_deref(), Some("wind.speed_mps"));
+        assert_eq!(field(json!({"speed_mps": 5.0, "from_deg": -0.5})).as_deref(), Some("wind.from_deg"));
+        // 20 m/s is below a's 25 but not below b's 20: b would make no headway against it.
+        let e = validate_mission(&mission(json!({"speed_mps": 20.0, "from_deg": 90.0}))).unwrap_err();
+        assert_eq!(e.field, "wind.speed_mps");
+        assert!(e.reason.contains("'b'") && e.reason.contains("uavs[1].speed_mps.min"), "{e}");
+        assert_eq!(field(json!({"speed_mps": 19.9, "from_deg": 90.0})), None);
+        // Layers: increasing altitude, the strongest one named, no uniform speed beside them.
+        let layer = |z: f64, v: f64| json!({"altitude_m": z, "speed_mps": v, "from_deg": 10.0});
+        assert_eq!(field(json!({"layers": [layer(100.0, 5.0), layer(900.0, 15.0)]})), None);
+        assert_eq!(
+            field(json!({"layers": [layer(100.0, 5.0), layer(100.0, 15.0)]})).as_deref(),
+            Some("wind.layers[1].altitude_m")
+        );
+        assert_eq!(
+            field(json!({"layers": [layer(100.0, 5.0), layer(900.0, 22.0), layer(1200.0, 3.0)]})).as_deref(),
+            Some("wind.layers[1].speed_mps")
+        );
+        assert_eq!(field(json!({"speed_mps": 1.0, "layers": [layer(100.0, 5.0)]})).as_deref(), Some("wind.speed_mps"));
+        assert_eq!(field(json!({"layers": [layer(100.0, 61.0)]})).as_deref(), Some("wind.layers[0].speed_mps"));
+    }
 }

@@ -66,7 +66,7 @@ pub fn first_window(terrain: &Grid, mission: &Mission) -> Window {
     }
     let c = &mission.constraints;
     let fastest = mission.uavs.iter().map(|u| u.speed_mps.max).fold(0.0, f64::max);
-    let turns = 2.0 * crate::planning::model::mission::turn_radius_m(fastest, c.max_bank_deg, c.min_turn_radius_m);
+    let turns = 2.0 * crate::planning::model::mission::turn_radius_in_wind_m(fastest, c, &mission.wind);
     let pad = (0.25 * longest).max(turns).max(64.0 * terrain.dx().max(terrain.dy()));
     let pad = Point2::new(pad, pad);
     Window::covering(terrain, lo - pad, hi + pad)

@@ -225,6 +225,42 @@ pub struct NoFlyZoneDoc {
     radius_m: f64,
 }
 
+/// One layer of a layered wind.
+#[derive(ToSchema)]
+#[schema(as = WindLayer)]
+pub struct WindLayerDoc {
+    /// Altitude, metres on the DEM's vertical datum (AMSL), in [-1e5, 1e5]; the
+    /// layers in strictly increasing altitude.
+    #[schema(minimum = -100000.0, maximum = 100000.0)]
+    altitude_m: f64,
+    /// Wind speed, m/s, in [0, 60].
+    #[schema(minimum = 0.0, maximum = 60.0)]
+    speed_mps: f64,
+    /// Where the wind blows from, degrees clockwise from true north, [0, 360].
+    #[schema(minimum = 0.0, maximum = 360.0)]
+    from_deg: f64,
+}
+
+/// The wind: uniform (`speed_mps`, `from_deg`) or by altitude (`layers`, linear
+/// in the wind vector between layers, constant beyond the ends; `speed_mps` then
+/// 0). Every UAV flies one constant airspeed and its ground speed follows from the
+/// wind; the strongest wind must be below every UAV's `speed_mps.min` (422
+/// otherwise). Default: calm.
+#[derive(ToSchema)]
+#[schema(as = Wind)]
+pub struct WindDoc {
+    /// Wind speed, m/s, in [0, 60]; default 0.
+    #[schema(required = false, minimum = 0.0, maximum = 60.0)]
+    speed_mps: f64,
+    /// Where the wind blows from, degrees clockwise from true north (turned to the
+    /// terrain's grid north at its centre), [0, 360]; default 0.
+    #[schema(required = false, minimum = 0.0, maximum = 360.0)]
+    from_deg: f64,
+    /// The wind by altitude, at most 100 layers.
+    #[schema(required = false, max_items = 100)]
+    layers: Vec<WindLayerDoc>,
+}
+
 /// Arrival coordination settings.
 #[derive(ToSchema)]
 #[schema(as = MissionCoordination)]
@@ -279,6 +315,9 @@ pub struct MissionDoc {
     /// Coordination.
     #[schema(required = false)]
     coordination: MissionCoordinationDoc,
+    /// The wind (docs/model.md, "Wind"); default calm.
+    #[schema(required = false)]
+    wind: WindDoc,
 }
 
 /// One UAV to coordinate.

@@ -34,6 +34,11 @@ pub struct TrackPointDoc {
     /// When the UAV is here, seconds from the mission's time zero (launch time,
     /// flight at its speed and any holding before this point included).
     t_s: f64,
+    /// Ground speed, m/s, on the leg from this point to the next (the last point:
+    /// the leg into it) at the track's airspeed in the mission's wind; absent in
+    /// calm air (where it is the track's `speed_mps`).
+    #[schema(nullable = false)]
+    groundspeed_mps: Option<f64>,
 }
 
 /// A point an autopilot flies to: an end of the track or a turn.
@@ -82,6 +87,10 @@ pub struct HoldingPatternDoc {
     /// The speed the orbit is flown at, m/s, within the UAV's speed range (its turn
     /// radius at most `radius_m`).
     speed_mps: f64,
+    /// Seconds per lap in wind (`hold_s = laps * lap_s`); absent in calm air, where
+    /// a lap is `2 pi radius_m / speed_mps`.
+    #[schema(nullable = false)]
+    lap_s: Option<f64>,
 }
 
 /// Time inside one threat's range.
