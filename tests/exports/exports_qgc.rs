@@ -98,7 +98,7 @@ fn assert_at(item: &Value, x: f64, y: f64, alt: f64) {
 }
 
 #[test]
-fn the_plan_takes_off_from_the_ground_sets_ground_speed_and_flies_the_route_with_pass_radii() {
+fn the_plan_takes_off_from_the_ground_sets_its_airspeed_and_flies_the_route_with_pass_radii() {
     let r = result();
     let t = &r.tracks[0];
     let v = plan_json(&r);

@@ -64,7 +64,8 @@ fn convergence_rad(tracks: &[Value]) -> f64 {
 /// wind, turned to grid north by the measured convergence) against the UAV's
 /// range and its track's airspeed, and every turn's bank (ground speed squared
 /// over the radius of the circle through three consecutive points) against 30
-/// degrees. Returns the largest bank seen, degrees.
+/// degrees. Returns the largest bank seen, degrees (printed with the figures the
+/// README's wind table gives).
 fn check_legs_and_turns(result: &Value, speed_range: (f64, f64), wind_mps: f64, from_deg: f64) -> f64 {
     let tracks = result["tracks"].as_array().unwrap();
     let gamma = convergence_rad(tracks);
@@ -118,6 +119,7 @@ fn check_legs_and_turns(result: &Value, speed_range: (f64, f64), wind_mps: f64, 
         tracks.iter().map(|t| f(&t["points"].as_array().unwrap().last().unwrap()["t_s"])).collect();
     let (lo, hi) = arrivals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), t| (l.min(*t), h.max(*t)));
     assert!(hi - lo <= 0.5, "arrivals {arrivals:?}");
+    eprintln!("wind from {from_deg}: arrivals {arrivals:?}, steepest bank {steepest:.1} degrees");
     steepest
 }
 
@@ -128,18 +130,22 @@ async fn the_ridge_mission_in_a_12_mps_wind_flies_every_leg_at_its_airspeed_and_
     let mut mission = example("ridge-3uav.json").unwrap();
     mission["terrain_id"] = terrain;
     let calm = plan(&s, &mission).await;
-    mission["wind"] = json!({"speed_mps": 12.0, "from_deg": 60.0});
-    let windy = plan(&s, &mission).await;
-    assert_eq!(windy["coordination"]["state"], "simultaneous", "{}", windy["coordination"]);
-    let bank = check_legs_and_turns(&windy, (25.0, 35.0), 12.0, 60.0);
-    assert!(bank > 5.0, "the track turns: {bank}");
-    // The arrivals are airspeeds in range, and the wind moved the common arrival.
-    let at = |r: &Value| f(&r["coordination"]["arrivals"][0]["arrival_time_s"]);
-    for a in windy["coordination"]["arrivals"].as_array().unwrap() {
-        let v = f(&a["speed_mps"]);
-        assert!((25.0..=35.0).contains(&v), "{a}");
+    // From 060 a headwind on the north-east-bound tracks, from 240 a tailwind: the
+    // turns then fly at up to 47 m/s over the ground.
+    for from_deg in [60.0, 240.0] {
+        mission["wind"] = json!({"speed_mps": 12.0, "from_deg": from_deg});
+        let windy = plan(&s, &mission).await;
+        assert_eq!(windy["coordination"]["state"], "simultaneous", "{}", windy["coordination"]);
+        let bank = check_legs_and_turns(&windy, (25.0, 35.0), 12.0, from_deg);
+        assert!(bank > 5.0, "the track turns: {bank}");
+        // The arrivals are airspeeds in range, and the wind moved the common arrival.
+        let at = |r: &Value| f(&r["coordination"]["arrivals"][0]["arrival_time_s"]);
+        for a in windy["coordination"]["arrivals"].as_array().unwrap() {
+            let v = f(&a["speed_mps"]);
+            assert!((25.0..=35.0).contains(&v), "{a}");
+        }
+        assert!((at(&windy) - at(&calm)).abs() > 20.0, "calm {} s, wind {} s", at(&calm), at(&windy));
     }
-    assert!((at(&windy) - at(&calm)).abs() > 1.0, "calm {} s, wind {} s", at(&calm), at(&windy));
     // The calm plan has no ground speeds, the windy one one per point.
     assert!(calm["tracks"][0]["points"][0].get("groundspeed_mps").is_none());
     s.stop().await;
