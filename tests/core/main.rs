@@ -12,6 +12,7 @@ mod core_purity;
 mod crop_to_mission;
 mod fleet_holding;
 mod fleet_separation;
+mod fleet_wind;
 mod flyable_properties;
 mod fuzz_regressions;
 mod import_circles;
