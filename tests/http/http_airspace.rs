@@ -1,7 +1,10 @@
 //! Airspace polygons over HTTP on the real ridge DEM: two polygon zones given in
 //! lat/lon (one through the whole column, one whose ceiling lies below the UAVs),
-//! checked from the result's own points; both in every plan's geofence; a polygon
-//! that is not simple refused with a 422 naming the vertex.
+//! planned in a 12 m/s wind and checked from the result's own points (no segment
+//! in a zone within its band; and, as the wind tests check them, every leg's
+//! airspeed, every turn's bank and the common arrival); both zones in every plan's
+//! geofence; GeoJSON imports; a polygon that is not simple refused with a 422
+//! naming the vertex.
 
 use crate::support;
 
@@ -53,7 +56,7 @@ fn entering(track: &Value, area: &Polygon, band: (f64, f64)) -> usize {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn polygon_zones_in_lat_lon_are_kept_by_every_track_and_fenced_in_every_plan() {
+async fn polygon_zones_in_lat_lon_in_a_wind_are_kept_by_every_track_and_fenced_in_every_plan() {
     let s = TestServer::start(|_| {}).await;
     let mission = ridge(&s).await;
     let (_, free) = plan(&s, &mission).await;
@@ -74,7 +77,10 @@ async fn polygon_zones_in_lat_lon_are_kept_by_every_track_and_fenced_in_every_pl
         json!({"id": "wall", "polygon": wall_ring}),
         json!({"id": "low", "polygon": low_ring, "ceiling_m": ceiling}),
     ]);
+    zoned["wind"] = json!({"speed_mps": 12.0, "from_deg": 60.0});
     let (id, result) = plan(&s, &zoned).await;
+    assert_eq!(result["coordination"]["state"], "simultaneous", "{}", result["coordination"]);
+    crate::http_wind::check_legs_and_turns(&result, (25.0, 35.0), 12.0, 60.0);
     for t in result["tracks"].as_array().unwrap() {
         let uav = t["uav_id"].as_str().unwrap();
         assert_eq!(entering(t, &wall, (f64::NEG_INFINITY, f64::INFINITY)), 0, "{uav} enters the wall");
