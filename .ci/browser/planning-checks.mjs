@@ -85,6 +85,32 @@ export async function editChecks(page, check) {
   await page.fill("#mission-json", JSON.stringify(m, null, 2));
   await page.locator("#mission-json").dispatchEvent("change");
   check(await page.locator("#p-population").inputValue() === "37", "an edit of the JSON shows in the form");
+  await airspaceChecks(page, check, tol);
+}
+
+// A polygon zone and a wind typed into the JSON: the map draws the polygon and a
+// wind arrow, the form names the polygon, and dragging its first vertex moves that
+// vertex in the JSON. The mission is then put back.
+async function airspaceChecks(page, check, tol) {
+  const m = await mission(page);
+  const centre = await page.evaluate(() => terrainBox(state.terrain).centre);
+  const d = 300;
+  const ring = [[-d, -d], [d, -d], [d, d], [-d, d]].map(([dx, dy]) => ({ x: Math.round(centre.x + dx), y: Math.round(centre.y + dy) }));
+  const zoned = { ...m, wind: { speed_mps: 12, from_deg: 60 },
+    no_fly_zones: [...(m.no_fly_zones || []), { id: "square", polygon: ring, ceiling_m: 900 }] };
+  await page.fill("#mission-json", JSON.stringify(zoned, null, 2));
+  await page.locator("#mission-json").dispatchEvent("change");
+  await page.waitForFunction(() => (document.getElementById("map")._fullLayout.shapes || []).some((s) => s.type === "path"),
+    null, { timeout: 10000 });
+  const wind = await page.locator("#map .annotation", { hasText: "wind 12 m/s from 060" }).count();
+  const form = await page.locator("#points fieldset.point", { hasText: "no-fly zone square" }).textContent();
+  check(wind === 1 && form.includes("polygon, 4 vertices"), `the map draws the polygon and the wind arrow (${wind}), the form names it`);
+  const moved = await dragHandle(page, "\u26d4 square", 30, -20);
+  const v = (await mission(page)).no_fly_zones.find((z) => z.id === "square").polygon[0];
+  check(within(v.x - ring[0].x, moved.dx, tol) && within(v.y - ring[0].y, moved.dy, tol),
+    `dragging a polygon's vertex moves it in the JSON (${v.x - ring[0].x}, ${v.y - ring[0].y} m)`);
+  await page.fill("#mission-json", JSON.stringify(m, null, 2));
+  await page.locator("#mission-json").dispatchEvent("change");
 }
 
 // The cursor's lat/lon under the map is the server's position of the point the

@@ -107,6 +107,8 @@ function drawMap() {
     result.tracks.forEach((t, i) => traces.push(...flightTraces(t, i, annotations)));
     traces.push(positionsTrace(state.fleet, state.time));
   }
+  const wind = windAnnotation(m.wind);
+  if (wind) annotations.push(wind);
   const ranges = mapRanges(m);
   const what = fused ? "fused terrain (DEM and threat mountains)" : "DEM";
   const layout = { title: { text: `${plotText(state.terrain.name)}: ${what}` }, shapes: threatShapes(m), annotations,
@@ -162,6 +164,25 @@ function dragged(ev) {
   } catch (e) {
     showError(e);
   }
+}
+
+// The mission's wind as an arrow in the map's top-right corner, pointing where it
+// blows (from `from_deg`, clockwise from north; the map's north is the grid's, a
+// fraction of a degree off true north on a UTM terrain), labelled with its speed:
+// the wind itself, or its strongest layer.
+function windAnnotation(w) {
+  if (!w) return null;
+  const layers = Array.isArray(w.layers) ? w.layers : [];
+  const strongest = layers.reduce((a, l) => (!a || l.speed_mps > a.speed_mps ? l : a), null);
+  const shown = typeof w.speed_mps === "number" ? w : strongest;
+  if (!shown || !(shown.speed_mps > 0)) return null;
+  const to = ((shown.from_deg + 180) * Math.PI) / 180;
+  const from = String(Math.round(shown.from_deg) % 360).padStart(3, "0");
+  const text = `wind ${shown.speed_mps} m/s from ${from}\u00b0` + (shown === w ? "" : " (strongest layer)");
+  // The tail 40 px from the head, up the wind (screen y grows downwards).
+  return { x: 0.97, y: 0.95, xref: "paper", yref: "paper", showarrow: true, arrowhead: 2, arrowsize: 1.5,
+    arrowwidth: 2, arrowcolor: "#1f4e79", ax: -40 * Math.sin(to), ay: 40 * Math.cos(to), text: plotText(text),
+    font: { size: 12, color: "#1f4e79" }, bgcolor: "rgba(255,255,255,0.8)", name: "wind" };
 }
 
 // A click: the target, a new UAV start, a new threat (radar) or no-fly zone there,

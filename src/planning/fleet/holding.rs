@@ -28,7 +28,7 @@ pub struct OrbitSite {
 pub fn no_site_reason(track: &Track, radius_m: f64) -> String {
     format!(
         "no point of the track of '{}' before the target has a holding orbit of radius {radius_m:.0} m that \
-         stays on passable cells, outside every threat's range, with clearance and under max_altitude_m",
+         stays on passable cells and out of every polygon zone, outside every threat's range, with clearance and under max_altitude_m",
         track.uav_id
     )
 }
