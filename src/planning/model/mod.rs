@@ -12,3 +12,4 @@ pub mod report;
 pub mod track;
 pub mod validate;
 pub mod wind;
+pub mod zone;
