@@ -619,6 +619,18 @@ paths:
         required: false
         schema:
           type: boolean
+      - name: altitude
+        in: query
+        description: |-
+          The altitude frame of the positions: `amsl` (above mean sea level, the DEM's
+          datum), `relative` (above home: `MAV_FRAME_GLOBAL_RELATIVE_ALT`) or `terrain`
+          (above the DEM under each point: `MAV_FRAME_GLOBAL_TERRAIN_ALT`). Default
+          `amsl`; `relative` on the `demo` terrain, whose heights are not the ground of
+          the place it is put at (PX4 SITL's home), so its AMSL plans would sit below a
+          simulator's home.
+        required: false
+        schema:
+          $ref: '#/components/schemas/AltitudeQuery'
       responses:
         '200':
           description: The mission file

@@ -12,6 +12,9 @@ use uav_planner::planning::{
 use uav_planner::terrain::formats::{ReadLimits, read_terrain};
 use uav_planner::terrain::synthetic::{Base, SyntheticSpec, generate};
 
+/// The mission exports' frame in these tests unless one says otherwise.
+const AMSL: qgc::AltitudeFrame = qgc::AltitudeFrame::Amsl;
+
 fn terrain() -> Grid {
     let spec = SyntheticSpec {
         cols: 60,
@@ -215,14 +218,15 @@ fn qgc_exports_fly_the_route_of_a_planned_result() {
     let m = mission(Value::Null);
     let (r, _) = plan(&grid, &m);
     let georef = geo();
-    assert!(matches!(qgc::mission_waypoints(&r, "nope", &georef), Err(ExportError::UnknownUav { .. })));
-    assert_eq!(qgc::mission_waypoints(&r, "a", &Georef::default()), Err(ExportError::NoGeodeticOrigin));
+    assert!(matches!(qgc::mission_waypoints(&r, "nope", &georef, AMSL), Err(ExportError::UnknownUav { .. })));
+    assert_eq!(qgc::mission_waypoints(&r, "a", &Georef::default(), AMSL), Err(ExportError::NoGeodeticOrigin));
     let nothing = qgc::Fence { zones: &[], extent: None };
-    assert!(matches!(qgc::mission_plan(&r, "zz", &georef, &nothing), Err(ExportError::UnknownUav { .. })));
+    assert!(matches!(qgc::mission_plan(&r, "zz", &georef, &nothing, AMSL), Err(ExportError::UnknownUav { .. })));
     for t in &r.tracks {
         assert!(t.route.len() >= 2);
         let v: Value = serde_json::from_str(
-            &qgc::mission_plan(&r, &t.uav_id, &georef, &qgc::Fence { zones: &m.no_fly_zones, extent: None }).unwrap(),
+            &qgc::mission_plan(&r, &t.uav_id, &georef, &qgc::Fence { zones: &m.no_fly_zones, extent: None }, AMSL)
+                .unwrap(),
         )
         .unwrap();
         assert_eq!((v["fileType"].as_str(), v["version"].as_u64()), (Some("Plan"), Some(1)));
@@ -239,7 +243,7 @@ fn qgc_exports_fly_the_route_of_a_planned_result() {
             assert_eq!(at[2].as_f64().unwrap().abs(), q.turn_radius_m.unwrap_or(0.0), "pass radius");
         }
         assert_eq!(v["geoFence"]["circles"].as_array().unwrap().len(), m.no_fly_zones.len());
-        let wpl = qgc::mission_waypoints(&r, &t.uav_id, &georef).unwrap();
+        let wpl = qgc::mission_waypoints(&r, &t.uav_id, &georef, AMSL).unwrap();
         assert_eq!(wpl.lines().count(), 1 + 1 + items.len(), "header, home, the same items");
     }
 }
@@ -357,4 +361,67 @@ fn zones_and_threats_are_polygon_features_beside_the_tracks() {
     assert_eq!(marks.len(), r.tracks.len() + 4);
     let field_mark = marks.iter().find(|n| n.attribute("id") == Some("no_fly_zone-field")).unwrap();
     assert_eq!(field_mark.descendants().filter(|n| n.has_tag_name("innerBoundaryIs")).count(), 1);
+}
+
+/// The three altitude frames write the same items at the same places: relative
+/// altitudes are the AMSL ones less home's ground, terrain altitudes the AMSL ones
+/// less the DEM under each point (`MAV_FRAME` 3 and 10, QGC modes 1 and 4); home
+/// stays AMSL, and the plan names its frame.
+#[test]
+fn relative_and_terrain_frames_are_the_amsl_altitudes_less_home_or_the_ground() {
+    let grid = terrain();
+    let m = mission(Value::Null);
+    let (r, _) = plan(&grid, &m);
+    let georef = geo();
+    let nothing = qgc::Fence { zones: &[], extent: None };
+    for t in &r.tracks {
+        let plan = |frame| -> Value {
+            serde_json::from_str(&qgc::mission_plan(&r, &t.uav_id, &georef, &nothing, frame).unwrap()).unwrap()
+        };
+        let (amsl, relative) = (plan(AMSL), plan(qgc::AltitudeFrame::Relative));
+        let terrain_frame = plan(qgc::AltitudeFrame::Terrain(&grid));
+        let home = amsl["mission"]["plannedHomePosition"][2].as_f64().unwrap();
+        assert_eq!(relative["mission"]["plannedHomePosition"], amsl["mission"]["plannedHomePosition"]);
+        let items = |v: &Value| v["mission"]["items"].as_array().unwrap().clone();
+        let (a, rel, ter) = (items(&amsl), items(&relative), items(&terrain_frame));
+        assert_eq!((a.len(), rel.len(), ter.len()), (a.len(), a.len(), a.len()));
+        // Waypoints fly the route after the start, in order.
+        let mut route = t.route.iter().skip(1);
+        for ((x, y), z) in a.iter().zip(&rel).zip(&ter) {
+            assert_eq!(
+                (&x["command"], &x["params"][4], &x["params"][5]),
+                (&y["command"], &y["params"][4], &y["params"][5])
+            );
+            if x["frame"] != 0 {
+                assert_eq!((&y["frame"], &z["frame"]), (&x["frame"], &x["frame"]), "not a position: unchanged");
+                continue;
+            }
+            assert_eq!(
+                (y["frame"].as_u64(), z["frame"].as_u64(), y["AltitudeMode"].as_u64(), z["AltitudeMode"].as_u64()),
+                (Some(3), Some(10), Some(1), Some(4))
+            );
+            let alt = |v: &Value| v["params"][6].as_f64().unwrap();
+            assert!((alt(y) - (alt(x) - home)).abs() < 1e-9, "relative {} vs {} - {home}", alt(y), alt(x));
+            if x["command"] == 16 {
+                let p = route.next().unwrap();
+                let ground = grid.sample(Point2::new(p.x, p.y)).unwrap();
+                assert!((alt(z) - (alt(x) - ground)).abs() < 1e-9, "terrain {} vs {} - {ground}", alt(z), alt(x));
+                assert!(alt(z) > 0.0, "above the ground");
+            }
+        }
+        let frames = [&amsl, &relative, &terrain_frame].map(|v| v["uav_planner"]["altitude_frame"].clone());
+        assert_eq!(frames, [json!("amsl"), json!("relative"), json!("terrain")]);
+        assert_eq!(
+            (
+                relative["mission"]["globalPlanAltitudeMode"].as_u64(),
+                amsl["mission"]["globalPlanAltitudeMode"].as_u64()
+            ),
+            (Some(1), Some(2))
+        );
+        // The WPL writes the same frames; its home line stays AMSL (frame 0).
+        let wpl = qgc::mission_waypoints(&r, &t.uav_id, &georef, qgc::AltitudeFrame::Terrain(&grid)).unwrap();
+        let frames: Vec<&str> = wpl.lines().skip(1).map(|l| l.split('\t').nth(2).unwrap()).collect();
+        assert_eq!(frames[0], "0");
+        assert!(frames[1..].iter().all(|f| ["10", "2"].contains(f)), "{frames:?}");
+    }
 }

@@ -13,6 +13,9 @@ use uav_planner::planning::result::{HoldingPattern, RoutePoint, Waypoint};
 use uav_planner::planning::{GeodeticAnchor, Georef, Grid, PlanOptions, PlanResult, Point2, RunControl, plan_mission};
 use uav_planner::terrain::synthetic::{Base, SyntheticSpec, generate};
 
+/// The mission exports' frame in these tests unless one says otherwise.
+const AMSL: qgc::AltitudeFrame = qgc::AltitudeFrame::Amsl;
+
 fn terrain() -> Grid {
     let spec = SyntheticSpec {
         cols: 60,
@@ -76,7 +79,7 @@ fn result() -> PlanResult {
 
 fn plan_json(r: &PlanResult) -> Value {
     let fence = qgc::Fence { zones: &mission().no_fly_zones, extent: None };
-    serde_json::from_str(&qgc::mission_plan(r, "a", &geo(), &fence).unwrap()).unwrap()
+    serde_json::from_str(&qgc::mission_plan(r, "a", &geo(), &fence, AMSL).unwrap()).unwrap()
 }
 
 fn items(v: &Value) -> Vec<Value> {
@@ -194,7 +197,7 @@ fn no_fly_zones_are_geofence_exclusion_circles() {
         assert!((at[0].as_f64().unwrap() - lat).abs() < 1e-12 && (at[1].as_f64().unwrap() - lon).abs() < 1e-12);
     }
     let nothing = qgc::Fence { zones: &[], extent: None };
-    let none = qgc::mission_plan(&result(), "a", &geo(), &nothing).unwrap();
+    let none = qgc::mission_plan(&result(), "a", &geo(), &nothing, AMSL).unwrap();
     let none: Value = serde_json::from_str(&none).unwrap();
     assert_eq!((&none["geoFence"]["circles"], &none["geoFence"]["polygons"]), (&json!([]), &json!([])));
     assert_eq!(none["uav_planner"]["zone_bands"], json!([]));
@@ -213,7 +216,7 @@ fn polygon_zones_and_the_terrain_extent_are_geofence_polygons() {
     let mut zones = mission().no_fly_zones;
     zones.push(polygon);
     let extent = Some((Point2::new(0.0, 0.0), Point2::new(1000.0, 800.0)));
-    let text = qgc::mission_plan(&result(), "a", &geo(), &qgc::Fence { zones: &zones, extent }).unwrap();
+    let text = qgc::mission_plan(&result(), "a", &geo(), &qgc::Fence { zones: &zones, extent }, AMSL).unwrap();
     let v: Value = serde_json::from_str(&text).unwrap();
     let polygons = v["geoFence"]["polygons"].as_array().unwrap();
     assert_eq!(polygons.len(), 2);
@@ -274,7 +277,7 @@ fn the_waypoint_list_writes_the_same_items_in_the_same_order() {
     });
     r.tracks[0].end = EndAction::Land;
     let v = plan_json(&r);
-    let text = qgc::mission_waypoints(&r, "a", &geo()).unwrap();
+    let text = qgc::mission_waypoints(&r, "a", &geo(), AMSL).unwrap();
     let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split('\t').collect()).collect();
     assert_eq!(text.lines().next(), Some("QGC WPL 110"));
     let home = v["mission"]["plannedHomePosition"].as_array().unwrap();
@@ -371,7 +374,7 @@ fn the_qgc_loiter_flies_the_timed_tracks_orbit() {
     let t = &r.tracks[0];
     let h = t.holding.expect("the near UAV holds");
     let nothing = qgc::Fence { zones: &[], extent: None };
-    let v: Value = serde_json::from_str(&qgc::mission_plan(&r, "a", &geo(), &nothing).unwrap()).unwrap();
+    let v: Value = serde_json::from_str(&qgc::mission_plan(&r, "a", &geo(), &nothing, AMSL).unwrap()).unwrap();
     let it = items(&v);
     let k = it.iter().position(|i| i["command"] == 19).expect("a timed loiter");
     let loiter = &it[k];

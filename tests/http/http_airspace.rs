@@ -165,3 +165,28 @@ async fn geojson_zones_are_imported_and_fenced() {
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
     assert_eq!(body["field"], "no_fly_zones.features[1].geometry.type", "{body}");
 }
+
+/// `?altitude=` of the mission exports: the demo terrain's plans default to
+/// `relative` (its heights are not the ground of the place it is put at) and say
+/// so; `amsl` and `terrain` are asked for by name; another value is a 400.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_mission_exports_write_the_altitude_frame_asked_for() {
+    let s = TestServer::start(|_| {}).await;
+    let id = s.submit(&support::quick_mission("demo", 3)).await;
+    assert_eq!(s.wait_done(&id).await["status"], "succeeded");
+    let frames = |plan: &Value| -> Vec<u64> {
+        let items = plan["mission"]["items"].as_array().unwrap();
+        items.iter().filter(|i| i["command"] == 16).map(|i| i["frame"].as_u64().unwrap()).collect()
+    };
+    let (st, default) = s.get(&format!("/v1/jobs/{id}/uavs/a/mission.plan?force=true")).await;
+    assert_eq!(st, StatusCode::OK, "{default}");
+    assert_eq!(default["uav_planner"]["altitude_frame"], "relative");
+    assert!(frames(&default).iter().all(|f| *f == 3) && !frames(&default).is_empty());
+    for (name, frame) in [("amsl", 0), ("relative", 3), ("terrain", 10)] {
+        let (st, plan) = s.get(&format!("/v1/jobs/{id}/uavs/a/mission.plan?force=true&altitude={name}")).await;
+        assert_eq!(st, StatusCode::OK, "{plan}");
+        assert_eq!((plan["uav_planner"]["altitude_frame"].as_str(), frames(&plan)[0]), (Some(name), frame));
+    }
+    let r = s.client.get(s.url(&format!("/v1/jobs/{id}/uavs/a/mission.waypoints?altitude=agl"))).send().await.unwrap();
+    assert_eq!(r.status(), StatusCode::BAD_REQUEST);
+}

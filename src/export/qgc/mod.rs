@@ -3,9 +3,11 @@
 //!
 //! Both fly the track's `route` (the ends and one point per turn), not the dense
 //! track. Positions are [`Georef::lat_lon_of`] of the planar points ([`super`]);
-//! altitudes are above mean sea level (the DEM's datum), frame 0
-//! (`MAV_FRAME_GLOBAL`); commands without a position use frame 2
-//! (`MAV_FRAME_MISSION`).
+//! altitudes are in the [`AltitudeFrame`] asked for: above mean sea level (the
+//! DEM's datum, frame 0 `MAV_FRAME_GLOBAL`, QGC `AltitudeMode` 2), above home (frame
+//! 3 `MAV_FRAME_GLOBAL_RELATIVE_ALT`, mode 1) or above the DEM under the point
+//! (frame 10 `MAV_FRAME_GLOBAL_TERRAIN_ALT`, mode 4); commands without a position
+//! use frame 2 (`MAV_FRAME_MISSION`). Home itself is always AMSL.
 //!
 //! **Home** (`plannedHomePosition` in `.plan`; line `0` of the WPL list, `current =
 //! 1`, as QGC writes it) is on the ground at the start: the first track point's
@@ -52,9 +54,9 @@
 mod items;
 
 pub use items::{
-    DO_CHANGE_SPEED, FRAME_GLOBAL, FRAME_MISSION, MissionItem, NAV_LAND, NAV_LOITER_TIME, NAV_LOITER_UNLIM,
-    NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT, SPEED_TYPE_AIRSPEED, TAKEOFF_PITCH_DEG, home, mission_items,
-    pass_radius,
+    AltitudeFrame, DO_CHANGE_SPEED, FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_TERRAIN_ALT, FRAME_MISSION,
+    MissionItem, NAV_LAND, NAV_LOITER_TIME, NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT,
+    SPEED_TYPE_AIRSPEED, TAKEOFF_PITCH_DEG, home, mission_items, pass_radius,
 };
 use serde_json::{Value, json};
 
@@ -68,7 +70,7 @@ fn param(v: f64) -> Value {
     if v.is_nan() { Value::Null } else { json!(v) }
 }
 
-fn plan_item(i: usize, item: &MissionItem) -> Value {
+fn plan_item(i: usize, item: &MissionItem, frame: AltitudeFrame) -> Value {
     let mut v = json!({
         "type": "SimpleItem",
         "autoContinue": true,
@@ -79,9 +81,10 @@ fn plan_item(i: usize, item: &MissionItem) -> Value {
     });
     if item.is_position() {
         let alt = item.params[6];
-        v["AltitudeMode"] = json!(2);
+        v["AltitudeMode"] = json!(frame.qgc_mode());
         v["Altitude"] = json!(alt);
-        v["AMSLAltAboveTerrain"] = json!(alt);
+        // QGC's own AMSL altitude of the item; written for the AMSL frame only.
+        v["AMSLAltAboveTerrain"] = if matches!(frame, AltitudeFrame::Amsl) { json!(alt) } else { Value::Null };
     }
     v
 }
@@ -145,6 +148,7 @@ fn zone_bands(zones: &[NoFlyZone]) -> Vec<Value> {
 /// * `uav_id` - which UAV.
 /// * `georef` - the terrain's georeference.
 /// * `fence` - the mission's zones and the terrain's extent, written as the geofence.
+/// * `frame` - the altitude frame of the positions ([`AltitudeFrame`]).
 ///
 /// # Returns
 /// The `.plan` JSON (`fileType "Plan"`, `version 1`, a fixed-wing mission).
@@ -154,11 +158,18 @@ fn zone_bands(zones: &[NoFlyZone]) -> Vec<Value> {
 /// [`ExportError::EmptyTrack`].
 ///
 /// Complexity: O(route points + zones).
-pub fn mission_plan(result: &PlanResult, uav_id: &str, georef: &Georef, fence: &Fence) -> Result<String, ExportError> {
+pub fn mission_plan(
+    result: &PlanResult,
+    uav_id: &str,
+    georef: &Georef,
+    fence: &Fence,
+    frame: AltitudeFrame,
+) -> Result<String, ExportError> {
     let track = track_of(result, uav_id)?;
     let timing = flight_timing(result, track);
     let (hlat, hlon, halt) = home(track, georef)?;
-    let items: Vec<Value> = mission_items(track, georef)?.iter().enumerate().map(|(i, it)| plan_item(i, it)).collect();
+    let items: Vec<Value> =
+        mission_items(track, georef, frame)?.iter().enumerate().map(|(i, it)| plan_item(i, it, frame)).collect();
     let plan = json!({
         "fileType": "Plan",
         "version": 1,
@@ -171,7 +182,7 @@ pub fn mission_plan(result: &PlanResult, uav_id: &str, georef: &Georef, fence: &
             "vehicleType": 1,
             "cruiseSpeed": track.speed_mps,
             "hoverSpeed": 5,
-            "globalPlanAltitudeMode": 2,
+            "globalPlanAltitudeMode": frame.qgc_mode(),
             "plannedHomePosition": [hlat, hlon, halt],
             "items": items,
         },
@@ -187,6 +198,7 @@ pub fn mission_plan(result: &PlanResult, uav_id: &str, georef: &Georef, fence: &
             "constraints_ok": track.constraints.ok,
             "violations": track.constraints.violations,
             "zone_bands": zone_bands(fence.zones),
+            "altitude_frame": frame.name(),
         },
     });
     Ok(serde_json::to_string_pretty(&plan).unwrap_or_default())
@@ -200,7 +212,12 @@ pub fn mission_plan(result: &PlanResult, uav_id: &str, georef: &Georef, fence: &
 /// [`ExportError::EmptyTrack`].
 ///
 /// Complexity: O(route points).
-pub fn mission_waypoints(result: &PlanResult, uav_id: &str, georef: &Georef) -> Result<String, ExportError> {
+pub fn mission_waypoints(
+    result: &PlanResult,
+    uav_id: &str,
+    georef: &Georef,
+    frame: AltitudeFrame,
+) -> Result<String, ExportError> {
     let track = track_of(result, uav_id)?;
     let (hlat, hlon, halt) = home(track, georef)?;
     let mut out = String::from("QGC WPL 110\n");
@@ -213,7 +230,7 @@ pub fn mission_waypoints(result: &PlanResult, uav_id: &str, georef: &Georef) -> 
         out.push('\n');
     };
     line(0, 1, FRAME_GLOBAL, NAV_WAYPOINT, &[0.0, 0.0, 0.0, 0.0, hlat, hlon, halt]);
-    for (i, item) in mission_items(track, georef)?.iter().enumerate() {
+    for (i, item) in mission_items(track, georef, frame)?.iter().enumerate() {
         line(i + 1, 0, item.frame, item.command, &item.params);
     }
     Ok(out)

@@ -28,6 +28,7 @@ use crate::planning::{
     Grid, Mission, PlanError, PlanResult, PlanningSpace, RunControl, build_space_with, fused_terrain, threat_field,
 };
 use crate::service::api::error::{ApiError, Code, Problem, ProblemViolation};
+use crate::service::api::missions::DEFAULT_TERRAIN;
 use crate::service::api::state::AppState;
 use crate::service::store::{JobStatus, TerrainRecord};
 use crate::service::terrains::TerrainFiles;
@@ -252,6 +253,33 @@ pub struct MissionQuery {
     /// `uav_planner` metadata then lists the violations). Default `false`:
     /// `409 constraint_violation`.
     pub force: Option<bool>,
+    /// The altitude frame of the positions: `amsl` (above mean sea level, the DEM's
+    /// datum), `relative` (above home: `MAV_FRAME_GLOBAL_RELATIVE_ALT`) or `terrain`
+    /// (above the DEM under each point: `MAV_FRAME_GLOBAL_TERRAIN_ALT`). Default
+    /// `amsl`; `relative` on the `demo` terrain, whose heights are not the ground of
+    /// the place it is put at (PX4 SITL's home), so its AMSL plans would sit below a
+    /// simulator's home.
+    pub altitude: Option<AltitudeQuery>,
+}
+
+/// `?altitude=` of the mission exports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum AltitudeQuery {
+    /// Above mean sea level.
+    Amsl,
+    /// Above home.
+    Relative,
+    /// Above the DEM under each point.
+    Terrain,
+}
+
+impl AltitudeQuery {
+    /// The frame of a terrain's plans when none is asked for: `relative` on the
+    /// synthetic `demo` terrain, `amsl` elsewhere.
+    pub fn default_for(terrain_id: &str) -> AltitudeQuery {
+        if terrain_id == DEFAULT_TERRAIN { AltitudeQuery::Relative } else { AltitudeQuery::Amsl }
+    }
 }
 
 /// The `409 constraint_violation` of a track whose report is not ok, naming every
@@ -312,14 +340,20 @@ pub async fn uav_mission(
         _ => return Err(ApiError::not_found("file", &file)),
     };
     let force = query.force.unwrap_or(false);
+    let altitude = query.altitude;
     let text = with_job(&state, &id, move |f, _| {
         let g = &f.grid.georef;
+        let frame = match altitude.unwrap_or_else(|| AltitudeQuery::default_for(&f.terrain.id)) {
+            AltitudeQuery::Amsl => qgc::AltitudeFrame::Amsl,
+            AltitudeQuery::Relative => qgc::AltitudeFrame::Relative,
+            AltitudeQuery::Terrain => qgc::AltitudeFrame::Terrain(&f.grid),
+        };
         // Made first, so an export that cannot be made (no position, no UAV) says so.
         let text = if plan {
             let extent = Some((f.grid.origin(), f.grid.far_corner()));
-            qgc::mission_plan(&f.result, &uav_id, g, &qgc::Fence { zones: &f.mission.no_fly_zones, extent })
+            qgc::mission_plan(&f.result, &uav_id, g, &qgc::Fence { zones: &f.mission.no_fly_zones, extent }, frame)
         } else {
-            qgc::mission_waypoints(&f.result, &uav_id, g)
+            qgc::mission_waypoints(&f.result, &uav_id, g, frame)
         }
         .map_err(export_error)?;
         match refused(&f.result, &uav_id) {
