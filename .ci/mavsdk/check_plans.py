@@ -12,7 +12,9 @@ give: the plan's item count and commands in order (take-off, airspeed, the
 waypoints, the end action), every item's frame and params, every position equal
 to the plan's (MAVLink int 1e-7 degrees, float altitude), the plan's waypoints
 equal to the job's route, one fence-exclusion circle per circle zone, one
-exclusion polygon per polygon zone and the terrain's extent as an inclusion polygon.
+exclusion polygon per polygon zone and the terrain's extent as an inclusion polygon;
+and the same plans written ?altitude=relative and ?altitude=terrain imported with
+their frames (3 and 10) and altitudes.
 Exits 1 naming the first mismatch (a plan refused with 409 constraint_violation
 included; MAVSDK_CHECK_FORCE=1 downloads with ?force=true).
 """
@@ -31,6 +33,9 @@ from mavsdk.plugins.mission_raw import MissionRaw
 
 NAV_WAYPOINT, NAV_TAKEOFF, DO_CHANGE_SPEED = 16, 22, 178
 END_ACTIONS = {20: "rtl", 21: "land", 17: "loiter"}
+# MAV_FRAME_GLOBAL, _RELATIVE_ALT and _TERRAIN_ALT: the frames of ?altitude=amsl,
+# relative and terrain.
+POSITION_FRAMES = {0: "amsl", 3: "relative", 10: "terrain"}
 FENCE_VERTEX_INCLUSION, FENCE_VERTEX_EXCLUSION = 5001, 5002
 FENCE_CIRCLE_EXCLUSION = 5004
 # A polygon zone beside the example's circle (a square of 1.2 km around the town):
@@ -130,7 +135,7 @@ def check_items(uav, plan, imported):
         params = [got.param1, got.param2, got.param3, got.param4]
         if not all(same_param(g, w) for g, w in zip(params, p[:4])):
             fail(f"{uav} item {k}: params {params} != plan {p[:4]}")
-        if item["frame"] == 0:
+        if item["frame"] in POSITION_FRAMES:
             if (got.x, got.y) != (to_e7(p[4]), to_e7(p[5])):
                 fail(f"{uav} item {k}: position {got.x, got.y} != plan {to_e7(p[4]), to_e7(p[5])}")
             if not math.isclose(got.z, p[6], abs_tol=1e-3):
@@ -208,6 +213,16 @@ def main():
         waypoints = check_items(uav, plan, imported.mission_items)
         check_route(uav, plan, track)
         check_fence(uav, plan, imported.geofence_items, mission.get("no_fly_zones", []))
+        for name in ("relative", "terrain"):
+            sep = "&" if force else "?"
+            st, framed = request(base, f"/v1/jobs/{job_id}/uavs/{uav}/mission.plan{force}{sep}altitude={name}")
+            if st != 200:
+                fail(f"{uav}: mission.plan?altitude={name} answered {st}")
+            framed_plan = json.loads(framed)
+            check_items(uav, framed_plan, mission_raw.import_qgroundcontrol_mission_from_string(framed.decode()).mission_items)
+            frames = {i["frame"] for i in framed_plan["mission"]["items"] if i["frame"] in POSITION_FRAMES}
+            if {POSITION_FRAMES[f] for f in frames} != {name}:
+                fail(f"{uav}: ?altitude={name} wrote the frames {sorted(frames)}")
         end = END_ACTIONS[plan["mission"]["items"][-1]["command"]]
         print(
             f"mavsdk-check: {uav}: imported {len(imported.mission_items)} items "
