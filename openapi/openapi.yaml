@@ -46,7 +46,9 @@ paths:
     get:
       tags:
       - health
-      summary: The store answers and the server is not draining.
+      summary: |-
+        The store answers (as its background check last found it: never waits for
+        the database) and the server is not draining.
       operationId: readyz
       responses:
         '200':
@@ -56,7 +58,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Health'
         '503':
-          description: Draining or store unavailable
+          description: Draining, store unavailable or storage full
           content:
             application/json:
               schema:
@@ -1197,6 +1199,8 @@ components:
       - queue_full
       - decode_budget_full
       - shutting_down
+      - store_unavailable
+      - insufficient_storage
       - job_timeout
       - job_panicked
       - job_abandoned

@@ -158,11 +158,15 @@ pub struct Timeouts {
     /// Longest wait for the next piece of a request body; then 408.
     #[arg(long, env = "UAV_BODY_TIMEOUT", default_value_t = 30.0)]
     pub body_timeout: f64,
+    /// Least average rate of a request body, bytes per second, counted after its
+    /// first `--body-timeout` seconds; a slower body is cut with 408 (0: off).
+    #[arg(long, env = "UAV_MIN_BODY_RATE", default_value_t = 1024.0)]
+    pub min_body_rate: f64,
 }
 
 impl Default for Timeouts {
     fn default() -> Self {
-        Timeouts { header_read_timeout: 10.0, idle_timeout: 60.0, body_timeout: 30.0 }
+        Timeouts { header_read_timeout: 10.0, idle_timeout: 60.0, body_timeout: 30.0, min_body_rate: 1024.0 }
     }
 }
 
@@ -180,6 +184,11 @@ impl Timeouts {
     /// `--body-timeout` as a duration (at least a millisecond).
     pub fn body(&self) -> Duration {
         secs(self.body_timeout.max(0.001))
+    }
+
+    /// The least rate a body keeps: `--min-body-rate` after `--body-timeout`.
+    pub fn body_rate(&self) -> crate::service::api::body_rate::MinRate {
+        crate::service::api::body_rate::MinRate { rate: self.min_body_rate.max(0.0), grace: self.body() }
     }
 }
 

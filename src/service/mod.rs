@@ -33,10 +33,11 @@ use api::state::AppState;
 use config::{DemoPosition, ServeArgs};
 use jobs::queue::JobQueue;
 use jobs::scheduler::Scheduler;
-use jobs::{Jobs, JobsConfig, POLL_LOCAL, POLL_SHARED};
+use jobs::{JobPorts, Jobs, JobsConfig, POLL_LOCAL, POLL_SHARED};
 use store::blobs::{BlobStore, FsBlobs};
 use store::events::{JobEvents, LocalEvents};
-use store::postgres::PgStore;
+use store::health::{HealthCheck, StoreHealth};
+use store::postgres::{PgStore, PoolSizes};
 use store::sqlite::SqliteStore;
 use store::{Store, StoreError, TerrainStore};
 use telemetry::Metrics;
@@ -52,6 +53,7 @@ pub struct Running {
     stop: Option<oneshot::Sender<()>>,
     server: tokio::task::JoinHandle<std::io::Result<()>>,
     scheduler: Option<Scheduler>,
+    _health_check: HealthCheck,
 }
 
 /// Registers the `demo` terrain (the paper preset) with its centre at `position`. A
@@ -90,22 +92,18 @@ fn register_demo(store: &dyn TerrainStore, files: &TerrainFiles, position: DemoP
     Ok(())
 }
 
-/// Connections the PostgreSQL pool may open beyond one per worker: the scheduler's
-/// claims, the lease renewals, recovery and purge, and the HTTP handlers' reads.
-pub const POOL_EXTRA_CONNECTIONS: usize = 4;
-
 /// The store `cfg` names: PostgreSQL when `--database-url` is set (jobs and
-/// terrains shared by every replica, a pool of `--workers` +
-/// [`POOL_EXTRA_CONNECTIONS`]), else SQLite under `--data-dir`.
+/// terrains shared by every replica, pools of [`PoolSizes::for_workers`]), else
+/// SQLite under `--data-dir`.
 ///
 /// # Errors
 /// When the database cannot be reached, opened or migrated.
 pub fn open_store(cfg: &ServeArgs) -> Result<Arc<dyn Store>> {
     match cfg.database_url.as_deref().filter(|u| !u.trim().is_empty()) {
         Some(url) => {
-            let pool = u32::try_from(cfg.worker_count() + POOL_EXTRA_CONNECTIONS).unwrap_or(u32::MAX);
-            let store = PgStore::open(url, pool).context("opening the PostgreSQL store (--database-url)")?;
-            tracing::info!(pool, "jobs and terrains on PostgreSQL");
+            let sizes = PoolSizes::for_workers(cfg.worker_count());
+            let store = PgStore::open(url, sizes).context("opening the PostgreSQL store (--database-url)")?;
+            tracing::info!(requests = sizes.requests, work = sizes.work, "jobs and terrains on PostgreSQL");
             Ok(Arc::new(store))
         }
         None => {
@@ -129,7 +127,8 @@ fn open_events(cfg: &ServeArgs) -> Result<Arc<dyn JobEvents>> {
 fn open_blobs(cfg: &ServeArgs) -> Result<Arc<dyn BlobStore>> {
     Ok(match &cfg.database_url {
         Some(url) => {
-            let pool = store::postgres::connect(url, 4).context("terrain bytes database")?;
+            let pool =
+                store::postgres::connect(url, 4, store::postgres::REQUEST_ACQUIRE).context("terrain bytes database")?;
             Arc::new(store::postgres::blobs::PgBlobs::new(pool))
         }
         None => Arc::new(FsBlobs::new(&TerrainFiles::dir_in(&cfg.data_dir))),
@@ -143,6 +142,7 @@ pub struct Service {
     /// The shared state.
     pub state: AppState,
     scheduler: Option<Scheduler>,
+    health_check: HealthCheck,
 }
 
 impl Service {
@@ -168,6 +168,8 @@ impl Service {
             .await??
         };
         let metrics = Arc::new(Metrics::default());
+        let health = Arc::new(StoreHealth::default());
+        let health_check = HealthCheck::start(store.clone(), health.clone())?;
         let jobs_cfg = JobsConfig {
             workers: cfg.worker_count(),
             job_timeout: cfg.job_timeout(),
@@ -176,8 +178,8 @@ impl Service {
             panic_on_seed,
             poll: if cfg.database_url.is_some() { POLL_SHARED } else { POLL_LOCAL },
         };
-        let jobs =
-            Arc::new(Jobs::new(store.clone(), files.clone(), metrics.clone(), events, cfg.replica_id(), jobs_cfg));
+        let ports = JobPorts { store: store.clone(), files: files.clone(), metrics: metrics.clone(), events };
+        let jobs = Arc::new(Jobs::new(ports, health.clone(), cfg.replica_id(), jobs_cfg));
         let scheduler = {
             let jobs = jobs.clone();
             tokio::task::spawn_blocking(move || Scheduler::start(jobs)).await??
@@ -186,13 +188,14 @@ impl Service {
             inflight: Arc::new(Semaphore::new(cfg.max_inflight.max(1))),
             uploads: Arc::new(Semaphore::new(cfg.max_concurrent_uploads.max(1))),
             decode_budget: Arc::new(api::budget::DecodeBudget::new(cfg.limits.max_decode_bytes)),
+            health,
             cfg,
             store,
             files,
             queue: JobQueue::new(jobs),
             metrics,
         };
-        Ok(Service { state, scheduler: Some(scheduler) })
+        Ok(Service { state, scheduler: Some(scheduler), health_check })
     }
 
     /// The whole application over this state: every route and middleware ([`api::app`]).
@@ -223,10 +226,12 @@ async fn stop_scheduler(scheduler: Option<Scheduler>, budget: std::time::Duratio
 pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running> {
     // Every connection is a file descriptor: let the process have all it may.
     let open_files = server::raise_open_file_limit();
-    let Service { state, scheduler } = Service::open(cfg, panic_on_seed).await?;
-    let cfg = state.cfg.clone();
+    // Bound before the store is opened: a replica that cannot listen must not
+    // recover (requeue) anything first.
     let listener =
         tokio::net::TcpListener::bind(cfg.listen).await.with_context(|| format!("binding {}", cfg.listen))?;
+    let Service { state, scheduler, health_check } = Service::open(cfg, panic_on_seed).await?;
+    let cfg = state.cfg.clone();
     let addr = listener.local_addr()?;
     let (stop, stopped) = oneshot::channel::<()>();
     let app = api::app(state.clone());
@@ -235,7 +240,7 @@ pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running
         let _ = stopped.await;
     }));
     tracing::info!(%addr, workers = state.queue.workers(), open_files, "listening");
-    Ok(Running { addr, state, stop: Some(stop), server, scheduler })
+    Ok(Running { addr, state, stop: Some(stop), server, scheduler, _health_check: health_check })
 }
 
 impl Running {

@@ -26,6 +26,7 @@ mod status {
     pub const TOO_MANY_REQUESTS: u16 = 429;
     pub const INTERNAL_SERVER_ERROR: u16 = 500;
     pub const SERVICE_UNAVAILABLE: u16 = 503;
+    pub const INSUFFICIENT_STORAGE: u16 = 507;
 }
 
 /// A stable machine error code (serialised snake_case in `code`).
@@ -78,6 +79,10 @@ pub enum Code {
     DecodeBudgetFull,
     /// The server is shutting down.
     ShuttingDown,
+    /// The database does not answer within the request's budget (an outage): retry.
+    StoreUnavailable,
+    /// The storage is full: nothing was written; retry once space is freed.
+    InsufficientStorage,
     /// A job ran past its time budget.
     JobTimeout,
     /// A job panicked inside the planner.
@@ -99,7 +104,7 @@ pub enum Code {
 
 impl Code {
     /// Every code, for the documentation table.
-    pub const ALL: [Code; 31] = [
+    pub const ALL: [Code; 33] = [
         Code::MalformedJson,
         Code::BadRequest,
         Code::Unauthorized,
@@ -123,6 +128,8 @@ impl Code {
         Code::QueueFull,
         Code::DecodeBudgetFull,
         Code::ShuttingDown,
+        Code::StoreUnavailable,
+        Code::InsufficientStorage,
         Code::JobTimeout,
         Code::JobPanicked,
         Code::JobAbandoned,
@@ -164,6 +171,8 @@ impl Code {
             Code::QueueFull => (S::SERVICE_UNAVAILABLE, "Queue full", "queue_full"),
             Code::DecodeBudgetFull => (S::SERVICE_UNAVAILABLE, "Decode budget full", "decode_budget_full"),
             Code::ShuttingDown => (S::SERVICE_UNAVAILABLE, "Shutting down", "shutting_down"),
+            Code::StoreUnavailable => (S::SERVICE_UNAVAILABLE, "Store unavailable", "store_unavailable"),
+            Code::InsufficientStorage => (S::INSUFFICIENT_STORAGE, "Insufficient storage", "insufficient_storage"),
             Code::JobTimeout => (S::UNPROCESSABLE_ENTITY, "Job timed out", "job_timeout"),
             Code::JobPanicked => (S::INTERNAL_SERVER_ERROR, "Job failed", "job_panicked"),
             Code::JobAbandoned => (S::INTERNAL_SERVER_ERROR, "Job abandoned", "job_abandoned"),

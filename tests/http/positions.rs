@@ -126,9 +126,11 @@ async fn lat_lon_points_are_refused_naming_the_field() {
 fn store_old_jobs(dir: &std::path::Path, jobs: &[(&str, Value)]) {
     let c = rusqlite::Connection::open(dir.join("uav-planner.sqlite3")).unwrap();
     // As the builds before positions on Earth left it: schema version 1, without the terrains'
-    // CRS columns (migration 2) and the jobs' budget column (migration 3).
+    // CRS columns (migration 2), the jobs' budget column (migration 3) and the health
+    // check's table (migration 4).
     c.execute_batch(
-        "ALTER TABLE jobs DROP COLUMN time_budget_s;
+        "DROP TABLE health_probe;
+         ALTER TABLE jobs DROP COLUMN time_budget_s;
          ALTER TABLE terrains DROP COLUMN vertical_crs;
          ALTER TABLE terrains DROP COLUMN height_unit;
          ALTER TABLE terrains DROP COLUMN planning_frame;

@@ -3,10 +3,14 @@
 //! (`#[ignore]`d without `UAV_TEST_DATABASE_URL`: `cargo test --test process --
 //! --ignored` runs them, `.ci/run` does). One test binary, each file a module.
 
+/// Replicas as child processes on a scratch database (shared by `replicas` and `faults`).
+#[path = "../replicas/cluster.rs"]
+mod cluster;
 #[path = "../support/mod.rs"]
 mod support;
 
 mod cli;
+mod faults;
 mod http_shutdown;
 mod replicas;
 mod reproduce;

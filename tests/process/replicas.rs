@@ -9,8 +9,7 @@
 //! finish, and `outcome dropped` when it refused one ([`cluster::completions`]).
 //! Lease owners, attempts and claim times are read from the `jobs` table.
 
-#[path = "../replicas/cluster.rs"]
-mod cluster;
+use crate::cluster;
 use crate::support;
 
 use std::collections::{HashMap, HashSet};
@@ -273,7 +272,7 @@ fn a_terrain_uploaded_to_a_is_planned_over_and_exported_by_b() {
     let _one = cluster::one_cluster_at_a_time();
     let db = ScratchDb::create(&admin);
     runtime().block_on(async {
-        let mut a = Replica::start("A", &db.url, 1).await;
+        let a = Replica::start("A", &db.url, 1).await;
         let b = Replica::start("B", &db.url, 1).await;
         let client = reqwest::Client::new();
         let r = client.post(a.url("/v1/terrains?name=hill")).body(ascii_grid()).send().await.unwrap();
@@ -282,9 +281,7 @@ fn a_terrain_uploaded_to_a_is_planned_over_and_exported_by_b() {
         let (code, row) = get(&client, &b.base, &format!("/v1/terrains/{terrain}")).await;
         assert_eq!(code, StatusCode::OK, "B lists A's terrain: {row}");
         // A leaves (with its data dir's copy): only the shared store has the bytes.
-        a.signal(libc::SIGTERM);
-        a.wait_exit(Duration::from_secs(30)).await;
-        drop(a);
+        a.stop_cleanly(Duration::from_secs(30)).await;
 
         let id = submit(&client, &b.base, &mission(&terrain, 5, 10, 2)).await;
         let done = eventually("the job ends", Duration::from_secs(120), async || {

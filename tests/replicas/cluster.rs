@@ -236,13 +236,25 @@ impl Replica {
         assert_eq!(rc, 0, "kill({}, {signal})", self.child.id());
     }
 
-    /// Waits for the process to exit (after SIGKILL or SIGTERM).
-    pub async fn wait_exit(&mut self, timeout: Duration) {
+    /// Waits for the process to exit (after SIGKILL or SIGTERM); its exit status.
+    pub async fn wait_exit(&mut self, timeout: Duration) -> std::process::ExitStatus {
         let t0 = Instant::now();
-        while self.child.try_wait().unwrap().is_none() {
+        loop {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                return status;
+            }
             assert!(t0.elapsed() < timeout, "replica {} still running after {timeout:?}", self.id);
             tokio::time::sleep(Duration::from_millis(20)).await;
         }
+    }
+
+    /// Stops it with SIGTERM and asserts a clean exit (status 0, no panic logged).
+    pub async fn stop_cleanly(mut self, timeout: Duration) {
+        self.signal(libc::SIGTERM);
+        let status = self.wait_exit(timeout).await;
+        let log = self.log_text();
+        assert!(status.success(), "replica {} exited with {status} after SIGTERM:\n{log}", self.id);
+        assert!(!log.contains("panicked"), "replica {} panicked while stopping:\n{log}", self.id);
     }
 
     pub fn log_text(&self) -> String {

@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use uav_planner::service::store::postgres::{MIGRATIONS, PgStore, migrate};
+use uav_planner::service::store::postgres::{MIGRATIONS, PgStore, PoolSizes, migrate};
 use uav_planner::service::store::sqlite::SqliteStore;
 use uav_planner::service::store::{Store, TerrainStore, contract};
 
@@ -56,7 +56,7 @@ impl Drop for PgSchema {
 
 fn on_postgres(test: &str, check: impl FnOnce(&dyn Store, &PgSchema)) {
     let schema = PgSchema::create(test);
-    let store = PgStore::open(&schema.url, 8).expect("PgStore::open");
+    let store = PgStore::open(&schema.url, PoolSizes::for_workers(6)).expect("PgStore::open");
     check(&store, &schema);
 }
 
@@ -138,7 +138,7 @@ fn postgres_two_stores_opening_at_once_migrate_once() {
             .map(|_| {
                 s.spawn(|| {
                     barrier.wait();
-                    PgStore::open(&schema.url, 2)
+                    PgStore::open(&schema.url, PoolSizes::for_workers(1))
                 })
             })
             .collect();
@@ -162,7 +162,7 @@ fn postgres_a_database_at_an_older_version_is_brought_to_the_latest() {
     let mut client = schema.client();
     assert_eq!(migrate::schema_version(&mut client).unwrap(), 0, "a fresh schema");
     assert_eq!(migrate::migrate(&mut client, MIGRATIONS).unwrap(), MIGRATIONS.len());
-    let store = PgStore::open(&schema.url, 2).unwrap();
+    let store = PgStore::open(&schema.url, PoolSizes::for_workers(1)).unwrap();
     store.insert_terrain(&contract::terrain("kept")).unwrap();
     // A later build with one more migration.
     let mut newer: Vec<&str> = MIGRATIONS.to_vec();

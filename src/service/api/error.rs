@@ -101,6 +101,7 @@ impl IntoResponse for ApiError {
         let status = StatusCode::from_u16(self.failure.code.status()).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
         let body = serde_json::to_vec(&problem).unwrap_or_default();
         let mut resp = (status, [(header::CONTENT_TYPE, PROBLEM_JSON)], body).into_response();
+        resp.extensions_mut().insert(self.failure.code);
         if let Some(s) = self.retry_after {
             resp.headers_mut().insert(header::RETRY_AFTER, HeaderValue::from(s));
         }
@@ -134,6 +135,15 @@ impl From<crate::service::store::StoreError> for ApiError {
             }
             E::UnknownTerrain(id) => {
                 ApiError::new(Code::UnknownTerrain, format!("no terrain with id {id:?}")).field("terrain_id")
+            }
+            E::Unavailable(why) => {
+                tracing::warn!(error = %why, "store unavailable");
+                ApiError::new(Code::StoreUnavailable, "the database does not answer; retry later").retry_after(2)
+            }
+            E::Full(why) => {
+                tracing::error!(error = %why, "storage full");
+                ApiError::new(Code::InsufficientStorage, "the server's storage is full; nothing was written")
+                    .retry_after(30)
             }
             E::Duplicate(id) => ApiError::internal(format!("duplicate id {id}")),
             E::Backend(_) | E::Io(_) | E::Json(_) | E::Task(_) | E::UnknownStored { .. } => ApiError::internal(e),

@@ -16,6 +16,7 @@ use tower_http::classify::ServerErrorsFailureClass;
 use tower_http::set_header::SetResponseHeaderLayer;
 use tower_http::timeout::{TimeoutBody, TimeoutError};
 
+use crate::service::api::body_rate::MinRateBody;
 use crate::service::api::error::{ApiError, Code, InternalCause};
 use crate::service::api::state::AppState;
 
@@ -66,11 +67,14 @@ pub async fn limit_uploads(State(state): State<AppState>, req: Request, next: Ne
     next.run(req).await
 }
 
-/// Cuts a request body that sends nothing for `--body-timeout` and answers 408,
-/// whatever the handler made of the broken body.
+/// Cuts a request body that sends nothing for `--body-timeout`, or that after
+/// that long averages less than `--min-body-rate` ([`MinRateBody`]), and answers
+/// 408 naming the limit, whatever the handler made of the broken body.
 pub async fn cut_slow_bodies(State(state): State<AppState>, req: Request, next: Next) -> Response {
     let timeout = state.cfg.timeouts.body();
+    let bound = state.cfg.timeouts.body_rate();
     let timed_out = Arc::new(AtomicBool::new(false));
+    let too_slow = Arc::new(AtomicBool::new(false));
     let (parts, body) = req.into_parts();
     let body = {
         let timed_out = timed_out.clone();
@@ -81,12 +85,34 @@ pub async fn cut_slow_bodies(State(state): State<AppState>, req: Request, next: 
             e
         })
     };
+    let body = MinRateBody::new(Body::new(body), bound, too_slow.clone());
     let resp = next.run(Request::from_parts(parts, Body::new(body))).await;
-    if timed_out.load(Ordering::SeqCst) {
-        let detail = format!("no request body data for {} s", timeout.as_secs_f64());
-        let mut resp = ApiError::new(Code::RequestTimeout, detail).limit("body_timeout").into_response();
-        resp.headers_mut().insert(header::CONNECTION, HeaderValue::from_static("close"));
-        return resp;
+    let cut = if timed_out.load(Ordering::SeqCst) {
+        Some((format!("no request body data for {} s", timeout.as_secs_f64()), "body_timeout"))
+    } else if too_slow.load(Ordering::SeqCst) {
+        let detail = format!(
+            "the request body averaged less than {} bytes per second after its first {} s",
+            bound.rate,
+            bound.grace.as_secs_f64()
+        );
+        Some((detail, "min_body_rate"))
+    } else {
+        None
+    };
+    let Some((detail, limit)) = cut else { return resp };
+    let mut resp = ApiError::new(Code::RequestTimeout, detail).limit(limit).into_response();
+    resp.headers_mut().insert(header::CONNECTION, HeaderValue::from_static("close"));
+    resp
+}
+
+/// Records in the store's health the outages requests met (`store_unavailable`,
+/// `insufficient_storage`), so `/readyz` says so at once.
+pub async fn record_store_outages(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    let resp = next.run(req).await;
+    match resp.extensions().get::<Code>() {
+        Some(Code::StoreUnavailable) => state.health.mark_unavailable(),
+        Some(Code::InsufficientStorage) => state.health.mark_storage_full(),
+        _ => {}
     }
     resp
 }

@@ -9,6 +9,7 @@ use axum::routing::get;
 
 use super::views::Health;
 use crate::service::api::state::AppState;
+use crate::service::store::health::Readiness;
 
 /// The probes.
 pub fn probes_router() -> Router<AppState> {
@@ -31,19 +32,20 @@ pub async fn livez() -> Response {
     health(StatusCode::OK, "ok")
 }
 
-/// The store answers and the server is not draining.
+/// The store answers (as its background check last found it: never waits for
+/// the database) and the server is not draining.
 #[utoipa::path(get, path = "/readyz", tag = "health",
     responses(
         (status = 200, description = "Ready", body = Health),
-        (status = 503, description = "Draining or store unavailable", body = Health),
+        (status = 503, description = "Draining, store unavailable or storage full", body = Health),
     ))]
 pub async fn readyz(State(state): State<AppState>) -> Response {
     if state.draining() {
         return health(StatusCode::SERVICE_UNAVAILABLE, "draining");
     }
-    match state.blocking(|s| s.store.ping()).await {
-        Ok(()) => health(StatusCode::OK, "ok"),
-        Err(_) => health(StatusCode::SERVICE_UNAVAILABLE, "store_unavailable"),
+    match state.health.readiness() {
+        Readiness::Ready => health(StatusCode::OK, "ok"),
+        not_ready => health(StatusCode::SERVICE_UNAVAILABLE, not_ready.name()),
     }
 }
 

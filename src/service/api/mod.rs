@@ -3,6 +3,7 @@
 //! [`crate::service::problem::Failure`] with its response headers) and the memory
 //! [`budget`] of concurrent terrain decodes. Nothing below this folder names it.
 
+pub mod body_rate;
 pub mod budget;
 pub mod coordination;
 pub mod error;
@@ -229,6 +230,7 @@ pub fn app(state: AppState) -> Router {
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::disable())
         .layer(middleware::from_fn(guards::log_internal))
+        .layer(middleware::from_fn_with_state(state.clone(), guards::record_store_outages))
         .route_layer(middleware::from_fn_with_state(state.clone(), observe))
         .layer(
             ServiceBuilder::new()

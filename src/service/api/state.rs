@@ -8,6 +8,7 @@ use crate::service::api::budget::DecodeBudget;
 use crate::service::api::error::ApiError;
 use crate::service::config::ServeArgs;
 use crate::service::jobs::queue::JobQueue;
+use crate::service::store::health::StoreHealth;
 use crate::service::store::{Store, TerrainRecord};
 use crate::service::telemetry::Metrics;
 use crate::service::terrains::TerrainFiles;
@@ -32,6 +33,8 @@ pub struct AppState {
     pub uploads: Arc<Semaphore>,
     /// The memory budget of concurrent terrain decodes.
     pub decode_budget: Arc<DecodeBudget>,
+    /// What `/readyz` says about the store (kept by a background check).
+    pub health: Arc<StoreHealth>,
 }
 
 impl AppState {

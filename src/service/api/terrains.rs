@@ -18,7 +18,7 @@ use crate::request::shape::{Schema, components_of};
 use crate::service::api::budget::DecodeReservation;
 use crate::service::api::error::{ApiError, Code, Problem};
 use crate::service::api::state::AppState;
-use crate::service::store::TerrainRecord;
+use crate::service::store::{StoreError, TerrainRecord};
 use crate::service::terrains::{AnchorPoint, AnchorRequest, Position, TerrainError, map_file};
 use crate::terrain::crs::{CrsError, TerrainCrs};
 use crate::terrain::formats::{ReadLimits, decode_footprint};
@@ -268,7 +268,7 @@ async fn receive_and_register(
 }
 
 async fn stream_to_file(body: Body, path: &std::path::Path, limit: u64) -> Result<(), ApiError> {
-    let mut file = tokio::fs::File::create(path).await.map_err(ApiError::internal)?;
+    let mut file = tokio::fs::File::create(path).await.map_err(disk_error)?;
     let mut stream = body.into_data_stream();
     let mut total = 0u64;
     while let Some(chunk) = stream.next().await {
@@ -277,13 +277,19 @@ async fn stream_to_file(body: Body, path: &std::path::Path, limit: u64) -> Resul
         if total > limit {
             return Err(too_large(limit, "max_upload_bytes"));
         }
-        file.write_all(&chunk).await.map_err(ApiError::internal)?;
+        file.write_all(&chunk).await.map_err(disk_error)?;
     }
     if total == 0 {
         return Err(ApiError::new(Code::UnsupportedTerrainFormat, "the body is empty; send a DEM file"));
     }
-    file.flush().await.map_err(ApiError::internal)?;
+    file.flush().await.map_err(disk_error)?;
     Ok(())
+}
+
+/// A write to the terrain directory failed: `insufficient_storage` when the disk is
+/// full, else internal.
+fn disk_error(e: std::io::Error) -> ApiError {
+    StoreError::of_io(e).into()
 }
 
 /// Lists the terrains.

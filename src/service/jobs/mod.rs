@@ -15,6 +15,7 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use crate::service::store::events::{JobEvents, Signal};
+use crate::service::store::health::StoreHealth;
 use crate::service::store::{JobStatus, Lease, Store};
 use crate::service::telemetry::Metrics;
 use crate::service::terrains::TerrainFiles;
@@ -48,6 +49,8 @@ pub struct RunningJob {
     pub deadline: Instant,
     /// When it started here.
     pub started: Instant,
+    /// Its worker is storing the outcome (which releases the lease).
+    finishing: AtomicBool,
 }
 
 impl RunningJob {
@@ -59,7 +62,19 @@ impl RunningJob {
             reason: AtomicU8::new(0),
             deadline: now + budget,
             started: now,
+            finishing: AtomicBool::new(false),
         }
+    }
+
+    /// Marks the outcome as being stored: from now on a renewal that misses the
+    /// lease saw this finish, not a takeover.
+    pub fn begin_finish(&self) {
+        self.finishing.store(true, Ordering::SeqCst);
+    }
+
+    /// Whether the outcome is being (or was) stored.
+    pub fn finishing(&self) -> bool {
+        self.finishing.load(Ordering::SeqCst)
     }
 
     /// Sets the flag, keeping the first reason given.
@@ -126,12 +141,26 @@ impl Wake {
     }
 }
 
+/// The ports the jobs run against.
+pub struct JobPorts {
+    /// The job queue and terrain rows.
+    pub store: Arc<dyn Store>,
+    /// Terrain bytes and the grid cache.
+    pub files: Arc<TerrainFiles>,
+    /// Metrics.
+    pub metrics: Arc<Metrics>,
+    /// Job signals (local or every replica's).
+    pub events: Arc<dyn JobEvents>,
+}
+
 /// The shared execution state of the scheduler, the workers and the [`queue::JobQueue`].
 pub struct Jobs {
     store: Arc<dyn Store>,
     files: Arc<TerrainFiles>,
     metrics: Arc<Metrics>,
     events: Arc<dyn JobEvents>,
+    /// Where the scheduler records the store outages it meets (for `/readyz`).
+    health: Arc<StoreHealth>,
     /// This replica's id (`--replica-id`), the lease owner name.
     owner: String,
     cfg: JobsConfig,
@@ -147,19 +176,14 @@ pub struct Jobs {
 
 impl Jobs {
     /// The execution state of replica `owner`.
-    pub fn new(
-        store: Arc<dyn Store>,
-        files: Arc<TerrainFiles>,
-        metrics: Arc<Metrics>,
-        events: Arc<dyn JobEvents>,
-        owner: String,
-        cfg: JobsConfig,
-    ) -> Jobs {
+    pub fn new(ports: JobPorts, health: Arc<StoreHealth>, owner: String, cfg: JobsConfig) -> Jobs {
+        let JobPorts { store, files, metrics, events } = ports;
         Jobs {
             store,
             files,
             metrics,
             events,
+            health,
             owner,
             cfg,
             wake: Wake::default(),

@@ -12,7 +12,7 @@ use tokio::sync::broadcast::error::RecvError;
 use super::{Jobs, RunningJob, StopReason, worker};
 use crate::service::problem::{Code, Failure};
 use crate::service::store::events::Signal;
-use crate::service::store::{Job, JobStatus, Lease, Recover};
+use crate::service::store::{Job, JobStatus, Lease, Recover, StoreError};
 
 /// Longest gap between purges of finished jobs past retention (shorter when the
 /// retention itself is short: a quarter of it, at least 50 ms).
@@ -59,6 +59,43 @@ struct Loop {
     to_workers: SyncSender<(Job, Arc<RunningJob>)>,
     last_renew: Instant,
     last_purge: Instant,
+    /// The wait after a failed tick: doubles while the store keeps failing.
+    store_backoff: Backoff,
+}
+
+/// How long the scheduler waits after a store failure: [`Backoff::FIRST`], doubling
+/// to [`Backoff::LONGEST`] while failures follow each other, reset by a good tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Backoff {
+    next: Duration,
+    /// Failures in a row.
+    pub failures: u32,
+}
+
+impl Default for Backoff {
+    fn default() -> Backoff {
+        Backoff { next: Backoff::FIRST, failures: 0 }
+    }
+}
+
+impl Backoff {
+    /// The wait after the first failure.
+    pub const FIRST: Duration = Duration::from_millis(100);
+    /// The longest wait.
+    pub const LONGEST: Duration = Duration::from_secs(5);
+
+    /// A failure: the wait before the next try.
+    pub fn failed(&mut self) -> Duration {
+        let wait = self.next;
+        self.next = (self.next * 2).min(Backoff::LONGEST);
+        self.failures += 1;
+        wait
+    }
+
+    /// A success: back to the first wait; returns the failures that preceded it.
+    pub fn succeeded(&mut self) -> u32 {
+        std::mem::take(self).failures
+    }
 }
 
 /// The running scheduler and workers.
@@ -99,6 +136,27 @@ fn follow_signals(jobs: &Arc<Jobs>) -> Option<tokio::task::AbortHandle> {
 }
 
 impl Loop {
+    /// A tick, then the wait its outcome calls for: none after a dispatch, the
+    /// poll (or a wake-up) when idle, the back-off after a store failure.
+    fn step(&mut self) {
+        let tick = self.tick();
+        if tick == Tick::StoreFailed {
+            let wait = self.store_backoff.failed();
+            self.jobs.wake.wait(wait);
+            return;
+        }
+        let failures = self.store_backoff.succeeded();
+        if failures > 0 {
+            tracing::info!(failures, "store calls succeed again");
+        }
+        match tick {
+            Tick::Dispatched(id) => tracing::debug!(job = %id, "dispatched"),
+            Tick::NoFreeWorker | Tick::QueueEmpty | Tick::Draining | Tick::StoreFailed => {
+                self.jobs.wake.wait(self.jobs.cfg.poll);
+            }
+        }
+    }
+
     /// One step of the loop, in order.
     fn tick(&mut self) -> Tick {
         let jobs = &self.jobs;
@@ -138,7 +196,7 @@ impl Loop {
             Ok(Some(job)) => job,
             Ok(None) => return Tick::QueueEmpty,
             Err(e) => {
-                tracing::error!(error = %e, "claim failed");
+                self.store_failed("claim", &e);
                 return Tick::StoreFailed;
             }
         };
@@ -154,20 +212,37 @@ impl Loop {
         Tick::Dispatched(id)
     }
 
+    /// Logs a failed store call (the first of a run of failures as an error, the
+    /// others at debug level: the back-off retries them) and records an outage.
+    fn store_failed(&self, what: &str, e: &StoreError) {
+        self.jobs.health.record(e);
+        if self.store_backoff.failures == 0 {
+            tracing::error!(error = %e, call = what, "store call failed; backing off");
+        } else {
+            tracing::debug!(error = %e, call = what, failures = self.store_backoff.failures, "store still failing");
+        }
+    }
+
     fn renew(&self) -> Result<(), ()> {
         let jobs = &self.jobs;
-        let held: Vec<(String, Lease)> = jobs
+        let handles: Vec<(String, Arc<RunningJob>)> = jobs
             .running
             .lock()
             .unwrap_or_else(|p| p.into_inner())
             .iter()
-            .map(|(id, j)| (id.clone(), j.lease.clone()))
+            .map(|(id, j)| (id.clone(), j.clone()))
             .collect();
-        let renewal = jobs.store.renew(&held, jobs.cfg.lease).map_err(|e| tracing::error!(error = %e))?;
+        let held: Vec<(String, Lease)> = handles.iter().map(|(id, j)| (id.clone(), j.lease.clone())).collect();
+        let renewal = jobs.store.renew(&held, jobs.cfg.lease).map_err(|e| self.store_failed("renew", &e))?;
         for id in renewal.canceled {
             jobs.stop(&id, StopReason::Client);
         }
         for id in renewal.lost {
+            // A job whose worker was storing its outcome ended here: its finish
+            // released the lease the renewal looked for. Not a takeover.
+            if handles.iter().any(|(held, j)| *held == id && j.finishing()) {
+                continue;
+            }
             tracing::warn!(job = %id, "lease lost (taken over by another replica); stopping the job here");
             jobs.stop(&id, StopReason::LeaseLost);
         }
@@ -219,17 +294,17 @@ impl Scheduler {
                 }
             })?);
         }
-        let mut lp =
-            Loop { jobs: jobs.clone(), to_workers: tx, last_renew: Instant::now(), last_purge: Instant::now() };
+        let mut lp = Loop {
+            jobs: jobs.clone(),
+            to_workers: tx,
+            last_renew: Instant::now(),
+            last_purge: Instant::now(),
+            store_backoff: Backoff::default(),
+        };
         let stop2 = stop.clone();
         threads.push(std::thread::Builder::new().name("scheduler".into()).spawn(move || {
             while !stop2.load(Ordering::SeqCst) {
-                match lp.tick() {
-                    Tick::Dispatched(id) => tracing::debug!(job = %id, "dispatched"),
-                    Tick::NoFreeWorker | Tick::QueueEmpty | Tick::Draining | Tick::StoreFailed => {
-                        lp.jobs.wake.wait(lp.jobs.cfg.poll);
-                    }
-                }
+                lp.step();
             }
         })?);
         let signals = follow_signals(&jobs);
@@ -262,5 +337,21 @@ impl Scheduler {
         for t in self.threads {
             let _ = t.join();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_back_off_doubles_to_its_longest_and_a_success_resets_it() {
+        let mut b = Backoff::default();
+        let waits: Vec<Duration> = (0..8).map(|_| b.failed()).collect();
+        let ms: Vec<u128> = waits.iter().map(Duration::as_millis).collect();
+        assert_eq!(ms, [100, 200, 400, 800, 1600, 3200, 5000, 5000]);
+        assert_eq!(b.succeeded(), 8, "the failures in a row");
+        assert_eq!(b, Backoff::default());
+        assert_eq!(b.failed(), Backoff::FIRST);
     }
 }

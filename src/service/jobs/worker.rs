@@ -9,10 +9,14 @@ use super::{Jobs, RunningJob, StopReason};
 use crate::planning::{Mission, Phase, PlanError, PlanOptions, Progress, RunControl, plan_checked};
 use crate::service::problem::{Code, Failure};
 use crate::service::store::events::Signal;
-use crate::service::store::{Finish, Job, JobStatus, Lease};
+use crate::service::store::{Finish, Job, JobStatus, Lease, StoreError};
 
 /// Progress is written to the store at most this often.
 const STORE_EVERY: Duration = Duration::from_millis(250);
+/// Waits between tries of an outcome the store could not take (first, longest).
+const FINISH_BACKOFF: (Duration, Duration) = (Duration::from_millis(500), Duration::from_secs(10));
+/// After a failed progress write, none for this long (doubling to the second).
+const PROGRESS_BACKOFF: (Duration, Duration) = (Duration::from_secs(1), Duration::from_secs(30));
 /// Progress is broadcast at most this often.
 const BROADCAST_EVERY: Duration = Duration::from_millis(50);
 
@@ -42,6 +46,11 @@ struct Reporter<'a> {
 
 struct ReportState {
     stored: Instant,
+    /// No progress is stored before this (after a failed write: the store is
+    /// down or full, and a planner thread must not wait on it again at once).
+    store_after: Instant,
+    /// The next back-off after a failed write (doubles, reset by a good one).
+    store_backoff: Duration,
     sent: Instant,
     phase: Option<Phase>,
     phase_started: Instant,
@@ -69,7 +78,7 @@ impl Reporter<'_> {
         if send {
             s.sent = Instant::now();
         }
-        let store = changed || s.stored.elapsed() >= STORE_EVERY;
+        let store = (changed || s.stored.elapsed() >= STORE_EVERY) && Instant::now() >= s.store_after;
         if store {
             s.stored = Instant::now();
         }
@@ -79,10 +88,27 @@ impl Reporter<'_> {
             self.jobs.events.publish(Signal::Progress { job_id, phase, fraction });
         }
         if store {
-            match self.jobs.store.progress(self.id, self.lease, phase, fraction) {
-                Ok(true) => {}
-                Ok(false) => tracing::debug!(job = self.id, "progress refused: the lease is lost"),
-                Err(e) => tracing::warn!(job = self.id, error = %e, "progress not stored"),
+            let stored = self.jobs.store.progress(self.id, self.lease, phase, fraction);
+            self.after_store(&stored);
+        }
+    }
+
+    /// After a progress write: a failure sets the back-off, a success resets it.
+    fn after_store(&self, stored: &Result<bool, StoreError>) {
+        let mut s = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        match stored {
+            Ok(held) => {
+                if !held {
+                    tracing::debug!(job = self.id, "progress refused: the lease is lost");
+                }
+                s.store_backoff = PROGRESS_BACKOFF.0;
+            }
+            Err(e) => {
+                self.jobs.health.record(e);
+                tracing::warn!(job = self.id, error = %e, retry_in_ms = s.store_backoff.as_millis() as u64,
+                    "progress not stored");
+                s.store_after = Instant::now() + s.store_backoff;
+                s.store_backoff = (s.store_backoff * 2).min(PROGRESS_BACKOFF.1);
             }
         }
     }
@@ -114,7 +140,15 @@ fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob
         jobs,
         id: &job.id,
         lease: &handle.lease,
-        state: Mutex::new(ReportState { stored: now, sent: now, phase: None, phase_started: now, fraction: 0.0 }),
+        state: Mutex::new(ReportState {
+            stored: now,
+            store_after: now,
+            store_backoff: PROGRESS_BACKOFF.0,
+            sent: now,
+            phase: None,
+            phase_started: now,
+            fraction: 0.0,
+        }),
     };
     let progress = |p: Progress| reporter.report(p);
     let ctl = RunControl::new(&handle.cancel, &progress);
@@ -154,6 +188,26 @@ fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob
     }
 }
 
+/// Stores a job's outcome under its lease. While the store is down or full the
+/// write is retried with back-off ([`FINISH_BACKOFF`]): the job stays on this
+/// worker, so the scheduler keeps renewing its lease and nothing else takes it.
+/// Draining gives up (the job is recovered from its lease on the next start).
+fn store_outcome(jobs: &Jobs, id: &str, handle: &RunningJob, finish: &Finish) -> Result<bool, StoreError> {
+    let mut wait = FINISH_BACKOFF.0;
+    loop {
+        match jobs.store.finish(id, &handle.lease, finish) {
+            Err(e) if e.is_outage() && !jobs.draining() && handle.reason() != StopReason::LeaseLost => {
+                jobs.health.record(&e);
+                tracing::warn!(job = id, error = %e, retry_in_ms = wait.as_millis() as u64,
+                    "outcome not stored yet; retrying");
+                std::thread::sleep(wait);
+                wait = (wait * 2).min(FINISH_BACKOFF.1);
+            }
+            other => return other,
+        }
+    }
+}
+
 /// Runs a claimed job to its end and stores the outcome.
 pub fn run(jobs: &Jobs, pool: &rayon::ThreadPool, job: Job, handle: &RunningJob) {
     let t0 = Instant::now();
@@ -166,7 +220,8 @@ pub fn run(jobs: &Jobs, pool: &rayon::ThreadPool, job: Job, handle: &RunningJob)
     };
     // Stored only under the lease: a lost lease means another replica owns the job
     // now, and only the owner tells the job's status.
-    let stored = match jobs.store.finish(&job.id, &handle.lease, &finish) {
+    handle.begin_finish();
+    let stored = match store_outcome(jobs, &job.id, handle, &finish) {
         Ok(true) => handle.reason() != StopReason::LeaseLost,
         Ok(false) => {
             tracing::warn!(job = %job.id, "lease lost before the job finished; outcome dropped");

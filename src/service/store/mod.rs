@@ -20,6 +20,7 @@ pub mod blobs;
 #[doc(hidden)]
 pub mod contract;
 pub mod events;
+pub mod health;
 pub mod postgres;
 pub mod sqlite;
 
@@ -31,6 +32,29 @@ use serde::{Deserialize, Serialize};
 /// Milliseconds since the Unix epoch.
 pub type Millis = i64;
 
+impl From<std::io::Error> for StoreError {
+    fn from(e: std::io::Error) -> StoreError {
+        StoreError::of_io(e)
+    }
+}
+
+impl StoreError {
+    /// An I/O error, as [`StoreError::Full`] when the disk is full.
+    pub fn of_io(e: std::io::Error) -> StoreError {
+        if e.kind() == std::io::ErrorKind::StorageFull || e.raw_os_error() == Some(libc::ENOSPC) {
+            StoreError::Full(e.to_string())
+        } else {
+            StoreError::Io(e)
+        }
+    }
+
+    /// Whether the failure is the store's state, not the request's: the database
+    /// unreachable or the storage full (what health and back-off care about).
+    pub fn is_outage(&self) -> bool {
+        matches!(self, StoreError::Unavailable(_) | StoreError::Full(_))
+    }
+}
+
 /// Now, in [`Millis`].
 pub fn now_ms() -> Millis {
     std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_millis() as i64)
@@ -39,12 +63,20 @@ pub fn now_ms() -> Millis {
 /// Why a store call failed.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
+    /// The database cannot be reached within the caller's budget (no pooled
+    /// connection in time, the connection refused or lost): retry later.
+    #[error("database unavailable: {0}")]
+    Unavailable(String),
+    /// The storage is full (SQLite's disk, PostgreSQL's `disk_full`, `ENOSPC` on a
+    /// terrain file): nothing was written; retry once space is freed.
+    #[error("storage full: {0}")]
+    Full(String),
     /// The backend (SQLite, PostgreSQL, its pool) failed.
     #[error("database: {0}")]
     Backend(Box<dyn std::error::Error + Send + Sync>),
     /// The file system failed.
     #[error("io: {0}")]
-    Io(#[from] std::io::Error),
+    Io(std::io::Error),
     /// A stored JSON document did not parse.
     #[error("stored json: {0}")]
     Json(#[from] serde_json::Error),
@@ -330,6 +362,9 @@ pub trait JobStore: Send + Sync {
     fn count_by_status(&self) -> Result<Vec<(JobStatus, u64)>, StoreError>;
     /// Whether the store answers.
     fn ping(&self) -> Result<(), StoreError>;
+    /// A small write that touches no job (the health check's, while the storage is
+    /// full: the first one that succeeds says writes work again).
+    fn probe_write(&self) -> Result<(), StoreError>;
 }
 
 /// A terrain's metadata row.

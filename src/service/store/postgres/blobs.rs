@@ -8,7 +8,7 @@ use std::path::Path;
 
 use sha2::{Digest, Sha256};
 
-use super::PgPool;
+use super::{OffRuntime, PgPool};
 use crate::service::store::StoreError;
 use crate::service::store::blobs::{BlobStore, digest_mismatch, is_digest};
 
@@ -17,7 +17,7 @@ pub const CHUNK_BYTES: usize = 4 << 20;
 
 /// Terrain bytes in PostgreSQL.
 pub struct PgBlobs {
-    pool: PgPool,
+    pool: OffRuntime<PgPool>,
     chunk_bytes: usize,
 }
 
@@ -29,7 +29,7 @@ impl PgBlobs {
 
     /// With another chunk size (tests use a small one).
     pub fn with_chunk_bytes(pool: PgPool, chunk_bytes: usize) -> PgBlobs {
-        PgBlobs { pool, chunk_bytes: chunk_bytes.max(1) }
+        PgBlobs { pool: OffRuntime::new(pool), chunk_bytes: chunk_bytes.max(1) }
     }
 }
 

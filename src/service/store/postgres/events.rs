@@ -37,13 +37,18 @@ const BATCH: usize = 64;
 const STOP_CHECK: Duration = Duration::from_millis(500);
 /// An idle listening connection is checked this often (a dead TCP peer sends nothing).
 const KEEPALIVE: Duration = Duration::from_secs(5);
+/// How long dropping the events waits for the publisher to send what is queued.
+const FLUSH_BUDGET: Duration = Duration::from_secs(5);
 /// Reconnect back-off: first and longest wait.
 const BACKOFF: (Duration, Duration) = (Duration::from_millis(100), Duration::from_secs(5));
 
 /// The `LISTEN/NOTIFY` events of one database.
 pub struct PgEvents {
     local: broadcast::Sender<Signal>,
-    outbox: SyncSender<String>,
+    /// `None` once dropped: closing it ends the publisher after its queue.
+    outbox: Option<SyncSender<String>>,
+    /// Hangs up when the publisher has sent everything and ended.
+    published: std::sync::Mutex<Receiver<()>>,
     stop: Arc<AtomicBool>,
 }
 
@@ -72,22 +77,33 @@ impl PgEvents {
         let mut config: postgres::Config = url.parse()?;
         config.application_name(&format!("uav-planner events {channel}"));
         let client = listen(&config, channel)?;
-        let pool = connect(url, 2)?;
+        let pool = connect(url, 2, super::WORK_ACQUIRE)?;
         let (local, _) = broadcast::channel(CAPACITY);
         let (outbox, pending) = sync_channel(OUTBOX);
         let stop = Arc::new(AtomicBool::new(false));
         let listener = Listener { config, channel: channel.to_string(), local: local.clone(), stop: stop.clone() };
         std::thread::Builder::new().name("pg-listen".into()).spawn(move || listener.run(client))?;
         let channel = channel.to_string();
-        std::thread::Builder::new().name("pg-notify".into()).spawn(move || publish_loop(&pool, &channel, &pending))?;
-        Ok(PgEvents { local, outbox, stop })
+        let (done, published) = sync_channel::<()>(0);
+        std::thread::Builder::new().name("pg-notify".into()).spawn(move || {
+            publish_loop(&pool, &channel, &pending);
+            drop(done);
+        })?;
+        Ok(PgEvents { local, outbox: Some(outbox), published: std::sync::Mutex::new(published), stop })
     }
 }
 
 impl Drop for PgEvents {
-    /// Stops the listener (within [`STOP_CHECK`]); the publisher ends with its queue.
+    /// Stops the listener (within [`STOP_CHECK`]) and waits up to [`FLUSH_BUDGET`]
+    /// for the publisher to send what is queued (the signals of a drain's last
+    /// requeues), so a stopping replica's last signals reach the others.
     fn drop(&mut self) {
         self.stop.store(true, Ordering::SeqCst);
+        drop(self.outbox.take());
+        let published = self.published.get_mut().unwrap_or_else(|p| p.into_inner());
+        if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = published.recv_timeout(FLUSH_BUDGET) {
+            tracing::warn!("signals still queued after {} s; not sent", FLUSH_BUDGET.as_secs());
+        }
     }
 }
 
@@ -100,7 +116,8 @@ impl JobEvents for PgEvents {
         if payload.len() > MAX_PAYLOAD {
             return tracing::warn!(bytes = payload.len(), "signal over the NOTIFY payload limit; dropped");
         }
-        match self.outbox.try_send(payload) {
+        let Some(outbox) = &self.outbox else { return };
+        match outbox.try_send(payload) {
             Ok(()) => {}
             Err(TrySendError::Full(_)) => tracing::warn!("signal queue full; signal dropped"),
             Err(TrySendError::Disconnected(_)) => tracing::error!("signal publisher gone; signal dropped"),

@@ -128,7 +128,7 @@ impl JobStore for PgStore {
              WHERE seq = (SELECT seq FROM jobs WHERE status = 'queued' ORDER BY seq LIMIT 1 FOR UPDATE SKIP LOCKED) \
              RETURNING {JOB_COLS}"
         );
-        self.conn()?.query_opt(&sql, &[&owner, &ms(lease)])?.as_ref().map(job_from_row).transpose()
+        self.work_conn()?.query_opt(&sql, &[&owner, &ms(lease)])?.as_ref().map(job_from_row).transpose()
     }
 
     fn renew(&self, held: &[(String, Lease)], lease: Duration) -> Result<Renewal, StoreError> {
@@ -144,7 +144,7 @@ impl JobStore for PgStore {
              WHERE j.id = h.id AND j.lease_owner = h.owner AND j.attempts = h.attempt AND j.status = 'running' \
              RETURNING j.id, j.cancel_requested, h.owner, h.attempt"
         );
-        let rows = self.conn()?.query(&sql, &[&ids, &owners, &attempts, &ms(lease)])?;
+        let rows = self.work_conn()?.query(&sql, &[&ids, &owners, &attempts, &ms(lease)])?;
         let mut renewed: Vec<(String, String, i32)> = Vec::with_capacity(rows.len());
         let mut out = Renewal::default();
         for row in &rows {
@@ -164,7 +164,7 @@ impl JobStore for PgStore {
     }
 
     fn progress(&self, id: &str, lease: &Lease, phase: Phase, fraction: f64) -> Result<bool, StoreError> {
-        let n = self.conn()?.execute(
+        let n = self.work_conn()?.execute(
             "UPDATE jobs SET progress_phase = $4, progress_fraction = $5 \
              WHERE id = $1 AND lease_owner = $2 AND attempts = $3 AND status = 'running'",
             &[&id, &lease.owner, &attempt_param(lease.attempt), &phase.name(), &fraction],
@@ -176,7 +176,7 @@ impl JobStore for PgStore {
         let fenced = "WHERE id = $1 AND lease_owner = $2 AND attempts = $3 AND status = 'running'";
         let released = "lease_owner = NULL, lease_expires_at = NULL";
         let attempt = attempt_param(lease.attempt);
-        let mut c = self.conn()?;
+        let mut c = self.work_conn()?;
         let n = match how {
             Finish::Succeeded(result) => c.execute(
                 &format!(
@@ -243,7 +243,7 @@ impl JobStore for PgStore {
         };
         let stale = format!("status = 'running' AND (lease_expires_at < {NOW_MS} OR lease_owner = $1)");
         let max = attempt_param(max_attempts);
-        let mut c = self.conn()?;
+        let mut c = self.work_conn()?;
         let mut tx = c.transaction()?;
         let failed = tx.execute(
             &format!(
@@ -266,7 +266,7 @@ impl JobStore for PgStore {
     }
 
     fn purge_finished(&self, retention: Duration) -> Result<usize, StoreError> {
-        let n = self.conn()?.execute(
+        let n = self.work_conn()?.execute(
             &format!(
                 "DELETE FROM jobs WHERE status IN ('succeeded', 'failed', 'canceled') AND finished_at < {NOW_MS} - $1"
             ),
@@ -291,5 +291,10 @@ impl JobStore for PgStore {
     fn ping(&self) -> Result<(), StoreError> {
         self.conn()?.query_one("SELECT 1", &[])?;
         Ok(())
+    }
+
+    /// PostgreSQL reports a full disk on the write that meets it; the probe is the ping.
+    fn probe_write(&self) -> Result<(), StoreError> {
+        self.ping()
     }
 }

@@ -60,30 +60,104 @@ pub const MIGRATIONS: &[&str] = &[
 pub type PgPool = r2d2::Pool<PostgresConnectionManager<NoTls>>;
 
 impl From<postgres::Error> for StoreError {
+    /// [`StoreError::Unavailable`] when the connection is lost or refused or the
+    /// server is shutting down, [`StoreError::Full`] on `disk_full`, else a backend error.
     fn from(e: postgres::Error) -> StoreError {
-        StoreError::Backend(Box::new(e))
+        use postgres::error::SqlState;
+        match e.code() {
+            Some(c) if *c == SqlState::DISK_FULL => StoreError::Full(e.to_string()),
+            Some(c) if c.code().starts_with("08") || c.code().starts_with("57P") => {
+                StoreError::Unavailable(e.to_string())
+            }
+            Some(_) => StoreError::Backend(Box::new(e)),
+            None if e.is_closed() || io_source(&e) => StoreError::Unavailable(e.to_string()),
+            None => StoreError::Backend(Box::new(e)),
+        }
     }
+}
+
+/// Whether an error without a SQL state comes from the socket (refused, reset, timed out).
+fn io_source(e: &postgres::Error) -> bool {
+    let mut source = std::error::Error::source(e);
+    while let Some(s) = source {
+        if s.is::<std::io::Error>() {
+            return true;
+        }
+        source = s.source();
+    }
+    false
 }
 
 impl From<r2d2::Error> for StoreError {
+    /// The pool's only error: no connection within its acquire timeout.
     fn from(e: r2d2::Error) -> StoreError {
-        StoreError::Backend(Box::new(e))
+        StoreError::Unavailable(e.to_string())
     }
 }
 
+/// How long a request waits for a pooled connection before it answers
+/// `503 store_unavailable`: a database outage costs a client a second, not a stall.
+pub const REQUEST_ACQUIRE: Duration = Duration::from_secs(1);
+/// How long the scheduler and the workers wait for a connection of their own pool.
+pub const WORK_ACQUIRE: Duration = Duration::from_secs(2);
+/// How long start-up waits for the database (a replica may start with it).
+pub const OPEN_ACQUIRE: Duration = Duration::from_secs(10);
+/// The TCP connect timeout when the URL gives none (`connect_timeout`).
+const CONNECT_TIMEOUT: Duration = Duration::from_secs(2);
+
 /// Opens a pool of at most `max_size` connections to `url` (one opened at once, the
-/// others when needed).
+/// others when needed) whose `get` waits at most `acquire`.
 ///
 /// # Errors
-/// When the URL does not parse or the database does not answer within 10 s.
-pub fn connect(url: &str, max_size: u32) -> Result<PgPool, StoreError> {
-    let config: postgres::Config = url.parse()?;
+/// When the URL does not parse.
+pub fn connect(url: &str, max_size: u32, acquire: Duration) -> Result<PgPool, StoreError> {
+    let mut config: postgres::Config = url.parse()?;
+    if config.get_connect_timeout().is_none() {
+        config.connect_timeout(CONNECT_TIMEOUT);
+    }
+    config.keepalives(true).keepalives_idle(Duration::from_secs(10));
     let manager = PostgresConnectionManager::new(config, NoTls);
     Ok(r2d2::Pool::builder()
         .max_size(max_size.max(1))
         .min_idle(Some(1))
-        .connection_timeout(Duration::from_secs(10))
-        .build(manager)?)
+        .connection_timeout(acquire)
+        .build_unchecked(manager))
+}
+
+/// A value dropped off the async runtime. The sync `postgres` client runs a
+/// runtime of its own and blocks on it to close: dropped on a tokio thread (the
+/// last `Arc` of a store can go anywhere at shutdown) it panics ("Cannot start a
+/// runtime from within a runtime"), so there it is dropped on a plain thread.
+pub struct OffRuntime<T: Send + 'static>(Option<T>);
+
+impl<T: Send + 'static> OffRuntime<T> {
+    /// Wraps `value`.
+    pub fn new(value: T) -> OffRuntime<T> {
+        OffRuntime(Some(value))
+    }
+}
+
+impl<T: Send + 'static> std::ops::Deref for OffRuntime<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        self.0.as_ref().expect("taken only in drop")
+    }
+}
+
+impl<T: Send + 'static> Drop for OffRuntime<T> {
+    fn drop(&mut self) {
+        let Some(value) = self.0.take() else { return };
+        if tokio::runtime::Handle::try_current().is_err() {
+            return drop(value);
+        }
+        let dropper = std::thread::Builder::new().name("pg-close".into()).spawn(move || drop(value));
+        match dropper {
+            Ok(thread) => {
+                let _ = thread.join();
+            }
+            Err(e) => tracing::error!(error = %e, "no thread to close connections on; leaking them"),
+        }
+    }
 }
 
 /// A connection taken from a [`PgPool`].
@@ -95,28 +169,55 @@ fn ms(d: Duration) -> i64 {
 }
 
 /// The PostgreSQL store: jobs and terrains shared by every replica.
+///
+/// Two pools, so that HTTP load cannot starve the leases: `requests` for the
+/// handlers (waits [`REQUEST_ACQUIRE`]) and `work` for the scheduler's claims,
+/// renewals, recovery and purge and the workers' progress and finish (waits
+/// [`WORK_ACQUIRE`]; sized so each worker and the scheduler always find one).
 pub struct PgStore {
-    pool: PgPool,
+    requests: OffRuntime<PgPool>,
+    work: OffRuntime<PgPool>,
 }
 
+/// The connections of a [`PgStore`]: for requests, and for the scheduler and workers.
+#[derive(Debug, Clone, Copy)]
+pub struct PoolSizes {
+    /// Handlers' connections.
+    pub requests: u32,
+    /// Scheduler and workers' connections.
+    pub work: u32,
+}
+
+impl PoolSizes {
+    /// The pools of a replica with `workers` workers: the scheduler's and each
+    /// worker's connection, and [`REQUEST_CONNECTIONS`] for the handlers.
+    pub fn for_workers(workers: usize) -> PoolSizes {
+        let work = u32::try_from(workers.saturating_add(2)).unwrap_or(u32::MAX);
+        PoolSizes { requests: REQUEST_CONNECTIONS, work }
+    }
+}
+
+/// The handlers' connections of a replica; more wait up to [`REQUEST_ACQUIRE`].
+pub const REQUEST_CONNECTIONS: u32 = 8;
+
 impl PgStore {
-    /// Connects (a pool of at most `max_connections`) and brings the schema up to
-    /// date ([`migrate::migrate`] with [`MIGRATIONS`]).
+    /// Connects (two pools of `sizes`) and brings the schema up to date
+    /// ([`migrate::migrate`] with [`MIGRATIONS`]), waiting up to [`OPEN_ACQUIRE`].
     ///
     /// # Errors
     /// When the database does not answer or a migration fails.
-    pub fn open(url: &str, max_connections: u32) -> Result<PgStore, StoreError> {
-        let pool = connect(url, max_connections)?;
-        migrate::migrate(&mut *pool.get()?, MIGRATIONS)?;
-        Ok(PgStore { pool })
-    }
-
-    /// The pool, for the other PostgreSQL ports (events, terrain bytes) to share.
-    pub fn pool(&self) -> &PgPool {
-        &self.pool
+    pub fn open(url: &str, sizes: PoolSizes) -> Result<PgStore, StoreError> {
+        let requests = connect(url, sizes.requests, REQUEST_ACQUIRE)?;
+        let work = connect(url, sizes.work, WORK_ACQUIRE)?;
+        migrate::migrate(&mut *work.get_timeout(OPEN_ACQUIRE)?, MIGRATIONS)?;
+        Ok(PgStore { requests: OffRuntime::new(requests), work: OffRuntime::new(work) })
     }
 
     fn conn(&self) -> Result<PgConnection, StoreError> {
-        Ok(self.pool.get()?)
+        Ok(self.requests.get()?)
+    }
+
+    fn work_conn(&self) -> Result<PgConnection, StoreError> {
+        Ok(self.work.get()?)
     }
 }

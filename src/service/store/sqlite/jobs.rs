@@ -302,4 +302,13 @@ impl JobStore for SqliteStore {
     fn ping(&self) -> Result<(), StoreError> {
         self.read(|c| Ok(c.query_row("SELECT 1", [], |r| r.get::<_, i64>(0)).map(|_| ())?))
     }
+
+    fn probe_write(&self) -> Result<(), StoreError> {
+        self.write(|c| {
+            let sql =
+                "INSERT INTO health_probe (id, at) VALUES (1, ?1) ON CONFLICT (id) DO UPDATE SET at = excluded.at";
+            c.execute(sql, [now_ms()])?;
+            Ok(())
+        })
+    }
 }

@@ -57,12 +57,15 @@ const MIGRATIONS: &[&str] = &[
          payload = json_remove(payload, '$.terrain_id', '$.time_budget_s')
      WHERE json_valid(payload)
        AND (json_type(payload, '$.terrain_id') IS NOT NULL OR json_type(payload, '$.time_budget_s') IS NOT NULL);",
+    // 4: one row the health check rewrites while the disk is full, to see writes work again.
+    "CREATE TABLE IF NOT EXISTS health_probe (id INTEGER PRIMARY KEY CHECK (id = 1), at INTEGER NOT NULL);",
 ];
 
 const READERS: usize = 3;
 
 impl From<rusqlite::Error> for StoreError {
-    /// A backend error, except a [`StoreError`] a row mapping raised itself.
+    /// A backend error, except a [`StoreError`] a row mapping raised itself and a
+    /// full disk ([`StoreError::Full`]).
     fn from(e: rusqlite::Error) -> StoreError {
         match e {
             rusqlite::Error::FromSqlConversionFailure(column, kind, inner) => match inner.downcast::<StoreError>() {
@@ -71,6 +74,9 @@ impl From<rusqlite::Error> for StoreError {
                     StoreError::Backend(Box::new(rusqlite::Error::FromSqlConversionFailure(column, kind, inner)))
                 }
             },
+            rusqlite::Error::SqliteFailure(f, msg) if f.code == rusqlite::ErrorCode::DiskFull => {
+                StoreError::Full(msg.unwrap_or_else(|| f.to_string()))
+            }
             other => StoreError::Backend(Box::new(other)),
         }
     }
