@@ -371,7 +371,7 @@ pub(super) fn arc_end((u0, u1): (Point2, Point2), tangent: f64, (dx, dy): (f64, 
 
 /// Appends the straight leg from the last sample to `to`, in equal pieces at most
 /// `step` long (nothing for a leg of rounding length).
-fn push_leg(samples: &mut Vec<Point2>, to: Point2, step: f64) {
+pub(super) fn push_leg(samples: &mut Vec<Point2>, to: Point2, step: f64) {
     let from = *samples.last().expect("at least the start");
     let length = (to - from).norm();
     if length <= NEGLIGIBLE_LEG * step {

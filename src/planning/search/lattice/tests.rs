@@ -5,7 +5,7 @@
 use super::*;
 use crate::planning::model::mission::turn_radius_m;
 use crate::planning::search::lattice::cells::touched_cells;
-use crate::planning::search::lattice::primitives::arc_end;
+use crate::planning::search::lattice::primitives::{arc_end, push_leg};
 use crate::terrain::grid::Point2;
 use std::f64::consts::TAU;
 
@@ -427,4 +427,19 @@ fn a_segment_touches_the_cells_it_meets_and_only_those() {
     // The same backwards, and a polyline of two of them.
     assert_eq!(touched_cells(&[at(0.9, 0.6), at(0.3, -0.2)], cell), [(0, 0), (1, 0), (1, 1)]);
     assert_eq!(touched_cells(&[at(-0.9, -0.6), at(-0.3, 0.2), at(0.3, 0.2)], cell), [(-1, -1), (-1, 0), (0, 0)]);
+}
+
+#[test]
+fn a_leg_of_rounding_length_is_not_sampled_and_a_real_one_is_cut_in_equal_pieces() {
+    let o = Point2::new(0.0, 0.0);
+    let legs = |to: Point2, step: f64| {
+        let mut samples = vec![o];
+        push_leg(&mut samples, to, step);
+        samples
+    };
+    assert_eq!(legs(Point2::new(5e-9, 0.0), 10.0), [o], "under a billionth of a 10 m step: rounding");
+    assert_eq!(legs(Point2::new(5e-10, 0.0), 0.1), [o, Point2::new(5e-10, 0.0)], "over it for a 0.1 m step");
+    let three = legs(Point2::new(0.0, 25.0), 10.0);
+    assert_eq!(three.len(), 4, "25 m in pieces of at most 10 m: 3 pieces");
+    assert!((three[1].y - 25.0 / 3.0).abs() < 1e-12 && three[3] == Point2::new(0.0, 25.0), "{three:?}");
 }
