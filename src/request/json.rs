@@ -5,17 +5,22 @@ use serde::de::DeserializeOwned;
 
 use super::error::RequestError;
 use super::shape::{self, Schema};
+use super::unique_keys::first_duplicate_key;
 
 /// Parses JSON with the failing field's path in the error, refusing data after the
-/// document and values whose JSON type the schema does not allow (an array for an
-/// object: serde alone would read it as a struct).
+/// document, objects that name a key twice (serde alone keeps the last) and values
+/// whose JSON type the schema does not allow (an array for an object: serde alone
+/// would read it as a struct).
 ///
 /// # Errors
 /// [`ErrorKind::Malformed`](super::ErrorKind::Malformed) for malformed JSON or
 /// trailing data; [`ErrorKind::Invalid`](super::ErrorKind::Invalid) naming the field
-/// for a well-formed document that does not fit (unknown field, wrong type or shape,
-/// missing field, NaN or Infinity).
+/// for a well-formed document that does not fit (a key named twice in one object,
+/// unknown field, wrong type or shape, missing field, NaN or Infinity).
 pub fn parse_json<T: DeserializeOwned + Schema>(bytes: &[u8]) -> Result<T, RequestError> {
+    if let Some(field) = first_duplicate_key(bytes) {
+        return Err(RequestError::invalid("the key appears twice in its object; give each key once").field(field));
+    }
     let de = &mut serde_json::Deserializer::from_slice(bytes);
     let value = serde_path_to_error::deserialize::<_, T>(&mut *de).map_err(|e| serde_error(bytes, e))?;
     de.end().map_err(|e| RequestError::malformed(format!("data after the JSON document: {e}")))?;

@@ -7,6 +7,7 @@
 //! - [`schemas`]: the OpenAPI schemas of the core's request bodies.
 //! - [`mission`]: a mission request, its envelope, its validation and its check on
 //!   the terrain.
+//! - [`unique_keys`]: strict JSON, no object naming a key twice.
 //! - [`zone_import`]: no-fly zones given as a GeoJSON FeatureCollection.
 //!
 //! Its errors are [`RequestError`]s: neutral, the service answers them as problems
@@ -17,6 +18,7 @@ pub mod json;
 pub mod mission;
 pub mod schemas;
 pub mod shape;
+pub mod unique_keys;
 pub mod zone_import;
 
 pub use error::{ErrorKind, RequestError};

@@ -167,6 +167,43 @@ async fn json_is_read_strictly() {
     s.stop().await;
 }
 
+/// `{"a": 1, "a": 2}` reads as `a = 2` in serde: a proxy reading the first would see
+/// another mission. Every JSON body refuses a key named twice, naming its path.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_key_named_twice_in_one_object_is_refused_naming_it() {
+    let s = TestApp::start(|_| {}).await;
+    let t = s.small_terrain().await;
+    let m = quick_mission(&t, 1).to_string();
+    let twice = m.replacen(r#""x":50.0"#, r#""x":50.0,"x":900.0"#, 1);
+    assert_ne!(twice, m, "the mission has uavs[0].start.x");
+    let (status, body) = post_raw(&s, "/v1/missions", &twice).await;
+    assert_invalid(status, &body, "uavs[0].start.x");
+    let escaped = m.replacen(r#""terrain_id":"#, r#""terrain_id":"demo","terrain_\u0069d":"#, 1);
+    let (status, body) = post_raw(&s, "/v1/missions", &escaped).await;
+    assert_invalid(status, &body, "terrain_id");
+    let mut zones = quick_mission(&t, 1);
+    zones["no_fly_zones"] = json!({"type": "FeatureCollection", "features": [{"type": "Feature",
+        "properties": {"id": "z"}, "geometry": {"type": "Polygon",
+        "coordinates": [[[8.5, 47.3], [8.6, 47.3], [8.6, 47.4], [8.5, 47.3]]]}}]});
+    let zones = zones.to_string().replacen(r#""id":"z""#, r#""id":"z","id":"w""#, 1);
+    let (status, body) = post_raw(&s, "/v1/missions", &zones).await;
+    assert_invalid(status, &body, "no_fly_zones.features[0].properties.id");
+    let (_, jobs) = s.get("/v1/jobs").await;
+    assert_eq!(jobs["jobs"].as_array().map(Vec::len), Some(0), "no job was queued: {jobs}");
+
+    let terrain = r#"{"name":"s","synthetic":{"cols":20,"rows":20,"cols":4000,"cell_m":30.0,"base":{"kind":"flat","height_m":0}}}"#;
+    let (status, body) = post_raw(&s, "/v1/terrains", terrain).await;
+    assert_invalid(status, &body, "synthetic.cols");
+    let c = r#"{"uavs":[{"id":"a","track_length_m":9},{"id":"b","track_length_m":9,"id":"a"}]}"#;
+    let (status, body) = post_raw(&s, "/v1/coordination", c).await;
+    assert_invalid(status, &body, "uavs[1].id");
+    // The same key in sibling objects is no duplicate.
+    let c = r#"{"uavs":[{"id":"a","track_length_m":9},{"id":"b","track_length_m":9}]}"#;
+    let (status, body) = post_raw(&s, "/v1/coordination", c).await;
+    assert_eq!(status, StatusCode::OK, "{body}");
+    s.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_served_schema_gives_this_servers_limits() {
     let s = TestApp::start(|a| {
