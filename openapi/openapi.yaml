@@ -891,7 +891,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, crs (unsupported_crs for an unknown or unsupported one, invalid_terrain for one contradicting the file's), or over max_terrain_cells or max_decode_bytes
+          description: Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, crs (unsupported_crs for an unknown or unsupported one, invalid_terrain for one contradicting the file's), or over max_terrain_cells, max_decode_bytes or max_decode_ratio (a header declaring more decoded bytes than max_decode_ratio times the body)
           content:
             application/problem+json:
               schema:

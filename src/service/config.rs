@@ -110,6 +110,12 @@ pub const DEFAULT_MAX_UPLOAD_BYTES: u64 = 1 << 30;
 /// (its 800 MB body plus 16 bytes a cell), or two float32 ones of 60 M cells.
 pub const DEFAULT_MAX_DECODE_BYTES: u64 = 3 << 30;
 
+/// Default `--max-decode-ratio`: 100 decoded bytes per body byte. Real DEMs measure
+/// 8 to 17 (the ridge fixtures 8.4 and 13.5; the 344 x 403 Jacksboro 3" DEM in
+/// deflate 11 to 17 with or without a predictor); a tile half of one value (sea)
+/// about 70. A 467 KB GeoTIFF declaring 120 M cells is over 4000.
+pub const DEFAULT_MAX_DECODE_RATIO: u64 = 100;
+
 /// Input limits; each is named in the 413/422 problem when it is hit.
 #[derive(Debug, Clone, Args)]
 pub struct Limits {
@@ -123,6 +129,11 @@ pub struct Limits {
     /// reserves its body plus its decoded grid; beyond it uploads get 503).
     #[arg(long, env = "UAV_MAX_DECODE_BYTES", default_value_t = DEFAULT_MAX_DECODE_BYTES)]
     pub max_decode_bytes: u64,
+    /// Largest decompression ratio of an upload: decoded bytes (16 a cell for a
+    /// GeoTIFF, estimated from its header before anything is decompressed) per body
+    /// byte; beyond it 422 `limit_exceeded`. 0 turns the check off.
+    #[arg(long, env = "UAV_MAX_DECODE_RATIO", default_value_t = DEFAULT_MAX_DECODE_RATIO)]
+    pub max_decode_ratio: u64,
     /// Largest JSON request body, bytes.
     #[arg(long, env = "UAV_MAX_JSON_BYTES", default_value_t = 1024 * 1024)]
     pub max_json_bytes: usize,
@@ -189,6 +200,7 @@ impl Default for Limits {
             max_upload_bytes: DEFAULT_MAX_UPLOAD_BYTES,
             max_terrain_cells: DEFAULT_MAX_CELLS,
             max_decode_bytes: DEFAULT_MAX_DECODE_BYTES,
+            max_decode_ratio: DEFAULT_MAX_DECODE_RATIO,
             max_json_bytes: 1024 * 1024,
             max_uavs: 64,
             max_population: 1000,

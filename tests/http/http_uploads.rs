@@ -94,7 +94,12 @@ async fn degenerate_cell_geometry_is_refused_at_upload_naming_the_bound() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_decompression_bomb_over_the_decode_budget_is_refused_by_name() {
-    let s = TestServer::start(|a| a.limits.max_decode_bytes = 8 << 20).await;
+    // (the ratio bound, which refuses such a file first, is off: this is the budget's test)
+    let s = TestServer::start(|a| {
+        a.limits.max_decode_bytes = 8 << 20;
+        a.limits.max_decode_ratio = 0;
+    })
+    .await;
     // 1000 x 1000 cells decode to 16 MB of buffers from a few kB of deflate
     let bomb = tiff(1000, 1000, 30.0, false);
     assert!(bomb.len() < 100_000, "{} bytes", bomb.len());
@@ -102,8 +107,12 @@ async fn a_decompression_bomb_over_the_decode_budget_is_refused_by_name() {
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
     assert_refused(&body, "limit_exceeded", "max_decode_bytes");
     s.stop().await;
-    // the same file fits a larger budget
-    let s = TestServer::start(|a| a.limits.max_decode_bytes = 64 << 20).await;
+    // the same file fits a larger budget (and no bound on the ratio)
+    let s = TestServer::start(|a| {
+        a.limits.max_decode_bytes = 64 << 20;
+        a.limits.max_decode_ratio = 0;
+    })
+    .await;
     let (status, _, body) = upload(&s, bomb).await;
     assert_eq!(status, StatusCode::CREATED, "{body}");
     assert_eq!((body["cols"].as_u64(), body["rows"].as_u64()), (Some(1000), Some(1000)), "{body}");
@@ -113,6 +122,39 @@ async fn a_decompression_bomb_over_the_decode_budget_is_refused_by_name() {
     let (status, _, body) = upload(&s, vec![b' '; 20_000]).await;
     assert_eq!(status, StatusCode::PAYLOAD_TOO_LARGE, "{body}");
     assert_refused(&body, "payload_too_large", "max_decode_bytes");
+    s.stop().await;
+}
+
+/// A few kB of deflate declaring millions of cells is refused from its header by
+/// `max_decode_ratio`, before anything is decompressed, within the decode budget;
+/// real DEMs (the ridge fixtures, 8 to 14 decoded bytes per body byte) pass.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_upload_decoding_to_more_than_max_decode_ratio_times_its_body_is_refused() {
+    let s = TestServer::start(|_| {}).await;
+    let bomb = tiff(2000, 2000, 30.0, false);
+    let decoded = 2000 * 2000 * 16u64;
+    assert!(bomb.len() < 40_000 && decoded < s.state().cfg.limits.max_decode_bytes, "{} bytes", bomb.len());
+    let before = s.state().decode_budget.available_bytes();
+    let (status, _, body) = upload(&s, bomb.clone()).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
+    assert_refused(&body, "limit_exceeded", "max_decode_ratio");
+    let detail = body["detail"].as_str().unwrap();
+    assert!(detail.contains(&format!("{decoded} bytes")), "the decoded size: {detail}");
+    assert!(detail.contains(&format!("{}-byte body", bomb.len())), "the body size: {detail}");
+    assert!(detail.contains("max_decode_ratio = 100 times"), "the default: {detail}");
+    assert_eq!(s.state().decode_budget.available_bytes(), before, "nothing is held");
+    let (_, list) = s.get("/v1/terrains").await;
+    assert!(list["terrains"].as_array().unwrap().iter().all(|t| t["cols"] != 2000), "not stored: {list}");
+    for fixture in ["ridge-utm.tif", "ridge-utm-int16.tif", "ridge-utm.asc"] {
+        let bytes = std::fs::read(support::root().join("tests/fixtures/dem").join(fixture)).unwrap();
+        let (status, _, body) = upload(&s, bytes).await;
+        assert_eq!(status, StatusCode::CREATED, "{fixture}: {body}");
+    }
+    s.stop().await;
+    // a server allowing a larger ratio takes the same file
+    let s = TestServer::start(|a| a.limits.max_decode_ratio = 1_000_000).await;
+    let (status, _, body) = upload(&s, bomb).await;
+    assert_eq!(status, StatusCode::CREATED, "{body}");
     s.stop().await;
 }
 

@@ -5,7 +5,9 @@
 //! footprint (the body plus [`crate::terrain::formats::decode_footprint`]) before
 //! it is parsed, and holds it until the terrain is stored. A reservation that
 //! cannot be had within [`WAIT`] is a 503 `decode_budget_full` with `Retry-After`;
-//! one larger than the whole budget is refused by name.
+//! one larger than the whole budget is refused by name. Before any of that,
+//! [`check_decode_ratio`] bounds the decompression ratio (`--max-decode-ratio`): a
+//! small body whose header declares a huge decoded grid is refused outright.
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -105,9 +107,47 @@ impl DecodeBudget {
     }
 }
 
+/// Refuses an upload whose decoded buffers (`decoded` bytes, estimated from its
+/// header before anything is decompressed) would exceed `max_ratio` times its body
+/// of `body` bytes: a 467 KB deflate GeoTIFF declaring 120 M cells would cost 1.9 GB.
+/// A `max_ratio` of 0 turns the check off.
+///
+/// # Errors
+/// [`Code::LimitExceeded`] naming `max_decode_ratio`, with both numbers.
+pub fn check_decode_ratio(decoded: u64, body: u64, max_ratio: u64) -> Result<(), ApiError> {
+    let allowed = body.saturating_mul(max_ratio);
+    if max_ratio == 0 || decoded <= allowed {
+        return Ok(());
+    }
+    let ratio = decoded as f64 / body.max(1) as f64;
+    Err(ApiError::new(
+        Code::LimitExceeded,
+        format!(
+            "the file's header declares a grid whose decoded buffers need about {decoded} bytes, {ratio:.0} times \
+             its {body}-byte body: more than max_decode_ratio = {max_ratio} times the body ({allowed} bytes). \
+             A DEM that compresses so far is mostly one value: crop it, or raise --max-decode-ratio"
+        ),
+    )
+    .limit("max_decode_ratio"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_decode_ratio_bounds_decoded_bytes_per_body_byte() {
+        assert!(check_decode_ratio(100 * 1000, 1000, 100).is_ok());
+        assert!(check_decode_ratio(0, 0, 100).is_ok());
+        let e = check_decode_ratio(100 * 1000 + 1, 1000, 100).unwrap_err();
+        assert_eq!((e.failure.code, e.failure.limit.as_deref()), (Code::LimitExceeded, Some("max_decode_ratio")));
+        assert!(e.failure.detail.contains("100001 bytes") && e.failure.detail.contains("1000-byte body"), "{e:?}");
+        assert!(e.failure.detail.contains("max_decode_ratio = 100 times the body (100000 bytes)"), "{e:?}");
+        // 120 M cells of 16 bytes from a 467 KB body: refused at the default, allowed when off.
+        assert!(check_decode_ratio(1_920_000_000, 467_000, 100).is_err());
+        assert!(check_decode_ratio(1_920_000_000, 467_000, 0).is_ok());
+        assert!(check_decode_ratio(u64::MAX, u64::MAX, u64::MAX).is_ok());
+    }
 
     #[tokio::test]
     async fn reservations_share_the_budget_and_release_on_drop() {

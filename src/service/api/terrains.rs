@@ -15,7 +15,7 @@ use tokio::io::AsyncWriteExt;
 use super::extract::{ApiJson, ApiQuery, is_json, too_large};
 use super::views::{TerrainList, TerrainView};
 use crate::request::shape::{Schema, components_of};
-use crate::service::api::budget::DecodeReservation;
+use crate::service::api::budget::{DecodeReservation, check_decode_ratio};
 use crate::service::api::error::{ApiError, Code, Problem};
 use crate::service::api::state::AppState;
 use crate::service::store::TerrainRecord;
@@ -161,7 +161,7 @@ fn created(view: TerrainView) -> Response {
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Over max_upload_bytes, max_json_bytes, or a body over max_decode_bytes", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Unknown terrain format or multipart body", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, crs (unsupported_crs for an unknown or unsupported one, invalid_terrain for one contradicting the file's), or over max_terrain_cells or max_decode_bytes", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, crs (unsupported_crs for an unknown or unsupported one, invalid_terrain for one contradicting the file's), or over max_terrain_cells, max_decode_bytes or max_decode_ratio (a header declaring more decoded bytes than max_decode_ratio times the body)", body = Problem, content_type = "application/problem+json"),
         (status = 429, description = "Too many requests", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Concurrent decodes hold the max_decode_bytes budget (decode_budget_full, with Retry-After)", body = Problem, content_type = "application/problem+json"),
     ))]
@@ -254,13 +254,14 @@ async fn receive_and_register(
     stream_to_file(body, temp, limit).await?;
     let max = state.cfg.limits.max_terrain_cells;
     let path = temp.to_path_buf();
-    let footprint = state
+    let (body_bytes, decoded) = state
         .blocking(move |_| {
             let bytes = map_file(&path).map_err(ApiError::internal)?;
-            Ok::<_, ApiError>(bytes.len() as u64 + decode_footprint(&bytes, &ReadLimits { max_cells: max }))
+            Ok::<_, ApiError>((bytes.len() as u64, decode_footprint(&bytes, &ReadLimits { max_cells: max })))
         })
         .await?;
-    state.decode_budget.reserve(held, footprint, Code::LimitExceeded).await?;
+    check_decode_ratio(decoded, body_bytes, state.cfg.limits.max_decode_ratio)?;
+    state.decode_budget.reserve(held, body_bytes + decoded, Code::LimitExceeded).await?;
     let path = temp.to_path_buf();
     state
         .blocking(move |s| s.files.register_upload(s.store.as_ref(), &path, name, position, max).map_err(terrain_error))
