@@ -39,7 +39,7 @@ server=$!
 trap 'kill $server 2>/dev/null || true; rm -rf "$data"' EXIT
 for _ in $(seq 100); do curl -sf "http://127.0.0.1:$port/livez" >/dev/null && break; sleep 0.1; done
 api="http://127.0.0.1:$port/v1"
-terrain=$(curl -sf --data-binary "@$out/rolling-$side.tif" "$api/terrains?name=large" \
+terrain=$(curl -sf -H "content-type: application/octet-stream" --data-binary "@$out/rolling-$side.tif" "$api/terrains?name=large" \
     | python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])')
 job=$(python3 -c 'import json,sys; m=json.load(open(sys.argv[1])); m["terrain_id"]=sys.argv[2]; print(json.dumps(m))' \
     "$out/mission-$side-local.json" "$terrain" \

@@ -80,7 +80,7 @@ server=$!
 trap 'kill $server 2>/dev/null || true; rm -rf "$data"' EXIT
 for _ in $(seq 100); do curl -sf "http://127.0.0.1:$port/livez" >/dev/null && break; sleep 0.1; done
 t0=$(date +%s.%N)
-terrain=$(curl -sf --data-binary "@$out/rolling-$last.tif" "http://127.0.0.1:$port/v1/terrains?name=large" \
+terrain=$(curl -sf -H "content-type: application/octet-stream" --data-binary "@$out/rolling-$last.tif" "http://127.0.0.1:$port/v1/terrains?name=large" \
     | python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])')
 t1=$(date +%s.%N)
 job=$(python3 -c 'import json,sys; m=json.load(open(sys.argv[1])); m["terrain_id"]=sys.argv[2]; print(json.dumps(m))' \

@@ -39,6 +39,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -93,6 +99,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '403':
+          description: 'Without API keys: sent by a page of another origin (forbidden_origin)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '413':
           description: Over max_json_bytes
           content:
@@ -101,6 +113,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -162,6 +180,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '422':
           description: limit out of range
           content:
@@ -203,6 +227,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -232,6 +262,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '403':
+          description: 'Without API keys: sent by a page of another origin (forbidden_origin)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such job
           content:
@@ -240,6 +276,18 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has finished
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: 'Without API keys: a text/plain or form body (unsupported_media_type)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -275,6 +323,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -322,6 +376,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -377,6 +437,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '422':
           description: Past --export-timeout (`export_timeout`)
           content:
@@ -420,6 +486,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -474,6 +546,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '422':
           description: The terrain has no geodetic origin (`no_geodetic_origin`), or past --export-timeout
           content:
@@ -517,6 +595,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -567,6 +651,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -662,6 +752,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '422':
           description: The terrain has no geodetic origin, or past --export-timeout
           content:
@@ -717,6 +813,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '403':
+          description: 'Without API keys: sent by a page of another origin (forbidden_origin)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '413':
           description: Over max_json_bytes
           content:
@@ -725,6 +827,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -772,6 +880,12 @@ paths:
                 $ref: '#/components/schemas/TerrainList'
         '401':
           description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -878,6 +992,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '403':
+          description: 'Without API keys: sent by a page of another origin (forbidden_origin)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '413':
           description: Over max_upload_bytes, max_json_bytes, or a body over max_decode_bytes
           content:
@@ -886,6 +1006,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Unknown terrain format or multipart body
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -943,6 +1069,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -967,6 +1099,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '403':
+          description: 'Without API keys: sent by a page of another origin (forbidden_origin)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such terrain
           content:
@@ -975,6 +1113,18 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: A queued or running job uses it
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: 'Without API keys: a text/plain or form body (unsupported_media_type)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -1027,6 +1177,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such terrain
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -1088,6 +1244,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such terrain
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -1177,6 +1339,8 @@ components:
       - malformed_json
       - bad_request
       - unauthorized
+      - forbidden_origin
+      - unknown_host
       - not_found
       - method_not_allowed
       - terrain_in_use

@@ -41,7 +41,7 @@ pub enum Command {
     /// Coordinate arrival times for given track lengths and print the result JSON.
     Coordinate(CoordinateArgs),
     /// Run the HTTP service (the default).
-    Serve(crate::service::config::ServeArgs),
+    Serve(Box<crate::service::config::ServeArgs>),
     /// Exit 0 when the service on `--listen` answers `/livez` (for container health checks).
     Healthcheck {
         /// Address of the service.

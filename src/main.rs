@@ -7,7 +7,7 @@ fn main() -> std::process::ExitCode {
         Some(Command::Plan(args)) => run_plan(&args),
         Some(Command::Coordinate(args)) => run_coordinate(&args),
         Some(Command::Reproduce { out }) => run_reproduce(&out),
-        Some(Command::Serve(args)) => uav_planner::service::serve(args),
+        Some(Command::Serve(args)) => uav_planner::service::serve(*args),
         Some(Command::Healthcheck { listen }) => uav_planner::service::healthcheck(listen),
         Some(Command::Openapi) => {
             print!("{}", uav_planner::service::api::openapi_yaml());

@@ -37,6 +37,16 @@ pub struct ServeArgs {
     /// Bearer API key required on `/v1/*` (repeatable; env: comma-separated). None: open.
     #[arg(long = "api-key", env = "UAV_API_KEY", value_delimiter = ',', hide_env_values = true)]
     pub api_keys: Vec<String>,
+    /// Host names (optionally `name:port`) this service answers for (env:
+    /// comma-separated); others get 421. Default without API keys: localhost,
+    /// 127.0.0.1, [::1] and the listen IP, or any host on an unspecified listen
+    /// address; with API keys, any host.
+    #[arg(long = "allowed-hosts", env = "UAV_ALLOWED_HOSTS", value_delimiter = ',')]
+    pub allowed_hosts: Vec<String>,
+    /// Origins (`https://host[:port]`) besides the service's own whose pages may
+    /// change state without an API key (env: comma-separated).
+    #[arg(long = "allowed-origins", env = "UAV_ALLOWED_ORIGINS", value_delimiter = ',')]
+    pub allowed_origins: Vec<String>,
     /// Log one JSON object per line instead of text.
     #[arg(long, env = "UAV_JSON_LOGS")]
     pub json_logs: bool,
@@ -223,6 +233,8 @@ impl ServeArgs {
             export_timeout: 30.0,
             retention: 604_800.0,
             api_keys: Vec::new(),
+            allowed_hosts: Vec::new(),
+            allowed_origins: Vec::new(),
             json_logs: false,
             drain_budget: 10.0,
             database_url: None,

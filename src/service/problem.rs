@@ -16,12 +16,14 @@ use crate::request::{ErrorKind, RequestError};
 mod status {
     pub const BAD_REQUEST: u16 = 400;
     pub const UNAUTHORIZED: u16 = 401;
+    pub const FORBIDDEN: u16 = 403;
     pub const NOT_FOUND: u16 = 404;
     pub const METHOD_NOT_ALLOWED: u16 = 405;
     pub const REQUEST_TIMEOUT: u16 = 408;
     pub const CONFLICT: u16 = 409;
     pub const PAYLOAD_TOO_LARGE: u16 = 413;
     pub const UNSUPPORTED_MEDIA_TYPE: u16 = 415;
+    pub const MISDIRECTED_REQUEST: u16 = 421;
     pub const UNPROCESSABLE_ENTITY: u16 = 422;
     pub const TOO_MANY_REQUESTS: u16 = 429;
     pub const INTERNAL_SERVER_ERROR: u16 = 500;
@@ -38,6 +40,11 @@ pub enum Code {
     BadRequest,
     /// API keys are configured and the request has none or a wrong one.
     Unauthorized,
+    /// Without API keys: a state-changing request from a page of another origin.
+    ForbiddenOrigin,
+    /// Without API keys (or with `--allowed-hosts`): a `Host` this service does not
+    /// answer for (DNS rebinding).
+    UnknownHost,
     /// No such resource.
     NotFound,
     /// The route exists but not with this method.
@@ -99,10 +106,12 @@ pub enum Code {
 
 impl Code {
     /// Every code, for the documentation table.
-    pub const ALL: [Code; 31] = [
+    pub const ALL: [Code; 33] = [
         Code::MalformedJson,
         Code::BadRequest,
         Code::Unauthorized,
+        Code::ForbiddenOrigin,
+        Code::UnknownHost,
         Code::NotFound,
         Code::MethodNotAllowed,
         Code::TerrainInUse,
@@ -140,6 +149,8 @@ impl Code {
             Code::MalformedJson => (S::BAD_REQUEST, "Malformed JSON", "malformed_json"),
             Code::BadRequest => (S::BAD_REQUEST, "Bad request", "bad_request"),
             Code::Unauthorized => (S::UNAUTHORIZED, "Unauthorized", "unauthorized"),
+            Code::ForbiddenOrigin => (S::FORBIDDEN, "Cross-origin request refused", "forbidden_origin"),
+            Code::UnknownHost => (S::MISDIRECTED_REQUEST, "Host not served", "unknown_host"),
             Code::NotFound => (S::NOT_FOUND, "Not found", "not_found"),
             Code::MethodNotAllowed => (S::METHOD_NOT_ALLOWED, "Method not allowed", "method_not_allowed"),
             Code::TerrainInUse => (S::CONFLICT, "Terrain in use", "terrain_in_use"),

@@ -39,7 +39,7 @@ async fn read_until_closed(tcp: &mut TcpStream) -> Option<String> {
 /// The headers and part of the body of a terrain upload that then stalls.
 async fn stalled_upload(s: &TestServer) -> TcpStream {
     let mut tcp = connect(s).await;
-    let head = "POST /v1/terrains?name=slow HTTP/1.1\r\nHost: test\r\n\
+    let head = "POST /v1/terrains?name=slow HTTP/1.1\r\nHost: localhost\r\n\
         Content-Type: application/octet-stream\r\nContent-Length: 100000\r\n\r\nncols 10\n";
     tcp.write_all(head.as_bytes()).await.unwrap();
     tcp
@@ -50,12 +50,12 @@ async fn silent_and_half_sent_requests_are_closed_after_the_header_timeout() {
     let s = TestServer::start(|a| a.timeouts.header_read_timeout = 0.5).await;
     let mut silent = connect(&s).await;
     let mut half = connect(&s).await;
-    half.write_all(b"GET /livez HTTP/1.1\r\nHost: test\r\nX-Slow: ").await.unwrap();
+    half.write_all(b"GET /livez HTTP/1.1\r\nHost: localhost\r\nX-Slow: ").await.unwrap();
     assert!(read_until_closed(&mut silent).await.is_some(), "a connection that sends nothing stays open");
     assert!(read_until_closed(&mut half).await.is_some(), "a connection that sends half a header stays open");
     // A whole request on a fresh connection is still answered.
     let mut whole = connect(&s).await;
-    whole.write_all(b"GET /livez HTTP/1.1\r\nHost: test\r\nConnection: close\r\n\r\n").await.unwrap();
+    whole.write_all(b"GET /livez HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n").await.unwrap();
     let answer = read_until_closed(&mut whole).await.expect("closed after the answer");
     assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
     s.stop().await;
@@ -69,7 +69,7 @@ async fn an_idle_keep_alive_connection_is_closed_after_the_idle_timeout() {
     })
     .await;
     let mut tcp = connect(&s).await;
-    tcp.write_all(b"GET /livez HTTP/1.1\r\nHost: test\r\n\r\n").await.unwrap();
+    tcp.write_all(b"GET /livez HTTP/1.1\r\nHost: localhost\r\n\r\n").await.unwrap();
     let answer = read_until_closed(&mut tcp).await.expect("the idle connection stays open");
     assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
     s.stop().await;

@@ -18,6 +18,7 @@ mod http_exports;
 mod http_flyable_fleet;
 mod http_hostile;
 mod http_input;
+mod http_origin;
 mod http_proj_exports;
 mod http_ridge;
 mod http_uploads;

@@ -12,6 +12,7 @@ pub mod guards;
 pub mod health;
 pub mod jobs;
 pub mod missions;
+pub mod origin;
 pub mod position;
 pub mod result_schemas;
 pub mod schemas;
@@ -34,6 +35,7 @@ use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use utoipa::OpenApi;
 
 use crate::service::api::error::{ApiError, Code};
+use crate::service::api::origin::OriginResponses;
 use crate::service::api::state::AppState;
 
 const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
@@ -56,7 +58,7 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
         health::livez, health::readyz, health::metrics,
     ),
     components(schemas(crate::service::api::error::Problem, crate::service::api::error::Code)),
-    modifiers(&BearerAuth),
+    modifiers(&BearerAuth, &OriginResponses),
     tags(
         (name = "terrains", description = "Terrain uploads"),
         (name = "missions", description = "Mission submission"),
@@ -199,6 +201,8 @@ fn pages() -> Router<AppState> {
 /// The whole application: every route and every middleware, in one place.
 pub fn app(state: AppState) -> Router {
     let key = || middleware::from_fn_with_state(state.clone(), require_key);
+    let policy = std::sync::Arc::new(origin::OriginPolicy::of(&state.cfg));
+    let origin_check = || middleware::from_fn_with_state(policy.clone(), origin::check_origin);
     let v1 = Router::new()
         .merge(terrains::router().route_layer(middleware::from_fn_with_state(state.clone(), guards::limit_uploads)))
         .merge(missions::router())
@@ -220,11 +224,12 @@ pub fn app(state: AppState) -> Router {
         .merge(v1)
         .merge(pages())
         .route("/openapi.json", get(openapi_json))
-        .route_layer(middleware::from_fn_with_state(state.clone(), guards::limit_inflight));
+        .route_layer(middleware::from_fn_with_state(state.clone(), guards::limit_inflight))
+        .route_layer(origin_check());
     Router::new()
         .merge(limited)
         .merge(health::probes_router())
-        .merge(health::metrics_router().route_layer(key()))
+        .merge(health::metrics_router().route_layer(key()).route_layer(origin_check()))
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::disable())

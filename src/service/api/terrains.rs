@@ -208,7 +208,8 @@ pub async fn create_terrain(
     if ct.starts_with("multipart/") {
         return Err(ApiError::new(
             Code::UnsupportedMediaType,
-            "send the file itself as the body (e.g. curl --data-binary @dem.tif), not a multipart form",
+            "send the file itself as the body (e.g. curl -H 'content-type: application/octet-stream' \
+             --data-binary @dem.tif), not a multipart form",
         ));
     }
     let rec = upload_file(&state, &headers, req.into_body(), query.name, position).await?;
