@@ -3,5 +3,6 @@
 //! and are `#[ignore]`d: `cargo test` shows them as ignored, `cargo test --test store
 //! -- --ignored` runs them (`.ci/run` does). One test binary, each file a module.
 
+mod pg_tls;
 mod shared_ports;
 mod store_contract;

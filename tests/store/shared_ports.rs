@@ -118,10 +118,9 @@ impl Schema {
         let name = unique("blobs");
         let mut admin = postgres::Client::connect(url, NoTls).expect("admin connection");
         admin.batch_execute(&format!("CREATE SCHEMA {name}")).expect("schema");
-        let mut config: postgres::Config = url.parse().expect("url");
+        let (mut config, tls) = uav_planner::service::store::postgres::tls::target(url).expect("url");
         config.options(&format!("-c search_path={name}"));
-        let pool =
-            r2d2::Pool::builder().max_size(2).build(PostgresConnectionManager::new(config, NoTls)).expect("pool");
+        let pool = r2d2::Pool::builder().max_size(2).build(PostgresConnectionManager::new(config, tls)).expect("pool");
         pool.get().expect("connection").batch_execute(MIGRATIONS[0]).expect("tables");
         Schema { pool, name, url: url.to_string() }
     }

@@ -17,10 +17,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::time::{Duration, Instant};
 
+use postgres::Client;
 use postgres::fallible_iterator::FallibleIterator;
-use postgres::{Client, NoTls};
 use tokio::sync::broadcast;
 
+use super::tls::{self, PgTls};
 use super::{PgPool, connect};
 use crate::service::store::StoreError;
 use crate::service::store::events::{CAPACITY, JobEvents, Signal};
@@ -69,14 +70,14 @@ impl PgEvents {
         if !valid {
             return Err(StoreError::Backend(format!("invalid channel name {channel:?}").into()));
         }
-        let mut config: postgres::Config = url.parse()?;
+        let (mut config, tls) = tls::target(url)?;
         config.application_name(&format!("uav-planner events {channel}"));
-        let client = listen(&config, channel)?;
+        let client = listen(&config, &tls, channel)?;
         let pool = connect(url, 2)?;
         let (local, _) = broadcast::channel(CAPACITY);
         let (outbox, pending) = sync_channel(OUTBOX);
         let stop = Arc::new(AtomicBool::new(false));
-        let listener = Listener { config, channel: channel.to_string(), local: local.clone(), stop: stop.clone() };
+        let listener = Listener { config, tls, channel: channel.to_string(), local: local.clone(), stop: stop.clone() };
         std::thread::Builder::new().name("pg-listen".into()).spawn(move || listener.run(client))?;
         let channel = channel.to_string();
         std::thread::Builder::new().name("pg-notify".into()).spawn(move || publish_loop(&pool, &channel, &pending))?;
@@ -113,8 +114,8 @@ impl JobEvents for PgEvents {
 }
 
 /// A connection listening on `channel`.
-fn listen(config: &postgres::Config, channel: &str) -> Result<Client, StoreError> {
-    let mut client = config.connect(NoTls)?;
+fn listen(config: &postgres::Config, tls: &PgTls, channel: &str) -> Result<Client, StoreError> {
+    let mut client = config.connect(tls.clone()).map_err(|e| StoreError::Backend(tls::with_causes(&e).into()))?;
     client.batch_execute(&format!("LISTEN \"{channel}\""))?;
     Ok(client)
 }
@@ -146,6 +147,7 @@ fn publish_loop(pool: &PgPool, channel: &str, pending: &Receiver<String>) {
 
 struct Listener {
     config: postgres::Config,
+    tls: PgTls,
     channel: String,
     local: broadcast::Sender<Signal>,
     stop: Arc<AtomicBool>,
@@ -214,7 +216,7 @@ impl Listener {
                 }
                 std::thread::sleep(Duration::from_millis(50).min(wait));
             }
-            match listen(&self.config, &self.channel) {
+            match listen(&self.config, &self.tls, &self.channel) {
                 Ok(client) => return Some(client),
                 Err(e) => {
                     tracing::warn!(error = %e, retry_in_ms = wait.as_millis() as u64, "reconnecting the listener")

@@ -16,10 +16,10 @@ mod terrains;
 
 pub mod blobs;
 pub mod events;
+pub mod tls;
 
 use std::time::Duration;
 
-use postgres::NoTls;
 use r2d2_postgres::PostgresConnectionManager;
 
 use super::StoreError;
@@ -57,7 +57,7 @@ pub const MIGRATIONS: &[&str] = &[
 ];
 
 /// A pool of connections to one database.
-pub type PgPool = r2d2::Pool<PostgresConnectionManager<NoTls>>;
+pub type PgPool = r2d2::Pool<PostgresConnectionManager<tls::PgTls>>;
 
 impl From<postgres::Error> for StoreError {
     fn from(e: postgres::Error) -> StoreError {
@@ -75,19 +75,21 @@ impl From<r2d2::Error> for StoreError {
 /// others when needed).
 ///
 /// # Errors
-/// When the URL does not parse or the database does not answer within 10 s.
+/// When the URL does not parse or the database does not answer within 10 s
+/// (TLS as its `sslmode` and `sslrootcert` say: [`tls::target`]).
 pub fn connect(url: &str, max_size: u32) -> Result<PgPool, StoreError> {
-    let config: postgres::Config = url.parse()?;
-    let manager = PostgresConnectionManager::new(config, NoTls);
-    Ok(r2d2::Pool::builder()
+    let (config, tls) = tls::target(url)?;
+    let manager = PostgresConnectionManager::new(config.clone(), tls.clone());
+    r2d2::Pool::builder()
         .max_size(max_size.max(1))
         .min_idle(Some(1))
         .connection_timeout(Duration::from_secs(10))
-        .build(manager)?)
+        .build(manager)
+        .map_err(|e| tls::explain_pool_error(e, &config, &tls))
 }
 
 /// A connection taken from a [`PgPool`].
-pub type PgConnection = r2d2::PooledConnection<PostgresConnectionManager<NoTls>>;
+pub type PgConnection = r2d2::PooledConnection<PostgresConnectionManager<tls::PgTls>>;
 
 /// Lease and retention durations in the milliseconds the columns hold.
 fn ms(d: Duration) -> i64 {
