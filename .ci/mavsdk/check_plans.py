@@ -63,7 +63,9 @@ def request(base, path, body=None, content_type=None):
 
 def plan_job(base, root):
     with open(f"{root}/tests/fixtures/dem/ridge-utm.tif", "rb") as f:
-        st, body = request(base, "/v1/terrains?name=ridge", f.read())
+        # urllib would label the bytes a form (application/x-www-form-urlencoded),
+        # which the service refuses without an API key: name them.
+        st, body = request(base, "/v1/terrains?name=ridge", f.read(), "application/octet-stream")
     if st != 201:
         fail(f"terrain upload: {st} {body[:300]!r}")
     with open(f"{root}/examples/ridge-3uav.json") as f:
