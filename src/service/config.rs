@@ -41,11 +41,13 @@ pub struct ServeArgs {
     /// comma-separated); others get 421. Default without API keys: localhost,
     /// 127.0.0.1, [::1] and the listen IP, or any host on an unspecified listen
     /// address; with API keys, any host.
-    #[arg(long = "allowed-hosts", env = "UAV_ALLOWED_HOSTS", value_delimiter = ',')]
+    #[arg(long = "allowed-hosts", env = "UAV_ALLOWED_HOSTS", value_delimiter = ',',
+        value_parser = crate::service::api::origin::parse_allowed_host)]
     pub allowed_hosts: Vec<String>,
     /// Origins (`https://host[:port]`) besides the service's own whose pages may
     /// change state without an API key (env: comma-separated).
-    #[arg(long = "allowed-origins", env = "UAV_ALLOWED_ORIGINS", value_delimiter = ',')]
+    #[arg(long = "allowed-origins", env = "UAV_ALLOWED_ORIGINS", value_delimiter = ',',
+        value_parser = crate::service::api::origin::parse_allowed_origin)]
     pub allowed_origins: Vec<String>,
     /// Log one JSON object per line instead of text.
     #[arg(long, env = "UAV_JSON_LOGS")]

@@ -91,6 +91,24 @@ pub fn normalise_origin(origin: &str) -> Option<String> {
     })
 }
 
+/// An `--allowed-hosts` entry checked at start-up (`name` or `name:port`), so that
+/// a typo is not silently dropped.
+///
+/// # Errors
+/// A message for the flag's error.
+pub fn parse_allowed_host(entry: &str) -> Result<String, String> {
+    let valid = split_host(entry).is_some_and(|(name, _)| !name.contains(['/', '@', ' ']));
+    valid.then(|| entry.trim().to_string()).ok_or_else(|| format!("{entry:?} is not a host name or name:port"))
+}
+
+/// An `--allowed-origins` entry checked at start-up (`scheme://host[:port]`).
+///
+/// # Errors
+/// A message for the flag's error.
+pub fn parse_allowed_origin(entry: &str) -> Result<String, String> {
+    normalise_origin(entry).ok_or_else(|| format!("{entry:?} is not an origin such as https://planner.example"))
+}
+
 /// The host names served by default when listening on `listen`.
 fn default_hosts(listen: SocketAddr) -> HostRule {
     if listen.ip().is_unspecified() {

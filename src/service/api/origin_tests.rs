@@ -41,6 +41,29 @@ fn hosts_and_origins_are_read_as_browsers_write_them() {
 }
 
 #[test]
+fn flag_entries_that_are_no_host_or_origin_are_refused_at_start_up() {
+    assert_eq!(parse_allowed_host(" planner.example:8443"), Ok("planner.example:8443".into()));
+    assert_eq!(parse_allowed_host("[::1]"), Ok("[::1]".into()));
+    for bad in ["planner.example:http", "", "http://planner.example", "a b"] {
+        assert!(parse_allowed_host(bad).is_err(), "{bad:?}");
+    }
+    assert_eq!(parse_allowed_origin("HTTPS://Planner.Example:443"), Ok("https://planner.example".into()));
+    for bad in ["planner.example", "null", "https://planner.example/app"] {
+        assert!(parse_allowed_origin(bad).is_err(), "{bad:?}");
+    }
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Flags {
+        #[command(flatten)]
+        serve: ServeArgs,
+    }
+    let flags = Flags::try_parse_from(["x", "--allowed-hosts", "a.example,b.example:81"]).unwrap();
+    assert_eq!(flags.serve.allowed_hosts, ["a.example", "b.example:81"]);
+    assert!(Flags::try_parse_from(["x", "--allowed-hosts", "a.example:port"]).is_err());
+    assert!(Flags::try_parse_from(["x", "--allowed-origins", "a.example"]).is_err());
+}
+
+#[test]
 fn on_a_loopback_address_only_the_local_names_are_served() {
     let p = args("127.0.0.1:8080", |_| {});
     for served in ["127.0.0.1:8080", "localhost:8080", "localhost", "[::1]:8080", "LOCALHOST.:9"] {
