@@ -39,6 +39,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -95,6 +101,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '403':
+          description: 'Without API keys: sent by a page of another origin (forbidden_origin)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '413':
           description: Over max_json_bytes
           content:
@@ -103,6 +115,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -164,6 +182,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '422':
           description: limit out of range
           content:
@@ -205,6 +229,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -234,6 +264,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '403':
+          description: 'Without API keys: sent by a page of another origin (forbidden_origin)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such job
           content:
@@ -242,6 +278,18 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has finished
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: 'Without API keys: a text/plain or form body (unsupported_media_type)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -277,6 +325,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -324,6 +378,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -379,6 +439,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '422':
           description: Past --export-timeout (`export_timeout`)
           content:
@@ -422,6 +488,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -476,6 +548,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '422':
           description: The terrain has no geodetic origin (`no_geodetic_origin`), or past --export-timeout
           content:
@@ -519,6 +597,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -569,6 +653,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -664,6 +754,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '422':
           description: The terrain has no geodetic origin, or past --export-timeout
           content:
@@ -719,6 +815,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '403':
+          description: 'Without API keys: sent by a page of another origin (forbidden_origin)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '413':
           description: Over max_json_bytes
           content:
@@ -727,6 +829,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -774,6 +882,12 @@ paths:
                 $ref: '#/components/schemas/TerrainList'
         '401':
           description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -880,6 +994,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '403':
+          description: 'Without API keys: sent by a page of another origin (forbidden_origin)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '413':
           description: Over max_upload_bytes, max_json_bytes, or a body over max_decode_bytes
           content:
@@ -892,8 +1012,14 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, crs (unsupported_crs for an unknown or unsupported one, invalid_terrain for one contradicting the file's), or over max_terrain_cells or max_decode_bytes
+          description: Invalid terrain (also a cell size, aspect ratio or extent out of bounds, named in `limit`), synthetic spec, lat/lon/anchor, crs (unsupported_crs for an unknown or unsupported one, invalid_terrain for one contradicting the file's), or over max_terrain_cells, max_decode_bytes or max_decode_ratio (a header declaring more decoded bytes than max_decode_ratio times the body)
           content:
             application/problem+json:
               schema:
@@ -945,6 +1071,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -969,6 +1101,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '403':
+          description: 'Without API keys: sent by a page of another origin (forbidden_origin)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such terrain
           content:
@@ -977,6 +1115,18 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: A queued or running job uses it
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: 'Without API keys: a text/plain or form body (unsupported_media_type)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -1029,6 +1179,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such terrain
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -1090,6 +1246,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such terrain
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
           content:
             application/problem+json:
               schema:
@@ -1179,6 +1341,8 @@ components:
       - malformed_json
       - bad_request
       - unauthorized
+      - forbidden_origin
+      - unknown_host
       - not_found
       - method_not_allowed
       - terrain_in_use

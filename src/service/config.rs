@@ -37,6 +37,18 @@ pub struct ServeArgs {
     /// Bearer API key required on `/v1/*` (repeatable; env: comma-separated). None: open.
     #[arg(long = "api-key", env = "UAV_API_KEY", value_delimiter = ',', hide_env_values = true)]
     pub api_keys: Vec<String>,
+    /// Host names (optionally `name:port`) this service answers for (env:
+    /// comma-separated); others get 421. Default without API keys: localhost,
+    /// 127.0.0.1, [::1] and the listen IP, or any host on an unspecified listen
+    /// address; with API keys, any host.
+    #[arg(long = "allowed-hosts", env = "UAV_ALLOWED_HOSTS", value_delimiter = ',',
+        value_parser = crate::service::api::origin::parse_allowed_host)]
+    pub allowed_hosts: Vec<String>,
+    /// Origins (`https://host[:port]`) besides the service's own whose pages may
+    /// change state without an API key (env: comma-separated).
+    #[arg(long = "allowed-origins", env = "UAV_ALLOWED_ORIGINS", value_delimiter = ',',
+        value_parser = crate::service::api::origin::parse_allowed_origin)]
+    pub allowed_origins: Vec<String>,
     /// Log one JSON object per line instead of text.
     #[arg(long, env = "UAV_JSON_LOGS")]
     pub json_logs: bool,
@@ -110,6 +122,12 @@ pub const DEFAULT_MAX_UPLOAD_BYTES: u64 = 1 << 30;
 /// (its 800 MB body plus 16 bytes a cell), or two float32 ones of 60 M cells.
 pub const DEFAULT_MAX_DECODE_BYTES: u64 = 3 << 30;
 
+/// Default `--max-decode-ratio`: 100 decoded bytes per body byte. Real DEMs measure
+/// 8 to 17 (the ridge fixtures 8.4 and 13.5; the 344 x 403 Jacksboro 3" DEM in
+/// deflate 11 to 17 with or without a predictor); a tile half of one value (sea)
+/// about 70. A 467 KB GeoTIFF declaring 120 M cells is over 4000.
+pub const DEFAULT_MAX_DECODE_RATIO: u64 = 100;
+
 /// Input limits; each is named in the 413/422 problem when it is hit.
 #[derive(Debug, Clone, Args)]
 pub struct Limits {
@@ -123,6 +141,11 @@ pub struct Limits {
     /// reserves its body plus its decoded grid; beyond it uploads get 503).
     #[arg(long, env = "UAV_MAX_DECODE_BYTES", default_value_t = DEFAULT_MAX_DECODE_BYTES)]
     pub max_decode_bytes: u64,
+    /// Largest decompression ratio of an upload: decoded bytes (16 a cell for a
+    /// GeoTIFF, estimated from its header before anything is decompressed) per body
+    /// byte; beyond it 422 `limit_exceeded`. 0 turns the check off.
+    #[arg(long, env = "UAV_MAX_DECODE_RATIO", default_value_t = DEFAULT_MAX_DECODE_RATIO)]
+    pub max_decode_ratio: u64,
     /// Largest JSON request body, bytes.
     #[arg(long, env = "UAV_MAX_JSON_BYTES", default_value_t = 1024 * 1024)]
     pub max_json_bytes: usize,
@@ -198,6 +221,7 @@ impl Default for Limits {
             max_upload_bytes: DEFAULT_MAX_UPLOAD_BYTES,
             max_terrain_cells: DEFAULT_MAX_CELLS,
             max_decode_bytes: DEFAULT_MAX_DECODE_BYTES,
+            max_decode_ratio: DEFAULT_MAX_DECODE_RATIO,
             max_json_bytes: 1024 * 1024,
             max_uavs: 64,
             max_population: 1000,
@@ -220,6 +244,8 @@ impl ServeArgs {
             export_timeout: 30.0,
             retention: 604_800.0,
             api_keys: Vec::new(),
+            allowed_hosts: Vec::new(),
+            allowed_origins: Vec::new(),
             json_logs: false,
             drain_budget: 10.0,
             database_url: None,

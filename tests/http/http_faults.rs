@@ -31,7 +31,7 @@ fn small_grid() -> Vec<u8> {
 /// long enough for `--body-timeout`); returns what the server answered.
 async fn trickle(base: String, every: Duration) -> String {
     let mut tcp = TcpStream::connect(base.trim_start_matches("http://")).await.unwrap();
-    let head = "POST /v1/terrains?name=trickle HTTP/1.1\r\nHost: test\r\n\
+    let head = "POST /v1/terrains?name=trickle HTTP/1.1\r\nHost: localhost\r\n\
         Content-Type: application/octet-stream\r\nContent-Length: 100000\r\n\r\n";
     tcp.write_all(head.as_bytes()).await.unwrap();
     let mut answer = Vec::new();

@@ -19,6 +19,7 @@ mod http_faults;
 mod http_flyable_fleet;
 mod http_hostile;
 mod http_input;
+mod http_origin;
 mod http_proj_exports;
 mod http_ridge;
 mod http_uploads;

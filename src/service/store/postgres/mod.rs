@@ -16,10 +16,10 @@ mod terrains;
 
 pub mod blobs;
 pub mod events;
+pub mod tls;
 
 use std::time::Duration;
 
-use postgres::NoTls;
 use r2d2_postgres::PostgresConnectionManager;
 
 use super::StoreError;
@@ -57,7 +57,7 @@ pub const MIGRATIONS: &[&str] = &[
 ];
 
 /// A pool of connections to one database.
-pub type PgPool = r2d2::Pool<PostgresConnectionManager<NoTls>>;
+pub type PgPool = r2d2::Pool<PostgresConnectionManager<tls::PgTls>>;
 
 impl From<postgres::Error> for StoreError {
     /// [`StoreError::Unavailable`] when the connection is lost or refused or the
@@ -109,19 +109,23 @@ const CONNECT_TIMEOUT: Duration = Duration::from_secs(2);
 /// others when needed) whose `get` waits at most `acquire`.
 ///
 /// # Errors
-/// When the URL does not parse.
+/// When the URL does not parse or the database does not answer within
+/// [`OPEN_ACQUIRE`] (TLS as its `sslmode` and `sslrootcert` say: [`tls::target`]),
+/// naming the cause (a certificate that does not verify, a refused connection).
 pub fn connect(url: &str, max_size: u32, acquire: Duration) -> Result<PgPool, StoreError> {
-    let mut config: postgres::Config = url.parse()?;
+    let (mut config, tls) = tls::target(url)?;
     if config.get_connect_timeout().is_none() {
         config.connect_timeout(CONNECT_TIMEOUT);
     }
     config.keepalives(true).keepalives_idle(Duration::from_secs(10));
-    let manager = PostgresConnectionManager::new(config, NoTls);
-    Ok(r2d2::Pool::builder()
+    let manager = PostgresConnectionManager::new(config.clone(), tls.clone());
+    let pool = r2d2::Pool::builder()
         .max_size(max_size.max(1))
         .min_idle(Some(1))
         .connection_timeout(acquire)
-        .build_unchecked(manager))
+        .build_unchecked(manager);
+    drop(pool.get_timeout(OPEN_ACQUIRE).map_err(|e| tls::explain_pool_error(e, &config, &tls))?);
+    Ok(pool)
 }
 
 /// A value dropped off the async runtime. The sync `postgres` client runs a
@@ -161,7 +165,7 @@ impl<T: Send + 'static> Drop for OffRuntime<T> {
 }
 
 /// A connection taken from a [`PgPool`].
-pub type PgConnection = r2d2::PooledConnection<PostgresConnectionManager<NoTls>>;
+pub type PgConnection = r2d2::PooledConnection<PostgresConnectionManager<tls::PgTls>>;
 
 /// Lease and retention durations in the milliseconds the columns hold.
 fn ms(d: Duration) -> i64 {
