@@ -42,12 +42,12 @@ pub struct ServeArgs {
     /// 127.0.0.1, [::1] and the listen IP, or any host on an unspecified listen
     /// address; with API keys, any host.
     #[arg(long = "allowed-hosts", env = "UAV_ALLOWED_HOSTS", value_delimiter = ',',
-        value_parser = crate::service::api::origin::parse_allowed_host)]
+        value_parser = crate::service::authority::parse_allowed_host)]
     pub allowed_hosts: Vec<String>,
     /// Origins (`https://host[:port]`) besides the service's own whose pages may
     /// change state without an API key (env: comma-separated).
     #[arg(long = "allowed-origins", env = "UAV_ALLOWED_ORIGINS", value_delimiter = ',',
-        value_parser = crate::service::api::origin::parse_allowed_origin)]
+        value_parser = crate::service::authority::parse_allowed_origin)]
     pub allowed_origins: Vec<String>,
     /// Log one JSON object per line instead of text.
     #[arg(long, env = "UAV_JSON_LOGS")]
@@ -207,11 +207,6 @@ impl Timeouts {
     /// `--body-timeout` as a duration (at least a millisecond).
     pub fn body(&self) -> Duration {
         secs(self.body_timeout.max(0.001))
-    }
-
-    /// The least rate a body keeps: `--min-body-rate` after `--body-timeout`.
-    pub fn body_rate(&self) -> crate::service::api::body_rate::MinRate {
-        crate::service::api::body_rate::MinRate { rate: self.min_body_rate.max(0.0), grace: self.body() }
     }
 }
 

@@ -10,9 +10,11 @@
 //!   the blobs, with their SQLite and PostgreSQL backends.
 //! - [`problem`]: the one error-code table and the problem body, without HTTP.
 //! - [`server`]: the connections: timeouts for slow clients, graceful shutdown.
-//! - [`config`], [`telemetry`]: the command-line configuration, metrics and logs.
+//! - [`config`], [`telemetry`]: the command-line configuration, metrics and logs;
+//!   [`authority`]: host names and origins as `--allowed-hosts` and the guard compare them.
 
 pub mod api;
+pub mod authority;
 pub mod config;
 pub mod jobs;
 pub mod problem;

@@ -16,7 +16,7 @@ use tower_http::classify::ServerErrorsFailureClass;
 use tower_http::set_header::SetResponseHeaderLayer;
 use tower_http::timeout::{TimeoutBody, TimeoutError};
 
-use crate::service::api::body_rate::MinRateBody;
+use crate::service::api::body_rate::{MinRate, MinRateBody};
 use crate::service::api::error::{ApiError, Code, InternalCause};
 use crate::service::api::state::AppState;
 
@@ -72,7 +72,8 @@ pub async fn limit_uploads(State(state): State<AppState>, req: Request, next: Ne
 /// 408 naming the limit, whatever the handler made of the broken body.
 pub async fn cut_slow_bodies(State(state): State<AppState>, req: Request, next: Next) -> Response {
     let timeout = state.cfg.timeouts.body();
-    let bound = state.cfg.timeouts.body_rate();
+    // `--min-body-rate` after `--body-timeout`.
+    let bound = MinRate { rate: state.cfg.timeouts.min_body_rate.max(0.0), grace: timeout };
     let timed_out = Arc::new(AtomicBool::new(false));
     let too_slow = Arc::new(AtomicBool::new(false));
     let (parts, body) = req.into_parts();
