@@ -8,7 +8,10 @@
 //! 2. `POST /v1/missions` latency (p50/p99, one client, sequential) while both
 //!    workers of one replica are saturated, on SQLite and on PostgreSQL;
 //! 3. the time from a replica's death (SIGKILL, or SIGTERM with no drain budget)
-//!    to its jobs running on the other replica, on the database's clock.
+//!    to its jobs running on the other replica, on the database's clock;
+//! 4. first, `POST /v1/missions` with 1, 2, 4 and 8 concurrent clients on 1 and 2
+//!    replicas: submits per second and the p50 latency (`UAV_BENCH_ONLY=submits`
+//!    measures these alone).
 
 #[path = "../tests/replicas/cluster.rs"]
 mod cluster;
@@ -103,6 +106,42 @@ async fn post_latency(opts: &Options, posts: usize) -> (f64, f64) {
     (percentile(&ms, 0.5), percentile(&ms, 0.99))
 }
 
+/// `POST /v1/missions` from `clients` concurrent clients, `per_client` each, spread
+/// over `replicas` replicas (1 worker each, a queue bound no submit reaches):
+/// submits per second over the whole run and the p50 latency, ms.
+async fn submit_rate(admin: &str, replicas: usize, clients: usize, per_client: usize) -> (f64, f64) {
+    let db = ScratchDb::create(admin);
+    let mut running = Vec::new();
+    for i in 0..replicas {
+        let opts = Options { extra: vec!["--max-queued".into(), "1000000".into()], ..Options::on(&db.url, 1) };
+        running.push(Replica::start_with(&format!("r{i}"), &opts).await);
+    }
+    let client = reqwest::Client::new();
+    let t = terrain(&client, &running[0].base).await;
+    let t0 = Instant::now();
+    let mut tasks = Vec::new();
+    for c in 0..clients {
+        let (client, base, t) = (client.clone(), running[c % replicas].base.clone(), t.clone());
+        tasks.push(tokio::spawn(async move {
+            let mut ms = Vec::with_capacity(per_client);
+            for k in 0..per_client {
+                let started = Instant::now();
+                submit(&client, &base, &trivial(&t, (c * per_client + k) as u64)).await;
+                ms.push(started.elapsed().as_secs_f64() * 1e3);
+            }
+            ms
+        }));
+    }
+    let mut ms = Vec::new();
+    for task in tasks {
+        ms.extend(task.await.unwrap());
+    }
+    let rate = ms.len() as f64 / t0.elapsed().as_secs_f64();
+    ms.sort_by(f64::total_cmp);
+    drop(running);
+    (rate, percentile(&ms, 0.5))
+}
+
 /// A holds two long jobs and dies (`signal`); ms until both run on B.
 async fn handover(admin: &str, lease_s: f64, signal: i32) -> f64 {
     let db = ScratchDb::create(admin);
@@ -135,8 +174,17 @@ async fn handover(admin: &str, lease_s: f64, signal: i32) -> f64 {
 fn main() {
     let Some(admin) = cluster::database_url("benches/replicas") else { return };
     let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build().unwrap();
+    // `UAV_BENCH_ONLY=submits` measures the submit rates alone.
+    let only_submits = std::env::var("UAV_BENCH_ONLY").is_ok_and(|v| v == "submits");
     rt.block_on(async {
         println!("| measurement | value |\n|---|---|");
+        for (replicas, clients) in [(1, 1), (1, 2), (1, 4), (1, 8), (2, 1), (2, 2), (2, 4), (2, 8)] {
+            let (rate, p50) = submit_rate(&admin, replicas, clients, 400 / clients.min(4)).await;
+            println!("| `POST /v1/missions`, {clients} client(s) on {replicas} replica(s) | {rate:.0} submits/s, p50 {p50:.2} ms |");
+        }
+        if only_submits {
+            return;
+        }
         for n in [1, 2, 4] {
             let rate = throughput(&admin, n, 600).await;
             println!("| trivial jobs, {n} replica(s) x 2 workers | {rate:.0} jobs/s |");

@@ -83,6 +83,7 @@ contract_tests!(
     concurrent_submits_with_one_key_make_one_job,
     the_queue_limit_refuses_beyond_max_queued,
     the_queue_limit_is_exact_under_concurrent_submits,
+    the_queue_bound_follows_claims_cancels_and_recovery,
     a_job_over_an_unknown_terrain_is_refused,
     count_by_status_counts_every_status,
     list_filters_by_status_and_pages_by_cursor,

@@ -126,6 +126,35 @@ pub fn the_queue_limit_refuses_beyond_max_queued(store: &dyn Store) {
     store.enqueue(new_job("c", "t"), 2).expect("a claimed job frees a place");
 }
 
+/// The queue bound follows every way out of and back into the queue: a claim and a
+/// cancel free a place, a recovered job takes one again, a job deleted by purge
+/// frees none (it had left the queue).
+pub fn the_queue_bound_follows_claims_cancels_and_recovery(store: &dyn Store) {
+    store.insert_terrain(&terrain("t")).unwrap();
+    let full =
+        |store: &dyn Store, id: &str| matches!(store.enqueue(new_job(id, "t"), 2), Err(StoreError::QueueFull { .. }));
+    store.enqueue(new_job("a", "t"), 2).unwrap();
+    store.enqueue(new_job("b", "t"), 2).unwrap();
+    assert!(full(store, "x"), "two queued of two");
+    let running = store.claim("w", LONG_LEASE).unwrap().expect("a");
+    store.enqueue(new_job("c", "t"), 2).expect("the claim freed a place");
+    assert_eq!(store.cancel("c").unwrap(), super::CancelOutcome::Canceled);
+    store.enqueue(new_job("d", "t"), 2).expect("the cancel freed a place");
+    assert!(full(store, "x"), "b and d queued");
+    let lease = super::Lease::of("w", &running);
+    assert!(store.finish(&running.id, &lease, &super::Finish::Requeue).unwrap(), "a back to the queue");
+    assert!(full(store, "y"), "a requeued takes a place again: three queued, none enqueued");
+    assert_eq!(count(store, JobStatus::Queued), 3);
+    for _ in 0..3 {
+        let j = store.claim("w", LONG_LEASE).unwrap().expect("queued");
+        assert!(store.finish(&j.id, &super::Lease::of("w", &j), &super::Finish::Succeeded("{}".into())).unwrap());
+    }
+    assert_eq!(store.purge_finished(Duration::ZERO).unwrap(), 4, "a, b, d and the canceled c");
+    store.enqueue(new_job("e", "t"), 2).unwrap();
+    store.enqueue(new_job("f", "t"), 2).expect("an empty queue has two places");
+    assert!(full(store, "z"));
+}
+
 /// Concurrent submits never overfill the queue: the limit is exact.
 pub fn the_queue_limit_is_exact_under_concurrent_submits(store: &dyn Store) {
     store.insert_terrain(&terrain("t")).unwrap();

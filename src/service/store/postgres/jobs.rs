@@ -4,9 +4,13 @@
 //!   so concurrent claims (any replica) skip each other's rows instead of waiting.
 //! - `renew`, `progress` and `finish` match the row on `(lease_owner, attempts)`:
 //!   the attempt is the fencing token.
-//! - `enqueue` runs under a transaction-level advisory lock ([`ENQUEUE_LOCK`]):
-//!   enqueues are serialized, so the idempotency check and the queue limit are exact
-//!   under concurrent submits on any replica. The terrain row is read `FOR SHARE`,
+//! - `enqueue` takes no lock of its own. Idempotency is the unique key:
+//!   `INSERT ... ON CONFLICT (idempotency_key) DO NOTHING` waits for a concurrent
+//!   insert of the same key and then returns the row it committed. The queue bound
+//!   is the `queue_depth` row a trigger keeps (migration 2): the insert's trigger
+//!   updates it, so concurrent enqueues queue on that row only from their insert to
+//!   their commit, and each reads the depth its own insert made: exact on any
+//!   replica, without counting the queued rows. The terrain row is read `FOR SHARE`,
 //!   which a `delete_terrain` (`FOR UPDATE`) waits for, and the other way round.
 //! - Every timestamp and expiry is [`NOW_MS`], the database's clock.
 
@@ -21,9 +25,6 @@ use crate::service::store::{
     CancelOutcome, Finish, Job, JobFilter, JobKind, JobStatus, JobStore, Lease, NewJob, Recover, Renewal, StoreError,
     phase_from_stored,
 };
-
-/// The advisory lock key every enqueue holds until it commits (`uav_enqu` in ASCII).
-pub const ENQUEUE_LOCK: i64 = 0x7561_765f_656e_7175;
 
 const JOB_COLS: &str = "seq, id, kind, status, terrain_id, payload, created_at, started_at, finished_at, \
     progress_phase, progress_fraction, result, error, attempts, lease_owner, lease_expires_at, cancel_requested, \
@@ -63,45 +64,60 @@ fn get_job_on(c: &mut impl postgres::GenericClient, id: &str) -> Result<Option<J
     c.query_opt(&sql, &[&id])?.as_ref().map(job_from_row).transpose()
 }
 
-/// The enqueue transaction (the caller holds [`ENQUEUE_LOCK`] in it).
+/// The job already stored under idempotency `key`, when there is one: `Err` when it
+/// was stored with another body.
+fn keyed_job(tx: &mut postgres::Transaction<'_>, key: &str, digest: &str) -> Result<Option<Job>, StoreError> {
+    let Some(row) = tx.query_opt("SELECT id, body_sha256 FROM jobs WHERE idempotency_key = $1", &[&key])? else {
+        return Ok(None);
+    };
+    let (id, stored): (String, Option<String>) = (row.try_get(0)?, row.try_get(1)?);
+    if stored.as_deref() != Some(digest) {
+        return Err(StoreError::IdempotencyMismatch);
+    }
+    get_job_on(tx, &id)?.ok_or(StoreError::Duplicate(id)).map(Some)
+}
+
+/// The enqueue transaction: the existing job of its key, or the new job within
+/// the queue bound.
 fn enqueue_on(tx: &mut postgres::Transaction<'_>, job: &NewJob, max_queued: u64) -> Result<(Job, bool), StoreError> {
-    if let Some((key, digest)) = &job.idempotency {
-        let found = tx.query_opt("SELECT id, body_sha256 FROM jobs WHERE idempotency_key = $1", &[key])?;
-        if let Some(row) = found {
-            let (id, stored): (String, Option<String>) = (row.try_get(0)?, row.try_get(1)?);
-            if stored.as_deref() != Some(digest.as_str()) {
-                return Err(StoreError::IdempotencyMismatch);
-            }
-            let existing = get_job_on(tx, &id)?.ok_or(StoreError::Duplicate(id))?;
-            return Ok((existing, false));
-        }
+    if let Some((key, digest)) = &job.idempotency
+        && let Some(existing) = keyed_job(tx, key, digest)?
+    {
+        return Ok((existing, false));
     }
     if tx.query_opt("SELECT 1 FROM terrains WHERE id = $1 FOR SHARE", &[&job.terrain_id])?.is_none() {
         return Err(StoreError::UnknownTerrain(job.terrain_id.clone()));
     }
-    let queued: i64 = tx.query_one("SELECT COUNT(*) FROM jobs WHERE status = 'queued'", &[])?.try_get(0)?;
-    if u64::try_from(queued).unwrap_or(0) >= max_queued {
-        return Err(StoreError::QueueFull { max: max_queued });
-    }
     let (key, digest) = job.idempotency.clone().unzip();
     let sql = format!(
         "INSERT INTO jobs (id, kind, status, terrain_id, payload, idempotency_key, body_sha256, created_at, \
-         time_budget_s) VALUES ($1, $2, 'queued', $3, $4, $5, $6, {NOW_MS}, $7) RETURNING {JOB_COLS}"
+         time_budget_s) VALUES ($1, $2, 'queued', $3, $4, $5, $6, {NOW_MS}, $7) \
+         ON CONFLICT (idempotency_key) DO NOTHING RETURNING {JOB_COLS}"
     );
     let params: [&(dyn postgres::types::ToSql + Sync); 7] =
         [&job.id, &job.kind.name(), &job.terrain_id, &job.payload, &key, &digest, &job.time_budget_s];
-    match tx.query_one(&sql, &params) {
-        Ok(row) => Ok((job_from_row(&row)?, true)),
-        Err(e) if e.code() == Some(&SqlState::UNIQUE_VIOLATION) => Err(StoreError::Duplicate(job.id.clone())),
-        Err(e) => Err(e.into()),
+    let inserted = match tx.query_opt(&sql, &params) {
+        Ok(row) => row,
+        Err(e) if e.code() == Some(&SqlState::UNIQUE_VIOLATION) => return Err(StoreError::Duplicate(job.id.clone())),
+        Err(e) => return Err(e.into()),
+    };
+    let Some(row) = inserted else {
+        // A concurrent submit with the same key committed first: its job is the answer.
+        let (key, digest) = job.idempotency.as_ref().ok_or_else(|| StoreError::Duplicate(job.id.clone()))?;
+        let existing = keyed_job(tx, key, digest)?.ok_or_else(|| StoreError::Duplicate(job.id.clone()))?;
+        return Ok((existing, false));
+    };
+    let queued: i64 = tx.query_one("SELECT queued FROM queue_depth", &[])?.try_get(0)?;
+    if u64::try_from(queued).unwrap_or(0) > max_queued {
+        return Err(StoreError::QueueFull { max: max_queued });
     }
+    Ok((job_from_row(&row)?, true))
 }
 
 impl JobStore for PgStore {
     fn enqueue(&self, job: NewJob, max_queued: u64) -> Result<(Job, bool), StoreError> {
         let mut c = self.conn()?;
         let mut tx = c.transaction()?;
-        tx.execute("SELECT pg_advisory_xact_lock($1)", &[&ENQUEUE_LOCK])?;
         let out = enqueue_on(&mut tx, &job, max_queued)?;
         tx.commit()?;
         Ok(out)

@@ -54,6 +54,21 @@ pub const MIGRATIONS: &[&str] = &[
      CREATE TABLE terrain_chunks (
         sha256 TEXT NOT NULL, chunk INTEGER NOT NULL, bytes BYTEA NOT NULL,
         PRIMARY KEY (sha256, chunk));",
+    // 2: the number of queued jobs, kept by a trigger on every insert, status change
+    // and delete, so an enqueue checks the queue bound without counting rows or a
+    // lock of its own (the row's lock, held from the insert to the commit, is it).
+    "CREATE TABLE queue_depth (one BOOLEAN PRIMARY KEY DEFAULT TRUE CHECK (one), queued BIGINT NOT NULL);
+     INSERT INTO queue_depth (queued) SELECT COUNT(*) FROM jobs WHERE status = 'queued';
+     CREATE FUNCTION uav_queue_depth() RETURNS trigger LANGUAGE plpgsql AS $$
+     DECLARE delta BIGINT := 0;
+     BEGIN
+         IF TG_OP IN ('INSERT', 'UPDATE') AND NEW.status = 'queued' THEN delta := delta + 1; END IF;
+         IF TG_OP IN ('UPDATE', 'DELETE') AND OLD.status = 'queued' THEN delta := delta - 1; END IF;
+         IF delta <> 0 THEN UPDATE queue_depth SET queued = queued + delta; END IF;
+         RETURN NULL;
+     END $$;
+     CREATE TRIGGER jobs_queue_depth AFTER INSERT OR UPDATE OF status OR DELETE ON jobs
+         FOR EACH ROW EXECUTE FUNCTION uav_queue_depth();",
 ];
 
 /// A pool of connections to one database.
