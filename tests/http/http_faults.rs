@@ -200,3 +200,22 @@ async fn a_full_disk_answers_507_turns_readyz_503_and_loses_no_accepted_job() {
     s.stop().await;
     drop(disk);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_start_that_cannot_bind_its_port_requeues_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = TestServer::start_in(dir.path(), |a| a.workers = Some(1)).await;
+    let id = s.submit(&support::long_mission(6, 150)).await;
+    let running = s.wait_for(&id, &["running"], Duration::from_secs(60)).await;
+    // The same data directory and replica id on the port the first one holds: a
+    // start that recovered before binding would requeue the running job as its own.
+    let mut args = support::test_args(dir.path());
+    args.listen = s.base.trim_start_matches("http://").parse().unwrap();
+    let err = uav_planner::service::start(args, None).await.err().expect("the port is taken");
+    assert!(format!("{err:#}").contains("binding"), "{err:#}");
+    let (_, job) = s.get(&format!("/v1/jobs/{id}")).await;
+    assert_eq!((&job["status"], &job["attempts"]), (&running["status"], &running["attempts"]), "{job}");
+    let done = s.wait_done(&id).await;
+    assert_eq!((done["status"].as_str(), done["attempts"].as_u64()), (Some("succeeded"), Some(1)), "{done}");
+    s.stop().await;
+}
