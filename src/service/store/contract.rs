@@ -149,6 +149,8 @@ pub fn the_queue_bound_follows_claims_cancels_and_recovery(store: &dyn Store) {
         let j = store.claim("w", LONG_LEASE).unwrap().expect("queued");
         assert!(store.finish(&j.id, &super::Lease::of("w", &j), &super::Finish::Succeeded("{}".into())).unwrap());
     }
+    // Finished more than 0 ms ago: past the millisecond they ended in.
+    std::thread::sleep(Duration::from_millis(5));
     assert_eq!(store.purge_finished(Duration::ZERO).unwrap(), 4, "a, b, d and the canceled c");
     store.enqueue(new_job("e", "t"), 2).unwrap();
     store.enqueue(new_job("f", "t"), 2).expect("an empty queue has two places");
