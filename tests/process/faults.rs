@@ -134,7 +134,10 @@ fn a_replica_stopped_idle_or_busy_exits_0_and_its_requeued_job_succeeds_elsewher
     runtime().block_on(async {
         Replica::start("idle", &db.url, 1).await.stop_cleanly(Duration::from_secs(30)).await;
 
-        let a = Replica::start("A", &db.url, 1).await;
+        // A drain budget far below the job's length: the stop requeues it, however
+        // fast the build plans.
+        let opts = Options { extra: vec!["--drain-budget".into(), "0.2".into()], ..Options::on(&db.url, 1) };
+        let a = Replica::start_with("A", &opts).await;
         let client = reqwest::Client::new();
         let terrain = terrain(&client, &a.base).await;
         let mut long = mission(&terrain, 3);
