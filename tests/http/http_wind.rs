@@ -65,7 +65,7 @@ fn convergence_rad(tracks: &[Value]) -> f64 {
 /// range and its track's airspeed, and every turn's bank (ground speed squared
 /// over the radius of the circle through three consecutive points) against 30
 /// degrees. Returns the largest bank seen, degrees (printed with the figures the
-/// README's wind table gives).
+/// wind table of docs/model.md gives).
 pub(crate) fn check_legs_and_turns(result: &Value, speed_range: (f64, f64), wind_mps: f64, from_deg: f64) -> f64 {
     let tracks = result["tracks"].as_array().unwrap();
     let gamma = convergence_rad(tracks);
