@@ -105,7 +105,7 @@ async function airspaceChecks(page, check, tol) {
   const wind = await page.locator("#map .annotation", { hasText: "wind 12 m/s from 060" }).count();
   const form = await page.locator("#points fieldset.point", { hasText: "no-fly zone square" }).textContent();
   check(wind === 1 && form.includes("polygon, 4 vertices"), `the map draws the polygon and the wind arrow (${wind}), the form names it`);
-  const moved = await dragHandle(page, "\u26d4 square", 30, -20);
+  const moved = await dragHandle(page, "\u2298 square", 30, -20);
   const v = (await mission(page)).no_fly_zones.find((z) => z.id === "square").polygon[0];
   check(within(v.x - ring[0].x, moved.dx, tol) && within(v.y - ring[0].y, moved.dy, tol),
     `dragging a polygon's vertex moves it in the JSON (${v.x - ring[0].x}, ${v.y - ring[0].y} m)`);

@@ -15,6 +15,7 @@ import { chromium } from "playwright-core";
 import { holdingChecks, separationChecks, sliderChecks, tableChecks, withHolding } from "./fleet-checks.mjs";
 import { clearingChecks, downloadChecks, editChecks, failedJobChecks, infeasibleChecks, layoutChecks, terrainChangeChecks }
   from "./planning-checks.mjs";
+import { firstMinuteChecks } from "./first-minute-checks.mjs";
 
 const base = process.env.BASE_URL || "http://127.0.0.1:8080";
 const shot = process.env.SCREENSHOT || "viewer.png";
@@ -91,6 +92,7 @@ try {
   await terrainChangeChecks(browser, check, base, jobId, dem);
   await failedJobChecks(browser, check, base, jobId);
   await infeasibleChecks(browser, check, base);
+  await firstMinuteChecks(browser, check, base);
   if (keyedBase) await keyedViewer();
 } finally {
   await browser.close();
@@ -167,7 +169,9 @@ async function keyedViewer() {
   await page.waitForFunction(() => document.querySelectorAll("#terrain-select option").length > 0, null, { timeout: 20000 });
   check(await page.locator("#key-form").isHidden(), "the key form is gone once the key is entered");
   await page.selectOption("#example-select", "paper-mission");
-  await page.waitForFunction(() => document.getElementById("mission-json").value.includes("uav"), null, { timeout: 10000 });
+  // Loaded when its threats are (the default mission has none).
+  await page.waitForFunction(() => JSON.parse(document.getElementById("mission-json").value).threats.length > 0, null,
+    { timeout: 10000 });
   await page.fill("#p-runs", "2");
   await page.fill("#p-iterations", "20");
   await page.click("#submit");

@@ -58,6 +58,7 @@ async function loadTerrains(select, keepResult = false) {
 async function chooseTerrain(id, keepResult = false) {
   if (!id) return;
   if (!keepResult) clearResults();
+  mapStatus("Loading the terrain\u2026", "loading"); // drawMap clears it
   state.terrain = await api(`/v1/terrains/${encodeURIComponent(id)}`);
   state.heights = await api(`/v1/terrains/${encodeURIComponent(id)}/heights?max_cells=40000`);
   const t = state.terrain;
@@ -326,6 +327,8 @@ function table(id, head, rows) {
   for (const cells of rows) {
     const r = el("tr");
     r.append(...cells.map((c) => (c instanceof Node ? c : el("td", c))));
+    // Each cell names its column: a narrow screen stacks a row's cells (style.css).
+    [...r.children].forEach((c, k) => { if (head[k]) c.dataset.label = head[k]; });
     t.appendChild(r);
   }
   return t;
@@ -349,13 +352,33 @@ function drawTables(result) {
 
 // ---------- wiring ----------
 
+// The examples and the terrain each is made for: the paper's on "demo", the
+// ridge mission on the ridge DEM fixture, uploaded from /viewer/examples/ the first
+// time (and found by its name after that).
+const EXAMPLE_TERRAINS = { "ridge-3uav": { file: "ridge-utm.tif", name: "ridge-utm.tif (example)" } };
+
 async function loadExample(name) {
   if (!name) return;
   const m = await api(`/viewer/examples/${encodeURIComponent(name)}.json`);
   writeForm(m);
   clearResults();
-  if ($("terrain-select").value !== "demo") await loadTerrains("demo", true);
+  const made = EXAMPLE_TERRAINS[name];
+  const terrain = made ? await exampleTerrain(made) : "demo";
+  if ($("terrain-select").value !== terrain) await loadTerrains(terrain, true);
   setMission(m);
+}
+
+// The id of the example's terrain: the one of its name, else uploaded.
+async function exampleTerrain(made) {
+  const list = await api("/v1/terrains");
+  const known = list.terrains.find((t) => t.name === made.name);
+  if (known) return known.id;
+  const res = await fetch(`/viewer/examples/${encodeURIComponent(made.file)}`);
+  if (!res.ok) throw new Error(`the example terrain ${made.file}: ${res.status}`);
+  const t = await api(`/v1/terrains?${new URLSearchParams({ name: made.name })}`, {
+    method: "POST", headers: { "content-type": "application/octet-stream" }, body: await res.blob(),
+  });
+  return t.id;
 }
 
 function bind() {
@@ -382,6 +405,7 @@ async function start() {
     $("server-status").textContent = `server ${health.status}`;
   } catch (e) {
     showError(e);
+    mapStatus(`The map could not be loaded: ${e.message || e}`);
   }
   await refreshJobs();
   const job = new URLSearchParams(location.search).get("job");

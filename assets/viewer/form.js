@@ -23,8 +23,11 @@ const DEFAULT_SPEED = Object.freeze({ min: 100, max: 150 });
 
 // The mission a terrain starts with: the target at its centre, no UAVs yet.
 function defaultMission(terrain) {
-  const centre = terrain ? terrainBox(terrain).centre : { x: 0, y: 0 };
-  return { target: { x: Math.round(centre.x), y: Math.round(centre.y) }, uavs: [], threats: [] };
+  const box = terrain ? terrainBox(terrain) : { lo: { x: 0, y: 0 }, hi: { x: 0, y: 0 }, centre: { x: 0, y: 0 } };
+  // One UAV a tenth of the way in from the south-west corner, so the first Plan
+  // plans something; click "a UAV start" to add more, "clear UAVs" to start over.
+  const start = { x: Math.round(box.lo.x + 0.1 * (box.hi.x - box.lo.x)), y: Math.round(box.lo.y + 0.1 * (box.hi.y - box.lo.y)) };
+  return { target: { x: Math.round(box.centre.x), y: Math.round(box.centre.y) }, uavs: [{ id: "uav-1", start }], threats: [] };
 }
 
 // A terrain view's planar extent (metres) and its centre.

@@ -17,14 +17,14 @@ function missionHandles(m) {
       handles.push({ kind: "threat-radius", i, at: { x: t.center.x + t.radius_m, y: t.center.y }, label: "\u2194" });
     }
   });
-  (m.no_fly_zones || []).forEach((z, i) => {
+  (Array.isArray(m.no_fly_zones) ? m.no_fly_zones : []).forEach((z, i) => {
     const name = z.id || `Z${i + 1}`;
     if (isPlanar(z.center) && typeof z.radius_m === "number") {
-      handles.push({ kind: "zone", i, at: z.center, label: `\u26d4 ${name}` });
+      handles.push({ kind: "zone", i, at: z.center, label: `\u2298 ${name}` });
       handles.push({ kind: "zone-radius", i, at: { x: z.center.x + z.radius_m, y: z.center.y }, label: "\u2194" });
     }
     (Array.isArray(z.polygon) ? z.polygon : []).forEach((v, k) => {
-      if (isPlanar(v)) handles.push({ kind: "zone-vertex", i, k, at: v, label: k === 0 ? `\u26d4 ${name}` : "\u25c6" });
+      if (isPlanar(v)) handles.push({ kind: "zone-vertex", i, k, at: v, label: k === 0 ? `\u2298 ${name}` : "\u25c6" });
     });
   });
   return handles;
@@ -63,7 +63,7 @@ function threatShapes(m) {
     shapes.push({ type: "circle", xref: "x", yref: "y", x0: t.center.x - r, x1: t.center.x + r,
       y0: t.center.y - r, y1: t.center.y + r, line: { color: t.peak ? "#8c2d04" : "#b00020", width: 2, dash: "dot" } });
   }
-  for (const z of m.no_fly_zones || []) {
+  for (const z of Array.isArray(m.no_fly_zones) ? m.no_fly_zones : []) {
     if (isPlanar(z.center) && typeof z.radius_m === "number") {
       shapes.push({ type: "circle", xref: "x", yref: "y", x0: z.center.x - z.radius_m, x1: z.center.x + z.radius_m,
         y0: z.center.y - z.radius_m, y1: z.center.y + z.radius_m, fillcolor: "rgba(0,0,0,0.25)", line: { color: "#000" } });
@@ -111,14 +111,21 @@ function drawMap() {
   if (wind) annotations.push(wind);
   const ranges = mapRanges(m);
   const what = fused ? "fused terrain (DEM and threat mountains)" : "DEM";
-  const layout = { title: { text: `${plotText(state.terrain.name)}: ${what}` }, shapes: threatShapes(m), annotations,
-    xaxis: { title: { text: "x (m)" }, range: ranges.x }, yaxis: { title: { text: "y (m)" }, range: ranges.y, scaleanchor: "x" },
-    margin: { t: 40, r: 10, b: 40, l: 60 }, legend: { orientation: "h" },
+  const div = $("map");
+  const legendRows = Math.ceil(traces.filter((t) => t.showlegend !== false && t.type === "scatter").length /
+    Math.max(1, Math.floor((div.clientWidth || 800) / 140)));
+  // Metres in full ("4062500", not "4.0625M"); the legend below the x axis's title,
+  // in rows of its own, and the title on two lines so a narrow map does not clip it.
+  const axis = (title, range) => ({ title: { text: title }, range, tickformat: "d", automargin: true });
+  const layout = { title: { text: `${plotText(state.terrain.name)}<br><span style="font-size:12px">${what}</span>` },
+    shapes: threatShapes(m), annotations, xaxis: axis("x (m)", ranges.x),
+    yaxis: Object.assign(axis("y (m)", ranges.y), { scaleanchor: "x" }),
+    margin: { t: 56, r: 10, b: 50 + 24 * legendRows, l: 60 },
+    legend: { orientation: "h", x: 0, xanchor: "left", yref: "container", y: 0, yanchor: "bottom" },
     // Zoom and pan survive redraws of one terrain; a dragged handle never outlives
     // the draw that follows (the mission says where the handles are).
     uirevision: state.terrain.id, editrevision: (drawMap.count = (drawMap.count || 0) + 1) };
   Plotly.react("map", traces, layout, Object.assign({}, PLOT_CONFIG, { edits: { annotationPosition: true } }));
-  const div = $("map");
   div.dataset.trackCount = result ? String(result.tracks.length) : "0";
   div.dataset.layer = traces[0].meta;
   if (!div.dataset.bound) {
@@ -126,7 +133,46 @@ function drawMap() {
     div.on("plotly_click", (ev) => placePoint(clickedAt(div, ev)));
     div.on("plotly_relayout", (ev) => dragged(ev));
     bindCursor(div);
+    bindOutsideClicks(div);
   }
+  const unplaced = unplacedZones(m);
+  mapStatus(unplaced ? `${unplaced} no-fly zone(s) given in lat/lon or as GeoJSON are drawn once planned ` +
+    "(the job holds them in metres)." : "");
+  div.dataset.ready = "1";
+}
+
+// How many no-fly zones the planar map cannot draw yet: those in lat/lon, or the
+// features of a GeoJSON FeatureCollection.
+function unplacedZones(m) {
+  const z = m.no_fly_zones;
+  if (z && !Array.isArray(z)) return Array.isArray(z.features) ? z.features.length : 0;
+  const placed = (zone) => isPlanar(zone.center) || (Array.isArray(zone.polygon) && zone.polygon.length > 0 &&
+    zone.polygon.every(isPlanar));
+  return (z || []).filter((zone) => !placed(zone)).length;
+}
+
+// The line over the map: "Loading..." until it is drawn, then what a click did not
+// do (empty: hidden).
+function mapStatus(text, kind = "note") {
+  const s = $("map-status");
+  s.textContent = text;
+  s.className = text ? kind : "";
+}
+
+// A click on the plot area off the terrain (where the heatmap has no cell, so
+// Plotly reports no click) says why nothing was placed. A drag (a zoom box or a
+// handle) is not a click.
+function bindOutsideClicks(div) {
+  let down = null;
+  div.addEventListener("mousedown", (ev) => { down = { x: ev.clientX, y: ev.clientY }; });
+  div.addEventListener("click", (ev) => {
+    const moved = down ? Math.hypot(ev.clientX - down.x, ev.clientY - down.y) : 0;
+    const at = axesPoint(div, ev.clientX, ev.clientY);
+    if (!at || moved > 4 || insideTerrain(state.terrain, at)) return;
+    const box = terrainBox(state.terrain);
+    mapStatus(`Nothing placed: x ${at.x.toFixed(0)} m, y ${at.y.toFixed(0)} m is outside the terrain ` +
+      `(x ${box.lo.x.toFixed(0)} to ${box.hi.x.toFixed(0)} m, y ${box.lo.y.toFixed(0)} to ${box.hi.y.toFixed(0)} m).`);
+  });
 }
 
 // The metres under a mouse position on the map's axes; null outside the plot area.
@@ -189,6 +235,7 @@ function windAnnotation(w) {
 // as `mode` says (by default the "A click places" choice).
 function placePoint(at, mode = document.querySelector("input[name=click-mode]:checked").value) {
   if (!(Number.isFinite(at.x) && Number.isFinite(at.y))) return;
+  mapStatus("");
   const m = readForm(missionFromEditor());
   const p = { x: Math.round(at.x), y: Math.round(at.y) };
   const box = terrainBox(state.terrain), size = Math.max(box.hi.x - box.lo.x, box.hi.y - box.lo.y);
@@ -200,6 +247,9 @@ function placePoint(at, mode = document.querySelector("input[name=click-mode]:ch
   if (mode === "threat") {
     m.threats = m.threats || [];
     m.threats.push({ id: freeId(m.threats, "T"), center: p, radius_m: Math.round(size / 10) });
+  }
+  if (mode === "zone" && m.no_fly_zones && !Array.isArray(m.no_fly_zones)) {
+    return mapStatus("The no-fly zones are a GeoJSON FeatureCollection: add a zone to it in the mission JSON.");
   }
   if (mode === "zone") {
     m.no_fly_zones = m.no_fly_zones || [];
@@ -236,11 +286,22 @@ function flightTraces(t, i, annotations) {
     out.push({ type: "scatter", mode: "lines", name: `${name} holding`, meta: "holding", legendgroup: `uav-${i}`,
       x: a.map((v) => h.center.x + h.radius_m * Math.cos(v)), y: a.map((v) => h.center.y + h.radius_m * Math.sin(v)),
       line: { color: colour, dash: "dash", width: 2 }, hoverinfo: "skip" });
-    annotations.push({ x: h.center.x, y: h.center.y + h.radius_m, xref: "x", yref: "y", yanchor: "bottom",
+    annotations.push(Object.assign(holdingLabelAt(h, (state.mission || {}).target), {
       text: `${name} hold ${Number(h.hold_s).toFixed(0)} s`, showarrow: false, font: { color: colour },
-      bgcolor: "rgba(255,255,255,0.7)" });
+      bgcolor: "rgba(255,255,255,0.7)" }));
   }
   return out;
+}
+
+// Where a holding orbit's label goes: outside the orbit on the side away from the
+// target (below it when the target is at its centre), so it never covers the
+// target; as the server's map does.
+function holdingLabelAt(h, target) {
+  const dx = target ? h.center.x - target.x : 0, dy = target ? h.center.y - target.y : 0, d = Math.hypot(dx, dy);
+  const [ux, uy] = d < 1 ? [0, -1] : [dx / d, dy / d];
+  return { x: h.center.x + ux * h.radius_m, y: h.center.y + uy * h.radius_m, xref: "x", yref: "y",
+    xanchor: ux > 0.35 ? "left" : ux < -0.35 ? "right" : "center",
+    yanchor: uy > 0.35 ? "bottom" : uy < -0.35 ? "top" : "middle" };
 }
 
 // ---------- the cursor's position ----------

@@ -105,5 +105,5 @@ function drawPoints(m) {
   const add = el("div", null, { class: "row" });
   if (state.terrain) add.append(addButton("+ UAV", "uav"), addButton("+ threat", "threat"), addButton("+ no-fly zone", "zone"));
   box.replaceChildren(target, ...(m.uavs || []).map(uavGroup), ...(m.threats || []).map(threatGroup),
-    ...(m.no_fly_zones || []).map(zoneGroup), add);
+    ...(Array.isArray(m.no_fly_zones) ? m.no_fly_zones : []).map(zoneGroup), add);
 }

@@ -37,6 +37,38 @@ async fn page_and_assets_are_embedded() {
     s.stop().await;
 }
 
+/// The Example list's ridge mission comes with its terrain: the page uploads
+/// `/viewer/examples/ridge-utm.tif` (the fixture's bytes), and the mission planned on
+/// it is the README's: three UAVs, simultaneous.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_ridge_example_is_served_with_its_terrain_and_plans_on_it() {
+    let s = TestServer::start(|_| {}).await;
+    let r = s.client.get(s.url("/viewer/examples/ridge-utm.tif")).send().await.unwrap();
+    assert_eq!(r.status(), StatusCode::OK);
+    assert_eq!(r.headers()["content-type"], "image/tiff");
+    let dem = r.bytes().await.unwrap();
+    let fixture = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/dem/ridge-utm.tif")).unwrap();
+    assert_eq!(dem.as_ref(), fixture.as_slice());
+    let uploaded = s
+        .client
+        .post(s.url("/v1/terrains?name=ridge"))
+        .header("content-type", "application/octet-stream")
+        .body(dem)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(uploaded.status(), StatusCode::CREATED);
+    let terrain: serde_json::Value = uploaded.json().await.unwrap();
+    let (_, mut mission) = s.get("/viewer/examples/ridge-3uav.json").await;
+    mission["terrain_id"] = terrain["id"].clone();
+    let id = s.submit(&mission).await;
+    let job = s.wait_done(&id).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    assert_eq!(job["result"]["tracks"].as_array().unwrap().len(), 3);
+    assert_eq!(job["result"]["coordination"]["state"], "simultaneous");
+    s.stop().await;
+}
+
 /// The page's track colours are the renders' and the KML's: `/viewer/colours.js`
 /// lists the render palette in order.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

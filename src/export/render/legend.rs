@@ -18,6 +18,49 @@ fn fmt_length(m: f64) -> String {
     if m >= 1000.0 { format!("{} km", m / 1000.0) } else { format!("{m} m") }
 }
 
+/// An upper estimate of a line's width in pixels at `size` px: DejaVu Sans
+/// advances digits by 0.64 em and most letters by less (the widest capitals, by up
+/// to 0.9 em, are rare in the legend's lines).
+pub(super) fn text_px(text: &str, size: f64) -> f64 {
+    text.chars().count() as f64 * 0.64 * size
+}
+
+/// A track's legend lines: its name with the planner, and its length, speed,
+/// arrival and hold (unescaped).
+fn track_lines(result: &PlanResult, t: &crate::planning::result::Track) -> (String, String) {
+    let timing = flight_timing(result, t);
+    let name = format!("{} ({})", t.uav_id, t.algorithm.name());
+    let detail = format!(
+        "{:.2} km, {:.1} m/s, arrives {:.1} s{}{}",
+        t.length_m / 1000.0,
+        timing.speed_mps,
+        timing.arrival_time_s,
+        if timing.coordinated { "" } else { " (vmax)" },
+        t.holding.map_or_else(String::new, |h| format!(", holds {:.0} s", h.hold_s))
+    );
+    (name, detail)
+}
+
+fn coordination_line(result: &PlanResult) -> String {
+    let c = &result.coordination;
+    let state = match c.state {
+        CoordinationState::Simultaneous => "simultaneous arrival".to_string(),
+        CoordinationState::Sequential => format!("sequential, interval {:.1} s", c.interval_s.unwrap_or(0.0)),
+        CoordinationState::Infeasible => format!("infeasible ({} conflicts)", c.conflicts.len()),
+    };
+    format!("Coordination: {state}")
+}
+
+/// The legend column's width, pixels: its widest line (estimated by [`text_px`])
+/// and a margin, so no line runs off the image's right edge.
+pub(super) fn legend_width(result: &PlanResult) -> f64 {
+    let tracks = result.tracks.iter().map(|t| {
+        let (name, detail) = track_lines(result, t);
+        (30.0 + text_px(&name, 12.0)).max(30.0 + text_px(&detail, 11.0))
+    });
+    tracks.fold(text_px(&coordination_line(result), 12.0), f64::max) + 10.0
+}
+
 /// The scale bar and north arrow under the map.
 pub(super) fn scale_bar(out: &mut String, view: &View) {
     let (mw, mh) = (view.width(), view.height());
@@ -54,39 +97,29 @@ pub(super) fn legend(out: &mut String, result: &PlanResult, mission: &Mission, g
     );
     y += 22.0;
     for (i, t) in result.tracks.iter().enumerate() {
-        let timing = flight_timing(result, t);
+        let (name, detail) = track_lines(result, t);
         let _ = writeln!(
             out,
             "<line x1=\"{x:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"{}\" stroke-width=\"3\"/>\
-             <text x=\"{:.1}\" y=\"{y:.1}\">{} ({})</text>",
+             <text x=\"{:.1}\" y=\"{y:.1}\">{}</text>",
             y - 4.0,
             x + 24.0,
             y - 4.0,
             track_colour(i),
             x + 30.0,
-            xml_escape(&t.uav_id),
-            t.algorithm.name()
+            xml_escape(&name)
         );
         y += 15.0;
         let _ = writeln!(
             out,
-            "<text x=\"{:.1}\" y=\"{y:.1}\" font-size=\"11\" fill=\"#333\">{:.2} km, {:.1} m/s, arrives {:.1} s{}{}</text>",
+            "<text x=\"{:.1}\" y=\"{y:.1}\" font-size=\"11\" fill=\"#333\">{}</text>",
             x + 30.0,
-            t.length_m / 1000.0,
-            timing.speed_mps,
-            timing.arrival_time_s,
-            if timing.coordinated { "" } else { " (vmax)" },
-            t.holding.map_or_else(String::new, |h| format!(", holds {:.0} s", h.hold_s))
+            xml_escape(&detail)
         );
         y += 20.0;
     }
-    let c = &result.coordination;
-    let state = match c.state {
-        CoordinationState::Simultaneous => "simultaneous arrival".to_string(),
-        CoordinationState::Sequential => format!("sequential, interval {:.1} s", c.interval_s.unwrap_or(0.0)),
-        CoordinationState::Infeasible => format!("infeasible ({} conflicts)", c.conflicts.len()),
-    };
-    let _ = writeln!(out, "<text x=\"{x:.1}\" y=\"{y:.1}\" font-style=\"italic\">Coordination: {state}</text>");
+    let line = xml_escape(&coordination_line(result));
+    let _ = writeln!(out, "<text x=\"{x:.1}\" y=\"{y:.1}\" font-style=\"italic\">{line}</text>");
     y += 28.0;
     let sym = |out: &mut String, y: f64, shape: String, label: &str| {
         let _ = writeln!(out, "{shape}<text x=\"{:.1}\" y=\"{:.1}\">{label}</text>", x + 30.0, y + 4.0);

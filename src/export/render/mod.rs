@@ -98,7 +98,7 @@ pub fn render_svg(result: &PlanResult, fused: &Grid, mission: &Mission) -> Strin
     let g = fused;
     let view = View::new(g);
     let (mw, mh) = (view.width(), view.height());
-    let width = MARGIN * 3.0 + mw + LEGEND_PX;
+    let width = MARGIN * 3.0 + mw + legend::legend_width(result).max(LEGEND_PX);
     let height = (MARGIN + mh + 60.0).max(520.0);
     let mut out = String::with_capacity(200_000);
     let _ = writeln!(
@@ -126,7 +126,7 @@ pub fn render_svg(result: &PlanResult, fused: &Grid, mission: &Mission) -> Strin
 
     threat_layer(&mut out, mission, &view);
     track_layer(&mut out, result, mission, &view);
-    flight::flight_layer(&mut out, result, &view);
+    flight::flight_layer(&mut out, result, &view, view.px(mission.target.x, mission.target.y));
     legend::scale_bar(&mut out, &view);
     legend::legend(&mut out, result, mission, g, view.left + mw + MARGIN, view.top);
     out.push_str("</svg>\n");

@@ -189,3 +189,68 @@ fn every_route_point_is_drawn_where_it_is_with_its_turn_radius() {
         }
     }
 }
+
+/// The box of a label drawn at `(x, baseline)` with `anchor`, `size` px high:
+/// (left, top, right, bottom).
+fn label_box(x: f64, baseline: f64, anchor: &str, width: f64, size: f64) -> (f64, f64, f64, f64) {
+    let left = match anchor {
+        "start" => x,
+        "end" => x - width,
+        _ => x - width / 2.0,
+    };
+    (left, baseline - size, left + width, baseline + 0.25 * size)
+}
+
+/// Distance from a point to a box (0 inside it).
+fn distance_to_box(p: (f64, f64), b: (f64, f64, f64, f64)) -> f64 {
+    let dx = (b.0 - p.0).max(p.0 - b.2).max(0.0);
+    let dy = (b.1 - p.1).max(p.1 - b.3).max(0.0);
+    dx.hypot(dy)
+}
+
+#[test]
+fn a_holding_label_lies_outside_its_orbit_and_clear_of_the_target_wherever_the_target_is() {
+    use super::flight::{HOLDING_LABEL_PX, holding_label_at};
+    use super::legend::text_px;
+    let (centre, r) = ((300.0, 200.0), 20.0);
+    let width = text_px("uav-3 hold 55 s", HOLDING_LABEL_PX);
+    // The target in 16 directions at 5 to 40 px from the centre (inside the orbit
+    // too), and at the centre itself.
+    let mut targets = vec![centre];
+    for k in 0..16 {
+        let a = f64::from(k) * std::f64::consts::TAU / 16.0;
+        for d in [5.0, 15.0, 24.0, 40.0] {
+            targets.push((centre.0 + d * a.cos(), centre.1 + d * a.sin()));
+        }
+    }
+    for target in targets {
+        let (x, y, anchor) = holding_label_at(centre, r, target);
+        let b = label_box(x, y, anchor, width, HOLDING_LABEL_PX);
+        // The target's marker is a 9 px circle with a 2 px stroke.
+        assert!(distance_to_box(target, b) > 10.0, "target {target:?}: label {b:?} covers it");
+        assert!(distance_to_box(centre, b) >= r, "target {target:?}: label {b:?} inside the orbit");
+    }
+}
+
+#[test]
+fn no_legend_line_runs_off_the_right_edge_of_the_png() {
+    let font: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+    let (g, m) = (grid(), mission());
+    let fused = build_space(&g, &m).unwrap().surface.fused;
+    let mut long = plan();
+    long.tracks[1].uav_id = "a-uav-with-a-rather-long-name-from-a-fleet-list".to_string();
+    long.coordination.arrivals[1].uav_id = long.tracks[1].uav_id.clone();
+    for r in [plan(), long] {
+        let png = svg_to_png(&render_svg(&r, &fused, &m), &[font]).unwrap();
+        let img = resvg::tiny_skia::Pixmap::decode_png(&png).unwrap();
+        let (w, h) = (img.width(), img.height());
+        let inked = |x: u32, y: u32| img.pixel(x, y).is_some_and(|p| (p.red(), p.green(), p.blue()) != (255, 255, 255));
+        let edge: Vec<(u32, u32)> =
+            (w - 4..w).flat_map(|x| (0..h).map(move |y| (x, y))).filter(|&(x, y)| inked(x, y)).collect();
+        assert!(edge.is_empty(), "{}: ink at the right edge, e.g. {:?}", r.tracks[1].uav_id, edge.first());
+        // The legend is drawn: its column holds text.
+        let legend_ink =
+            (w - 200..w - 4).flat_map(|x| (0..100).map(move |y| (x, y))).filter(|&(x, y)| inked(x, y)).count();
+        assert!(legend_ink > 50, "{}: the legend drew {legend_ink} pixels", r.tracks[1].uav_id);
+    }
+}

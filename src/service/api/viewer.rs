@@ -29,11 +29,15 @@ const STYLE: &str = include_str!("../../../assets/viewer/style.css");
 const PLOTLY: &str = include_str!("../../../assets/vendor/plotly-4.1.2.min.js");
 const FAVICON: &str =
     "<svg xmlns='http://www.w3.org/2000/svg' viewBox='0 0 16 16'><path d='M1 14 8 2l7 12z' fill='#1d2530'/></svg>";
-const EXAMPLES: [(&str, &str); 3] = [
+const EXAMPLES: [(&str, &str); 4] = [
     ("paper-mission.json", include_str!("../../../examples/paper-mission.json")),
     ("paper-3uav-simultaneous.json", include_str!("../../../examples/paper-3uav-simultaneous.json")),
     ("paper-3uav-sequential.json", include_str!("../../../examples/paper-3uav-sequential.json")),
+    ("ridge-3uav.json", include_str!("../../../examples/ridge-3uav.json")),
 ];
+/// The terrain `ridge-3uav.json` is made for (the ridge DEM fixture, 7 kB): the page
+/// uploads it when that example is chosen.
+const RIDGE_DEM: &[u8] = include_bytes!("../../../tests/fixtures/dem/ridge-utm.tif");
 
 /// The viewer's static routes (outside `/v1`, no API key).
 pub fn static_router() -> Router<AppState> {
@@ -77,6 +81,10 @@ fn file(content_type: &'static str, body: &'static str) -> Response {
 }
 
 async fn example(Path(name): Path<String>) -> Result<Response, ApiError> {
+    if name == "ridge-utm.tif" {
+        let headers = [(header::CONTENT_TYPE, "image/tiff"), (header::CACHE_CONTROL, "public, max-age=300")];
+        return Ok((headers, RIDGE_DEM).into_response());
+    }
     EXAMPLES
         .iter()
         .find(|(n, _)| *n == name)
