@@ -69,6 +69,125 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Health'
+  /v1/basemap:
+    get:
+      tags:
+      - basemap
+      summary: The basemap the viewer may draw under terrains placed exactly on Earth.
+      operationId: basemap_info
+      responses:
+        '200':
+          description: 'The configured basemap (configured: false without one)'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/BasemapView'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
+  /v1/basemap/tiles/{z}/{x}/{y}:
+    get:
+      tags:
+      - basemap
+      summary: |-
+        One tile of the `--basemap-mbtiles` file, XYZ-addressed (row 0 north; the file's
+        TMS rows are flipped).
+      operationId: basemap_tile
+      parameters:
+      - name: z
+        in: path
+        description: Zoom level, 0 to 30
+        required: true
+        schema:
+          type: integer
+          format: int32
+          minimum: 0
+      - name: x
+        in: path
+        description: Column, 0 to 2^z - 1, from the west
+        required: true
+        schema:
+          type: integer
+          format: int32
+          minimum: 0
+      - name: y
+        in: path
+        description: Row, 0 to 2^z - 1, from the north
+        required: true
+        schema:
+          type: integer
+          format: int32
+          minimum: 0
+      responses:
+        '200':
+          description: 'The tile''s bytes (PNG, JPEG or WebP: the Content-Type says which)'
+          content:
+            image/png:
+              schema:
+                type: array
+                items:
+                  type: integer
+                  format: int32
+                  minimum: 0
+            image/jpeg:
+              schema:
+                type: array
+                items:
+                  type: integer
+                  format: int32
+                  minimum: 0
+            image/webp:
+              schema:
+                type: array
+                items:
+                  type: integer
+                  format: int32
+                  minimum: 0
+        '400':
+          description: z, x or y not a whole number
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such tile, or no MBTiles basemap
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: z over 30, or x or y off the zoom's grid
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/coordination:
     post:
       tags:
@@ -1198,6 +1317,68 @@ paths:
       security:
       - {}
       - bearer: []
+  /v1/terrains/{id}/lonlat:
+    get:
+      tags:
+      - terrains
+      summary: The WGS 84 positions of a grid of points over a terrain's extent.
+      operationId: terrain_lon_lat
+      parameters:
+      - name: id
+        in: path
+        description: Terrain id
+        required: true
+        schema:
+          type: string
+      - name: n
+        in: query
+        description: Points along each side of the grid, 2 to 65 (default 17).
+        required: false
+        schema:
+          type: integer
+          format: int32
+          maximum: 65
+          minimum: 2
+      responses:
+        '200':
+          description: The grid's positions
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/LonLatGrid'
+        '400':
+          description: Malformed query
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such terrain
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: n out of range, or the terrain has no position on Earth (no_geodetic_origin)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/terrains/{id}/position:
     get:
       tags:
@@ -1274,6 +1455,64 @@ components:
       - astar
       - hybrid
       - optimal
+    BasemapView:
+      type: object
+      description: The configured basemap.
+      required:
+      - configured
+      properties:
+        configured:
+          type: boolean
+          description: |-
+            Whether a basemap is configured (`--basemap-mbtiles` or `--basemap-url`);
+            without one every other field is null.
+        source:
+          type:
+          - string
+          - 'null'
+          description: '`mbtiles` (tiles served by this server) or `url` (an online tile server).'
+        tiles:
+          type:
+          - string
+          - 'null'
+          description: 'The tile URL template, with `{z}`, `{x}`, `{y}` (XYZ: row 0 north).'
+        format:
+          type:
+          - string
+          - 'null'
+          description: '`png`, `jpeg` or `webp`; null for `--basemap-url`.'
+        min_zoom:
+          type:
+          - integer
+          - 'null'
+          format: int32
+          description: The coarsest zoom level with tiles.
+          minimum: 0
+        max_zoom:
+          type:
+          - integer
+          - 'null'
+          format: int32
+          description: The finest zoom level with tiles.
+          minimum: 0
+        bounds:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: West, south, east, north (WGS 84 degrees) when the MBTiles metadata has them.
+        attribution:
+          type:
+          - string
+          - 'null'
+          description: The text to show under the map (MBTiles `attribution`, or `--basemap-attribution`).
+        name:
+          type:
+          - string
+          - 'null'
+          description: The tileset's name (MBTiles `name`).
     BoundsView:
       type: object
       description: The planar extent, metres.
@@ -1914,6 +2153,69 @@ components:
             terrain's grid, `k` when on its minimum threat surface max-pooled over `k x k`
             blocks (a turn radius of 64 or more cells).
           minimum: 1
+    LonLatGrid:
+      type: object
+      description: |-
+        The WGS 84 positions of an `n` x `n` grid of planar points spanning a terrain's
+        extent: point `[row][col]` is at `x = x_min + (x_max - x_min) col / (n - 1)`,
+        `y = y_min + (y_max - y_min) row / (n - 1)` (row 0 south).
+      required:
+      - n
+      - x_min_m
+      - x_max_m
+      - y_min_m
+      - y_max_m
+      - lon_deg
+      - lat_deg
+      - accuracy
+      properties:
+        n:
+          type: integer
+          format: int32
+          description: Points along each side.
+          minimum: 0
+        x_min_m:
+          type: number
+          format: double
+          description: The extent's west edge, planar metres.
+        x_max_m:
+          type: number
+          format: double
+          description: The extent's east edge.
+        y_min_m:
+          type: number
+          format: double
+          description: The extent's south edge.
+        y_max_m:
+          type: number
+          format: double
+          description: The extent's north edge.
+        lon_deg:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: Longitudes, degrees east, `[row][col]`.
+        lat_deg:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: Latitudes, degrees north, `[row][col]`.
+        crs:
+          type:
+          - string
+          - 'null'
+          description: The terrain's horizontal CRS; null for a terrain placed by `?lat=&lon=`.
+        accuracy:
+          type: string
+          description: |-
+            `exact` (the terrain's CRS) or `approximate` (placed by `?lat=&lon=`, as the
+            `demo`): a basemap lines up with an exact terrain only.
     Mission:
       type: object
       description: |-
@@ -3214,5 +3516,7 @@ tags:
   description: Arrival coordination
 - name: exports
   description: Maps, tracks and flyable missions of a succeeded job
+- name: basemap
+  description: The map drawn under the terrain
 - name: health
   description: Probes and metrics

@@ -9,9 +9,12 @@
 // UAV ids (the job's JSON rewritten on its way to the page, whatever the server
 // accepts) and check it shows as text and runs nothing; open /docs under its
 // content security policy; and, when $KEYED_URL names a server started with
-// --api-key $API_KEY, enter the key in the viewer and plan through it.
+// --api-key $API_KEY, enter the key in the viewer and plan through it; when
+// $BASEMAP_BASE_URL names a server started with --basemap-mbtiles, the basemap
+// (basemap-checks.mjs).
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
+import { basemapChecks } from "./basemap-checks.mjs";
 import { holdingChecks, separationChecks, sliderChecks, tableChecks, withHolding } from "./fleet-checks.mjs";
 import { clearingChecks, downloadChecks, editChecks, failedJobChecks, infeasibleChecks, layoutChecks, terrainChangeChecks }
   from "./planning-checks.mjs";
@@ -20,6 +23,7 @@ const base = process.env.BASE_URL || "http://127.0.0.1:8080";
 const shot = process.env.SCREENSHOT || "viewer.png";
 const keyedBase = process.env.KEYED_URL;
 const apiKey = process.env.API_KEY;
+const basemapBase = process.env.BASEMAP_BASE_URL;
 const HOSTILE = '<img src=x onerror="window.__xss=1">';
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
@@ -92,6 +96,7 @@ try {
   await failedJobChecks(browser, check, base, jobId);
   await infeasibleChecks(browser, check, base);
   if (keyedBase) await keyedViewer();
+  if (basemapBase) await basemapChecks(browser, check, basemapBase);
 } finally {
   await browser.close();
 }

@@ -117,6 +117,7 @@ function drawMap() {
     // Zoom and pan survive redraws of one terrain; a dragged handle never outlives
     // the draw that follows (the mission says where the handles are).
     uirevision: state.terrain.id, editrevision: (drawMap.count = (drawMap.count || 0) + 1) };
+  basemapUnder(traces[0], layout); // basemap.js: the map under the terrain
   Plotly.react("map", traces, layout, Object.assign({}, PLOT_CONFIG, { edits: { annotationPosition: true } }));
   const div = $("map");
   div.dataset.trackCount = result ? String(result.tracks.length) : "0";

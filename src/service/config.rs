@@ -85,6 +85,29 @@ pub struct ServeArgs {
     /// Input limits.
     #[command(flatten)]
     pub limits: Limits,
+    /// The map drawn under the terrain.
+    #[command(flatten)]
+    pub basemap: BasemapArgs,
+}
+
+/// The basemap the viewer draws under terrains placed exactly on Earth: tiles of a
+/// local MBTiles file, or of an online XYZ server; neither by default.
+#[derive(Debug, Clone, Default, Args)]
+pub struct BasemapArgs {
+    /// MBTiles file (SQLite) of raster tiles (PNG, JPEG or WebP), served on
+    /// `/v1/basemap/tiles/{z}/{x}/{y}`; opened read-only at start (a missing or
+    /// malformed file stops the start).
+    #[arg(long = "basemap-mbtiles", env = "UAV_BASEMAP_MBTILES", conflicts_with = "basemap_url")]
+    pub mbtiles: Option<PathBuf>,
+    /// Online basemap instead: an XYZ tile URL template, `http(s)://host/.../{z}/{x}/{y}...`;
+    /// the page's content security policy then allows that origin's images.
+    #[arg(long = "basemap-url", id = "basemap_url", env = "UAV_BASEMAP_URL",
+        value_parser = crate::service::basemap::TileUrl::parse_template)]
+    pub url: Option<String>,
+    /// Attribution shown under the map for `--basemap-url`'s tiles (an MBTiles
+    /// file's comes from its metadata).
+    #[arg(long = "basemap-attribution", env = "UAV_BASEMAP_ATTRIBUTION")]
+    pub attribution: Option<String>,
 }
 
 /// Where the `demo` terrain lies on Earth (`--demo-position`).
@@ -251,6 +274,7 @@ impl ServeArgs {
             demo_position: DemoPosition::PX4_SITL_HOME,
             timeouts: Timeouts::default(),
             limits: Limits::default(),
+            basemap: BasemapArgs::default(),
         }
     }
 

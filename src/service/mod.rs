@@ -10,11 +10,13 @@
 //!   the blobs, with their SQLite and PostgreSQL backends.
 //! - [`problem`]: the one error-code table and the problem body, without HTTP.
 //! - [`server`]: the connections: timeouts for slow clients, graceful shutdown.
+//! - [`basemap`]: the map drawn under the terrain (an MBTiles file or a tile URL).
 //! - [`config`], [`telemetry`]: the command-line configuration, metrics and logs;
 //!   [`authority`]: host names and origins as `--allowed-hosts` and the guard compare them.
 
 pub mod api;
 pub mod authority;
+pub mod basemap;
 pub mod config;
 pub mod jobs;
 pub mod problem;
@@ -156,6 +158,19 @@ impl Service {
     /// # Errors
     /// When the data directory or the store cannot be set up.
     pub async fn open(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Service> {
+        let basemap = open_basemap(&cfg).await?;
+        Service::open_with_basemap(cfg, basemap, panic_on_seed).await
+    }
+
+    /// [`Service::open`] with the basemap already opened ([`open_basemap`]).
+    ///
+    /// # Errors
+    /// When the data directory or the store cannot be set up.
+    async fn open_with_basemap(
+        cfg: ServeArgs,
+        basemap: Option<Arc<basemap::Basemap>>,
+        panic_on_seed: Option<u64>,
+    ) -> Result<Service> {
         let cfg = Arc::new(cfg);
         std::fs::create_dir_all(&cfg.data_dir).with_context(|| format!("data dir {}", cfg.data_dir.display()))?;
         let (store, files, events) = {
@@ -191,6 +206,7 @@ impl Service {
             uploads: Arc::new(Semaphore::new(cfg.max_concurrent_uploads.max(1))),
             decode_budget: Arc::new(api::budget::DecodeBudget::new(cfg.limits.max_decode_bytes)),
             health,
+            basemap,
             cfg,
             store,
             files,
@@ -212,6 +228,20 @@ impl Service {
     }
 }
 
+/// The basemap `--basemap-mbtiles` or `--basemap-url` configures (the file opened
+/// and checked off the async threads).
+///
+/// # Errors
+/// Both flags, a malformed template, or a missing or malformed MBTiles file.
+async fn open_basemap(cfg: &ServeArgs) -> Result<Option<Arc<basemap::Basemap>>> {
+    let args = cfg.basemap.clone();
+    let opened = tokio::task::spawn_blocking(move || basemap::Basemap::from_config(&args)).await??;
+    if let Some(b) = &opened {
+        tracing::info!(basemap = ?b, "basemap");
+    }
+    Ok(opened.map(Arc::new))
+}
+
 /// Joins the scheduler after a graceful stop with `budget` for running jobs.
 async fn stop_scheduler(scheduler: Option<Scheduler>, budget: std::time::Duration) {
     if let Some(s) = scheduler {
@@ -230,9 +260,11 @@ pub async fn start(cfg: ServeArgs, panic_on_seed: Option<u64>) -> Result<Running
     let open_files = server::raise_open_file_limit();
     // Bound before the store is opened: a replica that cannot listen must not
     // recover (requeue) anything first.
+    // A basemap flag in error stops the start before anything is bound or opened.
+    let basemap = open_basemap(&cfg).await?;
     let listener =
         tokio::net::TcpListener::bind(cfg.listen).await.with_context(|| format!("binding {}", cfg.listen))?;
-    let Service { state, scheduler, health_check } = Service::open(cfg, panic_on_seed).await?;
+    let Service { state, scheduler, health_check } = Service::open_with_basemap(cfg, basemap, panic_on_seed).await?;
     let cfg = state.cfg.clone();
     let addr = listener.local_addr()?;
     let (stop, stopped) = oneshot::channel::<()>();

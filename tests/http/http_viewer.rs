@@ -20,6 +20,7 @@ async fn page_and_assets_are_embedded() {
         ("/viewer/exports.js", "text/javascript", "drawDownloads"),
         ("/viewer/map.js", "text/javascript", "missionHandles"),
         ("/viewer/points.js", "text/javascript", "drawPoints"),
+        ("/viewer/basemap.js", "text/javascript", "basemapUnder"),
         ("/viewer/infeasible.js", "text/javascript", "drawInfeasible"),
         ("/viewer/style.css", "text/css", "#controls"),
         ("/viewer/plotly.min.js", "text/javascript", "plotly"),

@@ -10,6 +10,7 @@ mod support;
 mod coordination;
 mod errors;
 mod http_airspace;
+mod http_basemap;
 mod http_budget;
 mod http_crs;
 mod http_export_bytes;

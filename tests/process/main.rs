@@ -9,6 +9,7 @@ mod cluster;
 #[path = "../support/mod.rs"]
 mod support;
 
+mod basemap_start;
 mod cli;
 mod faults;
 mod http_shutdown;

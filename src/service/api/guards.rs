@@ -32,12 +32,25 @@ pub fn nosniff() -> SetResponseHeaderLayer<HeaderValue> {
     SetResponseHeaderLayer::overriding(header::X_CONTENT_TYPE_OPTIONS, HeaderValue::from_static("nosniff"))
 }
 
-/// [`PAGE_POLICY`] as a `Content-Security-Policy` header.
-pub fn page_policy() -> SetResponseHeaderLayer<HeaderValue> {
-    SetResponseHeaderLayer::overriding(
-        HeaderName::from_static("content-security-policy"),
-        HeaderValue::from_static(PAGE_POLICY),
-    )
+/// [`PAGE_POLICY`], with `tile_origin` (an online basemap's, `--basemap-url`)
+/// added to `img-src` and `connect-src` when there is one.
+pub fn page_policy_text(tile_origin: Option<&str>) -> String {
+    let Some(origin) = tile_origin else { return PAGE_POLICY.to_string() };
+    PAGE_POLICY
+        .split("; ")
+        .map(|d| match d.split(' ').next() {
+            Some("img-src" | "connect-src") => format!("{d} {origin}"),
+            _ => d.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// [`page_policy_text`] as a `Content-Security-Policy` header.
+pub fn page_policy(tile_origin: Option<&str>) -> SetResponseHeaderLayer<HeaderValue> {
+    let policy =
+        HeaderValue::from_str(&page_policy_text(tile_origin)).unwrap_or_else(|_| HeaderValue::from_static(PAGE_POLICY));
+    SetResponseHeaderLayer::overriding(HeaderName::from_static("content-security-policy"), policy)
 }
 
 /// 429 over `--max-inflight` (the probes and `/metrics` are not behind it).
@@ -151,6 +164,19 @@ pub fn log_failure(class: ServerErrorsFailureClass, latency: Duration, _span: &t
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tile_origin_is_added_to_images_and_connections_only() {
+        assert_eq!(page_policy_text(None), PAGE_POLICY);
+        let with = page_policy_text(Some("https://tile.example.org"));
+        let directives: Vec<&str> = with.split("; ").collect();
+        assert_eq!(directives.len(), PAGE_POLICY.split("; ").count());
+        for d in directives {
+            let named = d.starts_with("img-src ") || d.starts_with("connect-src ");
+            assert_eq!(d.ends_with(" https://tile.example.org"), named, "{d}");
+            assert!(PAGE_POLICY.contains(d.trim_end_matches(" https://tile.example.org")), "{d}");
+        }
+    }
 
     #[test]
     fn only_503_is_a_warning() {

@@ -3,6 +3,7 @@
 //! [`crate::service::problem::Failure`] with its response headers) and the memory
 //! [`budget`] of concurrent terrain decodes. Nothing below this folder names it.
 
+pub mod basemap;
 pub mod body_rate;
 pub mod budget;
 pub mod coordination;
@@ -49,7 +50,8 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
         (`application/problem+json`) with a stable `code`."),
     paths(
         terrains::create_terrain, terrains::list_terrains, terrains::get_terrain, terrains::delete_terrain,
-        viewer::terrain_heights, position::terrain_position,
+        viewer::terrain_heights, position::terrain_position, position::terrain_lon_lat,
+        basemap::basemap_info, basemap::basemap_tile,
         exports::render_svg, exports::render_png, exports::tracks_geojson, exports::tracks_planar,
         exports::tracks_kml,
         exports::uav_mission, exports::layer,
@@ -66,6 +68,7 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
         (name = "jobs", description = "Planning jobs"),
         (name = "coordination", description = "Arrival coordination"),
         (name = "exports", description = "Maps, tracks and flyable missions of a succeeded job"),
+        (name = "basemap", description = "The map drawn under the terrain"),
         (name = "health", description = "Probes and metrics"),
     )
 )]
@@ -189,14 +192,15 @@ async fn observe(State(state): State<AppState>, req: Request, next: Next) -> Res
 }
 
 /// The HTML pages and what they load, under the page policy.
-fn pages() -> Router<AppState> {
+fn pages(state: &AppState) -> Router<AppState> {
+    let tile_origin = state.basemap.as_deref().and_then(crate::service::basemap::Basemap::foreign_origin);
     Router::new()
         .merge(viewer::static_router())
         .route("/docs", get(docs))
         .route("/docs/init.js", get(docs_init_js))
         .route("/docs/swagger-ui-bundle.js", get(docs_js))
         .route("/docs/swagger-ui.css", get(docs_css))
-        .layer(guards::page_policy())
+        .layer(guards::page_policy(tile_origin))
 }
 
 /// The whole application: every route and every middleware, in one place.
@@ -211,6 +215,7 @@ pub fn app(state: AppState) -> Router {
         .merge(coordination::router())
         .merge(viewer::api_router())
         .merge(position::router())
+        .merge(basemap::router())
         .merge(exports::router())
         .route_layer(key());
     let trace = TraceLayer::new_for_http()
@@ -223,7 +228,7 @@ pub fn app(state: AppState) -> Router {
         .on_failure(guards::log_failure);
     let limited = Router::new()
         .merge(v1)
-        .merge(pages())
+        .merge(pages(&state))
         .route("/openapi.json", get(openapi_json))
         .route_layer(middleware::from_fn_with_state(state.clone(), guards::limit_inflight))
         .route_layer(origin_check());

@@ -6,6 +6,7 @@ use tokio::sync::Semaphore;
 
 use crate::service::api::budget::DecodeBudget;
 use crate::service::api::error::ApiError;
+use crate::service::basemap::Basemap;
 use crate::service::config::ServeArgs;
 use crate::service::jobs::queue::JobQueue;
 use crate::service::store::health::StoreHealth;
@@ -35,6 +36,8 @@ pub struct AppState {
     pub decode_budget: Arc<DecodeBudget>,
     /// What `/readyz` says about the store (kept by a background check).
     pub health: Arc<StoreHealth>,
+    /// The map drawn under the terrain, when one is configured.
+    pub basemap: Option<Arc<Basemap>>,
 }
 
 impl AppState {

@@ -22,6 +22,7 @@ const PLOTS_JS: &str = include_str!("../../../assets/viewer/plots.js");
 const FORM_JS: &str = include_str!("../../../assets/viewer/form.js");
 const EXPORTS_JS: &str = include_str!("../../../assets/viewer/exports.js");
 const MAP_JS: &str = include_str!("../../../assets/viewer/map.js");
+const BASEMAP_JS: &str = include_str!("../../../assets/viewer/basemap.js");
 const POINTS_JS: &str = include_str!("../../../assets/viewer/points.js");
 const INFEASIBLE_JS: &str = include_str!("../../../assets/viewer/infeasible.js");
 const STYLE: &str = include_str!("../../../assets/viewer/style.css");
@@ -47,6 +48,7 @@ pub fn static_router() -> Router<AppState> {
         .route("/viewer/form.js", get(|| async { file("text/javascript; charset=utf-8", FORM_JS) }))
         .route("/viewer/exports.js", get(|| async { file("text/javascript; charset=utf-8", EXPORTS_JS) }))
         .route("/viewer/map.js", get(|| async { file("text/javascript; charset=utf-8", MAP_JS) }))
+        .route("/viewer/basemap.js", get(|| async { file("text/javascript; charset=utf-8", BASEMAP_JS) }))
         .route("/viewer/points.js", get(|| async { file("text/javascript; charset=utf-8", POINTS_JS) }))
         .route("/viewer/infeasible.js", get(|| async { file("text/javascript; charset=utf-8", INFEASIBLE_JS) }))
         .route("/viewer/colours.js", get(|| async { colours_js() }))
