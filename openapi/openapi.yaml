@@ -310,9 +310,17 @@ paths:
         required: true
         schema:
           type: string
+      - name: Last-Event-ID
+        in: header
+        description: 'The `id` of the last event received, when reconnecting: events the client has (an id not above it) are not sent again, except the final status'
+        required: false
+        schema:
+          type:
+          - string
+          - 'null'
       responses:
         '200':
-          description: '`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`; the stream ends after the final status, or, when the server shuts down, after a `status` `queued` event with a `note` (the job resumes later: reconnect)'
+          description: '`event: progress` `{phase, fraction}` and `event: status` `{id, status, error}`, each with an `id` that grows along the job''s life (the first event also carries `retry`, the reconnect delay in ms); it starts with the job''s status and, while it runs, its stored progress; the stream ends after the final status, or, when the server shuts down, after a `status` `queued` event with a `note` (the job resumes later: reconnect)'
           content:
             text/event-stream:
               schema:
@@ -1679,6 +1687,7 @@ components:
       required:
       - event
       - data
+      - id
       properties:
         event:
           type: string
@@ -1691,6 +1700,19 @@ components:
             `status` (the last event, when the status is final). A stream closed by a
             server shutdown ends with `{id, status: "queued", error: null, note}`: the
             job resumes when a server runs again, so reconnect.
+        id:
+          type: string
+          description: |-
+            Grows along the job's life, across reconnects and replicas: send the last
+            one received as `Last-Event-ID` when reconnecting.
+          pattern: ^[0-9]{1,20}$
+        retry:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: 'On the first event of a stream: the reconnect delay in milliseconds.'
+          minimum: 0
     JobKind:
       type: string
       description: What a job does (fieldless; the payload is in [`Job::payload`]).

@@ -6,6 +6,8 @@
 //! adds wall-clock timings to `plan`'s result (`reproduce` always writes its run
 //! times apart, to `timings.md`).
 
+pub mod progress;
+
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -13,13 +15,14 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::planning::coordination::{CoordinationRequest, coordinate};
 use crate::planning::position::{PositionError, Resolved};
-use crate::planning::{Grid, Mission, PlanError, PlanOptions, RunControl, plan_checked};
+use crate::planning::{Grid, Mission, PlanError, PlanOptions, Progress, RunControl, plan_checked};
 use crate::request::json::parse_json;
 use crate::request::shape::Schema;
 use crate::request::{MissionRequest, OnTerrainError, on_terrain};
 use crate::terrain::crs::TerrainCrs;
 use crate::terrain::formats::{ReadLimits, read_terrain_in};
 use crate::terrain::synthetic::{generate, paper_preset};
+use progress::{Interrupted, PlanBar, ctrl_c_flag};
 
 /// Plans threat-avoiding 3D tracks for UAV teams and coordinates their arrival.
 #[derive(Debug, Parser)]
@@ -190,23 +193,34 @@ fn parse_request<T: serde::de::DeserializeOwned + Schema>(bytes: &[u8]) -> Resul
     Ok(parse_json(bytes)?)
 }
 
-/// Runs `plan`.
+/// Runs `plan`, with a progress bar on a terminal's stderr; Ctrl-C cancels it.
 ///
 /// # Errors
-/// Bad input files, an invalid mission, an unreachable target.
+/// Bad input files, an invalid mission, an unreachable target; [`Interrupted`]
+/// after a Ctrl-C (nothing is written).
 pub fn run_plan(args: &PlanArgs) -> Result<()> {
+    let cancel = ctrl_c_flag();
     let grid = load_terrain_in(&args.terrain, args.max_cells, args.crs.as_deref())?;
     let resolved = read_mission(&args.mission, &grid)?;
     let options = PlanOptions { record_timings: args.timings };
-    let plan = || plan_checked(&grid, &resolved.mission, &options, &RunControl::unattended());
-    let result = match args.threads {
+    let pool = match args.threads {
         Some(0) => bail!("--threads must be at least 1"),
-        Some(n) => rayon::ThreadPoolBuilder::new().num_threads(n).build()?.install(plan),
+        Some(n) => Some(rayon::ThreadPoolBuilder::new().num_threads(n).build()?),
+        None => None,
+    };
+    let bar = PlanBar::new();
+    let report = |p: Progress| bar.report(p);
+    let ctl = RunControl::new(cancel, &report);
+    let plan = || plan_checked(&grid, &resolved.mission, &options, &ctl);
+    let result = match &pool {
+        Some(pool) => pool.install(plan),
         None => plan(),
     };
+    bar.clear();
     let result = result.map_err(|e| match e {
-        PlanError::OffTerrain(f) => PlanError::OffTerrain(resolved.explain(f)),
-        e => e,
+        PlanError::Canceled => Interrupted("plan cancelled (Ctrl-C); no result written".into()).into(),
+        PlanError::OffTerrain(f) => PlanError::OffTerrain(resolved.explain(f)).into(),
+        e => anyhow::Error::from(e),
     })?;
     args.output.write(&result)
 }
@@ -247,6 +261,14 @@ pub fn run_coordinate(args: &CoordinateArgs) -> Result<()> {
 /// # Errors
 /// A plan that fails.
 pub fn bundled_report() -> Result<crate::report::Report> {
+    bundled_report_steered(crate::report::ReproduceControl::unattended())
+}
+
+/// [`bundled_report`] under a cancel flag and progress.
+///
+/// # Errors
+/// A plan that fails; [`PlanError::Canceled`] once the flag is set.
+pub fn bundled_report_steered(steer: crate::report::ReproduceControl) -> Result<crate::report::Report> {
     let parse = |name: &str, text: &str| -> Result<Mission> {
         serde_json::from_str(text).with_context(|| format!("bundled example {name}"))
     };
@@ -261,16 +283,33 @@ pub fn bundled_report() -> Result<crate::report::Report> {
         simultaneous: &simultaneous,
         sequential: &sequential,
     };
-    Ok(crate::report::reproduce(&inputs, &crate::report::ReproduceSettings::default())?)
+    let settings = crate::report::ReproduceSettings::default();
+    Ok(crate::report::reproduce_steered(&inputs, &settings, steer)?)
 }
 
 /// Runs `reproduce`: [`bundled_report`] written to `out` (`report.md`, the
-/// figures, `timings.md`).
+/// figures, `timings.md`), with a bar counting the plans on a terminal's stderr;
+/// Ctrl-C stops it (nothing is written).
 ///
 /// # Errors
-/// A plan that fails, or a file that cannot be written.
+/// A plan that fails, or a file that cannot be written; [`Interrupted`] after a
+/// Ctrl-C, saying how many plans were done.
 pub fn run_reproduce(out: &Path) -> Result<()> {
-    let report = bundled_report()?;
+    use crate::report::{PLANS, ReproduceControl};
+    let cancel = ctrl_c_flag();
+    let bar = progress::count_bar(PLANS);
+    let done = |n: usize| bar.set_position(n as u64);
+    let steer = ReproduceControl { ctl: RunControl::new(cancel, &|_| {}), plan_done: &done };
+    let report = bundled_report_steered(steer);
+    let finished = bar.position();
+    bar.finish_and_clear();
+    let report = match report {
+        Err(e) if matches!(e.downcast_ref::<PlanError>(), Some(PlanError::Canceled)) => {
+            let msg = format!("reproduce cancelled (Ctrl-C) after {finished} of {PLANS} plans; nothing written");
+            return Err(Interrupted(msg).into());
+        }
+        r => r?,
+    };
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let write = |name: &str, text: &str| {
         let path = out.join(name);

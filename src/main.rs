@@ -18,6 +18,10 @@ fn main() -> std::process::ExitCode {
     match outcome {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
+            if let Some(stop) = e.downcast_ref::<uav_planner::cli::progress::Interrupted>() {
+                eprintln!("{stop}");
+                return std::process::ExitCode::from(uav_planner::cli::progress::EXIT_INTERRUPTED);
+            }
             eprintln!("error: {e:#}");
             std::process::ExitCode::FAILURE
         }

@@ -8,10 +8,13 @@
 // holding pattern and resolution steps and check they are drawn and flown; the job with markup in its
 // UAV ids (the job's JSON rewritten on its way to the page, whatever the server
 // accepts) and check it shows as text and runs nothing; open /docs under its
-// content security policy; and, when $KEYED_URL names a server started with
+// content security policy; upload a large DEM with its progress, cancel one and be
+// told of a refused one, and follow a job whose event stream breaks
+// (feedback-checks.mjs); and, when $KEYED_URL names a server started with
 // --api-key $API_KEY, enter the key in the viewer and plan through it.
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
+import { reconnectChecks, uploadChecks } from "./feedback-checks.mjs";
 import { holdingChecks, separationChecks, sliderChecks, tableChecks, withHolding } from "./fleet-checks.mjs";
 import { clearingChecks, downloadChecks, editChecks, failedJobChecks, infeasibleChecks, layoutChecks, terrainChangeChecks }
   from "./planning-checks.mjs";
@@ -91,6 +94,8 @@ try {
   await terrainChangeChecks(browser, check, base, jobId, dem);
   await failedJobChecks(browser, check, base, jobId);
   await infeasibleChecks(browser, check, base);
+  await uploadChecks(browser, check, base);
+  await reconnectChecks(browser, check, base);
   if (keyedBase) await keyedViewer();
 } finally {
   await browser.close();

@@ -78,10 +78,16 @@ async function api(path, options = {}) {
 }
 
 // Reads a server-sent event stream with fetch (so the API key goes along) and
-// calls on(type, data) for each event, until the stream ends or is aborted.
-async function readEvents(path, signal, on) {
-  const res = await keyedFetch(path, { signal, headers: { accept: "text/event-stream" } });
-  if (!res.ok) throw new Error(`events: ${res.status}`);
+// calls on(type, data) for each event, until the stream ends or is aborted. With
+// `seen`, sends seen.lastId as Last-Event-ID and keeps the stream's id and retry
+// in it. A refused request throws an Error with .status and .retryAfter (ms).
+async function readEvents(path, signal, on, seen = {}) {
+  const headers = { accept: "text/event-stream" };
+  if (seen.lastId) headers["last-event-id"] = seen.lastId;
+  const res = await keyedFetch(path, { signal, headers });
+  if (!res.ok) {
+    throw Object.assign(new Error(`events: ${res.status}`), { status: res.status, retryAfter: retryAfterMs(res) });
+  }
   const reader = res.body.pipeThrough(new TextDecoderStream()).getReader();
   let buffer = "";
   for (;;) {
@@ -101,8 +107,53 @@ async function readEvents(path, signal, on) {
         const v = colon < 0 ? "" : line.slice(colon + 1).replace(/^ /, "");
         if (field === "event") type = v;
         if (field === "data") data.push(v);
+        if (field === "id" && !v.includes("\0")) seen.lastId = v;
+        if (field === "retry" && /^[0-9]+$/.test(v)) seen.retry = Number(v);
       }
       if (data.length) on(type, data.join("\n"));
     }
+  }
+}
+
+// A Retry-After header in milliseconds (seconds or an HTTP date), or null.
+function retryAfterMs(res) {
+  const v = res.headers.get("retry-after");
+  if (!v) return null;
+  if (/^[0-9]+$/.test(v.trim())) return 1000 * Number(v);
+  const at = Date.parse(v);
+  return Number.isNaN(at) ? null : Math.max(0, at - Date.now());
+}
+
+// The longest wait between two reconnects, and the first when the server named none.
+const RECONNECT_MAX_MS = 10000;
+const RECONNECT_FIRST_MS = 500;
+
+// Follows a job's event stream until finished() says its final event came or the
+// signal is aborted (the job is left): when the stream breaks or ends before that,
+// reconnects after a back-off (the server's retry:, else 0.5 s, doubling to 10 s;
+// a 429 or 503 waits its Retry-After), sending Last-Event-ID so that the server
+// sends only what this page has not seen; onWait(ms) is told before each wait.
+// A refusal other than 429 and 5xx (e.g. 404: the job is gone) is thrown.
+async function followEvents(path, signal, on, finished, onWait) {
+  const seen = {};
+  let failures = 0;
+  while (!signal.aborted && !finished()) {
+    let wait = null;
+    try {
+      await readEvents(path, signal, (type, data) => { failures = 0; on(type, data); }, seen);
+    } catch (e) {
+      if (signal.aborted || finished()) return;
+      if (e.status && e.status !== 429 && e.status < 500) throw e;
+      wait = e.retryAfter;
+    }
+    if (signal.aborted || finished()) return;
+    const backoff = Math.min(RECONNECT_MAX_MS, (seen.retry || RECONNECT_FIRST_MS) * 2 ** failures);
+    failures++;
+    wait = wait === null || wait === undefined ? backoff : Math.max(wait, 0);
+    onWait(wait);
+    await new Promise((resolve) => {
+      const timer = setTimeout(resolve, wait);
+      signal.addEventListener("abort", () => { clearTimeout(timer); resolve(); }, { once: true });
+    });
   }
 }

@@ -101,7 +101,6 @@ function pointHover(track, p) {
 }
 
 async function uploadTerrain(file) {
-  const bytes = await file.arrayBuffer();
   const query = new URLSearchParams({ name: file.name });
   const [lat, lon] = [$("upload-lat").value, $("upload-lon").value];
   if (lat !== "" || lon !== "") {
@@ -109,10 +108,9 @@ async function uploadTerrain(file) {
     query.set("lon", lon);
     query.set("anchor", $("upload-anchor").value);
   }
-  const t = await api(`/v1/terrains?${query}`, {
-    method: "POST", headers: { "content-type": "application/octet-stream" }, body: bytes,
-  });
-  await loadTerrains(t.id);
+  const t = await uploadFile(`/v1/terrains?${query}`, file); // upload.js: progress, cancel, refusal
+  $("terrain-file").value = ""; // the same file can be chosen again
+  if (t) await loadTerrains(t.id);
 }
 
 // ---------- jobs ----------
@@ -169,7 +167,8 @@ function watch(id) {
       }
     }
   };
-  readEvents(jobPath(id, "/events"), events.signal, on)
+  const reconnecting = () => { $("job-status").textContent = `job ${id}: reconnecting…`; };
+  followEvents(jobPath(id, "/events"), events.signal, on, () => finished, reconnecting)
     .catch(() => {})
     .finally(() => { if (!finished && !events.signal.aborted) openJob(id); });
 }

@@ -20,6 +20,7 @@
 //! `report.md` and figures, byte for byte.
 
 pub mod figures;
+mod steer;
 
 use std::fmt::Write;
 use std::time::Instant;
@@ -28,7 +29,9 @@ use crate::export::render::render_svg;
 use crate::planning::coordination::{Coordination, CoordinationState};
 use crate::planning::mission::{Algorithm, Mission};
 use crate::planning::report::FlyableMethod;
-use crate::planning::{Grid, PlanError, PlanOptions, PlanResult, RunControl, fused_terrain, plan_mission};
+use crate::planning::{Grid, PlanError, fused_terrain};
+pub use steer::{PLANS, ReproduceControl};
+use steer::{Run, Runner};
 
 use figures::{Series, arrival_timeline, line_chart};
 
@@ -75,17 +78,6 @@ pub struct Report {
     pub timings: String,
     /// The figures, in the order the Markdown shows them.
     pub figures: Vec<Figure>,
-}
-
-struct Run {
-    result: PlanResult,
-    ms: f64,
-}
-
-fn run(terrain: &Grid, mission: &Mission) -> Result<Run, PlanError> {
-    let t0 = Instant::now();
-    let result = plan_mission(terrain, mission, &PlanOptions::default(), &RunControl::unattended())?;
-    Ok(Run { result, ms: t0.elapsed().as_secs_f64() * 1e3 })
 }
 
 fn with(
@@ -149,6 +141,21 @@ fn timings_markdown(times: &[(String, f64)], total_s: f64) -> String {
 ///
 /// Complexity: eight plans of the single mission and two of the three-UAV ones.
 pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Result<Report, PlanError> {
+    reproduce_steered(inputs, settings, ReproduceControl::unattended())
+}
+
+/// [`reproduce`] under the caller's cancel flag and progress, counting the
+/// [`PLANS`] plans as they are done.
+///
+/// # Errors
+/// As [`reproduce`]; [`PlanError::Canceled`] once the flag is set.
+pub fn reproduce_steered(
+    inputs: &ReproduceInputs,
+    settings: &ReproduceSettings,
+    steer: ReproduceControl,
+) -> Result<Report, PlanError> {
+    let runner = Runner::new(steer);
+    let ctl = &steer.ctl;
     let t0 = Instant::now();
     let terrain = inputs.terrain;
     let single = inputs.single;
@@ -177,7 +184,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
     let planners = [Algorithm::Astar, Algorithm::Hybrid, Algorithm::Optimal];
     let mut runs = Vec::new();
     for a in planners {
-        runs.push(run(terrain, &with(single, settings, a, None, None))?);
+        runs.push(runner.run(terrain, &with(single, settings, a, None, None))?);
     }
     let optimal_total = runs[2].result.tracks[0].grid_cost.total;
     let _ = writeln!(md, "## (a) Planners on the one-UAV mission\n");
@@ -216,7 +223,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
         );
         times.push((format!("(a) `{}`, one UAV", a.name()), r.ms));
     }
-    let fused = fused_terrain(terrain, single, &RunControl::unattended())?;
+    let fused = fused_terrain(terrain, single, ctl)?;
     let mut combined = runs[1].result.clone();
     combined.tracks = planners
         .iter()
@@ -242,7 +249,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
     // (b) convergence at population 100 and 30; (c) 5 vs 8 waypoints at 100.
     let mut abc = Vec::new();
     for (pop, wp) in [(100, 5), (30, 5), (100, 8)] {
-        let r = run(terrain, &with(single, settings, Algorithm::Hybrid, Some(pop), Some(wp)))?;
+        let r = runner.run(terrain, &with(single, settings, Algorithm::Hybrid, Some(pop), Some(wp)))?;
         times.push((format!("(b, c) `hybrid`, population {pop}, {wp} waypoints"), r.ms));
         abc.push((pop, wp, r));
     }
@@ -291,7 +298,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
     let mut cases = Vec::new();
     for (name, m) in [("simultaneous", inputs.simultaneous), ("sequential", inputs.sequential)] {
         let mission = with(m, settings, m.planner.algorithm, None, None);
-        let r = run(terrain, &mission)?;
+        let r = runner.run(terrain, &mission)?;
         times.push((format!("(d) three UAVs, {name}"), r.ms));
         let c = &r.result.coordination;
         let iv = mission.coordination.interval_for(&mission.uavs);
@@ -320,7 +327,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
                 t.cost.total
             );
         }
-        let fused = fused_terrain(terrain, &mission, &RunControl::unattended())?;
+        let fused = fused_terrain(terrain, &mission, ctl)?;
         let file_name = format!("tracks-{name}.svg");
         figures.push(Figure { file_name: file_name.clone(), svg: render_svg(&r.result, &fused, &mission) });
         let _ = writeln!(md, "\n![{name} tracks]({file_name})\n");
@@ -333,7 +340,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
     });
     md.push_str("![arrival timeline](arrivals.svg)\n");
     let flown = [("one UAV", single), ("simultaneous", inputs.simultaneous), ("sequential", inputs.sequential)];
-    flown_table(&mut md, terrain, &flown, settings, &mut times)?;
+    flown_table(&mut md, &runner, terrain, &flown, settings, &mut times)?;
     let timings = timings_markdown(&times, t0.elapsed().as_secs_f64());
     Ok(Report { markdown: md, timings, figures })
 }
@@ -343,6 +350,7 @@ pub fn reproduce(inputs: &ReproduceInputs, settings: &ReproduceSettings) -> Resu
 /// grid optimum (docs/spec.md §8).
 fn flown_table(
     md: &mut String,
+    runner: &Runner,
     terrain: &Grid,
     missions: &[(&str, &Mission)],
     settings: &ReproduceSettings,
@@ -358,8 +366,8 @@ fn flown_table(
     );
     md.push_str("|---|---|---:|---:|---:|---:|---:|---|---:|\n");
     for (name, m) in missions {
-        let method = run(terrain, &with(m, settings, m.planner.algorithm, None, None))?;
-        let optimal = run(terrain, &with(m, settings, Algorithm::Optimal, None, None))?;
+        let method = runner.run(terrain, &with(m, settings, m.planner.algorithm, None, None))?;
+        let optimal = runner.run(terrain, &with(m, settings, Algorithm::Optimal, None, None))?;
         times.push((format!("(e) {name}, the method and `optimal`"), method.ms + optimal.ms));
         for (t, o) in method.result.tracks.iter().zip(&optimal.result.tracks) {
             let Some(f) = t.flyable else { continue };

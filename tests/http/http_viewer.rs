@@ -11,7 +11,7 @@ async fn page_and_assets_are_embedded() {
     let s = TestServer::start(|_| {}).await;
     for (path, kind, needle) in [
         ("/", "text/html", "coordination-state"),
-        ("/viewer/app.js", "text/javascript", "readEvents"),
+        ("/viewer/app.js", "text/javascript", "followEvents"),
         ("/viewer/api.js", "text/javascript", "keyedFetch"),
         ("/viewer/flight.js", "text/javascript", "positionAt"),
         ("/viewer/fleet.js", "text/javascript", "drawSeparation"),
@@ -21,6 +21,7 @@ async fn page_and_assets_are_embedded() {
         ("/viewer/map.js", "text/javascript", "missionHandles"),
         ("/viewer/points.js", "text/javascript", "drawPoints"),
         ("/viewer/infeasible.js", "text/javascript", "drawInfeasible"),
+        ("/viewer/upload.js", "text/javascript", "uploadFile"),
         ("/viewer/style.css", "text/css", "#controls"),
         ("/viewer/plotly.min.js", "text/javascript", "plotly"),
         ("/viewer/examples/paper-3uav-sequential.json", "application/json", "uav-3"),

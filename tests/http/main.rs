@@ -16,6 +16,7 @@ mod http_export_bytes;
 mod http_export_positions;
 mod http_exports;
 mod http_faults;
+mod http_feedback;
 mod http_flyable_fleet;
 mod http_hostile;
 mod http_input;

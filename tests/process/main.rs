@@ -10,6 +10,7 @@ mod cluster;
 mod support;
 
 mod cli;
+mod cli_feedback;
 mod faults;
 mod http_shutdown;
 mod replicas;

@@ -2,8 +2,9 @@
 //! terrain and few ABC iterations. Checks the tables and that every figure parses.
 
 use resvg::usvg;
+use uav_planner::planning::RunControl;
 use uav_planner::planning::mission::{Mission, Xy};
-use uav_planner::report::{ReproduceInputs, ReproduceSettings, reproduce};
+use uav_planner::report::{PLANS, ReproduceControl, ReproduceInputs, ReproduceSettings, reproduce_steered};
 use uav_planner::terrain::synthetic::{SyntheticSpec, generate, paper_preset};
 
 fn example(name: &str) -> Mission {
@@ -25,7 +26,12 @@ fn the_report_has_every_table_and_its_figures_parse() {
         simultaneous: &simultaneous,
         sequential: &sequential,
     };
-    let report = reproduce(&inputs, &ReproduceSettings { iterations: Some(8), runs: Some(2) }).unwrap();
+    // Steered as the command line steers it: every plan is counted, in order.
+    let counted = std::sync::Mutex::new(Vec::new());
+    let done = |n: usize| counted.lock().unwrap().push(n);
+    let steer = ReproduceControl { ctl: RunControl::unattended(), plan_done: &done };
+    let report = reproduce_steered(&inputs, &ReproduceSettings { iterations: Some(8), runs: Some(2) }, steer).unwrap();
+    assert_eq!(*counted.lock().unwrap(), (1..=PLANS).collect::<Vec<_>>(), "each of the {PLANS} plans is counted");
     let md = &report.markdown;
     for heading in ["## (a)", "## (b)", "## (c)", "## (d)", "### simultaneous", "### sequential"] {
         assert!(md.contains(heading), "missing {heading}");

@@ -113,4 +113,10 @@ pub struct JobEventDoc {
     /// server shutdown ends with `{id, status: "queued", error: null, note}`: the
     /// job resumes when a server runs again, so reconnect.
     data: String,
+    /// Grows along the job's life, across reconnects and replicas: send the last
+    /// one received as `Last-Event-ID` when reconnecting.
+    #[schema(pattern = "^[0-9]{1,20}$")]
+    id: String,
+    /// On the first event of a stream: the reconnect delay in milliseconds.
+    retry: Option<u64>,
 }

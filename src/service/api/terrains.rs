@@ -217,7 +217,8 @@ pub async fn create_terrain(
 }
 
 /// Receives a raw DEM into a temporary file, reserves its decode footprint from the
-/// budget, then parses and stores it. The temporary file never outlives the call.
+/// budget, then parses and stores it. The temporary file never outlives the call
+/// (nor the request, if the client goes away).
 async fn upload_file(
     state: &AppState,
     headers: &HeaderMap,
@@ -235,12 +236,19 @@ async fn upload_file(
     if let Some(n) = declared {
         state.decode_budget.reserve(&mut held, n, Code::PayloadTooLarge).await?;
     }
-    let temp = state.files.temp_path();
-    let outcome = receive_and_register(state, &mut held, body, &temp, limit, name, position).await;
-    if outcome.is_err() {
-        let _ = tokio::fs::remove_file(&temp).await;
+    let temp = TempFile(state.files.temp_path());
+    receive_and_register(state, &mut held, body, &temp.0, limit, name, position).await
+}
+
+/// An upload's temporary file, removed when the upload ends however it ends: a
+/// refusal, a body that breaks off, or the request dropped (the client went away).
+/// A registered upload has already moved it into place.
+struct TempFile(std::path::PathBuf);
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
     }
-    outcome
 }
 
 async fn receive_and_register(

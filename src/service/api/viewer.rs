@@ -24,6 +24,7 @@ const EXPORTS_JS: &str = include_str!("../../../assets/viewer/exports.js");
 const MAP_JS: &str = include_str!("../../../assets/viewer/map.js");
 const POINTS_JS: &str = include_str!("../../../assets/viewer/points.js");
 const INFEASIBLE_JS: &str = include_str!("../../../assets/viewer/infeasible.js");
+const UPLOAD_JS: &str = include_str!("../../../assets/viewer/upload.js");
 const STYLE: &str = include_str!("../../../assets/viewer/style.css");
 /// plotly.js-dist-min 4.1.2 (MIT), vendored from the npm registry.
 const PLOTLY: &str = include_str!("../../../assets/vendor/plotly-4.1.2.min.js");
@@ -49,6 +50,7 @@ pub fn static_router() -> Router<AppState> {
         .route("/viewer/map.js", get(|| async { file("text/javascript; charset=utf-8", MAP_JS) }))
         .route("/viewer/points.js", get(|| async { file("text/javascript; charset=utf-8", POINTS_JS) }))
         .route("/viewer/infeasible.js", get(|| async { file("text/javascript; charset=utf-8", INFEASIBLE_JS) }))
+        .route("/viewer/upload.js", get(|| async { file("text/javascript; charset=utf-8", UPLOAD_JS) }))
         .route("/viewer/colours.js", get(|| async { colours_js() }))
         .route("/viewer/style.css", get(|| async { file("text/css; charset=utf-8", STYLE) }))
         .route("/viewer/plotly.min.js", get(|| async { file("text/javascript; charset=utf-8", PLOTLY) }))
