@@ -8,13 +8,16 @@
 // holding pattern and resolution steps and check they are drawn and flown; the job with markup in its
 // UAV ids (the job's JSON rewritten on its way to the page, whatever the server
 // accepts) and check it shows as text and runs nothing; open /docs under its
-// content security policy; and, when $KEYED_URL names a server started with
+// content security policy; upload a large DEM with its progress, cancel one and be
+// told of a refused one, and follow a job whose event stream breaks
+// (feedback-checks.mjs); and, when $KEYED_URL names a server started with
 // --api-key $API_KEY, enter the key in the viewer and plan through it; when
 // $BASEMAP_BASE_URL names a server started with --basemap-mbtiles, the basemap
 // (basemap-checks.mjs).
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
 import { basemapChecks } from "./basemap-checks.mjs";
+import { reconnectChecks, uploadChecks } from "./feedback-checks.mjs";
 import { holdingChecks, separationChecks, sliderChecks, tableChecks, withHolding } from "./fleet-checks.mjs";
 import { clearingChecks, downloadChecks, editChecks, failedJobChecks, infeasibleChecks, layoutChecks, terrainChangeChecks }
   from "./planning-checks.mjs";
@@ -97,6 +100,8 @@ try {
   await failedJobChecks(browser, check, base, jobId);
   await infeasibleChecks(browser, check, base);
   await firstMinuteChecks(browser, check, base);
+  await uploadChecks(browser, check, base);
+  await reconnectChecks(browser, check, base);
   if (keyedBase) await keyedViewer();
   if (basemapBase) await basemapChecks(browser, check, basemapBase);
 } finally {

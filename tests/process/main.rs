@@ -11,6 +11,7 @@ mod support;
 
 mod basemap_start;
 mod cli;
+mod cli_feedback;
 mod faults;
 mod http_shutdown;
 mod replicas;
