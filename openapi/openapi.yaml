@@ -338,6 +338,106 @@ paths:
       security:
       - {}
       - bearer: []
+  /v1/jobs/{id}/layers/fused.json:
+    get:
+      tags:
+      - exports
+      summary: |-
+        A job's fused terrain (the DEM with its threat mountains, what `fused.asc`
+        holds), decimated for drawing.
+      operationId: fused_view
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      - name: max_cells
+        in: query
+        description: |-
+          Largest number of samples returned (the window is decimated by the smallest
+          whole stride that fits); 1 to 1 000 000, default 40 000.
+        required: false
+        schema:
+          type: integer
+          format: int64
+          maximum: 1000000
+          minimum: 1
+      - name: x_min
+        in: query
+        description: West edge of the window, metres (planar frame); default the terrain's.
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: x_max
+        in: query
+        description: East edge of the window, metres; default the terrain's.
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: y_min
+        in: query
+        description: South edge of the window, metres; default the terrain's.
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: y_max
+        in: query
+        description: North edge of the window, metres; default the terrain's.
+        required: false
+        schema:
+          type: number
+          format: double
+      responses:
+        '200':
+          description: Decimated fused terrain
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HeightsView'
+        '400':
+          description: Malformed query
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: API key missing or wrong
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The job has no result
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '421':
+          description: 'Without API keys: a Host this service does not answer for (unknown_host)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: max_cells out of range or a window off the terrain (`invalid_field`), or past --export-timeout (`export_timeout`)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/jobs/{id}/layers/{file}:
     get:
       tags:
@@ -1138,7 +1238,9 @@ paths:
     get:
       tags:
       - terrains
-      summary: Decimated heights of a terrain, for drawing it.
+      summary: |-
+        Decimated heights of a terrain, for drawing it: every `stride`-th cell of the
+        window (default the whole terrain).
       operationId: terrain_heights
       parameters:
       - name: id
@@ -1150,14 +1252,42 @@ paths:
       - name: max_cells
         in: query
         description: |-
-          Largest number of samples returned (the grid is decimated by a whole stride
-          until it fits); 1 to 1 000 000, default 40 000.
+          Largest number of samples returned (the window is decimated by the smallest
+          whole stride that fits); 1 to 1 000 000, default 40 000.
         required: false
         schema:
           type: integer
           format: int64
           maximum: 1000000
           minimum: 1
+      - name: x_min
+        in: query
+        description: West edge of the window, metres (planar frame); default the terrain's.
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: x_max
+        in: query
+        description: East edge of the window, metres; default the terrain's.
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: y_min
+        in: query
+        description: South edge of the window, metres; default the terrain's.
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: y_max
+        in: query
+        description: North edge of the window, metres; default the terrain's.
+        required: false
+        schema:
+          type: number
+          format: double
       responses:
         '200':
           description: Decimated heights
@@ -1190,7 +1320,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: max_cells out of range
+          description: max_cells out of range or a window off the terrain
           content:
             application/problem+json:
               schema:
@@ -1555,10 +1685,12 @@ components:
     HeightsView:
       type: object
       description: |-
-        A terrain's heights, decimated for drawing: `z[row][col]` at `(x[col], y[row])`
-        (cell centres, metres; row 0 south), `null` for no-data.
+        A grid decimated for drawing (`drawing::decimate`): `z[row][col]` at
+        `(x[col], y[row])` (cell centres, metres; row 0 south), `null` for no-data.
       required:
       - stride
+      - first_col
+      - first_row
       - x
       - y
       - z
@@ -1567,6 +1699,16 @@ components:
           type: integer
           format: int64
           description: Every `stride`-th cell is kept along both axes.
+          minimum: 0
+        first_col:
+          type: integer
+          format: int64
+          description: The grid column of `x[0]` (the window's first; then every `stride`-th).
+          minimum: 0
+        first_row:
+          type: integer
+          format: int64
+          description: The grid row of `y[0]` (row 0 south).
           minimum: 0
         x:
           type: array

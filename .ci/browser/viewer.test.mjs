@@ -9,10 +9,12 @@
 // UAV ids (the job's JSON rewritten on its way to the page, whatever the server
 // accepts) and check it shows as text and runs nothing; open /docs under its
 // content security policy; and, when $KEYED_URL names a server started with
-// --api-key $API_KEY, enter the key in the viewer and plan through it.
+// --api-key $API_KEY, enter the key in the viewer and plan through it. A job on a
+// 6.35 M-cell terrain, the compression and the cold load: large-checks.mjs.
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
 import { holdingChecks, separationChecks, sliderChecks, tableChecks, withHolding } from "./fleet-checks.mjs";
+import { largeChecks } from "./large-checks.mjs";
 import { clearingChecks, downloadChecks, editChecks, failedJobChecks, infeasibleChecks, layoutChecks, terrainChangeChecks }
   from "./planning-checks.mjs";
 
@@ -91,6 +93,7 @@ try {
   await terrainChangeChecks(browser, check, base, jobId, dem);
   await failedJobChecks(browser, check, base, jobId);
   await infeasibleChecks(browser, check, base);
+  await largeChecks(browser, check, base);
   if (keyedBase) await keyedViewer();
 } finally {
   await browser.close();

@@ -7,6 +7,7 @@
 // tracks' colours in colours.js (served from the render palette); the form and
 // field errors in form.js; the map, its handles and the cursor in map.js; the
 // points form in points.js; an infeasible coordination in infeasible.js; the
+// terrain decimated to the screen and refined on zoom in zoom.js; the
 // downloads in exports.js; the fleet in time in flight.js (timing) and fleet.js
 // (slider, separation, flight table); the profile, convergence and 3D plots in
 // plots.js.
@@ -14,7 +15,7 @@
 
 const $ = (id) => document.getElementById(id);
 const state = {
-  terrain: null, heights: null, fused: null, mission: null, job: null, events: null, result: null,
+  terrain: null, heights: null, fused: null, fused3d: null, mission: null, job: null, events: null, result: null,
   fleet: null, time: 0, player: null, // the timed tracks (flight.js), the slider's t, the play timer
   shown: 0, // counts clears and results: a result whose turn has passed is not drawn
 };
@@ -236,6 +237,7 @@ function clearResults() {
   state.result = null;
   state.fleet = null;
   state.fused = null;
+  state.fused3d = null;
   stopPlaying();
   for (const id of ["timeline", "separation", "profiles", "convergence", "surface3d"]) {
     if ($(id).data) Plotly.purge($(id));
@@ -257,7 +259,10 @@ function clearResults() {
 
 async function showResult(result) {
   const turn = (state.shown += 1);
-  const fused = await fusedLayer(state.job);
+  // The fused terrain decimated on the server (zoom.js): the map's at about screen
+  // size drawn first, the 3D view's coarser after; the full-resolution layer is a download.
+  const surface = fusedView(state.job, SURFACE_CELLS);
+  const fused = await fusedView(state.job, MAP_CELLS);
   // Cleared (a submit, an example, another terrain) or overtaken by another result
   // while the layer loaded: what is on screen now is not this result's to change.
   if (turn !== state.shown) return;
@@ -267,25 +272,19 @@ async function showResult(result) {
   state.time = 0;
   state.fused = fused;
   drawMap();
+  await nextFrame(); // the map is painted before the rest is drawn
+  if (turn !== state.shown) return;
   setupSlider(state.fleet);
   drawCoordination(result.coordination);
   drawSeparation(state.fleet);
   drawTables(result);
   drawProfiles(result);
   drawConvergence(result);
-  draw3d(result);
   drawDownloads(state.job, result);
-}
-
-// The job's fused terrain (DEM with the threat mountains, what the tracks fly
-// over), decimated for drawing; null when it cannot be had.
-async function fusedLayer(job) {
-  try {
-    const res = await keyedFetch(jobPath(job, "/layers/fused.asc"));
-    return res.ok ? parseAsc(await res.text()) : null;
-  } catch (e) {
-    return null;
-  }
+  const fused3d = await surface;
+  if (turn !== state.shown) return;
+  state.fused3d = fused3d;
+  draw3d(result);
 }
 
 function drawCoordination(c) {

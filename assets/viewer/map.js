@@ -91,7 +91,7 @@ function mapRanges(m) {
 
 function drawMap() {
   const m = state.mission || defaultMission(state.terrain);
-  const fused = state.result && state.fused, h = fused || state.heights;
+  const fused = state.result && state.fused, h = mapLayer(fused || state.heights); // zoom.js: a zoom's window
   if (!h || !state.terrain) return;
   const traces = [{ type: "heatmap", x: h.x, y: h.y, z: h.z, colorscale: "Earth", colorbar: { title: { text: "m" } },
     meta: fused ? "fused" : "dem", hovertemplate: "x %{x:.0f} m<br>y %{y:.0f} m<br>z %{z:.0f} m<extra></extra>" }];
@@ -124,7 +124,7 @@ function drawMap() {
   if (!div.dataset.bound) {
     div.dataset.bound = "1";
     div.on("plotly_click", (ev) => placePoint(clickedAt(div, ev)));
-    div.on("plotly_relayout", (ev) => dragged(ev));
+    div.on("plotly_relayout", (ev) => { dragged(ev); refineMap(ev); });
     bindCursor(div);
   }
 }

@@ -31,42 +31,10 @@ function drawConvergence(result) {
     xaxis: { title: { text: "iteration" } }, margin: { t: 40, r: 10, b: 40, l: 70 } }, PLOT_CONFIG);
 }
 
-// Parses an ESRI ASCII grid (first data row north) into plot axes, keeping every
-// `stride`-th cell so the 3D view stays at most ~200 x 200.
-function parseAsc(text) {
-  const lines = text.split("\n");
-  const head = {};
-  let i = 0;
-  for (; i < lines.length; i++) {
-    const [k, v] = lines[i].trim().split(/\s+/);
-    if (!k || !/^[a-zA-Z_]+$/.test(k)) break;
-    head[k.toLowerCase()] = Number(v);
-  }
-  const cols = head.ncols, rows = head.nrows;
-  const dx = head.cellsize || head.dx, dy = head.cellsize || head.dy;
-  const x0 = head.xllcorner !== undefined ? head.xllcorner : head.xllcenter - dx / 2;
-  const y0 = head.yllcorner !== undefined ? head.yllcorner : head.yllcenter - dy / 2;
-  const values = lines.slice(i).join(" ").trim().split(/\s+/).map(Number);
-  const stride = Math.max(1, Math.ceil(Math.max(cols, rows) / 200));
-  const x = [], y = [], z = [];
-  for (let c = 0; c < cols; c += stride) x.push(x0 + (c + 0.5) * dx);
-  for (let r = 0; r < rows; r += stride) {
-    y.push(y0 + (r + 0.5) * dy);
-    const fileRow = rows - 1 - r;
-    const line = [];
-    for (let c = 0; c < cols; c += stride) {
-      const v = values[fileRow * cols + c];
-      line.push(v === head.nodata_value ? null : v);
-    }
-    z.push(line);
-  }
-  return { x, y, z };
-}
-
 // The fused terrain (DEM with the threat mountains) is what the tracks fly over
-// (app.js fetches it once per job); the plain DEM when it could not be had.
+// (app.js fetches it decimated once per job); the plain DEM when it could not be had.
 function draw3d(result) {
-  const h = state.fused || state.heights;
+  const h = state.fused3d || state.heights;
   if (!h) return;
   const traces = [{ type: "surface", x: h.x, y: h.y, z: h.z, colorscale: "Earth", showscale: false, opacity: 0.9 }];
   result.tracks.forEach((t, i) => traces.push({ type: "scatter3d", mode: "lines", name: plotText(t.uav_id),

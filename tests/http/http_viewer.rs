@@ -19,6 +19,7 @@ async fn page_and_assets_are_embedded() {
         ("/viewer/form.js", "text/javascript", "showProblem"),
         ("/viewer/exports.js", "text/javascript", "drawDownloads"),
         ("/viewer/map.js", "text/javascript", "missionHandles"),
+        ("/viewer/zoom.js", "text/javascript", "refineMap"),
         ("/viewer/points.js", "text/javascript", "drawPoints"),
         ("/viewer/infeasible.js", "text/javascript", "drawInfeasible"),
         ("/viewer/style.css", "text/css", "#controls"),

@@ -52,7 +52,7 @@ pub fn router() -> Router<AppState> {
 
 /// What every export needs: the result, the mission, the terrain (its row, its
 /// grid, and the files whose cache holds its fused terrains).
-struct Finished {
+pub(super) struct Finished {
     result: PlanResult,
     mission: Mission,
     grid: Arc<Grid>,
@@ -64,7 +64,7 @@ impl Finished {
     /// The mission's fused terrain ([`fused_terrain`]): the terrain's grid itself
     /// when the mission has no threat mountain, otherwise from the replica's grid
     /// cache, fused and cached there the first time.
-    fn fused(&self, ctl: &RunControl) -> Result<Arc<Grid>, ApiError> {
+    pub(super) fn fused(&self, ctl: &RunControl) -> Result<Arc<Grid>, ApiError> {
         let key = fusion_key(&Threat::all(&self.mission.threats));
         if key.is_empty() {
             return Ok(self.grid.clone());
@@ -97,7 +97,7 @@ fn timed_out() -> ApiError {
 
 /// Runs `f` on the finished job off the async threads, with a [`RunControl`] whose
 /// flag a timer sets at `--export-timeout`.
-async fn with_job<T: Send + 'static>(
+pub(super) async fn with_job<T: Send + 'static>(
     state: &AppState,
     id: &str,
     f: impl FnOnce(&Finished, &RunControl) -> Result<T, ApiError> + Send + 'static,

@@ -6,6 +6,7 @@
 pub mod body_rate;
 pub mod budget;
 pub mod coordination;
+pub mod drawing;
 pub mod error;
 pub mod exports;
 pub mod extract;
@@ -31,6 +32,7 @@ use axum::middleware::{self, Next};
 use axum::response::{Html, IntoResponse, Response};
 use axum::routing::get;
 use tower::ServiceBuilder;
+use tower_http::compression::CompressionLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use utoipa::OpenApi;
@@ -49,7 +51,7 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
         (`application/problem+json`) with a stable `code`."),
     paths(
         terrains::create_terrain, terrains::list_terrains, terrains::get_terrain, terrains::delete_terrain,
-        viewer::terrain_heights, position::terrain_position,
+        viewer::terrain_heights, drawing::fused_view, position::terrain_position,
         exports::render_svg, exports::render_png, exports::tracks_geojson, exports::tracks_planar,
         exports::tracks_kml,
         exports::uav_mission, exports::layer,
@@ -247,7 +249,10 @@ pub fn app(state: AppState) -> Router {
                 .layer(tower_http::timeout::TimeoutLayer::with_status_code(
                     StatusCode::REQUEST_TIMEOUT,
                     Duration::from_secs(300),
-                )),
+                ))
+                // gzip or br when the client accepts it; not the event streams, images
+                // or bodies of 32 bytes and less (the default predicate).
+                .layer(CompressionLayer::new()),
         )
         .with_state(state)
 }

@@ -6,11 +6,12 @@ use axum::extract::{Path, State};
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
-use serde::{Deserialize, Serialize};
-use utoipa::{IntoParams, ToSchema};
+use serde::Serialize;
+use utoipa::ToSchema;
 
 use crate::export::render::TRACK_PALETTE;
-use crate::service::api::error::{ApiError, Code, Problem};
+use crate::service::api::drawing::{DrawQuery, decimate, fused_view};
+use crate::service::api::error::{ApiError, Problem};
 use crate::service::api::state::AppState;
 
 const INDEX: &str = include_str!("../../../assets/viewer/index.html");
@@ -22,6 +23,7 @@ const PLOTS_JS: &str = include_str!("../../../assets/viewer/plots.js");
 const FORM_JS: &str = include_str!("../../../assets/viewer/form.js");
 const EXPORTS_JS: &str = include_str!("../../../assets/viewer/exports.js");
 const MAP_JS: &str = include_str!("../../../assets/viewer/map.js");
+const ZOOM_JS: &str = include_str!("../../../assets/viewer/zoom.js");
 const POINTS_JS: &str = include_str!("../../../assets/viewer/points.js");
 const INFEASIBLE_JS: &str = include_str!("../../../assets/viewer/infeasible.js");
 const STYLE: &str = include_str!("../../../assets/viewer/style.css");
@@ -47,6 +49,7 @@ pub fn static_router() -> Router<AppState> {
         .route("/viewer/form.js", get(|| async { file("text/javascript; charset=utf-8", FORM_JS) }))
         .route("/viewer/exports.js", get(|| async { file("text/javascript; charset=utf-8", EXPORTS_JS) }))
         .route("/viewer/map.js", get(|| async { file("text/javascript; charset=utf-8", MAP_JS) }))
+        .route("/viewer/zoom.js", get(|| async { file("text/javascript; charset=utf-8", ZOOM_JS) }))
         .route("/viewer/points.js", get(|| async { file("text/javascript; charset=utf-8", POINTS_JS) }))
         .route("/viewer/infeasible.js", get(|| async { file("text/javascript; charset=utf-8", INFEASIBLE_JS) }))
         .route("/viewer/colours.js", get(|| async { colours_js() }))
@@ -56,9 +59,12 @@ pub fn static_router() -> Router<AppState> {
         .route("/favicon.ico", get(|| async { file("image/svg+xml", FAVICON) }))
 }
 
-/// The heights route (under `/v1`, behind the API key like the rest).
+/// The drawing routes (under `/v1`, behind the API key like the rest): a terrain's
+/// heights and a job's fused terrain, decimated ([`super::drawing`]).
 pub fn api_router() -> Router<AppState> {
-    Router::new().route("/v1/terrains/{id}/heights", get(terrain_heights))
+    Router::new()
+        .route("/v1/terrains/{id}/heights", get(terrain_heights))
+        .route("/v1/jobs/{id}/layers/fused.json", get(fused_view))
 }
 
 /// `COLOURS`, the tracks' colours of the renders and the KML, so that a UAV has one
@@ -84,22 +90,16 @@ async fn example(Path(name): Path<String>) -> Result<Response, ApiError> {
         .ok_or_else(|| ApiError::not_found("example", &name))
 }
 
-/// `?max_cells=` of the heights route.
-#[derive(Debug, Deserialize, IntoParams)]
-#[into_params(parameter_in = Query)]
-pub struct HeightsQuery {
-    /// Largest number of samples returned (the grid is decimated by a whole stride
-    /// until it fits); 1 to 1 000 000, default 40 000.
-    #[param(minimum = 1, maximum = 1000000)]
-    pub max_cells: Option<u64>,
-}
-
-/// A terrain's heights, decimated for drawing: `z[row][col]` at `(x[col], y[row])`
-/// (cell centres, metres; row 0 south), `null` for no-data.
+/// A grid decimated for drawing (`drawing::decimate`): `z[row][col]` at
+/// `(x[col], y[row])` (cell centres, metres; row 0 south), `null` for no-data.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct HeightsView {
     /// Every `stride`-th cell is kept along both axes.
     pub stride: u64,
+    /// The grid column of `x[0]` (the window's first; then every `stride`-th).
+    pub first_col: u64,
+    /// The grid row of `y[0]` (row 0 south).
+    pub first_row: u64,
     /// Column centres, metres east.
     pub x: Vec<f64>,
     /// Row centres, metres north.
@@ -108,35 +108,25 @@ pub struct HeightsView {
     pub z: Vec<Vec<Option<f64>>>,
 }
 
-/// Decimated heights of a terrain, for drawing it.
+/// Decimated heights of a terrain, for drawing it: every `stride`-th cell of the
+/// window (default the whole terrain).
 #[utoipa::path(get, path = "/v1/terrains/{id}/heights", tag = "terrains",
-    params(("id" = String, Path, description = "Terrain id"), HeightsQuery),
+    params(("id" = String, Path, description = "Terrain id"), DrawQuery),
     responses(
         (status = 200, description = "Decimated heights", body = HeightsView),
         (status = 400, description = "Malformed query", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "API key missing or wrong", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such terrain", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "max_cells out of range", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "max_cells out of range or a window off the terrain", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn terrain_heights(
     State(state): State<AppState>,
     Path(id): Path<String>,
-    super::extract::ApiQuery(q): super::extract::ApiQuery<HeightsQuery>,
+    super::extract::ApiQuery(q): super::extract::ApiQuery<DrawQuery>,
 ) -> Result<axum::Json<HeightsView>, ApiError> {
-    let max_cells = q.max_cells.unwrap_or(40_000);
-    if !(1..=1_000_000).contains(&max_cells) {
-        return Err(ApiError::new(Code::InvalidField, "max_cells must be 1 to 1000000").field("max_cells"));
-    }
+    q.check()?;
     let key = id.clone();
     let (_, grid) =
         state.blocking(move |s| s.load_terrain(&key)).await?.ok_or_else(|| ApiError::not_found("terrain", &id))?;
-    let mut s = ((grid.len() as f64 / max_cells as f64).sqrt().floor() as usize).max(1);
-    while (grid.cols().div_ceil(s) * grid.rows().div_ceil(s)) as u64 > max_cells {
-        s += 1;
-    }
-    let x = (0..grid.cols()).step_by(s).map(|c| grid.cell_center(c, 0).x).collect();
-    let y = (0..grid.rows()).step_by(s).map(|r| grid.cell_center(0, r).y).collect();
-    let z =
-        (0..grid.rows()).step_by(s).map(|r| (0..grid.cols()).step_by(s).map(|c| grid.get(c, r)).collect()).collect();
-    Ok(axum::Json(HeightsView { stride: s as u64, x, y, z }))
+    Ok(axum::Json(decimate(&grid, &q)?))
 }
