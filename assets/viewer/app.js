@@ -260,7 +260,7 @@ function clearResults() {
 async function showResult(result) {
   const turn = (state.shown += 1);
   // The fused terrain decimated on the server (zoom.js): the map's at about screen
-  // size drawn first, the 3D view's coarser after; the full-resolution layer is a download.
+  // size drawn first, the 3D view's coarser next; the full-resolution layer is a download.
   const surface = fusedView(state.job, SURFACE_CELLS);
   const fused = await fusedView(state.job, MAP_CELLS);
   // Cleared (a submit, an example, another terrain) or overtaken by another result
@@ -274,6 +274,11 @@ async function showResult(result) {
   drawMap();
   await nextFrame(); // the map is painted before the rest is drawn
   if (turn !== state.shown) return;
+  state.fused3d = await surface;
+  if (turn !== state.shown) return;
+  draw3d(result);
+  await nextFrame();
+  if (turn !== state.shown) return;
   setupSlider(state.fleet);
   drawCoordination(result.coordination);
   drawSeparation(state.fleet);
@@ -281,10 +286,6 @@ async function showResult(result) {
   drawProfiles(result);
   drawConvergence(result);
   drawDownloads(state.job, result);
-  const fused3d = await surface;
-  if (turn !== state.shown) return;
-  state.fused3d = fused3d;
-  draw3d(result);
 }
 
 function drawCoordination(c) {

@@ -8,7 +8,7 @@
 "use strict";
 
 const MAP_CELLS = 250000;
-const SURFACE_CELLS = 40000;
+const SURFACE_CELLS = 20000;
 // The refined window: the layer it refines (the object drawMap would draw), its view.
 const zoom = { base: null, view: null, asked: 0, timer: null };
 
