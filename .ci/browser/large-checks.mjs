@@ -12,6 +12,9 @@ import { open } from "node:fs/promises";
 
 export const LARGE = { cols: 2520, rows: 2520, cell: 10 };
 const DRAWN_WITHIN_MS = 5000;
+// The 3D view (software WebGL in headless chromium) is drawn after the map: 3-4.5 s
+// on 2 quiet cores, 5-6 s under a load of 8 (docs/performance.md, "The viewer").
+const SURFACE_WITHIN_MS = 10000;
 
 // A Surfer 7 binary grid: DSRB, GRID and DATA sections, heights south row first.
 export function dsrb({ cols, rows, cell }) {
@@ -138,8 +141,8 @@ export async function largeMapChecks(browser, check, base, jobId) {
     const t = (document.getElementById("surface3d").data || [])[0];
     return t ? t.z.length * t.z[0].length : 0;
   });
-  check(surface && surface <= DRAWN_WITHIN_MS && cells3d > 0 && cells3d <= 40000,
-    `the 3D view is drawn ${surface} ms after, from ${cells3d} cells (at most 40000)`);
+  check(surface && surface <= SURFACE_WITHIN_MS && cells3d > 0 && cells3d <= 20000,
+    `the 3D view is drawn ${surface} ms after (at most ${SURFACE_WITHIN_MS}), from ${cells3d} cells (at most 20000)`);
   const map = await heatmapOf(page);
   const cells = map.x.length * map.y.length;
   check(cells > 40000 && cells <= 400000, `the map is drawn at about screen resolution (${map.x.length} x ${map.y.length})`);
