@@ -9,16 +9,33 @@
 //! of the replica's grid cache, as `fused.asc` is: no planning space is built.
 
 use axum::extract::{Path, State};
-use serde::Deserialize;
-use utoipa::IntoParams;
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
 
 use super::extract::ApiQuery;
 use crate::service::api::error::{ApiError, Code, Problem};
 use crate::service::api::exports::with_job;
 use crate::service::api::state::AppState;
-use crate::service::api::viewer::HeightsView;
 use crate::terrain::grid::window::Window;
 use crate::terrain::{Grid, Point2};
+
+/// A grid decimated for drawing (`drawing::decimate`): `z[row][col]` at
+/// `(x[col], y[row])` (cell centres, metres; row 0 south), `null` for no-data.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct HeightsView {
+    /// Every `stride`-th cell is kept along both axes.
+    pub stride: u64,
+    /// The grid column of `x[0]` (the window's first; then every `stride`-th).
+    pub first_col: u64,
+    /// The grid row of `y[0]` (row 0 south).
+    pub first_row: u64,
+    /// Column centres, metres east.
+    pub x: Vec<f64>,
+    /// Row centres, metres north.
+    pub y: Vec<f64>,
+    /// Heights, metres; `null` for no-data.
+    pub z: Vec<Vec<Option<f64>>>,
+}
 
 /// The largest `max_cells` a drawing route answers.
 pub const MAX_DRAW_CELLS: u64 = 1_000_000;

@@ -6,11 +6,9 @@ use axum::extract::{Path, State};
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
-use serde::Serialize;
-use utoipa::ToSchema;
 
 use crate::export::render::TRACK_PALETTE;
-use crate::service::api::drawing::{DrawQuery, decimate, fused_view};
+use crate::service::api::drawing::{DrawQuery, HeightsView, decimate, fused_view};
 use crate::service::api::error::{ApiError, Problem};
 use crate::service::api::state::AppState;
 
@@ -88,24 +86,6 @@ async fn example(Path(name): Path<String>) -> Result<Response, ApiError> {
         .find(|(n, _)| *n == name)
         .map(|(_, body)| file("application/json", body))
         .ok_or_else(|| ApiError::not_found("example", &name))
-}
-
-/// A grid decimated for drawing (`drawing::decimate`): `z[row][col]` at
-/// `(x[col], y[row])` (cell centres, metres; row 0 south), `null` for no-data.
-#[derive(Debug, Serialize, ToSchema)]
-pub struct HeightsView {
-    /// Every `stride`-th cell is kept along both axes.
-    pub stride: u64,
-    /// The grid column of `x[0]` (the window's first; then every `stride`-th).
-    pub first_col: u64,
-    /// The grid row of `y[0]` (row 0 south).
-    pub first_row: u64,
-    /// Column centres, metres east.
-    pub x: Vec<f64>,
-    /// Row centres, metres north.
-    pub y: Vec<f64>,
-    /// Heights, metres; `null` for no-data.
-    pub z: Vec<Vec<Option<f64>>>,
 }
 
 /// Decimated heights of a terrain, for drawing it: every `stride`-th cell of the
