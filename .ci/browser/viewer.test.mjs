@@ -14,11 +14,13 @@
 // --api-key $API_KEY, enter the key in the viewer and plan through it; when
 // $BASEMAP_BASE_URL names a server started with --basemap-mbtiles, the basemap
 // (basemap-checks.mjs).
+// A job on a 6.35 M-cell terrain, the compression and the cold load: large-checks.mjs.
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
 import { basemapChecks } from "./basemap-checks.mjs";
 import { reconnectChecks, uploadChecks } from "./feedback-checks.mjs";
 import { holdingChecks, separationChecks, sliderChecks, tableChecks, withHolding } from "./fleet-checks.mjs";
+import { largeChecks } from "./large-checks.mjs";
 import { clearingChecks, downloadChecks, editChecks, failedJobChecks, infeasibleChecks, layoutChecks, terrainChangeChecks }
   from "./planning-checks.mjs";
 import { firstMinuteChecks } from "./first-minute-checks.mjs";
@@ -102,6 +104,7 @@ try {
   await firstMinuteChecks(browser, check, base);
   await uploadChecks(browser, check, base);
   await reconnectChecks(browser, check, base);
+  await largeChecks(browser, check, base);
   if (keyedBase) await keyedViewer();
   if (basemapBase) await basemapChecks(browser, check, basemapBase);
 } finally {

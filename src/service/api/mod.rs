@@ -7,6 +7,7 @@ pub mod basemap;
 pub mod body_rate;
 pub mod budget;
 pub mod coordination;
+pub mod drawing;
 pub mod error;
 pub mod exports;
 pub mod extract;
@@ -32,6 +33,8 @@ use axum::middleware::{self, Next};
 use axum::response::{Html, IntoResponse, Response};
 use axum::routing::get;
 use tower::ServiceBuilder;
+use tower_http::compression::CompressionLayer;
+use tower_http::compression::predicate::{DefaultPredicate, Predicate};
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use utoipa::OpenApi;
@@ -50,7 +53,7 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
         (`application/problem+json`) with a stable `code`."),
     paths(
         terrains::create_terrain, terrains::list_terrains, terrains::get_terrain, terrains::delete_terrain,
-        viewer::terrain_heights, position::terrain_position, position::terrain_lon_lat,
+        viewer::terrain_heights, drawing::fused_view, position::terrain_position, position::terrain_lon_lat,
         basemap::basemap_info, basemap::basemap_tile,
         exports::render_svg, exports::render_png, exports::tracks_geojson, exports::tracks_planar,
         exports::tracks_kml,
@@ -252,9 +255,30 @@ pub fn app(state: AppState) -> Router {
                 .layer(tower_http::timeout::TimeoutLayer::with_status_code(
                     StatusCode::REQUEST_TIMEOUT,
                     Duration::from_secs(300),
-                )),
+                ))
+                // gzip or br when the client accepts it; not the event streams, images
+                // or bodies of 32 bytes and less (the default predicate), nor bodies
+                // over MAX_COMPRESSED_BODY.
+                .layer(CompressionLayer::new().compress_when(DefaultPredicate::new().and(NotHuge))),
         )
         .with_state(state)
+}
+
+/// Bodies larger than this go out uncompressed: compression on the fly runs at
+/// about 10 MB/s of one core, so a 6.35 M-cell terrain's 116 MB `fused.asc` took
+/// 12 s compressed against 1.2 s as it is (docs/performance.md, "The viewer").
+/// The viewer's scripts and drawing routes stay well below it.
+pub const MAX_COMPRESSED_BODY: u64 = 8 << 20;
+
+/// The predicate that keeps bodies over [`MAX_COMPRESSED_BODY`] (of known size)
+/// uncompressed.
+#[derive(Debug, Clone, Copy)]
+struct NotHuge;
+
+impl Predicate for NotHuge {
+    fn should_compress<B: http_body::Body>(&self, response: &axum::http::Response<B>) -> bool {
+        response.body().size_hint().exact().is_none_or(|n| n <= MAX_COMPRESSED_BODY)
+    }
 }
 
 #[cfg(test)]
@@ -263,6 +287,17 @@ mod tests {
     use crate::planning::coordination::CoordinationRequest;
     use crate::request::MissionBody;
     use crate::request::shape::Schema;
+
+    /// Bodies of known size up to [`MAX_COMPRESSED_BODY`] may be compressed, larger
+    /// ones not; a streamed body (size unknown) may.
+    #[test]
+    fn only_bodies_over_the_cap_are_kept_uncompressed() {
+        let sized = |n: u64| axum::http::Response::new(axum::body::Body::from(vec![b'x'; usize::try_from(n).unwrap()]));
+        assert!(NotHuge.should_compress(&sized(MAX_COMPRESSED_BODY)));
+        assert!(!NotHuge.should_compress(&sized(MAX_COMPRESSED_BODY + 1)));
+        let chunks = futures_util::stream::iter([Ok::<_, std::io::Error>(axum::body::Bytes::from_static(b"x"))]);
+        assert!(NotHuge.should_compress(&axum::http::Response::new(axum::body::Body::from_stream(chunks))));
+    }
 
     /// What a body's JSON shape is checked against is what the document says.
     fn same_as_the_document<T: Schema>(doc: &serde_json::Value) {
