@@ -14,8 +14,6 @@ use std::sync::{Mutex, MutexGuard};
 use anyhow::{Result, anyhow, bail};
 use rusqlite::{Connection, OpenFlags, OptionalExtension};
 
-use crate::service::config::BasemapArgs;
-
 /// The deepest zoom level of the XYZ scheme accepted (2^30 tiles a side).
 pub const MAX_ZOOM: u32 = 30;
 
@@ -297,19 +295,24 @@ pub enum Basemap {
 }
 
 impl Basemap {
-    /// The basemap `args` configure; `None` without one. Blocking (opens the file).
+    /// The basemap `--basemap-mbtiles`, `--basemap-url` and `--basemap-attribution`
+    /// configure; `None` without one. Blocking (opens the file).
     ///
     /// # Errors
     /// Both flags given, a malformed template, or a missing or malformed MBTiles file.
-    pub fn from_config(args: &BasemapArgs) -> Result<Option<Basemap>> {
-        match (&args.mbtiles, &args.url) {
+    pub fn from_config(
+        mbtiles: Option<&Path>,
+        url: Option<&str>,
+        attribution: Option<&str>,
+    ) -> Result<Option<Basemap>> {
+        match (mbtiles, url) {
             (Some(_), Some(_)) => {
                 bail!("--basemap-mbtiles and --basemap-url cannot both be given: choose one basemap")
             }
             (Some(path), None) => Ok(Some(Basemap::MbTiles(MbTiles::open(path)?))),
             (None, Some(t)) => {
                 let url = TileUrl::parse(t).map_err(|e| anyhow!("--basemap-url: {e}"))?;
-                Ok(Some(Basemap::Url { url, attribution: args.attribution.clone() }))
+                Ok(Some(Basemap::Url { url, attribution: attribution.map(str::to_string) }))
             }
             (None, None) => Ok(None),
         }

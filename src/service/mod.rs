@@ -235,7 +235,10 @@ impl Service {
 /// Both flags, a malformed template, or a missing or malformed MBTiles file.
 async fn open_basemap(cfg: &ServeArgs) -> Result<Option<Arc<basemap::Basemap>>> {
     let args = cfg.basemap.clone();
-    let opened = tokio::task::spawn_blocking(move || basemap::Basemap::from_config(&args)).await??;
+    let opened = tokio::task::spawn_blocking(move || {
+        basemap::Basemap::from_config(args.mbtiles.as_deref(), args.url.as_deref(), args.attribution.as_deref())
+    })
+    .await??;
     if let Some(b) = &opened {
         tracing::info!(basemap = ?b, "basemap");
     }
