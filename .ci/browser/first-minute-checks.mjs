@@ -84,8 +84,10 @@ export async function firstMinuteChecks(browser, check, base) {
   const first = await ridge(), again = await ridge();
   check(first === 1 && again === 1, `ridge-3uav loads on the ridge DEM, uploaded once (${first}, then ${again})`);
   await page.click("#submit");
-  await page.waitForFunction(() => document.getElementById("map").dataset.trackCount === "3", null, { timeout: 60000 });
-  check(await page.locator("#coordination-state").textContent() === "simultaneous", "and plans as the README says");
+  await page.waitForFunction(() => document.getElementById("map").dataset.trackCount === "3" &&
+    document.getElementById("coordination-state").dataset.state !== "", null, { timeout: 60000 });
+  const planned = await page.locator("#coordination-state").textContent();
+  check(planned === "simultaneous", `and plans as the README says (${planned})`);
   check(errors.length === 0, `no page errors (${errors.join(" | ")})`);
   await page.close();
   await narrowChecks(browser, check, base);

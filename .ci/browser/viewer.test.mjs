@@ -183,8 +183,9 @@ async function keyedViewer() {
   check(await page.locator("#key-form").isHidden(), "the key form is gone once the key is entered");
   await page.selectOption("#example-select", "paper-mission");
   // Loaded when its threats are (the default mission has none).
-  await page.waitForFunction(() => JSON.parse(document.getElementById("mission-json").value).threats.length > 0, null,
-    { timeout: 10000 });
+  await page.waitForFunction(() => {
+    try { return JSON.parse(document.getElementById("mission-json").value).threats.length > 0; } catch (e) { return false; }
+  }, null, { timeout: 10000 });
   await page.fill("#p-runs", "2");
   await page.fill("#p-iterations", "20");
   await page.click("#submit");
