@@ -79,12 +79,7 @@ pub async fn terrain_position(
     let (rec, grid) =
         state.blocking(move |s| s.load_terrain(&key)).await?.ok_or_else(|| ApiError::not_found("terrain", &id))?;
     let Some((lat_deg, lon_deg)) = grid.georef.lat_lon_of(Point2::new(q.x, q.y)) else {
-        let why = if grid.georef.geodetic_anchor.is_none() && grid.georef.crs.is_none() {
-            "the terrain has no position on Earth (upload it with its CRS, ?crs=, or ?lat=&lon=)"
-        } else {
-            "the point is outside its CRS's domain"
-        };
-        return Err(ApiError::new(Code::NoGeodeticOrigin, why));
+        return Err(unplaced(&grid.georef, "the point is outside its CRS's domain"));
     };
     Ok(axum::Json(PointPosition {
         x_m: q.x,
@@ -94,6 +89,19 @@ pub async fn terrain_position(
         crs: grid.georef.crs.clone(),
         accuracy: accuracy(&rec).into(),
     }))
+}
+
+/// `422 no_geodetic_origin` for a point a terrain cannot place on Earth: the
+/// terrain has no position at all, or else `outside` says what left its CRS's domain.
+fn unplaced(georef: &Georef, outside: &str) -> ApiError {
+    if georef.geodetic_anchor.is_none() && georef.crs.is_none() {
+        ApiError::new(
+            Code::NoGeodeticOrigin,
+            "the terrain has no position on Earth (upload it with its CRS, ?crs=, or ?lat=&lon=)",
+        )
+    } else {
+        ApiError::new(Code::NoGeodeticOrigin, outside)
+    }
 }
 
 /// `exact` for a terrain placed by its CRS, else `approximate`.
@@ -174,12 +182,7 @@ fn lon_lat_grid(rec: &TerrainRecord, georef: &Georef, n: u32) -> Result<LonLatGr
         let (mut lons, mut lats) = (Vec::new(), Vec::new());
         for col in 0..n {
             let Some((lat, lon)) = georef.lat_lon_of(Point2::new(at(x0, x1, col), at(y0, y1, row))) else {
-                let why = if georef.geodetic_anchor.is_none() && georef.crs.is_none() {
-                    "the terrain has no position on Earth (upload it with its CRS, ?crs=, or ?lat=&lon=)"
-                } else {
-                    "part of the terrain's extent is outside its CRS's domain"
-                };
-                return Err(ApiError::new(Code::NoGeodeticOrigin, why));
+                return Err(unplaced(georef, "part of the terrain's extent is outside its CRS's domain"));
             };
             lons.push(lon);
             lats.push(lat);
