@@ -83,16 +83,27 @@ t0=$(date +%s.%N)
 terrain=$(curl -sf -H "content-type: application/octet-stream" --data-binary "@$out/rolling-$last.tif" "http://127.0.0.1:$port/v1/terrains?name=large" \
     | python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])')
 t1=$(date +%s.%N)
-job=$(python3 -c 'import json,sys; m=json.load(open(sys.argv[1])); m["terrain_id"]=sys.argv[2]; print(json.dumps(m))' \
-    "$out/mission-$last-hybrid.json" "$terrain" \
-    | curl -sf -H 'content-type: application/json' --data-binary @- "http://127.0.0.1:$port/v1/missions" \
-    | python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])')
-while :; do
-    status=$(curl -sf "http://127.0.0.1:$port/v1/jobs/$job" | python3 -c 'import json,sys; print(json.load(sys.stdin)["status"])')
-    case $status in succeeded) break ;; failed|canceled) echo "job $job $status" >&2; exit 1 ;; esac
-    sleep 0.2
-done
-t2=$(date +%s.%N)
+# run_job SEED START_X: submits the hybrid mission with that seed and uav-1 started at
+# START_X, waits for it to succeed, prints its queued-to-succeeded seconds.
+run_job() {
+    local t=$(date +%s.%N) job status
+    job=$(python3 -c 'import json,sys; m=json.load(open(sys.argv[1])); m["terrain_id"]=sys.argv[2]; m["planner"]["seed"]=int(sys.argv[3]); m["uavs"][0]["start"]["x"]=float(sys.argv[4]); print(json.dumps(m))' \
+        "$out/mission-$last-hybrid.json" "$terrain" "$1" "$2" \
+        | curl -sf -H 'content-type: application/json' --data-binary @- "http://127.0.0.1:$port/v1/missions" \
+        | python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])')
+    while :; do
+        status=$(curl -sf "http://127.0.0.1:$port/v1/jobs/$job" | python3 -c 'import json,sys; print(json.load(sys.stdin)["status"])')
+        case $status in succeeded) break ;; failed|canceled) echo "job $job $status" >&2; exit 1 ;; esac
+        sleep 0.2
+    done
+    python3 -c "print(f'{$(date +%s.%N) - $t:.1f}')"
+}
+first=$(run_job 1 7200)
+# A second mission on the same terrain (another seed, uav-1 started elsewhere; the
+# same threats and constraints): its surface comes from the replica's cache.
+second=$(run_job 2 9000)
+reused=$(curl -sf "http://127.0.0.1:$port/metrics" | awk '/^uav_surfaces_total\{outcome="reused"\}/ {print $2}')
+[ "$reused" = 1 ] || { echo "the second mission did not reuse the surface (reused = $reused)" >&2; exit 1; }
 hwm=$(awk '/VmHWM/ {printf "%.2f", $2 / 1048576}' "/proc/$server/status")
 echo
-echo "service, $((last * last)) cells: upload $(python3 -c "print(f'{$t1 - $t0:.1f}')") s, mission queued to succeeded $(python3 -c "print(f'{$t2 - $t1:.1f}')") s, server peak RSS $hwm GiB"
+echo "service, $((last * last)) cells: upload $(python3 -c "print(f'{$t1 - $t0:.1f}')") s, mission queued to succeeded $first s, a second mission on the same terrain $second s (surface reused), server peak RSS $hwm GiB"

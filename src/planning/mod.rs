@@ -54,9 +54,11 @@ pub use control::{Canceled, Phase, Progress, RunControl};
 // The terrain types the planner takes, so callers of the core need one import.
 pub use mission::{Algorithm, Mission};
 pub use model::error::PlanError;
-pub use plan::{PlanOptions, plan_checked, plan_mission};
+pub use plan::{PlanOptions, plan_checked, plan_mission, plan_reusing};
 pub use result::PlanResult;
-pub use space::build::{build_space, build_space_with, fused_terrain, threat_field};
+pub use space::build::{
+    NoSurfaces, SurfaceStore, build_space, build_space_with, fused_terrain, surface_key, threat_field,
+};
 pub use space::{PlanningSpace, TrackCost};
 
 pub use crate::terrain::{CellGeometryError, GeodeticAnchor, Georef, Grid, GridError, Point2, Projection};

@@ -37,13 +37,17 @@ async fn probes_metrics_openapi_and_docs() {
     assert_eq!(s.get("/readyz").await.0, StatusCode::OK);
     let t = s.small_terrain().await;
     s.wait_done(&s.submit(&quick_mission(&t, 7)).await).await;
+    // Another seed on the same terrain, threats and constraints: the surface the
+    // first job built is taken from the replica's cache.
+    s.wait_done(&s.submit(&quick_mission(&t, 8)).await).await;
     let text = s.client.get(s.url("/metrics")).send().await.unwrap().text().await.unwrap();
     for needle in [
-        "uav_jobs{status=\"succeeded\"} 1",
+        "uav_jobs{status=\"succeeded\"} 2",
         "uav_queue_depth 0",
-        "uav_job_duration_seconds_count{status=\"succeeded\"} 1",
+        "uav_job_duration_seconds_count{status=\"succeeded\"} 2",
         "uav_job_phase_duration_seconds_count{phase=\"planning\"}",
-        "uav_http_requests_total{method=\"POST\",route=\"/v1/missions\",status=\"202\"} 1",
+        "uav_http_requests_total{method=\"POST\",route=\"/v1/missions\",status=\"202\"} 2",
+        "uav_surfaces_total{outcome=\"reused\"} 1\nuav_surfaces_total{outcome=\"built\"} 1\n",
     ] {
         assert!(text.contains(needle), "{needle} missing from\n{text}");
     }

@@ -236,7 +236,7 @@ fn a_holding_label_lies_outside_its_orbit_and_clear_of_the_target_wherever_the_t
 fn no_legend_line_runs_off_the_right_edge_of_the_png() {
     let font: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
     let (g, m) = (grid(), mission());
-    let fused = build_space(&g, &m).unwrap().surface.fused;
+    let fused = build_space(&g, &m).unwrap().surface.fused.clone();
     let mut long = plan();
     long.tracks[1].uav_id = "a-uav-with-a-rather-long-name-from-a-fleet-list".to_string();
     long.coordination.arrivals[1].uav_id = long.tracks[1].uav_id.clone();

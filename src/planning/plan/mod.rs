@@ -24,7 +24,7 @@ use crate::planning::plan::on_terrain::check_endpoints;
 use crate::planning::plan::result::{PlanResult, PlannedWindow, SurfaceSummary};
 use crate::planning::planners::{PlannerFailure, UavPlan, plan_uav};
 use crate::planning::space::PlanningSpace;
-use crate::planning::space::build::build_space_in;
+use crate::planning::space::build::{NoSurfaces, SurfaceStore, build_space_in};
 use crate::terrain::grid::window::Window;
 use crate::terrain::grid::{Grid, Point2};
 
@@ -92,6 +92,23 @@ pub fn plan_checked(
     options: &PlanOptions,
     ctl: &RunControl,
 ) -> Result<PlanResult, PlanError> {
+    plan_reusing(terrain, mission, options, &NoSurfaces, ctl)
+}
+
+/// [`plan_checked`], with the surfaces of `surfaces` (one terrain's, kept between
+/// plans: the service's cache): a surface built before under the same
+/// [`surface_key`](crate::planning::space::build::surface_key) is taken from it,
+/// one built here is kept there. The result is the same bytes either way.
+///
+/// # Errors
+/// As [`plan_checked`].
+pub fn plan_reusing(
+    terrain: &Grid,
+    mission: &Mission,
+    options: &PlanOptions,
+    surfaces: &dyn SurfaceStore,
+    ctl: &RunControl,
+) -> Result<PlanResult, PlanError> {
     let t0 = Instant::now();
     if terrain.len() >= u32::MAX as usize {
         let reason = format!("the terrain has {} cells; the planners index at most {}", terrain.len(), u32::MAX - 1);
@@ -109,7 +126,7 @@ pub fn plan_checked(
         ctl.report(Phase::Planning, 0.05 + 0.85 * (d as f64 / total_units).min(1.0));
     };
     let Planned { mut space, goal, starts, plans, window, surface_ms } =
-        plan_in_windows(terrain, mission, ctl, &tick, t0)?;
+        plan_in_windows(terrain, mission, surfaces, ctl, &tick, t0)?;
     let planned_ms = t0.elapsed().as_secs_f64() * 1e3;
     ctl.report(Phase::Coordinating, 0.9);
     // The UAVs' flyable stages in parallel (the lattice search is most of it),
@@ -157,6 +174,7 @@ struct Planned {
 fn plan_in_windows(
     terrain: &Grid,
     mission: &Mission,
+    surfaces: &dyn SurfaceStore,
     ctl: &RunControl,
     tick: &(dyn Fn() + Sync),
     t0: Instant,
@@ -168,7 +186,7 @@ fn plan_in_windows(
     loop {
         attempts += 1;
         let built = Instant::now();
-        let space = build_space_in(terrain, mission, window, margin, ctl)?;
+        let space = build_space_in(terrain, mission, (window, margin), surfaces, ctl)?;
         surface_ms += built.elapsed().as_secs_f64() * 1e3;
         let goal = locate(&space, mission.target, "target".into())?;
         let starts = mission
@@ -253,6 +271,9 @@ fn summarize(space: &PlanningSpace, window: Option<PlannedWindow>) -> SurfaceSum
         window,
     }
 }
+
+#[cfg(test)]
+mod reuse_tests;
 
 #[cfg(test)]
 mod tests {

@@ -1,12 +1,16 @@
 //! The planning space of a mission over a terrain: the threats fused into it, the
 //! minimum threat surface, the threat field and the cost weight (spec sections 2-4).
 
+use std::sync::Arc;
+
+use sha2::{Digest, Sha256};
+
 use crate::planning::model::control::RunControl;
 use crate::planning::model::error::PlanError;
 use crate::planning::model::mission::Mission;
 use crate::planning::space::PlanningSpace;
 use crate::planning::space::surface::{Surface, SurfaceParams};
-use crate::planning::space::threat::{Threat, ThreatField, fused_heights};
+use crate::planning::space::threat::{Threat, ThreatField, fused_heights, fusion_key};
 use crate::terrain::grid::Grid;
 use crate::terrain::grid::window::{Window, cells_of};
 
@@ -26,7 +30,7 @@ pub fn build_space(terrain: &Grid, mission: &Mission) -> Result<PlanningSpace, P
 /// # Errors
 /// [`PlanError::Terrain`] (never for a checked grid), [`PlanError::Canceled`].
 pub fn build_space_with(terrain: &Grid, mission: &Mission, ctl: &RunControl) -> Result<PlanningSpace, PlanError> {
-    build_space_cut(terrain, mission, None, ctl)
+    build_space_cut(terrain, mission, (None, None), &NoSurfaces, ctl)
 }
 
 /// The terrain with the mission's threat mountains fused in (docs/spec.md §2): the
@@ -47,45 +51,97 @@ pub fn threat_field(mission: &Mission, lattice: &Grid) -> ThreatField {
     ThreatField::new(&Threat::all(&mission.threats), lattice.dx().min(lattice.dy()))
 }
 
-/// [`build_space_with`], the surface cut to `cut` (cells of `terrain`) when given.
-fn build_space_cut(
-    terrain: &Grid,
-    mission: &Mission,
-    cut: Option<Window>,
-    ctl: &RunControl,
-) -> Result<PlanningSpace, PlanError> {
-    let fused = fused_terrain(terrain, mission, ctl)?;
+/// Where the surfaces built on one terrain are kept between plans (the service's
+/// cache of a replica). The core never keeps one itself: [`NoSurfaces`] builds every
+/// time. A key is [`surface_key`]'s, so one store must hold one terrain's surfaces.
+pub trait SurfaceStore: Sync {
+    /// The surface built under `key`, when kept.
+    fn get(&self, key: &str) -> Option<Arc<Surface>>;
+    /// Keeps a surface just built under `key`.
+    fn keep(&self, key: &str, surface: Arc<Surface>);
+}
+
+/// No store: every plan builds its surface.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoSurfaces;
+
+impl SurfaceStore for NoSurfaces {
+    fn get(&self, _: &str) -> Option<Arc<Surface>> {
+        None
+    }
+    fn keep(&self, _: &str, _: Arc<Surface>) {}
+}
+
+/// What shapes a mission's surface (docs/spec.md §3).
+fn surface_params(mission: &Mission) -> SurfaceParams {
     let c = &mission.constraints;
-    let params = SurfaceParams {
+    SurfaceParams {
         clearance: c.clearance_m,
         max_climb: c.max_climb_deg.to_radians(),
         smoothing_cells: c.smoothing_cells,
         max_altitude: c.max_altitude_m,
-    };
-    let field = threat_field(mission, &fused);
-    let mut surface = Surface::build_with(fused, &params, &mission.no_fly_zones, ctl)?;
+    }
+}
+
+/// Everything a surface over a terrain is a function of besides the terrain: the
+/// threat mountains fused in ([`fusion_key`]), the surface parameters (their bits),
+/// the no-fly zones, and the window it is built on and cut to. A SHA-256 in hex.
+pub fn surface_key(mission: &Mission, built: Option<Window>, cut: Option<Window>) -> String {
+    let p = surface_params(mission);
+    let bits = [p.clearance, p.max_climb, p.max_altitude.unwrap_or(f64::NAN)].map(f64::to_bits);
+    let zones = serde_json::to_string(&mission.no_fly_zones).unwrap_or_default();
+    let key = format!(
+        "fusion {}|params {bits:x?} {} {}|zones {zones}|built {built:?}|cut {cut:?}",
+        fusion_key(&Threat::all(&mission.threats)),
+        p.smoothing_cells,
+        p.max_altitude.is_some(),
+    );
+    hex::encode(Sha256::digest(key.as_bytes()))
+}
+
+/// [`build_space_with`] on `terrain` (the part `built` of the store's terrain when
+/// given), the surface cut to `cut` (cells of `terrain`) when given, the surface
+/// taken from `surfaces` when it holds one under the same key (and kept there when
+/// built).
+fn build_space_cut(
+    terrain: &Grid,
+    mission: &Mission,
+    (built, cut): (Option<Window>, Option<Window>),
+    surfaces: &dyn SurfaceStore,
+    ctl: &RunControl,
+) -> Result<PlanningSpace, PlanError> {
+    let key = surface_key(mission, built, cut);
+    let field = threat_field(mission, terrain);
+    if let Some(surface) = surfaces.get(&key) {
+        return Ok(PlanningSpace::new(surface, field, mission.cost.threat_weight));
+    }
+    let fused = fused_terrain(terrain, mission, ctl)?;
+    let mut surface = Surface::build_with(fused, &surface_params(mission), &mission.no_fly_zones, ctl)?;
     if let Some(w) = cut {
         surface = surface.window((w.col, w.row), (w.cols, w.rows))?;
     }
+    let surface = Arc::new(surface);
+    surfaces.keep(&key, surface.clone());
     Ok(PlanningSpace::new(surface, field, mission.cost.threat_weight))
 }
 
 /// The space over `window` of `terrain` ([`crate::planning::plan::crop`]): built on the window grown by
-/// `margin` cells, then cut back to it, so that its surface is the whole terrain's.
+/// `margin` cells, then cut back to it, so that its surface is the whole terrain's;
+/// its surface from `surfaces` when kept there.
 pub(crate) fn build_space_in(
     terrain: &Grid,
     mission: &Mission,
-    window: Window,
-    margin: usize,
+    (window, margin): (Window, usize),
+    surfaces: &dyn SurfaceStore,
     ctl: &RunControl,
 ) -> Result<PlanningSpace, PlanError> {
     if window.is_whole(terrain) {
-        return build_space_with(terrain, mission, ctl);
+        return build_space_cut(terrain, mission, (None, None), surfaces, ctl);
     }
     let built = window.grown(margin, terrain);
     let part = cells_of(terrain, built)?;
     let cut = Window { col: window.col - built.col, row: window.row - built.row, ..window };
-    build_space_cut(&part, mission, Some(cut), ctl)
+    build_space_cut(&part, mission, (Some(built), Some(cut)), surfaces, ctl)
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@ pub mod surface;
 pub mod threat;
 pub mod tiles;
 
+use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::planning::model::control::{Canceled, RunControl};
@@ -24,8 +25,9 @@ pub use crate::planning::model::report::TrackCost;
 /// each entry is a pure function of the edge, so races store the same bits).
 #[derive(Debug)]
 pub struct PlanningSpace {
-    /// The minimum threat surface.
-    pub surface: Surface,
+    /// The minimum threat surface (shared with a cache of surfaces, when the plan
+    /// took it from one: copied on the first [`PlanningSpace::with_extra_no_fly`]).
+    pub surface: Arc<Surface>,
     /// The threats.
     pub threats: ThreatField,
     /// `beta`, the threat weight.
@@ -46,7 +48,8 @@ const UNSET: u64 = u64::MAX;
 impl PlanningSpace {
     /// Builds the space. The edge cache takes no memory until a search prices an
     /// edge (then 128 KiB per 64 x 64-cell tile it reaches).
-    pub fn new(surface: Surface, threats: ThreatField, beta: f64) -> PlanningSpace {
+    pub fn new(surface: impl Into<Arc<Surface>>, threats: ThreatField, beta: f64) -> PlanningSpace {
+        let surface = surface.into();
         let (cols, rows) = (surface.cols(), surface.rows());
         let edge_threat = (!threats.is_empty()).then(|| SharedTiles::new(cols, rows, || AtomicU64::new(UNSET)));
         let layout = TileLayout::new(cols, rows);
@@ -84,7 +87,8 @@ impl PlanningSpace {
     /// when `f` panics. `f` sees the space [`PlanningSpace::new`] would make of
     /// [`Surface::with_no_fly`] (the zones change no height, and no cached edge
     /// cost depends on the mask), without the copy of the surface and with the
-    /// edge costs priced so far. O(the zones' bounding boxes) besides `f`.
+    /// edge costs priced so far. O(the zones' bounding boxes) besides `f`; a
+    /// surface shared with a cache is copied first (once: the space keeps its copy).
     ///
     /// # Errors
     /// [`Canceled`] when the flag of `ctl` is set while the zones are marked.
@@ -99,11 +103,11 @@ impl PlanningSpace {
         impl Drop for Unblock<'_> {
             fn drop(&mut self) {
                 if let Some(b) = self.1.take() {
-                    self.0.surface.unblock(b);
+                    Arc::make_mut(&mut self.0.surface).unblock(b);
                 }
             }
         }
-        let blocked = self.surface.block(zones, ctl)?;
+        let blocked = Arc::make_mut(&mut self.surface).block(zones, ctl)?;
         let guard = Unblock(self, Some(blocked));
         Ok(f(&*guard.0))
     }
@@ -264,13 +268,13 @@ mod tests {
         assert!(panicked.is_err());
         assert_eq!((space.surface.passable(), space.surface.any_impassable()), (&mask[..], false));
         // Over cells impassable already, the zones give back only the cells they blocked.
-        let first = space.surface.block(&zones[..1], &ctl).unwrap();
+        let first = Arc::make_mut(&mut space.surface).block(&zones[..1], &ctl).unwrap();
         let (one, overlap) =
             (space.surface.passable().to_vec(), space.surface.with_no_fly(&zones[1..2], &ctl).unwrap());
         let both = space.with_extra_no_fly(&zones[1..2], &ctl, |s| s.surface.passable().to_vec()).unwrap();
         assert_eq!((&both[..], space.surface.passable()), (overlap.passable(), &one[..]));
         assert!(space.surface.any_impassable());
-        space.surface.unblock(first);
+        Arc::make_mut(&mut space.surface).unblock(first);
         assert_eq!((space.surface.passable(), space.surface.any_impassable()), (&mask[..], false));
     }
 

@@ -58,6 +58,12 @@ pub async fn readyz(State(state): State<AppState>) -> Response {
     ))]
 pub async fn metrics(State(state): State<AppState>) -> Response {
     let counts = state.blocking(|s| s.store.count_by_status()).await.unwrap_or_default();
-    let text = state.metrics.render(&counts, state.queue.running_count(), state.draining());
+    let mut text = state.metrics.render(&counts, state.queue.running_count(), state.draining());
+    let (reused, built) = state.files.surface_uses();
+    text.push_str("# HELP uav_surfaces_total Planning surfaces built, or reused from this replica's cache.\n");
+    text.push_str("# TYPE uav_surfaces_total counter\n");
+    text.push_str(&format!(
+        "uav_surfaces_total{{outcome=\"reused\"}} {reused}\nuav_surfaces_total{{outcome=\"built\"}} {built}\n"
+    ));
     ([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], text).into_response()
 }

@@ -6,7 +6,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use super::{Jobs, RunningJob, StopReason};
-use crate::planning::{Mission, Phase, PlanError, PlanOptions, Progress, RunControl, plan_checked};
+use crate::planning::{Mission, Phase, PlanError, PlanOptions, Progress, RunControl, plan_reusing};
 use crate::service::problem::{Code, Failure};
 use crate::service::store::events::Signal;
 use crate::service::store::{Finish, Job, JobStatus, Lease, StoreError};
@@ -126,13 +126,13 @@ fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob
         Ok(m) => m,
         Err(e) => return failed(&Failure::internal(format!("stored mission: {e}"))),
     };
-    let grid = match jobs.store.get_terrain(&job.terrain_id).map(|r| r.map(|r| jobs.files.load(&r))) {
-        Ok(Some(Ok(g))) => g,
+    let (grid, terrain) = match jobs.store.get_terrain(&job.terrain_id).map(|r| r.map(|r| (jobs.files.load(&r), r))) {
+        Ok(Some((Ok(g), r))) => (g, r),
         Ok(None) => {
             let e = Failure::new(Code::UnknownTerrain, format!("terrain {:?} no longer exists", job.terrain_id));
             return failed(&e.field("terrain_id"));
         }
-        Ok(Some(Err(e))) => return failed(&Failure::internal(format!("terrain: {e}"))),
+        Ok(Some((Err(e), _))) => return failed(&Failure::internal(format!("terrain: {e}"))),
         Err(e) => return failed(&Failure::internal(e)),
     };
     let now = Instant::now();
@@ -157,8 +157,10 @@ fn execute(jobs: &Jobs, pool: &rayon::ThreadPool, job: &Job, handle: &RunningJob
         if panic_on == Some(mission.planner.seed) {
             panic!("injected fault: planner.seed = {}", mission.planner.seed);
         }
-        // Checked at submission (validated, endpoints on this terrain): planned as is.
-        pool.install(|| plan_checked(&grid, &mission, &PlanOptions::default(), &ctl))
+        // Checked at submission (validated, endpoints on this terrain): planned as
+        // is, on a surface a mission before it built when it is the same.
+        let surfaces = jobs.files.surfaces(&terrain);
+        pool.install(|| plan_reusing(&grid, &mission, &PlanOptions::default(), &surfaces, &ctl))
     }));
     reporter.end();
     match outcome {

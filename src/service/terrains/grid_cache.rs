@@ -1,70 +1,131 @@
 //! The parsed grids a replica keeps in memory, keyed by what places them (see
-//! `files::cache_key`), and the grids derived from them (a mission's fused
-//! terrain, keyed by that and what it derives from), bounded together by count and
-//! by bytes: one 100 M-cell grid is 800 MB, so eight of them would be 6.4 GB.
+//! `files::cache_key`), the grids derived from them (a mission's fused terrain,
+//! keyed by that and what it derives from), and the planning surfaces built on them
+//! (keyed by the terrain and everything the surface is a function of), each kind
+//! bounded by count and by bytes: one 100 M-cell grid is 800 MB, so eight of them
+//! would be 6.4 GB, and its surface 1.7 GB.
 
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use crate::planning::Grid;
+use crate::planning::SurfaceStore;
+use crate::planning::space::surface::Surface;
+use crate::service::store::TerrainRecord;
 
-/// How many parsed grids stay in memory at most.
+/// How many values stay in one cache at most.
 pub const CACHE_ENTRIES: usize = 8;
-/// How many bytes of heights the cached grids hold at most besides the newest.
+/// How many bytes the values of one cache hold at most besides the newest.
 pub const CACHE_BYTES: usize = 1 << 31;
 
-/// Parsed grids by key; safe to share between threads.
-#[derive(Debug, Default)]
-pub struct GridCache {
-    grids: Mutex<HashMap<String, Arc<Grid>>>,
+/// What a cached value holds in memory, in bytes (what the bound counts).
+pub trait Weighed {
+    /// Bytes held.
+    fn bytes(&self) -> usize;
 }
 
-fn bytes(g: &Grid) -> usize {
-    g.len() * std::mem::size_of::<f64>()
+impl Weighed for Grid {
+    fn bytes(&self) -> usize {
+        self.len() * std::mem::size_of::<f64>()
+    }
 }
 
-impl GridCache {
-    /// The grid under `key`, when cached.
-    pub fn get(&self, key: &str) -> Option<Arc<Grid>> {
+impl Weighed for Surface {
+    /// The fused terrain, the surface heights and the mask.
+    fn bytes(&self) -> usize {
+        self.fused.bytes() + std::mem::size_of_val(self.values()) + self.passable().len()
+    }
+}
+
+/// Values by key, within [`CACHE_ENTRIES`] and [`CACHE_BYTES`] besides the newest;
+/// safe to share between threads.
+#[derive(Debug)]
+pub struct ByteCache<T> {
+    values: Mutex<HashMap<String, Arc<T>>>,
+}
+
+/// The parsed and derived grids of a replica.
+pub type GridCache = ByteCache<Grid>;
+/// The planning surfaces of a replica.
+pub type SurfaceCache = ByteCache<Surface>;
+
+impl<T> Default for ByteCache<T> {
+    fn default() -> Self {
+        ByteCache { values: Mutex::new(HashMap::new()) }
+    }
+}
+
+impl<T: Weighed> ByteCache<T> {
+    /// The value under `key`, when cached.
+    pub fn get(&self, key: &str) -> Option<Arc<T>> {
         self.lock().get(key).cloned()
     }
 
-    /// Caches a grid, dropping others (any) while there are [`CACHE_ENTRIES`] or
-    /// they and it hold more than [`CACHE_BYTES`] of heights; the newest is kept
-    /// whatever its size.
-    pub fn insert(&self, key: String, grid: Arc<Grid>) {
-        let mut grids = self.lock();
-        grids.remove(&key);
-        let mut held: usize = grids.values().map(|g| bytes(g)).sum::<usize>() + bytes(&grid);
-        while grids.len() >= CACHE_ENTRIES || (held > CACHE_BYTES && !grids.is_empty()) {
-            let Some(k) = grids.keys().next().cloned() else { break };
-            if let Some(g) = grids.remove(&k) {
-                held -= bytes(&g);
+    /// Caches a value, dropping others (any) while there are [`CACHE_ENTRIES`] or
+    /// they and it hold more than [`CACHE_BYTES`]; the newest is kept whatever its
+    /// size.
+    pub fn insert(&self, key: String, value: Arc<T>) {
+        let mut values = self.lock();
+        values.remove(&key);
+        let mut held: usize = values.values().map(|v| v.bytes()).sum::<usize>() + value.bytes();
+        while values.len() >= CACHE_ENTRIES || (held > CACHE_BYTES && !values.is_empty()) {
+            let Some(k) = values.keys().next().cloned() else { break };
+            if let Some(v) = values.remove(&k) {
+                held -= v.bytes();
             }
         }
-        grids.insert(key, grid);
+        values.insert(key, value);
     }
 
-    /// Drops the grid under `key`.
+    /// Drops the value under `key`.
     pub fn remove(&self, key: &str) {
         self.lock().remove(key);
     }
 
-    /// Drops every grid whose key starts with `prefix`.
+    /// Drops every value whose key starts with `prefix`.
     pub fn remove_under(&self, prefix: &str) {
         self.lock().retain(|k, _| !k.starts_with(prefix));
     }
 
-    /// Grids cached and the bytes of their heights.
+    /// Values cached and their bytes.
     #[cfg(test)]
     pub fn held(&self) -> (usize, usize) {
-        let grids = self.lock();
-        (grids.len(), grids.values().map(|g| bytes(g)).sum())
+        let values = self.lock();
+        (values.len(), values.values().map(|v| v.bytes()).sum())
     }
 
-    fn lock(&self) -> std::sync::MutexGuard<'_, HashMap<String, Arc<Grid>>> {
-        self.grids.lock().unwrap_or_else(|p| p.into_inner())
+    fn lock(&self) -> std::sync::MutexGuard<'_, HashMap<String, Arc<T>>> {
+        self.values.lock().unwrap_or_else(|p| p.into_inner())
     }
+}
+
+/// One stored terrain's surfaces in a replica's cache ([`super::TerrainFiles::surfaces`]).
+pub struct TerrainSurfaces<'a> {
+    pub(super) files: &'a super::TerrainFiles,
+    pub(super) rec: &'a TerrainRecord,
+}
+
+impl SurfaceStore for TerrainSurfaces<'_> {
+    fn get(&self, key: &str) -> Option<Arc<Surface>> {
+        let found = self.files.surfaces.get(&super::derived_key(self.rec, &format!("surface {key}")));
+        let counter = if found.is_some() { &self.files.surface_uses.reused } else { &self.files.surface_uses.built };
+        counter.fetch_add(1, Ordering::Relaxed);
+        found
+    }
+    fn keep(&self, key: &str, surface: Arc<Surface>) {
+        self.files.surfaces.insert(super::derived_key(self.rec, &format!("surface {key}")), surface);
+    }
+}
+
+/// How often plans on this replica found their surface in the cache, and how often
+/// they built it (`uav_surfaces_total` in `/metrics`).
+#[derive(Debug, Default)]
+pub struct SurfaceUses {
+    /// Surfaces taken from the cache.
+    pub reused: AtomicU64,
+    /// Surfaces built (not in the cache).
+    pub built: AtomicU64,
 }
 
 #[cfg(test)]

@@ -22,19 +22,23 @@ use crate::service::store::{StoreError, TerrainRecord, TerrainStore, now_ms};
 use crate::terrain::crs::CrsError;
 use crate::terrain::formats::{FormatError, ReadLimits, read_terrain_in};
 use crate::terrain::synthetic::{SyntheticSpec, generate};
-use grid_cache::GridCache;
+pub use grid_cache::TerrainSurfaces;
+use grid_cache::{GridCache, SurfaceCache, SurfaceUses};
 use placement::{anchor_grid, stored_crs};
 
 pub use error::TerrainError;
 pub use placement::{AnchorPoint, AnchorRequest, Position};
 
-/// Terrain bytes (shared), their local copies and the grid cache (per replica).
+/// Terrain bytes (shared), their local copies, the grid cache and the surface cache
+/// (per replica).
 pub struct TerrainFiles {
     /// `{data_dir}/terrains`: local copies named by digest, uploads being received,
     /// and the files of rows from before the bytes were content-addressed.
     dir: PathBuf,
     blobs: Arc<dyn BlobStore>,
     cache: GridCache,
+    surfaces: SurfaceCache,
+    surface_uses: SurfaceUses,
 }
 
 /// Whether a terrain-directory entry is a temporary file (`.{anything}.part`).
@@ -160,7 +164,13 @@ impl TerrainFiles {
         if removed > 0 {
             tracing::info!(removed, dir = %dir.display(), "removed temporary files left by an interrupted upload");
         }
-        Ok(TerrainFiles { dir, blobs, cache: GridCache::default() })
+        Ok(TerrainFiles {
+            dir,
+            blobs,
+            cache: GridCache::default(),
+            surfaces: SurfaceCache::default(),
+            surface_uses: SurfaceUses::default(),
+        })
     }
 
     /// The terrain directory under `data_dir` (the filesystem blob store's too).
@@ -322,12 +332,26 @@ impl TerrainFiles {
         self.cache.insert(derived_key(rec, what), grid);
     }
 
+    /// The planning surfaces built on a stored terrain, for the plans on it: kept in
+    /// this replica's surface cache, so a second mission with the same threat
+    /// mountains, surface constraints, no-fly zones and window skips the build.
+    pub fn surfaces<'a>(&'a self, rec: &'a TerrainRecord) -> TerrainSurfaces<'a> {
+        TerrainSurfaces { files: self, rec }
+    }
+
+    /// Plans that took their surface from this replica's cache, and plans that built it.
+    pub fn surface_uses(&self) -> (u64, u64) {
+        let u = &self.surface_uses;
+        (u.reused.load(std::sync::atomic::Ordering::Relaxed), u.built.load(std::sync::atomic::Ordering::Relaxed))
+    }
+
     /// After a terrain's row is gone: drops its cached grid (and those derived from
     /// it), and its bytes (the blob and the local copy) unless another terrain row
     /// has the same digest.
     pub fn forget(&self, store: &dyn TerrainStore, rec: &TerrainRecord) {
         self.cache.remove(&cache_key(rec));
         self.cache.remove_under(&derived_key(rec, ""));
+        self.surfaces.remove_under(&derived_key(rec, ""));
         self.release_unused(store, &rec.sha256);
         if rec.file != rec.sha256 {
             // a row from before the bytes were content-addressed
