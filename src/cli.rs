@@ -6,7 +6,6 @@
 //! adds wall-clock timings to `plan`'s result (`reproduce` always writes its run
 //! times apart, to `timings.md`).
 
-pub mod huge_pages;
 pub mod progress;
 
 use std::path::{Path, PathBuf};

@@ -1,11 +1,6 @@
 use clap::Parser;
 use uav_planner::cli::{Cli, Command, run_coordinate, run_plan, run_reproduce};
 
-/// Large blocks on transparent huge pages (`cli::huge_pages`: page faults were 40 %
-/// of a 100 M-cell plan).
-#[global_allocator]
-static ALLOCATOR: uav_planner::cli::huge_pages::HugePages = uav_planner::cli::huge_pages::HugePages;
-
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
