@@ -3,11 +3,11 @@
 //! with different arguments.
 
 use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 
 use crate::planning::model::control::{Canceled, RunControl};
+use crate::planning::search::grid_state::{FLAT_STATE_MAX_CELLS, FlatNodes, NodeStore, TiledNodes, walk_back};
+use crate::planning::search::open_list::{Open, OpenList};
 use crate::planning::space::surface::{MOVES, Surface};
-use crate::planning::space::tiles::TiledCells;
 use crate::terrain::grid::Point2;
 
 /// How often (in expansions) a search polls the cancel flag. An expansion costs up
@@ -43,37 +43,6 @@ impl Ord for OrdF64 {
     }
 }
 
-/// An open-list entry: `f = g + h` and the cell. `f` is finite and non-negative
-/// (edge costs and heuristics are), and for those floats the bit patterns order like
-/// the values, so entries compare as integers: `(f bits, cell)`, the cell breaking
-/// ties so the search is deterministic.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct Open {
-    f_bits: u64,
-    cell: u32,
-}
-
-impl Open {
-    fn new(f: f64, cell: u32) -> Open {
-        debug_assert!(f >= 0.0 && f.is_finite(), "f = {f}");
-        // `+ 0.0` turns a -0.0 into 0.0.
-        Open { f_bits: (f + 0.0).to_bits(), cell }
-    }
-}
-
-impl Ord for Open {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // BinaryHeap is a max-heap: smallest f first, then lowest cell index.
-        other.f_bits.cmp(&self.f_bits).then_with(|| other.cell.cmp(&self.cell))
-    }
-}
-
-impl PartialOrd for Open {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
 /// The length of the shortest 8-neighbour lattice path between two cell centres
 /// on an open grid: `min(a, b)` diagonal moves and the rest straight, with `a`, `b`
 /// the column and row differences. Every grid track is at least this long, and it
@@ -89,6 +58,27 @@ pub fn lattice_distance(surface: &Surface, p: Point2, q: Point2) -> f64 {
     diagonal * surface.move_length(1) + (a - diagonal) * dx + (b - diagonal) * dy
 }
 
+/// The cost of a move, as a search prices it: [`astar_grid_priced`]'s form of the
+/// `edge(from, move, to)` closures of [`astar_grid`], also handed the column and
+/// row of `from` (which the search has: no division by the grid's width).
+pub trait EdgeCost {
+    /// The cost (non-negative) of move `d` from cell `from`, at `(col, row)`, to `to`.
+    fn cost(&self, from: usize, at: (usize, usize), d: usize, to: usize) -> f64;
+    /// A hint: the search expands the cell at `at` soon (fetch what it reads).
+    #[inline]
+    fn prefetch(&self, _at: (usize, usize)) {}
+}
+
+/// An `edge(from, move, to)` closure as an [`EdgeCost`].
+struct ByIndex<F>(F);
+
+impl<F: Fn(usize, usize, usize) -> f64> EdgeCost for ByIndex<F> {
+    #[inline]
+    fn cost(&self, from: usize, _: (usize, usize), d: usize, to: usize) -> f64 {
+        (self.0)(from, d, to)
+    }
+}
+
 /// A* from `start` to `goal` over passable cells.
 ///
 /// - `edge(from, move, to)` is the cost of a move (non-negative).
@@ -98,8 +88,9 @@ pub fn lattice_distance(surface: &Surface, p: Point2, q: Point2) -> f64 {
 /// Returns `Ok(None)` when the goal cannot be reached, `Err(Canceled)` when the cancel
 /// flag was set (polled every [`CANCEL_POLL_EXPANSIONS`] expansions).
 ///
-/// Complexity: O(n log n) time for the `n` cells reached, and O(n) memory: the
-/// search state is kept in [`TiledCells`], allocated around the cells it reaches.
+/// Complexity: O(n log n) time for the `n` cells reached. Memory: O(n) on large
+/// grids, whose search state is kept in tiles allocated around the cells reached;
+/// one flat array on grids of up to [`FLAT_STATE_MAX_CELLS`] cells.
 pub fn astar_grid(
     surface: &Surface,
     start: usize,
@@ -108,7 +99,7 @@ pub fn astar_grid(
     heuristic: impl Fn(Point2) -> f64,
     ctl: &RunControl,
 ) -> Result<Option<GridPath>, Canceled> {
-    astar_grid_avoiding(surface, start, goal, edge, heuristic, |_, _| false, ctl)
+    astar_grid_priced(surface, (start, goal), &ByIndex(edge), heuristic, |_, _| false, ctl)
 }
 
 /// [`astar_grid`] over the passable cells that `avoid(col, row)` does not name:
@@ -128,80 +119,110 @@ pub fn astar_grid_avoiding(
     avoid: impl Fn(usize, usize) -> bool,
     ctl: &RunControl,
 ) -> Result<Option<GridPath>, Canceled> {
-    let g = &surface.fused;
-    let (gc, gr) = g.col_row(goal);
-    if !surface.is_passable(start) || !surface.is_passable(goal) || avoid(gc, gr) {
-        return Ok(None);
+    astar_grid_priced(surface, (start, goal), &ByIndex(edge), heuristic, avoid, ctl)
+}
+
+/// [`astar_grid_avoiding`] with the edge costs an [`EdgeCost`].
+///
+/// # Errors
+/// As [`astar_grid`].
+pub fn astar_grid_priced(
+    surface: &Surface,
+    (start, goal): (usize, usize),
+    edge: &impl EdgeCost,
+    heuristic: impl Fn(Point2) -> f64,
+    avoid: impl Fn(usize, usize) -> bool,
+    ctl: &RunControl,
+) -> Result<Option<GridPath>, Canceled> {
+    let search = Search { surface, edge, heuristic: &heuristic, avoid: &avoid, ctl };
+    search.run_in((start, goal), surface.cols() * surface.rows() <= FLAT_STATE_MAX_CELLS)
+}
+
+/// The width of the open list's buckets: a 16th of the shortest move. Any width
+/// gives the same search; this one keeps a few dozen entries in the list's heap
+/// for edge costs of about the move's length.
+fn bucket_width(surface: &Surface) -> f64 {
+    let w = surface.move_length(0).min(surface.move_length(2)) / 16.0;
+    if w > 0.0 && w.is_finite() { w } else { 1.0 }
+}
+
+/// One search's fixed parts.
+struct Search<'a, E, H, A> {
+    surface: &'a Surface,
+    edge: &'a E,
+    heuristic: &'a H,
+    avoid: &'a A,
+    ctl: &'a RunControl<'a>,
+}
+
+impl<E: EdgeCost, H: Fn(Point2) -> f64, A: Fn(usize, usize) -> bool> Search<'_, E, H, A> {
+    /// The search with its state in one flat array (`flat`) or in tiles.
+    fn run_in(&self, (start, goal): (usize, usize), flat: bool) -> Result<Option<GridPath>, Canceled> {
+        let (surface, g) = (self.surface, &self.surface.fused);
+        let (gc, gr) = g.col_row(goal);
+        if !surface.is_passable(start) || !surface.is_passable(goal) || (self.avoid)(gc, gr) {
+            return Ok(None);
+        }
+        if flat {
+            self.run(start, goal, FlatNodes::new(g.cols() * g.rows()))
+        } else {
+            self.run(start, goal, TiledNodes::new(g.cols(), g.rows()))
+        }
     }
-    let mut nodes = TiledCells::new(g.cols(), g.rows(), Node::UNREACHED);
-    let mut open = BinaryHeap::new();
-    let (c0, r0) = g.col_row(start);
-    nodes.get_mut(c0, r0).g = 0.0;
-    open.push(Open::new(heuristic(g.cell_center(c0, r0)), start as u32));
-    let mut expanded = 0usize;
-    while let Some(Open { cell, .. }) = open.pop() {
-        let i = cell as usize;
-        let (c, r) = g.col_row(i);
-        let here = nodes.get_mut(c, r);
-        if here.closed {
-            continue;
-        }
-        here.closed = true;
-        let g_here = here.g;
-        expanded += 1;
-        if expanded.is_multiple_of(CANCEL_POLL_EXPANSIONS) {
-            ctl.checkpoint()?;
-        }
-        if i == goal {
-            return Ok(Some(GridPath { cells: walk_back(&nodes, g.cols(), goal), cost: g_here, expanded }));
-        }
-        let centre = g.cell_center(c, r);
-        for (d, &(dc, dr)) in MOVES.iter().enumerate() {
-            let Some(j) = surface.step_from(i, c, r, d) else { continue };
-            let (nc, nr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
-            if avoid(nc, nr) {
+
+    fn run(&self, start: usize, goal: usize, mut nodes: impl NodeStore) -> Result<Option<GridPath>, Canceled> {
+        let (surface, g) = (self.surface, &self.surface.fused);
+        let mut open = OpenList::new(bucket_width(surface));
+        let (c0, r0) = g.col_row(start);
+        nodes.at(start, c0, r0).g = 0.0;
+        open.push(Open::new((self.heuristic)(g.cell_center(c0, r0)), start as u32));
+        let mut expanded = 0usize;
+        let soon = |e: Open| self.edge.prefetch(g.col_row(e.cell as usize));
+        while let Some(Open { cell, .. }) = open.pop_announcing(soon) {
+            let i = cell as usize;
+            let (c, r) = g.col_row(i);
+            if let Some(next) = open.peek_cell() {
+                // The next expansion's reads, fetched while this one runs.
+                let next = next as usize;
+                nodes.prefetch_around(next, g.cols());
+            }
+            let here = nodes.at(i, c, r);
+            if here.closed {
                 continue;
             }
-            let there = nodes.get_mut(nc, nr);
-            if there.closed {
-                continue;
+            here.closed = true;
+            let g_here = here.g;
+            expanded += 1;
+            if expanded.is_multiple_of(CANCEL_POLL_EXPANSIONS) {
+                self.ctl.checkpoint()?;
             }
-            let candidate = g_here + edge(i, d, j);
-            if candidate < there.g {
-                there.g = candidate;
-                there.parent = cell;
-                let p = centre + Point2::new(dc as f64 * g.dx(), dr as f64 * g.dy());
-                open.push(Open::new(candidate + heuristic(p), j as u32));
+            if i == goal {
+                return Ok(Some(GridPath { cells: walk_back(&nodes, goal), cost: g_here, expanded }));
+            }
+            let centre = g.cell_center(c, r);
+            for (d, &(dc, dr)) in MOVES.iter().enumerate() {
+                let Some(j) = surface.step_from(i, c, r, d) else { continue };
+                let (nc, nr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
+                if (self.avoid)(nc, nr) {
+                    continue;
+                }
+                let there = nodes.at(j, nc, nr);
+                if there.closed {
+                    continue;
+                }
+                let candidate = g_here + self.edge.cost(i, (c, r), d, j);
+                if candidate < there.g {
+                    there.g = candidate;
+                    there.parent = cell;
+                    let p = centre + Point2::new(dc as f64 * g.dx(), dr as f64 * g.dy());
+                    open.push(Open::new(candidate + (self.heuristic)(p), j as u32));
+                }
             }
         }
+        Ok(None)
     }
-    Ok(None)
 }
 
-/// A cell's search state: best cost so far, the cell it came from, whether it was
-/// expanded.
-#[derive(Debug, Clone, Copy)]
-struct Node {
-    g: f64,
-    parent: u32,
-    closed: bool,
-}
-
-impl Node {
-    const UNREACHED: Node = Node { g: f64::INFINITY, parent: u32::MAX, closed: false };
-}
-
-fn walk_back(nodes: &TiledCells<Node>, cols: usize, goal: usize) -> Vec<usize> {
-    let mut cells = vec![goal];
-    let mut at = goal;
-    loop {
-        let parent = nodes.get(at % cols, at / cols).parent;
-        if parent == u32::MAX {
-            break;
-        }
-        at = parent as usize;
-        cells.push(at);
-    }
-    cells.reverse();
-    cells
-}
+#[cfg(test)]
+#[path = "astar_tests.rs"]
+mod tests;

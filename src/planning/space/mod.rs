@@ -4,6 +4,7 @@
 //! model every planner and the final report share (docs/spec.md §4).
 
 pub mod build;
+pub mod edge_j;
 pub mod surface;
 pub mod threat;
 pub mod tiles;
@@ -12,7 +13,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::model::mission::NoFlyZone;
-use crate::planning::space::surface::{Blocked, Surface};
+use crate::planning::space::surface::{Blocked, MOVES, Surface};
 use crate::planning::space::threat::ThreatField;
 use crate::planning::space::tiles::{SharedTiles, TILE, TileLayout};
 use crate::terrain::grid::Point2;
@@ -39,6 +40,8 @@ pub struct PlanningSpace {
     /// nor cached (most of a large terrain, far from the threats).
     threat_free: Vec<bool>,
     layout: TileLayout,
+    /// `J` per cell and move, on small grids ([`edge_j`]).
+    edge_j: Option<SharedTiles<edge_j::CellCosts, 1>>,
 }
 
 const UNSET: u64 = u64::MAX;
@@ -51,16 +54,28 @@ impl PlanningSpace {
         let edge_threat = (!threats.is_empty()).then(|| SharedTiles::new(cols, rows, || AtomicU64::new(UNSET)));
         let layout = TileLayout::new(cols, rows);
         let threat_free = threat_free_tiles(&surface, &threats, layout);
-        PlanningSpace { surface, threats, beta, edge_threat, threat_free, layout }
+        let edge_j = edge_j::j_table(cols, rows);
+        PlanningSpace { surface, threats, beta, edge_threat, threat_free, layout, edge_j }
     }
 
     /// Threat cost of the grid edge from cell `from` by move `d` to cell `to`,
     /// equal to `threats.segment_cost` between the two centres (computed once).
     #[inline]
     pub fn edge_threat(&self, from: usize, d: usize, to: usize) -> f64 {
+        self.edge_threat_at(from, self.surface.fused.col_row(from), d, to)
+    }
+
+    /// [`PlanningSpace::edge_threat`] for a cell `from` whose column and row the
+    /// caller has (a search: no division by the grid's width).
+    #[inline]
+    pub fn edge_threat_at(&self, from: usize, (c, r): (usize, usize), d: usize, to: usize) -> f64 {
         let Some(cache) = &self.edge_threat else { return 0.0 };
-        let (lo, dir, hi) = if d < 4 { (from, d, to) } else { (to, d - 4, from) };
-        let (c, r) = self.surface.fused.col_row(lo);
+        let (c, r, dir, hi) = if d < 4 {
+            (c, r, d, to)
+        } else {
+            let (dc, dr) = MOVES[d];
+            (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr), d - 4, from)
+        };
         if self.threat_free[self.layout.locate(c, r).0] {
             return 0.0;
         }
@@ -119,6 +134,12 @@ impl PlanningSpace {
     #[inline]
     pub fn edge_cost(&self, from: usize, d: usize, to: usize) -> f64 {
         (1.0 - self.beta) * self.edge_distance_cost(from, d, to) + self.beta * self.edge_threat(from, d, to)
+    }
+
+    /// [`PlanningSpace::edge_cost`] for a cell `from` at `(col, row)` (the same bits).
+    #[inline]
+    pub fn edge_cost_at(&self, from: usize, at: (usize, usize), d: usize, to: usize) -> f64 {
+        (1.0 - self.beta) * self.edge_distance_cost(from, d, to) + self.beta * self.edge_threat_at(from, at, d, to)
     }
 
     /// `J` from its parts.

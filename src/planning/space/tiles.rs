@@ -116,6 +116,27 @@ impl<S, const N: usize> SharedTiles<S, N> {
     pub fn allocated_tiles(&self) -> usize {
         self.tiles.iter().filter(|t| t.get().is_some()).count()
     }
+
+    /// Asks the CPU to fetch slot `k` of cell `(col, row)` into its caches, when
+    /// its tile exists (a hint: no effect on any value).
+    #[inline]
+    pub fn prefetch(&self, col: usize, row: usize, k: usize) {
+        if let Some(slot) = self.get(col, row, k) {
+            prefetch(slot);
+        }
+    }
+}
+
+/// Asks the CPU to fetch the cache line of `value` (a hint, for a read soon).
+#[inline(always)]
+pub fn prefetch<T>(value: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch reads nothing and cannot fault; SSE is in every x86-64.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>((value as *const T).cast());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = value;
 }
 
 #[cfg(test)]

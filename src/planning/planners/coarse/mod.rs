@@ -31,8 +31,8 @@
 
 use crate::planning::model::bounds::MAX_COARSENING as MAX_FACTOR;
 use crate::planning::model::control::{Canceled, RunControl};
-use crate::planning::search::astar::{astar_grid_avoiding, lattice_distance};
-use crate::planning::search::optimal::optimal_search;
+use crate::planning::search::astar::{astar_grid_priced, lattice_distance};
+use crate::planning::search::optimal::{FullJ, optimal_search};
 use crate::planning::space::PlanningSpace;
 use crate::planning::space::surface::Surface;
 
@@ -245,10 +245,9 @@ pub fn corridor_search(
 ) -> Result<Option<Vec<usize>>, Canceled> {
     let goal = space.surface.center(to);
     let k = 1.0 - space.beta;
-    let edge = |a: usize, d: usize, b: usize| space.edge_cost(a, d, b);
     let heuristic = |c| k * lattice_distance(&space.surface, c, goal);
     let outside = |c, r| !corridor.contains(c, r);
-    let path = astar_grid_avoiding(&space.surface, from, to, edge, heuristic, outside, ctl)?;
+    let path = astar_grid_priced(&space.surface, (from, to), &FullJ(space), heuristic, outside, ctl)?;
     Ok(path.map(|p| p.cells))
 }
 

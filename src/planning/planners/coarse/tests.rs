@@ -197,7 +197,7 @@ fn the_corridor_search_is_optimal_in_the_whole_grid_and_no_better_in_part() {
 /// searched for. With threats, so the edge costs are the cached ones.
 #[test]
 fn avoiding_the_cells_outside_is_pricing_the_moves_out_at_infinity() {
-    use crate::planning::search::astar::astar_grid;
+    use crate::planning::search::astar::{astar_grid, astar_grid_avoiding};
     use crate::planning::space::threat::Threat;
     let radar = Threat { id: "r".into(), center: Point2::new(700.0, 500.0), radius: 400.0, weight: 1.0, peak: None };
     let space = PlanningSpace::new(random_surface(60, 50, 8, &[]), ThreatField::new(&[radar], 20.0), 0.5);
