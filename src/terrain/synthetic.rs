@@ -1,6 +1,7 @@
 //! Synthetic terrain from a seed: a flat or fractal base plus Gaussian peaks, and
 //! the `paper` preset of the method's evaluation.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::fields::{self as b, FieldError, at_most, count_in, height, in_range, point};
@@ -174,12 +175,13 @@ pub fn generate(spec: &SyntheticSpec, max_cells: u64) -> Result<Grid, GridError>
     check_cell_geometry(spec.cols, spec.rows, spec.cell_m, spec.cell_m)?;
     let origin = spec.origin.point();
     let mut heights = vec![0.0; spec.cols * spec.rows];
-    for r in 0..spec.rows {
-        for c in 0..spec.cols {
+    // Row by row on rayon's threads: each height a function of its cell alone.
+    heights.par_chunks_mut(spec.cols).enumerate().for_each(|(r, row)| {
+        for (c, h) in row.iter_mut().enumerate() {
             let p = origin + Point2::new((c as f64 + 0.5) * spec.cell_m, (r as f64 + 0.5) * spec.cell_m);
-            heights[r * spec.cols + c] = base_height(&spec.base, p);
+            *h = base_height(&spec.base, p);
         }
-    }
+    });
     if let Base::Fractal { height_m, relief_m, .. } = spec.base {
         normalise(&mut heights, height_m, relief_m);
     }

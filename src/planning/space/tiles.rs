@@ -67,6 +67,14 @@ impl<T: Copy> TiledCells<T> {
         self.tiles[t].as_ref().map_or(self.fill, |tile| tile[k])
     }
 
+    /// The value of a cell by reference: [`get`](Self::get) without the copy of a
+    /// large `T`. O(1), allocates nothing.
+    #[inline]
+    pub fn get_ref(&self, col: usize, row: usize) -> &T {
+        let (t, k) = self.layout.locate(col, row);
+        self.tiles[t].as_ref().map_or(&self.fill, |tile| &tile[k])
+    }
+
     /// The value of a cell, to write; allocates its tile (at `fill`) when new.
     #[inline]
     pub fn get_mut(&mut self, col: usize, row: usize) -> &mut T {
@@ -163,6 +171,7 @@ mod tests {
         for r in 0..rows {
             for c in 0..cols {
                 assert_eq!(tiled.get(c, r), dense[r * cols + c], "({c}, {r})");
+                assert_eq!(*tiled.get_ref(c, r), dense[r * cols + c], "({c}, {r}) by reference");
             }
         }
         assert_eq!(tiled.allocated_tiles(), 4, "100 x 100 cells from the corner lie in 2 x 2 tiles");

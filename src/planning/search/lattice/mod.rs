@@ -54,6 +54,7 @@
 //! primitives.
 
 mod cells;
+mod open;
 mod primitives;
 mod search;
 #[cfg(test)]

@@ -2,11 +2,9 @@
 //! primitives of [`MotionPrimitives`] as its moves and the mission's `J` along each
 //! primitive as its cost (docs/spec.md §4, §8).
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::search::astar::CANCEL_POLL_EXPANSIONS;
+use crate::planning::search::lattice::open::{OpenList, key_state, open_key};
 use crate::planning::search::lattice::primitives::{MotionPrimitives, Primitive};
 use crate::planning::space::PlanningSpace;
 use crate::planning::space::tiles::TiledCells;
@@ -145,14 +143,17 @@ pub fn lattice_search_within(
         search.improve((sc, sr), h, 0.0, Node::START, heuristic(sc, sr));
     }
     let mut expanded = 0usize;
-    while let Some(Open { state, .. }) = search.open.pop() {
+    while let Some(key) = search.open.pop() {
+        let state = key_state(key);
         let (cell, heading) = ((state / n as u64) as usize, (state % n as u64) as usize);
         let (c, r) = g.col_row(cell);
-        let node = &mut search.nodes.get_mut(c, r)[heading];
+        let slot = &mut search.nodes.get_mut(c, r)[heading];
+        let mut node = Node::unpack(*slot);
         if node.closed {
             continue;
         }
         node.closed = true;
+        *slot = node.pack();
         let g_here = node.g;
         if expanded == max_expanded {
             return Ok(LatticeSearch::OverLimit);
@@ -166,7 +167,7 @@ pub fn lattice_search_within(
         }
         for (index, primitive) in primitives.from_heading(heading) {
             let Some((nc, nr)) = successor_cell(space, primitive, (c, r), &allowed) else { continue };
-            let target = search.nodes.get(nc, nr)[primitive.to_heading()];
+            let target = Node::unpack(search.nodes.get_ref(nc, nr)[primitive.to_heading()]);
             // Its cost is at least `(1 - beta)` times its length: when even that does
             // not improve the end state, it is not priced.
             if target.closed || g_here + weight * primitive.length() >= target.g {
@@ -254,63 +255,68 @@ fn check_query(g: &Grid, primitives: &MotionPrimitives, query: &LatticeQuery) {
 }
 
 /// A state's search record: best cost so far, the primitive it came by
-/// ([`Node::START`] for a start state), whether it was expanded.
-#[derive(Debug, Clone, Copy)]
+/// ([`Node::START`] for a start state), whether it was expanded. Kept packed in a
+/// `u128` ([`Node::pack`]) that is 0 for a state not reached: a new tile of records
+/// is zeroed memory (taken from the allocator zeroed, its pages touched only where
+/// the search writes) instead of a pattern copied into all of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Node {
     g: f64,
     via: u8,
     closed: bool,
 }
 
+/// The bits of an unreached state's `g`.
+const UNREACHED_G: u64 = f64::INFINITY.to_bits();
+
 impl Node {
     const START: u8 = u8::MAX;
-    const UNREACHED: Node = Node { g: f64::INFINITY, via: Node::START, closed: false };
-}
 
-/// An open-list entry: `f = g + h` (finite, non-negative, so its bits order like
-/// its value) and the state index; smallest `(f bits, state)` first.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct Open {
-    f_bits: u64,
-    state: u64,
-}
+    /// `g`'s bits xor those of infinity in bits 0-63, `via` xor [`Node::START`] in
+    /// bits 64-71, `closed` in bit 72: `(inf, START, false)` is 0. Exact both ways.
+    #[inline]
+    fn pack(self) -> u128 {
+        u128::from(self.g.to_bits() ^ UNREACHED_G)
+            | (u128::from(self.via ^ Node::START) << 64)
+            | (u128::from(self.closed) << 72)
+    }
 
-impl Ord for Open {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // BinaryHeap is a max-heap: reversed.
-        other.f_bits.cmp(&self.f_bits).then_with(|| other.state.cmp(&self.state))
+    #[inline]
+    fn unpack(bits: u128) -> Node {
+        Node {
+            g: f64::from_bits(bits as u64 ^ UNREACHED_G),
+            via: (bits >> 64) as u8 ^ Node::START,
+            closed: (bits >> 72) & 1 == 1,
+        }
     }
 }
 
-impl PartialOrd for Open {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-/// The records of the states reached (per cell, one per heading) and the open list.
+/// The records of the states reached (per cell, one per heading, [`Node::pack`]ed)
+/// and the open list.
 struct Search<'g> {
     grid: &'g Grid,
     headings: usize,
-    nodes: TiledCells<[Node; MAX_HEADINGS]>,
-    open: BinaryHeap<Open>,
+    nodes: TiledCells<[u128; MAX_HEADINGS]>,
+    open: OpenList,
 }
 
 impl<'g> Search<'g> {
     fn new(grid: &'g Grid, headings: usize) -> Search<'g> {
-        let nodes = TiledCells::new(grid.cols(), grid.rows(), [Node::UNREACHED; MAX_HEADINGS]);
-        Search { grid, headings, nodes, open: BinaryHeap::new() }
+        let nodes = TiledCells::new(grid.cols(), grid.rows(), [0; MAX_HEADINGS]);
+        Search { grid, headings, nodes, open: OpenList::default() }
     }
 
     /// Records `g` for the state when it is lower than its best so far, and opens it.
     fn improve(&mut self, (c, r): (usize, usize), heading: usize, g: f64, via: u8, h: f64) {
-        let node = &mut self.nodes.get_mut(c, r)[heading];
+        let slot = &mut self.nodes.get_mut(c, r)[heading];
+        let mut node = Node::unpack(*slot);
         if g < node.g {
             (node.g, node.via) = (g, via);
+            *slot = node.pack();
             let f = g + h + 0.0;
             debug_assert!(f >= 0.0 && f.is_finite(), "f = {f}");
             let state = (self.grid.index(c, r) * self.headings + heading) as u64;
-            self.open.push(Open { f_bits: f.to_bits(), state });
+            self.open.push(open_key(f, state));
         }
     }
 
@@ -327,7 +333,7 @@ impl<'g> Search<'g> {
         let (mut states, mut moves) = (vec![LatticeState { cell, heading }], Vec::new());
         loop {
             let (c, r) = self.grid.col_row(cell);
-            let via = self.nodes.get(c, r)[heading].via;
+            let via = Node::unpack(self.nodes.get_ref(c, r)[heading]).via;
             if via == Node::START {
                 break;
             }
@@ -346,5 +352,30 @@ impl<'g> Search<'g> {
             points.extend(primitive_points(self.grid, &primitives.all()[m], from).skip(1));
         }
         LatticePath { states, moves, points, cost, expanded }
+    }
+}
+
+#[cfg(test)]
+mod node_tests {
+    use super::*;
+
+    /// A record packs and unpacks exactly, an unreached one is 0, and a zeroed
+    /// record is an unreached state.
+    #[test]
+    fn a_packed_record_is_exact_and_zero_when_unreached() {
+        let unreached = Node { g: f64::INFINITY, via: Node::START, closed: false };
+        assert_eq!(unreached.pack(), 0);
+        assert_eq!(Node::unpack(0), unreached);
+        for g in [0.0, -0.0, 1.5, 64_703.123_456_789, f64::MIN_POSITIVE, f64::MAX, f64::INFINITY] {
+            for via in [0, 1, 47, 200, Node::START] {
+                for closed in [false, true] {
+                    let n = Node { g, via, closed };
+                    let back = Node::unpack(n.pack());
+                    assert_eq!((back.g.to_bits(), back.via, back.closed), (g.to_bits(), via, closed));
+                }
+            }
+        }
+        assert!(Node::unpack(Node { g: 3.0, via: 2, closed: true }.pack()).closed);
+        assert!(!Node::unpack(Node { g: 3.0, via: 2, closed: false }.pack()).closed);
     }
 }
