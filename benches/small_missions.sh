@@ -12,16 +12,19 @@
 # With REFERENCE_DIR (results of another build: REFERENCE_DIR/<mission>.json, made
 # by `plan --terrain paper --mission examples/<mission>.json --out ...`, no
 # --timings) each mission's result without timings must be the same bytes.
-# EXTRA_ARGS (e.g. "--threads 1") are passed to every plan.
+# EXTRA_ARGS (e.g. "--threads 1") are passed to every plan; BIN names another
+# binary to time (e.g. an older build's; then nothing is built).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-11}
 reference=${2:-}
-nice cargo build --release --bin uav-planner
-bin=target/release/uav-planner
+if [ -z "${BIN:-}" ]; then
+    nice cargo build --release --bin uav-planner
+fi
+bin=${BIN:-target/release/uav-planner}
 out=target/small-missions
 mkdir -p "$out"
-echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $(date -u +%FT%TZ), commit $(git rev-parse --short HEAD)"
+echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $(date -u +%FT%TZ), commit $(git rev-parse --short HEAD), binary $bin"
 echo
 echo "| mission | runs | wall ms median | min | max | surface | planners | flyable | fleet | state | constraints ok |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|"

@@ -165,19 +165,18 @@ pub fn lattice_search_within(
         if cell == query.goal && query.arrival_heading.is_none_or(|a| a == heading) {
             return Ok(LatticeSearch::Found(search.path(space, primitives, (cell, heading), g_here, expanded)));
         }
-        for (index, primitive) in primitives.from_heading(heading) {
-            let Some((nc, nr)) = successor_cell(space, primitive, (c, r), &allowed) else { continue };
-            let target = Node::unpack(search.nodes.get_ref(nc, nr)[primitive.to_heading()]);
-            // Its cost is at least `(1 - beta)` times its length: when even that does
-            // not improve the end state, it is not priced.
-            if target.closed || g_here + weight * primitive.length() >= target.g {
-                continue;
-            }
-            let Some(cost) = primitive_cost(space, primitive, (c, r)) else { continue };
-            search.improve((nc, nr), primitive.to_heading(), g_here + cost, index as u8, heuristic(nc, nr));
-        }
+        let from = Expanded { cell: (c, r), heading, g: g_here };
+        search.expand(space, primitives, from, &allowed, &heuristic);
     }
     Ok(LatticeSearch::NoTrack { expanded })
+}
+
+/// A state taken off the open list: its cell `(col, row)`, heading and cost.
+#[derive(Debug, Clone, Copy)]
+struct Expanded {
+    cell: (usize, usize),
+    heading: usize,
+    g: f64,
 }
 
 /// The points of `primitive` flown from the centre of cell (`col`, `row`): its
@@ -225,24 +224,29 @@ pub fn primitive_cost(space: &PlanningSpace, primitive: &Primitive, from: (usize
     Some(space.combine(fuel, height, threat))
 }
 
-/// The end cell of `primitive` from cell `from`, when every cell it touches is on
-/// the grid, passable and allowed. O(cells touched).
-fn successor_cell(
+/// The end cell of `primitive` from cell `(c, r)`, when every cell it touches is
+/// on the grid. O(1).
+fn end_cell(space: &PlanningSpace, primitive: &Primitive, (c, r): (usize, usize)) -> Option<(usize, usize)> {
+    let s = &space.surface;
+    let (dc, dr) = primitive.offset();
+    primitive
+        .stays_on_grid((c, r), (s.cols(), s.rows()))
+        .then(|| (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr)))
+}
+
+/// Whether every cell `primitive` touches from cell `(c, r)` (all on the grid) is
+/// passable and allowed. O(cells touched).
+fn cells_clear(
     space: &PlanningSpace,
     primitive: &Primitive,
     (c, r): (usize, usize),
     allowed: &impl Fn(usize, usize) -> bool,
-) -> Option<(usize, usize)> {
+) -> bool {
     let s = &space.surface;
-    if !primitive.stays_on_grid((c, r), (s.cols(), s.rows())) {
-        return None;
-    }
-    let clear = primitive.cells().iter().all(|&(dc, dr)| {
+    primitive.cells().iter().all(|&(dc, dr)| {
         let (cc, rr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
         (!s.any_impassable() || s.is_passable(s.fused.index(cc, rr))) && allowed(cc, rr)
-    });
-    let (dc, dr) = primitive.offset();
-    clear.then(|| (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr)))
+    })
 }
 
 fn check_query(g: &Grid, primitives: &MotionPrimitives, query: &LatticeQuery) {
@@ -304,6 +308,42 @@ impl<'g> Search<'g> {
     fn new(grid: &'g Grid, headings: usize) -> Search<'g> {
         let nodes = TiledCells::new(grid.cols(), grid.rows(), [0; MAX_HEADINGS]);
         Search { grid, headings, nodes, open: OpenList::default() }
+    }
+
+    /// Prices and opens the successors of `from` (see [`lattice_search`]): a
+    /// primitive whose cells are on the grid, passable and allowed, whose end state
+    /// is not closed and could be improved by it: its cost is at least `(1 - beta)`
+    /// times its length, and when even that does not improve the end state it is
+    /// not priced. The three end states' records are read first, together (they are
+    /// far apart in memory, so the reads miss the cache and overlap), and the cells
+    /// are checked only for a successor that could improve its end state: the same
+    /// successors as checking the cells first (the checks are pure, and the three
+    /// end states differ in heading, so opening one changes no other's record).
+    fn expand(
+        &mut self,
+        space: &PlanningSpace,
+        primitives: &MotionPrimitives,
+        from: Expanded,
+        allowed: &impl Fn(usize, usize) -> bool,
+        heuristic: &impl Fn(usize, usize) -> f64,
+    ) {
+        let weight = 1.0 - space.beta;
+        let mut ends = [None; 3];
+        for (end, (_, primitive)) in ends.iter_mut().zip(primitives.from_heading(from.heading)) {
+            *end = end_cell(space, primitive, from.cell)
+                .map(|(nc, nr)| ((nc, nr), Node::unpack(self.nodes.get_ref(nc, nr)[primitive.to_heading()])));
+        }
+        for ((index, primitive), end) in primitives.from_heading(from.heading).zip(ends) {
+            let Some(((nc, nr), target)) = end else { continue };
+            if target.closed || from.g + weight * primitive.length() >= target.g {
+                continue;
+            }
+            if !cells_clear(space, primitive, from.cell, allowed) {
+                continue;
+            }
+            let Some(cost) = primitive_cost(space, primitive, from.cell) else { continue };
+            self.improve((nc, nr), primitive.to_heading(), from.g + cost, index as u8, heuristic(nc, nr));
+        }
     }
 
     /// Records `g` for the state when it is lower than its best so far, and opens it.
