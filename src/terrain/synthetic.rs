@@ -242,3 +242,34 @@ fn lattice(i: i64, j: i64, seed: u64) -> f64 {
     z ^= z >> 31;
     (z >> 11) as f64 / (1u64 << 53) as f64
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rows are made on rayon's threads: the heights are the same bits on one
+    /// thread and on several, and each base height is its cell's alone (the serial
+    /// loop's, before the normalisation and the peaks).
+    #[test]
+    fn the_heights_are_the_same_bits_whatever_the_threads() {
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| generate(&paper_preset(), u64::MAX).unwrap())
+        };
+        let bits = |g: &Grid| g.heights().iter().map(|h| h.to_bits()).collect::<Vec<_>>();
+        let one = on(1);
+        assert_eq!(bits(&one), bits(&on(3)));
+        let spec = SyntheticSpec { cols: 37, rows: 5, peaks: Vec::new(), ..paper_preset() };
+        let mut serial = Vec::new();
+        for r in 0..spec.rows {
+            for c in 0..spec.cols {
+                let p = Point2::new((c as f64 + 0.5) * spec.cell_m, (r as f64 + 0.5) * spec.cell_m);
+                serial.push(base_height(&spec.base, p));
+            }
+        }
+        let Base::Fractal { height_m, relief_m, .. } = spec.base else { panic!("the preset is fractal") };
+        normalise(&mut serial, height_m, relief_m);
+        let small = generate(&spec, u64::MAX).unwrap();
+        assert_eq!(bits(&small), serial.iter().map(|h| h.to_bits()).collect::<Vec<_>>());
+    }
+}
