@@ -1,6 +1,7 @@
 //! Synthetic terrain from a seed: a flat or fractal base plus Gaussian peaks, and
 //! the `paper` preset of the method's evaluation.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::fields::{self as b, FieldError, at_most, count_in, height, in_range, point};
@@ -174,12 +175,13 @@ pub fn generate(spec: &SyntheticSpec, max_cells: u64) -> Result<Grid, GridError>
     check_cell_geometry(spec.cols, spec.rows, spec.cell_m, spec.cell_m)?;
     let origin = spec.origin.point();
     let mut heights = vec![0.0; spec.cols * spec.rows];
-    for r in 0..spec.rows {
-        for c in 0..spec.cols {
+    // Row by row on rayon's threads: each height a function of its cell alone.
+    heights.par_chunks_mut(spec.cols).enumerate().for_each(|(r, row)| {
+        for (c, h) in row.iter_mut().enumerate() {
             let p = origin + Point2::new((c as f64 + 0.5) * spec.cell_m, (r as f64 + 0.5) * spec.cell_m);
-            heights[r * spec.cols + c] = base_height(&spec.base, p);
+            *h = base_height(&spec.base, p);
         }
-    }
+    });
     if let Base::Fractal { height_m, relief_m, .. } = spec.base {
         normalise(&mut heights, height_m, relief_m);
     }
@@ -239,4 +241,35 @@ fn lattice(i: i64, j: i64, seed: u64) -> f64 {
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^= z >> 31;
     (z >> 11) as f64 / (1u64 << 53) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rows are made on rayon's threads: the heights are the same bits on one
+    /// thread and on several, and each base height is its cell's alone (the serial
+    /// loop's, before the normalisation and the peaks).
+    #[test]
+    fn the_heights_are_the_same_bits_whatever_the_threads() {
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| generate(&paper_preset(), u64::MAX).unwrap())
+        };
+        let bits = |g: &Grid| g.heights().iter().map(|h| h.to_bits()).collect::<Vec<_>>();
+        let one = on(1);
+        assert_eq!(bits(&one), bits(&on(3)));
+        let spec = SyntheticSpec { cols: 37, rows: 5, peaks: Vec::new(), ..paper_preset() };
+        let mut serial = Vec::new();
+        for r in 0..spec.rows {
+            for c in 0..spec.cols {
+                let p = Point2::new((c as f64 + 0.5) * spec.cell_m, (r as f64 + 0.5) * spec.cell_m);
+                serial.push(base_height(&spec.base, p));
+            }
+        }
+        let Base::Fractal { height_m, relief_m, .. } = spec.base else { panic!("the preset is fractal") };
+        normalise(&mut serial, height_m, relief_m);
+        let small = generate(&spec, u64::MAX).unwrap();
+        assert_eq!(bits(&small), serial.iter().map(|h| h.to_bits()).collect::<Vec<_>>());
+    }
 }

@@ -2,11 +2,9 @@
 //! primitives of [`MotionPrimitives`] as its moves and the mission's `J` along each
 //! primitive as its cost (docs/spec.md §4, §8).
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::search::astar::CANCEL_POLL_EXPANSIONS;
+use crate::planning::search::lattice::open::{OpenList, key_state, open_key};
 use crate::planning::search::lattice::primitives::{MotionPrimitives, Primitive};
 use crate::planning::space::PlanningSpace;
 use crate::planning::space::tiles::TiledCells;
@@ -145,14 +143,17 @@ pub fn lattice_search_within(
         search.improve((sc, sr), h, 0.0, Node::START, heuristic(sc, sr));
     }
     let mut expanded = 0usize;
-    while let Some(Open { state, .. }) = search.open.pop() {
+    while let Some(key) = search.open.pop() {
+        let state = key_state(key);
         let (cell, heading) = ((state / n as u64) as usize, (state % n as u64) as usize);
         let (c, r) = g.col_row(cell);
-        let node = &mut search.nodes.get_mut(c, r)[heading];
+        let slot = &mut search.nodes.get_mut(c, r)[heading];
+        let mut node = Node::unpack(*slot);
         if node.closed {
             continue;
         }
         node.closed = true;
+        *slot = node.pack();
         let g_here = node.g;
         if expanded == max_expanded {
             return Ok(LatticeSearch::OverLimit);
@@ -164,19 +165,18 @@ pub fn lattice_search_within(
         if cell == query.goal && query.arrival_heading.is_none_or(|a| a == heading) {
             return Ok(LatticeSearch::Found(search.path(space, primitives, (cell, heading), g_here, expanded)));
         }
-        for (index, primitive) in primitives.from_heading(heading) {
-            let Some((nc, nr)) = successor_cell(space, primitive, (c, r), &allowed) else { continue };
-            let target = search.nodes.get(nc, nr)[primitive.to_heading()];
-            // Its cost is at least `(1 - beta)` times its length: when even that does
-            // not improve the end state, it is not priced.
-            if target.closed || g_here + weight * primitive.length() >= target.g {
-                continue;
-            }
-            let Some(cost) = primitive_cost(space, primitive, (c, r)) else { continue };
-            search.improve((nc, nr), primitive.to_heading(), g_here + cost, index as u8, heuristic(nc, nr));
-        }
+        let from = Expanded { cell: (c, r), heading, g: g_here };
+        search.expand(space, primitives, from, &allowed, &heuristic);
     }
     Ok(LatticeSearch::NoTrack { expanded })
+}
+
+/// A state taken off the open list: its cell `(col, row)`, heading and cost.
+#[derive(Debug, Clone, Copy)]
+struct Expanded {
+    cell: (usize, usize),
+    heading: usize,
+    g: f64,
 }
 
 /// The points of `primitive` flown from the centre of cell (`col`, `row`): its
@@ -224,24 +224,29 @@ pub fn primitive_cost(space: &PlanningSpace, primitive: &Primitive, from: (usize
     Some(space.combine(fuel, height, threat))
 }
 
-/// The end cell of `primitive` from cell `from`, when every cell it touches is on
-/// the grid, passable and allowed. O(cells touched).
-fn successor_cell(
+/// The end cell of `primitive` from cell `(c, r)`, when every cell it touches is
+/// on the grid. O(1).
+fn end_cell(space: &PlanningSpace, primitive: &Primitive, (c, r): (usize, usize)) -> Option<(usize, usize)> {
+    let s = &space.surface;
+    let (dc, dr) = primitive.offset();
+    primitive
+        .stays_on_grid((c, r), (s.cols(), s.rows()))
+        .then(|| (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr)))
+}
+
+/// Whether every cell `primitive` touches from cell `(c, r)` (all on the grid) is
+/// passable and allowed. O(cells touched).
+fn cells_clear(
     space: &PlanningSpace,
     primitive: &Primitive,
     (c, r): (usize, usize),
     allowed: &impl Fn(usize, usize) -> bool,
-) -> Option<(usize, usize)> {
+) -> bool {
     let s = &space.surface;
-    if !primitive.stays_on_grid((c, r), (s.cols(), s.rows())) {
-        return None;
-    }
-    let clear = primitive.cells().iter().all(|&(dc, dr)| {
+    primitive.cells().iter().all(|&(dc, dr)| {
         let (cc, rr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
         (!s.any_impassable() || s.is_passable(s.fused.index(cc, rr))) && allowed(cc, rr)
-    });
-    let (dc, dr) = primitive.offset();
-    clear.then(|| (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr)))
+    })
 }
 
 fn check_query(g: &Grid, primitives: &MotionPrimitives, query: &LatticeQuery) {
@@ -254,63 +259,104 @@ fn check_query(g: &Grid, primitives: &MotionPrimitives, query: &LatticeQuery) {
 }
 
 /// A state's search record: best cost so far, the primitive it came by
-/// ([`Node::START`] for a start state), whether it was expanded.
-#[derive(Debug, Clone, Copy)]
+/// ([`Node::START`] for a start state), whether it was expanded. Kept packed in a
+/// `u128` ([`Node::pack`]) that is 0 for a state not reached: a new tile of records
+/// is zeroed memory (taken from the allocator zeroed, its pages touched only where
+/// the search writes) instead of a pattern copied into all of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Node {
     g: f64,
     via: u8,
     closed: bool,
 }
 
+/// The bits of an unreached state's `g`.
+const UNREACHED_G: u64 = f64::INFINITY.to_bits();
+
 impl Node {
     const START: u8 = u8::MAX;
-    const UNREACHED: Node = Node { g: f64::INFINITY, via: Node::START, closed: false };
-}
 
-/// An open-list entry: `f = g + h` (finite, non-negative, so its bits order like
-/// its value) and the state index; smallest `(f bits, state)` first.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct Open {
-    f_bits: u64,
-    state: u64,
-}
+    /// `g`'s bits xor those of infinity in bits 0-63, `via` xor [`Node::START`] in
+    /// bits 64-71, `closed` in bit 72: `(inf, START, false)` is 0. Exact both ways.
+    #[inline]
+    fn pack(self) -> u128 {
+        u128::from(self.g.to_bits() ^ UNREACHED_G)
+            | (u128::from(self.via ^ Node::START) << 64)
+            | (u128::from(self.closed) << 72)
+    }
 
-impl Ord for Open {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // BinaryHeap is a max-heap: reversed.
-        other.f_bits.cmp(&self.f_bits).then_with(|| other.state.cmp(&self.state))
+    #[inline]
+    fn unpack(bits: u128) -> Node {
+        Node {
+            g: f64::from_bits(bits as u64 ^ UNREACHED_G),
+            via: (bits >> 64) as u8 ^ Node::START,
+            closed: (bits >> 72) & 1 == 1,
+        }
     }
 }
 
-impl PartialOrd for Open {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-/// The records of the states reached (per cell, one per heading) and the open list.
+/// The records of the states reached (per cell, one per heading, [`Node::pack`]ed)
+/// and the open list.
 struct Search<'g> {
     grid: &'g Grid,
     headings: usize,
-    nodes: TiledCells<[Node; MAX_HEADINGS]>,
-    open: BinaryHeap<Open>,
+    nodes: TiledCells<[u128; MAX_HEADINGS]>,
+    open: OpenList,
 }
 
 impl<'g> Search<'g> {
     fn new(grid: &'g Grid, headings: usize) -> Search<'g> {
-        let nodes = TiledCells::new(grid.cols(), grid.rows(), [Node::UNREACHED; MAX_HEADINGS]);
-        Search { grid, headings, nodes, open: BinaryHeap::new() }
+        let nodes = TiledCells::new(grid.cols(), grid.rows(), [0; MAX_HEADINGS]);
+        Search { grid, headings, nodes, open: OpenList::default() }
+    }
+
+    /// Prices and opens the successors of `from` (see [`lattice_search`]): a
+    /// primitive whose cells are on the grid, passable and allowed, whose end state
+    /// is not closed and could be improved by it: its cost is at least `(1 - beta)`
+    /// times its length, and when even that does not improve the end state it is
+    /// not priced. The three end states' records are read first, together (they are
+    /// far apart in memory, so the reads miss the cache and overlap), and the cells
+    /// are checked only for a successor that could improve its end state: the same
+    /// successors as checking the cells first (the checks are pure, and the three
+    /// end states differ in heading, so opening one changes no other's record).
+    fn expand(
+        &mut self,
+        space: &PlanningSpace,
+        primitives: &MotionPrimitives,
+        from: Expanded,
+        allowed: &impl Fn(usize, usize) -> bool,
+        heuristic: &impl Fn(usize, usize) -> f64,
+    ) {
+        let weight = 1.0 - space.beta;
+        let mut ends = [None; 3];
+        for (end, (_, primitive)) in ends.iter_mut().zip(primitives.from_heading(from.heading)) {
+            *end = end_cell(space, primitive, from.cell)
+                .map(|(nc, nr)| ((nc, nr), Node::unpack(self.nodes.get_ref(nc, nr)[primitive.to_heading()])));
+        }
+        for ((index, primitive), end) in primitives.from_heading(from.heading).zip(ends) {
+            let Some(((nc, nr), target)) = end else { continue };
+            if target.closed || from.g + weight * primitive.length() >= target.g {
+                continue;
+            }
+            if !cells_clear(space, primitive, from.cell, allowed) {
+                continue;
+            }
+            let Some(cost) = primitive_cost(space, primitive, from.cell) else { continue };
+            self.improve((nc, nr), primitive.to_heading(), from.g + cost, index as u8, heuristic(nc, nr));
+        }
     }
 
     /// Records `g` for the state when it is lower than its best so far, and opens it.
     fn improve(&mut self, (c, r): (usize, usize), heading: usize, g: f64, via: u8, h: f64) {
-        let node = &mut self.nodes.get_mut(c, r)[heading];
+        let slot = &mut self.nodes.get_mut(c, r)[heading];
+        let mut node = Node::unpack(*slot);
         if g < node.g {
             (node.g, node.via) = (g, via);
+            *slot = node.pack();
             let f = g + h + 0.0;
             debug_assert!(f >= 0.0 && f.is_finite(), "f = {f}");
             let state = (self.grid.index(c, r) * self.headings + heading) as u64;
-            self.open.push(Open { f_bits: f.to_bits(), state });
+            self.open.push(open_key(f, state));
         }
     }
 
@@ -327,7 +373,7 @@ impl<'g> Search<'g> {
         let (mut states, mut moves) = (vec![LatticeState { cell, heading }], Vec::new());
         loop {
             let (c, r) = self.grid.col_row(cell);
-            let via = self.nodes.get(c, r)[heading].via;
+            let via = Node::unpack(self.nodes.get_ref(c, r)[heading]).via;
             if via == Node::START {
                 break;
             }
@@ -346,5 +392,30 @@ impl<'g> Search<'g> {
             points.extend(primitive_points(self.grid, &primitives.all()[m], from).skip(1));
         }
         LatticePath { states, moves, points, cost, expanded }
+    }
+}
+
+#[cfg(test)]
+mod node_tests {
+    use super::*;
+
+    /// A record packs and unpacks exactly, an unreached one is 0, and a zeroed
+    /// record is an unreached state.
+    #[test]
+    fn a_packed_record_is_exact_and_zero_when_unreached() {
+        let unreached = Node { g: f64::INFINITY, via: Node::START, closed: false };
+        assert_eq!(unreached.pack(), 0);
+        assert_eq!(Node::unpack(0), unreached);
+        for g in [0.0, -0.0, 1.5, 64_703.123_456_789, f64::MIN_POSITIVE, f64::MAX, f64::INFINITY] {
+            for via in [0, 1, 47, 200, Node::START] {
+                for closed in [false, true] {
+                    let n = Node { g, via, closed };
+                    let back = Node::unpack(n.pack());
+                    assert_eq!((back.g.to_bits(), back.via, back.closed), (g.to_bits(), via, closed));
+                }
+            }
+        }
+        assert!(Node::unpack(Node { g: 3.0, via: 2, closed: true }.pack()).closed);
+        assert!(!Node::unpack(Node { g: 3.0, via: 2, closed: false }.pack()).closed);
     }
 }
