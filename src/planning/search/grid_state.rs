@@ -61,8 +61,10 @@ impl NodeStore for FlatNodes {
     fn prefetch_around(&self, cell: usize, cols: usize) {
         // The first and last neighbour of each of the three rows (a row's three
         // states span at most two cache lines).
-        for row_mid in [cell.wrapping_sub(cols), cell, cell + cols] {
-            for k in [row_mid.wrapping_sub(1), row_mid + 1] {
+        // Wrapping: off the grid (above the last row, below the first) the index
+        // is past the end, and `get` skips it.
+        for row_mid in [cell.wrapping_sub(cols), cell, cell.wrapping_add(cols)] {
+            for k in [row_mid.wrapping_sub(1), row_mid.wrapping_add(1)] {
                 if let Some(node) = self.0.get(k) {
                     prefetch(node);
                 }
