@@ -325,8 +325,9 @@ fn resolve_crs(file: Option<TerrainCrs>, given: Option<&TerrainCrs>) -> Result<O
 
 /// Bytes of decoded buffers alive at once per cell while [`read_terrain`] reads a
 /// format: the `f64` heights, plus a second copy for the formats stored north
-/// first (flipped), which for a GeoTIFF also covers the raw samples (at most 8
-/// bytes) held while they are widened to `f64`.
+/// first (flipped). A GeoTIFF is decoded chunk by chunk straight into its heights
+/// (8 bytes a cell and a strip or tile per thread); it keeps the 16 it was
+/// budgeted before, as the decode budget and ratio documented (docs/operations.md).
 fn decoded_bytes_per_cell(format: TerrainFormat) -> u64 {
     match format {
         TerrainFormat::GeoTiff | TerrainFormat::EsriAscii => 16,

@@ -13,13 +13,17 @@
 use std::io::Cursor;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use tiff::decoder::{Decoder, DecodingResult, Limits};
+use tiff::decoder::{Decoder, Limits};
 use tiff::tags::Tag;
 use tiff::{ColorType, TiffError};
 
-use rayon::prelude::*;
+mod chunks;
+#[cfg(test)]
+mod tests;
 
-use super::{FormatError, ReadLimits, TerrainFormat, flip_rows};
+use chunks::ChunkError;
+
+use super::{FormatError, ReadLimits, TerrainFormat};
 use crate::terrain::crs::{CrsError, LengthUnit, TerrainCrs};
 use crate::terrain::grid::{Grid, Point2};
 
@@ -29,14 +33,14 @@ const FORMAT: TerrainFormat = TerrainFormat::GeoTiff;
 struct Raw {
     width: usize,
     height: usize,
-    /// The samples as decoded, north row first.
-    image: DecodingResult,
-    float32: bool,
+    /// The heights, south row first, `NaN` at no-data.
+    heights: Vec<f64>,
     pixel_scale: Option<Vec<f64>>,
     tiepoint: Option<Vec<f64>>,
     transform: Option<Vec<f64>>,
     geokeys: Vec<u16>,
-    nodata: Option<String>,
+    /// A `GDAL_NODATA` that is not a number (reported after the georeference).
+    bad_nodata: Option<FormatError>,
 }
 
 fn unsupported(message: String) -> FormatError {
@@ -114,59 +118,6 @@ pub(super) fn declared_cells(bytes: &[u8]) -> Option<u64> {
     Some(by_decoder.max(by_prescan))
 }
 
-/// How many samples were decoded.
-fn samples(r: &DecodingResult) -> usize {
-    match r {
-        DecodingResult::U8(v) => v.len(),
-        DecodingResult::U16(v) => v.len(),
-        DecodingResult::U32(v) => v.len(),
-        DecodingResult::U64(v) => v.len(),
-        DecodingResult::I8(v) => v.len(),
-        DecodingResult::I16(v) => v.len(),
-        DecodingResult::I32(v) => v.len(),
-        DecodingResult::I64(v) => v.len(),
-        DecodingResult::F16(v) => v.len(),
-        DecodingResult::F32(v) => v.len(),
-        DecodingResult::F64(v) => v.len(),
-    }
-}
-
-/// The decoded samples (rows of `width`, north first) as `f64` heights, south row
-/// first, `NaN` where a height equals `nodata`. One pass, its rows on rayon's
-/// threads; an `f64` raster is converted in place (no second full-size buffer).
-fn south_first(image: DecodingResult, width: usize, nodata: Option<f64>) -> Vec<f64> {
-    fn rows_of<T: Copy + Sync>(v: &[T], width: usize, nodata: Option<f64>, f: impl Fn(T) -> f64 + Sync) -> Vec<f64> {
-        let mut out = vec![0.0; v.len()];
-        let rows = v.len().checked_div(width).unwrap_or(0);
-        out.par_chunks_mut(width.max(1)).enumerate().for_each(|(r, line)| {
-            let north = &v[(rows - 1 - r) * width..(rows - r) * width];
-            for (z, &x) in line.iter_mut().zip(north) {
-                let h = f(x);
-                *z = if Some(h) == nodata { f64::NAN } else { h };
-            }
-        });
-        out
-    }
-    match image {
-        DecodingResult::U8(v) => rows_of(&v, width, nodata, f64::from),
-        DecodingResult::U16(v) => rows_of(&v, width, nodata, f64::from),
-        DecodingResult::U32(v) => rows_of(&v, width, nodata, f64::from),
-        DecodingResult::U64(v) => rows_of(&v, width, nodata, |x| x as f64),
-        DecodingResult::I8(v) => rows_of(&v, width, nodata, f64::from),
-        DecodingResult::I16(v) => rows_of(&v, width, nodata, f64::from),
-        DecodingResult::I32(v) => rows_of(&v, width, nodata, f64::from),
-        DecodingResult::I64(v) => rows_of(&v, width, nodata, |x| x as f64),
-        DecodingResult::F16(v) => rows_of(&v, width, nodata, |x| x.to_f64()),
-        DecodingResult::F32(v) => rows_of(&v, width, nodata, f64::from),
-        DecodingResult::F64(mut v) => {
-            if let Some(nd) = nodata {
-                v.par_iter_mut().filter(|z| **z == nd).for_each(|z| *z = f64::NAN);
-            }
-            flip_rows(v, width)
-        }
-    }
-}
-
 /// A tag's value as `f64`s, if present.
 fn f64_tag(d: &mut Decoder<Cursor<&[u8]>>, tag: Tag) -> Result<Option<Vec<f64>>, FormatError> {
     d.find_tag(tag).map_err(tiff_error)?.map(|v| v.into_f64_vec().map_err(tiff_error)).transpose()
@@ -178,7 +129,7 @@ fn decode(bytes: &[u8], limits: &ReadLimits) -> Result<Raw, FormatError> {
     let budget = usize::try_from(limits.max_cells.saturating_mul(8)).unwrap_or(usize::MAX);
     lim.decoding_buffer_size = budget.max(1 << 16);
     lim.intermediate_buffer_size = budget.max(1 << 16);
-    let mut d = Decoder::new(Cursor::new(bytes)).map_err(tiff_error)?.with_limits(lim);
+    let mut d = Decoder::new(Cursor::new(bytes)).map_err(tiff_error)?.with_limits(lim.clone());
     let (w, h) = d.dimensions().map_err(tiff_error)?;
     Grid::check_size(u64::from(w), u64::from(h), limits.max_cells)?;
     match d.colortype().map_err(tiff_error)? {
@@ -201,16 +152,20 @@ fn decode(bytes: &[u8], limits: &ReadLimits) -> Result<Raw, FormatError> {
         Some(v) => Some(v.into_string().map_err(tiff_error)?),
         None => None,
     };
-    let image = d.read_image().map_err(tiff_error)?;
-    let float32 = matches!(image, DecodingResult::F32(_));
+    let (nodata, bad_nodata) = match parse_nodata(nodata.as_deref()) {
+        Ok(v) => (v, None),
+        Err(e) => (None, Some(e)),
+    };
     let (width, height) = (w as usize, h as usize);
-    if samples(&image) != width.saturating_mul(height) {
-        return Err(FormatError::Malformed {
+    let heights = chunks::south_first_heights(bytes, &mut d, &lim, (width, height), nodata).map_err(|e| match e {
+        ChunkError::Tiff(e) => tiff_error(e),
+        ChunkError::SampleCount(n) => FormatError::Malformed {
             format: FORMAT,
-            message: format!("decoded {} samples for a {width} x {height} image", samples(&image)),
-        });
-    }
-    Ok(Raw { width, height, image, float32, pixel_scale, tiepoint, transform, geokeys, nodata })
+            message: format!("decoded {n} samples for a {width} x {height} image"),
+        },
+        ChunkError::Reopen(message) => FormatError::Malformed { format: FORMAT, message },
+    })?;
+    Ok(Raw { width, height, heights, pixel_scale, tiepoint, transform, geokeys, bad_nodata })
 }
 
 /// A short GeoKey's value (keys stored in other tags are not needed here).
@@ -303,14 +258,12 @@ fn file_crs(keys: &[u16]) -> Result<Option<TerrainCrs>, CrsError> {
     Ok(Some(crs))
 }
 
-/// Applies `GDAL_NODATA` and turns the raw samples into south-first heights.
-fn heights(raw: Raw) -> Result<Vec<f64>, FormatError> {
-    let nodata = match raw.nodata.as_deref().map(|s| s.trim_matches(|c: char| c == '\0' || c.is_whitespace())) {
-        None | Some("") => None,
-        Some(s) => Some(s.parse::<f64>().map_err(|_| bad("GDAL_NODATA", format!("`{s}` is not a number")))?),
-    };
-    let nodata = nodata.map(|v| if raw.float32 { f64::from(v as f32) } else { v });
-    Ok(south_first(raw.image, raw.width, nodata))
+/// `GDAL_NODATA` as a number (`None`: absent or blank).
+fn parse_nodata(text: Option<&str>) -> Result<Option<f64>, FormatError> {
+    match text.map(|s| s.trim_matches(|c: char| c == '\0' || c.is_whitespace())) {
+        None | Some("") => Ok(None),
+        Some(s) => s.parse::<f64>().map(Some).map_err(|_| bad("GDAL_NODATA", format!("`{s}` is not a number"))),
+    }
 }
 
 /// Reads a single-band GeoTIFF, in the file's own coordinates and units, with the
@@ -334,64 +287,8 @@ pub(super) fn read(bytes: &[u8], limits: &ReadLimits) -> Result<(Grid, Option<Te
     let (cols, rows) = (raw.width, raw.height);
     let crs = file_crs(&raw.geokeys)?;
     let lower_left = Point2::new(ulx, uly - rows as f64 * sy);
-    let values = heights(raw)?;
-    Ok((Grid::new(cols, rows, sx, sy, lower_left, values)?, crs))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn samples_become_south_first_heights_with_no_data_as_nan() {
-        // 3 x 2 samples, north row first: 1 2 3 / 4 5 6, with 5 as no-data.
-        let expect = [4.0, f64::NAN, 6.0, 1.0, 2.0, 3.0];
-        let same = |v: Vec<f64>| v.len() == 6 && v.iter().zip(&expect).all(|(a, b)| a == b || a.is_nan() && b.is_nan());
-        assert!(same(south_first(DecodingResult::I16(vec![1, 2, 3, 4, 5, 6]), 3, Some(5.0))));
-        assert!(same(south_first(DecodingResult::U8(vec![1, 2, 3, 4, 5, 6]), 3, Some(5.0))));
-        assert!(same(south_first(DecodingResult::F32(vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]), 3, Some(5.0))));
-        assert!(same(south_first(DecodingResult::F64(vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]), 3, Some(5.0))));
-        let plain = vec![4.0, 5.0, 6.0, 1.0, 2.0, 3.0];
-        assert_eq!(south_first(DecodingResult::U16(vec![1, 2, 3, 4, 5, 6]), 3, None), plain);
-        assert_eq!(south_first(DecodingResult::F64(vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]), 3, None), plain);
-        assert_eq!(
-            south_first(DecodingResult::I32(vec![1, 2, 3, 4, 5, 6]), 2, None),
-            vec![5.0, 6.0, 3.0, 4.0, 1.0, 2.0]
-        );
-        assert!(south_first(DecodingResult::F32(vec![]), 0, None).is_empty());
+    if let Some(e) = raw.bad_nodata {
+        return Err(e);
     }
-
-    /// A GeoKey directory of short keys.
-    fn keys(entries: &[(u16, u16)]) -> Vec<u16> {
-        let mut k = vec![1, 1, 0, entries.len() as u16];
-        for &(id, v) in entries {
-            k.extend([id, 0, 1, v]);
-        }
-        k
-    }
-
-    #[test]
-    fn the_geokeys_name_the_crs_and_its_units() {
-        assert_eq!(file_crs(&keys(&[(1024, 1), (1025, 1)])), Ok(None));
-        let utm = file_crs(&keys(&[(1024, 1), (3072, 32616)])).unwrap().unwrap();
-        assert_eq!((utm.name(), utm.linear_unit), ("EPSG:32616".to_string(), LengthUnit::Metre));
-        let feet = file_crs(&keys(&[(1024, 1), (3072, 32616), (3076, 9002), (4096, 5703), (4099, 9003)]));
-        let feet = feet.unwrap().unwrap();
-        assert_eq!((feet.linear_unit, feet.height_unit), (LengthUnit::Foot, LengthUnit::UsSurveyFoot));
-        assert_eq!(feet.vertical, Some(5703));
-        let geo = file_crs(&keys(&[(1024, 2), (2048, 4326)])).unwrap().unwrap();
-        assert!(geo.geographic);
-    }
-
-    #[test]
-    fn user_defined_or_unknown_crs_are_named_never_guessed() {
-        let e = file_crs(&keys(&[(1024, 1), (3072, 32767)])).unwrap_err();
-        assert!(e.to_string().contains("ProjectedCSTypeGeoKey (3072)"), "{e}");
-        assert_eq!(file_crs(&keys(&[(1024, 1), (3072, 9999)])), Err(CrsError::UnknownCode(9999)));
-        assert_eq!(file_crs(&keys(&[(1024, 2)])), Err(CrsError::NoGeographicCode));
-        let e = file_crs(&keys(&[(1024, 1), (3072, 32616), (3076, 9036)])).unwrap_err();
-        assert!(e.to_string().contains("ProjLinearUnitsGeoKey (3076)") && e.to_string().contains("9036"), "{e}");
-        assert!(matches!(file_crs(&keys(&[(3072, 32616), (4096, 32767)])), Err(CrsError::UserDefined { .. })));
-        assert_eq!(file_crs(&keys(&[(3072, 32616), (4096, 4444)])), Err(CrsError::UnknownVertical(4444)));
-    }
+    Ok((Grid::new(cols, rows, sx, sy, lower_left, raw.heights)?, crs))
 }
