@@ -8,6 +8,7 @@
 #
 #   bash benches/export_timing.sh [SIDE] [REPEATS]     (default: 5040 = 25 M cells, 3)
 #   BIN=/path/to/uav-planner bash benches/export_timing.sh ...   (time another build)
+#   EXPORTS="render.png render.svg" bash benches/export_timing.sh ...   (only those)
 #
 # The first download of each export is the cold one (nothing of the job in memory
 # beyond the parsed grid the job left in the replica's cache); the later ones
@@ -58,7 +59,7 @@ echo "$((side * side)) cells, mission local (3 UAVs, cropped): queued to succeed
 echo
 echo "| export | bytes | sha256 (first 16) | first s | later s (each) |"
 echo "|---|---|---|---|---|"
-for path in render.png render.svg layers/fused.asc layers/threat.asc layers/surface.asc; do
+for path in ${EXPORTS:-render.png render.svg layers/fused.asc layers/threat.asc layers/surface.asc}; do
     times=()
     for _ in $(seq "$repeats"); do
         times+=("$(curl -sf -o "$out/export.bin" -w '%{time_total}' "$api/jobs/$job/$path")")

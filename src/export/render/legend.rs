@@ -7,7 +7,6 @@ use super::{View, track_colour};
 use crate::planning::coordination::CoordinationState;
 use crate::planning::mission::Mission;
 use crate::planning::result::PlanResult;
-use crate::terrain::grid::Grid;
 
 fn nice_length(max_m: f64) -> f64 {
     let p = 10f64.powf(max_m.log10().floor());
@@ -89,7 +88,7 @@ pub(super) fn scale_bar(out: &mut String, view: &View) {
     );
 }
 
-pub(super) fn legend(out: &mut String, result: &PlanResult, mission: &Mission, g: &Grid, x: f64, top: f64) {
+pub(super) fn legend(out: &mut String, result: &PlanResult, mission: &Mission, z_range: (f64, f64), x: f64, top: f64) {
     let mut y = top + 14.0;
     let _ = writeln!(
         out,
@@ -203,7 +202,7 @@ pub(super) fn legend(out: &mut String, result: &PlanResult, mission: &Mission, g
         y += 20.0;
     }
     y += 12.0;
-    let (zmin, zmax) = g.z_range();
+    let (zmin, zmax) = z_range;
     let _ = writeln!(
         out,
         "<text x=\"{x:.1}\" y=\"{y:.1}\" font-weight=\"bold\">Terrain (fused), m</text>\

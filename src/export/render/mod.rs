@@ -117,7 +117,7 @@ pub fn render_svg(result: &PlanResult, fused: &Grid, mission: &Mission) -> Strin
     }
     out.push_str("</linearGradient></defs>\n");
     let _ = writeln!(out, "<rect width=\"{width:.0}\" height=\"{height:.0}\" fill=\"#ffffff\"/>");
-    terrain::terrain_layer(&mut out, g, &view);
+    let z_range = terrain::terrain_layer(&mut out, g, &view);
     let _ = writeln!(
         out,
         "<rect x=\"{:.2}\" y=\"{:.2}\" width=\"{mw:.2}\" height=\"{mh:.2}\" fill=\"none\" stroke=\"#444\"/>",
@@ -128,7 +128,7 @@ pub fn render_svg(result: &PlanResult, fused: &Grid, mission: &Mission) -> Strin
     track_layer(&mut out, result, mission, &view);
     flight::flight_layer(&mut out, result, &view, view.px(mission.target.x, mission.target.y));
     legend::scale_bar(&mut out, &view);
-    legend::legend(&mut out, result, mission, g, view.left + mw + MARGIN, view.top);
+    legend::legend(&mut out, result, mission, z_range, view.left + mw + MARGIN, view.top);
     out.push_str("</svg>\n");
     out
 }

@@ -3,6 +3,8 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
+use rayon::prelude::*;
+
 use super::{MAX_BLOCKS, SHADE_EXAGGERATION, View};
 use crate::terrain::grid::Grid;
 
@@ -31,32 +33,53 @@ pub(super) fn hex(c: [f64; 3]) -> String {
     format!("#{:02x}{:02x}{:02x}", b[0], b[1], b[2])
 }
 
-/// Block means of the terrain (row 0 south), `NaN` where every cell is no-data.
-fn blocks(g: &Grid, k: usize) -> (usize, usize, Vec<f64>) {
-    let (bc, br) = (g.cols().div_ceil(k), g.rows().div_ceil(k));
-    let mut sum = vec![0.0; bc * br];
-    let mut n = vec![0usize; bc * br];
-    for r in 0..g.rows() {
-        for c in 0..g.cols() {
-            if let Some(h) = g.get(c, r) {
-                let b = (r / k) * bc + c / k;
-                sum[b] += h;
-                n[b] += 1;
+/// The terrain summarised for shading: `k` x `k` cell block means, row 0 south
+/// (`NaN` where every cell of a block is no-data), and the terrain's height range.
+struct Blocks {
+    cols: usize,
+    rows: usize,
+    means: Vec<f64>,
+    z_range: (f64, f64),
+}
+
+/// [`Blocks`] of `g`, in one pass over its heights, each band of `k` rows on one of
+/// rayon's threads. Each block's sum adds its cells in the same order as a pass
+/// row by row, and the range folds the bands in order (as [`Grid::z_range`]), so
+/// the means and the range are bit for bit those of a sequential pass.
+fn blocks(g: &Grid, k: usize) -> Blocks {
+    let (cols, bc) = (g.cols().max(1), g.cols().div_ceil(k));
+    let bands: Vec<(Vec<f64>, (f64, f64))> = g
+        .heights()
+        .par_chunks(k * cols)
+        .map(|band| {
+            let (mut sum, mut n) = (vec![0.0; bc], vec![0usize; bc]);
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for line in band.chunks_exact(cols) {
+                for (b, cells) in line.chunks(k).enumerate() {
+                    for &h in cells.iter().filter(|h| !h.is_nan()) {
+                        sum[b] += h;
+                        n[b] += 1;
+                        (lo, hi) = (lo.min(h), hi.max(h));
+                    }
+                }
             }
-        }
-    }
-    let means = sum.iter().zip(&n).map(|(s, &n)| if n > 0 { s / n as f64 } else { f64::NAN }).collect();
-    (bc, br, means)
+            let means = sum.iter().zip(&n).map(|(s, &n)| if n > 0 { s / n as f64 } else { f64::NAN }).collect();
+            (means, (lo, hi))
+        })
+        .collect();
+    let z_range =
+        bands.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (_, (a, b))| (lo.min(*a), hi.max(*b)));
+    let means: Vec<f64> = bands.into_iter().flat_map(|(m, _)| m).collect();
+    Blocks { cols: bc, rows: g.rows().div_ceil(k), means, z_range }
 }
 
 /// The shaded terrain: one path per quantised colour, in block units, flipped and
-/// scaled onto the map.
-pub(super) fn terrain_layer(out: &mut String, g: &Grid, view: &View) {
+/// scaled onto the map. Returns the terrain's height range ([`Grid::z_range`]).
+pub(super) fn terrain_layer(out: &mut String, g: &Grid, view: &View) -> (f64, f64) {
     const TINT_LEVELS: f64 = 16.0;
     const SHADE_LEVELS: f64 = 10.0;
     let k = g.cols().max(g.rows()).div_ceil(MAX_BLOCKS).max(1);
-    let (bc, br, h) = blocks(g, k);
-    let (zmin, zmax) = g.z_range();
+    let Blocks { cols: bc, rows: br, means: h, z_range: (zmin, zmax) } = blocks(g, k);
     let span = (zmax - zmin).max(1e-9);
     let (bdx, bdy) = (k as f64 * g.dx(), k as f64 * g.dy());
     let at = |c: isize, r: isize, fallback: f64| {
@@ -115,4 +138,45 @@ pub(super) fn terrain_layer(out: &mut String, g: &Grid, view: &View) {
     // The clip sits on the outer group: a clip path is read in the user space of the
     // element it is on, which for the inner group is block units.
     out.push_str("</g></g>\n");
+    (zmin, zmax)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::terrain::grid::Point2;
+
+    /// The pass row by row the parallel one replaced.
+    fn sequential(g: &Grid, k: usize) -> (Vec<f64>, (f64, f64)) {
+        let (bc, br) = (g.cols().div_ceil(k), g.rows().div_ceil(k));
+        let (mut sum, mut n) = (vec![0.0; bc * br], vec![0usize; bc * br]);
+        for r in 0..g.rows() {
+            for c in 0..g.cols() {
+                if let Some(h) = g.get(c, r) {
+                    sum[(r / k) * bc + c / k] += h;
+                    n[(r / k) * bc + c / k] += 1;
+                }
+            }
+        }
+        (sum.iter().zip(&n).map(|(s, &n)| if n > 0 { s / n as f64 } else { f64::NAN }).collect(), g.z_range())
+    }
+
+    #[test]
+    fn the_parallel_block_means_and_range_are_those_of_a_sequential_pass_bit_for_bit() {
+        for (cols, rows, k) in [(250, 130, 3), (7, 5, 4), (120, 120, 1), (301, 97, 17), (1, 9, 2)] {
+            let values: Vec<f64> = (0..cols * rows)
+                .map(|i| match i % 37 {
+                    0 => f64::NAN,
+                    j => (i as f64 * 0.731).sin() * 1234.567 + j as f64 * 1e-7,
+                })
+                .collect();
+            let g = Grid::new(cols, rows, 10.0, 10.0, Point2::new(0.0, 0.0), values).unwrap();
+            let b = blocks(&g, k);
+            let (means, range) = sequential(&g, k);
+            assert_eq!((b.cols, b.rows), (cols.div_ceil(k), rows.div_ceil(k)));
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&b.means), bits(&means), "{cols} x {rows}, k {k}");
+            assert_eq!((b.z_range.0.to_bits(), b.z_range.1.to_bits()), (range.0.to_bits(), range.1.to_bits()));
+        }
+    }
 }
