@@ -12,12 +12,14 @@
 //! impassable and have no terrain to show).
 //!
 //! The fused layer needs only the fused terrain, the threat layer only the
-//! terrain's lattice and the threat field: a service makes them without building
-//! the planning space. The surface layer is the planning space's own.
+//! terrain's lattice and the threat field, the surface layer only the surface
+//! (built on the fused terrain): a service makes them without building the
+//! planning space.
 
 use super::ExportError;
 use crate::planning::control::{CANCEL_POLL_SAMPLES, RunControl};
 use crate::planning::space::PlanningSpace;
+use crate::planning::space::surface::Surface;
 use crate::planning::space::threat::ThreatField;
 use crate::terrain::formats::write_esri_ascii;
 use crate::terrain::grid::Grid;
@@ -69,7 +71,16 @@ fn on_lattice_asc(g: &Grid, mut values: Vec<f64>) -> Result<String, ExportError>
 /// # Errors
 /// [`ExportError::Layer`] (never for a built space).
 pub fn surface_asc(space: &PlanningSpace) -> Result<String, ExportError> {
-    on_lattice_asc(&space.surface.fused, space.surface.values().to_vec())
+    surface_asc_of(&space.surface)
+}
+
+/// [`surface_asc`] of a surface built alone (without the rest of a planning
+/// space: a service builds it from the fused terrain it caches). O(cells).
+///
+/// # Errors
+/// [`ExportError::Layer`] (never for a built surface).
+pub fn surface_asc_of(surface: &Surface) -> Result<String, ExportError> {
+    on_lattice_asc(&surface.fused, surface.values().to_vec())
 }
 
 /// The point threat field `f` of `threats` at the cell centres of `lattice` as

@@ -7,9 +7,9 @@
 //! The maps and the fused layer are drawn from the stored result and the
 //! mission's fused terrain, which each replica keeps in its grid cache (keyed by
 //! the terrain and the threat mountains fused into it); the threat layer from the
-//! terrain's lattice and the threats alone: no planning space is built for them.
-//! Only `surface.asc` builds the space (on the whole terrain, as the map shows
-//! it), the minimum threat surface being that layer.
+//! terrain's lattice and the threats alone; the surface layer from the minimum
+//! threat surface built on that cached fused terrain (on the whole terrain, as the
+//! map shows it): no planning space is built for any export.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -23,10 +23,9 @@ use serde::Deserialize;
 
 use super::extract::ApiQuery;
 use crate::export::{ExportError, geojson, kml, layers, qgc, render};
+use crate::planning::surface::{Surface, SurfaceParams};
 use crate::planning::threat::{Threat, fusion_key};
-use crate::planning::{
-    Grid, Mission, PlanError, PlanResult, PlanningSpace, RunControl, build_space_with, fused_terrain, threat_field,
-};
+use crate::planning::{Grid, Mission, PlanError, PlanResult, RunControl, fused_terrain, threat_field};
 use crate::service::api::error::{ApiError, Code, Problem, ProblemViolation};
 use crate::service::api::missions::DEFAULT_TERRAIN;
 use crate::service::api::state::AppState;
@@ -148,9 +147,21 @@ fn plan_error(e: PlanError) -> ApiError {
     }
 }
 
-/// The planning space over the whole terrain (for the surface layer only).
-fn space(f: &Finished, ctl: &RunControl) -> Result<PlanningSpace, ApiError> {
-    build_space_with(&f.grid, &f.mission, ctl).map_err(plan_error)
+/// The minimum threat surface over the whole terrain (for the surface layer
+/// only), built on the mission's cached fused terrain with the parameters the
+/// planning space's build takes from the mission (`planning::space::build`;
+/// `tests/http/http_export_bytes.rs` checks the layer against a rebuilt space's
+/// byte for byte): no second fusion, no threat field.
+fn surface(f: &Finished, ctl: &RunControl) -> Result<Surface, ApiError> {
+    let fused = Grid::clone(&*f.fused(ctl)?);
+    let c = &f.mission.constraints;
+    let params = SurfaceParams {
+        clearance: c.clearance_m,
+        max_climb: c.max_climb_deg.to_radians(),
+        smoothing_cells: c.smoothing_cells,
+        max_altitude: c.max_altitude_m,
+    };
+    Surface::build_with(fused, &params, &f.mission.no_fly_zones, ctl).map_err(|_| timed_out())
 }
 
 fn body(content_type: &'static str, bytes: impl IntoResponse) -> Response {
@@ -384,7 +395,7 @@ pub async fn layer(
     let Some(which) = which else { return Err(ApiError::not_found("layer", &file)) };
     let text = with_job(&state, &id, move |f, ctl| {
         match which {
-            layers::Layer::Surface => layers::surface_asc(&space(f, ctl)?),
+            layers::Layer::Surface => layers::surface_asc_of(&surface(f, ctl)?),
             layers::Layer::Fused => Ok(layers::fused_asc(&*f.fused(ctl)?)),
             // On the terrain's lattice, which the fused terrain shares: no fusing.
             layers::Layer::Threat => layers::threat_asc_with(&f.grid, &threat_field(&f.mission, &f.grid), ctl),
