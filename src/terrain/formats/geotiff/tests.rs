@@ -132,16 +132,20 @@ fn agrees(bytes: &[u8], limits: &ReadLimits, what: &str) -> bool {
     }
 }
 
-fn fixtures() -> Vec<(String, Vec<u8>)> {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/dem");
-    let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "tif"))
-        .map(|p| (p.display().to_string(), std::fs::read(&p).unwrap()))
-        .collect();
-    out.sort();
-    out
+/// Every GeoTIFF of tests/fixtures/dem (the core reads no files: compiled in).
+fn fixtures() -> Vec<(&'static str, &'static [u8])> {
+    macro_rules! fixture {
+        ($name:literal) => {
+            ($name, &include_bytes!(concat!("../../../../tests/fixtures/dem/", $name))[..])
+        };
+    }
+    vec![
+        fixture!("ridge-ncspcs-ftus.tif"),
+        fixture!("ridge-utm-int16.tif"),
+        fixture!("ridge-utm.tif"),
+        fixture!("ridge-utm33s.tif"),
+        fixture!("ridge-wgs84.tif"),
+    ]
 }
 
 /// Georeference tags for a generated file: 10 m cells, upper-left at (1000, 2000).
@@ -299,7 +303,7 @@ fn i16s(w: usize, h: usize) -> Vec<i16> {
 fn every_geotiff_fixture_reads_as_the_whole_image_decode_did() {
     let all = fixtures();
     assert!(all.len() >= 5, "{} GeoTIFF fixtures", all.len());
-    for (name, bytes) in &all {
+    for (name, bytes) in all {
         assert!(agrees(bytes, &ReadLimits::default(), name), "{name} reads");
     }
 }
