@@ -57,7 +57,7 @@ pub use model::error::PlanError;
 pub use plan::{PlanOptions, plan_checked, plan_mission, plan_reusing};
 pub use result::PlanResult;
 pub use space::build::{
-    NoSurfaces, SurfaceStore, build_space, build_space_with, fused_terrain, surface_key, threat_field,
+    NoSurfaces, SurfaceStore, build_space, build_space_with, fused_terrain, surface_key, surface_params, threat_field,
 };
 pub use space::{PlanningSpace, TrackCost};
 

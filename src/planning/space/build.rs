@@ -72,8 +72,9 @@ impl SurfaceStore for NoSurfaces {
     fn keep(&self, _: &str, _: Arc<Surface>) {}
 }
 
-/// What shapes a mission's surface (docs/spec.md §3).
-fn surface_params(mission: &Mission) -> SurfaceParams {
+/// What shapes a mission's surface (docs/spec.md §3): its constraints' clearance,
+/// climb limit (in radians), smoothing and ceiling.
+pub fn surface_params(mission: &Mission) -> SurfaceParams {
     let c = &mission.constraints;
     SurfaceParams {
         clearance: c.clearance_m,

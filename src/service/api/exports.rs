@@ -23,9 +23,12 @@ use serde::Deserialize;
 
 use super::extract::ApiQuery;
 use crate::export::{ExportError, geojson, kml, layers, qgc, render};
-use crate::planning::surface::{Surface, SurfaceParams};
+use crate::planning::surface::Surface;
 use crate::planning::threat::{Threat, fusion_key};
-use crate::planning::{Grid, Mission, PlanError, PlanResult, RunControl, fused_terrain, threat_field};
+use crate::planning::{
+    Grid, Mission, PlanError, PlanResult, RunControl, SurfaceStore, fused_terrain, surface_key, surface_params,
+    threat_field,
+};
 use crate::service::api::error::{ApiError, Code, Problem, ProblemViolation};
 use crate::service::api::missions::DEFAULT_TERRAIN;
 use crate::service::api::state::AppState;
@@ -148,20 +151,23 @@ fn plan_error(e: PlanError) -> ApiError {
 }
 
 /// The minimum threat surface over the whole terrain (for the surface layer
-/// only), built on the mission's cached fused terrain with the parameters the
-/// planning space's build takes from the mission (`planning::space::build`;
-/// `tests/http/http_export_bytes.rs` checks the layer against a rebuilt space's
-/// byte for byte): no second fusion, no threat field.
-fn surface(f: &Finished, ctl: &RunControl) -> Result<Surface, ApiError> {
+/// only): the one the job planned on when this replica still has it in its surface
+/// cache (an uncropped job's), otherwise built on the mission's cached fused
+/// terrain with the mission's parameters (`planning::surface_params`) and kept
+/// there (`tests/http/http_export_bytes.rs` checks the layer against a rebuilt
+/// space's byte for byte): no second fusion, no threat field.
+fn surface(f: &Finished, ctl: &RunControl) -> Result<Arc<Surface>, ApiError> {
+    let surfaces = f.files.surfaces(&f.terrain);
+    let key = surface_key(&f.mission, None, None);
+    if let Some(s) = surfaces.get(&key) {
+        return Ok(s);
+    }
     let fused = Grid::clone(&*f.fused(ctl)?);
-    let c = &f.mission.constraints;
-    let params = SurfaceParams {
-        clearance: c.clearance_m,
-        max_climb: c.max_climb_deg.to_radians(),
-        smoothing_cells: c.smoothing_cells,
-        max_altitude: c.max_altitude_m,
-    };
-    Surface::build_with(fused, &params, &f.mission.no_fly_zones, ctl).map_err(|_| timed_out())
+    let built = Surface::build_with(fused, &surface_params(&f.mission), &f.mission.no_fly_zones, ctl)
+        .map_err(|_| timed_out())?;
+    let built = Arc::new(built);
+    surfaces.keep(&key, built.clone());
+    Ok(built)
 }
 
 fn body(content_type: &'static str, bytes: impl IntoResponse) -> Response {
@@ -395,7 +401,7 @@ pub async fn layer(
     let Some(which) = which else { return Err(ApiError::not_found("layer", &file)) };
     let text = with_job(&state, &id, move |f, ctl| {
         match which {
-            layers::Layer::Surface => layers::surface_asc_of(&surface(f, ctl)?),
+            layers::Layer::Surface => layers::surface_asc_of(&*surface(f, ctl)?),
             layers::Layer::Fused => Ok(layers::fused_asc(&*f.fused(ctl)?)),
             // On the terrain's lattice, which the fused terrain shares: no fusing.
             layers::Layer::Threat => layers::threat_asc_with(&f.grid, &threat_field(&f.mission, &f.grid), ctl),
