@@ -80,13 +80,31 @@ impl<T: Copy> TiledCells<T> {
     pub fn get_mut(&mut self, col: usize, row: usize) -> &mut T {
         let (t, k) = self.layout.locate(col, row);
         let fill = self.fill;
-        &mut self.tiles[t].get_or_insert_with(|| vec![fill; TILE_CELLS].into_boxed_slice())[k]
+        &mut self.tiles[t].get_or_insert_with(|| written_tile(fill))[k]
     }
 
     /// Tiles allocated so far.
     pub fn allocated_tiles(&self) -> usize {
         self.tiles.iter().filter(|t| t.is_some()).count()
     }
+}
+
+/// Bytes of the smallest memory page: a tile's pages are written this far apart.
+const PAGE_BYTES: usize = 4096;
+
+/// A tile at `fill`, each of its pages written once. A tile of zeros comes from the
+/// allocator as fresh pages, and a page the search reads before it first writes it
+/// (an end state's record, say) is mapped to the kernel's shared zero page: the
+/// first write then copies the page and flushes the TLB of every thread of the
+/// process (an interprocessor interrupt, costly in a virtual machine), where a first
+/// write takes one plain fault. The writes are of `fill` through [`std::hint::black_box`],
+/// so they are not optimised away as stores of what the memory already holds.
+fn written_tile<T: Copy>(fill: T) -> Box<[T]> {
+    let mut tile = vec![fill; TILE_CELLS].into_boxed_slice();
+    for slot in tile.iter_mut().step_by((PAGE_BYTES / size_of::<T>().max(1)).max(1)) {
+        *slot = std::hint::black_box(fill);
+    }
+    tile
 }
 
 /// `N` values per cell shared between threads, each tile allocated once by the

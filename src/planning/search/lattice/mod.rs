@@ -54,6 +54,7 @@
 //! primitives.
 
 mod cells;
+mod node;
 mod open;
 mod primitives;
 mod search;

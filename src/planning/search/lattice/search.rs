@@ -4,6 +4,7 @@
 
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::search::astar::CANCEL_POLL_EXPANSIONS;
+use crate::planning::search::lattice::node::Node;
 use crate::planning::search::lattice::open::{OpenList, key_state, open_key};
 use crate::planning::search::lattice::primitives::{MotionPrimitives, Primitive};
 use crate::planning::space::PlanningSpace;
@@ -258,43 +259,6 @@ fn check_query(g: &Grid, primitives: &MotionPrimitives, query: &LatticeQuery) {
     assert!(query.start < g.len() && query.goal < g.len(), "a cell off the grid");
 }
 
-/// A state's search record: best cost so far, the primitive it came by
-/// ([`Node::START`] for a start state), whether it was expanded. Kept packed in a
-/// `u128` ([`Node::pack`]) that is 0 for a state not reached: a new tile of records
-/// is zeroed memory (taken from the allocator zeroed, its pages touched only where
-/// the search writes) instead of a pattern copied into all of it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Node {
-    g: f64,
-    via: u8,
-    closed: bool,
-}
-
-/// The bits of an unreached state's `g`.
-const UNREACHED_G: u64 = f64::INFINITY.to_bits();
-
-impl Node {
-    const START: u8 = u8::MAX;
-
-    /// `g`'s bits xor those of infinity in bits 0-63, `via` xor [`Node::START`] in
-    /// bits 64-71, `closed` in bit 72: `(inf, START, false)` is 0. Exact both ways.
-    #[inline]
-    fn pack(self) -> u128 {
-        u128::from(self.g.to_bits() ^ UNREACHED_G)
-            | (u128::from(self.via ^ Node::START) << 64)
-            | (u128::from(self.closed) << 72)
-    }
-
-    #[inline]
-    fn unpack(bits: u128) -> Node {
-        Node {
-            g: f64::from_bits(bits as u64 ^ UNREACHED_G),
-            via: (bits >> 64) as u8 ^ Node::START,
-            closed: (bits >> 72) & 1 == 1,
-        }
-    }
-}
-
 /// The records of the states reached (per cell, one per heading, [`Node::pack`]ed)
 /// and the open list.
 struct Search<'g> {
@@ -392,30 +356,5 @@ impl<'g> Search<'g> {
             points.extend(primitive_points(self.grid, &primitives.all()[m], from).skip(1));
         }
         LatticePath { states, moves, points, cost, expanded }
-    }
-}
-
-#[cfg(test)]
-mod node_tests {
-    use super::*;
-
-    /// A record packs and unpacks exactly, an unreached one is 0, and a zeroed
-    /// record is an unreached state.
-    #[test]
-    fn a_packed_record_is_exact_and_zero_when_unreached() {
-        let unreached = Node { g: f64::INFINITY, via: Node::START, closed: false };
-        assert_eq!(unreached.pack(), 0);
-        assert_eq!(Node::unpack(0), unreached);
-        for g in [0.0, -0.0, 1.5, 64_703.123_456_789, f64::MIN_POSITIVE, f64::MAX, f64::INFINITY] {
-            for via in [0, 1, 47, 200, Node::START] {
-                for closed in [false, true] {
-                    let n = Node { g, via, closed };
-                    let back = Node::unpack(n.pack());
-                    assert_eq!((back.g.to_bits(), back.via, back.closed), (g.to_bits(), via, closed));
-                }
-            }
-        }
-        assert!(Node::unpack(Node { g: 3.0, via: 2, closed: true }.pack()).closed);
-        assert!(!Node::unpack(Node { g: 3.0, via: 2, closed: false }.pack()).closed);
     }
 }
