@@ -29,6 +29,7 @@ use crate::planning::flyable::corridor::Corridor;
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::search::lattice::{LatticePath, MotionPrimitives, placed_samples};
 use crate::planning::space::PlanningSpace;
+use crate::planning::space::surface::Blocks;
 use crate::terrain::grid::{Grid, Point2};
 
 /// Most cells a lattice search may take (its corridor, or the whole grid): the
@@ -127,7 +128,7 @@ impl<'s> LatticeGrid<'s> {
             let grid = if factor == 1 {
                 LatticeGrid { own: space, pooled: None, factor, budget, expansions: limit.expansions }
             } else {
-                let Ok(pooled) = space.surface.max_pooled_whole(factor, ctl)? else { return Ok(None) };
+                let Ok(pooled) = space.surface.pooled_once(factor, Blocks::Whole, ctl)? else { return Ok(None) };
                 let pooled = Some(PlanningSpace::new(pooled, space.threats.clone(), space.beta));
                 LatticeGrid { own: space, pooled, factor, budget, expansions: limit.expansions }
             };

@@ -34,7 +34,7 @@ use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::search::astar::{astar_grid_priced, lattice_distance};
 use crate::planning::search::optimal::{FullJ, optimal_search};
 use crate::planning::space::PlanningSpace;
-use crate::planning::space::surface::Surface;
+use crate::planning::space::surface::{Blocks, Surface};
 
 pub use crate::planning::model::report::CoarseToFine;
 
@@ -86,7 +86,7 @@ pub fn factor_for(setting: Option<usize>, cells: usize) -> usize {
 /// # Errors
 /// [`Canceled`].
 pub fn coarse_space(space: &PlanningSpace, factor: usize, ctl: &RunControl) -> Result<Option<PlanningSpace>, Canceled> {
-    let pooled = space.surface.max_pooled(factor, ctl)?;
+    let pooled = space.surface.pooled_once(factor, Blocks::All, ctl)?;
     Ok(pooled.ok().map(|s| PlanningSpace::new(s, space.threats.clone(), space.beta)))
 }
 

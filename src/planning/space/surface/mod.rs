@@ -9,9 +9,11 @@ use rayon::prelude::*;
 
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::model::mission::NoFlyZone;
+use crate::planning::space::surface::pooling::PooledSurfaces;
 use crate::planning::space::surface::zones::mark_zone;
 use crate::terrain::grid::{Grid, GridError, Point2, bilinear};
 
+pub use pooling::Blocks;
 pub use shaping::{base_surface, limit_slope};
 pub use smoothing::smooth_terrain;
 
@@ -47,6 +49,8 @@ pub struct Surface {
     /// How far below a zone's floor and above its ceiling the zone still holds: the
     /// clearance, metres.
     zone_margin: f64,
+    /// The max-pooled surfaces computed from this one so far ([`Surface::pooled_once`]).
+    pooled: PooledSurfaces,
 }
 
 impl Surface {
@@ -93,7 +97,17 @@ impl Surface {
             let (dx, dy) = (fused.dx() * dc as f64, fused.dy() * dr as f64);
             (dx * dx + dy * dy).sqrt()
         });
-        Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope, zone_margin: params.clearance })
+        let pooled = PooledSurfaces::default();
+        Ok(Surface {
+            fused,
+            values,
+            passable,
+            any_impassable,
+            move_lengths,
+            slope,
+            zone_margin: params.clearance,
+            pooled,
+        })
     }
 
     /// This surface with the cells whose centres lie in `zones` also impassable:
@@ -134,6 +148,7 @@ impl Surface {
             }
         }
         self.any_impassable |= !blocked.cells.is_empty();
+        self.pooled.forget();
         Ok(blocked)
     }
 
@@ -144,6 +159,7 @@ impl Surface {
             self.passable[i] = true;
         }
         self.any_impassable = blocked.any_impassable;
+        self.pooled.forget();
     }
 
     /// The part of this surface over `cols` x `rows` cells from cell (`col`, `row`)
@@ -158,7 +174,8 @@ impl Surface {
             crate::terrain::grid::window::cells_of(g, crate::terrain::grid::window::Window { col, row, cols, rows })?;
         let any_impassable = passable.iter().any(|p| !p);
         let (move_lengths, slope, zone_margin) = (self.move_lengths, self.slope, self.zone_margin);
-        Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope, zone_margin })
+        let pooled = PooledSurfaces::default();
+        Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope, zone_margin, pooled })
     }
 
     /// Surface height at every cell centre, row-major (row 0 south).

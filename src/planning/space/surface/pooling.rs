@@ -1,13 +1,99 @@
 //! The surface max-pooled over blocks of cells: the coarse grid of coarse to fine
 //! and of the lattice on long turns.
 
+use std::sync::{Arc, Mutex, PoisonError};
+
 use rayon::prelude::*;
 
 use super::{MOVES, Surface};
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::terrain::grid::{Grid, GridError};
 
+/// Which blocks a pooled surface covers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Blocks {
+    /// Every cell, the last blocks of a row or column partial ([`Surface::max_pooled`]).
+    All,
+    /// The whole blocks only ([`Surface::max_pooled_whole`]).
+    Whole,
+}
+
+/// One pooled surface, computed by the first caller while the others wait.
+type PooledSlot = Arc<Mutex<Option<Arc<Surface>>>>;
+
+/// The max-pooled surfaces of one surface, each computed once (by factor and
+/// [`Blocks`]). A copy of the surface starts without them (a surface is copied to be
+/// changed), and a change to its mask forgets them ([`Surface::block`],
+/// [`Surface::unblock`]).
+#[derive(Debug, Default)]
+pub(super) struct PooledSurfaces(Mutex<Vec<((usize, Blocks), PooledSlot)>>);
+
+impl Clone for PooledSurfaces {
+    fn clone(&self) -> PooledSurfaces {
+        PooledSurfaces::default()
+    }
+}
+
+impl PooledSurfaces {
+    /// Forgets every pooled surface (the mask they were pooled from changed).
+    pub(super) fn forget(&mut self) {
+        self.0.get_mut().unwrap_or_else(PoisonError::into_inner).clear();
+    }
+
+    /// The slot of `key`, new when none is kept.
+    fn slot(&self, key: (usize, Blocks)) -> PooledSlot {
+        let mut slots = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some((_, slot)) = slots.iter().find(|(k, _)| *k == key) {
+            return slot.clone();
+        }
+        let slot = PooledSlot::default();
+        slots.push((key, slot.clone()));
+        slot
+    }
+}
+
 impl Surface {
+    /// [`max_pooled`](Self::max_pooled) (`Blocks::All`) or
+    /// [`max_pooled_whole`](Self::max_pooled_whole) (`Blocks::Whole`) computed once
+    /// per surface and factor: a later call, by another UAV's plan or another
+    /// mission on a kept surface, shares the first one's result (bit for bit what
+    /// the pooling gives), and a call made while another computes it waits for it.
+    /// Nothing is kept from a canceled call or for an invalid factor. O(cells) the
+    /// first time, O(1) after; polls `ctl` once per row while it pools.
+    ///
+    /// # Errors
+    /// As [`max_pooled`](Self::max_pooled).
+    pub fn pooled_once(
+        &self,
+        factor: usize,
+        blocks: Blocks,
+        ctl: &RunControl,
+    ) -> Result<Result<Arc<Surface>, GridError>, Canceled> {
+        let slot = self.pooled.slot((factor, blocks));
+        let mut kept = slot.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(surface) = kept.as_ref() {
+            return Ok(Ok(surface.clone()));
+        }
+        let pooled = match blocks {
+            Blocks::All => self.max_pooled(factor, ctl)?,
+            Blocks::Whole => self.max_pooled_whole(factor, ctl)?,
+        };
+        Ok(pooled.map(|surface| kept.insert(Arc::new(surface)).clone()))
+    }
+
+    /// Bytes of the pooled surfaces kept so far (their fused terrain, heights and
+    /// masks). O(pooled surfaces).
+    pub fn pooled_bytes(&self) -> usize {
+        let slots = self.pooled.0.lock().unwrap_or_else(PoisonError::into_inner);
+        slots
+            .iter()
+            .filter_map(|(_, slot)| {
+                slot.lock().unwrap_or_else(PoisonError::into_inner).as_ref().map(|s| s.values.len())
+            })
+            .map(|cells| cells * (2 * size_of::<f64>() + size_of::<bool>()))
+            .sum()
+    }
+
     /// This surface max-pooled over blocks of `factor` x `factor` cells (the last
     /// blocks of a row or column partial), on a grid of cells `factor` times larger
     /// from the same origin: each coarse height is the highest surface height of
@@ -91,6 +177,11 @@ impl Surface {
             move_lengths,
             slope: self.slope,
             zone_margin: self.zone_margin,
+            pooled: PooledSurfaces::default(),
         }))
     }
 }
+
+#[cfg(test)]
+#[path = "pooling_tests.rs"]
+mod tests;
