@@ -73,7 +73,9 @@ impl<T: Weighed> ByteCache<T> {
         while values.len() >= CACHE_ENTRIES || (held > CACHE_BYTES && !values.is_empty()) {
             let Some(k) = values.keys().next().cloned() else { break };
             if let Some(v) = values.remove(&k) {
-                held -= v.bytes();
+                // A surface's weight grows while its pooled surfaces are computed
+                // (by a job on another thread): never below zero.
+                held = held.saturating_sub(v.bytes());
             }
         }
         values.insert(key, value);

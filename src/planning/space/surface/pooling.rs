@@ -1,7 +1,7 @@
 //! The surface max-pooled over blocks of cells: the coarse grid of coarse to fine
 //! and of the lattice on long turns.
 
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::{Arc, Mutex, PoisonError, TryLockError};
 
 use rayon::prelude::*;
 
@@ -82,16 +82,16 @@ impl Surface {
     }
 
     /// Bytes of the pooled surfaces kept so far (their fused terrain, heights and
-    /// masks). O(pooled surfaces).
+    /// masks); one being computed counts once it is kept (this never waits for it).
+    /// O(pooled surfaces).
     pub fn pooled_bytes(&self) -> usize {
         let slots = self.pooled.0.lock().unwrap_or_else(PoisonError::into_inner);
-        slots
-            .iter()
-            .filter_map(|(_, slot)| {
-                slot.lock().unwrap_or_else(PoisonError::into_inner).as_ref().map(|s| s.values.len())
-            })
-            .map(|cells| cells * (2 * size_of::<f64>() + size_of::<bool>()))
-            .sum()
+        let kept_cells = |slot: &PooledSlot| match slot.try_lock() {
+            Ok(kept) => kept.as_ref().map_or(0, |s| s.values.len()),
+            Err(TryLockError::Poisoned(e)) => e.into_inner().as_ref().map_or(0, |s| s.values.len()),
+            Err(TryLockError::WouldBlock) => 0,
+        };
+        slots.iter().map(|(_, slot)| kept_cells(slot) * (2 * size_of::<f64>() + size_of::<bool>())).sum()
     }
 
     /// This surface max-pooled over blocks of `factor` x `factor` cells (the last

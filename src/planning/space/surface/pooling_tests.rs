@@ -115,3 +115,14 @@ fn callers_at_the_same_time_share_one_pooling() {
     assert!(got.iter().all(|p| Arc::ptr_eq(p, &got[0])));
     assert_eq!(s.pooled_bytes(), got[0].values().len() * 17);
 }
+
+#[test]
+fn the_bytes_never_wait_for_a_pooling_under_way() {
+    let s = surface();
+    let kept = once(&s, 4, Blocks::All).values().len() * 17;
+    let slot = s.pooled.slot((3, Blocks::All));
+    let under_way = slot.lock().unwrap();
+    assert_eq!(s.pooled_bytes(), kept, "the pooling under way counts once kept");
+    drop(under_way);
+    assert_eq!(s.pooled_bytes(), kept);
+}
