@@ -22,7 +22,7 @@ use crate::planning::model::track::Track;
 use crate::planning::model::validate::{FieldError, validate_mission};
 use crate::planning::plan::on_terrain::check_endpoints;
 use crate::planning::plan::result::{PlanResult, PlannedWindow, SurfaceSummary};
-use crate::planning::planners::{PlannerFailure, UavPlan, plan_uav};
+use crate::planning::planners::{PlannerFailure, UavPlan, plan_uav, prepare_shared};
 use crate::planning::space::PlanningSpace;
 use crate::planning::space::build::{NoSurfaces, SurfaceStore, build_space_in};
 use crate::terrain::grid::window::Window;
@@ -237,6 +237,9 @@ fn plan_uavs(
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<UavPlan>, PlanError> {
     let p = &mission.planner;
+    if starts.len() > 1 {
+        prepare_shared(space, p, ctl).map_err(|Canceled| PlanError::Canceled)?;
+    }
     let outcomes: Vec<Result<UavPlan, PlanError>> = starts
         .par_iter()
         .enumerate()

@@ -16,6 +16,7 @@ use crate::planning::search::abc::AbcError;
 use crate::planning::search::astar::{astar_grid, lattice_distance};
 use crate::planning::search::optimal::optimal_search;
 use crate::planning::space::PlanningSpace;
+use crate::planning::space::surface::Blocks;
 use crate::terrain::grid::Point2;
 
 /// What a planner found for one UAV.
@@ -72,6 +73,25 @@ impl From<AbcError> for PlannerFailure {
 
 fn ms(since: Instant) -> f64 {
     since.elapsed().as_secs_f64() * 1e3
+}
+
+/// What the plans of a mission's UAVs share, done once before they run in parallel
+/// (where each would otherwise do it at the same time): the coarse search's pooled
+/// surface of `hybrid` on a large terrain, kept with the surface
+/// ([`Surface::pooled_once`](crate::planning::space::surface::Surface::pooled_once)).
+/// A factor the pooling refuses is left to each plan, which then plans at full
+/// resolution as before. O(cells) when it pools, polling `ctl` once per row.
+///
+/// # Errors
+/// [`Canceled`].
+pub fn prepare_shared(space: &PlanningSpace, params: &PlannerParams, ctl: &RunControl) -> Result<(), Canceled> {
+    if params.algorithm == Algorithm::Hybrid {
+        let factor = coarse::factor_for(params.coarsening, space.surface.cols() * space.surface.rows());
+        if factor > 1 {
+            let _refused_or_kept = space.surface.pooled_once(factor, Blocks::All, ctl)?;
+        }
+    }
+    Ok(())
 }
 
 /// Plans one UAV from cell `start` (exact point `start_p`) to cell `goal`

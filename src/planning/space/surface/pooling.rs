@@ -1,7 +1,7 @@
 //! The surface max-pooled over blocks of cells: the coarse grid of coarse to fine
 //! and of the lattice on long turns.
 
-use std::sync::{Arc, Mutex, PoisonError, TryLockError};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use rayon::prelude::*;
 
@@ -18,15 +18,15 @@ pub enum Blocks {
     Whole,
 }
 
-/// One pooled surface, computed by the first caller while the others wait.
-type PooledSlot = Arc<Mutex<Option<Arc<Surface>>>>;
-
-/// The max-pooled surfaces of one surface, each computed once (by factor and
+/// The max-pooled surfaces of one surface, each kept once computed (by factor and
 /// [`Blocks`]). A copy of the surface starts without them (a surface is copied to be
 /// changed), and a change to its mask forgets them ([`Surface::block`],
 /// [`Surface::unblock`]).
 #[derive(Debug, Default)]
-pub(super) struct PooledSurfaces(Mutex<Vec<((usize, Blocks), PooledSlot)>>);
+pub(super) struct PooledSurfaces(Mutex<Vec<KeptPooled>>);
+
+/// A pooled surface kept, under its factor and blocks.
+type KeptPooled = ((usize, Blocks), Arc<Surface>);
 
 impl Clone for PooledSurfaces {
     fn clone(&self) -> PooledSurfaces {
@@ -40,26 +40,37 @@ impl PooledSurfaces {
         self.0.get_mut().unwrap_or_else(PoisonError::into_inner).clear();
     }
 
-    /// The slot of `key`, new when none is kept.
-    fn slot(&self, key: (usize, Blocks)) -> PooledSlot {
-        let mut slots = self.0.lock().unwrap_or_else(PoisonError::into_inner);
-        if let Some((_, slot)) = slots.iter().find(|(k, _)| *k == key) {
-            return slot.clone();
+    fn kept(&self) -> MutexGuard<'_, Vec<KeptPooled>> {
+        self.0.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// The surface kept under `key`.
+    fn get(&self, key: (usize, Blocks)) -> Option<Arc<Surface>> {
+        self.kept().iter().find(|(k, _)| *k == key).map(|(_, s)| s.clone())
+    }
+
+    /// Keeps `surface` under `key` unless one is kept there already (computed by
+    /// another caller meanwhile, the same bits); returns the one kept.
+    fn keep_first(&self, key: (usize, Blocks), surface: Arc<Surface>) -> Arc<Surface> {
+        let mut kept = self.kept();
+        if let Some((_, first)) = kept.iter().find(|(k, _)| *k == key) {
+            return first.clone();
         }
-        let slot = PooledSlot::default();
-        slots.push((key, slot.clone()));
-        slot
+        kept.push((key, surface.clone()));
+        surface
     }
 }
 
 impl Surface {
     /// [`max_pooled`](Self::max_pooled) (`Blocks::All`) or
-    /// [`max_pooled_whole`](Self::max_pooled_whole) (`Blocks::Whole`) computed once
-    /// per surface and factor: a later call, by another UAV's plan or another
-    /// mission on a kept surface, shares the first one's result (bit for bit what
-    /// the pooling gives), and a call made while another computes it waits for it.
-    /// Nothing is kept from a canceled call or for an invalid factor. O(cells) the
-    /// first time, O(1) after; polls `ctl` once per row while it pools.
+    /// [`max_pooled_whole`](Self::max_pooled_whole) (`Blocks::Whole`), kept with this
+    /// surface once computed: a later call, by another UAV's plan or another mission
+    /// on a kept surface, shares it (bit for bit what the pooling gives). No lock is
+    /// held while it pools (the pooling runs on rayon's threads, and a thread
+    /// waiting for a lock could be the one that has to finish it): callers at the
+    /// same time may each pool, and all get the first one kept. Nothing is kept from
+    /// a canceled call or for an invalid factor. O(cells) the first time, O(1)
+    /// after; polls `ctl` once per row while it pools.
     ///
     /// # Errors
     /// As [`max_pooled`](Self::max_pooled).
@@ -69,29 +80,21 @@ impl Surface {
         blocks: Blocks,
         ctl: &RunControl,
     ) -> Result<Result<Arc<Surface>, GridError>, Canceled> {
-        let slot = self.pooled.slot((factor, blocks));
-        let mut kept = slot.lock().unwrap_or_else(PoisonError::into_inner);
-        if let Some(surface) = kept.as_ref() {
-            return Ok(Ok(surface.clone()));
+        if let Some(kept) = self.pooled.get((factor, blocks)) {
+            return Ok(Ok(kept));
         }
         let pooled = match blocks {
             Blocks::All => self.max_pooled(factor, ctl)?,
             Blocks::Whole => self.max_pooled_whole(factor, ctl)?,
         };
-        Ok(pooled.map(|surface| kept.insert(Arc::new(surface)).clone()))
+        Ok(pooled.map(|surface| self.pooled.keep_first((factor, blocks), Arc::new(surface))))
     }
 
     /// Bytes of the pooled surfaces kept so far (their fused terrain, heights and
-    /// masks); one being computed counts once it is kept (this never waits for it).
-    /// O(pooled surfaces).
+    /// masks). O(pooled surfaces).
     pub fn pooled_bytes(&self) -> usize {
-        let slots = self.pooled.0.lock().unwrap_or_else(PoisonError::into_inner);
-        let kept_cells = |slot: &PooledSlot| match slot.try_lock() {
-            Ok(kept) => kept.as_ref().map_or(0, |s| s.values.len()),
-            Err(TryLockError::Poisoned(e)) => e.into_inner().as_ref().map_or(0, |s| s.values.len()),
-            Err(TryLockError::WouldBlock) => 0,
-        };
-        slots.iter().map(|(_, slot)| kept_cells(slot) * (2 * size_of::<f64>() + size_of::<bool>())).sum()
+        let cells: usize = self.pooled.kept().iter().map(|(_, s)| s.values.len()).sum();
+        cells * (2 * size_of::<f64>() + size_of::<bool>())
     }
 
     /// This surface max-pooled over blocks of `factor` x `factor` cells (the last

@@ -5,6 +5,7 @@ use std::sync::atomic::AtomicBool;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 use super::*;
 use crate::planning::model::mission::{NoFlyZone, Xy};
@@ -116,13 +117,14 @@ fn callers_at_the_same_time_share_one_pooling() {
     assert_eq!(s.pooled_bytes(), got[0].values().len() * 17);
 }
 
+/// Plans call it from rayon's tasks, and the pooling runs on rayon too: callers in
+/// many tasks on a small pool all finish, and get the one surface kept.
 #[test]
-fn the_bytes_never_wait_for_a_pooling_under_way() {
+fn callers_in_rayon_tasks_finish_and_share_the_first_kept() {
     let s = surface();
-    let kept = once(&s, 4, Blocks::All).values().len() * 17;
-    let slot = s.pooled.slot((3, Blocks::All));
-    let under_way = slot.lock().unwrap();
-    assert_eq!(s.pooled_bytes(), kept, "the pooling under way counts once kept");
-    drop(under_way);
-    assert_eq!(s.pooled_bytes(), kept);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let got: Vec<Arc<Surface>> = pool.install(|| (0..64).into_par_iter().map(|_| once(&s, 3, Blocks::All)).collect());
+    assert!(got.iter().all(|p| Arc::ptr_eq(p, &got[0])));
+    assert_eq!(parts(&got[0]), parts(&pooled_now(&s, 3, Blocks::All)));
+    assert_eq!(s.pooled_bytes(), got[0].values().len() * 17, "one kept");
 }
