@@ -374,3 +374,28 @@ fn the_refinement_stops_when_canceled() {
     let canceled = RunControl::new(&flag, &|_| {});
     assert_eq!(refine_in_corridor(&space, (from, to), (&offset_track(30), 100), factor, &canceled), Err(Canceled));
 }
+
+/// The mission's coarse pooling is done before its UAVs plan: with `hybrid` and a
+/// factor above 1 only, and kept with the surface for each of them.
+#[test]
+fn the_coarse_pooling_is_prepared_once_for_hybrid_above_factor_1() {
+    use crate::planning::model::mission::{Algorithm, PlannerParams};
+    use crate::planning::planners::prepare_shared;
+    let ctl = RunControl::unattended();
+    let prepared = |algorithm, coarsening| {
+        let space = PlanningSpace::new(random_surface(23, 17, 5, &[]), ThreatField::new(&[], 30.0), 0.5);
+        let params = PlannerParams { algorithm, coarsening, ..PlannerParams::default() };
+        prepare_shared(&space, &params, &ctl).unwrap();
+        (space.surface.pooled_bytes(), space)
+    };
+    let (bytes, space) = prepared(Algorithm::Hybrid, Some(3));
+    assert_eq!(bytes, 8 * 6 * 17, "23 x 17 cells by 3: 8 x 6 blocks");
+    let kept = space.surface.pooled_once(3, Blocks::All, &ctl).unwrap().unwrap();
+    assert_eq!(space.surface.pooled_bytes(), bytes, "the plans take the one prepared");
+    check_pooled(&space.surface, &kept, 3);
+    for (algorithm, coarsening) in
+        [(Algorithm::Hybrid, Some(1)), (Algorithm::Hybrid, None), (Algorithm::Optimal, Some(3))]
+    {
+        assert_eq!(prepared(algorithm, coarsening).0, 0, "{algorithm:?}, {coarsening:?}");
+    }
+}
