@@ -103,7 +103,11 @@ fn a_canceled_pooling_keeps_nothing() {
     let canceled = RunControl::new(&cancel, &|_| {});
     assert!(s.pooled_once(2, Blocks::All, &canceled).is_err());
     assert_eq!(s.pooled_bytes(), 0);
-    assert_eq!(parts(&once(&s, 2, Blocks::All)), parts(&pooled_now(&s, 2, Blocks::All)));
+    let kept = once(&s, 2, Blocks::All);
+    assert_eq!(parts(&kept), parts(&pooled_now(&s, 2, Blocks::All)));
+    // Once kept, a call does not pool again: not even a canceled one fails.
+    let again = s.pooled_once(2, Blocks::All, &canceled).unwrap().unwrap();
+    assert!(Arc::ptr_eq(&kept, &again));
 }
 
 #[test]
