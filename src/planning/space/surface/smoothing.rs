@@ -41,26 +41,41 @@ fn raise_by_chord_guards(line: &mut [f64], z: &[f64], (cols, rows): (usize, usiz
         }
         z[nr as usize * cols + nc as usize]
     };
-    let raise = |o: &mut f64, guard: f64| {
-        if guard > *o || o.is_nan() && !guard.is_nan() {
-            *o = guard;
-        }
-    };
-    let interior_row = r > 0 && r + 1 < rows;
-    for (c, o) in line.iter_mut().enumerate() {
-        let i = r * cols + c;
-        if interior_row && c > 0 && c + 1 < cols {
-            // All four neighbours exist: read them directly (the same pairs, in order).
-            let (e, n, w, s) = (z[i + 1], z[i + cols], z[i - 1], z[i - cols]);
-            for guard in [(e + n) / 2.0, (n + w) / 2.0, (w + s) / 2.0, (s + e) / 2.0] {
-                raise(o, guard);
-            }
-            continue;
-        }
+    let raise = |o: &mut f64, guard: f64| *o = raised(*o, guard);
+    let edge_cell = |c: usize, o: &mut f64| {
         for &(p, q) in &PAIRS {
             raise(o, (at(c, p) + at(c, q)) / 2.0);
         }
+    };
+    if r == 0 || r + 1 >= rows || cols < 3 {
+        for (c, o) in line.iter_mut().enumerate() {
+            edge_cell(c, o);
+        }
+        return;
     }
+    edge_cell(0, &mut line[0]);
+    edge_cell(cols - 1, &mut line[cols - 1]);
+    // The interior cells, whose four neighbours all exist: read straight from the
+    // rows (the same pairs, in order), as slices side by side, so the loop has no
+    // index checks and the compiler can vectorise it.
+    let (below, here, above) =
+        (&z[(r - 1) * cols..r * cols], &z[r * cols..(r + 1) * cols], &z[(r + 1) * cols..][..cols]);
+    let (west, east, north, south) = (&here[..cols - 2], &here[2..], &above[1..cols - 1], &below[1..cols - 1]);
+    let cells = line[1..cols - 1].iter_mut().zip(east).zip(north).zip(west).zip(south);
+    for ((((o, &e), &n), &w), &s) in cells {
+        let mut v = *o;
+        for guard in [(e + n) / 2.0, (n + w) / 2.0, (w + s) / 2.0, (s + e) / 2.0] {
+            v = raised(v, guard);
+        }
+        *o = v;
+    }
+}
+
+/// `o` raised to `guard`: `guard` when it is higher, or when `o` is NaN and `guard`
+/// is not; `o` otherwise (a select, so the interior loop vectorises).
+#[inline(always)]
+fn raised(o: f64, guard: f64) -> f64 {
+    if (guard > o) | (o.is_nan() & !guard.is_nan()) { guard } else { o }
 }
 
 /// Rows of [`box_mean`]'s output computed from one stretch of its table.
@@ -178,6 +193,46 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     use super::*;
+
+    /// The interior rows' straight read of the four neighbours against the
+    /// definition at every cell: each diagonal's pair of orthogonal neighbours (NaN
+    /// off the grid), in order NE, NW, SW, SE, raising the box mean where the pair's
+    /// mean is higher or the mean is NaN; bit for bit, on grids 1 to 5 cells a side
+    /// (no interior, one interior cell, a few) and larger, with no-data cells.
+    #[test]
+    fn the_chord_guards_are_the_definitions_at_every_cell_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(26);
+        let sizes = [(1, 1), (1, 4), (4, 1), (2, 2), (3, 3), (3, 5), (5, 3), (37, 29)];
+        for (cols, rows) in sizes {
+            for k in [0, 1, 2] {
+                let heights: Vec<f64> = (0..cols * rows)
+                    .map(|_| if rng.random_range(0..6) == 0 { f64::NAN } else { rng.random_range(-30.0..2500.0) })
+                    .collect();
+                let g = Grid::new(cols, rows, 10.0, 10.0, crate::terrain::grid::Point2::new(0.0, 0.0), heights);
+                let Ok(g) = g else { continue };
+                let z = g.heights();
+                let at = |c: isize, r: isize| {
+                    if c < 0 || r < 0 || c as usize >= cols || r as usize >= rows {
+                        f64::NAN
+                    } else {
+                        z[r as usize * cols + c as usize]
+                    }
+                };
+                let mut expect = box_mean(&g, k, |_, _| {});
+                for (i, o) in expect.iter_mut().enumerate() {
+                    let (c, r) = ((i % cols) as isize, (i / cols) as isize);
+                    let (e, n, w, s) = (at(c + 1, r), at(c, r + 1), at(c - 1, r), at(c, r - 1));
+                    for guard in [(e + n) / 2.0, (n + w) / 2.0, (w + s) / 2.0, (s + e) / 2.0] {
+                        if guard > *o || o.is_nan() && !guard.is_nan() {
+                            *o = guard;
+                        }
+                    }
+                }
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&smooth_terrain(&g, k)), bits(&expect), "{cols} x {rows}, k = {k}");
+            }
+        }
+    }
 
     /// Against the full summed-area table, built row by row in one thread: the
     /// banded, threaded table gives the same means bit for bit, across bands.
