@@ -36,10 +36,8 @@ pub fn fuse_peaks(dem: &Grid, peaks: &[PlacedPeak]) -> Result<Grid, GridError> {
 
 /// The heights of [`fuse_peaks`], row-major, calling `checkpoint` once per peak and
 /// every `poll_samples / peaks` cells (the work per cell is one term per peak); an
-/// error from it stops the fusion.
-///
-/// A peak is separable, `h exp(-u^2 - v^2) = h exp(-u^2) exp(-v^2)`, so each peak's
-/// factors are computed once per column and once per row.
+/// error from it stops the fusion. Each peak's factors are computed once per column
+/// and once per row ([`PeakFactors`]).
 ///
 /// # Errors
 /// The first error `checkpoint` returns.
@@ -53,16 +51,8 @@ pub fn fused_heights<E: Send>(
     if peaks.is_empty() {
         return Ok(dem.heights().par_iter().copied().collect());
     }
-    let (cols, rows) = (dem.cols(), dem.rows());
-    // Per peak: h exp(-u^2) per column, exp(-v^2) per row.
-    let (mut across, mut along) = (Vec::with_capacity(peaks.len()), Vec::with_capacity(peaks.len()));
-    for (p0, pk) in peaks {
-        checkpoint()?;
-        across.push(
-            (0..cols).map(|c| pk.height * peak_factor(dem.cell_center(c, 0).x - p0.x, pk.sx)).collect::<Vec<_>>(),
-        );
-        along.push((0..rows).map(|r| peak_factor(dem.cell_center(0, r).y - p0.y, pk.sy)).collect::<Vec<_>>());
-    }
+    let cols = dem.cols();
+    let factors = PeakFactors::new(dem, peaks, &checkpoint)?;
     let cells_per_poll = (poll_samples / peaks.len()).max(1);
     let mut values = vec![0.0; dem.len()];
     let lines = values.par_chunks_mut(cols).zip(dem.heights().par_chunks(cols));
@@ -70,19 +60,58 @@ pub fn fused_heights<E: Send>(
         let parts = line.chunks_mut(cells_per_poll).zip(dem_line.chunks(cells_per_poll));
         for (chunk, (part, dem_part)) in parts.enumerate() {
             checkpoint()?;
-            for (k, (z, &z_dem)) in part.iter_mut().zip(dem_part).enumerate() {
-                let col = chunk * cells_per_poll + k;
-                *z = if z_dem.is_nan() {
-                    z_dem
-                } else {
-                    let z_peaks: f64 = across.iter().zip(&along).map(|(a, b)| a[col] * b[row]).sum();
-                    z_dem.max(z_peaks)
-                };
-            }
+            factors.fuse(dem_part, (chunk * cells_per_poll, row), part);
         }
         Ok(())
     })?;
     Ok(values)
+}
+
+/// Each peak's factors over the columns and the rows of a grid (a peak is
+/// separable, `h exp(-u^2 - v^2) = h exp(-u^2) exp(-v^2)`): from them any cell's
+/// fused height is what [`fuse_peaks`] gives it, bit for bit.
+#[derive(Debug, Clone)]
+pub struct PeakFactors {
+    /// Per peak, `h exp(-u^2)` per column.
+    across: Vec<Vec<f64>>,
+    /// Per peak, `exp(-v^2)` per row.
+    along: Vec<Vec<f64>>,
+}
+
+impl PeakFactors {
+    /// The factors of `peaks` over `dem`'s columns and rows, calling `checkpoint`
+    /// once per peak. O((cols + rows) * peaks).
+    ///
+    /// # Errors
+    /// The first error `checkpoint` returns.
+    pub fn new<E>(dem: &Grid, peaks: &[PlacedPeak], checkpoint: impl Fn() -> Result<(), E>) -> Result<Self, E> {
+        let (mut across, mut along) = (Vec::with_capacity(peaks.len()), Vec::with_capacity(peaks.len()));
+        for (p0, pk) in peaks {
+            checkpoint()?;
+            let cols = 0..dem.cols();
+            across.push(cols.map(|c| pk.height * peak_factor(dem.cell_center(c, 0).x - p0.x, pk.sx)).collect());
+            along.push((0..dem.rows()).map(|r| peak_factor(dem.cell_center(0, r).y - p0.y, pk.sy)).collect());
+        }
+        Ok(PeakFactors { across, along })
+    }
+
+    /// The fused heights of the cells from (`col`, `row`) along the row, into `out`:
+    /// `max(z_dem, sum of the peaks)` with `dem_line` their DEM heights (no-data
+    /// stays no-data; with no peak, the DEM heights). O(cells * peaks).
+    pub fn fuse(&self, dem_line: &[f64], (col, row): (usize, usize), out: &mut [f64]) {
+        if self.across.is_empty() {
+            out.copy_from_slice(dem_line);
+            return;
+        }
+        for (k, (z, &z_dem)) in out.iter_mut().zip(dem_line).enumerate() {
+            *z = if z_dem.is_nan() {
+                z_dem
+            } else {
+                let z_peaks: f64 = self.across.iter().zip(&self.along).map(|(a, b)| a[col + k] * b[row]).sum();
+                z_dem.max(z_peaks)
+            };
+        }
+    }
 }
 
 /// `exp(-(d / spread)^2)`.

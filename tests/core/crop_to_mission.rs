@@ -1,15 +1,16 @@
 //! Crop to the mission (`planner.crop_to_mission`, docs/large-terrains.md) on
 //! seeded random terrains: cropping never changes the optimum (the exact `optimal`
 //! and `astar` planners find the same cost as on the whole terrain, the oracle),
-//! the surface inside a window equals the whole terrain's, and a window that does
+//! the surface inside a window is the whole terrain's bit for bit, and a window that does
 //! not hold every cheaper path grows until it does.
 
 use serde_json::json;
 use uav_planner::planning::crop;
 use uav_planner::planning::mission::{Algorithm, Mission};
 use uav_planner::planning::result::PlanResult;
-use uav_planner::planning::{Grid, PlanOptions, Point2, RunControl, build_space, plan_mission};
-use uav_planner::terrain::grid::window::{Window, cells_of};
+use uav_planner::planning::surface::Surface;
+use uav_planner::planning::{Grid, PlanOptions, Point2, RunControl, build_space, plan_mission, surface_params};
+use uav_planner::terrain::grid::window::Window;
 use uav_planner::terrain::synthetic::{generate, rolling_preset};
 
 const SIDE: usize = 320;
@@ -101,31 +102,25 @@ fn cropping_never_changes_the_optimum() {
 }
 
 #[test]
-fn the_surface_in_a_window_is_the_whole_terrains() {
-    let mut short_margin_differs = 0;
+fn the_surface_in_a_window_is_the_whole_terrains_bit_for_bit() {
+    let bits = |s: &Surface| (s.values().iter().map(|v| v.to_bits()).collect::<Vec<_>>(), s.passable().to_vec());
     for seed in 1..=6u64 {
         let grid = generate(&rolling_preset(SIDE, seed), 1 << 30).expect("terrain");
         let m = mission(seed, Algorithm::Optimal, true);
         let window = Window { col: 120, row: 100, cols: 70, rows: 90 };
-        let whole = build_space(&grid, &m).expect("space").surface.window((120, 100), (70, 90)).expect("window");
+        let space = build_space(&grid, &m).expect("space");
+        let whole = space.surface.window((120, 100), (70, 90)).expect("window");
+        let (params, zones) = (surface_params(&m), &m.no_fly_zones);
         let margin = crop::surface_margin_cells(&grid, &m);
-        let in_window = |margin: usize| {
-            let built = window.grown(margin, &grid);
-            let part = cells_of(&grid, built).expect("cells");
-            let at = (window.col - built.col, window.row - built.row);
-            build_space(&part, &m).expect("space").surface.window(at, (70, 90)).expect("window")
-        };
-        let differs = |s: &uav_planner::planning::surface::Surface| {
-            let worst = s.values().iter().zip(whole.values()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-            worst > 1e-9 || s.passable() != whole.passable()
-        };
-        let exact = in_window(margin);
-        assert!(!differs(&exact), "seed {seed}: margin {margin} cells");
-        assert_eq!(exact.fused.origin(), whole.fused.origin());
-        // A margin of a tenth is too short somewhere: the test can tell.
-        short_margin_differs += usize::from(differs(&in_window(margin / 10)));
+        // From the crop's margin, and from too short a halo, which grows.
+        for halo in [margin, margin / 10, 0] {
+            let ctl = RunControl::unattended();
+            let got = Surface::build_in_window(&space.surface.fused, &params, zones, (window, halo), &ctl);
+            let got = got.expect("not canceled").expect("cells");
+            assert_eq!(bits(&got), bits(&whole), "seed {seed}: halo {halo} of margin {margin} cells");
+            assert_eq!(got.fused.origin(), whole.fused.origin());
+        }
     }
-    assert!(short_margin_differs > 0, "a tenth of the margin never changed the surface: the test proves nothing");
 }
 
 #[test]

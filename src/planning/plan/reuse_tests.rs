@@ -82,7 +82,7 @@ fn a_kept_surface_plans_the_same_bytes_and_a_second_mission_takes_it() {
 #[test]
 fn the_key_names_every_input_of_the_surface_and_nothing_else() {
     let base = mission(100.0, false);
-    let key = |m: &Mission| surface_key(m, None, None);
+    let key = |m: &Mission| surface_key(m, None);
     let k0 = key(&base);
     let mut changed: Vec<(&str, Mission)> = Vec::new();
     let mut m = base.clone();
@@ -103,8 +103,7 @@ fn the_key_names_every_input_of_the_surface_and_nothing_else() {
         assert_ne!(key(m), k0, "{what} shapes the surface");
     }
     let w = crate::terrain::grid::window::Window { col: 1, row: 2, cols: 30, rows: 40 };
-    assert_ne!(surface_key(&base, Some(w), None), k0, "the window built on");
-    assert_ne!(surface_key(&base, None, Some(w)), k0, "the window cut to");
+    assert_ne!(surface_key(&base, Some(w)), k0, "the window covered");
     let mut same = base.clone();
     same.uavs[0].start.x += 30.0;
     same.planner.seed += 1;

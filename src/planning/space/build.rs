@@ -5,14 +5,15 @@ use std::sync::Arc;
 
 use sha2::{Digest, Sha256};
 
-use crate::planning::model::control::RunControl;
+use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::model::error::PlanError;
 use crate::planning::model::mission::Mission;
 use crate::planning::space::PlanningSpace;
-use crate::planning::space::surface::{Surface, SurfaceParams};
-use crate::planning::space::threat::{Threat, ThreatField, fused_heights, fusion_key};
+use crate::planning::space::surface::{FusedRows, Surface, SurfaceParams};
+use crate::planning::space::threat::{Threat, ThreatField, fused_heights, fusion_key, peak_factors, peaks_top};
 use crate::terrain::grid::Grid;
-use crate::terrain::grid::window::{Window, cells_of};
+use crate::terrain::grid::window::Window;
+use crate::terrain::peaks::PeakFactors;
 
 /// Fuses the mission's threat mountains into the terrain and builds the minimum
 /// threat surface, the threat field and the cost model (docs/spec.md §2-4).
@@ -30,7 +31,7 @@ pub fn build_space(terrain: &Grid, mission: &Mission) -> Result<PlanningSpace, P
 /// # Errors
 /// [`PlanError::Terrain`] (never for a checked grid), [`PlanError::Canceled`].
 pub fn build_space_with(terrain: &Grid, mission: &Mission, ctl: &RunControl) -> Result<PlanningSpace, PlanError> {
-    build_space_cut(terrain, mission, (None, None), &NoSurfaces, ctl)
+    build_space_kept(terrain, mission, &NoSurfaces, ctl)
 }
 
 /// The terrain with the mission's threat mountains fused in (docs/spec.md §2): the
@@ -86,13 +87,14 @@ pub fn surface_params(mission: &Mission) -> SurfaceParams {
 
 /// Everything a surface over a terrain is a function of besides the terrain: the
 /// threat mountains fused in ([`fusion_key`]), the surface parameters (their bits),
-/// the no-fly zones, and the window it is built on and cut to. A SHA-256 in hex.
-pub fn surface_key(mission: &Mission, built: Option<Window>, cut: Option<Window>) -> String {
+/// the no-fly zones, and the window of the terrain it covers (`None`: all of it). A
+/// SHA-256 in hex.
+pub fn surface_key(mission: &Mission, window: Option<Window>) -> String {
     let p = surface_params(mission);
     let bits = [p.clearance, p.max_climb, p.max_altitude.unwrap_or(f64::NAN)].map(f64::to_bits);
     let zones = serde_json::to_string(&mission.no_fly_zones).unwrap_or_default();
     let key = format!(
-        "fusion {}|params {bits:x?} {} {}|zones {zones}|built {built:?}|cut {cut:?}",
+        "fusion {}|params {bits:x?} {} {}|zones {zones}|window {window:?}",
         fusion_key(&Threat::all(&mission.threats)),
         p.smoothing_cells,
         p.max_altitude.is_some(),
@@ -100,49 +102,82 @@ pub fn surface_key(mission: &Mission, built: Option<Window>, cut: Option<Window>
     hex::encode(Sha256::digest(key.as_bytes()))
 }
 
-/// [`build_space_with`] on `terrain` (the part `built` of the store's terrain when
-/// given), the surface cut to `cut` (cells of `terrain`) when given, the surface
-/// taken from `surfaces` when it holds one under the same key (and kept there when
-/// built).
-fn build_space_cut(
+/// [`build_space_with`] on `terrain`, the surface taken from `surfaces` when it
+/// holds one under the same key (and kept there when built).
+fn build_space_kept(
     terrain: &Grid,
     mission: &Mission,
-    (built, cut): (Option<Window>, Option<Window>),
     surfaces: &dyn SurfaceStore,
     ctl: &RunControl,
 ) -> Result<PlanningSpace, PlanError> {
-    let key = surface_key(mission, built, cut);
+    let key = surface_key(mission, None);
     let field = threat_field(mission, terrain);
     if let Some(surface) = surfaces.get(&key) {
         return Ok(PlanningSpace::new(surface, field, mission.cost.threat_weight));
     }
     let fused = fused_terrain(terrain, mission, ctl)?;
-    let mut surface = Surface::build_with(fused, &surface_params(mission), &mission.no_fly_zones, ctl)?;
-    if let Some(w) = cut {
-        surface = surface.window((w.col, w.row), (w.cols, w.rows))?;
-    }
-    let surface = Arc::new(surface);
+    let surface = Arc::new(Surface::build_with(fused, &surface_params(mission), &mission.no_fly_zones, ctl)?);
     surfaces.keep(&key, surface.clone());
     Ok(PlanningSpace::new(surface, field, mission.cost.threat_weight))
 }
 
-/// The space over `window` of `terrain` ([`crate::planning::plan::crop`]): built on the window grown by
-/// `margin` cells, then cut back to it, so that its surface is the whole terrain's;
-/// its surface from `surfaces` when kept there.
+/// The space over `window` of `terrain` ([`crate::planning::plan::crop`]): its
+/// surface is the whole terrain's there, bit for bit ([`Surface::build_in_window`],
+/// on the window grown by `halo` cells to start with). Taken from `surfaces` when
+/// kept there, or cut from the whole terrain's surface when that is kept.
 pub(crate) fn build_space_in(
     terrain: &Grid,
     mission: &Mission,
-    (window, margin): (Window, usize),
+    (window, halo): (Window, usize),
     surfaces: &dyn SurfaceStore,
     ctl: &RunControl,
 ) -> Result<PlanningSpace, PlanError> {
     if window.is_whole(terrain) {
-        return build_space_cut(terrain, mission, (None, None), surfaces, ctl);
+        return build_space_kept(terrain, mission, surfaces, ctl);
     }
-    let built = window.grown(margin, terrain);
-    let part = cells_of(terrain, built)?;
-    let cut = Window { col: window.col - built.col, row: window.row - built.row, ..window };
-    build_space_cut(&part, mission, (Some(built), Some(cut)), surfaces, ctl)
+    let key = surface_key(mission, Some(window));
+    let field = threat_field(mission, terrain);
+    let surface = match (surfaces.get(&key), surfaces.get(&surface_key(mission, None))) {
+        (Some(kept), _) => kept,
+        (None, Some(whole)) => Arc::new(whole.window((window.col, window.row), (window.cols, window.rows))?),
+        (None, None) => {
+            let fused = FusedDem::new(terrain, mission, ctl)?;
+            let (params, zones) = (surface_params(mission), &mission.no_fly_zones);
+            Arc::new(Surface::build_in_window(&fused, &params, zones, (window, halo), ctl)??)
+        }
+    };
+    surfaces.keep(&key, surface.clone());
+    Ok(PlanningSpace::new(surface, field, mission.cost.threat_weight))
+}
+
+/// A mission's fused terrain read a stretch of a row at a time ([`FusedRows`]): the
+/// DEM and its threat mountains' factors, no fused grid.
+struct FusedDem<'a> {
+    dem: &'a Grid,
+    factors: PeakFactors,
+    highest: f64,
+}
+
+impl<'a> FusedDem<'a> {
+    /// O(cells) (the DEM's highest cell) + O((cols + rows) * peaks).
+    fn new(dem: &'a Grid, mission: &Mission, ctl: &RunControl) -> Result<FusedDem<'a>, Canceled> {
+        let threats = Threat::all(&mission.threats);
+        let factors = peak_factors(dem, &threats, ctl)?;
+        Ok(FusedDem { dem, factors, highest: dem.z_range().1.max(peaks_top(&threats)) })
+    }
+}
+
+impl FusedRows for FusedDem<'_> {
+    fn lattice(&self) -> &Grid {
+        self.dem
+    }
+    fn highest(&self) -> f64 {
+        self.highest
+    }
+    fn fuse_row(&self, (col, row): (usize, usize), out: &mut [f64]) {
+        let dem_line = &self.dem.heights()[self.dem.index(col, row)..][..out.len()];
+        self.factors.fuse(dem_line, (col, row), out);
+    }
 }
 
 #[cfg(test)]
@@ -185,5 +220,54 @@ mod tests {
             assert_eq!(field.point_cost(p).to_bits(), space.threats.point_cost(p).to_bits(), "cell {i}");
         }
         assert_eq!(field.len(), 3, "each threat adds a cost, a mountain's range its spread");
+    }
+
+    /// The crop's space: its surface over a window (the DEM and the mountains read a
+    /// row at a time, the mountains' sum above the DEM's top) is the whole space's
+    /// cut to the window, bit for bit; the same when cut from a kept whole surface.
+    #[test]
+    fn the_space_in_a_window_has_the_whole_spaces_surface_bit_for_bit() {
+        let (cols, rows) = (70, 55);
+        let z: Vec<f64> =
+            (0..cols * rows).map(|i| if i % 97 == 5 { f64::NAN } else { 100.0 + (i % 7) as f64 }).collect();
+        let grid = Grid::new(cols, rows, 30.0, 25.0, Point2::new(-400.0, 300.0), z).unwrap();
+        let mission: Mission = serde_json::from_value(serde_json::json!({
+            "target": {"x": 1200.0, "y": 1000.0},
+            "uavs": [{"id": "a", "start": {"x": -300.0, "y": 400.0}}],
+            "threats": [
+                {"center": {"x": 500.0, "y": 800.0}, "peak": {"height_m": 300.0, "spread_m": {"x": 200.0, "y": 150.0}}},
+                {"center": {"x": 0.0, "y": 1000.0}, "peak": {"height_m": 250.0, "spread_m": {"x": 90.0, "y": 120.0}}}
+            ],
+            "constraints": {"smoothing_cells": 2, "max_climb_deg": 25.0},
+            "no_fly_zones": [{"center": {"x": 200.0, "y": 600.0}, "radius_m": 100.0}]
+        }))
+        .unwrap();
+        let whole = build_space(&grid, &mission).unwrap();
+        let parts = |s: &Surface| {
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            (bits(s.values()), bits(s.fused.heights()), s.passable().to_vec(), s.fused.origin())
+        };
+        let ctl = RunControl::unattended();
+        for (window, halo) in
+            [(Window { col: 20, row: 10, cols: 30, rows: 25 }, 0), (Window { col: 0, row: 30, cols: 9, rows: 25 }, 3)]
+        {
+            let want = whole.surface.window((window.col, window.row), (window.cols, window.rows)).unwrap();
+            let built = build_space_in(&grid, &mission, (window, halo), &NoSurfaces, &ctl).unwrap();
+            assert_eq!(parts(&built.surface), parts(&want), "{window:?}");
+            assert!(built.surface.passable().iter().any(|p| !p), "the zone and the no-data cells");
+            let kept = KeptWhole(surface_key(&mission, None), whole.surface.clone());
+            let cut = build_space_in(&grid, &mission, (window, halo), &kept, &ctl).unwrap();
+            assert_eq!(parts(&cut.surface), parts(&want), "{window:?}, cut from the kept surface");
+        }
+    }
+
+    /// A store holding the whole terrain's surface alone.
+    struct KeptWhole(String, Arc<Surface>);
+
+    impl SurfaceStore for KeptWhole {
+        fn get(&self, key: &str) -> Option<Arc<Surface>> {
+            (key == self.0).then(|| self.1.clone())
+        }
+        fn keep(&self, _: &str, _: Arc<Surface>) {}
     }
 }

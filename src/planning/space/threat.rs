@@ -68,6 +68,22 @@ pub fn fused_heights(dem: &Grid, threats: &[Threat], ctl: &RunControl) -> Result
     peaks::fused_heights(dem, &placed, CANCEL_POLL_SAMPLES, || ctl.checkpoint())
 }
 
+/// The factors of the threat mountains of `threats` over `dem`'s columns and rows,
+/// from which a cell's fused height is [`fused_heights`]'s ([`peaks::PeakFactors`]);
+/// polls the cancel flag of `ctl` once per peak. O((cols + rows) * peaks).
+///
+/// # Errors
+/// [`Canceled`] when the flag is set.
+pub fn peak_factors(dem: &Grid, threats: &[Threat], ctl: &RunControl) -> Result<peaks::PeakFactors, Canceled> {
+    peaks::PeakFactors::new(dem, &placed_peaks(threats).collect::<Vec<_>>(), || ctl.checkpoint())
+}
+
+/// The highest the threat mountains of `threats` can stand anywhere: the sum of
+/// their peak heights (those above 0). O(threats).
+pub fn peaks_top(threats: &[Threat]) -> f64 {
+    placed_peaks(threats).map(|(_, p)| p.height.max(0.0)).sum()
+}
+
 /// What the fused terrain of `threats` depends on besides the DEM: the threat
 /// mountains' centres and peaks in order, bit for bit; empty when there is none
 /// (the fused terrain is then the DEM itself). A cache of fused terrains keys them

@@ -158,7 +158,7 @@ fn plan_error(e: PlanError) -> ApiError {
 /// space's byte for byte): no second fusion, no threat field.
 fn surface(f: &Finished, ctl: &RunControl) -> Result<Arc<Surface>, ApiError> {
     let surfaces = f.files.surfaces(&f.terrain);
-    let key = surface_key(&f.mission, None, None);
+    let key = surface_key(&f.mission, None);
     if let Some(s) = surfaces.get(&key) {
         return Ok(s);
     }

@@ -285,12 +285,17 @@ impl Grid {
     pub fn nodata_count(&self) -> usize {
         self.heights.iter().filter(|h| h.is_nan()).count()
     }
-    /// Lowest and highest valid height.
+    /// Lowest and highest valid height. Stretches of rows on rayon's threads, their
+    /// ranges joined in order with the same `min` and `max`: the bits of one pass
+    /// down the cells (a 100 M-cell grid is 800 MB to read).
     pub fn z_range(&self) -> (f64, f64) {
-        self.heights
-            .iter()
-            .filter(|h| !h.is_nan())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| (lo.min(h), hi.max(h)))
+        let range = |hs: &[f64]| {
+            hs.iter()
+                .filter(|h| !h.is_nan())
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| (lo.min(h), hi.max(h)))
+        };
+        let join = |(lo, hi): (f64, f64), (l, h): (f64, f64)| (lo.min(l), hi.max(h));
+        self.heights.par_chunks(1 << 16).map(range).reduce(|| (f64::INFINITY, f64::NEG_INFINITY), join)
     }
     /// Centre of a cell.
     #[inline]

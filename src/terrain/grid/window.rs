@@ -54,6 +54,25 @@ impl Window {
     pub fn cells(&self) -> usize {
         self.cols * self.rows
     }
+
+    /// The index in this window (row-major) of the grid's cell (`col`, `row`), if it
+    /// lies in the window.
+    #[inline]
+    pub fn index_of(&self, (col, row): (usize, usize)) -> Option<usize> {
+        let (c, r) = (col.checked_sub(self.col)?, row.checked_sub(self.row)?);
+        (c < self.cols && r < self.rows).then_some(r * self.cols + c)
+    }
+
+    /// This window's position in `outer` (a window of the same grid holding it).
+    pub fn within(&self, outer: &Window) -> Window {
+        Window { col: self.col - outer.col, row: self.row - outer.row, ..*self }
+    }
+
+    /// The grid point at the window's outer corner (its first cell's south-west
+    /// corner) on `g`'s lattice.
+    pub fn corner(&self, g: &Grid) -> Point2 {
+        g.origin() + Point2::new(self.col as f64 * g.dx(), self.row as f64 * g.dy())
+    }
 }
 
 /// The cells of `terrain` in `w` as a grid of their own (same cell size and
@@ -65,8 +84,7 @@ pub fn cells_of(terrain: &Grid, w: Window) -> Result<Grid, GridError> {
     let z = terrain.heights();
     let heights: Vec<f64> =
         (w.row..w.row + w.rows).flat_map(|r| z[r * terrain.cols() + w.col..][..w.cols].iter().copied()).collect();
-    let origin = terrain.origin() + Point2::new(w.col as f64 * terrain.dx(), w.row as f64 * terrain.dy());
-    let mut g = Grid::new(w.cols, w.rows, terrain.dx(), terrain.dy(), origin, heights)?;
+    let mut g = Grid::new(w.cols, w.rows, terrain.dx(), terrain.dy(), w.corner(terrain), heights)?;
     g.georef = terrain.georef.clone();
     Ok(g)
 }

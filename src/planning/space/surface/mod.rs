@@ -1,5 +1,6 @@
 //! The minimum threat surface (docs/spec.md §3) and the 8-neighbour lattice planners search.
 
+mod in_window;
 mod pooling;
 mod shaping;
 mod smoothing;
@@ -13,6 +14,7 @@ use crate::planning::space::surface::pooling::PooledSurfaces;
 use crate::planning::space::surface::zones::mark_zone;
 use crate::terrain::grid::{Grid, GridError, Point2, bilinear};
 
+pub use in_window::FusedRows;
 pub use pooling::Blocks;
 pub use shaping::{base_surface, limit_slope};
 pub use smoothing::smooth_terrain;
@@ -93,10 +95,7 @@ impl Surface {
             mark_zone(&fused, (&values, params.clearance), zone, ctl, |i| passable[i] = false)?;
         }
         let any_impassable = passable.par_iter().any(|p| !p);
-        let move_lengths = MOVES.map(|(dc, dr)| {
-            let (dx, dy) = (fused.dx() * dc as f64, fused.dy() * dr as f64);
-            (dx * dx + dy * dy).sqrt()
-        });
+        let move_lengths = move_lengths(fused.dx(), fused.dy());
         let pooled = PooledSurfaces::default();
         Ok(Surface {
             fused,
@@ -343,6 +342,14 @@ impl Surface {
         Some(n)
     }
 }
+/// The horizontal length of each of the [`MOVES`] on cells of `dx` by `dy`.
+fn move_lengths(dx: f64, dy: f64) -> [f64; 8] {
+    MOVES.map(|(dc, dr)| {
+        let (x, y) = (dx * dc as f64, dy * dr as f64);
+        (x * x + y * y).sqrt()
+    })
+}
+
 /// The cells [`Surface::block`] made impassable, and whether any cell was before.
 #[derive(Debug, Default)]
 #[must_use = "a blocked surface stays blocked until it is given back to Surface::unblock"]

@@ -18,9 +18,15 @@ pub fn base_surface(fused: &Grid, params: &SurfaceParams) -> Vec<f64> {
     let cols = fused.cols();
     smoothed_rows(fused, params.smoothing_cells, |line, r| {
         for (v, &z) in line.iter_mut().zip(&fused.heights()[r * cols..(r + 1) * cols]) {
-            *v = if z.is_nan() { f64::NEG_INFINITY } else { z.max(*v) + params.clearance };
+            *v = base_value(z, *v, params.clearance);
         }
     })
+}
+
+/// `S0` of one cell: `max(smoothed, z) + clearance`, `-inf` under no-data.
+#[inline]
+pub(super) fn base_value(z: f64, smoothed: f64, clearance: f64) -> f64 {
+    if z.is_nan() { f64::NEG_INFINITY } else { z.max(smoothed) + clearance }
 }
 
 /// Raises `values` to the smallest surface whose slope between 8-neighbours is at

@@ -31,9 +31,6 @@ pub(super) fn smoothed_rows(g: &Grid, k: usize, finish: impl Fn(&mut [f64], usiz
 /// Row `r` of [`smooth_terrain`]'s output (`line`, the box means) raised by the
 /// diagonal chord guards over the heights `z`.
 fn raise_by_chord_guards(line: &mut [f64], z: &[f64], (cols, rows): (usize, usize), r: usize) {
-    // Orthogonal pairs beside the diagonals NE, NW, SW, SE.
-    const PAIRS: [((isize, isize), (isize, isize)); 4] =
-        [((1, 0), (0, 1)), ((0, 1), (-1, 0)), ((-1, 0), (0, -1)), ((0, -1), (1, 0))];
     let at = |c: usize, (dc, dr): (isize, isize)| {
         let (nc, nr) = (c as isize + dc, r as isize + dr);
         if nc < 0 || nr < 0 || nc as usize >= cols || nr as usize >= rows {
@@ -41,12 +38,7 @@ fn raise_by_chord_guards(line: &mut [f64], z: &[f64], (cols, rows): (usize, usiz
         }
         z[nr as usize * cols + nc as usize]
     };
-    let raise = |o: &mut f64, guard: f64| *o = raised(*o, guard);
-    let edge_cell = |c: usize, o: &mut f64| {
-        for &(p, q) in &PAIRS {
-            raise(o, (at(c, p) + at(c, q)) / 2.0);
-        }
-    };
+    let edge_cell = |c: usize, o: &mut f64| *o = guarded(*o, |step| at(c, step));
     if r == 0 || r + 1 >= rows || cols < 3 {
         for (c, o) in line.iter_mut().enumerate() {
             edge_cell(c, o);
@@ -71,6 +63,17 @@ fn raise_by_chord_guards(line: &mut [f64], z: &[f64], (cols, rows): (usize, usiz
     }
 }
 
+/// The box mean `mean` of a cell raised by its four diagonal chord guards, `at`
+/// giving the height of the cell a step `(dcol, drow)` away (NaN off the grid): the
+/// definition, which the interior rows of [`raise_by_chord_guards`] compute too.
+#[inline]
+pub(super) fn guarded(mean: f64, at: impl Fn((isize, isize)) -> f64) -> f64 {
+    // Orthogonal pairs beside the diagonals NE, NW, SW, SE.
+    const PAIRS: [((isize, isize), (isize, isize)); 4] =
+        [((1, 0), (0, 1)), ((0, 1), (-1, 0)), ((-1, 0), (0, -1)), ((0, -1), (1, 0))];
+    PAIRS.iter().fold(mean, |o, &(p, q)| raised(o, (at(p) + at(q)) / 2.0))
+}
+
 /// `o` raised to `guard`: `guard` when it is higher, or when `o` is NaN and `guard`
 /// is not; `o` otherwise (a select, so the interior loop vectorises).
 #[inline(always)]
@@ -79,7 +82,7 @@ fn raised(o: f64, guard: f64) -> f64 {
 }
 
 /// Rows of [`box_mean`]'s output computed from one stretch of its table.
-const BAND: usize = 128;
+pub(super) const BAND: usize = 128;
 
 /// Mean of the valid heights in the `(2k+1)^2` window around each cell (clipped at
 /// the edges), by a summed-area table. O(cells) time; the table is kept as a ring
@@ -106,13 +109,9 @@ fn box_mean(g: &Grid, k: usize, finish: impl Fn(&mut [f64], usize) + Sync) -> Ve
         lines.par_chunks_mut(cols).enumerate().for_each(|(i, line)| {
             let r = first + i;
             let (r0, r1) = (r.saturating_sub(k), (r + k + 1).min(rows));
-            let (sum0, cnt0) = table.row(r0);
-            let (sum1, cnt1) = table.row(r1);
+            let rows = [table.row(r0), table.row(r1)];
             for (c, mean) in line.iter_mut().enumerate() {
-                let (c0, c1) = (c.saturating_sub(k), (c + k + 1).min(cols));
-                let s = sum1[c1] - sum0[c1] - sum1[c0] + sum0[c0];
-                let n = cnt1[c1] + cnt0[c0] - cnt0[c1] - cnt1[c0];
-                *mean = if n > 0 { s / n as f64 } else { f64::NAN };
+                *mean = mean_at(rows, c, k, cols);
             }
             finish(line, r);
         });
@@ -120,43 +119,58 @@ fn box_mean(g: &Grid, k: usize, finish: impl Fn(&mut [f64], usize) + Sync) -> Ve
     out
 }
 
+/// The mean over columns `c - k..=c + k` (clipped to `0..cols`) between two rows
+/// of a summed-area table, `[low, high]` (NaN when no height there is valid).
+#[inline(always)]
+pub(super) fn mean_at([(sum0, cnt0), (sum1, cnt1)]: [(&[f64], &[u32]); 2], c: usize, k: usize, cols: usize) -> f64 {
+    let (c0, c1) = (c.saturating_sub(k), (c + k + 1).min(cols));
+    let s = sum1[c1] - sum0[c1] - sum1[c0] + sum0[c0];
+    let n = cnt1[c1] + cnt0[c0] - cnt0[c1] - cnt1[c0];
+    if n > 0 { s / n as f64 } else { f64::NAN }
+}
+
 /// The rows of a summed-area table of valid heights and their counts, row `t`
 /// holding the sums over rows `0..t` and columns `0..c` at `c` (`cols + 1` values),
 /// kept in a ring of `span` rows.
-struct SummedRows {
+pub(super) struct SummedRows {
     width: usize,
-    span: usize,
+    /// Rows the ring holds.
+    pub(super) span: usize,
     sum: Vec<f64>,
     cnt: Vec<u32>,
     /// Rows `0..done` have been computed.
-    done: usize,
+    pub(super) done: usize,
     /// Running sums along the height rows the next table rows are built from.
     row_sums: Vec<f64>,
     row_cnts: Vec<u32>,
 }
 
 impl SummedRows {
-    fn new(cols: usize, span: usize) -> SummedRows {
+    pub(super) fn new(cols: usize, span: usize) -> SummedRows {
         let width = cols + 1;
         // Row 0 (all zeros) is in slot 0.
         let (sum, cnt) = (vec![0.0; width * span], vec![0; width * span]);
         SummedRows { width, span, sum, cnt, done: 1, row_sums: Vec::new(), row_cnts: Vec::new() }
     }
 
-    /// Computes rows up to `t` (at most `span - 1` new ones): table row `j` is row
-    /// `j - 1` plus the running sum along height row `j - 1`. The running sums are
-    /// each one row's chain, computed on rayon's threads; adding them down the
-    /// table is one addition per cell.
+    /// Computes rows up to `t` (at most `span - 1` new ones) from the heights of `g`.
     fn extend_to(&mut self, g: &Grid, t: usize) {
-        let (w, cols) = (self.width, g.cols());
-        if t < self.done {
-            return;
+        if t >= self.done {
+            self.extend(&g.heights()[(self.done - 1) * g.cols()..t * g.cols()]);
         }
-        let new = t + 1 - self.done;
+    }
+
+    /// Computes the next rows (at most `span - 1`) from `heights`, the height rows
+    /// `done - 1..` of the table's `width - 1` columns: table row `j` is row `j - 1`
+    /// plus the running sum along height row `j - 1`. The running sums are each one
+    /// row's chain, computed on rayon's threads; adding them down the table is one
+    /// addition per cell.
+    pub(super) fn extend(&mut self, heights: &[f64]) {
+        let (w, cols) = (self.width, self.width - 1);
+        let new = heights.len() / cols;
         debug_assert!(new < self.span, "{new} new rows in a ring of {}", self.span);
         self.row_sums.resize(new * cols, 0.0);
         self.row_cnts.resize(new * cols, 0);
-        let heights = &g.heights()[(self.done - 1) * cols..t * cols];
         let runs = self.row_sums.par_chunks_mut(cols).zip(self.row_cnts.par_chunks_mut(cols));
         runs.zip(heights.par_chunks(cols)).for_each(|((sums, cnts), line)| {
             let (mut run_sum, mut run_cnt) = (0.0, 0u32);
@@ -180,7 +194,7 @@ impl SummedRows {
     }
 
     /// Row `t` (computed, and not yet overwritten: within `span` of the last).
-    fn row(&self, t: usize) -> (&[f64], &[u32]) {
+    pub(super) fn row(&self, t: usize) -> (&[f64], &[u32]) {
         debug_assert!(t < self.done && t + self.span >= self.done, "row {t} of {}", self.done);
         let at = (t % self.span) * self.width;
         (&self.sum[at..at + self.width], &self.cnt[at..at + self.width])

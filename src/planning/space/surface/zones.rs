@@ -6,6 +6,7 @@
 
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::model::mission::NoFlyZone;
+use crate::terrain::grid::window::Window;
 use crate::terrain::grid::{Grid, Point2};
 
 /// Calls `block` with the index of every cell of `zone` (see the module doc) whose
@@ -16,12 +17,31 @@ pub(super) fn mark_zone(
     (values, margin): (&[f64], f64),
     zone: &NoFlyZone,
     ctl: &RunControl,
+    block: impl FnMut(usize),
+) -> Result<(), Canceled> {
+    mark_zone_in(g, Window::whole(g), (values, margin), zone, ctl, block)
+}
+
+/// [`mark_zone`] over the cells of `window` of `g` alone: `values` and the indices
+/// given to `block` are the window's (row-major in it). The zone's cells are found
+/// on `g`'s lattice, so a window's are the whole grid's there, bit for bit.
+pub(super) fn mark_zone_in(
+    g: &Grid,
+    window: Window,
+    (values, margin): (&[f64], f64),
+    zone: &NoFlyZone,
+    ctl: &RunControl,
     mut block: impl FnMut(usize),
 ) -> Result<(), Canceled> {
     let (floor, ceiling) = zone.band();
+    let whole = window.is_whole(g);
     let mut in_band = |i: usize| {
-        if values[i] >= floor - margin && values[i] <= ceiling + margin {
-            block(i);
+        let at = if whole { Some(i) } else { window.index_of(g.col_row(i)) };
+        if let Some(j) = at
+            && values[j] >= floor - margin
+            && values[j] <= ceiling + margin
+        {
+            block(j);
         }
     };
     match (&zone.center, zone.radius_m) {
