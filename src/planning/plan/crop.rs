@@ -12,12 +12,14 @@
 //! window that ends the loop holds every path that could beat the tracks found: for
 //! the exact planners (`optimal`, `astar`) the optimum is the whole terrain's.
 //!
-//! **Why the surface in the window is the whole terrain's.** The surface is built
-//! on the window grown by [`surface_margin_cells`] and cut back: a cell's `S0`
-//! reads the fused terrain at most `max(smoothing_cells, 1)` cells away, and the
-//! slope limit raises a cell only from cells that stand higher than its own `S0` by
-//! `tan(max_climb)` times their distance, so never from beyond the terrain's
-//! relief over `tan(max_climb)`. (Equal to rounding: sums start at other cells.)
+//! **Why the surface in the window is the whole terrain's, bit for bit.** It is
+//! [`Surface::build_in_window`](crate::planning::space::surface::Surface::build_in_window)'s:
+//! the box means from the summed-area table streamed from the terrain's corner,
+//! the slope limit on the window grown by a halo, [`surface_margin_cells`] to start
+//! with: the slope limit raises a cell only from cells that stand higher than its
+//! own `S0` by `tan(max_climb)` times their distance, so never from beyond the
+//! terrain's relief over `tan(max_climb)`. The build checks that bound on the
+//! window's own values and grows the halo when it does not hold.
 
 use crate::planning::model::mission::{Algorithm, Mission};
 use crate::planning::planners::UavPlan;
