@@ -35,7 +35,7 @@ impl Weighed for Surface {
     /// The fused terrain, the surface heights and the mask, and those of the pooled
     /// surfaces kept with it so far.
     fn bytes(&self) -> usize {
-        self.fused.bytes() + std::mem::size_of_val(self.values()) + self.passable().len() + self.pooled_bytes()
+        Surface::bytes(self)
     }
 }
 

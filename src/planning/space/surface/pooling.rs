@@ -93,8 +93,16 @@ impl Surface {
     /// Bytes of the pooled surfaces kept so far (their fused terrain, heights and
     /// masks). O(pooled surfaces).
     pub fn pooled_bytes(&self) -> usize {
-        let cells: usize = self.pooled.kept().iter().map(|(_, s)| s.values.len()).sum();
-        cells * (2 * size_of::<f64>() + size_of::<bool>())
+        self.pooled.kept().iter().map(|(_, s)| s.bytes()).sum()
+    }
+
+    /// The memory this surface holds: its fused terrain, heights and mask (17 bytes a
+    /// cell), and the pooled surfaces kept with it so far ([`Surface::pooled_bytes`]).
+    pub fn bytes(&self) -> usize {
+        size_of_val(self.fused.heights())
+            + size_of_val(&self.values[..])
+            + size_of_val(&self.passable[..])
+            + self.pooled_bytes()
     }
 
     /// This surface max-pooled over blocks of `factor` x `factor` cells (the last

@@ -67,6 +67,7 @@ fn a_pooled_surface_is_the_poolings_bit_for_bit_and_computed_once() {
     // blocks, of which 16 x 12 are whole.
     assert_eq!((once(&s, 3, Blocks::All).cols(), once(&s, 3, Blocks::Whole).cols()), (17, 16));
     assert_eq!(s.pooled_bytes(), cells * 17, "8 + 8 + 1 bytes a cell");
+    assert_eq!(s.bytes(), s.values().len() * 17 + cells * 17, "its own cells and the pooled ones");
     assert!(s.pooled_once(0, Blocks::All, &RunControl::unattended()).unwrap().is_err());
     assert!(s.pooled_once(51, Blocks::Whole, &RunControl::unattended()).unwrap().is_err());
     assert_eq!(s.pooled_bytes(), cells * 17, "nothing kept for an invalid factor");
