@@ -60,7 +60,8 @@ impl Surface {
     /// asks for more) and on one pass of the summed-area table over the rectangle
     /// from the grid's corner. Polls `ctl` once per band of rows and per pass.
     ///
-    /// Complexity: O(corner rectangle + grown window * passes).
+    /// Complexity: O(corner rectangle + grown window * passes). `window` must lie on
+    /// the terrain (a caller's bug otherwise, which panics as [`Surface::window`] does).
     ///
     /// # Errors
     /// [`Canceled`] when the flag is set; [`GridError::AllNoData`] inside when every

@@ -181,3 +181,62 @@ fn a_set_cancel_flag_stops_the_build() {
     let p = SurfaceParams { smoothing_cells: 2, ..params(&mut rng) };
     assert!(matches!(Surface::build_in_window(&g, &p, &[], (Window::whole(&g), 0), &ctl), Err(Canceled)));
 }
+
+/// A fused grid that records how far its rows and columns were read.
+struct Reads {
+    grid: Grid,
+    row_end: std::sync::atomic::AtomicUsize,
+    col_end: std::sync::atomic::AtomicUsize,
+}
+
+impl FusedRows for Reads {
+    fn lattice(&self) -> &Grid {
+        &self.grid
+    }
+    fn highest(&self) -> f64 {
+        self.grid.highest()
+    }
+    fn fuse_row(&self, (col, row): (usize, usize), out: &mut [f64]) {
+        use std::sync::atomic::Ordering::Relaxed;
+        self.row_end.fetch_max(row + 1, Relaxed);
+        self.col_end.fetch_max(col + out.len(), Relaxed);
+        self.grid.fuse_row((col, row), out);
+    }
+}
+
+/// On a flat terrain with one cell two and a half drops high, the bound asks for a
+/// halo of 3 cells: the build reads the rectangle from the corner to the window grown by
+/// that halo and the smoothing reach, and no farther (the bound is not loose).
+#[test]
+fn the_build_reads_no_farther_than_the_halo_the_bound_asks_for() {
+    let (cols, rows, cell, slope) = (60, 50, 30.0, 0.5_f64);
+    let mut heights = vec![100.0; cols * rows];
+    heights[15 * cols + 14] = 100.0 + 2.5 * slope * cell;
+    let grid = Grid::new(cols, rows, cell, cell, Point2::new(0.0, 0.0), heights).unwrap();
+    for k in [0, 2] {
+        let p = SurfaceParams { clearance: 20.0, max_climb: slope.atan(), smoothing_cells: k, max_altitude: None };
+        let reads = Reads { grid: grid.clone(), row_end: 0.into(), col_end: 0.into() };
+        let w = Window { col: 10, row: 12, cols: 10, rows: 8 };
+        let got = Surface::build_in_window(&reads, &p, &[], (w, 0), &RunControl::unattended()).unwrap().unwrap();
+        let want = Surface::build(grid.clone(), &p, &[]).window((w.col, w.row), (w.cols, w.rows)).unwrap();
+        assert_eq!(parts(&got), parts(&want), "smoothing {k}");
+        let reach = 3 + k.max(1);
+        let read = (reads.col_end.into_inner(), reads.row_end.into_inner());
+        assert_eq!(read, (w.col + w.cols + reach, w.row + w.rows + reach), "smoothing {k}");
+    }
+}
+
+/// With no climb at all, every cell's surface is raised to the highest it is
+/// connected to: no halo is enough but the whole grid, and the build ends there.
+#[test]
+fn no_climb_builds_on_the_whole_grid_and_ends() {
+    let mut rng = ChaCha8Rng::seed_from_u64(51);
+    for case in 0..20 {
+        let g = terrain(&mut rng, case);
+        let p = SurfaceParams { max_climb: 0.0, ..params(&mut rng) };
+        let w = window(&mut rng, &g);
+        let want = Surface::build(g.clone(), &p, &[]).window((w.col, w.row), (w.cols, w.rows));
+        let got = in_window(&g, &p, &[], w, 1);
+        assert_eq!(got.map(|s| parts(&s)), want.map(|s| parts(&s)), "case {case}");
+    }
+}
