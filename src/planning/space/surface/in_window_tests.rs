@@ -187,6 +187,13 @@ struct Reads {
     grid: Grid,
     row_end: std::sync::atomic::AtomicUsize,
     col_end: std::sync::atomic::AtomicUsize,
+    rows_read: std::sync::atomic::AtomicUsize,
+}
+
+impl Reads {
+    fn of(grid: &Grid) -> Reads {
+        Reads { grid: grid.clone(), row_end: 0.into(), col_end: 0.into(), rows_read: 0.into() }
+    }
 }
 
 impl FusedRows for Reads {
@@ -200,6 +207,7 @@ impl FusedRows for Reads {
         use std::sync::atomic::Ordering::Relaxed;
         self.row_end.fetch_max(row + 1, Relaxed);
         self.col_end.fetch_max(col + out.len(), Relaxed);
+        self.rows_read.fetch_add(1, Relaxed);
         self.grid.fuse_row((col, row), out);
     }
 }
@@ -215,7 +223,7 @@ fn the_build_reads_no_farther_than_the_halo_the_bound_asks_for() {
     let grid = Grid::new(cols, rows, cell, cell, Point2::new(0.0, 0.0), heights).unwrap();
     for k in [0, 2] {
         let p = SurfaceParams { clearance: 20.0, max_climb: slope.atan(), smoothing_cells: k, max_altitude: None };
-        let reads = Reads { grid: grid.clone(), row_end: 0.into(), col_end: 0.into() };
+        let reads = Reads::of(&grid);
         let w = Window { col: 10, row: 12, cols: 10, rows: 8 };
         let got = Surface::build_in_window(&reads, &p, &[], (w, 0), &RunControl::unattended()).unwrap().unwrap();
         let want = Surface::build(grid.clone(), &p, &[]).window((w.col, w.row), (w.cols, w.rows)).unwrap();
@@ -239,4 +247,18 @@ fn no_climb_builds_on_the_whole_grid_and_ends() {
         let got = in_window(&g, &p, &[], w, 1);
         assert_eq!(got.map(|s| parts(&s)), want.map(|s| parts(&s)), "case {case}");
     }
+}
+
+/// A window that is the whole grid is built once, whatever halo the bound would
+/// ask for: nothing lies beyond it (one read of each row, without smoothing).
+#[test]
+fn the_whole_grid_is_built_once() {
+    let mut heights = vec![100.0; 7 * 5];
+    heights[17] = 2000.0;
+    let grid = Grid::new(7, 5, 30.0, 30.0, Point2::new(0.0, 0.0), heights).unwrap();
+    let p = SurfaceParams { clearance: 20.0, max_climb: 0.2, smoothing_cells: 0, max_altitude: None };
+    let reads = Reads::of(&grid);
+    let got = Surface::build_in_window(&reads, &p, &[], (Window::whole(&grid), 0), &RunControl::unattended());
+    assert_eq!(parts(&got.unwrap().unwrap()), parts(&Surface::build(grid.clone(), &p, &[])));
+    assert_eq!(reads.rows_read.into_inner(), 5, "each row read once");
 }
