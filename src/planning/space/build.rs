@@ -136,18 +136,19 @@ pub(crate) fn build_space_in(
         return build_space_kept(terrain, mission, surfaces, ctl);
     }
     let key = surface_key(mission, Some(window));
-    let field = threat_field(mission, terrain);
-    let surface = match (surfaces.get(&key), surfaces.get(&surface_key(mission, None))) {
-        (Some(kept), _) => kept,
-        (None, Some(whole)) => Arc::new(whole.window((window.col, window.row), (window.cols, window.rows))?),
-        (None, None) => {
-            let fused = FusedDem::new(terrain, mission, ctl)?;
-            let (params, zones) = (surface_params(mission), &mission.no_fly_zones);
-            Arc::new(Surface::build_in_window(&fused, &params, zones, (window, halo), ctl)??)
-        }
-    };
+    let space = |surface| PlanningSpace::new(surface, threat_field(mission, terrain), mission.cost.threat_weight);
+    if let Some(kept) = surfaces.get(&key) {
+        return Ok(space(kept));
+    }
+    // A cut is O(window cells): not kept beside the surface it is cut from.
+    if let Some(whole) = surfaces.get(&surface_key(mission, None)) {
+        return Ok(space(Arc::new(whole.window((window.col, window.row), (window.cols, window.rows))?)));
+    }
+    let fused = FusedDem::new(terrain, mission, ctl)?;
+    let (params, zones) = (surface_params(mission), &mission.no_fly_zones);
+    let surface = Arc::new(Surface::build_in_window(&fused, &params, zones, (window, halo), ctl)??);
     surfaces.keep(&key, surface.clone());
-    Ok(PlanningSpace::new(surface, field, mission.cost.threat_weight))
+    Ok(space(surface))
 }
 
 /// A mission's fused terrain read a stretch of a row at a time ([`FusedRows`]): the
@@ -255,19 +256,22 @@ mod tests {
             let built = build_space_in(&grid, &mission, (window, halo), &NoSurfaces, &ctl).unwrap();
             assert_eq!(parts(&built.surface), parts(&want), "{window:?}");
             assert!(built.surface.passable().iter().any(|p| !p), "the zone and the no-data cells");
-            let kept = KeptWhole(surface_key(&mission, None), whole.surface.clone());
+            let kept = KeptWhole(surface_key(&mission, None), whole.surface.clone(), 0.into());
             let cut = build_space_in(&grid, &mission, (window, halo), &kept, &ctl).unwrap();
             assert_eq!(parts(&cut.surface), parts(&want), "{window:?}, cut from the kept surface");
+            assert_eq!(kept.2.into_inner(), 0, "a cut is not kept");
         }
     }
 
     /// A store holding the whole terrain's surface alone.
-    struct KeptWhole(String, Arc<Surface>);
+    struct KeptWhole(String, Arc<Surface>, std::sync::atomic::AtomicUsize);
 
     impl SurfaceStore for KeptWhole {
         fn get(&self, key: &str) -> Option<Arc<Surface>> {
             (key == self.0).then(|| self.1.clone())
         }
-        fn keep(&self, _: &str, _: Arc<Surface>) {}
+        fn keep(&self, _: &str, _: Arc<Surface>) {
+            self.2.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
     }
 }

@@ -112,11 +112,15 @@ pub struct TerrainSurfaces<'a> {
 impl SurfaceStore for TerrainSurfaces<'_> {
     fn get(&self, key: &str) -> Option<Arc<Surface>> {
         let found = self.files.surfaces.get(&super::derived_key(self.rec, &format!("surface {key}")));
-        let counter = if found.is_some() { &self.files.surface_uses.reused } else { &self.files.surface_uses.built };
-        counter.fetch_add(1, Ordering::Relaxed);
+        if found.is_some() {
+            self.files.surface_uses.reused.fetch_add(1, Ordering::Relaxed);
+        }
         found
     }
+    /// Kept once built: counted as built (a plan may look under two keys, its
+    /// window's and the whole terrain's, before it builds one).
     fn keep(&self, key: &str, surface: Arc<Surface>) {
+        self.files.surface_uses.built.fetch_add(1, Ordering::Relaxed);
         self.files.surfaces.insert(super::derived_key(self.rec, &format!("surface {key}")), surface);
     }
 }
@@ -127,7 +131,7 @@ impl SurfaceStore for TerrainSurfaces<'_> {
 pub struct SurfaceUses {
     /// Surfaces taken from the cache.
     pub reused: AtomicU64,
-    /// Surfaces built (not in the cache).
+    /// Surfaces built and kept (not in the cache).
     pub built: AtomicU64,
 }
 
