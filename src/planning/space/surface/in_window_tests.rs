@@ -262,3 +262,20 @@ fn the_whole_grid_is_built_once() {
     assert_eq!(parts(&got.unwrap().unwrap()), parts(&Surface::build(grid.clone(), &p, &[])));
     assert_eq!(reads.rows_read.into_inner(), 5, "each row read once");
 }
+
+/// A window taller than the summed-area table's ring (bands of `BAND` rows and the
+/// smoothing reach each side): the rows streamed before it and each band's rows
+/// stay in the ring, and the means are the whole build's.
+#[test]
+fn a_window_taller_than_the_tables_ring_is_the_whole_grids() {
+    let mut rng = ChaCha8Rng::seed_from_u64(52);
+    let (cols, rows) = (5, 2 * BAND + 90);
+    let heights = (0..cols * rows).map(|_| rng.random_range(0.0..400.0)).collect();
+    let grid = Grid::new(cols, rows, 30.0, 30.0, Point2::new(0.0, 0.0), heights).unwrap();
+    for k in 1..=4 {
+        let p = SurfaceParams { clearance: 10.0, max_climb: 1.2, smoothing_cells: k, max_altitude: None };
+        let w = Window { col: 1, row: 40, cols: 3, rows: 2 * BAND + 30 };
+        let want = Surface::build(grid.clone(), &p, &[]).window((w.col, w.row), (w.cols, w.rows)).unwrap();
+        assert_eq!(parts(&in_window(&grid, &p, &[], w, 2).unwrap()), parts(&want), "smoothing {k}");
+    }
+}
