@@ -21,11 +21,9 @@ use rayon::prelude::*;
 
 use super::shaping::{base_value, limit_slope};
 use super::smoothing::{BAND, SummedRows, guarded, mean_at};
-use super::zones::mark_zone_in;
-use super::{Surface, SurfaceParams};
+use super::{Surface, SurfaceParams, passable_mask};
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::model::mission::NoFlyZone;
-use crate::planning::space::surface::pooling::PooledSurfaces;
 use crate::terrain::grid::window::Window;
 use crate::terrain::grid::{Grid, GridError};
 
@@ -120,9 +118,9 @@ fn base_in(
     let g = terrain.lattice();
     let ring = w.grown(1, g);
     let ring_heights = fused_in(terrain, ring, ctl)?;
+    let heights = cells_in(&ring_heights, ring.cols, w.within(&ring));
     let k = params.smoothing_cells;
-    let means =
-        if k == 0 { cells_in(&ring_heights, ring.cols, w.within(&ring)) } else { means_in(terrain, k, w, ctl)? };
+    let means = if k == 0 { heights.clone() } else { means_in(terrain, k, w, ctl)? };
     let height = |c: usize, r: usize| ring_heights[(r - ring.row) * ring.cols + (c - ring.col)];
     let at = |c: usize, r: usize, (dc, dr): (isize, isize)| {
         let (nc, nr) = (c as isize + dc, r as isize + dr);
@@ -137,7 +135,7 @@ fn base_in(
             *v = base_value(height(c, r), guarded(*v, |step| at(c, r, step)), params.clearance);
         }
     });
-    Ok((values, cells_in(&ring_heights, ring.cols, w.within(&ring))))
+    Ok((values, heights))
 }
 
 /// The box means (half-width `k`) over `w` of the whole terrain, row-major in `w`:
@@ -194,8 +192,7 @@ fn cells_in(values: &[f64], cols: usize, inner: Window) -> Vec<f64> {
 }
 
 /// The surface over `window` of the lattice `g` from its values and fused heights
-/// (row-major in the window): the mask as [`Surface::build_with`] makes it, the
-/// zones' cells found on `g`'s lattice.
+/// (row-major in the window), its mask as [`Surface::build_with`] makes it.
 fn surface_of(
     g: &Grid,
     params: &SurfaceParams,
@@ -204,13 +201,7 @@ fn surface_of(
     (values, fused): (Vec<f64>, Vec<f64>),
     ctl: &RunControl,
 ) -> Result<Result<Surface, GridError>, Canceled> {
-    let mut passable: Vec<bool> = fused.iter().map(|z| !z.is_nan()).collect();
-    if let Some(top) = params.max_altitude {
-        passable.iter_mut().zip(&values).for_each(|(p, v)| *p &= *v <= top);
-    }
-    for zone in no_fly {
-        mark_zone_in(g, window, (&values, params.clearance), zone, ctl, |i| passable[i] = false)?;
-    }
+    let passable = passable_mask((g, window), (&fused, &values), params, no_fly, ctl)?;
     let fused = match Grid::new(window.cols, window.rows, g.dx(), g.dy(), window.corner(g), fused) {
         Ok(mut fused) => {
             fused.georef = g.georef.clone();
@@ -218,10 +209,7 @@ fn surface_of(
         }
         Err(e) => return Ok(Err(e)),
     };
-    let any_impassable = passable.iter().any(|p| !p);
-    let (move_lengths, slope) = (super::move_lengths(g.dx(), g.dy()), params.max_climb.tan());
-    let (zone_margin, pooled) = (params.clearance, PooledSurfaces::default());
-    Ok(Ok(Surface { fused, values, passable, any_impassable, move_lengths, slope, zone_margin, pooled }))
+    Ok(Ok(Surface::from_parts(fused, values, passable, params)))
 }
 
 #[cfg(test)]

@@ -11,7 +11,8 @@ use rayon::prelude::*;
 use crate::planning::model::control::{Canceled, RunControl};
 use crate::planning::model::mission::NoFlyZone;
 use crate::planning::space::surface::pooling::PooledSurfaces;
-use crate::planning::space::surface::zones::mark_zone;
+use crate::planning::space::surface::zones::{mark_zone, mark_zone_in};
+use crate::terrain::grid::window::Window;
 use crate::terrain::grid::{Grid, GridError, Point2, bilinear};
 
 pub use in_window::FusedRows;
@@ -87,26 +88,17 @@ impl Surface {
         ctl.checkpoint()?;
         let slope = params.max_climb.tan();
         limit_slope(&mut values, (fused.cols(), fused.rows()), (fused.dx(), fused.dy()), slope, ctl)?;
-        let mut passable: Vec<bool> = fused.heights().par_iter().map(|z| !z.is_nan()).collect();
-        if let Some(top) = params.max_altitude {
-            passable.par_iter_mut().zip(values.par_iter()).for_each(|(p, v)| *p &= *v <= top);
-        }
-        for zone in no_fly {
-            mark_zone(&fused, (&values, params.clearance), zone, ctl, |i| passable[i] = false)?;
-        }
+        let lattice = Window::whole(&fused);
+        let passable = passable_mask((&fused, lattice), (fused.heights(), &values), params, no_fly, ctl)?;
+        Ok(Surface::from_parts(fused, values, passable, params))
+    }
+
+    /// The surface of `values` over `fused`, with its mask `passable`.
+    fn from_parts(fused: Grid, values: Vec<f64>, passable: Vec<bool>, params: &SurfaceParams) -> Surface {
         let any_impassable = passable.par_iter().any(|p| !p);
-        let move_lengths = move_lengths(fused.dx(), fused.dy());
-        let pooled = PooledSurfaces::default();
-        Ok(Surface {
-            fused,
-            values,
-            passable,
-            any_impassable,
-            move_lengths,
-            slope,
-            zone_margin: params.clearance,
-            pooled,
-        })
+        let (move_lengths, slope) = (move_lengths(fused.dx(), fused.dy()), params.max_climb.tan());
+        let (zone_margin, pooled) = (params.clearance, PooledSurfaces::default());
+        Surface { fused, values, passable, any_impassable, move_lengths, slope, zone_margin, pooled }
     }
 
     /// This surface with the cells whose centres lie in `zones` also impassable:
@@ -342,6 +334,27 @@ impl Surface {
         Some(n)
     }
 }
+/// The passable mask over `window` of the lattice `g`, from the window's fused
+/// `heights` and surface `values` (row-major in it): no-data, above the ceiling, or
+/// a cell of a no-fly zone (found on `g`'s lattice, [`mark_zone_in`]) where the
+/// surface lies in its band widened by the clearance are impassable.
+fn passable_mask(
+    (g, window): (&Grid, Window),
+    (heights, values): (&[f64], &[f64]),
+    params: &SurfaceParams,
+    no_fly: &[NoFlyZone],
+    ctl: &RunControl,
+) -> Result<Vec<bool>, Canceled> {
+    let mut passable: Vec<bool> = heights.par_iter().map(|z| !z.is_nan()).collect();
+    if let Some(top) = params.max_altitude {
+        passable.par_iter_mut().zip(values.par_iter()).for_each(|(p, v)| *p &= *v <= top);
+    }
+    for zone in no_fly {
+        mark_zone_in(g, window, (values, params.clearance), zone, ctl, |i| passable[i] = false)?;
+    }
+    Ok(passable)
+}
+
 /// The horizontal length of each of the [`MOVES`] on cells of `dx` by `dy`.
 fn move_lengths(dx: f64, dy: f64) -> [f64; 8] {
     MOVES.map(|(dc, dr)| {
